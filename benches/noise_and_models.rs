@@ -1,0 +1,88 @@
+//! Evaluations per second on one core: noise, turbulence (pixel size 0.01, 7 octaves) and
+//! each gas model. Run with `cargo bench --bench noise_and_models`.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use gasvdb::drand48::Drand48;
+use gasvdb::noise::{NoiseLattice, Turbulence, turbulence};
+use gasvdb::preset;
+use glam::Vec3;
+
+/// Points to evaluate per iteration.
+const BATCH: usize = 4096;
+
+fn points(bounds_min: Vec3, bounds_max: Vec3) -> Vec<Vec3> {
+    let mut r = Drand48::seeded(7);
+    (0..BATCH)
+        .map(|_| {
+            let t = Vec3::new(
+                r.next_f64() as f32,
+                r.next_f64() as f32,
+                r.next_f64() as f32,
+            );
+            bounds_min + (bounds_max - bounds_min) * t
+        })
+        .collect()
+}
+
+fn noise_benches(c: &mut Criterion) {
+    let lattice = NoiseLattice::ebert();
+    let pts = points(Vec3::splat(-20.0), Vec3::splat(20.0));
+    let turb = Turbulence::new(lattice.clone(), 0.01);
+    let mut g = c.benchmark_group("noise");
+    g.throughput(Throughput::Elements(BATCH as u64));
+    g.bench_function("calc_noise", |b| {
+        b.iter(|| {
+            pts.iter()
+                .map(|p| lattice.noise(black_box(*p)))
+                .sum::<f32>()
+        })
+    });
+    g.bench_function("fast_noise", |b| {
+        b.iter(|| {
+            pts.iter()
+                .map(|p| lattice.fast_noise(black_box(*p)))
+                .sum::<f32>()
+        })
+    });
+    g.bench_function("turbulence_0.01", |b| {
+        b.iter(|| {
+            pts.iter()
+                .map(|p| turbulence(&lattice, black_box(*p), 0.01))
+                .sum::<f32>()
+        })
+    });
+    g.bench_function("fast_turbulence_0.01", |b| {
+        b.iter(|| pts.iter().map(|p| turb.fast(black_box(*p))).sum::<f32>())
+    });
+    g.finish();
+}
+
+fn model_benches(c: &mut Criterion) {
+    let mut g = c.benchmark_group("model");
+    g.throughput(Throughput::Elements(BATCH as u64));
+    for name in [
+        "basic-gas-pow2",
+        "basic-gas-sine",
+        "patchy-fog",
+        "steam-teacup",
+        "smoke-column",
+    ] {
+        let Ok(loaded) = preset::load(name) else {
+            continue;
+        };
+        let p = &loaded.preset;
+        // Pixel size 0.01 in noise space, the turbulence of the noise benchmark.
+        let gas = p.gas_object(0.01);
+        let b = gas.bounds();
+        let pts = points(b.min, b.max);
+        g.bench_function(name, |bench| {
+            bench.iter(|| pts.iter().map(|p| gas.density(black_box(*p))).sum::<f32>())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, noise_benches, model_benches);
+criterion_main!(benches);

@@ -1,0 +1,186 @@
+//! The command-line tool: a thin layer over the library. Each subcommand parses its
+//! options, calls the library, and turns library errors into messages with context and
+//! exit statuses (2 for bad input, 1 for other failures).
+
+use std::io::Write;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+use glam::Vec3;
+
+use crate::preset::{self, EMBEDDED, LoadedPreset, PresetError};
+
+/// Exit status for bad input: unknown preset, invalid preset, bad option values.
+pub const EXIT_BAD_INPUT: u8 = 2;
+/// Exit status for any other failure (I/O, internal errors).
+pub const EXIT_FAILURE: u8 = 1;
+
+/// gasvdb bakes David Ebert's procedural gases (fog, steam, smoke) into OpenVDB files.
+#[derive(Debug, Parser)]
+#[command(name = "gasvdb", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// List the embedded presets, one line each.
+    Presets,
+    /// Print the density of a preset's gas at world points (for debugging presets).
+    Sample(SampleArgs),
+}
+
+/// Options of `gasvdb sample`.
+#[derive(Debug, Args)]
+pub struct SampleArgs {
+    /// An embedded preset's name (see `gasvdb presets`) or the path of a preset file.
+    pub preset: String,
+    /// A world point `X,Y,Z` to sample; repeat for more points.
+    #[arg(long = "at", value_name = "X,Y,Z", value_parser = parse_point, required = true, allow_hyphen_values = true)]
+    pub at: Vec<Vec3>,
+    /// Turbulence pixel size in noise space [default: the preset's, else one voxel of the
+    /// grid in noise space].
+    #[arg(long, value_name = "SIZE", value_parser = parse_positive)]
+    pub pixel_size: Option<f32>,
+}
+
+/// An error for the user: the message already carries its context.
+#[derive(Debug)]
+pub struct CliError {
+    /// Exit status.
+    pub code: u8,
+    /// What went wrong, with file, line, key and what was expected where known.
+    pub message: String,
+}
+
+impl CliError {
+    /// A bad-input error (status 2).
+    pub fn bad_input(message: impl Into<String>) -> Self {
+        Self {
+            code: EXIT_BAD_INPUT,
+            message: message.into(),
+        }
+    }
+
+    /// Any other failure (status 1).
+    pub fn failure(message: impl Into<String>) -> Self {
+        Self {
+            code: EXIT_FAILURE,
+            message: message.into(),
+        }
+    }
+}
+
+impl From<PresetError> for CliError {
+    fn from(e: PresetError) -> Self {
+        CliError::bad_input(e.to_string())
+    }
+}
+
+/// Runs the tool with the process's arguments; returns the exit status.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("gasvdb: error: {}", e.message);
+            ExitCode::from(e.code)
+        }
+    }
+}
+
+/// Runs one parsed command.
+pub fn run(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Command::Presets => presets(),
+        Command::Sample(args) => sample(&args),
+    }
+}
+
+fn stdout_error(e: std::io::Error) -> CliError {
+    CliError::failure(format!("writing to standard output: {e}"))
+}
+
+fn presets() -> Result<(), CliError> {
+    let mut out = std::io::stdout().lock();
+    let width = EMBEDDED.iter().map(|(n, _)| n.len()).max().unwrap_or(0);
+    for (name, _) in EMBEDDED {
+        let loaded = preset::load(name)?;
+        writeln!(out, "{name:width$}  {}", loaded.preset.description).map_err(stdout_error)?;
+    }
+    Ok(())
+}
+
+/// Loads a preset by name or path.
+pub fn load_preset(name_or_path: &str) -> Result<LoadedPreset, CliError> {
+    Ok(preset::load(name_or_path)?)
+}
+
+fn sample(args: &SampleArgs) -> Result<(), CliError> {
+    let loaded = load_preset(&args.preset)?;
+    let p = &loaded.preset;
+    let pixel_size = args
+        .pixel_size
+        .unwrap_or_else(|| p.pixel_size(p.voxel_size()));
+    let gas = p.gas_object(pixel_size);
+    let mut out = std::io::stdout().lock();
+    for point in &args.at {
+        writeln!(
+            out,
+            "{} {} {} {}",
+            point.x,
+            point.y,
+            point.z,
+            gas.density(*point)
+        )
+        .map_err(stdout_error)?;
+    }
+    Ok(())
+}
+
+/// Parses `X,Y,Z` into a point.
+fn parse_point(s: &str) -> Result<Vec3, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!("expected three numbers X,Y,Z, found `{s}`"));
+    }
+    let mut v = [0.0f32; 3];
+    for (slot, part) in v.iter_mut().zip(&parts) {
+        *slot = part
+            .parse::<f32>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("expected a finite number, found `{part}` in `{s}`"))?;
+    }
+    Ok(Vec3::from(v))
+}
+
+/// Parses a finite number > 0.
+fn parse_positive(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("expected a number > 0, found `{s}`")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn points_parse() {
+        assert_eq!(parse_point("1, 2.5,-3").unwrap(), Vec3::new(1.0, 2.5, -3.0));
+        assert!(parse_point("1,2").is_err());
+        assert!(parse_point("1,x,3").is_err());
+        assert!(parse_point("1,nan,3").is_err());
+    }
+}

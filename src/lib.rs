@@ -1,0 +1,26 @@
+//! gasvdb: David Ebert's procedural gases ("Procedural Modeling of Gases", in *Texturing &
+//! Modeling: A Procedural Approach*) baked into OpenVDB files.
+//!
+//! Data flows one way: [`preset`] → model ([`vdf`], placed by [`solid_space`]) → bake →
+//! sparse grid → VDB file / shadow tables → render. Every concept of the chapter lives in
+//! the module named after it:
+//!
+//! | concept | module |
+//! |---|---|
+//! | drand48, the chapter's random numbers | [`drand48`] |
+//! | noise lattice, `calc_noise`, `turbulence` | [`noise`] |
+//! | power table, sine veins, ramp and offset tables, `ease` | [`shaping`] |
+//! | solid spaces: noise space and gas objects | [`solid_space`] |
+//! | volume density functions (`basic_gas`, fog, steam, smoke) | [`vdf`] |
+//! | presets: scene files, embedded and on disk | [`preset`] |
+//!
+//! The command-line tool is a thin layer over this library ([`cli`]).
+
+pub mod aabb;
+pub mod cli;
+pub mod drand48;
+pub mod noise;
+pub mod preset;
+pub mod shaping;
+pub mod solid_space;
+pub mod vdf;

@@ -1,0 +1,917 @@
+//! Presets: a gas model with its parameters, the object's placement in world and noise
+//! space, and the scene around it (grid, lights, camera, render settings), as TOML.
+//!
+//! The chapter's figures are embedded in the binary (`presets/*.toml`, see [`EMBEDDED`]),
+//! so they work from any directory; any other file is loaded by path. A bad preset gives a
+//! [`PresetError`] that names the file, the line and column, and the key.
+//!
+//! ```toml
+//! description = "Figure 7.3: steam rising from a teacup"
+//!
+//! [model.steam]          # one of basic_gas, patchy_fog, steam, smoke_column
+//! exponent = 6.0         # the model's parameters; omitted ones take the chapter's values
+//!
+//! [object]
+//! bounds_min = [-1.0, 0.0, -1.0]   # world box of the gas (density 0 outside)
+//! bounds_max = [1.0, 2.0, 1.0]
+//! noise_scale = [2.0, 2.0, 2.0]    # pnt = pnt_world * noise_scale + noise_translation
+//! noise_translation = [3.0, 3.0, 3.0]
+//!
+//! [grid]
+//! resolution = 128       # voxels along the longest axis of the bounds (or voxel_size)
+//!
+//! [[light]]
+//! name = "key"
+//! type = "sun"           # or "point" with position
+//! direction = [-1.0, -1.0, -0.5]   # direction the light travels
+//! intensity = [1.0, 1.0, 1.0]
+//!
+//! [camera]               # pinhole; the chapter's images are 640×480
+//! position = [0.0, 1.0, 5.0]
+//! look_at = [0.0, 0.8, 0.0]
+//!
+//! [render]
+//! extinction = 10.0      # τ, per world unit
+//! ```
+
+use std::fmt;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+use toml_edit::{Item, Key, Value};
+
+use crate::aabb::Aabb;
+use crate::noise::{NoiseLattice, Turbulence};
+use crate::solid_space::{GasObject, NoiseSpace};
+use crate::vdf::ModelSpec;
+
+/// The embedded presets: name and TOML text. Each file in `presets/` is one of these.
+pub const EMBEDDED: &[(&str, &str)] = &[
+    (
+        "basic-gas-pow1",
+        include_str!("../presets/basic-gas-pow1.toml"),
+    ),
+    (
+        "basic-gas-pow2",
+        include_str!("../presets/basic-gas-pow2.toml"),
+    ),
+    (
+        "basic-gas-pow3",
+        include_str!("../presets/basic-gas-pow3.toml"),
+    ),
+    (
+        "basic-gas-sine",
+        include_str!("../presets/basic-gas-sine.toml"),
+    ),
+    ("patchy-fog", include_str!("../presets/patchy-fog.toml")),
+    ("steam-plain", include_str!("../presets/steam-plain.toml")),
+    (
+        "steam-spherical",
+        include_str!("../presets/steam-spherical.toml"),
+    ),
+    ("steam-teacup", include_str!("../presets/steam-teacup.toml")),
+    ("smoke-column", include_str!("../presets/smoke-column.toml")),
+];
+
+/// The preset that commands use when none is named.
+pub const DEFAULT_PRESET: &str = "steam-teacup";
+
+/// Default grid resolution: voxels along the longest axis of the object's bounds.
+pub const DEFAULT_RESOLUTION: u32 = 128;
+/// Largest grid resolution a preset may ask for along one axis.
+pub const MAX_RESOLUTION: u32 = 16_384;
+
+/// A scene file: model, object, grid, lights, camera and render settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Preset {
+    /// One line saying what the preset shows.
+    #[serde(default)]
+    pub description: String,
+    /// The gas model and its parameters (`[model.NAME]`).
+    pub model: ModelSpec,
+    /// Where the gas is, in world and noise space.
+    pub object: ObjectSpec,
+    /// The grid the gas is baked into.
+    #[serde(default)]
+    pub grid: GridSpec,
+    /// The lights (`[[light]]`).
+    #[serde(default, rename = "light")]
+    pub lights: Vec<LightSpec>,
+    /// The camera.
+    #[serde(default)]
+    pub camera: CameraSpec,
+    /// Render settings of the volume marcher.
+    #[serde(default)]
+    pub render: RenderSpec,
+}
+
+/// The gas object: world bounds and the noise-space transform (the chapter's solid space).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSpec {
+    /// Lowest world corner of the gas's box.
+    pub bounds_min: [f32; 3],
+    /// Highest world corner of the gas's box.
+    pub bounds_max: [f32; 3],
+    /// Noise-space units per world unit, per axis.
+    #[serde(default = "ones")]
+    pub noise_scale: [f32; 3],
+    /// Added to the scaled point.
+    #[serde(default)]
+    pub noise_translation: [f32; 3],
+    /// Turbulence pixel size in noise space; by default one voxel of the grid in noise space.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pixel_size: Option<f32>,
+    /// `srand48` seed of the noise lattice; by default the book's unseeded lattice.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_seed: Option<i64>,
+}
+
+fn ones() -> [f32; 3] {
+    [1.0; 3]
+}
+
+/// Grid resolution: at most one of the two keys.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridSpec {
+    /// Voxels along the longest axis of the object's bounds (default 128).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resolution: Option<u32>,
+    /// World size of a voxel (cubic).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub voxel_size: Option<f32>,
+}
+
+/// The kind of a light.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LightKind {
+    /// A light at infinity: parallel rays along `direction`, irradiance `intensity`.
+    Sun,
+    /// A light at `position`, intensity falling off as 1/r².
+    Point,
+}
+
+/// A light (`[[light]]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LightSpec {
+    /// Unique name (shadow grids are named after it).
+    pub name: String,
+    /// `"sun"` or `"point"`.
+    #[serde(rename = "type")]
+    pub kind: LightKind,
+    /// For suns: the direction the light travels (from the light into the scene).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub direction: Option<[f32; 3]>,
+    /// For point lights: the world position.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position: Option<[f32; 3]>,
+    /// RGB intensity (irradiance for a sun).
+    #[serde(default = "ones")]
+    pub intensity: [f32; 3],
+}
+
+/// A pinhole camera.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraSpec {
+    /// Eye position.
+    pub position: [f32; 3],
+    /// The point looked at.
+    pub look_at: [f32; 3],
+    /// Up direction.
+    pub up: [f32; 3],
+    /// Vertical field of view in degrees.
+    pub fov_deg: f32,
+    /// Image width in pixels (the chapter's images are 640 wide).
+    pub width: u32,
+    /// Image height in pixels (480).
+    pub height: u32,
+}
+
+impl Default for CameraSpec {
+    fn default() -> Self {
+        Self {
+            position: [0.0, 0.0, 5.0],
+            look_at: [0.0; 3],
+            up: [0.0, 1.0, 0.0],
+            fov_deg: 40.0,
+            width: 640,
+            height: 480,
+        }
+    }
+}
+
+/// One Henyey-Greenstein lobe of the phase function: `weight · HG(g)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseLobe {
+    /// Weight of the lobe; the weights of all lobes sum to 1.
+    pub weight: f32,
+    /// Asymmetry in (−1, 1): > 0 scatters forward.
+    pub g: f32,
+}
+
+/// Settings of the volume marcher (the chapter's low-albedo illumination model).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderSpec {
+    /// τ, the extinction per world unit per unit density.
+    pub extinction: f32,
+    /// Scattering albedo `a` in [0, 1]; the chapter's formula is the case `a·τ = 1`.
+    pub albedo: f32,
+    /// Phase function: a weighted sum of Henyey-Greenstein lobes (Blinn 1982).
+    pub phase: Vec<PhaseLobe>,
+    /// Ambient RGB for higher-order scattering.
+    pub ambient: [f32; 3],
+    /// Background RGB.
+    pub background: [f32; 3],
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Ray-march step in world units; by default one voxel.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step: Option<f32>,
+    /// Tracing stops below this transmittance (the chapter's 0.01).
+    pub min_transmittance: f32,
+    /// Shadow-table resolution along the longest axis (the chapter uses 32³ or 64³).
+    pub shadow_resolution: u32,
+}
+
+impl Default for RenderSpec {
+    fn default() -> Self {
+        Self {
+            extinction: 10.0,
+            albedo: 1.0,
+            phase: vec![PhaseLobe {
+                weight: 1.0,
+                g: 0.0,
+            }],
+            ambient: [0.0; 3],
+            background: [0.0; 3],
+            spp: 1,
+            step: None,
+            min_transmittance: 0.01,
+            shadow_resolution: 64,
+        }
+    }
+}
+
+/// Why a preset could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum PresetError {
+    /// The file could not be read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Neither an embedded name nor a file.
+    #[error("unknown preset `{name}` (no such file either); embedded presets: {known}")]
+    Unknown {
+        /// What was asked for.
+        name: String,
+        /// The embedded names, comma separated.
+        known: String,
+    },
+    /// The TOML is malformed, or a key is unknown, of the wrong type, missing or out of range.
+    #[error("{0}")]
+    Invalid(Box<InvalidPreset>),
+}
+
+/// Where and why a preset is invalid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InvalidPreset {
+    /// The file's path, or `preset NAME` for an embedded one.
+    pub origin: String,
+    /// 1-based line and column, where known.
+    pub position: Option<(usize, usize)>,
+    /// The key, as a dotted path (`model.steam.exponent`), where known.
+    pub key: Option<String>,
+    /// What is wrong and what was expected.
+    pub message: String,
+}
+
+impl fmt::Display for InvalidPreset {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.origin)?;
+        if let Some((line, column)) = self.position {
+            write!(f, ":{line}:{column}")?;
+        }
+        if let Some(key) = &self.key {
+            write!(f, ": key `{key}`")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+/// A preset together with where it came from.
+#[derive(Clone, Debug)]
+pub struct LoadedPreset {
+    /// The preset's name: the embedded name, or the file's stem.
+    pub name: String,
+    /// The file's path, or `preset NAME` for an embedded one.
+    pub origin: String,
+    /// The TOML text.
+    pub source: String,
+    /// The parsed and validated preset.
+    pub preset: Preset,
+}
+
+/// The embedded preset called `name`, if there is one.
+pub fn embedded(name: &str) -> Option<&'static str> {
+    EMBEDDED.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
+}
+
+/// Loads a preset by embedded name, or else by path.
+pub fn load(name_or_path: &str) -> Result<LoadedPreset, PresetError> {
+    if let Some(source) = embedded(name_or_path) {
+        let origin = format!("preset {name_or_path}");
+        return parse(name_or_path, &origin, source);
+    }
+    let path = Path::new(name_or_path);
+    if !path.exists() && !name_or_path.contains(['/', '\\']) && !name_or_path.ends_with(".toml") {
+        return Err(PresetError::Unknown {
+            name: name_or_path.to_string(),
+            known: EMBEDDED
+                .iter()
+                .map(|(n, _)| *n)
+                .collect::<Vec<_>>()
+                .join(", "),
+        });
+    }
+    load_file(path)
+}
+
+/// Loads and validates a preset file.
+pub fn load_file(path: &Path) -> Result<LoadedPreset, PresetError> {
+    let source = std::fs::read_to_string(path).map_err(|source| PresetError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "preset".to_string());
+    parse(&name, &path.display().to_string(), &source)
+}
+
+/// Parses and validates preset text; `origin` names it in errors.
+pub fn parse(name: &str, origin: &str, source: &str) -> Result<LoadedPreset, PresetError> {
+    let invalid = |position, key, message: String| {
+        PresetError::Invalid(Box::new(InvalidPreset {
+            origin: origin.to_string(),
+            position,
+            key,
+            message,
+        }))
+    };
+    // Syntax first: the span index below needs a well-formed document.
+    let document = toml_edit::Document::parse(source).map_err(|e| {
+        let position = e.span().map(|s| line_column(source, s.start));
+        invalid(position, None, e.message().trim().to_string())
+    })?;
+    let entries = entries(&document);
+    let preset: Preset = toml::from_str(source).map_err(|e| {
+        let span = e.span();
+        let position = span.as_ref().map(|s| line_column(source, s.start));
+        let key = span.and_then(|s| key_at(&entries, s.start));
+        invalid(position, key, e.message().trim().to_string())
+    })?;
+    if let Some(e) = entries
+        .iter()
+        .find(|e| e.float.is_some_and(|f| !f.is_finite()))
+    {
+        let position = e.value_span.as_ref().map(|s| line_column(source, s.start));
+        return Err(invalid(
+            position,
+            Some(e.path.clone()),
+            format!(
+                "expected a finite number, found {}",
+                e.float.unwrap_or_default()
+            ),
+        ));
+    }
+    preset.validate().map_err(|(key, message)| {
+        let position = entries
+            .iter()
+            .find(|e| e.path == key)
+            .or_else(|| {
+                entries
+                    .iter()
+                    .filter(|e| key.starts_with(&e.path))
+                    .max_by_key(|e| e.path.len())
+            })
+            .and_then(|e| e.value_span.as_ref().or(e.key_span.as_ref()))
+            .map(|s| line_column(source, s.start));
+        invalid(position, Some(key), message)
+    })?;
+    Ok(LoadedPreset {
+        name: name.to_string(),
+        origin: origin.to_string(),
+        source: source.to_string(),
+        preset,
+    })
+}
+
+impl Preset {
+    /// Checks every value's range; on failure the dotted key and what was expected.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        let model_key = format!("model.{}", self.model.name());
+        self.model
+            .validate()
+            .map_err(|e| (format!("{model_key}.{}", e.key), e.message))?;
+        let o = &self.object;
+        let bounds = self.bounds();
+        if bounds.is_empty() || bounds.size().min_element() <= 0.0 {
+            return Err((
+                "object.bounds_max".into(),
+                format!(
+                    "expected bounds_max above bounds_min on every axis (a non-empty box), found {:?} .. {:?}",
+                    o.bounds_min, o.bounds_max
+                ),
+            ));
+        }
+        if o.noise_scale.contains(&0.0) {
+            return Err((
+                "object.noise_scale".into(),
+                "expected non-zero scales".into(),
+            ));
+        }
+        if let Some(p) = o.pixel_size
+            && (!p.is_finite() || p <= 0.0)
+        {
+            return Err((
+                "object.pixel_size".into(),
+                format!("expected a number > 0, found {p}"),
+            ));
+        }
+        match (self.grid.resolution, self.grid.voxel_size) {
+            (Some(_), Some(_)) => {
+                return Err((
+                    "grid.voxel_size".into(),
+                    "give either grid.resolution or grid.voxel_size, not both".into(),
+                ));
+            }
+            (Some(r), None) if !(1..=MAX_RESOLUTION).contains(&r) => {
+                return Err((
+                    "grid.resolution".into(),
+                    format!("expected 1 to {MAX_RESOLUTION}, found {r}"),
+                ));
+            }
+            (None, Some(v)) if !v.is_finite() || v <= 0.0 => {
+                return Err((
+                    "grid.voxel_size".into(),
+                    format!("expected a number > 0, found {v}"),
+                ));
+            }
+            _ => {}
+        }
+        let mut names = std::collections::HashSet::new();
+        for (i, light) in self.lights.iter().enumerate() {
+            let key = |k: &str| format!("light[{i}].{k}");
+            if light.name.is_empty() || !names.insert(light.name.as_str()) {
+                return Err((
+                    key("name"),
+                    format!("expected a unique, non-empty name, found `{}`", light.name),
+                ));
+            }
+            match light.kind {
+                LightKind::Sun => match light.direction {
+                    Some(d) if Vec3::from(d).length() > 0.0 => {}
+                    _ => return Err((key("direction"), "a sun needs a non-zero direction".into())),
+                },
+                LightKind::Point => {
+                    if light.position.is_none() {
+                        return Err((key("position"), "a point light needs a position".into()));
+                    }
+                }
+            }
+            if light.intensity.iter().any(|c| *c < 0.0) {
+                return Err((key("intensity"), "expected intensities >= 0".into()));
+            }
+        }
+        let c = &self.camera;
+        if c.width == 0 || c.height == 0 {
+            return Err((
+                "camera.width".into(),
+                "expected an image of at least 1×1 pixels".into(),
+            ));
+        }
+        if !(c.fov_deg > 0.0 && c.fov_deg < 180.0) {
+            return Err((
+                "camera.fov_deg".into(),
+                format!("expected 0 < fov_deg < 180, found {}", c.fov_deg),
+            ));
+        }
+        let forward = Vec3::from(c.look_at) - Vec3::from(c.position);
+        if forward.length() == 0.0 || forward.cross(Vec3::from(c.up)).length() == 0.0 {
+            return Err((
+                "camera.up".into(),
+                "expected look_at away from position and up not along the view".into(),
+            ));
+        }
+        let r = &self.render;
+        if r.extinction < 0.0 {
+            return Err((
+                "render.extinction".into(),
+                format!("expected >= 0, found {}", r.extinction),
+            ));
+        }
+        if !(0.0..=1.0).contains(&r.albedo) {
+            return Err((
+                "render.albedo".into(),
+                format!("expected 0 to 1, found {}", r.albedo),
+            ));
+        }
+        if r.phase.is_empty() {
+            return Err(("render.phase".into(), "expected at least one lobe".into()));
+        }
+        for (i, lobe) in r.phase.iter().enumerate() {
+            if !(lobe.g > -1.0 && lobe.g < 1.0) {
+                return Err((
+                    format!("render.phase[{i}].g"),
+                    format!("expected -1 < g < 1, found {}", lobe.g),
+                ));
+            }
+            if lobe.weight < 0.0 {
+                return Err((
+                    format!("render.phase[{i}].weight"),
+                    "expected a weight >= 0".into(),
+                ));
+            }
+        }
+        let total: f32 = r.phase.iter().map(|l| l.weight).sum();
+        if (total - 1.0).abs() > 1e-3 {
+            return Err((
+                "render.phase".into(),
+                format!("expected lobe weights summing to 1, found {total}"),
+            ));
+        }
+        if r.spp == 0 {
+            return Err((
+                "render.spp".into(),
+                "expected at least 1 sample per pixel".into(),
+            ));
+        }
+        if let Some(s) = r.step
+            && (!s.is_finite() || s <= 0.0)
+        {
+            return Err((
+                "render.step".into(),
+                format!("expected a step > 0, found {s}"),
+            ));
+        }
+        if !(0.0..1.0).contains(&r.min_transmittance) {
+            return Err((
+                "render.min_transmittance".into(),
+                "expected 0 <= min_transmittance < 1".into(),
+            ));
+        }
+        if !(1..=4096).contains(&r.shadow_resolution) {
+            return Err((
+                "render.shadow_resolution".into(),
+                "expected 1 to 4096".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The object's world bounds.
+    pub fn bounds(&self) -> Aabb {
+        Aabb::new(
+            Vec3::from(self.object.bounds_min),
+            Vec3::from(self.object.bounds_max),
+        )
+    }
+
+    /// The object's noise space.
+    pub fn noise_space(&self) -> NoiseSpace {
+        NoiseSpace {
+            scale: Vec3::from(self.object.noise_scale),
+            translation: Vec3::from(self.object.noise_translation),
+        }
+    }
+
+    /// World size of a voxel: `grid.voxel_size`, or the longest axis of the bounds over
+    /// `grid.resolution` (default [`DEFAULT_RESOLUTION`]).
+    pub fn voxel_size(&self) -> f32 {
+        match (self.grid.voxel_size, self.grid.resolution) {
+            (Some(v), _) => v,
+            (None, r) => {
+                self.bounds().size().max_element() / r.unwrap_or(DEFAULT_RESOLUTION) as f32
+            }
+        }
+    }
+
+    /// The turbulence pixel size: `object.pixel_size`, or one voxel of `voxel_size` measured
+    /// in noise space, so that the noise holds no detail finer than the grid.
+    pub fn pixel_size(&self, voxel_size: f32) -> f32 {
+        self.object
+            .pixel_size
+            .unwrap_or_else(|| self.noise_space().noise_size_of(Vec3::splat(voxel_size)))
+    }
+
+    /// The noise lattice: the book's, or one from `object.noise_seed`.
+    pub fn lattice(&self) -> std::sync::Arc<NoiseLattice> {
+        match self.object.noise_seed {
+            None => NoiseLattice::ebert(),
+            Some(seed) => std::sync::Arc::new(NoiseLattice::seeded(seed)),
+        }
+    }
+
+    /// Builds the gas object with turbulence down to `pixel_size` (noise space).
+    pub fn gas_object(&self, pixel_size: f32) -> GasObject {
+        let turbulence = Turbulence::new(self.lattice(), pixel_size);
+        GasObject::new(
+            self.model.build(turbulence),
+            self.noise_space(),
+            self.bounds(),
+        )
+    }
+
+    /// The preset as TOML text (for metadata and for `--print-preset`).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+}
+
+/// One key of the document, flattened: dotted path, spans, and its value if a float.
+#[derive(Debug)]
+struct Entry {
+    path: String,
+    key_span: Option<Range<usize>>,
+    value_span: Option<Range<usize>>,
+    float: Option<f64>,
+}
+
+/// Every key and array element of the document, depth first.
+fn entries<S>(document: &toml_edit::Document<S>) -> Vec<Entry> {
+    let mut out = Vec::new();
+    walk_item(document.as_item(), "", None, &mut out);
+    out
+}
+
+fn join(path: &str, key: &str) -> String {
+    if path.is_empty() {
+        key.to_string()
+    } else {
+        format!("{path}.{key}")
+    }
+}
+
+fn walk_item(item: &Item, path: &str, key: Option<&Key>, out: &mut Vec<Entry>) {
+    if !path.is_empty() {
+        out.push(Entry {
+            path: path.to_string(),
+            key_span: key.and_then(|k| k.span()),
+            value_span: item.span(),
+            float: item.as_float(),
+        });
+    }
+    match item {
+        Item::Table(t) => {
+            for (k, v) in t.iter() {
+                walk_item(v, &join(path, k), t.key(k), out);
+            }
+        }
+        Item::ArrayOfTables(a) => {
+            for (i, t) in a.iter().enumerate() {
+                let p = format!("{path}[{i}]");
+                out.push(Entry {
+                    path: p.clone(),
+                    key_span: None,
+                    value_span: t.span(),
+                    float: None,
+                });
+                for (k, v) in t.iter() {
+                    walk_item(v, &join(&p, k), t.key(k), out);
+                }
+            }
+        }
+        Item::Value(v) => walk_value_children(v, path, out),
+        Item::None => {}
+    }
+}
+
+fn walk_value_children(value: &Value, path: &str, out: &mut Vec<Entry>) {
+    match value {
+        Value::Array(a) => {
+            for (i, v) in a.iter().enumerate() {
+                let p = format!("{path}[{i}]");
+                out.push(Entry {
+                    path: p.clone(),
+                    key_span: None,
+                    value_span: v.span(),
+                    float: v.as_float(),
+                });
+                walk_value_children(v, &p, out);
+            }
+        }
+        Value::InlineTable(t) => {
+            for (k, v) in t.iter() {
+                let p = join(path, k);
+                out.push(Entry {
+                    path: p.clone(),
+                    key_span: t.key(k).and_then(|k| k.span()),
+                    value_span: v.span(),
+                    float: v.as_float(),
+                });
+                walk_value_children(v, &p, out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The innermost key whose key or value covers byte `offset`.
+fn key_at(entries: &[Entry], offset: usize) -> Option<String> {
+    entries
+        .iter()
+        .filter_map(|e| {
+            let start = e.key_span.as_ref().or(e.value_span.as_ref())?.start;
+            let end = e.value_span.as_ref().or(e.key_span.as_ref())?.end;
+            (start <= offset && offset < end.max(start + 1)).then_some((end - start, &e.path))
+        })
+        .min_by_key(|(len, _)| *len)
+        .map(|(_, p)| p.clone())
+}
+
+/// 1-based line and column (in characters) of a byte offset.
+fn line_column(source: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(source.len());
+    let before = source.get(..offset).unwrap_or(source);
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = r#"
+description = "test"
+[model.basic_gas]
+max_density = 0.5
+exponent = 2
+[object]
+bounds_min = [-1.0, -1.0, -1.0]
+bounds_max = [1.0, 1.0, 1.0]
+"#;
+
+    fn error(source: &str) -> InvalidPreset {
+        match parse("t", "t.toml", source) {
+            Err(PresetError::Invalid(e)) => *e,
+            other => panic!("expected an invalid preset, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn every_embedded_preset_parses_and_is_a_file() {
+        for (name, source) in EMBEDDED {
+            let loaded = parse(name, name, source).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(
+                !loaded.preset.description.is_empty(),
+                "{name} has no description"
+            );
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("presets/{name}.toml"));
+            assert_eq!(std::fs::read_to_string(path).ok().as_deref(), Some(*source));
+        }
+        // And every file in presets/ is embedded.
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("presets");
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
+            assert!(
+                embedded(&stem).is_some(),
+                "{} is not embedded",
+                path.display()
+            );
+        }
+        assert!(embedded(DEFAULT_PRESET).is_some());
+    }
+
+    #[test]
+    fn good_preset_and_defaults() {
+        let p = parse("t", "t.toml", GOOD).unwrap().preset;
+        assert_eq!(p.camera.width, 640);
+        assert_eq!(p.camera.height, 480);
+        assert_eq!(p.voxel_size(), 2.0 / 128.0);
+        assert_eq!(p.pixel_size(0.25), 0.25);
+        // Round trip through TOML.
+        let again = parse("t", "t.toml", &p.to_toml()).unwrap().preset;
+        assert_eq!(again, p);
+    }
+
+    #[test]
+    fn unknown_key_names_line_column_and_key() {
+        let e = error(&GOOD.replace("exponent = 2", "exponent = 2\nwobble = 3"));
+        assert_eq!(e.position, Some((6, 1)));
+        assert!(e.message.contains("wobble"), "{e}");
+        assert_eq!(e.key.as_deref(), Some("model.basic_gas.wobble"));
+        assert!(
+            e.to_string()
+                .starts_with("t.toml:6:1: key `model.basic_gas.wobble`"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn unknown_model_is_reported() {
+        let e = error(&GOOD.replace("basic_gas", "teapot"));
+        assert!(
+            e.message.contains("teapot") && e.message.contains("smoke_column"),
+            "{e}"
+        );
+        assert_eq!(e.position.map(|p| p.0), Some(3));
+    }
+
+    #[test]
+    fn wrong_type_names_the_key() {
+        let e = error(&GOOD.replace("max_density = 0.5", "max_density = \"dense\""));
+        assert_eq!(e.key.as_deref(), Some("model.basic_gas.max_density"));
+        assert_eq!(e.position, Some((4, 15)));
+        assert!(e.message.contains("string"), "{e}");
+    }
+
+    #[test]
+    fn missing_field_is_reported() {
+        let e = error(&GOOD.replace("bounds_max = [1.0, 1.0, 1.0]\n", ""));
+        assert!(e.message.contains("bounds_max"), "{e}");
+        assert!(e.position.is_some());
+    }
+
+    #[test]
+    fn out_of_range_values_name_the_key() {
+        let cases = [
+            (
+                "max_density = 0.5",
+                "max_density = -0.5",
+                "model.basic_gas.max_density",
+                4,
+            ),
+            (
+                "exponent = 2",
+                "exponent = 0",
+                "model.basic_gas.exponent",
+                5,
+            ),
+            (
+                "exponent = 2",
+                "exponent = nan",
+                "model.basic_gas.exponent",
+                5,
+            ),
+            (
+                "bounds_max = [1.0, 1.0, 1.0]",
+                "bounds_max = [1.0, -2.0, 1.0]",
+                "object.bounds_max",
+                8,
+            ),
+            (
+                "bounds_max = [1.0, 1.0, 1.0]",
+                "bounds_max = [1.0, inf, 1.0]",
+                "object.bounds_max[1]",
+                8,
+            ),
+        ];
+        for (from, to, key, line) in cases {
+            let e = error(&GOOD.replace(from, to));
+            assert_eq!(e.key.as_deref(), Some(key), "{to}: {e}");
+            assert_eq!(e.position.map(|p| p.0), Some(line), "{to}: {e}");
+        }
+    }
+
+    #[test]
+    fn syntax_error_has_position() {
+        let e = error("[model.basic_gas\nexponent = 1");
+        assert_eq!(e.position.map(|p| p.0), Some(1));
+    }
+
+    #[test]
+    fn unknown_name_lists_embedded() {
+        match load("no-such-preset") {
+            Err(PresetError::Unknown { known, .. }) => assert!(known.contains("steam-teacup")),
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(
+            load("/no/such/file.toml"),
+            Err(PresetError::Io { .. })
+        ));
+    }
+
+    #[test]
+    fn line_columns() {
+        assert_eq!(line_column("ab\ncd", 0), (1, 1));
+        assert_eq!(line_column("ab\ncd", 4), (2, 2));
+        assert_eq!(line_column("é\nx", 3), (2, 1));
+    }
+}

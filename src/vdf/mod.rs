@@ -1,0 +1,145 @@
+//! Volume density functions (vdf): the chapter's gas models, one file each.
+//!
+//! A [`Vdf`] gives the density at a point, from the point in noise space (`pnt`) and in
+//! world space (`pnt_world`), plus a conservative world box outside which it is exactly 0.
+//! Models are built from their parameters ([`ModelSpec`]), as pbrt builds a medium from its
+//! parameter list; the mapping from world to noise space belongs to the
+//! [`GasObject`](crate::solid_space::GasObject), not to the model.
+//!
+//! | model | file | chapter |
+//! |---|---|---|
+//! | `basic_gas` | [`basic_gas`] | `basic_gas`, Figure 7.1 |
+//! | `patchy_fog` | [`patchy_fog`] | "Patchy Fog" |
+//! | `steam` | [`steam`] | `steam_slab1` and its height falloff, Figures 7.2 and 7.3 |
+//! | `smoke_column` | [`smoke_column`] | `smoke_stream`, Table 7.2, Figure 7.4 |
+
+pub mod basic_gas;
+pub mod patchy_fog;
+pub mod smoke_column;
+pub mod steam;
+
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+use crate::aabb::Aabb;
+use crate::noise::Turbulence;
+
+pub use basic_gas::{BasicGas, BasicGasParams, Shaping};
+pub use patchy_fog::PatchyFogParams;
+pub use smoke_column::{SmokeColumn, SmokeColumnParams};
+pub use steam::{Steam, SteamParams};
+
+/// A volume density function in solid space.
+pub trait Vdf: Send + Sync {
+    /// The density at `pnt` (noise space), which is `pnt_world` (world space) mapped through
+    /// the object's noise space. Never negative.
+    fn density(&self, pnt: Vec3, pnt_world: Vec3) -> f32;
+
+    /// A world box outside which [`density`](Self::density) is exactly 0, whatever the
+    /// noise space; [`Aabb::EVERYWHERE`] when the model has no bounded support.
+    fn support(&self) -> Aabb {
+        Aabb::EVERYWHERE
+    }
+}
+
+/// A parameter outside its range: the key (relative to the model's table) and why.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{key}: {message}")]
+pub struct ParamError {
+    /// The parameter's key, e.g. `exponent`.
+    pub key: &'static str,
+    /// What was expected.
+    pub message: String,
+}
+
+impl ParamError {
+    pub(crate) fn new(key: &'static str, message: impl Into<String>) -> Self {
+        Self {
+            key,
+            message: message.into(),
+        }
+    }
+}
+
+/// Checks that `value` is finite and `>= 0`.
+pub(crate) fn non_negative(key: &'static str, value: f32) -> Result<(), ParamError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError::new(
+            key,
+            format!("expected a finite number >= 0, found {value}"),
+        ))
+    }
+}
+
+/// Checks that `value` is finite and `> 0`.
+pub(crate) fn positive(key: &'static str, value: f32) -> Result<(), ParamError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError::new(
+            key,
+            format!("expected a finite number > 0, found {value}"),
+        ))
+    }
+}
+
+/// Checks that `value` is finite.
+pub(crate) fn finite(key: &'static str, value: f32) -> Result<(), ParamError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(ParamError::new(
+            key,
+            format!("expected a finite number, found {value}"),
+        ))
+    }
+}
+
+/// Which model, with its parameters: the `[model.NAME]` table of a preset.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelSpec {
+    /// `basic_gas`: shaped turbulence.
+    BasicGas(BasicGasParams),
+    /// Patchy fog: `basic_gas` with the chapter's fog values.
+    PatchyFog(PatchyFogParams),
+    /// Steam rising from a teacup: `steam_slab1` with its falloffs.
+    Steam(SteamParams),
+    /// A rising column of smoke: `smoke_stream`.
+    SmokeColumn(SmokeColumnParams),
+}
+
+impl ModelSpec {
+    /// The model's name as written in presets (`basic_gas`, `steam`, …).
+    pub fn name(&self) -> &'static str {
+        match self {
+            ModelSpec::BasicGas(_) => "basic_gas",
+            ModelSpec::PatchyFog(_) => "patchy_fog",
+            ModelSpec::Steam(_) => "steam",
+            ModelSpec::SmokeColumn(_) => "smoke_column",
+        }
+    }
+
+    /// Checks every parameter's range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        match self {
+            ModelSpec::BasicGas(p) => p.validate(),
+            ModelSpec::PatchyFog(p) => p.validate(),
+            ModelSpec::Steam(p) => p.validate(),
+            ModelSpec::SmokeColumn(p) => p.validate(),
+        }
+    }
+
+    /// Builds the model over `turbulence` (which fixes the lattice and the pixel size).
+    /// The parameters must have passed [`validate`](Self::validate).
+    pub fn build(&self, turbulence: Turbulence) -> Box<dyn Vdf> {
+        match self {
+            ModelSpec::BasicGas(p) => Box::new(BasicGas::new(p, turbulence)),
+            ModelSpec::PatchyFog(p) => Box::new(BasicGas::new(&p.as_basic_gas(), turbulence)),
+            ModelSpec::Steam(p) => Box::new(Steam::new(p, turbulence)),
+            ModelSpec::SmokeColumn(p) => Box::new(SmokeColumn::new(p, turbulence)),
+        }
+    }
+}

@@ -1,0 +1,65 @@
+//! Patchy fog: `basic_gas` with the chapter's values for "nice fog".
+//!
+//! | key | chapter | default | meaning |
+//! |---|---|---|---|
+//! | `max_density` | `parms[1]` | 0.5 | denseness of the fog |
+//! | `exponent` | `parms[2]` | 3.0 | patchiness: lower values give more continuous fog |
+//! | `power_eval` | – | `"table"` | `"table"` or `"exact"` |
+
+use serde::{Deserialize, Serialize};
+
+use super::{BasicGasParams, ParamError, Shaping};
+use crate::shaping::PowerEval;
+
+/// Parameters of patchy fog; see the module's table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PatchyFogParams {
+    /// Denseness of the fog (`parms[1]`).
+    pub max_density: f32,
+    /// Patchiness (`parms[2]`), > 0.
+    pub exponent: f32,
+    /// Table lookup or exact `powf`.
+    pub power_eval: PowerEval,
+}
+
+impl Default for PatchyFogParams {
+    fn default() -> Self {
+        Self {
+            max_density: 0.5,
+            exponent: 3.0,
+            power_eval: PowerEval::Table,
+        }
+    }
+}
+
+impl PatchyFogParams {
+    /// The `basic_gas` parameters this fog is.
+    pub fn as_basic_gas(&self) -> BasicGasParams {
+        BasicGasParams {
+            max_density: self.max_density,
+            exponent: self.exponent,
+            shaping: Shaping::Power,
+            power_eval: self.power_eval,
+        }
+    }
+
+    /// Checks the ranges, as for `basic_gas`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.as_basic_gas().validate()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chapter_values() {
+        let p = PatchyFogParams::default().as_basic_gas();
+        assert_eq!(
+            (p.max_density, p.exponent, p.shaping),
+            (0.5, 3.0, Shaping::Power)
+        );
+    }
+}

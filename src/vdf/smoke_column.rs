@@ -1,0 +1,547 @@
+//! A single rising column of smoke: `smoke_stream` (Figure 7.4) with Table 7.2's values.
+//!
+//! | key | chapter | default | meaning |
+//! |---|---|---|---|
+//! | `density_scale` | `parms[1]` | 0.93 | density scaling factor |
+//! | `zero_density_height` | `parms[2]` | 1.6 | height for 0 density (end of the density ramp) |
+//! | `turbulence_start_height` | `parms[3]` | 0.175 | height to start adding turbulence |
+//! | `max_turbulence_height` | `parms[4]` | 0.685 | height (length) for maximum turbulence |
+//! | `ramp_start_height` | `parms[5]` | 0.0 | height to start ramping the density off |
+//! | `bottom_y` | `parms[6]` | −0.88 | world y of the column's bottom (`center.y`) |
+//! | `radius` | `parms[8]` | 0.04 | radius of the column |
+//! | `swirl_radius` | `parms[9]` | 0.08 | maximum radius of swirling |
+//! | `swirl_angle_deg` | `theta_swirl` | 45 | angle of the helical swirl |
+//! | `bottom_x`, `bottom_z` | `bottom.x/z` | 0, 0 | world x and z of the column's axis |
+//!
+//! Heights are measured from the bottom. `parms[7]` (speed for rising) is never read by the
+//! still-image procedure (the next chapter animates with it), so it is not a parameter here
+//! and a preset that sets it is rejected as an unknown key.
+//!
+//! Readings of the listing: `fast_turbulence(pnt)` is called without a pixel size, and uses
+//! the object's; `ease` is the sine ease-in/ease-out of [`crate::shaping::ease`]; the
+//! listing's `rad_sq2` has a branch for every height that reaches it.
+
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+use super::{ParamError, Vdf, finite, non_negative, positive};
+use crate::aabb::Aabb;
+use crate::noise::Turbulence;
+use crate::shaping::ease;
+
+/// Turbulence above which the turbulence added to the height is positive.
+const TURB_OFFSET: f32 = 0.875;
+/// The turbulence weight is `WEIGHT_BASE + WEIGHT_EASE · t_ease`.
+const WEIGHT_BASE: f32 = 0.2;
+const WEIGHT_EASE: f32 = 0.8;
+/// The eased turbulence never exceeds this.
+const MAX_T_EASE: f32 = 2.5;
+/// Weight of the turbulence added to the height.
+const HEIGHT_TURB: f32 = 0.1;
+/// Amplitudes of the two helices along x and z.
+const HELIX_X: f32 = 0.01;
+const HELIX_Z: f32 = 0.0075;
+const HELIX_X_WOBBLE: f32 = 0.11;
+const HELIX_Z_WOBBLE: f32 = 0.085;
+const HELIX_EASE: f32 = 0.1;
+const HELIX_Z_TURB: f32 = 0.03;
+/// The centre moves by the turbulence along x and by 0.75 of it along z.
+const CENTER_Z_TURB: f32 = 0.75;
+/// Turbulence added to the radial falloff.
+const DENSITY_TURB: f32 = 0.05;
+/// The column widens over heights up to this many times the zero-density height.
+const WIDENING_LENGTH: f32 = 1.75;
+
+/// Parameters of the smoke column (Table 7.2); see the module's table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SmokeColumnParams {
+    /// Density scaling factor (`parms[1]`).
+    pub density_scale: f32,
+    /// Height for 0 density, the end of the ramp (`parms[2]`).
+    pub zero_density_height: f32,
+    /// Height to start adding turbulence (`parms[3]`).
+    pub turbulence_start_height: f32,
+    /// Height (length) for maximum turbulence (`parms[4]`), > 0.
+    pub max_turbulence_height: f32,
+    /// Height to start ramping the density off (`parms[5]`).
+    pub ramp_start_height: f32,
+    /// World y of the bottom of the column (`parms[6]`).
+    pub bottom_y: f32,
+    /// Radius of the column (`parms[8]`), > 0.
+    pub radius: f32,
+    /// Maximum radius of swirling (`parms[9]`).
+    pub swirl_radius: f32,
+    /// Angle of the swirl in degrees (the listing's `theta_swirl`).
+    pub swirl_angle_deg: f32,
+    /// World x of the column's axis.
+    pub bottom_x: f32,
+    /// World z of the column's axis.
+    pub bottom_z: f32,
+}
+
+impl Default for SmokeColumnParams {
+    fn default() -> Self {
+        Self {
+            density_scale: 0.93,
+            zero_density_height: 1.6,
+            turbulence_start_height: 0.175,
+            max_turbulence_height: 0.685,
+            ramp_start_height: 0.0,
+            bottom_y: -0.88,
+            radius: 0.04,
+            swirl_radius: 0.08,
+            swirl_angle_deg: 45.0,
+            bottom_x: 0.0,
+            bottom_z: 0.0,
+        }
+    }
+}
+
+impl SmokeColumnParams {
+    /// Checks the ranges: the ramp must end above where it starts, radii are positive.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        non_negative("density_scale", self.density_scale)?;
+        positive("zero_density_height", self.zero_density_height)?;
+        non_negative("turbulence_start_height", self.turbulence_start_height)?;
+        positive("max_turbulence_height", self.max_turbulence_height)?;
+        non_negative("ramp_start_height", self.ramp_start_height)?;
+        if self.ramp_start_height >= self.zero_density_height {
+            return Err(ParamError::new(
+                "ramp_start_height",
+                format!(
+                    "expected a value below zero_density_height ({}), found {}",
+                    self.zero_density_height, self.ramp_start_height
+                ),
+            ));
+        }
+        finite("bottom_y", self.bottom_y)?;
+        positive("radius", self.radius)?;
+        non_negative("swirl_radius", self.swirl_radius)?;
+        finite("swirl_angle_deg", self.swirl_angle_deg)?;
+        finite("bottom_x", self.bottom_x)?;
+        finite("bottom_z", self.bottom_z)
+    }
+}
+
+/// The smoke column model.
+#[derive(Clone, Debug)]
+pub struct SmokeColumn {
+    turbulence: Turbulence,
+    bottom: Vec3,
+    density_scale: f32,
+    turb_start: f32,
+    radius: f32,
+    rad_sq: f32,
+    big_radius: f32,
+    inv_max_turb_length: f32,
+    st_d_ramp: f32,
+    end_d_ramp: f32,
+    d_ramp_length: f32,
+    cos_theta2: f32,
+    sin_theta2: f32,
+    support: Aabb,
+}
+
+impl SmokeColumn {
+    /// The model for validated `params` over `turbulence`.
+    pub fn new(params: &SmokeColumnParams, turbulence: Turbulence) -> Self {
+        let theta = params.swirl_angle_deg.to_radians();
+        let mut column = Self {
+            bottom: Vec3::new(params.bottom_x, params.bottom_y, params.bottom_z),
+            density_scale: params.density_scale,
+            turb_start: params.turbulence_start_height,
+            radius: params.radius,
+            rad_sq: params.radius * params.radius,
+            big_radius: params.swirl_radius,
+            inv_max_turb_length: 1.0 / params.max_turbulence_height,
+            st_d_ramp: params.ramp_start_height,
+            end_d_ramp: params.zero_density_height,
+            d_ramp_length: params.zero_density_height - params.ramp_start_height,
+            cos_theta2: HELIX_X * theta.cos(),
+            sin_theta2: HELIX_Z * theta.sin(),
+            support: Aabb::EVERYWHERE,
+            turbulence,
+        };
+        column.support = column.compute_support();
+        column
+    }
+
+    /// The eased turbulence amount for a height above the turbulence start (the listing's
+    /// `t_ease`): eased up to the maximum-turbulence length, then whole lengths plus an
+    /// eased fraction, capped at 2.5.
+    pub fn t_ease(&self, height: f32) -> f32 {
+        let t = height * self.inv_max_turb_length;
+        if t > 1.0 {
+            let whole = t.trunc();
+            (whole + ease(t - whole, 0.001, 0.999)).min(MAX_T_EASE)
+        } else {
+            ease(t, 0.5, 0.999)
+        }
+    }
+
+    /// The density ramp with height: 1 up to the ramp start, then eased to 0 at the
+    /// zero-density height.
+    pub fn height_ramp(&self, height: f32) -> f32 {
+        if height > self.st_d_ramp {
+            1.0 - ease((height - self.st_d_ramp) / self.d_ramp_length, 0.5, 0.5)
+        } else {
+            1.0
+        }
+    }
+
+    /// A conservative support by interval arithmetic over the ranges of noise
+    /// `[0, noise_max]`, turbulence `[0, turb_max]` and `t_ease` `[0, 2.5]`.
+    fn compute_support(&self) -> Aabb {
+        let noise_max = self.turbulence.noise_upper_bound();
+        let turb = Interval::new(0.0, self.turbulence.upper_bound());
+        let weight = Interval::new(WEIGHT_BASE, WEIGHT_BASE + WEIGHT_EASE * MAX_T_EASE);
+        let t_ease = Interval::new(0.0, MAX_T_EASE);
+        let turb_amount = (turb + -TURB_OFFSET) * weight;
+        let path_turb = turb * weight;
+        let ease_factor = t_ease * HELIX_EASE + 1.0;
+        let hel_x = Interval::point(self.cos_theta2)
+            * (path_turb + 1.0)
+            * Interval::new(1.0 - HELIX_X_WOBBLE, 1.0 + HELIX_X_WOBBLE)
+            * ease_factor
+            + path_turb * self.big_radius;
+        let hel_z = Interval::point(self.sin_theta2)
+            * (path_turb + 1.0)
+            * Interval::new(1.0 - HELIX_Z_WOBBLE, 1.0 + HELIX_Z_WOBBLE)
+            * ease_factor
+            + path_turb * HELIX_Z_TURB;
+        let shift = turb_amount * self.big_radius;
+        // Density needs |world.x + hel_x − (bottom.x − shift)| ≤ radius, likewise for z.
+        let x = Interval::new(-self.radius, self.radius) + -(hel_x + shift) + self.bottom.x;
+        let z = Interval::new(-self.radius, self.radius)
+            + -(hel_z + -(shift * CENTER_Z_TURB))
+            + self.bottom.z;
+        // Density needs height ≥ 0 before the turbulence (world.y ≥ bottom − noise·radius)
+        // and height + 0.1·turb_amount ≤ end, with height ≥ world.y − bottom − turb_start.
+        let y_min = self.bottom.y - noise_max * self.radius;
+        let y_max =
+            self.bottom.y + self.turb_start + self.end_d_ramp - HEIGHT_TURB * turb_amount.lo;
+        Aabb::new(Vec3::new(x.lo, y_min, z.lo), Vec3::new(x.hi, y_max, z.hi))
+    }
+}
+
+impl Vdf for SmokeColumn {
+    fn density(&self, pnt: Vec3, pnt_world: Vec3) -> f32 {
+        let lattice = self.turbulence.lattice();
+        let mut height = pnt_world.y - self.bottom.y + lattice.fast_noise(pnt) * self.radius;
+        // No smoke below the bottom of the column.
+        if height < 0.0 {
+            return 0.0;
+        }
+        height = (height - self.turb_start).max(0.0);
+        let t_ease = self.t_ease(height);
+        // The amount of turbulence to add in.
+        let fast_turb = self.turbulence.fast(pnt);
+        let weight = WEIGHT_BASE + WEIGHT_EASE * t_ease;
+        let mut turb_amount = (fast_turb - TURB_OFFSET) * weight;
+        let path_turb = fast_turb * weight;
+        // Turbulence added to the height; above the top there is no smoke.
+        height += HEIGHT_TURB * turb_amount;
+        if height > self.end_d_ramp {
+            return 0.0;
+        }
+        // The column widens as the smoke rises.
+        let rad_sq2 = if height <= 0.0 {
+            self.rad_sq * 0.25
+        } else {
+            let r = (0.5 + 0.5 * ease(height / (WIDENING_LENGTH * self.end_d_ramp), 0.5, 0.5))
+                * self.radius;
+            r * r
+        };
+        // The helical path of the unperturbed flow, perturbed by turbulence.
+        let angle = pnt_world.y * std::f32::consts::TAU;
+        let ease_factor = 1.0 + t_ease * HELIX_EASE;
+        let hel_x = self.cos_theta2
+            * (1.0 + path_turb)
+            * (1.0 + angle.cos() * HELIX_X_WOBBLE)
+            * ease_factor
+            + self.big_radius * path_turb;
+        let hel_z = self.sin_theta2
+            * (1.0 + path_turb)
+            * (1.0 + angle.sin() * HELIX_Z_WOBBLE)
+            * ease_factor
+            + HELIX_Z_TURB * path_turb;
+        let direction_x = pnt_world.x + hel_x;
+        let direction_z = pnt_world.z + hel_z;
+        // The centre moves with the turbulence of the moved point.
+        turb_amount *= self.big_radius;
+        let center_x = self.bottom.x - turb_amount;
+        let center_z = self.bottom.z + CENTER_Z_TURB * turb_amount;
+        // Radial falloff of the density with the squared distance from the centre.
+        let (dx, dz) = (center_x - direction_x, center_z - direction_z);
+        let dist_sq = dx * dx + dz * dz;
+        if dist_sq > rad_sq2 {
+            return 0.0;
+        }
+        let density = (1.0 - dist_sq / rad_sq2 + fast_turb * DENSITY_TURB) * self.density_scale;
+        density * self.height_ramp(height)
+    }
+
+    fn support(&self) -> Aabb {
+        self.support
+    }
+}
+
+/// A closed interval of reals, for the conservative support computation.
+#[derive(Clone, Copy, Debug)]
+struct Interval {
+    lo: f32,
+    hi: f32,
+}
+
+impl Interval {
+    fn new(lo: f32, hi: f32) -> Self {
+        Self { lo, hi }
+    }
+
+    fn point(v: f32) -> Self {
+        Self::new(v, v)
+    }
+}
+
+impl std::ops::Add for Interval {
+    type Output = Interval;
+    fn add(self, o: Interval) -> Interval {
+        Interval::new(self.lo + o.lo, self.hi + o.hi)
+    }
+}
+
+impl std::ops::Add<f32> for Interval {
+    type Output = Interval;
+    fn add(self, o: f32) -> Interval {
+        Interval::new(self.lo + o, self.hi + o)
+    }
+}
+
+impl std::ops::Neg for Interval {
+    type Output = Interval;
+    fn neg(self) -> Interval {
+        Interval::new(-self.hi, -self.lo)
+    }
+}
+
+impl std::ops::Mul for Interval {
+    type Output = Interval;
+    fn mul(self, o: Interval) -> Interval {
+        let c = [
+            self.lo * o.lo,
+            self.lo * o.hi,
+            self.hi * o.lo,
+            self.hi * o.hi,
+        ];
+        Interval::new(
+            c.iter().copied().fold(f32::INFINITY, f32::min),
+            c.iter().copied().fold(f32::NEG_INFINITY, f32::max),
+        )
+    }
+}
+
+impl std::ops::Mul<f32> for Interval {
+    type Output = Interval;
+    fn mul(self, o: f32) -> Interval {
+        self * Interval::point(o)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::drand48::Drand48;
+    use crate::noise::{NoiseLattice, turbulence};
+
+    const PIXEL: f32 = 1.0 / 128.0;
+
+    fn column(params: &SmokeColumnParams) -> SmokeColumn {
+        SmokeColumn::new(params, Turbulence::new(NoiseLattice::ebert(), PIXEL))
+    }
+
+    /// Parent's ease, written out again in f64 from its definition.
+    fn ease64(t: f64, k1: f64, k2: f64) -> f64 {
+        use std::f64::consts::PI;
+        let f = k1 * 2.0 / PI + k2 - k1 + (1.0 - k2) * 2.0 / PI;
+        let s = if t < k1 {
+            k1 * (2.0 / PI) * ((t / k1 * PI / 2.0 - PI / 2.0).sin() + 1.0)
+        } else if t < k2 {
+            2.0 * k1 / PI + t - k1
+        } else {
+            2.0 * k1 / PI + k2 - k1
+                + (1.0 - k2) * (2.0 / PI) * ((t - k2) / (1.0 - k2) * PI / 2.0).sin()
+        };
+        s / f
+    }
+
+    /// `smoke_stream` transcribed from the listing in f64, with Table 7.2's values.
+    fn reference(pnt: Vec3, w: Vec3) -> f64 {
+        use std::f64::consts::PI;
+        let l = NoiseLattice::ebert();
+        let parms = [0.0, 0.93, 1.6, 0.175, 0.685, 0.0, -0.88, 2.0, 0.04, 0.08];
+        let (radius, big_radius) = (parms[8], parms[9]);
+        let (st_d_ramp, end_d_ramp) = (parms[5], parms[2]);
+        let theta = 45.0 * PI / 180.0;
+        let (cos2, sin2) = (0.01 * theta.cos(), 0.0075 * theta.sin());
+        let (wx, wy, wz) = (w.x as f64, w.y as f64, w.z as f64);
+        let mut height = wy - parms[6] + l.noise(pnt) as f64 * radius;
+        if height < 0.0 {
+            return 0.0;
+        }
+        height -= parms[3];
+        if height < 0.0 {
+            height = 0.0;
+        }
+        let mut t_ease = height / parms[4];
+        if t_ease > 1.0 {
+            t_ease = t_ease.trunc() + ease64(t_ease - t_ease.trunc(), 0.001, 0.999);
+            if t_ease > 2.5 {
+                t_ease = 2.5;
+            }
+        } else {
+            t_ease = ease64(t_ease, 0.5, 0.999);
+        }
+        let fast_turb = turbulence(&l, pnt, PIXEL) as f64;
+        let mut turb_amount = (fast_turb - 0.875) * (0.2 + 0.8 * t_ease);
+        let path_turb = fast_turb * (0.2 + 0.8 * t_ease);
+        height += 0.1 * turb_amount;
+        if height > end_d_ramp {
+            return 0.0;
+        }
+        let rad_sq2 = if height <= 0.0 {
+            radius * radius * 0.25
+        } else {
+            let r = (0.5 + 0.5 * ease64(height / (1.75 * end_d_ramp), 0.5, 0.5)) * radius;
+            r * r
+        };
+        let hx =
+            cos2 * (1.0 + path_turb) * (1.0 + (wy * PI * 2.0).cos() * 0.11) * (1.0 + t_ease * 0.1)
+                + big_radius * path_turb;
+        let hz =
+            sin2 * (1.0 + path_turb) * (1.0 + (wy * PI * 2.0).sin() * 0.085) * (1.0 + t_ease * 0.1)
+                + 0.03 * path_turb;
+        turb_amount *= big_radius;
+        let (cx, cz) = (-turb_amount, 0.75 * turb_amount);
+        let (dx, dz) = (cx - (wx + hx), cz - (wz + hz));
+        let dist_sq = dx * dx + dz * dz;
+        if dist_sq > rad_sq2 {
+            return 0.0;
+        }
+        let mut density = (1.0 - dist_sq / rad_sq2 + fast_turb * 0.05) * parms[1];
+        if height > st_d_ramp {
+            density *= 1.0 - ease64((height - st_d_ramp) / (end_d_ramp - st_d_ramp), 0.5, 0.5);
+        }
+        density
+    }
+
+    fn space(w: Vec3) -> Vec3 {
+        w * 4.0 + Vec3::new(10.0, 10.0, 10.0)
+    }
+
+    #[test]
+    fn values_match_the_listing() {
+        let c = column(&SmokeColumnParams::default());
+        // Points on a lattice through the column; enough of them carry smoke.
+        let mut nonzero = 0;
+        for iy in 0..40 {
+            for ix in -6..=6 {
+                for iz in -3..=3 {
+                    let w = Vec3::new(
+                        ix as f32 * 0.03 - 0.1,
+                        -0.9 + iy as f32 * 0.05,
+                        iz as f32 * 0.03,
+                    );
+                    let want = reference(space(w), w);
+                    let got = c.density(space(w), w) as f64;
+                    // Near the listing's hard thresholds f32 and f64 may fall on either side.
+                    if (got - want).abs() > 1e-4 {
+                        let near_edge = (got == 0.0) != (want == 0.0);
+                        assert!(near_edge && got.max(want) < 0.05, "{w}: {got} vs {want}");
+                    }
+                    if want > 0.0 {
+                        nonzero += 1;
+                    }
+                }
+            }
+        }
+        assert!(nonzero > 50, "only {nonzero} points with smoke");
+    }
+
+    #[test]
+    fn zero_outside_support() {
+        let c = column(&SmokeColumnParams::default());
+        let s = c.support();
+        assert!(s.is_finite() && !s.is_empty());
+        assert!(s.min.y < -0.88 && s.max.y > 0.9 && s.max.y < 1.2, "{s:?}");
+        let mut rng = Drand48::seeded(21);
+        for _ in 0..100_000 {
+            let mut r = |lo: f32, hi: f32| lo + (hi - lo) * rng.next_f64() as f32;
+            let w = Vec3::new(r(-1.5, 1.5), r(-1.5, 1.5), r(-1.5, 1.5));
+            if !s.contains(w) {
+                assert_eq!(c.density(space(w), w), 0.0, "{w}");
+            }
+        }
+    }
+
+    #[test]
+    fn smooth_at_the_bottom_turbulent_above_and_fading_at_the_top() {
+        let c = column(&SmokeColumnParams::default());
+        let s = c.support();
+        // Per height slice: mean density, and how many points have smoke.
+        let slice = |y: f32| {
+            let (mut sum, mut count) = (0.0f64, 0);
+            for i in 0..80 {
+                for k in 0..80 {
+                    let x = s.min.x + (s.max.x - s.min.x) * (i as f32 + 0.5) / 80.0;
+                    let z = s.min.z + (s.max.z - s.min.z) * (k as f32 + 0.5) / 80.0;
+                    let w = Vec3::new(x, y, z);
+                    let d = c.density(space(w), w) as f64;
+                    sum += d;
+                    count += (d > 0.0) as usize;
+                }
+            }
+            (sum, count)
+        };
+        let heights = [0.2f32, 0.45, 0.7, 0.85];
+        let sums: Vec<f64> = heights.iter().map(|&y| slice(y).0).collect();
+        for pair in sums.windows(2) {
+            assert!(
+                pair[1] < pair[0],
+                "slice sums not decreasing towards the top: {sums:?}"
+            );
+        }
+        assert_eq!(slice(s.max.y + 0.01).0, 0.0);
+        // The ramp with height is monotone from 1 to 0.
+        let mut last = 1.0;
+        for i in 0..=160 {
+            let r = c.height_ramp(i as f32 * 0.01);
+            assert!(r <= last);
+            last = r;
+        }
+        assert_eq!(c.height_ramp(1.6), 0.0);
+        // The eased turbulence grows with height up to its cap.
+        let mut last = 0.0;
+        for i in 0..=400 {
+            let t = c.t_ease(i as f32 * 0.01);
+            assert!(t >= last && t <= 2.5);
+            last = t;
+        }
+        assert_eq!(c.t_ease(100.0), 2.5);
+    }
+
+    #[test]
+    fn validation() {
+        assert!(SmokeColumnParams::default().validate().is_ok());
+        let bad = SmokeColumnParams {
+            radius: -1.0,
+            ..SmokeColumnParams::default()
+        };
+        assert_eq!(bad.validate().unwrap_err().key, "radius");
+        let bad = SmokeColumnParams {
+            ramp_start_height: 2.0,
+            ..SmokeColumnParams::default()
+        };
+        assert_eq!(bad.validate().unwrap_err().key, "ramp_start_height");
+    }
+}
