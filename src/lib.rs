@@ -17,10 +17,15 @@
 //! The command-line tool is a thin layer over this library ([`cli`]).
 
 pub mod aabb;
+pub mod atomic_file;
+pub mod bake;
 pub mod cli;
 pub mod drand48;
+pub mod grid;
 pub mod noise;
+pub mod pipeline;
 pub mod preset;
 pub mod shaping;
 pub mod solid_space;
+pub mod vdb;
 pub mod vdf;

@@ -29,14 +29,24 @@ fn presets_lists_every_chapter_figure() {
         "steam-teacup",
         "smoke-column",
     ] {
-        let line = out.lines().find(|l| l.starts_with(name)).unwrap_or_else(|| panic!("{name} missing"));
+        let line = out
+            .lines()
+            .find(|l| l.starts_with(name))
+            .unwrap_or_else(|| panic!("{name} missing"));
         assert!(line.len() > name.len() + 10, "{name} has no description");
     }
 }
 
 #[test]
 fn sample_prints_density_at_points() {
-    let o = gasvdb(&["sample", "smoke-column", "--at", "-0.03,-0.8,0", "--at", "5,5,5"]);
+    let o = gasvdb(&[
+        "sample",
+        "smoke-column",
+        "--at",
+        "-0.03,-0.8,0",
+        "--at",
+        "5,5,5",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
     let lines: Vec<Vec<f32>> = out
@@ -63,7 +73,10 @@ fn bad_presets_exit_2_with_file_line_and_key() {
     let o = gasvdb(&["sample", p, "--at", "0,0,0"]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
-    assert!(e.contains(&format!("{p}:2:12")) && e.contains("model.steam.exponent"), "{e}");
+    assert!(
+        e.contains(&format!("{p}:2:12")) && e.contains("model.steam.exponent"),
+        "{e}"
+    );
 
     let o = gasvdb(&["sample", "no-such-preset", "--at", "0,0,0"]);
     assert_eq!(o.status.code(), Some(2));
@@ -76,7 +89,11 @@ fn bad_presets_exit_2_with_file_line_and_key() {
 
 #[test]
 fn help_explains_every_option() {
-    for cmd in [&["--help"][..], &["sample", "--help"], &["presets", "--help"]] {
+    for cmd in [
+        &["--help"][..],
+        &["sample", "--help"],
+        &["presets", "--help"],
+    ] {
         let o = gasvdb(cmd);
         assert!(o.status.success());
         let out = String::from_utf8_lossy(&o.stdout);

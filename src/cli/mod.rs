@@ -2,17 +2,25 @@
 //! options, calls the library, and turns library errors into messages with context and
 //! exit statuses (2 for bad input, 1 for other failures).
 
-use std::io::Write;
+mod bake;
+mod info;
+mod progress;
+mod sample;
+
 use std::process::ExitCode;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Parser, Subcommand};
 use glam::Vec3;
 
-use crate::preset::{self, EMBEDDED, LoadedPreset, PresetError};
+use crate::preset::{self, LoadedPreset, PresetError};
 
-/// Exit status for bad input: unknown preset, invalid preset, bad option values.
+pub use bake::BakeArgs;
+pub use info::InfoArgs;
+pub use sample::SampleArgs;
+
+/// Exit status for bad input: unknown preset, invalid preset or file, bad option values.
 pub const EXIT_BAD_INPUT: u8 = 2;
-/// Exit status for any other failure (I/O, internal errors).
+/// Exit status for any other failure (writing output, internal errors).
 pub const EXIT_FAILURE: u8 = 1;
 
 /// gasvdb bakes David Ebert's procedural gases (fog, steam, smoke) into OpenVDB files.
@@ -27,24 +35,14 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Bake a preset's gas into a sparse grid and write it as a .vdb file.
+    Bake(BakeArgs),
+    /// Describe the grids of a .vdb file (ours or any other float VDB).
+    Info(InfoArgs),
     /// List the embedded presets, one line each.
     Presets,
     /// Print the density of a preset's gas at world points (for debugging presets).
     Sample(SampleArgs),
-}
-
-/// Options of `gasvdb sample`.
-#[derive(Debug, Args)]
-pub struct SampleArgs {
-    /// An embedded preset's name (see `gasvdb presets`) or the path of a preset file.
-    pub preset: String,
-    /// A world point `X,Y,Z` to sample; repeat for more points.
-    #[arg(long = "at", value_name = "X,Y,Z", value_parser = parse_point, required = true, allow_hyphen_values = true)]
-    pub at: Vec<Vec3>,
-    /// Turbulence pixel size in noise space [default: the preset's, else one voxel of the
-    /// grid in noise space].
-    #[arg(long, value_name = "SIZE", value_parser = parse_positive)]
-    pub pixel_size: Option<f32>,
 }
 
 /// An error for the user: the message already carries its context.
@@ -95,23 +93,11 @@ pub fn main() -> ExitCode {
 /// Runs one parsed command.
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
-        Command::Presets => presets(),
-        Command::Sample(args) => sample(&args),
+        Command::Bake(args) => bake::run(&args),
+        Command::Info(args) => info::run(&args),
+        Command::Presets => sample::presets(),
+        Command::Sample(args) => sample::sample(&args),
     }
-}
-
-fn stdout_error(e: std::io::Error) -> CliError {
-    CliError::failure(format!("writing to standard output: {e}"))
-}
-
-fn presets() -> Result<(), CliError> {
-    let mut out = std::io::stdout().lock();
-    let width = EMBEDDED.iter().map(|(n, _)| n.len()).max().unwrap_or(0);
-    for (name, _) in EMBEDDED {
-        let loaded = preset::load(name)?;
-        writeln!(out, "{name:width$}  {}", loaded.preset.description).map_err(stdout_error)?;
-    }
-    Ok(())
 }
 
 /// Loads a preset by name or path.
@@ -119,30 +105,27 @@ pub fn load_preset(name_or_path: &str) -> Result<LoadedPreset, CliError> {
     Ok(preset::load(name_or_path)?)
 }
 
-fn sample(args: &SampleArgs) -> Result<(), CliError> {
-    let loaded = load_preset(&args.preset)?;
-    let p = &loaded.preset;
-    let pixel_size = args
-        .pixel_size
-        .unwrap_or_else(|| p.pixel_size(p.voxel_size()));
-    let gas = p.gas_object(pixel_size);
-    let mut out = std::io::stdout().lock();
-    for point in &args.at {
-        writeln!(
-            out,
-            "{} {} {} {}",
-            point.x,
-            point.y,
-            point.z,
-            gas.density(*point)
-        )
-        .map_err(stdout_error)?;
+fn stdout_error(e: std::io::Error) -> CliError {
+    CliError::failure(format!("writing to standard output: {e}"))
+}
+
+/// Runs `f` on a rayon pool of `threads` threads (all cores when `None`).
+fn with_threads<T: Send>(
+    threads: Option<usize>,
+    f: impl FnOnce() -> T + Send,
+) -> Result<T, CliError> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        builder = builder.num_threads(n);
     }
-    Ok(())
+    let pool = builder.build().map_err(|e| {
+        CliError::failure(format!("starting {} threads: {e}", threads.unwrap_or(0)))
+    })?;
+    Ok(pool.install(f))
 }
 
 /// Parses `X,Y,Z` into a point.
-fn parse_point(s: &str) -> Result<Vec3, String> {
+pub(crate) fn parse_point(s: &str) -> Result<Vec3, String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 3 {
         return Err(format!("expected three numbers X,Y,Z, found `{s}`"));
@@ -158,8 +141,24 @@ fn parse_point(s: &str) -> Result<Vec3, String> {
     Ok(Vec3::from(v))
 }
 
+/// Parses a whole number ≥ 1.
+pub(crate) fn parse_count(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(v) if v >= 1 => Ok(v),
+        _ => Err(format!("expected a whole number >= 1, found `{s}`")),
+    }
+}
+
+/// Parses a finite number ≥ 0.
+pub(crate) fn parse_non_negative(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("expected a number >= 0, found `{s}`")),
+    }
+}
+
 /// Parses a finite number > 0.
-fn parse_positive(s: &str) -> Result<f32, String> {
+pub(crate) fn parse_positive(s: &str) -> Result<f32, String> {
     match s.parse::<f32>() {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
         _ => Err(format!("expected a number > 0, found `{s}`")),

@@ -1,0 +1,382 @@
+//! Baking: a gas object's density sampled at voxel centres into a sparse grid.
+//!
+//! Work is split into 8³ leaves evaluated in parallel (rayon). Only leaves that overlap the
+//! object's bounds are evaluated at all; a leaf with no value above the cutoff is not
+//! stored, and a leaf whose 512 voxels are all active and equal becomes a tile. The result
+//! does not depend on the number of threads: leaves are evaluated independently and
+//! inserted in a fixed order.
+
+use std::time::Instant;
+
+use glam::{IVec3, Vec3};
+use rayon::prelude::*;
+
+use crate::grid::{Grid, LEAF_DIM, LEAF_LOG2_DIM, LEAF_SIZE, Leaf, LeafMask, Node, Transform};
+use crate::solid_space::GasObject;
+
+/// The most leaves a bake may cover (2^26 leaves, 2^35 voxels).
+pub const MAX_LEAVES: u64 = 1 << 26;
+/// Leaves evaluated per progress report.
+const PROGRESS_CHUNK: usize = 64;
+
+/// How to bake.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BakeSettings {
+    /// World size of a (cubic) voxel.
+    pub voxel_size: f32,
+    /// Values at or below this are inactive (0 drops exact zeros only).
+    pub cutoff: f32,
+}
+
+/// What a bake did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BakeReport {
+    /// Leaves that overlapped the bounds and were evaluated.
+    pub evaluated_leaves: u64,
+    /// Voxels evaluated (inside the bounds).
+    pub evaluated_voxels: u64,
+    /// Leaves stored.
+    pub leaves: usize,
+    /// Leaves stored as tiles.
+    pub tiles: usize,
+    /// Active voxels, tiles included.
+    pub active_voxels: u64,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+}
+
+/// Why a bake could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum BakeError {
+    /// The voxel size is not a positive finite number.
+    #[error("voxel size must be a finite number > 0, found {0}")]
+    VoxelSize(f32),
+    /// The grid would be too large.
+    #[error(
+        "{leaves} leaves of 8³ voxels at voxel size {voxel_size} is more than the {MAX_LEAVES} a bake may cover; use a larger voxel size"
+    )]
+    TooLarge {
+        /// Leaves the bounds would need.
+        leaves: u64,
+        /// The voxel size asked for.
+        voxel_size: f32,
+    },
+}
+
+/// The inclusive index range of the voxel centres inside `gas`'s bounds, or `None` when
+/// no voxel centre lies inside.
+pub fn index_range(gas: &GasObject, voxel_size: f32) -> Option<(IVec3, IVec3)> {
+    let b = gas.bounds();
+    if b.is_empty() || !b.is_finite() {
+        return None;
+    }
+    let vs = voxel_size as f64;
+    let lo = (b.min.as_dvec3() / vs).ceil();
+    let hi = (b.max.as_dvec3() / vs).floor();
+    let limit = i32::MAX as f64 / 2.0;
+    if lo.cmpgt(hi).any() || lo.abs().max_element() > limit || hi.abs().max_element() > limit {
+        return None;
+    }
+    Some((lo.as_ivec3(), hi.as_ivec3()))
+}
+
+/// The world point of voxel `ijk`'s centre for cubic voxels of `voxel_size`, the same
+/// computation as [`Transform::uniform`]'s index-to-world map.
+#[inline]
+pub fn voxel_center(ijk: IVec3, voxel_size: f64) -> Vec3 {
+    (ijk.as_dvec3() * voxel_size).as_vec3()
+}
+
+/// Receives the progress of long work (a bake, a render): how much there is, then how much
+/// was just done. Called from worker threads.
+pub trait Progress: Sync {
+    /// The work has `total` units.
+    fn begin(&self, _total: u64) {}
+    /// `n` more units are done.
+    fn advance(&self, _n: u64) {}
+}
+
+/// No progress reporting.
+impl Progress for () {}
+
+/// Bakes `gas` on the current rayon pool, reporting leaves done to `progress`.
+pub fn bake(
+    gas: &GasObject,
+    settings: &BakeSettings,
+    progress: &dyn Progress,
+) -> Result<(Grid, BakeReport), BakeError> {
+    let start = Instant::now();
+    let vs = settings.voxel_size;
+    if !(vs.is_finite() && vs > 0.0) {
+        return Err(BakeError::VoxelSize(vs));
+    }
+    let transform = Transform::uniform(vs as f64);
+    let mut grid = Grid::new(transform);
+    let Some((lo, hi)) = index_range(gas, vs) else {
+        let r = report(0, 0, &grid, start);
+        return Ok((grid, r));
+    };
+    let leaves = leaf_count_of(lo, hi);
+    if leaves > MAX_LEAVES {
+        return Err(BakeError::TooLarge {
+            leaves,
+            voxel_size: vs,
+        });
+    }
+    progress.begin(leaves);
+    let leaf_lo = lo >> LEAF_LOG2_DIM as i32;
+    let leaf_hi = hi >> LEAF_LOG2_DIM as i32;
+    let dims = (leaf_hi - leaf_lo + IVec3::ONE).as_uvec3();
+    let origins: Vec<IVec3> = (0..dims.x)
+        .flat_map(|x| {
+            (0..dims.y).flat_map(move |y| {
+                (0..dims.z).map(move |z| IVec3::new(x as i32, y as i32, z as i32))
+            })
+        })
+        .map(|c| (leaf_lo + c) << LEAF_LOG2_DIM as i32)
+        .collect();
+    let vs64 = vs as f64;
+    let results: Vec<Option<Box<Leaf>>> = origins
+        .par_chunks(PROGRESS_CHUNK)
+        .flat_map_iter(|chunk| {
+            let out: Vec<Option<Box<Leaf>>> = chunk
+                .iter()
+                .map(|&o| bake_leaf(gas, o, lo, hi, vs64, settings.cutoff))
+                .collect();
+            progress.advance(chunk.len() as u64);
+            out
+        })
+        .collect();
+    let mut tiles = 0;
+    for leaf in results.into_iter().flatten() {
+        match leaf.constant_value() {
+            Some(v) => {
+                grid.tree.set_tile(leaf.origin(), LEAF_LOG2_DIM, v, true);
+                tiles += 1;
+            }
+            None => grid.tree.insert_leaf(leaf),
+        }
+    }
+    let evaluated_voxels = (hi - lo + IVec3::ONE).as_u64vec3().element_product();
+    let mut r = report(leaves, evaluated_voxels, &grid, start);
+    r.tiles = tiles;
+    Ok((grid, r))
+}
+
+/// Leaves covering an inclusive index range.
+fn leaf_count_of(lo: IVec3, hi: IVec3) -> u64 {
+    let l = lo >> LEAF_LOG2_DIM as i32;
+    let h = hi >> LEAF_LOG2_DIM as i32;
+    (h - l + IVec3::ONE).as_u64vec3().element_product()
+}
+
+fn report(evaluated_leaves: u64, evaluated_voxels: u64, grid: &Grid, start: Instant) -> BakeReport {
+    BakeReport {
+        evaluated_leaves,
+        evaluated_voxels,
+        leaves: grid.tree.leaf_count(),
+        tiles: 0,
+        active_voxels: grid.tree.active_voxel_count(),
+        seconds: start.elapsed().as_secs_f64(),
+    }
+}
+
+/// One leaf: the density at each voxel centre inside `lo..=hi`; `None` when no value is
+/// above the cutoff. The values are gathered on the stack; only a stored leaf is allocated.
+fn bake_leaf(
+    gas: &GasObject,
+    origin: IVec3,
+    lo: IVec3,
+    hi: IVec3,
+    vs: f64,
+    cutoff: f32,
+) -> Option<Box<Leaf>> {
+    let mut values = [0.0f32; LEAF_SIZE];
+    let mut mask = LeafMask::new();
+    let from = (lo - origin).max(IVec3::ZERO);
+    let to = (hi - origin).min(IVec3::splat(LEAF_DIM - 1));
+    for x in from.x..=to.x {
+        for y in from.y..=to.y {
+            for z in from.z..=to.z {
+                let ijk = origin + IVec3::new(x, y, z);
+                let d = gas.density(voxel_center(ijk, vs));
+                if d > cutoff {
+                    let i = Leaf::offset(ijk);
+                    values[i] = d;
+                    mask.set(i, true);
+                }
+            }
+        }
+    }
+    if mask.is_off() {
+        return None;
+    }
+    let mut leaf = Box::new(Leaf::new(origin, 0.0));
+    leaf.values = values;
+    leaf.mask = mask;
+    Some(leaf)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aabb::Aabb;
+    use crate::solid_space::NoiseSpace;
+    use crate::vdf::Vdf;
+
+    /// Density 1 inside a sphere of radius 1, 0 outside, support the unit box.
+    struct Ball;
+    impl Vdf for Ball {
+        fn density(&self, _pnt: Vec3, w: Vec3) -> f32 {
+            if w.length() <= 1.0 {
+                1.0 - 0.5 * w.length()
+            } else {
+                0.0
+            }
+        }
+        fn support(&self) -> Aabb {
+            Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0))
+        }
+    }
+
+    /// Constant density over its support: leaves inside become tiles.
+    struct Block;
+    impl Vdf for Block {
+        fn density(&self, _pnt: Vec3, _w: Vec3) -> f32 {
+            0.5
+        }
+    }
+
+    #[test]
+    fn bakes_voxel_centres_inside_the_bounds() {
+        let gas = GasObject::new(Box::new(Ball), NoiseSpace::default(), Aabb::EVERYWHERE);
+        let s = BakeSettings {
+            voxel_size: 0.125,
+            cutoff: 0.0,
+        };
+        let (grid, report) = bake(&gas, &s, &()).unwrap();
+        let stats = grid.stats();
+        // Voxel centres i/8 with |(i,j,k)|/8 ≤ 1: count them directly.
+        let mut want = 0;
+        for i in -8..=8i32 {
+            for j in -8..=8i32 {
+                for k in -8..=8i32 {
+                    if i * i + j * j + k * k <= 64 {
+                        want += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(stats.active_voxels, want);
+        assert_eq!(report.active_voxels, stats.active_voxels);
+        assert_eq!(stats.index_bbox, Some((IVec3::splat(-8), IVec3::splat(8))));
+        let v = grid.tree.get(IVec3::new(3, 0, 4));
+        assert!((v - (1.0 - 0.5 * 0.625)).abs() < 1e-6);
+        assert_eq!(grid.tree.get(IVec3::new(8, 8, 8)), 0.0);
+        assert!(!grid.tree.is_active(IVec3::new(8, 8, 8)));
+    }
+
+    #[test]
+    fn cutoff_constant_leaves_and_empty_bounds() {
+        let gas = GasObject::new(Box::new(Ball), NoiseSpace::default(), Aabb::EVERYWHERE);
+        let s = BakeSettings {
+            voxel_size: 0.1,
+            cutoff: 0.9,
+        };
+        let (grid, _) = bake(&gas, &s, &()).unwrap();
+        grid.tree
+            .visit_leaves(&mut |l| l.for_each_active(|_, v| assert!(v > 0.9)));
+
+        let block = GasObject::new(
+            Box::new(Block),
+            NoiseSpace::default(),
+            Aabb::new(Vec3::ZERO, Vec3::splat(1.59)),
+        );
+        let (grid, report) = bake(
+            &block,
+            &BakeSettings {
+                voxel_size: 0.1,
+                cutoff: 0.0,
+            },
+            &(),
+        )
+        .unwrap();
+        // Index 0..=15 on each axis: 2³ leaves, all full and constant: tiles.
+        assert_eq!((report.tiles, grid.tree.leaf_count()), (8, 0));
+        assert_eq!(grid.tree.active_voxel_count(), 16 * 16 * 16);
+        assert_eq!(grid.tree.probe(IVec3::new(15, 15, 15)), (0.5, true));
+
+        let nowhere = GasObject::new(
+            Box::new(Ball),
+            NoiseSpace::default(),
+            Aabb::new(Vec3::splat(5.0), Vec3::splat(6.0)),
+        );
+        let (grid, report) = bake(
+            &nowhere,
+            &BakeSettings {
+                voxel_size: 0.1,
+                cutoff: 0.0,
+            },
+            &(),
+        )
+        .unwrap();
+        assert_eq!((grid.tree.leaf_count(), report.evaluated_leaves), (0, 0));
+    }
+
+    #[test]
+    fn leaves_outside_the_bounds_are_never_evaluated() {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        static CALLS: AtomicU64 = AtomicU64::new(0);
+        struct Counting;
+        impl Vdf for Counting {
+            fn density(&self, _pnt: Vec3, _w: Vec3) -> f32 {
+                CALLS.fetch_add(1, Ordering::Relaxed);
+                0.0
+            }
+        }
+        let gas = GasObject::new(
+            Box::new(Counting),
+            NoiseSpace::default(),
+            Aabb::new(Vec3::splat(-0.05), Vec3::splat(0.75)),
+        );
+        let (_, report) = bake(
+            &gas,
+            &BakeSettings {
+                voxel_size: 0.1,
+                cutoff: 0.0,
+            },
+            &(),
+        )
+        .unwrap();
+        // Voxel centres 0..=7 per axis: exactly 8³ evaluations, in one leaf.
+        assert_eq!(CALLS.load(Ordering::Relaxed), 512);
+        assert_eq!(report.evaluated_leaves, 1);
+    }
+
+    #[test]
+    fn bad_voxel_sizes_are_errors() {
+        let gas = GasObject::new(Box::new(Ball), NoiseSpace::default(), Aabb::EVERYWHERE);
+        assert!(matches!(
+            bake(
+                &gas,
+                &BakeSettings {
+                    voxel_size: 0.0,
+                    cutoff: 0.0
+                },
+                &()
+            ),
+            Err(BakeError::VoxelSize(_))
+        ));
+        assert!(matches!(
+            bake(
+                &gas,
+                &BakeSettings {
+                    voxel_size: 1e-5,
+                    cutoff: 0.0
+                },
+                &()
+            ),
+            Err(BakeError::TooLarge { .. })
+        ));
+    }
+}

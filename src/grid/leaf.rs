@@ -1,0 +1,134 @@
+//! Leaf nodes: 8³ voxels with a value mask (the active voxels).
+
+use glam::IVec3;
+
+use super::mask::BitMask;
+use super::node::Node;
+
+/// log2 of a leaf's voxels per axis.
+pub const LEAF_LOG2_DIM: u32 = 3;
+/// Voxels per axis of a leaf.
+pub const LEAF_DIM: i32 = 1 << LEAF_LOG2_DIM;
+/// Voxels in a leaf.
+pub const LEAF_SIZE: usize = 1 << (3 * LEAF_LOG2_DIM);
+
+/// The value mask of a leaf.
+pub type LeafMask = BitMask<{ LEAF_SIZE / 64 }>;
+
+/// A leaf: the values of 8³ voxels and which of them are active.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Leaf {
+    origin: IVec3,
+    /// Active voxels.
+    pub mask: LeafMask,
+    /// Values, `x` slowest, `z` fastest.
+    pub values: [f32; LEAF_SIZE],
+}
+
+impl Leaf {
+    /// A leaf at `origin` (rounded down to a multiple of 8) with every voxel `value`,
+    /// inactive.
+    pub fn new(origin: IVec3, value: f32) -> Self {
+        Self {
+            origin: origin & !(LEAF_DIM - 1),
+            mask: LeafMask::new(),
+            values: [value; LEAF_SIZE],
+        }
+    }
+
+    /// The slot of `ijk` inside its leaf: `((x & 7) << 6) | ((y & 7) << 3) | (z & 7)`.
+    #[inline]
+    pub fn offset(ijk: IVec3) -> usize {
+        let m = LEAF_DIM - 1;
+        (((ijk.x & m) << (2 * LEAF_LOG2_DIM)) | ((ijk.y & m) << LEAF_LOG2_DIM) | (ijk.z & m))
+            as usize
+    }
+
+    /// The index coordinate of slot `offset`.
+    #[inline]
+    pub fn coord(&self, offset: usize) -> IVec3 {
+        let o = offset as i32;
+        let m = LEAF_DIM - 1;
+        self.origin + IVec3::new(o >> (2 * LEAF_LOG2_DIM), (o >> LEAF_LOG2_DIM) & m, o & m)
+    }
+
+    /// Number of active voxels.
+    pub fn active_count(&self) -> usize {
+        self.mask.count_ones()
+    }
+
+    /// The value when every voxel is active and equal: the leaf can be a tile.
+    pub fn constant_value(&self) -> Option<f32> {
+        let first = self.values[0];
+        (self.mask.is_on() && self.values.iter().all(|v| *v == first)).then_some(first)
+    }
+
+    /// Calls `f(ijk, value)` for every active voxel, in slot order.
+    pub fn for_each_active(&self, mut f: impl FnMut(IVec3, f32)) {
+        for i in self.mask.iter_ones() {
+            f(self.coord(i), self.values[i]);
+        }
+    }
+}
+
+impl Node for Leaf {
+    const LOG2_TOTAL: u32 = LEAF_LOG2_DIM;
+
+    fn origin(&self) -> IVec3 {
+        self.origin
+    }
+
+    fn filled(origin: IVec3, value: f32, active: bool) -> Self {
+        let mut leaf = Leaf::new(origin, value);
+        if active {
+            leaf.mask = LeafMask::all_on();
+        }
+        leaf
+    }
+
+    #[inline]
+    fn probe(&self, ijk: IVec3) -> (f32, bool) {
+        let i = Self::offset(ijk);
+        (self.values[i], self.mask.get(i))
+    }
+
+    fn set(&mut self, ijk: IVec3, value: f32, active: bool) {
+        let i = Self::offset(ijk);
+        self.values[i] = value;
+        self.mask.set(i, active);
+    }
+
+    fn probe_leaf(&self, _ijk: IVec3) -> Option<&Leaf> {
+        Some(self)
+    }
+
+    fn from_leaf(leaf: Box<Leaf>) -> Result<Box<Self>, Box<Leaf>> {
+        Ok(leaf)
+    }
+
+    fn insert_leaf(&mut self, leaf: Box<Leaf>) {
+        *self = *leaf;
+    }
+
+    fn set_tile(&mut self, _origin: IVec3, _log2_dim: u32, value: f32, active: bool) {
+        *self = Leaf::filled(self.origin, value, active);
+    }
+
+    fn visit_leaves<'a>(&'a self, f: &mut dyn FnMut(&'a Leaf)) {
+        f(self)
+    }
+
+    fn visit_leaves_mut(&mut self, f: &mut dyn FnMut(&mut Leaf)) {
+        f(self)
+    }
+
+    fn visit_active_tiles(&self, _f: &mut dyn FnMut(IVec3, u32, f32)) {}
+
+    fn memory_bytes(&self) -> usize {
+        std::mem::size_of::<Self>()
+    }
+
+    fn prune_inactive(&mut self, background: f32) -> bool {
+        self.mask.is_off() && self.values.iter().all(|v| *v == background)
+    }
+}

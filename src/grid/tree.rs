@@ -1,0 +1,376 @@
+//! The tree: a sparse root map of 4096³ regions over [`Node5`] children and root tiles.
+
+use std::collections::BTreeMap;
+
+use glam::IVec3;
+
+use super::internal::Node5;
+use super::leaf::{LEAF_LOG2_DIM, Leaf};
+use super::node::Node;
+
+/// log2 of the voxels per axis of one root entry (a root tile or an N5 child).
+pub const ROOT_TILE_LOG2_DIM: u32 = Node5::LOG2_TOTAL;
+
+/// What the root holds for one 4096³ region.
+#[derive(Clone, Debug)]
+pub enum RootEntry {
+    /// A constant value over the whole region.
+    Tile {
+        /// The value.
+        value: f32,
+        /// Whether the region's voxels are active.
+        active: bool,
+    },
+    /// An internal node.
+    Child(Box<Node5>),
+}
+
+/// A float tree of OpenVDB's standard shape, 5-4-3.
+///
+/// Root entries are kept sorted by origin (x, then y, then z), the order OpenVDB's file
+/// format requires for root children.
+#[derive(Clone, Debug)]
+pub struct Tree {
+    background: f32,
+    root: BTreeMap<(i32, i32, i32), RootEntry>,
+}
+
+/// The root key of the region holding `ijk`.
+#[inline]
+fn root_key(ijk: IVec3) -> (i32, i32, i32) {
+    let m = !((1i32 << ROOT_TILE_LOG2_DIM) - 1);
+    (ijk.x & m, ijk.y & m, ijk.z & m)
+}
+
+impl Tree {
+    /// An empty tree: every voxel is the inactive `background`.
+    pub fn new(background: f32) -> Self {
+        Self {
+            background,
+            root: BTreeMap::new(),
+        }
+    }
+
+    /// The value of voxels nothing is stored for.
+    pub fn background(&self) -> f32 {
+        self.background
+    }
+
+    /// The root entries, sorted by origin.
+    pub fn root_entries(&self) -> impl Iterator<Item = (IVec3, &RootEntry)> {
+        self.root
+            .iter()
+            .map(|(&(x, y, z), e)| (IVec3::new(x, y, z), e))
+    }
+
+    /// Sets the root entry at `origin` (a multiple of 4096 on each axis).
+    pub fn set_root_entry(&mut self, origin: IVec3, entry: RootEntry) {
+        self.root.insert(root_key(origin), entry);
+    }
+
+    /// The value and active state of voxel `ijk`.
+    #[inline]
+    pub fn probe(&self, ijk: IVec3) -> (f32, bool) {
+        match self.root.get(&root_key(ijk)) {
+            None => (self.background, false),
+            Some(RootEntry::Tile { value, active }) => (*value, *active),
+            Some(RootEntry::Child(n5)) => n5.probe(ijk),
+        }
+    }
+
+    /// The value of voxel `ijk`.
+    #[inline]
+    pub fn get(&self, ijk: IVec3) -> f32 {
+        self.probe(ijk).0
+    }
+
+    /// Whether voxel `ijk` is active.
+    pub fn is_active(&self, ijk: IVec3) -> bool {
+        self.probe(ijk).1
+    }
+
+    /// The stored leaf holding `ijk`, if any.
+    #[inline]
+    pub fn probe_leaf(&self, ijk: IVec3) -> Option<&Leaf> {
+        match self.root.get(&root_key(ijk))? {
+            RootEntry::Child(n5) => n5.probe_leaf(ijk),
+            RootEntry::Tile { .. } => None,
+        }
+    }
+
+    fn n5_mut(&mut self, ijk: IVec3) -> &mut Node5 {
+        let key = root_key(ijk);
+        let background = self.background;
+        let entry = self.root.entry(key).or_insert(RootEntry::Tile {
+            value: background,
+            active: false,
+        });
+        if let RootEntry::Tile { value, active } = *entry {
+            *entry = RootEntry::Child(Box::new(Node5::filled(ijk, value, active)));
+        }
+        match entry {
+            RootEntry::Child(n5) => n5,
+            RootEntry::Tile { .. } => unreachable!("the tile was just made a child"),
+        }
+    }
+
+    /// Sets voxel `ijk` to `value`, active.
+    pub fn set(&mut self, ijk: IVec3, value: f32) {
+        self.set_with_state(ijk, value, true);
+    }
+
+    /// Sets voxel `ijk` to `value` with the given active state.
+    pub fn set_with_state(&mut self, ijk: IVec3, value: f32, active: bool) {
+        self.n5_mut(ijk).set(ijk, value, active);
+    }
+
+    /// Puts `leaf` in the tree, replacing what was there.
+    pub fn insert_leaf(&mut self, leaf: Box<Leaf>) {
+        let origin = leaf.origin();
+        self.n5_mut(origin).insert_leaf(leaf);
+    }
+
+    /// Makes the region of `2^log2_dim` voxels at `origin` a constant tile:
+    /// `log2_dim` 3 (an 8³ tile in an N4 node), 7 (a 128³ tile in an N5 node) or 12 (a root tile).
+    pub fn set_tile(&mut self, origin: IVec3, log2_dim: u32, value: f32, active: bool) {
+        if log2_dim >= ROOT_TILE_LOG2_DIM {
+            self.root
+                .insert(root_key(origin), RootEntry::Tile { value, active });
+        } else {
+            self.n5_mut(origin)
+                .set_tile(origin, log2_dim.max(LEAF_LOG2_DIM), value, active);
+        }
+    }
+
+    /// Calls `f` on every leaf, in file order (root children sorted, then slot order).
+    pub fn visit_leaves<'a>(&'a self, f: &mut dyn FnMut(&'a Leaf)) {
+        for entry in self.root.values() {
+            if let RootEntry::Child(n5) = entry {
+                n5.visit_leaves(f);
+            }
+        }
+    }
+
+    /// Calls `f` on every leaf mutably, in file order.
+    pub fn visit_leaves_mut(&mut self, f: &mut dyn FnMut(&mut Leaf)) {
+        for entry in self.root.values_mut() {
+            if let RootEntry::Child(n5) = entry {
+                n5.visit_leaves_mut(f);
+            }
+        }
+    }
+
+    /// The leaves, in file order.
+    pub fn leaves(&self) -> Vec<&Leaf> {
+        let mut out = Vec::new();
+        self.visit_leaves(&mut |l| out.push(l));
+        out
+    }
+
+    /// Calls `f(origin, log2_dim, value)` for every active tile at every level.
+    pub fn visit_active_tiles(&self, f: &mut dyn FnMut(IVec3, u32, f32)) {
+        for (&(x, y, z), entry) in &self.root {
+            match entry {
+                RootEntry::Tile {
+                    value,
+                    active: true,
+                } => f(IVec3::new(x, y, z), ROOT_TILE_LOG2_DIM, *value),
+                RootEntry::Tile { .. } => {}
+                RootEntry::Child(n5) => n5.visit_active_tiles(f),
+            }
+        }
+    }
+
+    /// Number of stored leaves.
+    pub fn leaf_count(&self) -> usize {
+        let mut n = 0;
+        self.visit_leaves(&mut |_| n += 1);
+        n
+    }
+
+    /// Number of active tiles at all levels.
+    pub fn active_tile_count(&self) -> usize {
+        let mut n = 0;
+        self.visit_active_tiles(&mut |_, _, _| n += 1);
+        n
+    }
+
+    /// Active voxels, counting each active tile's whole volume.
+    pub fn active_voxel_count(&self) -> u64 {
+        let mut n = 0u64;
+        self.visit_leaves(&mut |l| n += l.active_count() as u64);
+        self.visit_active_tiles(&mut |_, log2, _| n += 1u64 << (3 * log2));
+        n
+    }
+
+    /// Inclusive index bounds of the active voxels and tiles; `None` when nothing is active.
+    pub fn active_bbox(&self) -> Option<(IVec3, IVec3)> {
+        let mut lo = IVec3::MAX;
+        let mut hi = IVec3::MIN;
+        self.visit_leaves(&mut |l| {
+            if !l.mask.is_off() {
+                l.for_each_active(|ijk, _| {
+                    lo = lo.min(ijk);
+                    hi = hi.max(ijk);
+                });
+            }
+        });
+        self.visit_active_tiles(&mut |o, log2, _| {
+            lo = lo.min(o);
+            hi = hi.max(o + IVec3::splat((1i32 << log2) - 1));
+        });
+        (lo.cmple(hi).all()).then_some((lo, hi))
+    }
+
+    /// Smallest and largest active value (voxels and tiles); `None` when nothing is active.
+    pub fn active_min_max(&self) -> Option<(f32, f32)> {
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        let mut any = false;
+        self.visit_leaves(&mut |l| {
+            l.for_each_active(|_, v| {
+                lo = lo.min(v);
+                hi = hi.max(v);
+                any = true;
+            })
+        });
+        self.visit_active_tiles(&mut |_, _, v| {
+            lo = lo.min(v);
+            hi = hi.max(v);
+            any = true;
+        });
+        any.then_some((lo, hi))
+    }
+
+    /// Bytes of memory the tree uses.
+    pub fn memory_bytes(&self) -> usize {
+        std::mem::size_of::<Self>()
+            + self
+                .root
+                .values()
+                .map(|e| {
+                    std::mem::size_of::<((i32, i32, i32), RootEntry)>()
+                        + match e {
+                            RootEntry::Child(n5) => n5.memory_bytes(),
+                            RootEntry::Tile { .. } => 0,
+                        }
+                })
+                .sum::<usize>()
+    }
+
+    /// Removes nodes without active voxels whose values are all the background, and
+    /// inactive background root tiles (so empty leaves do not inflate readers' bounds).
+    pub fn prune_inactive(&mut self) {
+        let background = self.background;
+        self.root.retain(|_, e| match e {
+            RootEntry::Tile { value, active } => *active || *value != background,
+            RootEntry::Child(n5) => !n5.prune_inactive(background),
+        });
+    }
+
+    /// A read accessor that caches the last leaf it visited.
+    pub fn accessor(&self) -> Accessor<'_> {
+        Accessor {
+            tree: self,
+            leaf: None,
+        }
+    }
+}
+
+/// Reads voxels, caching the last leaf found, for coherent access patterns.
+pub struct Accessor<'a> {
+    tree: &'a Tree,
+    leaf: Option<&'a Leaf>,
+}
+
+impl<'a> Accessor<'a> {
+    /// The value and active state of voxel `ijk`.
+    #[inline]
+    pub fn probe(&mut self, ijk: IVec3) -> (f32, bool) {
+        if let Some(leaf) = self.leaf
+            && (ijk & !7) == leaf.origin()
+        {
+            return leaf.probe(ijk);
+        }
+        match self.tree.probe_leaf(ijk) {
+            Some(leaf) => {
+                self.leaf = Some(leaf);
+                leaf.probe(ijk)
+            }
+            None => self.tree.probe(ijk),
+        }
+    }
+
+    /// The value of voxel `ijk`.
+    #[inline]
+    pub fn get(&mut self, ijk: IVec3) -> f32 {
+        self.probe(ijk).0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn set_get_across_levels_and_negative_coordinates() {
+        let mut t = Tree::new(0.0);
+        let pts = [
+            IVec3::new(0, 0, 0),
+            IVec3::new(-1, -1, -1),
+            IVec3::new(4095, 4096, -4097),
+            IVec3::new(9, 130, 7),
+        ];
+        for (i, p) in pts.iter().enumerate() {
+            t.set(*p, i as f32 + 1.0);
+        }
+        for (i, p) in pts.iter().enumerate() {
+            assert_eq!(t.probe(*p), (i as f32 + 1.0, true));
+            let mut a = t.accessor();
+            assert_eq!(a.get(*p), i as f32 + 1.0);
+        }
+        assert_eq!(t.probe(IVec3::new(1, 0, 0)), (0.0, false));
+        assert_eq!(t.active_voxel_count(), 4);
+        assert_eq!(t.leaf_count(), 4);
+        assert_eq!(
+            t.active_bbox(),
+            Some((IVec3::new(-1, -1, -4097), IVec3::new(4095, 4096, 7)))
+        );
+        assert_eq!(t.active_min_max(), Some((1.0, 4.0)));
+        // Root entries come sorted by (x, y, z).
+        let keys: Vec<IVec3> = t.root_entries().map(|(o, _)| o).collect();
+        let mut sorted = keys.clone();
+        sorted.sort_by_key(|v| (v.x, v.y, v.z));
+        assert_eq!(keys, sorted);
+    }
+
+    #[test]
+    fn tiles_at_every_level_and_densifying() {
+        let mut t = Tree::new(0.0);
+        t.set_tile(IVec3::new(8, 0, 0), 3, 0.5, true);
+        t.set_tile(IVec3::new(128, 0, 0), 7, 0.25, true);
+        t.set_tile(IVec3::new(-4096, 0, 0), 12, 2.0, true);
+        assert_eq!(t.probe(IVec3::new(15, 7, 7)), (0.5, true));
+        assert_eq!(t.probe(IVec3::new(16, 7, 7)), (0.0, false));
+        assert_eq!(t.probe(IVec3::new(255, 127, 127)), (0.25, true));
+        assert_eq!(t.probe(IVec3::new(-1, 4095, 0)), (2.0, true));
+        assert_eq!(t.active_tile_count(), 3);
+        assert_eq!(t.active_voxel_count(), 512 + 128u64.pow(3) + 4096u64.pow(3));
+        // Writing into a tile turns it into a child that keeps the tile's other values.
+        t.set(IVec3::new(9, 1, 1), 7.0);
+        assert_eq!(t.probe(IVec3::new(9, 1, 1)), (7.0, true));
+        assert_eq!(t.probe(IVec3::new(10, 1, 1)), (0.5, true));
+        assert_eq!(t.active_voxel_count(), 512 + 128u64.pow(3) + 4096u64.pow(3));
+        assert!(t.memory_bytes() > 0);
+    }
+
+    #[test]
+    fn prune_drops_empty_leaves() {
+        let mut t = Tree::new(0.0);
+        t.set(IVec3::new(3, 3, 3), 1.0);
+        t.set_with_state(IVec3::new(300, 3, 3), 0.0, false);
+        assert_eq!(t.leaf_count(), 2);
+        t.prune_inactive();
+        assert_eq!(t.leaf_count(), 1);
+        assert_eq!(t.get(IVec3::new(3, 3, 3)), 1.0);
+    }
+}

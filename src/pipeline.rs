@@ -1,0 +1,108 @@
+//! The pipeline from a preset to a `.vdb` file: preset → gas object → bake → named grid
+//! with gasvdb's metadata → file. This is where the gas side and the format side meet; the
+//! command line calls these functions, and so can any other program.
+
+use std::path::Path;
+
+use crate::bake::{self, BakeError, BakeReport, BakeSettings, Progress};
+use crate::preset::LoadedPreset;
+use crate::vdb::format::{CLASS_FOG_VOLUME, META_CLASS};
+use crate::vdb::{MetaValue, Metadata, Storage, VdbError, VdbGrid};
+
+/// The name of the density grid in the files gasvdb writes.
+pub const DENSITY_GRID: &str = "density";
+/// Grid metadata key: the preset's name.
+pub const META_PRESET: &str = "gasvdb:preset";
+/// Grid metadata key: the model's name.
+pub const META_MODEL: &str = "gasvdb:model";
+/// Grid metadata key: the whole preset as TOML (model parameters included).
+pub const META_PARAMETERS: &str = "gasvdb:parameters";
+/// Grid metadata key: the version of gasvdb that baked the grid.
+pub const META_VERSION: &str = "gasvdb:version";
+/// Grid metadata key: the turbulence pixel size used, in noise space.
+pub const META_PIXEL_SIZE: &str = "gasvdb:pixel_size";
+
+/// Options of a bake beyond what the preset says.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BakeOptions {
+    /// Voxel size, overriding the preset's grid section.
+    pub voxel_size: Option<f32>,
+    /// Voxels along the longest axis of the bounds, overriding the preset.
+    pub resolution: Option<u32>,
+    /// Turbulence pixel size in noise space, overriding the preset and the default.
+    pub pixel_size: Option<f32>,
+    /// Values at or below are inactive.
+    pub cutoff: f32,
+    /// How the density grid is stored.
+    pub storage: Storage,
+}
+
+/// A baked preset: the density grid ready to write, and what the bake did.
+pub struct Baked {
+    /// The `density` grid with its metadata.
+    pub density: VdbGrid,
+    /// Counts and timing.
+    pub report: BakeReport,
+    /// The voxel size used.
+    pub voxel_size: f32,
+    /// The turbulence pixel size used.
+    pub pixel_size: f32,
+}
+
+impl BakeOptions {
+    /// The voxel size for `loaded`: the override, else the resolution override, else the preset's.
+    pub fn voxel_size_for(&self, loaded: &LoadedPreset) -> f32 {
+        let p = &loaded.preset;
+        match (self.voxel_size, self.resolution) {
+            (Some(v), _) => v,
+            (None, Some(n)) => p.bounds().size().max_element() / n.max(1) as f32,
+            (None, None) => p.voxel_size(),
+        }
+    }
+}
+
+/// Bakes a preset's gas into its `density` grid on the current rayon pool.
+pub fn bake_preset(
+    loaded: &LoadedPreset,
+    options: &BakeOptions,
+    progress: &dyn Progress,
+) -> Result<Baked, BakeError> {
+    let p = &loaded.preset;
+    let voxel_size = options.voxel_size_for(loaded);
+    let pixel_size = options
+        .pixel_size
+        .unwrap_or_else(|| p.pixel_size(voxel_size));
+    let gas = p.gas_object(pixel_size);
+    let settings = BakeSettings {
+        voxel_size,
+        cutoff: options.cutoff,
+    };
+    let (mut grid, report) = bake::bake(&gas, &settings, progress)?;
+    grid.tree.prune_inactive();
+    let mut metadata = Metadata::new();
+    metadata.insert(META_CLASS, MetaValue::String(CLASS_FOG_VOLUME.into()));
+    metadata.insert(META_PRESET, MetaValue::String(loaded.name.clone()));
+    metadata.insert(META_MODEL, MetaValue::String(p.model.name().into()));
+    metadata.insert(META_PARAMETERS, MetaValue::String(p.to_toml()));
+    metadata.insert(
+        META_VERSION,
+        MetaValue::String(env!("CARGO_PKG_VERSION").into()),
+    );
+    metadata.insert(META_PIXEL_SIZE, MetaValue::Float(pixel_size));
+    Ok(Baked {
+        density: VdbGrid {
+            name: DENSITY_GRID.into(),
+            metadata,
+            grid,
+            storage: options.storage,
+        },
+        report,
+        voxel_size,
+        pixel_size,
+    })
+}
+
+/// Writes grids to `path` atomically; returns the file's size.
+pub fn write_vdb(path: &Path, grids: &[VdbGrid]) -> Result<u64, VdbError> {
+    crate::vdb::write_file(path, grids, &Metadata::new())
+}

@@ -1,0 +1,137 @@
+//! The OpenVDB `.vdb` file format (format 224) for float grids: a writer and its mirror, a
+//! reader. It knows nothing of gases: it turns [`Grid`]s with names and metadata into bytes
+//! and back. The format is described in `shared/reference/openvdb-format.md`; section
+//! numbers in comments (§n) refer to it.
+//!
+//! | layer | module |
+//! |---|---|
+//! | constants, named once | [`format`] |
+//! | little-endian bytes with offsets | [`bytes`] |
+//! | metadata blocks | [`metadata`] |
+//! | transforms (maps) | [`map`] |
+//! | payload framing, zlib, blosc, half floats | [`codec`] |
+//! | node value arrays and selection codes | [`values`] |
+//! | whole files | [`write`], [`read`] |
+
+pub mod bytes;
+pub mod codec;
+pub mod error;
+pub mod format;
+pub mod map;
+pub mod metadata;
+pub mod read;
+pub mod values;
+pub mod write;
+
+use std::path::Path;
+
+pub use codec::Codec;
+pub use error::VdbError;
+pub use metadata::{MetaValue, Metadata};
+
+use crate::grid::Grid;
+
+/// How a grid's values are stored on disk.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Storage {
+    /// zlib, blosc or none.
+    pub codec: Codec,
+    /// Leaf values and tile tables as half floats (`_HalfFloat`).
+    pub half: bool,
+}
+
+/// A named float grid with its metadata, as written to or read from a file.
+#[derive(Clone, Debug)]
+pub struct VdbGrid {
+    /// The grid's name (unique in a file).
+    pub name: String,
+    /// Metadata; on writing, `name`, the `file_*` statistics and `is_saved_as_half_float`
+    /// are set by the writer.
+    pub metadata: Metadata,
+    /// The values and the transform.
+    pub grid: Grid,
+    /// How the values are stored.
+    pub storage: Storage,
+}
+
+impl VdbGrid {
+    /// The grid's `class` metadata (`fog volume`, …), if any.
+    pub fn class(&self) -> Option<&str> {
+        self.metadata
+            .get(format::META_CLASS)
+            .and_then(MetaValue::as_str)
+    }
+}
+
+/// One grid descriptor of a file that was read.
+#[derive(Clone, Debug)]
+pub struct FileGrid {
+    /// The descriptor's unique name.
+    pub name: String,
+    /// The grid type, e.g. `Tree_float_5_4_3`.
+    pub type_name: String,
+    /// The transform's map type as stored, for float grids.
+    pub map_name: Option<String>,
+    /// The grid, when it is a float grid.
+    pub grid: Option<VdbGrid>,
+    /// Why the grid was not read (another value type, instancing).
+    pub skipped: Option<String>,
+}
+
+/// A file that was read.
+#[derive(Clone, Debug)]
+pub struct VdbFile {
+    /// File format version.
+    pub version: u32,
+    /// Library version that wrote the file.
+    pub library: (u32, u32),
+    /// The file's UUID.
+    pub uuid: String,
+    /// File-level metadata.
+    pub metadata: Metadata,
+    /// The grids, in file order.
+    pub grids: Vec<FileGrid>,
+}
+
+impl VdbFile {
+    /// The float grid called `name`.
+    pub fn grid(&self, name: &str) -> Option<&VdbGrid> {
+        self.grids
+            .iter()
+            .filter_map(|g| g.grid.as_ref())
+            .find(|g| g.name == name)
+    }
+}
+
+/// The bytes of a `.vdb` file holding `grids`.
+pub fn to_bytes(grids: &[VdbGrid], file_metadata: &Metadata) -> Result<Vec<u8>, VdbError> {
+    write::encode(grids, file_metadata)
+}
+
+/// Writes `grids` to `path` atomically (temporary file, fsync, rename); returns the size.
+pub fn write_file(
+    path: &Path,
+    grids: &[VdbGrid],
+    file_metadata: &Metadata,
+) -> Result<u64, VdbError> {
+    let bytes = to_bytes(grids, file_metadata)?;
+    crate::atomic_file::write_atomic(path, &bytes).map_err(|source| VdbError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(bytes.len() as u64)
+}
+
+/// Parses the bytes of a `.vdb` file.
+pub fn from_bytes(bytes: &[u8]) -> Result<VdbFile, VdbError> {
+    read::decode(bytes)
+}
+
+/// Reads a `.vdb` file.
+pub fn read_file(path: &Path) -> Result<VdbFile, VdbError> {
+    let bytes = std::fs::read(path).map_err(|source| VdbError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    from_bytes(&bytes)
+}

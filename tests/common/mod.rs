@@ -1,0 +1,219 @@
+//! Shared helpers of the integration tests: finding the real tools (OpenVDB, Blender), and
+//! comparing grids value by value.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use gasvdb::grid::Grid;
+use glam::IVec3;
+
+/// True when the interop tools must be there (CI sets GASVDB_REQUIRE_INTEROP=1).
+pub fn interop_required() -> bool {
+    std::env::var("GASVDB_REQUIRE_INTEROP").is_ok_and(|v| v == "1")
+}
+
+/// Skips (returns `None` after printing why) or fails, when a tool is missing.
+pub fn missing<T>(what: &str) -> Option<T> {
+    if interop_required() {
+        panic!("{what} is missing and GASVDB_REQUIRE_INTEROP=1 (run .ci/run to install it)");
+    }
+    eprintln!(
+        "SKIPPED: {what} is missing; install it with .ci/run or set GASVDB_REQUIRE_INTEROP=1 to fail"
+    );
+    None
+}
+
+/// A command on PATH.
+pub fn on_path(name: &str) -> Option<PathBuf> {
+    std::env::var_os("PATH").and_then(|paths| {
+        std::env::split_paths(&paths)
+            .map(|d| d.join(name))
+            .find(|p| p.is_file())
+    })
+}
+
+/// A Python interpreter that imports `module`: `env_var` if set, else `fallback`.
+pub fn python_with(module: &str, env_var: &str, fallback: &str) -> Option<PathBuf> {
+    let py = std::env::var_os(env_var)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(fallback));
+    let ok = Command::new(&py)
+        .args(["-c", &format!("import {module}")])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if ok {
+        Some(py)
+    } else {
+        missing(&format!("Python with {module} ({})", py.display()))
+    }
+}
+
+/// Debian's Python with pyopenvdb (OpenVDB 10).
+pub fn pyopenvdb() -> Option<PathBuf> {
+    python_with("pyopenvdb", "GASVDB_PYOPENVDB_PYTHON", "/usr/bin/python3")
+}
+
+/// Python 3.11 with bpy 5.0.1 (Blender).
+pub fn bpy() -> Option<PathBuf> {
+    let fallback = std::env::var("HOME")
+        .map(|h| format!("{h}/.cache/gasvdb/venv-py311/bin/python"))
+        .unwrap_or_default();
+    python_with("bpy", "GASVDB_BPY_PYTHON", &fallback)
+}
+
+/// The repository's root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A fresh temporary directory for one test.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("gasvdb-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+/// Runs a command, panicking with its output if it fails; returns stdout.
+pub fn run(cmd: &mut Command) -> String {
+    let out = cmd.output().unwrap_or_else(|e| panic!("{cmd:?}: {e}"));
+    assert!(
+        out.status.success(),
+        "{cmd:?} failed: {}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// An active value: a voxel (`min == max`) or a tile (inclusive extent).
+pub type Record = (IVec3, IVec3, f32);
+
+/// Every active voxel and tile of a grid, sorted.
+pub fn records(grid: &Grid) -> Vec<Record> {
+    let mut out = Vec::new();
+    grid.tree
+        .visit_leaves(&mut |l| l.for_each_active(|ijk, v| out.push((ijk, ijk, v))));
+    grid.tree
+        .visit_active_tiles(&mut |o, log2, v| out.push((o, o + IVec3::splat((1 << log2) - 1), v)));
+    sort(&mut out);
+    out
+}
+
+/// Sorts records by position.
+pub fn sort(r: &mut [Record]) {
+    r.sort_by_key(|(a, b, _)| (a.x, a.y, a.z, b.x, b.y, b.z));
+}
+
+/// Reads a dump written by `tools/openvdb/pyvdb.py dump`: per grid name, its records.
+pub fn read_dump(path: &Path) -> Vec<(String, Vec<Record>)> {
+    let bytes = std::fs::read(path).expect("dump");
+    let mut at = 0usize;
+    let mut grids = Vec::new();
+    while at < bytes.len() {
+        let mut take = |n: usize| {
+            let s = &bytes[at..at + n];
+            at += n;
+            s
+        };
+        let header = take(4);
+        let len = u32::from_le_bytes(header.try_into().unwrap()) as usize;
+        let name = String::from_utf8(take(len).to_vec()).unwrap();
+        let count = u64::from_le_bytes(take(8).try_into().unwrap()) as usize;
+        let mut recs = Vec::with_capacity(count);
+        for _ in 0..count {
+            let r = take(28);
+            let i = |k: usize| i32::from_le_bytes(r[4 * k..4 * k + 4].try_into().unwrap());
+            let v = f32::from_le_bytes(r[24..28].try_into().unwrap());
+            recs.push((
+                IVec3::new(i(0), i(1), i(2)),
+                IVec3::new(i(3), i(4), i(5)),
+                v,
+            ));
+        }
+        sort(&mut recs);
+        grids.push((name, recs));
+    }
+    grids
+}
+
+/// Asserts two record lists are equal, reporting the first difference.
+pub fn assert_same(what: &str, ours: &[Record], theirs: &[Record]) {
+    assert_eq!(
+        ours.len(),
+        theirs.len(),
+        "{what}: {} active values here, {} there",
+        ours.len(),
+        theirs.len()
+    );
+    for (a, b) in ours.iter().zip(theirs) {
+        assert!(
+            a.0 == b.0 && a.1 == b.1 && a.2.to_bits() == b.2.to_bits(),
+            "{what}: first difference {a:?} vs {b:?}"
+        );
+    }
+}
+
+use gasvdb::grid::Transform;
+use gasvdb::pipeline::{self, BakeOptions};
+use gasvdb::preset;
+use gasvdb::vdb::{MetaValue, Metadata, Storage, VdbGrid};
+use glam::DVec3;
+
+/// A real baked density grid: `preset_name` at `resolution` voxels along its longest axis.
+pub fn baked(preset_name: &str, resolution: u32, storage: Storage) -> VdbGrid {
+    let loaded = preset::load(preset_name).expect("embedded preset");
+    let options = BakeOptions {
+        resolution: Some(resolution),
+        storage,
+        ..BakeOptions::default()
+    };
+    pipeline::bake_preset(&loaded, &options, &())
+        .expect("bake")
+        .density
+}
+
+/// A grid with every structure the format has: leaves at negative coordinates, inactive
+/// values that need selection codes 1–6, tiles at all three levels (active and inactive),
+/// several root children, and a non-uniform, translated transform.
+pub fn feature_grid(storage: Storage) -> VdbGrid {
+    let mut grid = Grid::new(Transform::scale_translate(
+        DVec3::new(0.1, 0.2, 0.05),
+        DVec3::new(1.0, -2.0, 3.0),
+    ));
+    let t = &mut grid.tree;
+    for i in 0..40 {
+        t.set(
+            IVec3::new(i * 3 - 60, (i * 7) % 23 - 5, i - 20),
+            0.25 + i as f32 * 0.015625,
+        );
+    }
+    // Inactive non-background values in single leaves: codes 1 (-bg = -0 is bg here), 2, 4, 5, 6.
+    t.set(IVec3::new(100, 100, 100), 1.0);
+    t.set_with_state(IVec3::new(100, 100, 101), 0.5, false);
+    t.set(IVec3::new(200, 100, 100), 1.0);
+    t.set_with_state(IVec3::new(200, 100, 101), 0.5, false);
+    t.set_with_state(IVec3::new(200, 100, 102), 0.75, false);
+    t.set(IVec3::new(300, 100, 100), 1.0);
+    for k in 1..5 {
+        t.set_with_state(IVec3::new(300, 100, 100 + k), k as f32, false);
+    }
+    // Tiles: 8³ and 128³ active, an inactive 8³ tile with a non-background value, a root tile.
+    t.set_tile(IVec3::new(8, 8, 8), 3, 0.5, true);
+    t.set_tile(IVec3::new(128, 0, 0), 7, 0.375, true);
+    t.set_tile(IVec3::new(16, 8, 8), 3, 0.125, false);
+    t.set_tile(IVec3::new(-8192, 0, 0), 12, 2.0, true);
+    // Far-away root children, in both signs.
+    t.set(IVec3::new(5000, -5000, 9000), 3.0);
+    t.set(IVec3::new(-5000, 5000, -9000), 4.0);
+    let mut metadata = Metadata::new();
+    metadata.insert("class", MetaValue::String("fog volume".into()));
+    metadata.insert("note", MetaValue::String("every structure".into()));
+    VdbGrid {
+        name: "features".into(),
+        metadata,
+        grid,
+        storage,
+    }
+}
