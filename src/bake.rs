@@ -11,6 +11,7 @@ use std::time::Instant;
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
+use crate::aabb::Aabb;
 use crate::grid::{Grid, LEAF_DIM, LEAF_LOG2_DIM, LEAF_SIZE, Leaf, LeafMask, Node, Transform};
 use crate::solid_space::GasObject;
 
@@ -31,9 +32,9 @@ pub struct BakeSettings {
 /// What a bake did.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BakeReport {
-    /// Leaves that overlapped the bounds and were evaluated.
+    /// Leaves that overlapped the bounds (those the model rules out cost one test each).
     pub evaluated_leaves: u64,
-    /// Voxels evaluated (inside the bounds).
+    /// Voxels evaluated: inside the bounds, in leaves the model does not rule out.
     pub evaluated_voxels: u64,
     /// Leaves stored.
     pub leaves: usize,
@@ -136,10 +137,10 @@ pub fn bake(
         .map(|c| (leaf_lo + c) << LEAF_LOG2_DIM as i32)
         .collect();
     let vs64 = vs as f64;
-    let results: Vec<Option<Box<Leaf>>> = origins
+    let results: Vec<(Option<Box<Leaf>>, u64)> = origins
         .par_chunks(PROGRESS_CHUNK)
         .flat_map_iter(|chunk| {
-            let out: Vec<Option<Box<Leaf>>> = chunk
+            let out: Vec<_> = chunk
                 .iter()
                 .map(|&o| bake_leaf(gas, o, lo, hi, vs64, settings.cutoff))
                 .collect();
@@ -147,8 +148,9 @@ pub fn bake(
             out
         })
         .collect();
+    let evaluated_voxels = results.iter().map(|r| r.1).sum();
     let mut tiles = 0;
-    for leaf in results.into_iter().flatten() {
+    for leaf in results.into_iter().filter_map(|r| r.0) {
         match leaf.constant_value() {
             Some(v) => {
                 grid.tree.set_tile(leaf.origin(), LEAF_LOG2_DIM, v, true);
@@ -157,7 +159,6 @@ pub fn bake(
             None => grid.tree.insert_leaf(leaf),
         }
     }
-    let evaluated_voxels = (hi - lo + IVec3::ONE).as_u64vec3().element_product();
     let mut r = report(leaves, evaluated_voxels, &grid, start);
     r.tiles = tiles;
     Ok((grid, r))
@@ -181,8 +182,9 @@ fn report(evaluated_leaves: u64, evaluated_voxels: u64, grid: &Grid, start: Inst
     }
 }
 
-/// One leaf: the density at each voxel centre inside `lo..=hi`; `None` when no value is
-/// above the cutoff. The values are gathered on the stack; only a stored leaf is allocated.
+/// One leaf: the density at each voxel centre inside `lo..=hi`, and how many voxels were
+/// evaluated; no leaf when no value is above the cutoff. The values are gathered on the
+/// stack; only a stored leaf is allocated.
 fn bake_leaf(
     gas: &GasObject,
     origin: IVec3,
@@ -190,11 +192,20 @@ fn bake_leaf(
     hi: IVec3,
     vs: f64,
     cutoff: f32,
-) -> Option<Box<Leaf>> {
-    let mut values = [0.0f32; LEAF_SIZE];
-    let mut mask = LeafMask::new();
+) -> (Option<Box<Leaf>>, u64) {
     let from = (lo - origin).max(IVec3::ZERO);
     let to = (hi - origin).min(IVec3::splat(LEAF_DIM - 1));
+    // Skip leaves whose voxel centres all lie where the model says the density is 0.
+    let region = Aabb::new(
+        voxel_center(origin + from, vs),
+        voxel_center(origin + to, vs),
+    );
+    if !gas.may_be_nonzero(&region) {
+        return (None, 0);
+    }
+    let evaluated = (to - from + IVec3::ONE).as_u64vec3().element_product();
+    let mut values = [0.0f32; LEAF_SIZE];
+    let mut mask = LeafMask::new();
     for x in from.x..=to.x {
         for y in from.y..=to.y {
             for z in from.z..=to.z {
@@ -209,18 +220,17 @@ fn bake_leaf(
         }
     }
     if mask.is_off() {
-        return None;
+        return (None, evaluated);
     }
     let mut leaf = Box::new(Leaf::new(origin, 0.0));
     leaf.values = values;
     leaf.mask = mask;
-    Some(leaf)
+    (Some(leaf), evaluated)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::aabb::Aabb;
     use crate::solid_space::NoiseSpace;
     use crate::vdf::Vdf;
 

@@ -29,7 +29,12 @@ const LATTICE_LEN: usize = LATTICE_SIZE * LATTICE_SIZE * LATTICE_SIZE;
 #[derive(Clone, Debug, PartialEq)]
 pub struct NoiseLattice {
     values: Box<[f32]>,
+    min: f32,
+    max: f32,
 }
+
+/// Lattice cells per axis above which [`NoiseLattice::range_over`] gives the global range.
+const RANGE_SCAN_LIMIT: i64 = 16;
 
 impl NoiseLattice {
     /// The book's lattice: filled by `drand48()` from the unseeded state.
@@ -48,8 +53,12 @@ impl NoiseLattice {
     /// A lattice filled by `rng` in WRITE_NOISE.C's loop order, each value `(float)drand48()`.
     pub fn from_generator(rng: &mut Drand48) -> Self {
         let values: Vec<f32> = (0..LATTICE_LEN).map(|_| rng.next_f64() as f32).collect();
+        let max = values.iter().copied().fold(0.0, f32::max);
+        let min = values.iter().copied().fold(1.0, f32::min);
         Self {
             values: values.into_boxed_slice(),
+            min,
+            max,
         }
     }
 
@@ -63,7 +72,28 @@ impl NoiseLattice {
 
     /// The largest lattice value; noise never exceeds it.
     pub fn max_value(&self) -> f32 {
-        self.values.iter().copied().fold(0.0, f32::max)
+        self.max
+    }
+
+    /// The smallest and largest noise over the box `lo..=hi`: trilinear interpolation is a
+    /// convex combination of a cell's corners, so the extremes of the lattice points around
+    /// the box bound it. Boxes wider than 16 cells get the whole lattice's range.
+    pub fn range_over(&self, lo: Vec3, hi: Vec3) -> (f32, f32) {
+        let (l, h) = (lo.floor().as_i64vec3(), hi.floor().as_i64vec3() + 1);
+        if !(lo.is_finite() && hi.is_finite()) || (h - l).max_element() > RANGE_SCAN_LIMIT {
+            return (self.min, self.max);
+        }
+        let (mut a, mut b) = (f32::INFINITY, f32::NEG_INFINITY);
+        for x in l.x..=h.x {
+            for y in l.y..=h.y {
+                for z in l.z..=h.z {
+                    let v = self.value(x, y, z);
+                    a = a.min(v);
+                    b = b.max(v);
+                }
+            }
+        }
+        (a, b)
     }
 
     /// Trilinearly interpolated noise at `p` (the listing `calc_noise`).
@@ -211,6 +241,18 @@ impl Turbulence {
         self.octaves.iter().map(|&(_, s)| s * max).sum()
     }
 
+    /// Bounds of the turbulence over the box `lo..=hi` (noise space): the sum over octaves
+    /// of each octave's [`NoiseLattice::range_over`], weighted.
+    pub fn range_over(&self, lo: Vec3, hi: Vec3) -> (f32, f32) {
+        let (mut a, mut b) = (0.0, 0.0);
+        for &(frequency, scale) in &self.octaves {
+            let (l, h) = self.lattice.range_over(lo * frequency, hi * frequency);
+            a += l * scale;
+            b += h * scale;
+        }
+        (a, b)
+    }
+
     /// An upper bound of [`NoiseLattice::fast_noise`] anywhere.
     pub fn noise_upper_bound(&self) -> f32 {
         self.lattice.max_value()
@@ -322,6 +364,34 @@ mod tests {
             let (a, b) = (t.plain(p), t.fast(p));
             assert!((a - b).abs() <= 1e-5, "{p}: {a} vs {b}");
             assert!(a >= 0.0 && a <= bound);
+        }
+    }
+
+    #[test]
+    fn ranges_over_boxes_bound_noise_and_turbulence() {
+        let t = Turbulence::ebert(0.01);
+        let l = t.lattice();
+        let mut r = Drand48::seeded(77);
+        for _ in 0..300 {
+            let mut c = |s: f64| ((r.next_f64() * 2.0 - 1.0) * s) as f32;
+            let lo = Vec3::new(c(40.0), c(40.0), c(40.0));
+            let hi = lo + Vec3::new(c(0.5).abs(), c(0.5).abs(), c(0.5).abs());
+            let (nl, nh) = l.range_over(lo, hi);
+            let (tl, th) = t.range_over(lo, hi);
+            assert!(th - tl < t.upper_bound());
+            for _ in 0..50 {
+                let p = lo
+                    + (hi - lo)
+                        * Vec3::new(
+                            r.next_f64() as f32,
+                            r.next_f64() as f32,
+                            r.next_f64() as f32,
+                        );
+                let n = l.fast_noise(p);
+                assert!(n >= nl - 1e-6 && n <= nh + 1e-6);
+                let v = t.fast(p);
+                assert!(v >= tl - 1e-5 && v <= th + 1e-5, "{v} outside {tl}..{th}");
+            }
         }
     }
 

@@ -72,6 +72,16 @@ impl GasObject {
         self.vdf.density(self.space.to_noise(world), world)
     }
 
+    /// False only when the density is exactly 0 everywhere in the world box `region`.
+    pub fn may_be_nonzero(&self, region: &Aabb) -> bool {
+        let r = region.intersect(&self.bounds);
+        if r.is_empty() {
+            return false;
+        }
+        let (a, b) = (self.space.to_noise(r.min), self.space.to_noise(r.max));
+        self.vdf.may_be_nonzero(&Aabb::new(a.min(b), a.max(b)), &r)
+    }
+
     /// A conservative world box outside which the density is exactly 0 (may be empty).
     pub fn bounds(&self) -> Aabb {
         self.bounds

@@ -40,6 +40,14 @@ pub trait Vdf: Send + Sync {
     fn support(&self) -> Aabb {
         Aabb::EVERYWHERE
     }
+
+    /// False only when the density is exactly 0 everywhere in the world box `world_region`,
+    /// whose noise-space box is `noise_region` (baking skips such leaves). The default tests
+    /// the world box against the support.
+    fn may_be_nonzero(&self, noise_region: &Aabb, world_region: &Aabb) -> bool {
+        let _ = noise_region;
+        !world_region.intersect(&self.support()).is_empty()
+    }
 }
 
 /// A parameter outside its range: the key (relative to the model's table) and why.

@@ -190,15 +190,65 @@ impl SmokeColumn {
         }
     }
 
-    /// A conservative support by interval arithmetic over the ranges of noise
-    /// `[0, noise_max]`, turbulence `[0, turb_max]` and `t_ease` `[0, 2.5]`.
+    /// A conservative support: [`reach`](Self::reach) over all heights.
     fn compute_support(&self) -> Aabb {
-        let noise_max = self.turbulence.noise_upper_bound();
+        let all = Aabb::new(Vec3::splat(f32::NEG_INFINITY), Vec3::splat(f32::INFINITY));
+        let noise = Interval::new(0.0, self.turbulence.noise_upper_bound());
         let turb = Interval::new(0.0, self.turbulence.upper_bound());
-        let weight = Interval::new(WEIGHT_BASE, WEIGHT_BASE + WEIGHT_EASE * MAX_T_EASE);
-        let t_ease = Interval::new(0.0, MAX_T_EASE);
+        match self.reach(f32::NEG_INFINITY, f32::INFINITY, noise, turb) {
+            Some((x, z, y_min, y_max)) => all.intersect(&Aabb::new(
+                Vec3::new(x.lo, y_min, z.lo),
+                Vec3::new(x.hi, y_max, z.hi),
+            )),
+            None => Aabb::new(Vec3::ONE, Vec3::ZERO),
+        }
+    }
+
+    /// Where smoke can be for world heights in `[y_lo, y_hi]`, by interval arithmetic over
+    /// the ranges the noise and turbulence take there: the x and z ranges and the heights
+    /// `y_min..y_max` that can hold density, or `None` when none can.
+    /// Every step of `density` is monotone or bounded on these intervals, so the answer is
+    /// conservative: density is exactly 0 outside it.
+    fn reach(
+        &self,
+        y_lo: f32,
+        y_hi: f32,
+        noise: Interval,
+        turb: Interval,
+    ) -> Option<(Interval, Interval, f32, f32)> {
+        let noise_max = noise.hi;
+        // Density needs height ≥ 0 before the turbulence (world.y ≥ bottom − noise·radius).
+        let y_min = self.bottom.y - noise_max * self.radius;
+        let height = Interval::new(
+            (y_lo - self.bottom.y + noise.lo * self.radius).max(0.0),
+            y_hi - self.bottom.y + noise_max * self.radius,
+        );
+        if height.hi < 0.0 || height.lo > height.hi {
+            return None;
+        }
+        let h1 = Interval::new(
+            (height.lo - self.turb_start).max(0.0),
+            (height.hi - self.turb_start).max(0.0),
+        );
+        // t_ease grows with the height.
+        let t_ease = Interval::new(self.t_ease(h1.lo), self.t_ease(h1.hi.min(1e6)));
+        let weight = t_ease * WEIGHT_EASE + WEIGHT_BASE;
         let turb_amount = (turb + -TURB_OFFSET) * weight;
         let path_turb = turb * weight;
+        // Above the top there is no smoke: height + 0.1·turb_amount > end.
+        let h2 = h1 + turb_amount * HEIGHT_TURB;
+        if h2.lo > self.end_d_ramp {
+            return None;
+        }
+        let y_max =
+            self.bottom.y + self.turb_start + self.end_d_ramp - HEIGHT_TURB * turb_amount.lo;
+        // The column's radius grows with the height, up to `radius`.
+        let widening = ease(
+            h2.hi.min(self.end_d_ramp) / (WIDENING_LENGTH * self.end_d_ramp),
+            0.5,
+            0.5,
+        );
+        let r = (0.5 + 0.5 * widening) * self.radius;
         let ease_factor = t_ease * HELIX_EASE + 1.0;
         let hel_x = Interval::point(self.cos_theta2)
             * (path_turb + 1.0)
@@ -211,17 +261,10 @@ impl SmokeColumn {
             * ease_factor
             + path_turb * HELIX_Z_TURB;
         let shift = turb_amount * self.big_radius;
-        // Density needs |world.x + hel_x − (bottom.x − shift)| ≤ radius, likewise for z.
-        let x = Interval::new(-self.radius, self.radius) + -(hel_x + shift) + self.bottom.x;
-        let z = Interval::new(-self.radius, self.radius)
-            + -(hel_z + -(shift * CENTER_Z_TURB))
-            + self.bottom.z;
-        // Density needs height ≥ 0 before the turbulence (world.y ≥ bottom − noise·radius)
-        // and height + 0.1·turb_amount ≤ end, with height ≥ world.y − bottom − turb_start.
-        let y_min = self.bottom.y - noise_max * self.radius;
-        let y_max =
-            self.bottom.y + self.turb_start + self.end_d_ramp - HEIGHT_TURB * turb_amount.lo;
-        Aabb::new(Vec3::new(x.lo, y_min, z.lo), Vec3::new(x.hi, y_max, z.hi))
+        // Density needs |world.x + hel_x − (bottom.x − shift)| ≤ r, likewise for z.
+        let x = Interval::new(-r, r) + -(hel_x + shift) + self.bottom.x;
+        let z = Interval::new(-r, r) + -(hel_z + -(shift * CENTER_Z_TURB)) + self.bottom.z;
+        Some((x, z, y_min, y_max))
     }
 }
 
@@ -284,6 +327,34 @@ impl Vdf for SmokeColumn {
 
     fn support(&self) -> Aabb {
         self.support
+    }
+
+    /// Heights bound the column's swirl and width: the region may hold smoke only where
+    /// [`reach`](SmokeColumn::reach) over its heights overlaps it.
+    fn may_be_nonzero(&self, noise_region: &Aabb, region: &Aabb) -> bool {
+        let (nl, nh) = self
+            .turbulence
+            .lattice()
+            .range_over(noise_region.min, noise_region.max);
+        let (tl, th) = self
+            .turbulence
+            .range_over(noise_region.min, noise_region.max);
+        match self.reach(
+            region.min.y,
+            region.max.y,
+            Interval::new(nl, nh),
+            Interval::new(tl, th),
+        ) {
+            None => false,
+            Some((x, z, y_min, y_max)) => {
+                region.max.y >= y_min
+                    && region.min.y <= y_max
+                    && region.max.x >= x.lo
+                    && region.min.x <= x.hi
+                    && region.max.z >= z.lo
+                    && region.min.z <= z.hi
+            }
+        }
     }
 }
 
@@ -528,6 +599,36 @@ mod tests {
             last = t;
         }
         assert_eq!(c.t_ease(100.0), 2.5);
+    }
+
+    #[test]
+    fn regions_without_smoke_are_recognised() {
+        let c = column(&SmokeColumnParams::default());
+        let s = c.support();
+        let mut rng = Drand48::seeded(5);
+        let mut culled = 0;
+        for _ in 0..3000 {
+            let mut r = |lo: f32, hi: f32| lo + (hi - lo) * rng.next_f64() as f32;
+            let lo = Vec3::new(
+                r(s.min.x, s.max.x),
+                r(s.min.y, s.max.y),
+                r(s.min.z, s.max.z),
+            );
+            let region = Aabb::new(lo, lo + Vec3::splat(0.064));
+            if c.may_be_nonzero(&Aabb::new(space(region.min), space(region.max)), &region) {
+                continue;
+            }
+            culled += 1;
+            for _ in 0..20 {
+                let w = Vec3::new(
+                    r(region.min.x, region.max.x),
+                    r(region.min.y, region.max.y),
+                    r(region.min.z, region.max.z),
+                );
+                assert_eq!(c.density(space(w), w), 0.0, "{w} in a culled region");
+            }
+        }
+        assert!(culled > 1000, "only {culled} of 3000 regions culled");
     }
 
     #[test]

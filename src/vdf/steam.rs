@@ -211,6 +211,20 @@ impl Vdf for Steam {
         }
         support
     }
+
+    /// Also false for regions of the support's box that lie wholly outside the sphere.
+    fn may_be_nonzero(&self, _noise_region: &Aabb, region: &Aabb) -> bool {
+        if region.intersect(&self.support()).is_empty() {
+            return false;
+        }
+        if self.spherical {
+            let nearest = self.center.clamp(region.min, region.max);
+            if nearest.distance_squared(self.center) >= self.radius * self.radius {
+                return false;
+            }
+        }
+        true
+    }
 }
 
 #[cfg(test)]
@@ -305,6 +319,28 @@ mod tests {
             }
         }
         assert!(outside > 40_000);
+    }
+
+    #[test]
+    fn regions_outside_the_sphere_are_empty() {
+        let s = steam(&SteamParams::default());
+        assert!(!s.may_be_nonzero(
+            &Aabb::EVERYWHERE,
+            &Aabb::new(Vec3::splat(0.72), Vec3::splat(0.9))
+        ));
+        assert!(s.may_be_nonzero(
+            &Aabb::EVERYWHERE,
+            &Aabb::new(Vec3::splat(0.5), Vec3::splat(0.9))
+        ));
+        let mut rng = Drand48::seeded(4);
+        for _ in 0..20_000 {
+            let mut c = || (rng.next_f64() * 2.2 - 1.1) as f32;
+            let w = Vec3::new(c(), c(), c());
+            let cell = Aabb::new(w - Vec3::splat(0.05), w + Vec3::splat(0.05));
+            if !s.may_be_nonzero(&Aabb::EVERYWHERE, &cell) {
+                assert_eq!(s.density(w * 2.0, w), 0.0, "{w}");
+            }
+        }
     }
 
     #[test]

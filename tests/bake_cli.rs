@@ -1,0 +1,269 @@
+//! `gasvdb bake` and `gasvdb info` as a user runs them.
+
+mod common;
+
+use std::process::{Command, Output, Stdio};
+use std::time::Duration;
+
+use common::*;
+
+fn gasvdb() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_gasvdb"))
+}
+
+fn output(cmd: &mut Command) -> Output {
+    cmd.output().expect("gasvdb runs")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+#[test]
+fn same_file_for_one_and_two_threads() {
+    let dir = temp_dir("determinism");
+    for preset in ["steam-teacup", "smoke-column"] {
+        let mut files = Vec::new();
+        for threads in ["1", "2"] {
+            let path = dir.join(format!("{preset}-{threads}.vdb"));
+            let o = output(
+                gasvdb()
+                    .args([
+                        "bake",
+                        preset,
+                        "--resolution",
+                        "80",
+                        "--quiet",
+                        "--threads",
+                        threads,
+                        "-o",
+                    ])
+                    .arg(&path),
+            );
+            assert!(o.status.success(), "{}", text(&o.stderr));
+            files.push(std::fs::read(&path).unwrap());
+        }
+        assert!(files[0].len() > 1000);
+        assert!(
+            files[0] == files[1],
+            "{preset}: 1 and 2 threads wrote different files"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bake_writes_the_default_file_with_a_summary_and_info_reads_it() {
+    let dir = temp_dir("default-out");
+    let o = output(gasvdb().current_dir(&dir).args([
+        "bake",
+        "steam-teacup",
+        "--resolution",
+        "48",
+        "--compression",
+        "blosc",
+    ]));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let summary = text(&o.stdout);
+    for word in [
+        "active voxels",
+        "leaves",
+        "tiles",
+        " s,",
+        "voxels/s",
+        "file",
+        "grid memory",
+    ] {
+        assert!(summary.contains(word), "summary lacks `{word}`: {summary}");
+    }
+    assert!(
+        text(&o.stderr).is_empty(),
+        "no progress bar when stderr is not a terminal"
+    );
+    let file = dir.join("steam-teacup.vdb");
+    let o = output(gasvdb().arg("info").arg(&file));
+    assert!(o.status.success());
+    let info = text(&o.stdout);
+    for word in [
+        "grid density",
+        "fog volume",
+        "blosc + active values",
+        "UniformScaleMap",
+        "active voxels",
+        "index bbox",
+        "world bbox",
+        "min",
+        "memory",
+        "gasvdb:preset: steam-teacup",
+    ] {
+        assert!(info.contains(word), "info lacks `{word}`: {info}");
+    }
+    let o = output(
+        gasvdb()
+            .args([
+                "bake",
+                "steam-teacup",
+                "--resolution",
+                "16",
+                "--quiet",
+                "-o",
+            ])
+            .arg(dir.join("q.vdb")),
+    );
+    assert!(o.status.success() && o.stdout.is_empty() && o.stderr.is_empty());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn write_failures_are_clear_and_leave_nothing_behind() {
+    let o = output(gasvdb().args([
+        "bake",
+        "steam-teacup",
+        "--resolution",
+        "16",
+        "--quiet",
+        "-o",
+        "/dev/full",
+    ]));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("/dev/full") && text(&o.stderr).contains("No space left"),
+        "{}",
+        text(&o.stderr)
+    );
+
+    let dir = temp_dir("nodir");
+    let target = dir.join("missing/out.vdb");
+    let o = output(
+        gasvdb()
+            .args([
+                "bake",
+                "steam-teacup",
+                "--resolution",
+                "16",
+                "--quiet",
+                "-o",
+            ])
+            .arg(&target),
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("missing/out.vdb"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        0,
+        "nothing may be created"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn an_interrupted_bake_keeps_the_previous_file() {
+    let dir = temp_dir("interrupt");
+    let path = dir.join("gas.vdb");
+    let o = output(
+        gasvdb()
+            .args([
+                "bake",
+                "steam-teacup",
+                "--resolution",
+                "24",
+                "--quiet",
+                "-o",
+            ])
+            .arg(&path),
+    );
+    assert!(o.status.success());
+    let before = std::fs::read(&path).unwrap();
+    let mut child = gasvdb()
+        .args([
+            "bake",
+            "patchy-fog",
+            "--resolution",
+            "2000",
+            "--quiet",
+            "-o",
+        ])
+        .arg(&path)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(400));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(std::fs::read(&path).unwrap(), before);
+    let names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 1, "{names:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_options_and_inputs_exit_2() {
+    for args in [
+        &["bake", "steam-teacup", "--resolution", "0"][..],
+        &["bake", "steam-teacup", "--voxel-size", "-1"],
+        &[
+            "bake",
+            "steam-teacup",
+            "--voxel-size",
+            "0.1",
+            "--resolution",
+            "8",
+        ],
+        &["bake", "steam-teacup", "--compression", "lzma"],
+        &["bake", "steam-teacup", "--threads", "0"],
+        &[
+            "bake",
+            "steam-teacup",
+            "--voxel-size",
+            "0.00001",
+            "-o",
+            "/dev/null",
+        ],
+        &["bake", "no-such-preset"],
+        &["info", "/no/such/file.vdb"],
+    ] {
+        let o = output(gasvdb().args(args));
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o.stderr));
+        assert!(!text(&o.stderr).is_empty());
+    }
+    let dir = temp_dir("garbage");
+    let junk = dir.join("junk.vdb");
+    std::fs::write(&junk, b"this is not a vdb file at all, just some text").unwrap();
+    let o = output(gasvdb().arg("info").arg(&junk));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("junk.vdb") && text(&o.stderr).contains("byte 0"),
+        "{}",
+        text(&o.stderr)
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn help_explains_bake_and_info_options() {
+    let o = output(gasvdb().args(["bake", "--help"]));
+    let h = text(&o.stdout);
+    for opt in [
+        "--output",
+        "--voxel-size",
+        "--resolution",
+        "--pixel-size",
+        "--cutoff",
+        "--compression",
+        "--half",
+        "--threads",
+        "--quiet",
+    ] {
+        assert!(h.contains(opt), "bake --help lacks {opt}");
+    }
+    let o = output(gasvdb().args(["info", "--help"]));
+    assert!(text(&o.stdout).contains("--metadata"));
+}

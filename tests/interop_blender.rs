@@ -1,0 +1,113 @@
+//! Blender 5.0.1 (the `bpy` module) imports what gasvdb writes: the grids are listed and
+//! load, and the object's bounds are the baked leaves' bounds, padded by half a voxel
+//! (how Blender measures a volume, reference §16).
+
+mod common;
+
+use std::process::Command;
+
+use common::*;
+use gasvdb::grid::{Leaf, Node};
+use gasvdb::vdb::{self, Codec, Metadata, Storage, VdbGrid};
+use glam::{DVec3, IVec3};
+
+/// The world box Blender reports: leaves' and tiles' index box, ±0.5 voxel, in world.
+fn blender_bounds(g: &VdbGrid) -> (DVec3, DVec3) {
+    let (mut lo, mut hi) = (IVec3::MAX, IVec3::MIN);
+    g.grid.tree.visit_leaves(&mut |l: &Leaf| {
+        lo = lo.min(l.origin());
+        hi = hi.max(l.origin() + IVec3::splat(7));
+    });
+    g.grid.tree.visit_active_tiles(&mut |o, log2, _| {
+        lo = lo.min(o);
+        hi = hi.max(o + IVec3::splat((1 << log2) - 1));
+    });
+    g.grid.transform.world_bounds(lo, hi)
+}
+
+#[test]
+fn blender_imports_gasvdb_files() {
+    let Some(py) = bpy() else {
+        return;
+    };
+    let dir = temp_dir("blender");
+    let cases = [
+        (
+            "zip",
+            Storage {
+                codec: Codec::Zip,
+                half: false,
+            },
+            false,
+        ),
+        (
+            "blosc-half",
+            Storage {
+                codec: Codec::Blosc,
+                half: true,
+            },
+            false,
+        ),
+        (
+            "two-grids",
+            Storage {
+                codec: Codec::None,
+                half: false,
+            },
+            true,
+        ),
+    ];
+    for (label, storage, second) in cases {
+        let density = baked("steam-teacup", 48, storage);
+        let mut grids = vec![density.clone()];
+        if second {
+            let mut other = baked("smoke-column", 64, storage);
+            other.name = "shadow.key".into();
+            grids.push(other);
+        }
+        let path = dir.join(format!("{label}.vdb"));
+        vdb::write_file(&path, &grids, &Metadata::new()).unwrap();
+        let out = run(Command::new(&py)
+            .arg(root().join("tools/blender/inspect_vdb.py"))
+            .arg(&path));
+        let line = out
+            .lines()
+            .find_map(|l| l.strip_prefix("GASVDB_JSON "))
+            .unwrap_or_else(|| panic!("{label}: no result from Blender: {out}"));
+        let names: Vec<&str> = grids.iter().map(|g| g.name.as_str()).collect();
+        let want_grids = format!(
+            "\"grids\": [{}]",
+            names
+                .iter()
+                .map(|n| format!("\"{n}\""))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        assert!(line.contains(&want_grids), "{label}: {line}");
+        assert!(
+            line.contains("\"loaded\": true") && line.contains("\"error\": \"\""),
+            "{label}: {line}"
+        );
+        let nums = |key: &str| -> DVec3 {
+            let s = &line[line.find(&format!("\"{key}\": [")).unwrap() + key.len() + 5..];
+            let v: Vec<f64> = s[..s.find(']').unwrap()]
+                .split(',')
+                .map(|x| x.trim().parse().unwrap())
+                .collect();
+            DVec3::new(v[0], v[1], v[2])
+        };
+        // Blender bounds the union of all grids.
+        let (mut lo, mut hi) = blender_bounds(&grids[0]);
+        for g in &grids[1..] {
+            let (a, b) = blender_bounds(g);
+            lo = lo.min(a);
+            hi = hi.max(b);
+        }
+        let (blo, bhi) = (nums("min"), nums("max"));
+        assert!(
+            (blo - lo).abs().max_element() < 1e-5 && (bhi - hi).abs().max_element() < 1e-5,
+            "{label}: Blender {blo}..{bhi}, baked {lo}..{hi}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
