@@ -58,7 +58,7 @@ fn small_files_round_trip() {
         }
         assert_same(&label, &records(back), &want);
         // The inactive non-background value survives (selection code 2).
-        assert_eq!(back.tree.probe(IVec3::new(1, 1, 1)).1, false);
+        assert!(!back.tree.probe(IVec3::new(1, 1, 1)).1);
         assert!(
             (back.tree.get(IVec3::new(1, 1, 1)) - 0.7).abs() < 1e-3,
             "{label}"

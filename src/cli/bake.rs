@@ -87,13 +87,15 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
     })?
     .map_err(|e| CliError::bad_input(format!("{}: {e}", loaded.origin)))?;
     bar.finish();
+    let write_start = std::time::Instant::now();
     let size = pipeline::write_vdb(&output, std::slice::from_ref(&baked.density))
         .map_err(|e| CliError::failure(format!("writing {}: {e}", output.display())))?;
+    let write_seconds = write_start.elapsed().as_secs_f64();
     if !args.quiet {
         let r = &baked.report;
         let memory = baked.density.grid.tree.memory_bytes();
         println!(
-            "baked {} into {}: {} active voxels, {} leaves, {} tiles, {:.2} s, {:.1} M voxels/s, file {}, grid memory {} (voxel {}, pixel size {})",
+            "baked {} into {}: {} active voxels, {} leaves, {} tiles, {:.2} s, {:.1} M voxels/s, file {} written in {:.2} s, grid memory {} (voxel {}, pixel size {})",
             loaded.name,
             output.display(),
             r.active_voxels,
@@ -102,6 +104,7 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
             r.seconds,
             r.evaluated_voxels as f64 / r.seconds.max(1e-9) / 1e6,
             human_bytes(size),
+            write_seconds,
             human_bytes(memory as u64),
             baked.voxel_size,
             baked.pixel_size,
