@@ -4,8 +4,13 @@
 
 use std::path::Path;
 
+use std::time::Instant;
+
 use crate::bake::{self, BakeError, BakeReport, BakeSettings, Progress};
+use crate::field::{GridField, ModelField};
+use crate::light::Light;
 use crate::preset::LoadedPreset;
+use crate::shadow::{ShadowSource, ShadowTable};
 use crate::vdb::format::{CLASS_FOG_VOLUME, META_CLASS};
 use crate::vdb::{MetaValue, Metadata, Storage, VdbError, VdbGrid};
 
@@ -35,6 +40,26 @@ pub struct BakeOptions {
     pub cutoff: f32,
     /// How the density grid is stored.
     pub storage: Storage,
+    /// Shadow tables to build, one per light of the preset; `None` for none.
+    pub shadows: Option<ShadowOptions>,
+}
+
+/// How to build the shadow tables.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowOptions {
+    /// Points per axis; `None` for the preset's `render.shadow_resolution`.
+    pub resolution: Option<u32>,
+    /// The baked grid (default) or the model.
+    pub source: ShadowSource,
+}
+
+impl Default for ShadowOptions {
+    fn default() -> Self {
+        Self {
+            resolution: None,
+            source: ShadowSource::Grid,
+        }
+    }
 }
 
 /// A baked preset: the density grid ready to write, and what the bake did.
@@ -47,6 +72,23 @@ pub struct Baked {
     pub voxel_size: f32,
     /// The turbulence pixel size used.
     pub pixel_size: f32,
+    /// One shadow table per light, when asked for.
+    pub shadows: Vec<ShadowTable>,
+    /// Seconds spent building the shadow tables.
+    pub shadow_seconds: f64,
+}
+
+impl Baked {
+    /// The grids to write: the density, then one `shadow.<light>` per table.
+    pub fn vdb_grids(&self) -> Vec<VdbGrid> {
+        let mut grids = vec![self.density.clone()];
+        grids.extend(
+            self.shadows
+                .iter()
+                .map(|t| t.to_vdb_grid(self.density.storage)),
+        );
+        grids
+    }
 }
 
 impl BakeOptions {
@@ -79,6 +121,29 @@ pub fn bake_preset(
     };
     let (mut grid, report) = bake::bake(&gas, &settings, progress)?;
     grid.tree.prune_inactive();
+    let start = Instant::now();
+    let shadows = match options.shadows {
+        None => Vec::new(),
+        Some(s) => {
+            let resolution = s.resolution.unwrap_or(p.render.shadow_resolution);
+            p.lights
+                .iter()
+                .map(Light::from_spec)
+                .map(|light| match s.source {
+                    ShadowSource::Grid => {
+                        ShadowTable::build(&GridField::new(&grid), &light, resolution, s.source)
+                    }
+                    ShadowSource::Model => ShadowTable::build(
+                        &ModelField::new(&gas, voxel_size),
+                        &light,
+                        resolution,
+                        s.source,
+                    ),
+                })
+                .collect()
+        }
+    };
+    let shadow_seconds = start.elapsed().as_secs_f64();
     let mut metadata = Metadata::new();
     metadata.insert(META_CLASS, MetaValue::String(CLASS_FOG_VOLUME.into()));
     metadata.insert(META_PRESET, MetaValue::String(loaded.name.clone()));
@@ -99,6 +164,8 @@ pub fn bake_preset(
         report,
         voxel_size,
         pixel_size,
+        shadows,
+        shadow_seconds,
     })
 }
 

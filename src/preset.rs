@@ -238,7 +238,7 @@ pub struct RenderSpec {
     pub step: Option<f32>,
     /// Tracing stops below this transmittance (the chapter's 0.01).
     pub min_transmittance: f32,
-    /// Shadow-table resolution along the longest axis (the chapter uses 32³ or 64³).
+    /// Shadow-table points per axis (the chapter uses 32³ or 64³).
     pub shadow_resolution: u32,
 }
 

@@ -219,6 +219,8 @@ fn bad_options_and_inputs_exit_2() {
         ],
         &["bake", "steam-teacup", "--compression", "lzma"],
         &["bake", "steam-teacup", "--threads", "0"],
+        &["bake", "steam-teacup", "--shadow-resolution", "1"],
+        &["bake", "steam-teacup", "--shadow-resolution", "2000"],
         &[
             "bake",
             "steam-teacup",

@@ -61,9 +61,7 @@ fn blender_imports_gasvdb_files() {
         let density = baked("steam-teacup", 48, storage);
         let mut grids = vec![density.clone()];
         if second {
-            let mut other = baked("smoke-column", 64, storage);
-            other.name = "shadow.key".into();
-            grids.push(other);
+            grids.push(shadow_of("steam-teacup", &density, 32));
         }
         let path = dir.join(format!("{label}.vdb"));
         vdb::write_file(&path, &grids, &Metadata::new()).unwrap();

@@ -23,7 +23,9 @@ fn openvdb_reads_every_variant_gasvdb_writes() {
     for codec in CODECS {
         for half in [false, true] {
             let storage = Storage { codec, half };
-            let grids = [baked("steam-teacup", 40, storage), feature_grid(storage)];
+            let density = baked("steam-teacup", 40, storage);
+            let shadow = shadow_of("steam-teacup", &density, 24);
+            let grids = [density, feature_grid(storage), shadow];
             let path = dir.join(format!("variant-{codec:?}-{half}.vdb"));
             vdb::write_file(&path, &grids, &Metadata::new()).unwrap();
             let what = path.display().to_string();
@@ -42,7 +44,7 @@ fn openvdb_reads_every_variant_gasvdb_writes() {
                 .arg(&dump));
             let theirs = read_dump(&dump);
             let ours = vdb::read_file(&path).unwrap();
-            assert_eq!(theirs.len(), 2, "{what}");
+            assert_eq!(theirs.len(), 3, "{what}");
             for (name, recs) in &theirs {
                 let g = ours
                     .grid(name)

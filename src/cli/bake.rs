@@ -6,7 +6,8 @@ use clap::{Args, ValueEnum};
 
 use super::progress::Bar;
 use super::{CliError, load_preset, parse_count, parse_non_negative, parse_positive, with_threads};
-use crate::pipeline::{self, BakeOptions};
+use crate::pipeline::{self, BakeOptions, ShadowOptions};
+use crate::shadow::ShadowSource;
 use crate::vdb::{Codec, Storage};
 
 /// How the grid's values are compressed in the file.
@@ -28,6 +29,15 @@ impl From<Compression> for Codec {
             Compression::None => Codec::None,
         }
     }
+}
+
+/// Where shadow tables take their densities from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ShadowSourceArg {
+    /// The baked sparse grid, sampled trilinearly.
+    Grid,
+    /// The procedural model, evaluated directly.
+    Model,
 }
 
 /// Options of `gasvdb bake`.
@@ -56,6 +66,20 @@ pub struct BakeArgs {
     /// Store values as half floats (16 bits).
     #[arg(long)]
     pub half: bool,
+    /// Shadow-table points per axis, 2 to 1024 [default: the preset's render.shadow_resolution, 64].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..=1024), conflicts_with = "no_shadows")]
+    pub shadow_resolution: Option<u32>,
+    /// Compute shadow tables from the baked grid or straight from the model.
+    #[arg(
+        long,
+        value_enum,
+        default_value = "grid",
+        conflicts_with = "no_shadows"
+    )]
+    pub shadow_source: ShadowSourceArg,
+    /// Write no shadow tables (by default one `shadow.<light>` grid per light of the preset).
+    #[arg(long)]
+    pub no_shadows: bool,
     /// Worker threads [default: all cores]. The file is the same for any number.
     #[arg(long, value_name = "N", value_parser = parse_count)]
     pub threads: Option<usize>,
@@ -76,6 +100,13 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
             codec: args.compression.into(),
             half: args.half,
         },
+        shadows: (!args.no_shadows).then_some(ShadowOptions {
+            resolution: args.shadow_resolution,
+            source: match args.shadow_source {
+                ShadowSourceArg::Grid => ShadowSource::Grid,
+                ShadowSourceArg::Model => ShadowSource::Model,
+            },
+        }),
     };
     let output = args
         .output
@@ -88,14 +119,14 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
     .map_err(|e| CliError::bad_input(format!("{}: {e}", loaded.origin)))?;
     bar.finish();
     let write_start = std::time::Instant::now();
-    let size = pipeline::write_vdb(&output, std::slice::from_ref(&baked.density))
+    let size = pipeline::write_vdb(&output, &baked.vdb_grids())
         .map_err(|e| CliError::failure(format!("writing {}: {e}", output.display())))?;
     let write_seconds = write_start.elapsed().as_secs_f64();
     if !args.quiet {
         let r = &baked.report;
         let memory = baked.density.grid.tree.memory_bytes();
         println!(
-            "baked {} into {}: {} active voxels, {} leaves, {} tiles, {:.2} s, {:.1} M voxels/s, file {} written in {:.2} s, grid memory {} (voxel {}, pixel size {})",
+            "baked {} into {}: {} active voxels, {} leaves, {} tiles, {:.2} s, {:.1} M voxels/s, {} shadow tables {} in {:.2} s, file {} written in {:.2} s, grid memory {} (voxel {}, pixel size {})",
             loaded.name,
             output.display(),
             r.active_voxels,
@@ -103,6 +134,12 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
             r.tiles,
             r.seconds,
             r.evaluated_voxels as f64 / r.seconds.max(1e-9) / 1e6,
+            baked.shadows.len(),
+            baked
+                .shadows
+                .first()
+                .map_or(String::new(), |t| format!("({}³)", t.dims().x)),
+            baked.shadow_seconds,
             human_bytes(size),
             write_seconds,
             human_bytes(memory as u64),

@@ -8,6 +8,7 @@ pub mod internal;
 pub mod leaf;
 pub mod mask;
 pub mod node;
+pub mod sampler;
 pub mod transform;
 pub mod tree;
 
@@ -17,6 +18,7 @@ pub use internal::{Internal, Node4, Node5};
 pub use leaf::{LEAF_DIM, LEAF_LOG2_DIM, LEAF_SIZE, Leaf, LeafMask};
 pub use mask::BitMask;
 pub use node::Node;
+pub use sampler::BoxSampler;
 pub use transform::{MapKind, Transform};
 pub use tree::{Accessor, ROOT_TILE_LOG2_DIM, RootEntry, Tree};
 

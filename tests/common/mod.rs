@@ -174,6 +174,22 @@ pub fn baked(preset_name: &str, resolution: u32, storage: Storage) -> VdbGrid {
         .density
 }
 
+/// A real shadow table of `density` for the preset's first light, as a grid.
+pub fn shadow_of(preset_name: &str, density: &VdbGrid, resolution: u32) -> VdbGrid {
+    use gasvdb::field::GridField;
+    use gasvdb::light::Light;
+    use gasvdb::shadow::{ShadowSource, ShadowTable};
+    let loaded = preset::load(preset_name).expect("embedded preset");
+    let light = Light::from_spec(&loaded.preset.lights[0]);
+    ShadowTable::build(
+        &GridField::new(&density.grid),
+        &light,
+        resolution,
+        ShadowSource::Grid,
+    )
+    .to_vdb_grid(density.storage)
+}
+
 /// A grid with every structure the format has: leaves at negative coordinates, inactive
 /// values that need selection codes 1–6, tiles at all three levels (active and inactive),
 /// several root children, and a non-uniform, translated transform.

@@ -1,0 +1,192 @@
+//! Density fields in world space: what shadow tables and the renderer integrate. A field
+//! is either a baked grid, sampled trilinearly, or the procedural model itself (the
+//! chapter's original way, and a check on the bake).
+
+use glam::Vec3;
+
+use crate::aabb::Aabb;
+use crate::grid::{BoxSampler, Grid};
+use crate::solid_space::GasObject;
+
+/// Something that gives densities at world points, with state (a leaf cache) of its own.
+pub trait Sample {
+    /// The density at `p`.
+    fn density(&mut self, p: Vec3) -> f32;
+}
+
+/// A density over world space, zero outside [`bounds`](Self::bounds).
+pub trait DensityField: Sync {
+    /// A sampler: one per thread.
+    type Sampler<'a>: Sample
+    where
+        Self: 'a;
+
+    /// A new sampler.
+    fn sampler(&self) -> Self::Sampler<'_>;
+
+    /// A box outside which the density is 0 (empty when there is none).
+    fn bounds(&self) -> Aabb;
+
+    /// The field's natural sampling step in world units (one voxel).
+    fn step(&self) -> f32;
+}
+
+/// A baked grid as a field.
+pub struct GridField<'a> {
+    grid: &'a Grid,
+    bounds: Aabb,
+    step: f32,
+}
+
+impl<'a> GridField<'a> {
+    /// The field of `grid`: its active voxels' box, widened by one voxel for the
+    /// interpolation's reach.
+    pub fn new(grid: &'a Grid) -> Self {
+        let step = grid.transform.voxel_size().min_element() as f32;
+        let bounds = match grid.tree.active_bbox() {
+            Some((lo, hi)) => {
+                let (a, b) = grid
+                    .transform
+                    .world_bounds(lo - glam::IVec3::ONE, hi + glam::IVec3::ONE);
+                Aabb::new(a.as_vec3(), b.as_vec3())
+            }
+            None => Aabb::new(Vec3::ONE, Vec3::ZERO),
+        };
+        Self { grid, bounds, step }
+    }
+}
+
+impl Sample for BoxSampler<'_> {
+    #[inline]
+    fn density(&mut self, p: Vec3) -> f32 {
+        self.sample_world(p)
+    }
+}
+
+impl DensityField for GridField<'_> {
+    type Sampler<'b>
+        = BoxSampler<'b>
+    where
+        Self: 'b;
+
+    fn sampler(&self) -> BoxSampler<'_> {
+        BoxSampler::new(&self.grid.tree, &self.grid.transform)
+    }
+
+    fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+
+    fn step(&self) -> f32 {
+        self.step
+    }
+}
+
+/// The procedural model as a field, sampled at a given step.
+pub struct ModelField<'a> {
+    gas: &'a GasObject,
+    step: f32,
+}
+
+impl<'a> ModelField<'a> {
+    /// The model `gas`, whose natural step is `step` (the bake's voxel size).
+    pub fn new(gas: &'a GasObject, step: f32) -> Self {
+        Self { gas, step }
+    }
+}
+
+/// Samples a model directly.
+pub struct ModelSampler<'a>(&'a GasObject);
+
+impl Sample for ModelSampler<'_> {
+    #[inline]
+    fn density(&mut self, p: Vec3) -> f32 {
+        self.0.density(p)
+    }
+}
+
+impl DensityField for ModelField<'_> {
+    type Sampler<'b>
+        = ModelSampler<'b>
+    where
+        Self: 'b;
+
+    fn sampler(&self) -> ModelSampler<'_> {
+        ModelSampler(self.gas)
+    }
+
+    fn bounds(&self) -> Aabb {
+        self.gas.bounds()
+    }
+
+    fn step(&self) -> f32 {
+        self.step
+    }
+}
+
+/// `∫ρ ds` along the segment `a → b`, by the midpoint rule with steps of at most `step`.
+#[inline]
+pub fn integrate_segment(s: &mut impl Sample, a: Vec3, b: Vec3, step: f32) -> f32 {
+    let length = a.distance(b);
+    if length <= 0.0 {
+        return 0.0;
+    }
+    let n = (length / step).ceil().clamp(1.0, 1e6) as u32;
+    let dt = length / n as f32;
+    let d = (b - a) / n as f32;
+    let mut sum = 0.0;
+    for i in 0..n {
+        sum += s.density(a + d * (i as f32 + 0.5));
+    }
+    sum * dt
+}
+
+/// The parametric range `[t0, t1]` (t ≥ 0) in which the ray `o + t·d` lies inside `b`.
+pub fn ray_box(o: Vec3, d: Vec3, b: &Aabb) -> Option<(f32, f32)> {
+    if b.is_empty() {
+        return None;
+    }
+    let inv = d.recip();
+    let ta = (b.min - o) * inv;
+    let tb = (b.max - o) * inv;
+    let lo = ta.min(tb);
+    let hi = ta.max(tb);
+    // NaN (0·∞ where d has a zero component and o lies on a face) counts as unbounded.
+    let pick = |v: f32, fallback: f32| if v.is_nan() { fallback } else { v };
+    let t0 = pick(lo.x, f32::NEG_INFINITY)
+        .max(pick(lo.y, f32::NEG_INFINITY))
+        .max(pick(lo.z, f32::NEG_INFINITY))
+        .max(0.0);
+    let t1 = pick(hi.x, f32::INFINITY)
+        .min(pick(hi.y, f32::INFINITY))
+        .min(pick(hi.z, f32::INFINITY));
+    (t0 <= t1).then_some((t0, t1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Ramp;
+    impl Sample for Ramp {
+        fn density(&mut self, p: Vec3) -> f32 {
+            p.x
+        }
+    }
+
+    #[test]
+    fn segment_integral_and_ray_box() {
+        // ∫_0^2 x dx = 2, exact for a linear density under the midpoint rule.
+        let v = integrate_segment(&mut Ramp, Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0), 0.3);
+        assert!((v - 2.0).abs() < 1e-5);
+        assert_eq!(integrate_segment(&mut Ramp, Vec3::ONE, Vec3::ONE, 0.1), 0.0);
+        let b = Aabb::new(Vec3::ZERO, Vec3::ONE);
+        assert_eq!(
+            ray_box(Vec3::new(-1.0, 0.5, 0.5), Vec3::X, &b),
+            Some((1.0, 2.0))
+        );
+        assert_eq!(ray_box(Vec3::splat(0.5), Vec3::Y, &b), Some((0.0, 0.5)));
+        assert_eq!(ray_box(Vec3::new(-1.0, 2.0, 0.5), Vec3::X, &b), None);
+        assert_eq!(ray_box(Vec3::new(2.0, 0.5, 0.5), Vec3::X, &b), None);
+    }
+}

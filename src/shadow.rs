@@ -1,0 +1,648 @@
+//! Shadow tables ("Volumetric Shadowing"): for each light, the summed density between
+//! points of a grid and the light, computed once and looked up trilinearly, so that the
+//! marcher needs no shadow ray per sample.
+//!
+//! The chapter extends Kajiya's table (light at infinity) to lights anywhere, even inside
+//! the volume. Each table value is the optical path `∫ρ ds` in world units along the
+//! straight segment from the table point to the light (for a sun, to where the ray leaves
+//! the volume); transmittance is then `exp(−τ · value)` for any extinction scale τ, so one
+//! table serves every τ. (The chapter's `light_atten = 1 − e^{−τ·sum·step}` is one minus
+//! this transmittance, with the sum taken in steps.)
+//!
+//! Neither kind of light costs a march per table point. Both are sweeps that reuse the
+//! upstream neighbours' sums: the value at a point is the value where its ray to the light
+//! crosses the previous layer of the table (interpolated bilinearly there) plus the
+//! integral over that one short segment.
+//! - A sun sweeps plane by plane along the axis its direction is most aligned with,
+//!   starting at the face nearest the light.
+//! - A point light sweeps shell by shell outward from the light, a shell being the points at
+//!   one Chebyshev distance (in table cells) from it. The table's lattice is shifted so that
+//!   the light sits on a lattice point: then a point's ray crosses the next shell in
+//!   (toward the light) on a plane of table points whose four interpolation corners all lie
+//!   in that shell, already computed. The value at the light itself is 0.
+//!
+//! Either way the cost is of order N³ for an N³ table (times a few density samples per
+//! segment), and every layer is computed in parallel.
+
+use glam::{IVec3, UVec3, Vec3};
+use rayon::prelude::*;
+
+use crate::aabb::Aabb;
+use crate::field::{DensityField, Sample, integrate_segment, ray_box};
+use crate::grid::{Grid, LEAF_DIM, Leaf, Node, Transform};
+use crate::light::{Light, LightShape};
+use crate::vdb::{MetaValue, Metadata, Storage, VdbGrid};
+
+/// Default table resolution (points per axis); the chapter uses 32³ or 64³.
+pub const DEFAULT_RESOLUTION: u32 = 64;
+/// Smallest and largest table resolution.
+pub const MIN_RESOLUTION: u32 = 2;
+/// See [`MIN_RESOLUTION`].
+pub const MAX_RESOLUTION: u32 = 1024;
+/// Prefix of shadow grid names in `.vdb` files: `shadow.<light name>`.
+pub const GRID_PREFIX: &str = "shadow.";
+/// Density samples per density voxel along each segment.
+const SAMPLES_PER_VOXEL: f32 = 2.0;
+
+/// Grid metadata keys of a shadow grid.
+pub const META_LIGHT_TYPE: &str = "gasvdb:light_type";
+/// See [`META_LIGHT_TYPE`].
+pub const META_LIGHT_DIRECTION: &str = "gasvdb:light_direction";
+/// See [`META_LIGHT_TYPE`].
+pub const META_LIGHT_POSITION: &str = "gasvdb:light_position";
+/// See [`META_LIGHT_TYPE`].
+pub const META_LIGHT_INTENSITY: &str = "gasvdb:light_intensity";
+/// See [`META_LIGHT_TYPE`].
+pub const META_SOURCE: &str = "gasvdb:shadow_source";
+/// See [`META_LIGHT_TYPE`].
+pub const META_RESOLUTION: &str = "gasvdb:shadow_resolution";
+/// See [`META_LIGHT_TYPE`].
+pub const META_DIMS: &str = "gasvdb:shadow_dims";
+/// See [`META_LIGHT_TYPE`].
+pub const META_VALUE: &str = "gasvdb:value";
+/// What a shadow grid's values mean, as written in its metadata.
+pub const VALUE_MEANING: &str = "optical path: integral of density ds from the point to the light, world units; transmittance = exp(-tau * value)";
+
+/// Where a table's densities come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShadowSource {
+    /// The baked sparse grid, sampled trilinearly (the default).
+    Grid,
+    /// The procedural model, evaluated directly.
+    Model,
+}
+
+impl ShadowSource {
+    /// `"grid"` or `"model"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadowSource::Grid => "grid",
+            ShadowSource::Model => "model",
+        }
+    }
+}
+
+/// Why a grid could not be read as a shadow table.
+#[derive(Debug, thiserror::Error)]
+pub enum ShadowError {
+    /// The grid lacks what a shadow table records.
+    #[error("grid `{grid}` is not a gasvdb shadow table: {what}")]
+    NotATable {
+        /// The grid's name.
+        grid: String,
+        /// What is missing or wrong.
+        what: String,
+    },
+}
+
+/// One light's shadow table.
+#[derive(Clone, Debug)]
+pub struct ShadowTable {
+    light: Light,
+    source: ShadowSource,
+    origin: Vec3,
+    spacing: Vec3,
+    dims: UVec3,
+    values: Vec<f32>,
+}
+
+impl ShadowTable {
+    /// Builds the table of `light` over `field` with `resolution` points per axis, covering
+    /// the field's bounds plus one cell, in parallel on the current rayon pool.
+    pub fn build<F: DensityField>(
+        field: &F,
+        light: &Light,
+        resolution: u32,
+        source: ShadowSource,
+    ) -> ShadowTable {
+        let n = resolution.clamp(MIN_RESOLUTION, MAX_RESOLUTION);
+        let base = field.bounds();
+        let base = if base.is_empty() || !base.is_finite() {
+            Aabb::centered(Vec3::ZERO, Vec3::splat(field.step().max(1e-3)))
+        } else {
+            base
+        };
+        let size = base.size().max(Vec3::splat(field.step().max(1e-6)));
+        let cell = size / (n - 1) as f32;
+        let extended = Aabb::new(base.min - cell, base.min + size + cell);
+        let (origin, spacing) = match light.shape {
+            LightShape::Sun { .. } => (extended.min, extended.size() / (n - 1) as f32),
+            LightShape::Point { position } => {
+                // One cell more than needed, so the lattice can shift to hold the light.
+                let spacing = extended.size() / (n - 2).max(1) as f32;
+                let k = ((position - extended.min) / spacing).ceil();
+                (position - k * spacing, spacing)
+            }
+        };
+        let mut table = ShadowTable {
+            light: light.clone(),
+            source,
+            origin,
+            spacing,
+            dims: UVec3::splat(n),
+            values: vec![0.0; (n as usize).pow(3)],
+        };
+        let step = field.step() / SAMPLES_PER_VOXEL;
+        match light.shape {
+            LightShape::Sun { direction } => table.sweep_sun(field, -direction, step),
+            LightShape::Point { position } => table.sweep_point(field, position, step),
+        }
+        table
+    }
+
+    /// The light.
+    pub fn light(&self) -> &Light {
+        &self.light
+    }
+
+    /// Where the densities came from.
+    pub fn source(&self) -> ShadowSource {
+        self.source
+    }
+
+    /// Points per axis.
+    pub fn dims(&self) -> UVec3 {
+        self.dims
+    }
+
+    /// World position of table point (0, 0, 0).
+    pub fn origin(&self) -> Vec3 {
+        self.origin
+    }
+
+    /// World distance between neighbouring table points, per axis.
+    pub fn spacing(&self) -> Vec3 {
+        self.spacing
+    }
+
+    /// The world box the table points span.
+    pub fn bounds(&self) -> Aabb {
+        Aabb::new(
+            self.origin,
+            self.origin + self.spacing * (self.dims - UVec3::ONE).as_vec3(),
+        )
+    }
+
+    #[inline]
+    fn index(&self, i: u32, j: u32, k: u32) -> usize {
+        ((i as usize * self.dims.y as usize) + j as usize) * self.dims.z as usize + k as usize
+    }
+
+    /// The value at table point `(i, j, k)`.
+    pub fn value(&self, i: u32, j: u32, k: u32) -> f32 {
+        self.values[self.index(i, j, k)]
+    }
+
+    /// The world position of table point `ijk`.
+    #[inline]
+    pub fn point(&self, ijk: UVec3) -> Vec3 {
+        self.origin + self.spacing * ijk.as_vec3()
+    }
+
+    /// Trilinear value at a table-index point inside the table (clamped to it).
+    #[inline]
+    fn trilinear(&self, x: Vec3) -> f32 {
+        let top = (self.dims - UVec3::ONE).as_vec3();
+        let x = x.clamp(Vec3::ZERO, top);
+        let i = x
+            .floor()
+            .as_uvec3()
+            .min(self.dims - UVec3::splat(2).min(self.dims));
+        let t = x - i.as_vec3();
+        let v = |di: u32, dj: u32, dk: u32| self.values[self.index(i.x + di, i.y + dj, i.z + dk)];
+        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+        let z00 = lerp(v(0, 0, 0), v(0, 0, 1), t.z);
+        let z01 = lerp(v(0, 1, 0), v(0, 1, 1), t.z);
+        let z10 = lerp(v(1, 0, 0), v(1, 0, 1), t.z);
+        let z11 = lerp(v(1, 1, 0), v(1, 1, 1), t.z);
+        lerp(lerp(z00, z01, t.y), lerp(z10, z11, t.y), t.x)
+    }
+
+    /// The optical path `∫ρ ds` from world point `p` to the light.
+    ///
+    /// Inside the table: the trilinear interpolation of the eight table points around `p`.
+    /// Outside: all density lies inside the table, so the path is the table's value where
+    /// the ray toward the light enters the table, or 0 (transmittance 1) when it never does
+    /// before reaching the light.
+    #[inline]
+    pub fn optical_path(&self, p: Vec3) -> f32 {
+        let x = (p - self.origin) / self.spacing;
+        let top = (self.dims - UVec3::ONE).as_vec3();
+        if x.cmpge(Vec3::ZERO).all() && x.cmple(top).all() {
+            return self.trilinear(x);
+        }
+        let (dir, dist) = self.light.toward(p);
+        match ray_box(p, dir, &self.bounds()) {
+            Some((t0, _)) if t0 <= dist => {
+                self.trilinear((p + dir * t0 - self.origin) / self.spacing)
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// The transmittance from `p` to the light for extinction scale `tau`.
+    #[inline]
+    pub fn transmittance(&self, p: Vec3, tau: f32) -> f32 {
+        (-tau * self.optical_path(p)).exp()
+    }
+
+    /// Bilinear value on the plane `axis = plane` at the other two coordinates `(b, c)`
+    /// (table-index units, inside the table).
+    #[inline]
+    fn bilinear_on_plane(&self, axis: usize, plane: u32, b: f32, c: f32) -> f32 {
+        let (ab, ac) = other_axes(axis);
+        let nb = self.dims[ab];
+        let nc = self.dims[ac];
+        let b = b.clamp(0.0, (nb - 1) as f32);
+        let c = c.clamp(0.0, (nc - 1) as f32);
+        let b0 = (b.floor() as u32).min(nb.saturating_sub(2));
+        let c0 = (c.floor() as u32).min(nc.saturating_sub(2));
+        let (tb, tc) = (b - b0 as f32, c - c0 as f32);
+        let at = |db: u32, dc: u32| {
+            let mut ijk = [0u32; 3];
+            ijk[axis] = plane;
+            ijk[ab] = (b0 + db).min(nb - 1);
+            ijk[ac] = (c0 + dc).min(nc - 1);
+            self.values[self.index(ijk[0], ijk[1], ijk[2])]
+        };
+        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+        lerp(
+            lerp(at(0, 0), at(0, 1), tc),
+            lerp(at(1, 0), at(1, 1), tc),
+            tb,
+        )
+    }
+
+    /// The plane sweep of a sun; `u` is the unit direction toward the light.
+    fn sweep_sun<F: DensityField>(&mut self, field: &F, u: Vec3, step: f32) {
+        let axis = u.abs().max_position();
+        let (ab, ac) = other_axes(axis);
+        let n = self.dims[axis];
+        let toward_high = u[axis] > 0.0;
+        // Distance along u to the neighbouring plane toward the light, and the shift of
+        // the other two table coordinates over it.
+        let t_step = self.spacing[axis] / u[axis].abs();
+        let shift_b = u[ab] * t_step / self.spacing[ab];
+        let shift_c = u[ac] * t_step / self.spacing[ac];
+        let box_ = self.bounds();
+        let (nb, nc) = (self.dims[ab], self.dims[ac]);
+        let mut plane = vec![0.0f32; (nb * nc) as usize];
+        for s in 1..n {
+            let a = if toward_high { n - 1 - s } else { s };
+            let upstream = if toward_high { a + 1 } else { a - 1 };
+            let this = &*self;
+            plane.par_chunks_mut(nc as usize).enumerate().for_each_init(
+                || field.sampler(),
+                |sampler, (b, row)| {
+                    for (c, out) in row.iter_mut().enumerate() {
+                        let mut ijk = UVec3::ZERO;
+                        ijk[axis] = a;
+                        ijk[ab] = b as u32;
+                        ijk[ac] = c as u32;
+                        let p = this.point(ijk);
+                        let (qb, qc) = (b as f32 + shift_b, c as f32 + shift_c);
+                        *out = if qb >= 0.0
+                            && qb <= (nb - 1) as f32
+                            && qc >= 0.0
+                            && qc <= (nc - 1) as f32
+                        {
+                            this.bilinear_on_plane(axis, upstream, qb, qc)
+                                + integrate_segment(sampler, p, p + u * t_step, step)
+                        } else {
+                            exit_integral(sampler, p, u, f32::INFINITY, &box_, step)
+                        };
+                    }
+                },
+            );
+            for b in 0..nb {
+                for c in 0..nc {
+                    let mut ijk = [0u32; 3];
+                    ijk[axis] = a;
+                    ijk[ab] = b;
+                    ijk[ac] = c;
+                    let idx = self.index(ijk[0], ijk[1], ijk[2]);
+                    self.values[idx] = plane[(b * nc + c) as usize];
+                }
+            }
+        }
+    }
+
+    /// The shell sweep of a point light at `light` (a lattice point of the table).
+    fn sweep_point<F: DensityField>(&mut self, field: &F, light: Vec3, step: f32) {
+        let l = ((light - self.origin) / self.spacing).round().as_i64vec3();
+        let hi = (self.dims - UVec3::ONE).as_i64vec3();
+        // Chebyshev distances from the light to the nearest and farthest table points.
+        let below = (-l).max(glam::I64Vec3::ZERO);
+        let above = (l - hi).max(glam::I64Vec3::ZERO);
+        let s_min = below.max(above).max_element();
+        let s_max = l.abs().max((hi - l).abs()).max_element();
+        let box_ = self.bounds();
+        let mut points: Vec<UVec3> = Vec::new();
+        let mut values: Vec<f32> = Vec::new();
+        for s in s_min..=s_max {
+            shell_points(l, s, hi, &mut points);
+            if points.is_empty() {
+                continue;
+            }
+            let this = &*self;
+            values.clear();
+            values.par_extend(points.par_iter().map_init(
+                || field.sampler(),
+                |sampler, &ijk| this.point_light_value(sampler, ijk, l, s, light, &box_, step),
+            ));
+            for (ijk, v) in points.iter().zip(&values) {
+                let idx = self.index(ijk.x, ijk.y, ijk.z);
+                self.values[idx] = *v;
+            }
+        }
+    }
+
+    /// The value at `ijk` on shell `s` around the light at lattice point `l`.
+    #[allow(clippy::too_many_arguments)]
+    fn point_light_value(
+        &self,
+        sampler: &mut impl Sample,
+        ijk: UVec3,
+        l: glam::I64Vec3,
+        s: i64,
+        light: Vec3,
+        box_: &Aabb,
+        step: f32,
+    ) -> f32 {
+        if s == 0 {
+            return 0.0;
+        }
+        let p = self.point(ijk);
+        let rel = ijk.as_i64vec3() - l;
+        let axis = rel.abs().max_position();
+        let (ab, ac) = other_axes(axis);
+        // Where the segment to the light crosses shell s − 1: on the plane axis = l ± (s−1).
+        let f = (s - 1) as f32 / s as f32;
+        let q_idx = l.as_vec3() + rel.as_vec3() * f;
+        let top = (self.dims - UVec3::ONE).as_vec3();
+        let inside = q_idx.cmpge(Vec3::ZERO).all() && q_idx.cmple(top).all();
+        if inside {
+            let plane = (l[axis] + rel[axis].signum() * (s - 1)) as u32;
+            let q = self.origin + self.spacing * q_idx;
+            self.bilinear_on_plane(axis, plane, q_idx[ab], q_idx[ac])
+                + integrate_segment(sampler, p, q, step)
+        } else {
+            // The segment leaves the (convex) table before the next shell: nothing is beyond.
+            let d = light - p;
+            let dist = d.length();
+            exit_integral(sampler, p, d / dist, dist, box_, step)
+        }
+    }
+
+    /// The table as a grid: one voxel per table point, all active, placed by a
+    /// ScaleTranslate map (voxel centres on the table points).
+    pub fn to_grid(&self) -> Grid {
+        let transform = Transform::scale_translate(self.spacing.as_dvec3(), self.origin.as_dvec3());
+        let mut grid = Grid::new(transform);
+        let n = self.dims.as_ivec3();
+        let leaves = (n + IVec3::splat(LEAF_DIM - 1)) / LEAF_DIM;
+        for li in 0..leaves.x {
+            for lj in 0..leaves.y {
+                for lk in 0..leaves.z {
+                    let origin = IVec3::new(li, lj, lk) * LEAF_DIM;
+                    let mut leaf = Box::new(Leaf::new(origin, 0.0));
+                    for x in 0..LEAF_DIM {
+                        for y in 0..LEAF_DIM {
+                            for z in 0..LEAF_DIM {
+                                let ijk = origin + IVec3::new(x, y, z);
+                                if ijk.cmplt(n).all() {
+                                    let u = ijk.as_uvec3();
+                                    let i = Leaf::offset(ijk);
+                                    leaf.values[i] = self.value(u.x, u.y, u.z);
+                                    leaf.mask.set(i, true);
+                                }
+                            }
+                        }
+                    }
+                    match leaf.constant_value() {
+                        Some(v) => {
+                            grid.tree
+                                .set_tile(leaf.origin(), crate::grid::LEAF_LOG2_DIM, v, true)
+                        }
+                        None => grid.tree.insert_leaf(leaf),
+                    }
+                }
+            }
+        }
+        grid
+    }
+
+    /// The table as a named VDB grid `shadow.<light>` with the metadata that records the
+    /// light, the source, the resolution and what the values mean.
+    pub fn to_vdb_grid(&self, storage: Storage) -> VdbGrid {
+        let mut m = Metadata::new();
+        m.insert("class", MetaValue::String("unknown".into()));
+        m.insert(
+            META_LIGHT_TYPE,
+            MetaValue::String(self.light.kind_name().into()),
+        );
+        match self.light.shape {
+            LightShape::Sun { direction } => {
+                m.insert(META_LIGHT_DIRECTION, MetaValue::Vec3d(direction.as_dvec3()))
+            }
+            LightShape::Point { position } => {
+                m.insert(META_LIGHT_POSITION, MetaValue::Vec3d(position.as_dvec3()))
+            }
+        }
+        m.insert(
+            META_LIGHT_INTENSITY,
+            MetaValue::Vec3d(self.light.intensity.as_dvec3()),
+        );
+        m.insert(META_SOURCE, MetaValue::String(self.source.name().into()));
+        m.insert(
+            META_RESOLUTION,
+            MetaValue::Int32(self.dims.max_element() as i32),
+        );
+        m.insert(META_DIMS, MetaValue::Vec3i(self.dims.as_ivec3()));
+        m.insert(META_VALUE, MetaValue::String(VALUE_MEANING.into()));
+        VdbGrid {
+            name: format!("{GRID_PREFIX}{}", self.light.name),
+            metadata: m,
+            grid: self.to_grid(),
+            storage,
+        }
+    }
+
+    /// Reads back a table written by [`to_vdb_grid`](Self::to_vdb_grid).
+    pub fn from_vdb_grid(g: &VdbGrid) -> Result<ShadowTable, ShadowError> {
+        let bad = |what: &str| ShadowError::NotATable {
+            grid: g.name.clone(),
+            what: what.to_string(),
+        };
+        let name = g
+            .name
+            .strip_prefix(GRID_PREFIX)
+            .ok_or_else(|| bad("its name does not start with `shadow.`"))?;
+        let vec3 = |key: &str| match g.metadata.get(key) {
+            Some(MetaValue::Vec3d(v)) => Some(v.as_vec3()),
+            Some(MetaValue::Vec3s(v)) => Some(*v),
+            _ => None,
+        };
+        let intensity = vec3(META_LIGHT_INTENSITY).ok_or_else(|| bad("no light intensity"))?;
+        let shape = match g.metadata.get(META_LIGHT_TYPE).and_then(MetaValue::as_str) {
+            Some("sun") => LightShape::Sun {
+                direction: vec3(META_LIGHT_DIRECTION)
+                    .ok_or_else(|| bad("no light direction"))?
+                    .normalize_or(Vec3::NEG_Y),
+            },
+            Some("point") => LightShape::Point {
+                position: vec3(META_LIGHT_POSITION).ok_or_else(|| bad("no light position"))?,
+            },
+            _ => return Err(bad("no light type (sun or point)")),
+        };
+        let dims = match g.metadata.get(META_DIMS) {
+            Some(MetaValue::Vec3i(d))
+                if d.cmpge(IVec3::splat(MIN_RESOLUTION as i32)).all()
+                    && d.cmple(IVec3::splat(MAX_RESOLUTION as i32)).all() =>
+            {
+                d.as_uvec3()
+            }
+            _ => return Err(bad("no valid table dimensions")),
+        };
+        let scale = g
+            .grid
+            .transform
+            .axis_scale()
+            .ok_or_else(|| bad("its transform is not axis aligned"))?;
+        let source = match g.metadata.get(META_SOURCE).and_then(MetaValue::as_str) {
+            Some("model") => ShadowSource::Model,
+            _ => ShadowSource::Grid,
+        };
+        let mut table = ShadowTable {
+            light: Light {
+                name: name.to_string(),
+                shape,
+                intensity,
+            },
+            source,
+            origin: g.grid.transform.translation().as_vec3(),
+            spacing: scale.as_vec3(),
+            dims,
+            values: vec![0.0; (dims.x * dims.y * dims.z) as usize],
+        };
+        let mut acc = g.grid.tree.accessor();
+        for i in 0..dims.x {
+            for j in 0..dims.y {
+                for k in 0..dims.z {
+                    let idx = table.index(i, j, k);
+                    table.values[idx] = acc.get(UVec3::new(i, j, k).as_ivec3());
+                }
+            }
+        }
+        Ok(table)
+    }
+}
+
+/// The two axes other than `axis`, in increasing order.
+#[inline]
+fn other_axes(axis: usize) -> (usize, usize) {
+    match axis {
+        0 => (1, 2),
+        1 => (0, 2),
+        _ => (0, 1),
+    }
+}
+
+/// `∫ρ ds` from `p` along unit `dir` until the ray leaves `box_` or reaches `max_t`.
+fn exit_integral(
+    sampler: &mut impl Sample,
+    p: Vec3,
+    dir: Vec3,
+    max_t: f32,
+    box_: &Aabb,
+    step: f32,
+) -> f32 {
+    match ray_box(p, dir, box_) {
+        Some((t0, t1)) if t0 < max_t => {
+            let t1 = t1.min(max_t);
+            integrate_segment(sampler, p + dir * t0, p + dir * t1, step)
+        }
+        _ => 0.0,
+    }
+}
+
+/// The table points at Chebyshev distance exactly `s` from lattice point `l`, within
+/// `0..=hi`, each once (a point on an edge or corner of the shell goes with its first axis).
+fn shell_points(l: glam::I64Vec3, s: i64, hi: glam::I64Vec3, out: &mut Vec<UVec3>) {
+    out.clear();
+    if s == 0 {
+        if l.cmpge(glam::I64Vec3::ZERO).all() && l.cmple(hi).all() {
+            out.push(l.as_uvec3());
+        }
+        return;
+    }
+    for axis in 0..3 {
+        let (ab, ac) = other_axes(axis);
+        for sign in [-1i64, 1] {
+            let a = l[axis] + sign * s;
+            if a < 0 || a > hi[axis] {
+                continue;
+            }
+            // Axes before `axis` must be strictly inside the shell, axes after may touch it.
+            let range = |b: usize| {
+                let r = if b < axis { s - 1 } else { s };
+                ((l[b] - r).max(0), (l[b] + r).min(hi[b]))
+            };
+            let (b0, b1) = range(ab);
+            let (c0, c1) = range(ac);
+            for b in b0..=b1 {
+                for c in c0..=c1 {
+                    let mut ijk = [0i64; 3];
+                    ijk[axis] = a;
+                    ijk[ab] = b;
+                    ijk[ac] = c;
+                    out.push(UVec3::new(ijk[0] as u32, ijk[1] as u32, ijk[2] as u32));
+                }
+            }
+        }
+    }
+}
+
+/// The optical path from `p` to the light by brute force: a march with steps of `step`
+/// through `bounds` (the reference the tables are measured against, and the renderer's
+/// traced shadows).
+pub fn march_optical_path(
+    sampler: &mut impl Sample,
+    p: Vec3,
+    light: &Light,
+    bounds: &Aabb,
+    step: f32,
+) -> f32 {
+    let (dir, dist) = light.toward(p);
+    if dist == 0.0 {
+        return 0.0;
+    }
+    exit_integral(sampler, p, dir, dist, bounds, step)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shells_cover_every_point_once() {
+        for l in [
+            glam::I64Vec3::new(3, 4, 5),
+            glam::I64Vec3::new(-3, 2, 9),
+            glam::I64Vec3::new(0, 0, 0),
+        ] {
+            let hi = glam::I64Vec3::new(7, 6, 8);
+            let mut seen = std::collections::HashSet::new();
+            let mut pts = Vec::new();
+            for s in 0..=20 {
+                shell_points(l, s, hi, &mut pts);
+                for p in &pts {
+                    let d = (p.as_i64vec3() - l).abs().max_element();
+                    assert_eq!(d, s);
+                    assert!(seen.insert(*p), "{p} twice");
+                }
+            }
+            assert_eq!(seen.len(), 8 * 7 * 9);
+        }
+    }
+}

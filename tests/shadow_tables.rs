@@ -1,0 +1,290 @@
+//! Shadow tables against closed forms and against brute-force marches.
+
+mod common;
+
+use gasvdb::aabb::Aabb;
+use gasvdb::drand48::Drand48;
+use gasvdb::field::{DensityField, GridField, ModelField};
+use gasvdb::light::{Light, LightShape};
+use gasvdb::shadow::{ShadowSource, ShadowTable, march_optical_path};
+use gasvdb::solid_space::{GasObject, NoiseSpace};
+use gasvdb::vdb::{self, Metadata, Storage};
+use gasvdb::vdf::Vdf;
+use glam::{UVec3, Vec3};
+
+const RHO: f32 = 0.8;
+
+/// Density RHO inside the unit box [0, 1]³.
+struct UnitBox;
+impl Vdf for UnitBox {
+    fn density(&self, _pnt: Vec3, w: Vec3) -> f32 {
+        if w.cmpge(Vec3::ZERO).all() && w.cmple(Vec3::ONE).all() {
+            RHO
+        } else {
+            0.0
+        }
+    }
+    fn support(&self) -> Aabb {
+        Aabb::new(Vec3::ZERO, Vec3::ONE)
+    }
+}
+
+/// Density 1 inside the sphere of radius 0.5 about the origin.
+struct Ball;
+impl Vdf for Ball {
+    fn density(&self, _pnt: Vec3, w: Vec3) -> f32 {
+        if w.length() <= 0.5 { 1.0 } else { 0.0 }
+    }
+    fn support(&self) -> Aabb {
+        Aabb::centered(Vec3::ZERO, Vec3::splat(0.5))
+    }
+}
+
+fn sun(direction: Vec3) -> Light {
+    Light {
+        name: "sun".into(),
+        shape: LightShape::Sun {
+            direction: direction.normalize(),
+        },
+        intensity: Vec3::ONE,
+    }
+}
+
+fn point(position: Vec3) -> Light {
+    Light {
+        name: "bulb".into(),
+        shape: LightShape::Point { position },
+        intensity: Vec3::ONE,
+    }
+}
+
+fn random_points(seed: i64, n: usize, b: Aabb) -> Vec<Vec3> {
+    let mut r = Drand48::seeded(seed);
+    (0..n)
+        .map(|_| {
+            b.min
+                + b.size()
+                    * Vec3::new(
+                        r.next_f64() as f32,
+                        r.next_f64() as f32,
+                        r.next_f64() as f32,
+                    )
+        })
+        .collect()
+}
+
+#[test]
+fn uniform_box_lit_along_an_axis_and_a_diagonal() {
+    let gas = GasObject::new(Box::new(UnitBox), NoiseSpace::default(), Aabb::EVERYWHERE);
+    let field = ModelField::new(&gas, 0.005);
+    let inner = Aabb::new(Vec3::splat(0.05), Vec3::splat(0.95));
+    // Light from above: the path runs up to the face y = 1.
+    let t = ShadowTable::build(&field, &sun(Vec3::NEG_Y), 64, ShadowSource::Model);
+    for p in random_points(1, 500, inner) {
+        let want = RHO * (1.0 - p.y);
+        assert!(
+            (t.optical_path(p) - want).abs() < 0.01,
+            "{p}: {} vs {want}",
+            t.optical_path(p)
+        );
+    }
+    // Light from the (+x, +y, +z) diagonal: the path runs to the nearest of three faces.
+    let t = ShadowTable::build(&field, &sun(-Vec3::ONE), 64, ShadowSource::Model);
+    let mut worst = 0.0f32;
+    for p in random_points(2, 500, inner) {
+        let want = RHO * (Vec3::ONE - p).min_element() * 3f32.sqrt();
+        worst = worst.max((t.optical_path(p) - want).abs());
+    }
+    assert!(worst < 0.03, "diagonal: worst error {worst}");
+    // Outside the table: below the box the ray crosses the whole box; beside it, nothing.
+    let t = ShadowTable::build(&field, &sun(Vec3::NEG_Y), 32, ShadowSource::Model);
+    assert!((t.optical_path(Vec3::new(0.5, -3.0, 0.5)) - RHO).abs() < 0.02);
+    assert_eq!(t.optical_path(Vec3::new(5.0, -3.0, 0.5)), 0.0);
+    assert_eq!(t.optical_path(Vec3::new(0.5, 5.0, 0.5)), 0.0);
+}
+
+/// Length of the part of the segment p → l inside the ball of radius 0.5 about the origin.
+fn chord(p: Vec3, l: Vec3) -> f32 {
+    let d = l - p;
+    let len = d.length();
+    let u = d / len;
+    let b = p.dot(u);
+    let c = p.length_squared() - 0.25;
+    let disc = b * b - c;
+    if disc <= 0.0 {
+        return 0.0;
+    }
+    let (t0, t1) = (-b - disc.sqrt(), -b + disc.sqrt());
+    (t1.min(len) - t0.max(0.0)).max(0.0)
+}
+
+#[test]
+fn uniform_sphere_with_a_point_light_inside_and_outside() {
+    let gas = GasObject::new(Box::new(Ball), NoiseSpace::default(), Aabb::EVERYWHERE);
+    let field = ModelField::new(&gas, 0.005);
+    let around = Aabb::centered(Vec3::ZERO, Vec3::splat(0.5));
+    // At the centre: the path is the distance to the centre, and 0 at the light.
+    let t = ShadowTable::build(&field, &point(Vec3::ZERO), 64, ShadowSource::Model);
+    assert!(t.optical_path(Vec3::ZERO).abs() < 1e-6);
+    let mut worst = 0.0f32;
+    for p in random_points(3, 1000, around) {
+        let want = p.length().min(0.5);
+        worst = worst.max((t.optical_path(p) - want).abs());
+    }
+    assert!(worst < 0.03, "light at the centre: worst error {worst}");
+    // Outside: the chord length inside the sphere.
+    let l = Vec3::new(2.0, 0.3, 0.1);
+    let t = ShadowTable::build(&field, &point(l), 64, ShadowSource::Model);
+    let mut worst = 0.0f32;
+    let mut sum = 0.0f32;
+    let pts = random_points(4, 1000, around);
+    for p in &pts {
+        let e = (t.optical_path(*p) - chord(*p, l)).abs();
+        worst = worst.max(e);
+        sum += e;
+    }
+    assert!(
+        sum / pts.len() as f32 <= 0.01,
+        "light outside: mean error {}",
+        sum / pts.len() as f32
+    );
+    // Near the silhouette the chord changes from 0 to ~0.26 within one table cell.
+    assert!(worst < 0.15, "light outside: worst error {worst}");
+}
+
+#[test]
+fn lights_inside_and_on_table_points_give_finite_values() {
+    let gas = GasObject::new(Box::new(Ball), NoiseSpace::default(), Aabb::EVERYWHERE);
+    let field = ModelField::new(&gas, 0.01);
+    let first = ShadowTable::build(
+        &field,
+        &point(Vec3::new(0.1, 0.0, -0.05)),
+        16,
+        ShadowSource::Model,
+    );
+    // A light exactly on a table point of that layout, and one on the table's corner.
+    for l in [
+        first.point(UVec3::new(5, 7, 9)),
+        first.bounds().min,
+        Vec3::new(0.1, 0.0, -0.05),
+    ] {
+        let t = ShadowTable::build(&field, &point(l), 16, ShadowSource::Model);
+        let d = t.dims();
+        for i in 0..d.x {
+            for j in 0..d.y {
+                for k in 0..d.z {
+                    assert!(t.value(i, j, k).is_finite() && t.value(i, j, k) >= 0.0);
+                }
+            }
+        }
+        assert!(
+            t.optical_path(l).abs() < 1e-5,
+            "value at the light {l}: {}",
+            t.optical_path(l)
+        );
+        assert!(t.optical_path(l + Vec3::splat(1e-7)).is_finite());
+    }
+}
+
+/// Mean and worst absolute error of a table against fine marches from `n` random points.
+fn error_against_march<F: DensityField>(
+    field: &F,
+    table: &ShadowTable,
+    n: usize,
+    seed: i64,
+) -> (f32, f32, f32) {
+    let b = field.bounds();
+    let mut s = field.sampler();
+    let (mut sum, mut worst, mut scale) = (0.0f32, 0.0f32, 0.0f32);
+    for p in random_points(seed, n, b) {
+        let want = march_optical_path(&mut s, p, table.light(), &b, field.step() / 8.0);
+        let e = (table.optical_path(p) - want).abs();
+        sum += e;
+        worst = worst.max(e);
+        scale = scale.max(want);
+    }
+    (sum / n as f32, worst, scale)
+}
+
+#[test]
+fn tables_match_brute_force_on_real_presets() {
+    for (preset, res) in [("steam-teacup", 96), ("smoke-column", 192)] {
+        let density = common::baked(preset, res, Storage::default());
+        let field = GridField::new(&density.grid);
+        let b = field.bounds();
+        let loaded = gasvdb::preset::load(preset).unwrap();
+        let key = Light::from_spec(&loaded.preset.lights[0]);
+        let inside = point(b.center() + Vec3::new(0.0, b.size().y * 0.1, 0.0));
+        // Bounds relative to the largest path: at the default 64³ the mean error within 1 %,
+        // the worst (grazing the thin smoke column's edge) within 30 %; both fall as the
+        // resolution rises.
+        for light in [key, inside] {
+            let mut last_mean = f32::INFINITY;
+            for res in [32, 64, 128] {
+                let t = ShadowTable::build(&field, &light, res, ShadowSource::Grid);
+                let (mean, worst, scale) = error_against_march(&field, &t, 2000, 7);
+                eprintln!(
+                    "{preset} {} {res}³: mean error {mean:.6}, max {worst:.6} (largest path {scale:.4})",
+                    light.kind_name()
+                );
+                assert!(scale > 0.0);
+                assert!(
+                    mean < last_mean,
+                    "{preset} {}: mean error did not fall at {res}³",
+                    light.kind_name()
+                );
+                last_mean = mean;
+                if res == 64 {
+                    assert!(
+                        mean <= 0.01 * scale && worst <= 0.3 * scale,
+                        "{preset} {}: mean {mean}, max {worst}, scale {scale}",
+                        light.kind_name()
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn tables_round_trip_through_vdb_files() {
+    let density = common::baked("steam-teacup", 48, Storage::default());
+    let field = GridField::new(&density.grid);
+    let sun_t = ShadowTable::build(
+        &field,
+        &sun(Vec3::new(0.3, -1.0, 0.2)),
+        24,
+        ShadowSource::Grid,
+    );
+    let pt = ShadowTable::build(
+        &field,
+        &point(Vec3::new(0.0, 0.4, 0.0)),
+        20,
+        ShadowSource::Grid,
+    );
+    let grids = [
+        density.clone(),
+        sun_t.to_vdb_grid(Storage::default()),
+        pt.to_vdb_grid(Storage::default()),
+    ];
+    let bytes = vdb::to_bytes(&grids, &Metadata::new()).unwrap();
+    let file = vdb::from_bytes(&bytes).unwrap();
+    for t in [&sun_t, &pt] {
+        let g = file.grid(&format!("shadow.{}", t.light().name)).unwrap();
+        let back = ShadowTable::from_vdb_grid(g).unwrap();
+        assert_eq!(back.dims(), t.dims());
+        assert_eq!(back.light(), t.light());
+        let d = t.dims();
+        for i in 0..d.x {
+            for j in 0..d.y {
+                for k in 0..d.z {
+                    assert_eq!(back.value(i, j, k), t.value(i, j, k));
+                }
+            }
+        }
+        for p in random_points(9, 200, t.bounds()) {
+            assert!((back.optical_path(p) - t.optical_path(p)).abs() < 1e-5);
+        }
+    }
+    assert!(ShadowTable::from_vdb_grid(&density).is_err());
+}
