@@ -88,17 +88,7 @@ pub fn voxel_center(ijk: IVec3, voxel_size: f64) -> Vec3 {
     (ijk.as_dvec3() * voxel_size).as_vec3()
 }
 
-/// Receives the progress of long work (a bake, a render): how much there is, then how much
-/// was just done. Called from worker threads.
-pub trait Progress: Sync {
-    /// The work has `total` units.
-    fn begin(&self, _total: u64) {}
-    /// `n` more units are done.
-    fn advance(&self, _n: u64) {}
-}
-
-/// No progress reporting.
-impl Progress for () {}
+pub use crate::progress::Progress;
 
 /// Bakes `gas` on the current rayon pool, reporting leaves done to `progress`.
 pub fn bake(

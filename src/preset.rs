@@ -231,11 +231,17 @@ pub struct RenderSpec {
     pub ambient: [f32; 3],
     /// Background RGB.
     pub background: [f32; 3],
+    /// Atmospheric attenuation of the background per world unit of the distance to where
+    /// the ray leaves the gas (0: none).
+    pub background_attenuation: f32,
     /// Samples per pixel.
     pub spp: u32,
     /// Ray-march step in world units; by default one voxel.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step: Option<f32>,
+    /// Step of traced shadow rays in world units; by default the march step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shadow_step: Option<f32>,
     /// Tracing stops below this transmittance (the chapter's 0.01).
     pub min_transmittance: f32,
     /// Shadow-table points per axis (the chapter uses 32³ or 64³).
@@ -253,8 +259,10 @@ impl Default for RenderSpec {
             }],
             ambient: [0.0; 3],
             background: [0.0; 3],
+            background_attenuation: 0.0,
             spp: 1,
             step: None,
+            shadow_step: None,
             min_transmittance: 0.01,
             shadow_resolution: 64,
         }
@@ -525,6 +533,12 @@ impl Preset {
                 format!("expected >= 0, found {}", r.extinction),
             ));
         }
+        if r.background_attenuation < 0.0 {
+            return Err((
+                "render.background_attenuation".into(),
+                "expected >= 0".into(),
+            ));
+        }
         if !(0.0..=1.0).contains(&r.albedo) {
             return Err((
                 "render.albedo".into(),
@@ -566,6 +580,14 @@ impl Preset {
         {
             return Err((
                 "render.step".into(),
+                format!("expected a step > 0, found {s}"),
+            ));
+        }
+        if let Some(s) = r.shadow_step
+            && (!s.is_finite() || s <= 0.0)
+        {
+            return Err((
+                "render.shadow_step".into(),
                 format!("expected a step > 0, found {s}"),
             ));
         }

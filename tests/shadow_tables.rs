@@ -2,6 +2,8 @@
 
 mod common;
 
+use common::UnitBox;
+
 use gasvdb::aabb::Aabb;
 use gasvdb::drand48::Drand48;
 use gasvdb::field::{DensityField, GridField, ModelField};
@@ -13,21 +15,6 @@ use gasvdb::vdf::Vdf;
 use glam::{UVec3, Vec3};
 
 const RHO: f32 = 0.8;
-
-/// Density RHO inside the unit box [0, 1]³.
-struct UnitBox;
-impl Vdf for UnitBox {
-    fn density(&self, _pnt: Vec3, w: Vec3) -> f32 {
-        if w.cmpge(Vec3::ZERO).all() && w.cmple(Vec3::ONE).all() {
-            RHO
-        } else {
-            0.0
-        }
-    }
-    fn support(&self) -> Aabb {
-        Aabb::new(Vec3::ZERO, Vec3::ONE)
-    }
-}
 
 /// Density 1 inside the sphere of radius 0.5 about the origin.
 struct Ball;
@@ -75,7 +62,11 @@ fn random_points(seed: i64, n: usize, b: Aabb) -> Vec<Vec3> {
 
 #[test]
 fn uniform_box_lit_along_an_axis_and_a_diagonal() {
-    let gas = GasObject::new(Box::new(UnitBox), NoiseSpace::default(), Aabb::EVERYWHERE);
+    let gas = GasObject::new(
+        Box::new(UnitBox(RHO)),
+        NoiseSpace::default(),
+        Aabb::EVERYWHERE,
+    );
     let field = ModelField::new(&gas, 0.005);
     let inner = Aabb::new(Vec3::splat(0.05), Vec3::splat(0.95));
     // Light from above: the path runs up to the face y = 1.
@@ -287,4 +278,24 @@ fn tables_round_trip_through_vdb_files() {
         }
     }
     assert!(ShadowTable::from_vdb_grid(&density).is_err());
+}
+
+#[test]
+fn the_largest_and_smallest_resolutions_work() {
+    let gas = GasObject::new(
+        Box::new(UnitBox(RHO)),
+        NoiseSpace::default(),
+        Aabb::EVERYWHERE,
+    );
+    let field = ModelField::new(&gas, 0.02);
+    for res in [8, 512] {
+        let t = ShadowTable::build(&field, &sun(Vec3::NEG_Y), res, ShadowSource::Model);
+        assert_eq!(t.dims(), UVec3::splat(res));
+        let p = Vec3::new(0.5, 0.25, 0.5);
+        assert!(
+            (t.optical_path(p) - RHO * 0.75).abs() < 0.03,
+            "{res}³: {}",
+            t.optical_path(p)
+        );
+    }
 }

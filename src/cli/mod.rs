@@ -5,6 +5,7 @@
 mod bake;
 mod info;
 mod progress;
+mod render;
 mod sample;
 
 use std::process::ExitCode;
@@ -16,6 +17,7 @@ use crate::preset::{self, LoadedPreset, PresetError};
 
 pub use bake::BakeArgs;
 pub use info::InfoArgs;
+pub use render::RenderArgs;
 pub use sample::SampleArgs;
 
 /// Exit status for bad input: unknown preset, invalid preset or file, bad option values.
@@ -41,6 +43,8 @@ pub enum Command {
     Info(InfoArgs),
     /// List the embedded presets, one line each.
     Presets,
+    /// Render a preset or a .vdb file with the built-in volume marcher, to EXR and PNG.
+    Render(RenderArgs),
     /// Print the density of a preset's gas at world points (for debugging presets).
     Sample(SampleArgs),
 }
@@ -96,6 +100,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Bake(args) => bake::run(&args),
         Command::Info(args) => info::run(&args),
         Command::Presets => sample::presets(),
+        Command::Render(args) => render::run(&args),
         Command::Sample(args) => sample::sample(&args),
     }
 }

@@ -233,3 +233,19 @@ pub fn feature_grid(storage: Storage) -> VdbGrid {
         storage,
     }
 }
+
+/// Density `rho` in the box [0, 1]³ exactly, 0 outside: a closed-form test medium.
+pub struct UnitBox(pub f32);
+
+impl gasvdb::vdf::Vdf for UnitBox {
+    fn density(&self, _pnt: glam::Vec3, w: glam::Vec3) -> f32 {
+        if w.cmpge(glam::Vec3::ZERO).all() && w.cmple(glam::Vec3::ONE).all() {
+            self.0
+        } else {
+            0.0
+        }
+    }
+    fn support(&self) -> gasvdb::aabb::Aabb {
+        gasvdb::aabb::Aabb::new(glam::Vec3::ZERO, glam::Vec3::ONE)
+    }
+}

@@ -1,0 +1,107 @@
+//! Shadow tables against brute-force shadow marches, side by side in one run: the time to
+//! build a table at 32³, 64³, 128³ and 256³ for a sun and for a point light inside the
+//! volume, on the baked smoke-column and steam-teacup presets; the time of the same number
+//! of per-point marches toward the light; and each table's error against fine marches.
+//!
+//! `cargo bench --bench shadow_tables` (both cores). Marches are timed on a sample of
+//! points and scaled to the table's point count (a 256³ table has 16.8 M points), which
+//! the output says.
+
+use std::time::Instant;
+
+use gasvdb::drand48::Drand48;
+use gasvdb::field::{DensityField, GridField};
+use gasvdb::light::{Light, LightShape};
+use gasvdb::pipeline::{self, BakeOptions};
+use gasvdb::preset;
+use gasvdb::shadow::{ShadowSource, ShadowTable, march_optical_path};
+use glam::Vec3;
+use rayon::prelude::*;
+
+const MARCH_SAMPLE: usize = 100_000;
+const ACCURACY_POINTS: usize = 2000;
+
+fn points(seed: i64, n: usize, lo: Vec3, size: Vec3) -> Vec<Vec3> {
+    let mut r = Drand48::seeded(seed);
+    (0..n)
+        .map(|_| {
+            lo + size
+                * Vec3::new(
+                    r.next_f64() as f32,
+                    r.next_f64() as f32,
+                    r.next_f64() as f32,
+                )
+        })
+        .collect()
+}
+
+fn main() {
+    println!(
+        "{:<13} {:<5} {:>5} {:>10} {:>14} {:>8} {:>11} {:>11}",
+        "preset", "light", "res", "table_s", "marches_s", "ratio", "mean_err", "max_err"
+    );
+    for name in ["smoke-column", "steam-teacup"] {
+        let loaded = preset::load(name).expect("embedded preset");
+        let baked = pipeline::bake_preset(&loaded, &BakeOptions::default(), &()).expect("bake");
+        let grid = &baked.density.grid;
+        let field = GridField::new(grid);
+        let b = field.bounds();
+        let sun = Light::from_spec(&loaded.preset.lights[0]);
+        let bulb = Light {
+            name: "bulb".into(),
+            shape: LightShape::Point {
+                position: b.center(),
+            },
+            intensity: Vec3::ONE,
+        };
+        let sample = points(1, MARCH_SAMPLE, b.min, b.size());
+        let check = points(2, ACCURACY_POINTS, b.min, b.size());
+        for light in [sun, bulb] {
+            // Fine marches as the reference for accuracy.
+            let reference: Vec<f32> = check
+                .par_iter()
+                .map_init(
+                    || field.sampler(),
+                    |s, p| march_optical_path(s, *p, &light, &b, field.step() / 8.0),
+                )
+                .collect();
+            // Per-point marches at the tables' own sampling step (half a voxel).
+            let t0 = Instant::now();
+            let sum: f32 = sample
+                .par_iter()
+                .map_init(
+                    || field.sampler(),
+                    |s, p| march_optical_path(s, *p, &light, &b, field.step() / 2.0),
+                )
+                .sum();
+            let per_march = t0.elapsed().as_secs_f64() / MARCH_SAMPLE as f64;
+            std::hint::black_box(sum);
+            for res in [32u32, 64, 128, 256] {
+                let t0 = Instant::now();
+                let table = ShadowTable::build(&field, &light, res, ShadowSource::Grid);
+                let table_s = t0.elapsed().as_secs_f64();
+                let marches_s = per_march * (res as f64).powi(3);
+                let (mut sum, mut worst) = (0.0f32, 0.0f32);
+                for (p, want) in check.iter().zip(&reference) {
+                    let e = (table.optical_path(*p) - want).abs();
+                    sum += e;
+                    worst = worst.max(e);
+                }
+                println!(
+                    "{:<13} {:<5} {:>4}³ {:>10.3} {:>13.2}* {:>7.1}× {:>11.6} {:>11.6}",
+                    name,
+                    light.kind_name(),
+                    res,
+                    table_s,
+                    marches_s,
+                    marches_s / table_s,
+                    sum / ACCURACY_POINTS as f32,
+                    worst
+                );
+            }
+        }
+    }
+    println!(
+        "* {MARCH_SAMPLE} marches timed, scaled to res³ points; errors against marches at 1/8 voxel from {ACCURACY_POINTS} random points in the density's bounds"
+    );
+}

@@ -1,0 +1,114 @@
+//! The volume ray march of one camera ray: the chapter's low-albedo illumination model.
+
+use glam::Vec3;
+
+use super::occupancy::Occupancy;
+use super::phase::Phase;
+use super::rng::Rng;
+use super::{RenderSettings, ShadowMode};
+use crate::aabb::Aabb;
+use crate::field::{Sample, ray_box};
+use crate::light::Light;
+use crate::shadow::{ShadowTable, march_optical_path};
+
+/// What one ray sees: radiance and the transmittance left.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RaySample {
+    /// Scattered light reaching the eye (background not included).
+    pub radiance: Vec3,
+    /// Transmittance from the eye through the gas.
+    pub transmittance: f32,
+}
+
+/// Everything a ray march needs that is the same for every ray.
+pub struct Marcher<'a> {
+    /// The render settings.
+    pub settings: &'a RenderSettings,
+    /// The phase function.
+    pub phase: &'a Phase,
+    /// The lights.
+    pub lights: &'a [Light],
+    /// One shadow table per light (used when the shadow mode is `Table`).
+    pub tables: &'a [ShadowTable],
+    /// Where density may be.
+    pub occupancy: &'a Occupancy,
+    /// A box holding all density (for traced shadow rays).
+    pub bounds: Aabb,
+}
+
+impl Marcher<'_> {
+    /// Marches the ray `o + t·d` (unit `d`) up to `t_max`.
+    ///
+    /// Per step of length Δt (the last one of a run shorter): density ρ at a point jittered
+    /// inside the step, σt = τρ; the step scatters `a·(1 − e^{−σt Δt})·(Σ L_i·phase·T_i +
+    /// ambient)` weighted by the transmittance so far, then the transmittance is multiplied
+    /// by `e^{−σt Δt}`. For small σt Δt this is the chapter's `a·τ·ρ·Δt·I`; taken as the
+    /// exact integral over a step of constant density it does not depend on the step size.
+    /// The march stops once the transmittance falls below `min_transmittance`.
+    pub fn march(
+        &self,
+        s: &mut impl Sample,
+        o: Vec3,
+        d: Vec3,
+        t_max: f32,
+        rng: &mut Rng,
+    ) -> RaySample {
+        let set = self.settings;
+        let (tau, albedo, step) = (set.extinction, set.albedo, set.step);
+        let mut radiance = Vec3::ZERO;
+        let mut transmittance = 1.0f32;
+        self.occupancy.intervals(o, d, t_max, |t0, t1| {
+            let mut t = t0;
+            while t < t1 {
+                let dt = step.min(t1 - t);
+                let p = o + d * (t + rng.next_f32() * dt);
+                t += dt;
+                let rho = s.density(p);
+                if rho <= 0.0 {
+                    continue;
+                }
+                let sigma_t = tau * rho;
+                let absorbed = 1.0 - (-sigma_t * dt).exp();
+                let mut inscatter = set.ambient;
+                for (i, light) in self.lights.iter().enumerate() {
+                    let (toward, dist) = light.toward(p);
+                    let attenuation = match set.shadows {
+                        ShadowMode::Off => 1.0,
+                        ShadowMode::Table => match self.tables.get(i) {
+                            Some(table) => table.transmittance(p, tau),
+                            None => 1.0,
+                        },
+                        ShadowMode::Traced => (-tau
+                            * march_optical_path(s, p, light, &self.bounds, set.shadow_step))
+                        .exp(),
+                    };
+                    let falloff = if dist.is_finite() {
+                        1.0 / (dist * dist).max(1e-12)
+                    } else {
+                        1.0
+                    };
+                    // cos θ between the light's travel direction (−toward) and the way to the eye (−d).
+                    let cos_theta = toward.dot(d);
+                    inscatter +=
+                        light.intensity * (falloff * attenuation * self.phase.eval(cos_theta));
+                }
+                radiance += inscatter * (transmittance * albedo * absorbed);
+                transmittance *= 1.0 - absorbed;
+                if transmittance < set.min_transmittance {
+                    return false;
+                }
+            }
+            true
+        });
+        RaySample {
+            radiance,
+            transmittance,
+        }
+    }
+
+    /// The distance from `o` along `d` to where the ray leaves the density's box (0 when
+    /// it misses), for the background's atmospheric attenuation.
+    pub fn exit_distance(&self, o: Vec3, d: Vec3) -> f32 {
+        ray_box(o, d, &self.bounds).map_or(0.0, |(_, t1)| t1)
+    }
+}

@@ -1,0 +1,167 @@
+//! The built-in volume marcher: the chapter's renderer, a per-pixel volume ray marcher with
+//! the low-albedo illumination model, Henyey-Greenstein phase sums and shadow-table
+//! self-shadowing.
+//!
+//! ## The model
+//!
+//! - **Camera**: a pinhole ([`Camera`]); `spp` samples per pixel, stratified over the pixel.
+//! - **March**: each ray is clipped to the cells that may hold density ([`Occupancy`]: missing
+//!   leaves and inactive tiles cost nothing) and marched at step Δt (default one voxel), the
+//!   sample point jittered inside each step (the chapter's Monte Carlo anti-aliasing), the
+//!   last step of a run shorter and weighted by its length.
+//! - **Extinction**: σt = τ·ρ, τ the extinction per world unit per unit density, ρ the grid's
+//!   density interpolated trilinearly with voxel values at integer index coordinates
+//!   (OpenVDB's BoxSampler), 0 outside the active data; transmittance T = e^{−τ Σρ Δt}.
+//! - **Scattering** per step: `T · a · (1 − e^{−σt Δt}) · (Σ_i L_i · phase(θ_i) · T_i + ambient)`,
+//!   which for small steps is `T · a·τ·ρ·Δt · (…)`, a the albedo, L_i a sun's irradiance
+//!   or a point light's intensity / r², θ_i the angle between the light's direction of travel
+//!   and the direction to the eye (cos θ = 1 looking into the light), T_i the transmittance
+//!   toward the light. The chapter's formula is the case a·τ = 1 (and ambient is its term
+//!   for higher-order scattering).
+//! - **Phase**: a weighted sum of Henyey-Greenstein lobes, each normalised over the sphere
+//!   (isotropic = 1/4π), g > 0 forward ([`phase`]).
+//! - **Shadows**: T_i from the light's shadow table (trilinear, the default), by tracing a
+//!   shadow ray through the density (`Traced`), or none (`Off`).
+//! - **Termination**: a ray stops when T < `min_transmittance` (the chapter's 0.01).
+//! - **Background**: its colour times T, times `e^{−k·d}` for an optional atmospheric
+//!   attenuation k over the distance d to where the ray leaves the density's box.
+//! - **Output**: linear RGB (scattered light plus the attenuated background) and
+//!   alpha = 1 − T.
+//!
+//! Rows are rendered in parallel; every sample's random numbers come from its pixel and
+//! index, so an image is the same for any number of threads.
+
+pub mod camera;
+pub mod image;
+pub mod march;
+pub mod occupancy;
+pub mod phase;
+pub mod rng;
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+pub use camera::Camera;
+pub use image::{Image, ImageError};
+pub use march::{Marcher, RaySample};
+pub use occupancy::Occupancy;
+pub use phase::{Lobe, Phase};
+
+use crate::aabb::Aabb;
+use crate::field::DensityField;
+use crate::light::Light;
+use crate::progress::Progress;
+use crate::shadow::ShadowTable;
+use rng::Rng;
+
+/// How the transmittance toward the lights is found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShadowMode {
+    /// Trilinear lookups in the shadow tables (the chapter's method).
+    Table,
+    /// A shadow ray marched through the density from every sample.
+    Traced,
+    /// No self-shadowing.
+    Off,
+}
+
+/// Settings of one render.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// τ: extinction per world unit per unit density.
+    pub extinction: f32,
+    /// Scattering albedo a.
+    pub albedo: f32,
+    /// Ambient RGB (higher-order scattering).
+    pub ambient: Vec3,
+    /// Background RGB.
+    pub background: Vec3,
+    /// Atmospheric attenuation of the background, per world unit.
+    pub background_attenuation: f32,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// March step in world units.
+    pub step: f32,
+    /// Step of traced shadow rays in world units.
+    pub shadow_step: f32,
+    /// Stop below this transmittance.
+    pub min_transmittance: f32,
+    /// Shadow method.
+    pub shadows: ShadowMode,
+    /// Seed of the jitter.
+    pub seed: u64,
+}
+
+/// What is rendered: a density field, where it may be, lights with their tables, a camera.
+pub struct Scene<'a, F: DensityField> {
+    /// The density.
+    pub field: &'a F,
+    /// Cells that may hold density.
+    pub occupancy: Occupancy,
+    /// The lights.
+    pub lights: Vec<Light>,
+    /// One table per light, in the same order (may be empty when shadows are not tables).
+    pub tables: Vec<ShadowTable>,
+    /// The phase function.
+    pub phase: Phase,
+    /// The camera.
+    pub camera: Camera,
+}
+
+/// Renders `scene` on the current rayon pool, reporting rows done to `progress`.
+pub fn render<F: DensityField>(
+    scene: &Scene<'_, F>,
+    settings: &RenderSettings,
+    progress: &dyn Progress,
+) -> Image {
+    let cam = &scene.camera;
+    let (w, h) = (cam.width, cam.height);
+    let bounds: Aabb = scene.field.bounds();
+    let marcher = Marcher {
+        settings,
+        phase: &scene.phase,
+        lights: &scene.lights,
+        tables: &scene.tables,
+        occupancy: &scene.occupancy,
+        bounds,
+    };
+    let spp = settings.spp.max(1);
+    let kx = (spp as f32).sqrt().ceil() as u32;
+    let ky = spp.div_ceil(kx);
+    let mut image = Image::new(w, h);
+    progress.begin(h as u64);
+    image
+        .rgba
+        .par_chunks_mut(w as usize)
+        .enumerate()
+        .for_each_init(
+            || scene.field.sampler(),
+            |sampler, (y, row)| {
+                for (x, out) in row.iter_mut().enumerate() {
+                    let mut rgb = Vec3::ZERO;
+                    let mut alpha = 0.0;
+                    for s in 0..spp {
+                        let mut rng = Rng::for_sample(settings.seed, x as u32, y as u32, s);
+                        let (sx, sy) = (s % kx, s / kx);
+                        let px = x as f32 + (sx as f32 + rng.next_f32()) / kx as f32;
+                        let py = y as f32 + (sy as f32 + rng.next_f32()) / ky as f32;
+                        let d = cam.ray(px, py);
+                        let r = marcher.march(sampler, cam.position, d, f32::INFINITY, &mut rng);
+                        let atmosphere = if settings.background_attenuation > 0.0 {
+                            (-settings.background_attenuation
+                                * marcher.exit_distance(cam.position, d))
+                            .exp()
+                        } else {
+                            1.0
+                        };
+                        rgb += r.radiance + settings.background * (r.transmittance * atmosphere);
+                        alpha += 1.0 - r.transmittance;
+                    }
+                    let n = spp as f32;
+                    *out = [rgb.x / n, rgb.y / n, rgb.z / n, alpha / n];
+                }
+                progress.advance(1);
+            },
+        );
+    image
+}

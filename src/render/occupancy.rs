@@ -1,0 +1,291 @@
+//! Empty-space skipping: a coarse grid of cells that may hold density, and a 3D DDA that
+//! turns a ray into the parameter intervals crossing such cells (what OpenVDB's
+//! `VolumeRayIntersector` does with its hierarchical DDA). Missing leaves and inactive
+//! tiles cost no samples.
+
+use glam::{DVec3, IVec3, UVec3, Vec3};
+
+use crate::aabb::Aabb;
+use crate::grid::{Grid, LEAF_LOG2_DIM, Transform};
+use crate::solid_space::GasObject;
+
+/// Most cells an occupancy grid holds; coarser cells are used beyond.
+const MAX_CELLS: u64 = 1 << 24;
+
+/// Which cells of index space may hold density.
+#[derive(Clone, Debug)]
+pub struct Occupancy {
+    transform: Transform,
+    /// Voxels per cell along each axis (8 · 2^k).
+    cell: i32,
+    /// The first cell.
+    lo: IVec3,
+    dims: UVec3,
+    occupied: Vec<bool>,
+}
+
+impl Occupancy {
+    fn empty(transform: Transform) -> Self {
+        Self {
+            transform,
+            cell: 1 << LEAF_LOG2_DIM,
+            lo: IVec3::ZERO,
+            dims: UVec3::ZERO,
+            occupied: Vec::new(),
+        }
+    }
+
+    /// Cells of `size` voxels covering index boxes `boxes` (inclusive voxel ranges), grown
+    /// by one cell for the trilinear filter's reach.
+    fn from_boxes(
+        transform: Transform,
+        lo: IVec3,
+        hi: IVec3,
+        mut each: impl FnMut(&mut dyn FnMut(IVec3, IVec3)),
+    ) -> Self {
+        let mut cell = 1i32 << LEAF_LOG2_DIM;
+        let cells = |cell: i32| ((hi - lo).as_i64vec3() / cell as i64 + 3).max(glam::I64Vec3::ONE);
+        while cells(cell).element_product() as u64 > MAX_CELLS {
+            cell *= 2;
+        }
+        let c_lo = lo.div_euclid(IVec3::splat(cell)) - IVec3::ONE;
+        let c_hi = hi.div_euclid(IVec3::splat(cell)) + IVec3::ONE;
+        let dims = (c_hi - c_lo + IVec3::ONE).as_uvec3();
+        let mut occ = Self {
+            transform,
+            cell,
+            lo: c_lo,
+            dims,
+            occupied: vec![false; (dims.x * dims.y * dims.z) as usize],
+        };
+        let mut marks = Vec::new();
+        each(&mut |a: IVec3, b: IVec3| {
+            let ca = a.div_euclid(IVec3::splat(cell));
+            let cb = b.div_euclid(IVec3::splat(cell));
+            marks.push((ca, cb));
+        });
+        for (ca, cb) in marks {
+            for x in ca.x - 1..=cb.x + 1 {
+                for y in ca.y - 1..=cb.y + 1 {
+                    for z in ca.z - 1..=cb.z + 1 {
+                        if let Some(i) = occ.cell_index(IVec3::new(x, y, z)) {
+                            occ.occupied[i] = true;
+                        }
+                    }
+                }
+            }
+        }
+        occ
+    }
+
+    /// Cells holding the grid's leaves and active tiles.
+    pub fn from_grid(grid: &Grid) -> Self {
+        let Some((lo, hi)) = grid.tree.active_bbox() else {
+            return Self::empty(grid.transform);
+        };
+        Self::from_boxes(grid.transform, lo, hi, |mark| {
+            grid.tree.visit_leaves(&mut |l| {
+                use crate::grid::Node;
+                mark(l.origin(), l.origin() + IVec3::splat(7));
+            });
+            grid.tree
+                .visit_active_tiles(&mut |o, log2, _| mark(o, o + IVec3::splat((1 << log2) - 1)));
+        })
+    }
+
+    /// Cells where the model may be nonzero, at the resolution of voxels of `voxel_size`.
+    pub fn from_model(gas: &GasObject, voxel_size: f32) -> Self {
+        let transform = Transform::uniform(voxel_size as f64);
+        let b = gas.bounds();
+        if b.is_empty() || !b.is_finite() {
+            return Self::empty(transform);
+        }
+        let lo = (b.min / voxel_size).floor().as_ivec3();
+        let hi = (b.max / voxel_size).ceil().as_ivec3();
+        Self::from_boxes(transform, lo, hi, |mark| {
+            let cell = 1i32 << LEAF_LOG2_DIM;
+            let (c_lo, c_hi) = (
+                lo.div_euclid(IVec3::splat(cell)),
+                hi.div_euclid(IVec3::splat(cell)),
+            );
+            for x in c_lo.x..=c_hi.x {
+                for y in c_lo.y..=c_hi.y {
+                    for z in c_lo.z..=c_hi.z {
+                        let a = IVec3::new(x, y, z) * cell;
+                        let region = Aabb::new(
+                            (a - 1).as_vec3() * voxel_size,
+                            (a + cell).as_vec3() * voxel_size,
+                        );
+                        if gas.may_be_nonzero(&region) {
+                            mark(a, a + IVec3::splat(cell - 1));
+                        }
+                    }
+                }
+            }
+        })
+    }
+
+    fn cell_index(&self, c: IVec3) -> Option<usize> {
+        let r = c - self.lo;
+        if r.cmplt(IVec3::ZERO).any() || r.cmpge(self.dims.as_ivec3()).any() {
+            return None;
+        }
+        let r = r.as_uvec3();
+        Some(((r.x * self.dims.y + r.y) * self.dims.z + r.z) as usize)
+    }
+
+    /// Fraction of cells occupied (for reports).
+    pub fn fill(&self) -> f32 {
+        if self.occupied.is_empty() {
+            return 0.0;
+        }
+        self.occupied.iter().filter(|o| **o).count() as f32 / self.occupied.len() as f32
+    }
+
+    /// Calls `f(t0, t1)` for each run of occupied cells the ray `o + t·d` (world space,
+    /// `0 ≤ t ≤ t_max`) crosses, nearest first; stops when `f` returns false.
+    pub fn intervals(&self, o: Vec3, d: Vec3, t_max: f32, mut f: impl FnMut(f32, f32) -> bool) {
+        if self.occupied.is_empty() {
+            return;
+        }
+        let cs = self.cell as f64;
+        // The ray in cell space: the parameter t is the same in every affine space.
+        let oi = self.transform.world_to_index(o.as_dvec3()) / cs;
+        let di = (self.transform.world_to_index(o.as_dvec3() + d.as_dvec3()) / cs) - oi;
+        let lo = self.lo.as_dvec3();
+        let hi = lo + self.dims.as_dvec3();
+        let Some((t0, t1)) = ray_box64(oi, di, lo, hi) else {
+            return;
+        };
+        let t1 = t1.min(t_max as f64);
+        if t0 >= t1 {
+            return;
+        }
+        let mut t = t0;
+        let start = oi + di * (t0 + 1e-9);
+        let mut c = start
+            .floor()
+            .as_ivec3()
+            .clamp(self.lo, self.lo + self.dims.as_ivec3() - 1);
+        let step = IVec3::new(sign(di.x), sign(di.y), sign(di.z));
+        let next_boundary = |c: IVec3, axis: usize| -> f64 {
+            let edge = if step[axis] > 0 {
+                c[axis] as f64 + 1.0
+            } else {
+                c[axis] as f64
+            };
+            if di[axis] == 0.0 {
+                f64::INFINITY
+            } else {
+                (edge - oi[axis]) / di[axis]
+            }
+        };
+        let mut t_next = DVec3::new(
+            next_boundary(c, 0),
+            next_boundary(c, 1),
+            next_boundary(c, 2),
+        );
+        let t_delta = DVec3::new(
+            if di.x == 0.0 {
+                f64::INFINITY
+            } else {
+                1.0 / di.x.abs()
+            },
+            if di.y == 0.0 {
+                f64::INFINITY
+            } else {
+                1.0 / di.y.abs()
+            },
+            if di.z == 0.0 {
+                f64::INFINITY
+            } else {
+                1.0 / di.z.abs()
+            },
+        );
+        let mut run_start: Option<f64> = None;
+        while let Some(i) = self.cell_index(c) {
+            let axis = t_next.min_position();
+            let t_exit = t_next[axis].min(t1);
+            if self.occupied[i] {
+                run_start.get_or_insert(t);
+            } else if let Some(s) = run_start.take()
+                && !f(s as f32, t as f32)
+            {
+                return;
+            }
+            t = t_exit;
+            if t >= t1 {
+                break;
+            }
+            c[axis] += step[axis];
+            t_next[axis] += t_delta[axis];
+        }
+        if let Some(s) = run_start {
+            f(s as f32, t.min(t1) as f32);
+        }
+    }
+}
+
+fn sign(v: f64) -> i32 {
+    if v > 0.0 {
+        1
+    } else if v < 0.0 {
+        -1
+    } else {
+        0
+    }
+}
+
+/// The parametric range (t ≥ 0) in which `o + t·d` lies inside `[lo, hi]`.
+fn ray_box64(o: DVec3, d: DVec3, lo: DVec3, hi: DVec3) -> Option<(f64, f64)> {
+    let mut t0 = 0.0f64;
+    let mut t1 = f64::INFINITY;
+    for a in 0..3 {
+        if d[a] == 0.0 {
+            if o[a] < lo[a] || o[a] > hi[a] {
+                return None;
+            }
+        } else {
+            let (u, v) = ((lo[a] - o[a]) / d[a], (hi[a] - o[a]) / d[a]);
+            t0 = t0.max(u.min(v));
+            t1 = t1.min(u.max(v));
+        }
+    }
+    (t0 <= t1).then_some((t0, t1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn runs_cover_the_leaves_and_skip_the_gaps() {
+        let mut grid = Grid::new(Transform::uniform(1.0));
+        grid.tree.set(IVec3::new(4, 4, 4), 1.0);
+        grid.tree.set(IVec3::new(100, 4, 4), 1.0);
+        let occ = Occupancy::from_grid(&grid);
+        let mut runs = Vec::new();
+        occ.intervals(Vec3::new(-50.0, 4.0, 4.0), Vec3::X, 1000.0, |a, b| {
+            runs.push((a, b));
+            true
+        });
+        // Two runs: around the first leaf (cells −1..1 → x −8..16) and the second (88..112).
+        assert_eq!(runs.len(), 2, "{runs:?}");
+        assert!(
+            (runs[0].0 - 42.0).abs() < 1e-3 && (runs[0].1 - 66.0).abs() < 1e-3,
+            "{runs:?}"
+        );
+        assert!(
+            (runs[1].0 - 138.0).abs() < 1e-3 && (runs[1].1 - 162.0).abs() < 1e-3,
+            "{runs:?}"
+        );
+        // A ray that misses everything has no run.
+        let mut n = 0;
+        occ.intervals(Vec3::new(-50.0, 60.0, 4.0), Vec3::X, 1000.0, |_, _| {
+            n += 1;
+            true
+        });
+        assert_eq!(n, 0);
+        assert!(occ.fill() > 0.0 && occ.fill() < 0.5);
+    }
+}

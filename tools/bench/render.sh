@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Render benchmark: 640×480, 1 spp, for the smoke-column and steam-teacup presets baked to
+# .vdb: gasvdb's marcher with shadow tables, with traced shadows (step 1 voxel and 3 voxels)
+# and without shadows; beside them, in the same run, OpenVDB's vdb_render on the same file
+# at the same resolution and step (-step 1 -shadowstep 3, -gain 0: single scattering).
+# Images go to OUT_DIR so they can be looked at.
+#
+#   tools/bench/render.sh [OUT_DIR]       (needs vdb_render)
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+out="${1:-/tmp/gasvdb-bench-render}"
+mkdir -p "$out"
+cargo build --release -q
+bin=$PWD/target/release/gasvdb
+
+secs() { local s e; s=$(date +%s.%N); "$@" > /dev/null 2>&1; e=$(date +%s.%N); echo "$e - $s" | bc -l; }
+
+printf '%-13s %-26s %8s %8s\n' preset renderer seconds vs_table
+for preset in smoke-column steam-teacup; do
+  vdb="$out/$preset.vdb"
+  "$bin" bake "$preset" -q -o "$vdb"
+  # Camera, light and τ from the preset, for vdb_render.
+  read -r cam look fov dir tau < <(python3 - "$preset" <<'PY'
+import sys, tomllib, math, pathlib
+p = tomllib.loads(pathlib.Path(f"presets/{sys.argv[1]}.toml").read_text())
+c = p["camera"]; w, h = c.get("width", 640), c.get("height", 480)
+hfov = 2 * math.degrees(math.atan(math.tan(math.radians(c.get("fov_deg", 40)) / 2) * w / h))
+d = p["light"][0]["direction"]; n = math.sqrt(sum(x * x for x in d))
+fmt = lambda v: ",".join(f"{x:g}" for x in v)
+print(fmt(c["position"]), fmt(c["look_at"]), f"{hfov:.4f}", fmt([-x / n for x in d]), p["render"]["extinction"])
+PY
+)
+  t_table=$(secs "$bin" render "$vdb" -q --shadows table -o "$out/$preset-table.png" -o "$out/$preset-table.exr")
+  t_traced=$(secs "$bin" render "$vdb" -q --shadows traced -o "$out/$preset-traced.png")
+  vs=$("$bin" info "$vdb" | sed -n 's/.*voxel size (\([0-9.e-]*\),.*/\1/p' | head -1)
+  t_traced3=$(secs "$bin" render "$vdb" -q --shadows traced --shadow-step "$(echo "3 * $vs" | bc -l)" -o "$out/$preset-traced3.png")
+  t_off=$(secs "$bin" render "$vdb" -q --shadows off -o "$out/$preset-off.png")
+  # vdb_render integrates in index space: its coefficients are per voxel, so scatter = τ · voxel size.
+  sc=$(echo "$tau * $vs" | bc -l)
+  t_vdb=$(secs vdb_render "$vdb" "$out/$preset-vdb_render.exr" -name density -res 640x480 -step 1 -shadowstep 3 \
+    -translate "$cam" -lookat "$look" -fov "$fov" -light "$dir,1,1,1" -scatter "$sc,$sc,$sc" -absorb 0,0,0 -gain 0 -cpus 0)
+  vdb_render "$vdb" "$out/$preset-vdb_render.png" -name density -res 640x480 -step 1 -shadowstep 3 \
+    -translate "$cam" -lookat "$look" -fov "$fov" -light "$dir,1,1,1" -scatter "$sc,$sc,$sc" -absorb 0,0,0 -gain 0 > /dev/null 2>&1 || true
+  for row in "gasvdb table:$t_table" "gasvdb traced (1 voxel):$t_traced" "gasvdb traced (3 voxels):$t_traced3" \
+             "gasvdb no shadows:$t_off" "vdb_render -step 1 -shadowstep 3:$t_vdb"; do
+    printf '%-13s %-26s %8.3f %7.2f×\n' "$preset" "${row%%:*}" "${row##*:}" "$(echo "${row##*:} / $t_table" | bc -l)"
+  done
+done
+echo "(times include reading the .vdb and, for tables, loading the stored shadow grids; images in $out)"
