@@ -126,18 +126,24 @@ pub fn bake_preset(
         None => Vec::new(),
         Some(s) => {
             let resolution = s.resolution.unwrap_or(p.render.shadow_resolution);
+            let surfaces = crate::render::Surfaces::from_specs(&p.surfaces);
             p.lights
                 .iter()
                 .map(Light::from_spec)
                 .map(|light| match s.source {
-                    ShadowSource::Grid => {
-                        ShadowTable::build(&GridField::new(&grid), &light, resolution, s.source)
-                    }
-                    ShadowSource::Model => ShadowTable::build(
+                    ShadowSource::Grid => ShadowTable::build_occluded(
+                        &GridField::new(&grid),
+                        &light,
+                        resolution,
+                        s.source,
+                        &surfaces,
+                    ),
+                    ShadowSource::Model => ShadowTable::build_occluded(
                         &ModelField::new(&gas, voxel_size),
                         &light,
                         resolution,
                         s.source,
+                        &surfaces,
                     ),
                 })
                 .collect()

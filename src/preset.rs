@@ -106,6 +106,232 @@ pub struct Preset {
     /// Render settings of the volume marcher.
     #[serde(default)]
     pub render: RenderSpec,
+    /// Solid surfaces composited with the gas (`[[surface]]`).
+    #[serde(default, rename = "surface")]
+    pub surfaces: Vec<SurfaceSpec>,
+}
+
+/// The kind of a surface.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SurfaceKind {
+    /// The plane y = 0 (local), infinite or `size` = [x, z] extents.
+    Plane,
+    /// A disk in y = 0 of `radius`, with an optional hole of `inner_radius`.
+    Disk,
+    /// A sphere of `radius`.
+    Sphere,
+    /// A box of `half_extents`.
+    Box,
+    /// A cylinder along y of `radius` and `height`, `capped` or open.
+    Cylinder,
+    /// A torus ringing the y axis: `major_radius`, `minor_radius`.
+    Torus,
+    /// A teacup on a saucer (and by default a table): cup `radius`, `height`, `wall`.
+    Teacup,
+}
+
+/// A surface (`[[surface]]`): a primitive or the teacup group, placed and shaded. Keys a
+/// kind does not use are reported as errors.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurfaceSpec {
+    /// The kind.
+    #[serde(rename = "type")]
+    pub kind: SurfaceKind,
+    /// World position of the local origin (for a teacup: the centre of the cup's base).
+    #[serde(default)]
+    pub position: [f32; 3],
+    /// Rotation in degrees about x, then y, then z.
+    #[serde(default)]
+    pub rotation_deg: [f32; 3],
+    /// Uniform scale.
+    #[serde(default = "one")]
+    pub scale: f32,
+    /// Diffuse colour, linear RGB.
+    #[serde(default = "grey")]
+    pub color: [f32; 3],
+    /// Strength of a Blinn-Phong highlight.
+    #[serde(default)]
+    pub specular: f32,
+    /// Blinn-Phong exponent.
+    #[serde(default = "shininess")]
+    pub shininess: f32,
+    /// Plane: half extents [x, z] (omit for an infinite plane).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size: Option<[f32; 2]>,
+    /// Disk, sphere, cylinder, teacup: radius.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f32>,
+    /// Disk: radius of the hole.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inner_radius: Option<f32>,
+    /// Box: half extents.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub half_extents: Option<[f32; 3]>,
+    /// Cylinder, teacup: height.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height: Option<f32>,
+    /// Cylinder: closed ends.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub capped: Option<bool>,
+    /// Torus: ring radius.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub major_radius: Option<f32>,
+    /// Torus: tube radius.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub minor_radius: Option<f32>,
+    /// Teacup: wall thickness.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall: Option<f32>,
+    /// Teacup: height of the tea's surface above the cup's base.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tea_level: Option<f32>,
+    /// Teacup: colour of the tea.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tea_color: Option<[f32; 3]>,
+    /// Teacup: radius of the saucer.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub saucer_radius: Option<f32>,
+    /// Teacup: colour of the table plane; omit the table with `table = false`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table_color: Option<[f32; 3]>,
+    /// Teacup: whether a table plane carries the saucer (default true).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table: Option<bool>,
+}
+
+fn one() -> f32 {
+    1.0
+}
+
+fn grey() -> [f32; 3] {
+    [0.8; 3]
+}
+
+fn shininess() -> f32 {
+    32.0
+}
+
+impl SurfaceSpec {
+    /// The keys this kind needs and the optional keys it may take, beside the common ones.
+    fn keys(&self) -> (&'static [&'static str], &'static [&'static str]) {
+        match self.kind {
+            SurfaceKind::Plane => (&[], &["size"]),
+            SurfaceKind::Disk => (&["radius"], &["inner_radius"]),
+            SurfaceKind::Sphere => (&["radius"], &[]),
+            SurfaceKind::Box => (&["half_extents"], &[]),
+            SurfaceKind::Cylinder => (&["radius", "height"], &["capped"]),
+            SurfaceKind::Torus => (&["major_radius", "minor_radius"], &[]),
+            SurfaceKind::Teacup => (
+                &["radius", "height"],
+                &[
+                    "wall",
+                    "tea_level",
+                    "tea_color",
+                    "saucer_radius",
+                    "table_color",
+                    "table",
+                ],
+            ),
+        }
+    }
+
+    /// The shape keys that are set.
+    fn set_keys(&self) -> Vec<&'static str> {
+        let mut k = Vec::new();
+        let mut add = |set: bool, name: &'static str| {
+            if set {
+                k.push(name)
+            }
+        };
+        add(self.size.is_some(), "size");
+        add(self.radius.is_some(), "radius");
+        add(self.inner_radius.is_some(), "inner_radius");
+        add(self.half_extents.is_some(), "half_extents");
+        add(self.height.is_some(), "height");
+        add(self.capped.is_some(), "capped");
+        add(self.major_radius.is_some(), "major_radius");
+        add(self.minor_radius.is_some(), "minor_radius");
+        add(self.wall.is_some(), "wall");
+        add(self.tea_level.is_some(), "tea_level");
+        add(self.tea_color.is_some(), "tea_color");
+        add(self.saucer_radius.is_some(), "saucer_radius");
+        add(self.table_color.is_some(), "table_color");
+        add(self.table.is_some(), "table");
+        k
+    }
+
+    /// Checks that the kind's keys are there, that no other shape key is, and the ranges.
+    fn validate(&self, key: &dyn Fn(&str) -> String) -> Result<(), (String, String)> {
+        let (required, optional) = self.keys();
+        let set = self.set_keys();
+        for r in required {
+            if !set.contains(r) {
+                return Err((
+                    key(r),
+                    format!("a {:?} surface needs `{r}`", self.kind).to_lowercase(),
+                ));
+            }
+        }
+        for s in &set {
+            if !required.contains(s) && !optional.contains(s) {
+                return Err((
+                    key(s),
+                    format!("`{s}` is not used by a {:?} surface", self.kind).to_lowercase(),
+                ));
+            }
+        }
+        let positive = |name: &str, v: Option<f32>| match v {
+            Some(x) if !(x.is_finite() && x > 0.0) => {
+                Err((key(name), format!("expected a number > 0, found {x}")))
+            }
+            _ => Ok(()),
+        };
+        positive("scale", Some(self.scale))?;
+        positive("radius", self.radius)?;
+        positive("height", self.height)?;
+        positive("major_radius", self.major_radius)?;
+        positive("minor_radius", self.minor_radius)?;
+        positive("wall", self.wall)?;
+        positive("saucer_radius", self.saucer_radius)?;
+        if let Some(h) = self.half_extents
+            && h.iter().any(|v| *v <= 0.0)
+        {
+            return Err((key("half_extents"), "expected half extents > 0".into()));
+        }
+        if let Some(s) = self.size
+            && s.iter().any(|v| *v <= 0.0)
+        {
+            return Err((key("size"), "expected extents > 0".into()));
+        }
+        if let (Some(i), Some(r)) = (self.inner_radius, self.radius)
+            && !(0.0..r).contains(&i)
+        {
+            return Err((
+                key("inner_radius"),
+                format!("expected 0 <= inner_radius < radius ({r}), found {i}"),
+            ));
+        }
+        if let (Some(w), Some(r)) = (self.wall, self.radius)
+            && w >= r
+        {
+            return Err((
+                key("wall"),
+                format!("expected a wall thinner than the radius ({r}), found {w}"),
+            ));
+        }
+        if self
+            .color
+            .iter()
+            .chain(self.tea_color.iter().flatten())
+            .any(|c| *c < 0.0)
+            || self.specular < 0.0
+        {
+            return Err((key("color"), "expected colours and specular >= 0".into()));
+        }
+        Ok(())
+    }
 }
 
 /// The gas object: world bounds and the noise-space transform (the chapter's solid space).
@@ -505,6 +731,9 @@ impl Preset {
             if light.intensity.iter().any(|c| *c < 0.0) {
                 return Err((key("intensity"), "expected intensities >= 0".into()));
             }
+        }
+        for (i, surface) in self.surfaces.iter().enumerate() {
+            surface.validate(&|k: &str| format!("surface[{i}].{k}"))?;
         }
         let c = &self.camera;
         if c.width == 0 || c.height == 0 {

@@ -16,6 +16,7 @@ use crate::preset::{
     self, CameraSpec, LightKind, LightSpec, LoadedPreset, PresetError, RenderSpec,
 };
 use crate::progress::Progress;
+use crate::render::Surfaces;
 use crate::render::{
     self, Camera, Image, Lobe, Occupancy, Phase, RenderSettings, Scene, ShadowMode,
 };
@@ -152,6 +153,8 @@ pub struct RenderJob {
     pub camera: CameraSpec,
     /// Render settings.
     pub render: RenderSpec,
+    /// Solid surfaces.
+    pub surfaces: Surfaces,
     /// Shadow method.
     pub shadows: ShadowMode,
     /// Seed.
@@ -168,6 +171,7 @@ impl RenderJob {
     ) -> Result<RenderJob, SceneError> {
         let p = &loaded.preset;
         let lights: Vec<Light> = p.lights.iter().map(Light::from_spec).collect();
+        let surfaces = Surfaces::from_specs(&p.surfaces);
         let resolution = options
             .shadow_resolution
             .unwrap_or(p.render.shadow_resolution);
@@ -183,7 +187,15 @@ impl RenderJob {
                 let field = ModelField::new(&gas, voxel_size);
                 lights
                     .iter()
-                    .map(|l| ShadowTable::build(&field, l, resolution, ShadowSource::Model))
+                    .map(|l| {
+                        ShadowTable::build_occluded(
+                            &field,
+                            l,
+                            resolution,
+                            ShadowSource::Model,
+                            &surfaces,
+                        )
+                    })
                     .collect()
             } else {
                 Vec::new()
@@ -207,7 +219,15 @@ impl RenderJob {
                 let field = GridField::new(&grid);
                 lights
                     .iter()
-                    .map(|l| ShadowTable::build(&field, l, resolution, ShadowSource::Grid))
+                    .map(|l| {
+                        ShadowTable::build_occluded(
+                            &field,
+                            l,
+                            resolution,
+                            ShadowSource::Grid,
+                            &surfaces,
+                        )
+                    })
                     .collect()
             } else {
                 Vec::new()
@@ -221,6 +241,7 @@ impl RenderJob {
             tables,
             camera: p.camera.clone(),
             render: p.render.clone(),
+            surfaces,
             shadows: options.shadows,
             seed: options.seed,
             voxel_size,
@@ -265,7 +286,7 @@ impl RenderJob {
             .filter(|vg| vg.name.starts_with(GRID_PREFIX))
             .filter_map(|vg| ShadowTable::from_vdb_grid(vg).ok())
             .collect();
-        let (camera, lights, render) = match stored {
+        let (camera, lights, render, surfaces) = match stored {
             Some(text) => {
                 let name = path
                     .file_stem()
@@ -281,9 +302,13 @@ impl RenderJob {
                     p.camera,
                     p.lights.iter().map(Light::from_spec).collect(),
                     p.render,
+                    Surfaces::from_specs(&p.surfaces),
                 )
             }
-            None => default_scene(&grid, &stored_tables),
+            None => {
+                let (c, l, r) = default_scene(&grid, &stored_tables);
+                (c, l, r, Surfaces::default())
+            }
         };
         let resolution = options
             .shadow_resolution
@@ -301,7 +326,13 @@ impl RenderJob {
                         })
                         .cloned()
                         .unwrap_or_else(|| {
-                            ShadowTable::build(&field, l, resolution, ShadowSource::Grid)
+                            ShadowTable::build_occluded(
+                                &field,
+                                l,
+                                resolution,
+                                ShadowSource::Grid,
+                                &surfaces,
+                            )
                         })
                 })
                 .collect()
@@ -318,6 +349,7 @@ impl RenderJob {
             tables,
             camera,
             render,
+            surfaces,
             shadows: options.shadows,
             seed: options.seed,
             voxel_size,
@@ -448,6 +480,7 @@ impl RenderJob {
             tables: self.tables.clone(),
             phase: self.phase(),
             camera: self.camera(),
+            surfaces: self.surfaces.clone(),
         };
         render::render(&scene, &self.settings(), progress)
     }

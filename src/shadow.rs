@@ -63,6 +63,25 @@ pub const META_VALUE: &str = "gasvdb:value";
 /// What a shadow grid's values mean, as written in its metadata.
 pub const VALUE_MEANING: &str = "optical path: integral of density ds from the point to the light, world units; transmittance = exp(-tau * value)";
 
+/// Optical path stored for table points that a surface hides from the light: far beyond
+/// any gas's, so that `exp(−τ·value)` is 0 for every τ a render uses.
+pub const OPAQUE_PATH: f32 = 1.0e3;
+
+/// Something solid between points and lights (the scene's surfaces).
+pub trait Occluder: Sync {
+    /// The distance from `a` to the first solid hit on the segment `a → b`, if any.
+    fn blocks(&self, a: Vec3, b: Vec3) -> Option<f32>;
+}
+
+/// No surfaces at all.
+pub struct NoOccluders;
+
+impl Occluder for NoOccluders {
+    fn blocks(&self, _a: Vec3, _b: Vec3) -> Option<f32> {
+        None
+    }
+}
+
 /// Where a table's densities come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ShadowSource {
@@ -115,6 +134,21 @@ impl ShadowTable {
         resolution: u32,
         source: ShadowSource,
     ) -> ShadowTable {
+        Self::build_occluded(field, light, resolution, source, &NoOccluders)
+    }
+
+    /// Like [`build`](Self::build), with surfaces that cast shadows into the gas: a table
+    /// point whose straight path to the light meets a surface more than one table cell
+    /// away gets [`OPAQUE_PATH`], so the lookup stays one trilinear fetch. (Within one cell
+    /// the point counts as lit, so that gas lying on a surface is not darkened by the table
+    /// points just under it; the cost is a leak of light one cell deep behind a wall.)
+    pub fn build_occluded<F: DensityField>(
+        field: &F,
+        light: &Light,
+        resolution: u32,
+        source: ShadowSource,
+        occluders: &dyn Occluder,
+    ) -> ShadowTable {
         let n = resolution.clamp(MIN_RESOLUTION, MAX_RESOLUTION);
         let base = field.bounds();
         let base = if base.is_empty() || !base.is_finite() {
@@ -147,7 +181,33 @@ impl ShadowTable {
             LightShape::Sun { direction } => table.sweep_sun(field, -direction, step),
             LightShape::Point { position } => table.sweep_point(field, position, step),
         }
+        table.occlude(occluders);
         table
+    }
+
+    /// Marks the points that surfaces hide from the light.
+    fn occlude(&mut self, occluders: &dyn Occluder) {
+        let slack = self.spacing.max_element();
+        let reach = self.bounds().size().length() * 4.0 + 1.0;
+        let (d, light) = (self.dims, self.light.clone());
+        let this = &*self;
+        let hidden: Vec<bool> = (0..self.values.len())
+            .into_par_iter()
+            .map(|idx| {
+                let k = (idx % d.z as usize) as u32;
+                let j = ((idx / d.z as usize) % d.y as usize) as u32;
+                let i = (idx / (d.y as usize * d.z as usize)) as u32;
+                let p = this.point(UVec3::new(i, j, k));
+                let (dir, dist) = light.toward(p);
+                let end = p + dir * dist.min(reach);
+                occluders.blocks(p, end).is_some_and(|t| t > slack)
+            })
+            .collect();
+        for (v, h) in self.values.iter_mut().zip(hidden) {
+            if h {
+                *v = OPAQUE_PATH;
+            }
+        }
     }
 
     /// The light.

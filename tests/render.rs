@@ -10,7 +10,9 @@ use gasvdb::compare::{binned, compare};
 use gasvdb::field::{GridField, ModelField};
 use gasvdb::grid::{Grid, Transform};
 use gasvdb::light::{Light, LightShape};
-use gasvdb::render::{self, Camera, Image, Occupancy, Phase, RenderSettings, Scene, ShadowMode};
+use gasvdb::render::{
+    self, Camera, Image, Occupancy, Phase, RenderSettings, Scene, ShadowMode, Surfaces,
+};
 use gasvdb::scene::{Overrides, RenderJob, RenderOptions};
 use gasvdb::shadow::{ShadowSource, ShadowTable};
 use gasvdb::solid_space::{GasObject, NoiseSpace};
@@ -73,6 +75,7 @@ fn uniform_box_with_no_light_has_transmittance_exp_minus_tau_rho_l() {
         tables: vec![],
         phase: Phase::isotropic(),
         camera: head_on(8),
+        surfaces: Surfaces::default(),
     };
     let img = render::render(&scene, &settings(ShadowMode::Off, 1.0 / 256.0, 4), &());
     // 64 voxels of value RHO integrate to RHO · 64 voxels = RHO · 1 under trilinear filtering.
@@ -108,6 +111,7 @@ fn uniform_box_lit_from_behind_the_camera_matches_single_scattering() {
             tables,
             phase: Phase::isotropic(),
             camera: head_on(8),
+            surfaces: Surfaces::default(),
         };
         let img = render::render(&scene, &settings(mode, 1.0 / 128.0, 16), &());
         for p in &img.rgba {

@@ -5,6 +5,7 @@ use glam::Vec3;
 use super::occupancy::Occupancy;
 use super::phase::Phase;
 use super::rng::Rng;
+use super::surface::{Hit, SURFACE_EPSILON, Surfaces};
 use super::{RenderSettings, ShadowMode};
 use crate::aabb::Aabb;
 use crate::field::{Sample, ray_box};
@@ -34,6 +35,8 @@ pub struct Marcher<'a> {
     pub occupancy: &'a Occupancy,
     /// A box holding all density (for traced shadow rays).
     pub bounds: Aabb,
+    /// Solid surfaces.
+    pub surfaces: &'a Surfaces,
 }
 
 impl Marcher<'_> {
@@ -104,6 +107,42 @@ impl Marcher<'_> {
             radiance,
             transmittance,
         }
+    }
+
+    /// The light a surface hit reflects toward the eye: Lambertian `color/π · E · cos`, a
+    /// Blinn-Phong highlight, and `color · ambient`, each light shadowed by the other
+    /// surfaces (a shadow ray) and by the gas (the density integrated along the same ray).
+    pub fn shade(&self, s: &mut impl Sample, hit: &Hit, p: Vec3, d: Vec3) -> Vec3 {
+        let set = self.settings;
+        let m = &hit.material;
+        let n = hit.normal;
+        let origin = p + n * SURFACE_EPSILON;
+        let mut out = m.color * set.ambient;
+        for light in self.lights {
+            let (toward, dist) = light.toward(origin);
+            let cos = n.dot(toward);
+            if cos <= 0.0 || self.surfaces.occluded(origin, toward, dist) {
+                continue;
+            }
+            let gas = match set.shadows {
+                ShadowMode::Off => 1.0,
+                _ => (-set.extinction
+                    * march_optical_path(s, origin, light, &self.bounds, set.shadow_step))
+                .exp(),
+            };
+            let falloff = if dist.is_finite() {
+                1.0 / (dist * dist).max(1e-12)
+            } else {
+                1.0
+            };
+            let e = light.intensity * (falloff * gas);
+            out += m.color * e * (cos / std::f32::consts::PI);
+            if m.specular > 0.0 {
+                let h = (toward - d).normalize_or(n);
+                out += e * (m.specular * n.dot(h).max(0.0).powf(m.shininess));
+            }
+        }
+        out
     }
 
     /// The distance from `o` along `d` to where the ray leaves the density's box (0 when

@@ -25,8 +25,15 @@
 //! - **Termination**: a ray stops when T < `min_transmittance` (the chapter's 0.01).
 //! - **Background**: its colour times T, times `e^{−k·d}` for an optional atmospheric
 //!   attenuation k over the distance d to where the ray leaves the density's box.
-//! - **Output**: linear RGB (scattered light plus the attenuated background) and
-//!   alpha = 1 − T.
+//! - **Surfaces** ([`surface`], [`teacup`]): the march along a ray stops at the first surface
+//!   hit; the surface's shaded colour, attenuated by the gas's transmittance in front of it,
+//!   is added to the gas's light, so gas hidden behind a surface is not seen. Surfaces are
+//!   lit by the same lights, shadowed by other surfaces (a shadow ray) and by the gas (the
+//!   density integrated toward the light). The gas is shadowed by surfaces through its
+//!   shadow tables (a surface on the way to the light makes a table point opaque).
+//! - **Output**: linear RGB (scattered light plus the attenuated surfaces or background),
+//!   alpha = 1 − T (1 where a surface is hit), and, when there are surfaces, a depth: the
+//!   distance to the nearest surface hit among the pixel's samples (∞ where none).
 //!
 //! Rows are rendered in parallel; every sample's random numbers come from its pixel and
 //! index, so an image is the same for any number of threads.
@@ -37,6 +44,8 @@ pub mod march;
 pub mod occupancy;
 pub mod phase;
 pub mod rng;
+pub mod surface;
+pub mod teacup;
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -46,6 +55,7 @@ pub use image::{Image, ImageError};
 pub use march::{Marcher, RaySample};
 pub use occupancy::Occupancy;
 pub use phase::{Lobe, Phase};
+pub use surface::{Hit, Material, Shape, Surface, Surfaces};
 
 use crate::aabb::Aabb;
 use crate::field::DensityField;
@@ -106,6 +116,8 @@ pub struct Scene<'a, F: DensityField> {
     pub phase: Phase,
     /// The camera.
     pub camera: Camera,
+    /// Solid surfaces composited with the gas.
+    pub surfaces: Surfaces,
 }
 
 /// Renders `scene` on the current rayon pool, reporting rows done to `progress`.
@@ -124,44 +136,62 @@ pub fn render<F: DensityField>(
         tables: &scene.tables,
         occupancy: &scene.occupancy,
         bounds,
+        surfaces: &scene.surfaces,
     };
     let spp = settings.spp.max(1);
     let kx = (spp as f32).sqrt().ceil() as u32;
     let ky = spp.div_ceil(kx);
     let mut image = Image::new(w, h);
+    let mut depth = vec![f32::INFINITY; (w * h) as usize];
     progress.begin(h as u64);
-    image
+    let rows = image
         .rgba
         .par_chunks_mut(w as usize)
-        .enumerate()
-        .for_each_init(
-            || scene.field.sampler(),
-            |sampler, (y, row)| {
-                for (x, out) in row.iter_mut().enumerate() {
-                    let mut rgb = Vec3::ZERO;
-                    let mut alpha = 0.0;
-                    for s in 0..spp {
-                        let mut rng = Rng::for_sample(settings.seed, x as u32, y as u32, s);
-                        let (sx, sy) = (s % kx, s / kx);
-                        let px = x as f32 + (sx as f32 + rng.next_f32()) / kx as f32;
-                        let py = y as f32 + (sy as f32 + rng.next_f32()) / ky as f32;
-                        let d = cam.ray(px, py);
-                        let r = marcher.march(sampler, cam.position, d, f32::INFINITY, &mut rng);
-                        let atmosphere = if settings.background_attenuation > 0.0 {
-                            (-settings.background_attenuation
-                                * marcher.exit_distance(cam.position, d))
-                            .exp()
-                        } else {
-                            1.0
-                        };
-                        rgb += r.radiance + settings.background * (r.transmittance * atmosphere);
-                        alpha += 1.0 - r.transmittance;
+        .zip(depth.par_chunks_mut(w as usize));
+    rows.enumerate().for_each_init(
+        || scene.field.sampler(),
+        |sampler, (y, (row, depth_row))| {
+            for (x, (out, z)) in row.iter_mut().zip(depth_row.iter_mut()).enumerate() {
+                let mut rgb = Vec3::ZERO;
+                let mut alpha = 0.0;
+                for s in 0..spp {
+                    let mut rng = Rng::for_sample(settings.seed, x as u32, y as u32, s);
+                    let (sx, sy) = (s % kx, s / kx);
+                    let px = x as f32 + (sx as f32 + rng.next_f32()) / kx as f32;
+                    let py = y as f32 + (sy as f32 + rng.next_f32()) / ky as f32;
+                    let d = cam.ray(px, py);
+                    let hit = scene.surfaces.intersect(cam.position, d, f32::INFINITY);
+                    let t_max = hit.map_or(f32::INFINITY, |h| h.t);
+                    let r = marcher.march(sampler, cam.position, d, t_max, &mut rng);
+                    match hit {
+                        Some(h) => {
+                            let p = cam.position + d * h.t;
+                            rgb += r.radiance + marcher.shade(sampler, &h, p, d) * r.transmittance;
+                            alpha += 1.0;
+                            *z = z.min(h.t);
+                        }
+                        None => {
+                            let atmosphere = if settings.background_attenuation > 0.0 {
+                                (-settings.background_attenuation
+                                    * marcher.exit_distance(cam.position, d))
+                                .exp()
+                            } else {
+                                1.0
+                            };
+                            rgb +=
+                                r.radiance + settings.background * (r.transmittance * atmosphere);
+                            alpha += 1.0 - r.transmittance;
+                        }
                     }
-                    let n = spp as f32;
-                    *out = [rgb.x / n, rgb.y / n, rgb.z / n, alpha / n];
                 }
-                progress.advance(1);
-            },
-        );
+                let n = spp as f32;
+                *out = [rgb.x / n, rgb.y / n, rgb.z / n, alpha / n];
+            }
+            progress.advance(1);
+        },
+    );
+    if !scene.surfaces.is_empty() {
+        image.depth = Some(depth);
+    }
     image
 }
