@@ -22,6 +22,7 @@ pub mod bake;
 pub mod cli;
 pub mod compare;
 pub mod drand48;
+pub mod export;
 pub mod field;
 pub mod grid;
 pub mod light;

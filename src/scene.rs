@@ -109,6 +109,8 @@ pub struct RenderOptions {
     pub shadows: ShadowMode,
     /// Seed of the jitter.
     pub seed: u64,
+    /// Leave the preset's surfaces out (density only).
+    pub no_surfaces: bool,
 }
 
 impl Default for RenderOptions {
@@ -121,6 +123,7 @@ impl Default for RenderOptions {
             shadow_resolution: None,
             shadows: ShadowMode::Table,
             seed: 0,
+            no_surfaces: false,
         }
     }
 }
@@ -171,7 +174,11 @@ impl RenderJob {
     ) -> Result<RenderJob, SceneError> {
         let p = &loaded.preset;
         let lights: Vec<Light> = p.lights.iter().map(Light::from_spec).collect();
-        let surfaces = Surfaces::from_specs(&p.surfaces);
+        let surfaces = if options.no_surfaces {
+            Surfaces::default()
+        } else {
+            Surfaces::from_specs(&p.surfaces)
+        };
         let resolution = options
             .shadow_resolution
             .unwrap_or(p.render.shadow_resolution);
@@ -302,7 +309,11 @@ impl RenderJob {
                     p.camera,
                     p.lights.iter().map(Light::from_spec).collect(),
                     p.render,
-                    Surfaces::from_specs(&p.surfaces),
+                    if options.no_surfaces {
+                        Surfaces::default()
+                    } else {
+                        Surfaces::from_specs(&p.surfaces)
+                    },
                 )
             }
             None => {

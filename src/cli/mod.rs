@@ -3,6 +3,8 @@
 //! exit statuses (2 for bad input, 1 for other failures).
 
 mod bake;
+mod compare;
+mod export;
 mod info;
 mod progress;
 mod render;
@@ -16,6 +18,7 @@ use glam::Vec3;
 use crate::preset::{self, LoadedPreset, PresetError};
 
 pub use bake::BakeArgs;
+pub use compare::CompareArgs;
 pub use info::InfoArgs;
 pub use render::RenderArgs;
 pub use sample::SampleArgs;
@@ -39,6 +42,11 @@ pub struct Cli {
 pub enum Command {
     /// Bake a preset's gas into a sparse grid and write it as a .vdb file.
     Bake(BakeArgs),
+    /// Compare two EXR images: RMSE, PSNR and mean-luminance ratio, plain and 4×4-binned.
+    Compare(CompareArgs),
+    /// Export a preset or .vdb file to another renderer's scene format.
+    #[command(subcommand)]
+    Export(export::ExportTarget),
     /// Describe the grids of a .vdb file (ours or any other float VDB).
     Info(InfoArgs),
     /// List the embedded presets, one line each.
@@ -98,6 +106,8 @@ pub fn main() -> ExitCode {
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Bake(args) => bake::run(&args),
+        Command::Compare(args) => compare::run(&args),
+        Command::Export(target) => export::run(&target),
         Command::Info(args) => info::run(&args),
         Command::Presets => sample::presets(),
         Command::Render(args) => render::run(&args),

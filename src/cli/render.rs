@@ -105,6 +105,9 @@ pub struct RenderArgs {
         allow_hyphen_values = true
     )]
     pub exposure: f32,
+    /// Leave out the preset's surfaces (render the gas alone).
+    #[arg(long)]
+    pub no_surfaces: bool,
     /// Seed of the sample jitter.
     #[arg(long, value_name = "N", default_value = "0")]
     pub seed: u64,
@@ -121,7 +124,7 @@ fn scene_error(e: SceneError) -> CliError {
 }
 
 /// True when `input` names a VDB file (by extension, or by its magic number).
-fn is_vdb(input: &str) -> bool {
+pub(crate) fn is_vdb(input: &str) -> bool {
     let path = Path::new(input);
     if path
         .extension()
@@ -194,6 +197,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
             ShadowsArg::Off => ShadowMode::Off,
         },
         seed: args.seed,
+        no_surfaces: args.no_surfaces,
     };
     let vdb_input = is_vdb(&args.input);
     if vdb_input && args.direct {

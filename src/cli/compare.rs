@@ -1,0 +1,85 @@
+//! `gasvdb compare`: how far one EXR image is from another.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::{CliError, parse_non_negative};
+use crate::compare::{BIN, binned, compare, difference_image};
+use crate::render::Image;
+
+/// Options of `gasvdb compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// The image under test (EXR).
+    pub test: PathBuf,
+    /// The reference image (EXR); the PSNR's peak is its largest value.
+    pub reference: PathBuf,
+    /// Write a false-colour difference image (PNG: red where the test is brighter, blue darker).
+    #[arg(long, value_name = "FILE.png")]
+    pub diff: Option<PathBuf>,
+    /// Fail (exit 1) when the binned RMSE exceeds this.
+    #[arg(long, value_name = "X", value_parser = parse_non_negative, conflicts_with = "min_psnr")]
+    pub max_rmse: Option<f32>,
+    /// Fail (exit 1) when the binned PSNR is below this many dB.
+    #[arg(long, value_name = "DB")]
+    pub min_psnr: Option<f64>,
+}
+
+fn load(path: &PathBuf) -> Result<Image, CliError> {
+    let bytes =
+        std::fs::read(path).map_err(|e| CliError::bad_input(format!("{}: {e}", path.display())))?;
+    Image::from_exr(&bytes).map_err(|e| CliError::bad_input(format!("{}: {e}", path.display())))
+}
+
+/// Runs `gasvdb compare`.
+pub fn run(args: &CompareArgs) -> Result<(), CliError> {
+    let (a, b) = (load(&args.test)?, load(&args.reference)?);
+    let full = compare(&a, &b).map_err(|e| CliError::bad_input(e.to_string()))?;
+    let bin = compare(&binned(&a, BIN), &binned(&b, BIN))
+        .map_err(|e| CliError::bad_input(e.to_string()))?;
+    println!(
+        "{:<10} {:>12} {:>10} {:>11}",
+        "", "RMSE", "PSNR dB", "mean ratio"
+    );
+    println!(
+        "{:<10} {:>12.6} {:>10.2} {:>11.4}",
+        "pixels", full.rmse, full.psnr, full.mean_ratio
+    );
+    println!(
+        "{:<10} {:>12.6} {:>10.2} {:>11.4}",
+        format!("{BIN}x{BIN} bins"),
+        bin.rmse,
+        bin.psnr,
+        bin.mean_ratio
+    );
+    if let Some(path) = &args.diff {
+        let peak = b
+            .rgba
+            .iter()
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .fold(0.0f32, f32::max);
+        let png = difference_image(&a, &b, (peak * 0.1).max(1e-6))
+            .to_png(0.0)
+            .map_err(|e| CliError::failure(e.to_string()))?;
+        crate::atomic_file::write_atomic(path, &png)
+            .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;
+    }
+    if let Some(x) = args.max_rmse
+        && bin.rmse > x as f64
+    {
+        return Err(CliError::failure(format!(
+            "binned RMSE {:.6} exceeds {x}",
+            bin.rmse
+        )));
+    }
+    if let Some(db) = args.min_psnr
+        && bin.psnr < db
+    {
+        return Err(CliError::failure(format!(
+            "binned PSNR {:.2} dB is below {db} dB",
+            bin.psnr
+        )));
+    }
+    Ok(())
+}

@@ -1,0 +1,119 @@
+//! gasvdb's single-scattering render against Mitsuba 3's volumetric path tracer (max_depth
+//! 2) on the exported scene: binned PSNR ≥ 35 dB and mean ratio within 2 %. A transposed
+//! grid must fail the same comparison, which pins the axis order of the export.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::*;
+use gasvdb::compare::{binned, compare};
+use gasvdb::render::Image;
+
+fn gasvdb() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_gasvdb"))
+}
+
+/// Python with Mitsuba 3.9.1 (the bpy venv of .ci/run also holds it).
+fn mitsuba() -> Option<PathBuf> {
+    let fallback = std::env::var("HOME")
+        .map(|h| format!("{h}/.cache/gasvdb/venv-py311/bin/python"))
+        .unwrap_or_default();
+    python_with("mitsuba", "GASVDB_MITSUBA_PYTHON", &fallback)
+}
+
+fn exr(path: &Path) -> Image {
+    Image::from_exr(&std::fs::read(path).unwrap()).unwrap()
+}
+
+/// Every setting the two renderers must share for single scattering: no ambient term, no
+/// background, no surfaces.
+const SHARED: [&str; 9] = [
+    "--width",
+    "160",
+    "--height",
+    "120",
+    "--ambient",
+    "0,0,0",
+    "--background",
+    "0,0,0",
+    "--no-surfaces",
+];
+
+#[test]
+fn gasvdb_agrees_with_mitsuba_on_smoke_and_steam() {
+    let Some(py) = mitsuba() else {
+        return;
+    };
+    let dir = temp_dir("mitsuba");
+    for (preset, spp) in [("smoke-column", "256"), ("steam-teacup", "256")] {
+        let scene_dir = dir.join(preset);
+        run(gasvdb()
+            .args([
+                "export", "mitsuba", preset, "--width", "160", "--height", "120", "-o",
+            ])
+            .arg(&scene_dir));
+        let theirs = dir.join(format!("{preset}-mitsuba.exr"));
+        run(Command::new(&py)
+            .arg(root().join("tools/mitsuba/render.py"))
+            .arg(scene_dir.join("scene.xml"))
+            .arg("-o")
+            .arg(&theirs)
+            .args(["--spp", spp]));
+        let ours = dir.join(format!("{preset}-gasvdb.exr"));
+        run(gasvdb()
+            .args(["render", preset, "--spp", "16", "-q"])
+            .args(SHARED)
+            .arg("-o")
+            .arg(&ours));
+        let (a, b) = (exr(&ours), exr(&theirs));
+        let d = compare(&binned(&a, 4), &binned(&b, 4)).unwrap();
+        eprintln!(
+            "{preset}: gasvdb vs Mitsuba binned PSNR {:.2} dB, mean ratio {:.4}",
+            d.psnr, d.mean_ratio
+        );
+        assert!(
+            d.psnr >= 35.0 && (d.mean_ratio - 1.0).abs() <= 0.02,
+            "{preset}: {d:?}"
+        );
+
+        if preset == "smoke-column" {
+            // Transpose the grid (x ↔ z) in the VOL file: the comparison must fail.
+            let vol = std::fs::read(scene_dir.join("density.vol")).unwrap();
+            let i = |k: usize| {
+                i32::from_le_bytes(vol[8 + 4 * k..12 + 4 * k].try_into().unwrap()) as usize
+            };
+            let (nx, ny, nz) = (i(0), i(1), i(2));
+            let mut t = vol[..48].to_vec();
+            t[8..12].copy_from_slice(&(nz as i32).to_le_bytes());
+            t[16..20].copy_from_slice(&(nx as i32).to_le_bytes());
+            for x in 0..nx {
+                for y in 0..ny {
+                    for z in 0..nz {
+                        let at = 48 + 4 * ((z * ny + y) * nx + x);
+                        t.extend_from_slice(&vol[at..at + 4]);
+                    }
+                }
+            }
+            let tdir = dir.join("transposed");
+            std::fs::create_dir_all(&tdir).unwrap();
+            std::fs::write(tdir.join("density.vol"), t).unwrap();
+            std::fs::copy(scene_dir.join("scene.xml"), tdir.join("scene.xml")).unwrap();
+            let wrong = dir.join("transposed.exr");
+            run(Command::new(&py)
+                .arg(root().join("tools/mitsuba/render.py"))
+                .arg(tdir.join("scene.xml"))
+                .arg("-o")
+                .arg(&wrong)
+                .args(["--spp", "64"]));
+            let d = compare(&binned(&a, 4), &binned(&exr(&wrong), 4)).unwrap();
+            eprintln!(
+                "transposed grid: binned PSNR {:.2} dB, mean ratio {:.4}",
+                d.psnr, d.mean_ratio
+            );
+            assert!(d.psnr < 30.0, "a transposed grid passed: {d:?}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
