@@ -52,6 +52,9 @@ pub enum BakeError {
     /// The voxel size is not a positive finite number.
     #[error("voxel size must be a finite number > 0, found {0}")]
     VoxelSize(f32),
+    /// A grid without a uniform, untranslated transform cannot be turned Z-up.
+    #[error("the grid's transform is not a uniform scale, so it cannot be turned Z-up")]
+    NotUniform,
     /// The grid would be too large.
     #[error(
         "{leaves} leaves of 8³ voxels at voxel size {voxel_size} is more than the {MAX_LEAVES} a bake may cover; use a larger voxel size"

@@ -24,6 +24,8 @@ pub const META_MODEL: &str = "gasvdb:model";
 pub const META_PARAMETERS: &str = "gasvdb:parameters";
 /// Grid metadata key: the version of gasvdb that baked the grid.
 pub const META_VERSION: &str = "gasvdb:version";
+/// Grid metadata key: the up axis of the stored grid, `y` (the chapter's) or `z` (Blender's).
+pub const META_UP: &str = "gasvdb:up";
 /// Grid metadata key: the turbulence pixel size used, in noise space.
 pub const META_PIXEL_SIZE: &str = "gasvdb:pixel_size";
 
@@ -42,6 +44,10 @@ pub struct BakeOptions {
     pub storage: Storage,
     /// Shadow tables to build, one per light of the preset; `None` for none.
     pub shadows: Option<ShadowOptions>,
+    /// The up axis of the written grid. With `Z` (for Blender) no shadow tables are written:
+    /// they describe the Y-up scene, Blender does not use them, and gasvdb rebuilds them
+    /// when it renders such a file.
+    pub up: crate::grid::UpAxis,
 }
 
 /// How to build the shadow tables.
@@ -150,6 +156,13 @@ pub fn bake_preset(
         }
     };
     let shadow_seconds = start.elapsed().as_secs_f64();
+    let (grid, shadows) = match options.up {
+        crate::grid::UpAxis::Y => (grid, shadows),
+        crate::grid::UpAxis::Z => match grid.to_z_up() {
+            Some(z) => (z, Vec::new()),
+            None => return Err(BakeError::NotUniform),
+        },
+    };
     let mut metadata = Metadata::new();
     metadata.insert(META_CLASS, MetaValue::String(CLASS_FOG_VOLUME.into()));
     metadata.insert(META_PRESET, MetaValue::String(loaded.name.clone()));
@@ -160,6 +173,7 @@ pub fn bake_preset(
         MetaValue::String(env!("CARGO_PKG_VERSION").into()),
     );
     metadata.insert(META_PIXEL_SIZE, MetaValue::Float(pixel_size));
+    metadata.insert(META_UP, MetaValue::String(options.up.name().into()));
     Ok(Baked {
         density: VdbGrid {
             name: DENSITY_GRID.into(),

@@ -283,7 +283,14 @@ impl RenderJob {
                 },
             });
         };
-        let grid = g.grid.clone();
+        let grid = match g.metadata.get(pipeline::META_UP).and_then(|v| v.as_str()) {
+            Some("z") => g.grid.to_y_up().ok_or_else(|| {
+                SceneError::Invalid(format!(
+                    "{shown}: a Z-up grid needs a uniform scale to be turned back to Y-up"
+                ))
+            })?,
+            _ => g.grid.clone(),
+        };
         let voxel_size = grid.transform.voxel_size().min_element() as f32;
         let stored = g.metadata.get(META_PARAMETERS).and_then(|v| v.as_str());
         let stored_tables: Vec<ShadowTable> = file

@@ -269,3 +269,134 @@ fn help_explains_bake_and_info_options() {
     let o = output(gasvdb().args(["info", "--help"]));
     assert!(text(&o.stdout).contains("--metadata"));
 }
+
+#[test]
+fn up_z_permutes_the_grid_and_records_it() {
+    let dir = temp_dir("upz");
+    let (y, z) = (dir.join("y.vdb"), dir.join("z.vdb"));
+    for (path, up) in [(&y, "y"), (&z, "z")] {
+        let o = output(
+            gasvdb()
+                .args([
+                    "bake",
+                    "smoke-column",
+                    "--resolution",
+                    "96",
+                    "-q",
+                    "--up",
+                    up,
+                    "-o",
+                ])
+                .arg(path),
+        );
+        assert!(o.status.success(), "{}", text(&o.stderr));
+    }
+    let info = text(&output(gasvdb().arg("info").arg(&z)).stdout);
+    assert!(
+        info.contains("gasvdb:up: z") && info.contains("UniformScaleTranslateMap"),
+        "{info}"
+    );
+    let fy = gasvdb::vdb::read_file(&y).unwrap();
+    let fz = gasvdb::vdb::read_file(&z).unwrap();
+    assert_eq!(fz.grids.len(), 1, "no shadow tables in a Z-up file");
+    let (gy, gz) = (
+        &fy.grid("density").unwrap().grid,
+        &fz.grid("density").unwrap().grid,
+    );
+    assert_eq!(gy.tree.active_voxel_count(), gz.tree.active_voxel_count());
+    // Every voxel at world (x, y, z) in the Y-up file is at (x, −z, y) in the Z-up one.
+    let mut acc = gz.tree.accessor();
+    let mut checked = 0;
+    gy.tree.visit_leaves(&mut |l| {
+        l.for_each_active(|ijk, v| {
+            let w = gy.transform.index_to_world(ijk.as_dvec3());
+            let q = gz
+                .transform
+                .world_to_index(glam::DVec3::new(w.x, -w.z, w.y))
+                .round()
+                .as_ivec3();
+            assert_eq!(acc.get(q), v);
+            checked += 1;
+        })
+    });
+    assert!(checked > 100);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn compare_and_export_commands() {
+    let dir = temp_dir("compare");
+    let (a, b) = (dir.join("a.exr"), dir.join("b.exr"));
+    for (p, tau) in [(&a, "30"), (&b, "40")] {
+        let o = output(
+            gasvdb()
+                .args([
+                    "render",
+                    "smoke-column",
+                    "--width",
+                    "32",
+                    "--height",
+                    "24",
+                    "-q",
+                    "--extinction",
+                    tau,
+                    "-o",
+                ])
+                .arg(p),
+        );
+        assert!(o.status.success(), "{}", text(&o.stderr));
+    }
+    let o = output(
+        gasvdb()
+            .arg("compare")
+            .arg(&a)
+            .arg(&a)
+            .arg("--min-psnr")
+            .arg("60"),
+    );
+    assert!(o.status.success() && text(&o.stdout).contains("4x4 bins"));
+    let o = output(
+        gasvdb()
+            .arg("compare")
+            .arg(&a)
+            .arg(&b)
+            .arg("--min-psnr")
+            .arg("60")
+            .arg("--diff")
+            .arg(dir.join("d.png")),
+    );
+    assert_eq!(o.status.code(), Some(1), "a missed threshold exits 1");
+    assert!(dir.join("d.png").exists());
+    let o = output(gasvdb().arg("compare").arg(&a).arg(dir.join("missing.exr")));
+    assert_eq!(o.status.code(), Some(2));
+    let o = output(
+        gasvdb()
+            .args([
+                "export",
+                "mitsuba",
+                "smoke-column",
+                "--resolution",
+                "48",
+                "-o",
+            ])
+            .arg(dir.join("mi")),
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let xml = std::fs::read_to_string(dir.join("mi/scene.xml")).unwrap();
+    for want in [
+        "volpath",
+        "max_depth\" value=\"2\"",
+        "gridvolume",
+        "density.vol",
+        "directional",
+        "heterogeneous",
+        "null",
+    ] {
+        assert!(xml.contains(want), "scene.xml lacks {want}");
+    }
+    assert_eq!(
+        &std::fs::read(dir.join("mi/density.vol")).unwrap()[..4],
+        b"VOL\x03"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

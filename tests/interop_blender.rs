@@ -109,3 +109,94 @@ fn blender_imports_gasvdb_files() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Cycles (single scattering) against gasvdb on the smoke column and the steam: the file
+/// baked Z-up for Blender, the scene built by tools/blender/import_gas.py.
+#[test]
+fn cycles_agrees_with_gasvdb() {
+    let Some(py) = bpy() else {
+        return;
+    };
+    use gasvdb::compare::{binned, compare};
+    use gasvdb::render::Image;
+    let bin = env!("CARGO_BIN_EXE_gasvdb");
+    let dir = temp_dir("cycles");
+    for preset in ["smoke-column", "steam-teacup"] {
+        let zup = dir.join(format!("{preset}-z.vdb"));
+        run(Command::new(bin)
+            .args(["bake", preset, "--up", "z", "-q", "-o"])
+            .arg(&zup));
+        // The gas rises along Blender's +Z: its bounds are taller in z than deep in y.
+        let out = run(Command::new(&py)
+            .arg(root().join("tools/blender/inspect_vdb.py"))
+            .arg(&zup));
+        let line = out
+            .lines()
+            .find_map(|l| l.strip_prefix("GASVDB_JSON "))
+            .unwrap()
+            .to_string();
+        let get = |key: &str| -> Vec<f64> {
+            let s = &line[line.find(&format!("\"{key}\": [")).unwrap() + key.len() + 5..];
+            s[..s.find(']').unwrap()]
+                .split(',')
+                .map(|x| x.trim().parse().unwrap())
+                .collect()
+        };
+        let (lo, hi) = (get("min"), get("max"));
+        if preset == "smoke-column" {
+            assert!(
+                hi[2] - lo[2] > 3.0 * (hi[1] - lo[1]),
+                "{preset} does not rise along +Z: {lo:?} {hi:?}"
+            );
+        }
+        let cycles = dir.join(format!("{preset}-cycles.exr"));
+        let out = run(Command::new(&py)
+            .arg(root().join("tools/blender/import_gas.py"))
+            .arg(&zup)
+            .args([
+                "--width",
+                "160",
+                "--height",
+                "120",
+                "--samples",
+                "64",
+                "--render",
+            ])
+            .arg(&cycles));
+        assert!(
+            out.contains("GASVDB saved") && dir.join(format!("{preset}-z.blend")).exists(),
+            "{out}"
+        );
+        let ours = dir.join(format!("{preset}-gasvdb.exr"));
+        run(Command::new(bin)
+            .arg("render")
+            .arg(&zup)
+            .args([
+                "--width",
+                "160",
+                "--height",
+                "120",
+                "--spp",
+                "16",
+                "--ambient",
+                "0,0,0",
+                "--background",
+                "0,0,0",
+                "--no-surfaces",
+                "-q",
+                "-o",
+            ])
+            .arg(&ours));
+        let read = |p: &std::path::Path| Image::from_exr(&std::fs::read(p).unwrap()).unwrap();
+        let d = compare(&binned(&read(&ours), 4), &binned(&read(&cycles), 4)).unwrap();
+        eprintln!(
+            "{preset}: gasvdb vs Cycles binned PSNR {:.2} dB, mean ratio {:.4}",
+            d.psnr, d.mean_ratio
+        );
+        assert!(
+            d.psnr >= 35.0 && (d.mean_ratio - 1.0).abs() <= 0.02,
+            "{preset}: {d:?}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -40,6 +40,15 @@ pub enum ShadowSourceArg {
     Model,
 }
 
+/// The up axis of the written grid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum UpArg {
+    /// +Y up: the chapter's and OpenVDB's frame.
+    Y,
+    /// +Z up: Blender's frame (index axes permuted so the gas rises along +Z; no shadow tables).
+    Z,
+}
+
 /// Options of `gasvdb bake`.
 #[derive(Debug, Args)]
 pub struct BakeArgs {
@@ -80,6 +89,9 @@ pub struct BakeArgs {
     /// Write no shadow tables (by default one `shadow.<light>` grid per light of the preset).
     #[arg(long)]
     pub no_shadows: bool,
+    /// Which axis is up in the file: y (the chapter, OpenVDB) or z (Blender).
+    #[arg(long, value_enum, default_value = "y")]
+    pub up: UpArg,
     /// Worker threads [default: all cores]. The file is the same for any number.
     #[arg(long, value_name = "N", value_parser = parse_count)]
     pub threads: Option<usize>,
@@ -107,6 +119,10 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
                 ShadowSourceArg::Model => ShadowSource::Model,
             },
         }),
+        up: match args.up {
+            UpArg::Y => crate::grid::UpAxis::Y,
+            UpArg::Z => crate::grid::UpAxis::Z,
+        },
     };
     let output = args
         .output

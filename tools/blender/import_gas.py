@@ -1,0 +1,247 @@
+"""Import a gasvdb .vdb into Blender, set it up to match gasvdb's render, save a .blend,
+and optionally render it with Cycles on the CPU.
+
+    python tools/blender/import_gas.py FILE.vdb [options]          (Python 3.11, bpy==5.0.1)
+    blender -b -P tools/blender/import_gas.py -- FILE.vdb [options]
+
+Options:
+    --blend OUT.blend      save the scene (default: FILE.blend beside the .vdb)
+    --render OUT.exr       render with Cycles (CPU) to a linear RGBA EXR
+    --width W --height H   image size (default: the preset's camera)
+    --samples N            Cycles samples per pixel (default 64)
+    --bounces N            volume bounces: 0 is single scattering (default 0)
+    --seed N               Cycles seed (default 0)
+
+What is mapped, from the grid's gasvdb metadata (the preset it was baked from):
+    density grid ρ          Attribute "density" (grids are imported with their names)
+    τ, albedo a, HG lobes   one Volume Scatter per lobe, density τ·a·w_i·ρ, anisotropy g_i,
+                            plus Volume Absorption of density τ·(1−a)·ρ: σt = τρ, σs = aτρ
+    sun (irradiance E)      Sun lamp, strength max(E), colour E/max(E), angle 0
+    point light (I, W/sr)   Point lamp, power 4π·max(I) W, radius 0
+    camera                  position, look-at and vertical field of view
+    axes                    gasvdb scenes are Y-up; Blender is Z-up. A grid baked with
+                            `--up z` is placed as it is; the preset's positions and
+                            directions (x, y, z) become (x, −z, y). A Y-up grid gets the
+                            same rotation on its object, +90° about X.
+The volume's render precision is full and its clipping 0; the world is black; shadow grids
+(`shadow.*`) are ignored.
+"""
+import math
+import os
+import struct
+import sys
+import tomllib
+
+
+def grid_metadata(path, grid="density"):
+    """The metadata of one grid of a .vdb file, read with the format's own layout."""
+    with open(path, "rb") as f:
+        data = f.read()
+    at = 0
+
+    def take(n):
+        nonlocal at
+        s = data[at : at + n]
+        if len(s) != n:
+            raise ValueError(f"{path}: truncated at byte {at}")
+        at += n
+        return s
+
+    def u32():
+        return struct.unpack("<I", take(4))[0]
+
+    def text():
+        return take(u32()).decode("utf-8", "replace")
+
+    def metadata():
+        out = {}
+        for _ in range(u32()):
+            name, kind = text(), text()
+            payload = take(u32())
+            if kind == "string":
+                out[name] = payload.decode("utf-8", "replace")
+            elif kind == "float":
+                out[name] = struct.unpack("<f", payload)[0]
+            else:
+                out[name] = payload
+        return out
+
+    if struct.unpack("<q", take(8))[0] != 0x56444220:
+        raise ValueError(f"{path} is not a VDB file")
+    take(4 + 8 + 1 + 36)
+    metadata()
+    for _ in range(struct.unpack("<i", take(4))[0]):
+        name, _type, _parent = text(), text(), text()
+        grid_pos, _block, end = struct.unpack("<qqq", take(24))
+        at = grid_pos
+        take(4)
+        meta = metadata()
+        if meta.get("name", name) == grid:
+            return meta
+        at = end
+    return {}
+
+
+def yup_to_blender(v):
+    """A Y-up point or direction in Blender's Z-up frame."""
+    return (v[0], -v[2], v[1])
+
+
+def args_of(argv):
+    argv = argv[argv.index("--") + 1 :] if "--" in argv else argv[1:]
+    opts = {"blend": None, "render": None, "width": None, "height": None, "samples": 64, "bounces": 0, "seed": 0}
+    files = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a.startswith("--") and a[2:] in opts:
+            opts[a[2:]] = argv[i + 1]
+            i += 2
+        elif a in ("-h", "--help"):
+            sys.exit(__doc__)
+        else:
+            files.append(a)
+            i += 1
+    if len(files) != 1:
+        sys.exit(__doc__)
+    return files[0], opts
+
+
+def main(argv):
+    path, opts = args_of(argv)
+    path = os.path.abspath(path)
+    meta = grid_metadata(path)
+    preset = tomllib.loads(meta.get("gasvdb:parameters", "")) if "gasvdb:parameters" in meta else {}
+    z_up = meta.get("gasvdb:up", "y") == "z"
+    camera = preset.get("camera", {})
+    render = preset.get("render", {})
+    lights = preset.get("light", [])
+
+    import bpy
+    from mathutils import Vector
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    bpy.ops.object.volume_import(filepath=path)
+    obj = bpy.context.active_object or bpy.context.selected_objects[0]
+    if not z_up:
+        obj.rotation_euler = (math.pi / 2, 0.0, 0.0)
+    volume = obj.data
+    volume.render.precision = "FULL"
+    volume.render.clipping = 0.0
+
+    # The medium: σt = τρ, σs = aτρ, a sum of Henyey-Greenstein lobes.
+    tau = float(render.get("extinction", 10.0))
+    albedo = float(render.get("albedo", 1.0))
+    lobes = render.get("phase", [{"weight": 1.0, "g": 0.0}])
+    mat = bpy.data.materials.new("gasvdb")
+    mat.use_nodes = True
+    nodes, links = mat.node_tree.nodes, mat.node_tree.links
+    nodes.clear()
+    out = nodes.new("ShaderNodeOutputMaterial")
+    attr = nodes.new("ShaderNodeAttribute")
+    attr.attribute_name = "density"
+    shaders = []
+    parts = [(albedo * float(l["weight"]), float(l["g"]), "scatter") for l in lobes]
+    if albedo < 1.0:
+        parts.append((1.0 - albedo, 0.0, "absorb"))
+    for weight, g, kind in parts:
+        mul = nodes.new("ShaderNodeMath")
+        mul.operation = "MULTIPLY"
+        mul.inputs[1].default_value = tau * weight
+        links.new(attr.outputs["Fac"], mul.inputs[0])
+        if kind == "scatter":
+            sh = nodes.new("ShaderNodeVolumeScatter")
+            sh.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+            sh.inputs["Anisotropy"].default_value = g
+        else:
+            sh = nodes.new("ShaderNodeVolumeAbsorption")
+            sh.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+        links.new(mul.outputs[0], sh.inputs["Density"])
+        shaders.append(sh)
+    total = shaders[0]
+    for sh in shaders[1:]:
+        add = nodes.new("ShaderNodeAddShader")
+        links.new(total.outputs[0], add.inputs[0])
+        links.new(sh.outputs[0], add.inputs[1])
+        total = add
+    links.new(total.outputs[0], out.inputs["Volume"])
+    volume.materials.append(mat)
+
+    # Lights.
+    for spec in lights:
+        intensity = spec.get("intensity", [1.0, 1.0, 1.0])
+        peak = max(max(intensity), 1e-12)
+        if spec["type"] == "sun":
+            data = bpy.data.lights.new(spec["name"], "SUN")
+            data.energy = peak
+            data.angle = 0.0
+            lamp = bpy.data.objects.new(spec["name"], data)
+            d = Vector(yup_to_blender(spec["direction"])).normalized()
+            lamp.rotation_euler = d.to_track_quat("-Z", "Y").to_euler()
+        else:
+            data = bpy.data.lights.new(spec["name"], "POINT")
+            data.energy = 4.0 * math.pi * peak
+            data.shadow_soft_size = 0.0
+            lamp = bpy.data.objects.new(spec["name"], data)
+            lamp.location = yup_to_blender(spec["position"])
+        data.color = tuple(c / peak for c in intensity)
+        scene.collection.objects.link(lamp)
+
+    # Camera.
+    cam_data = bpy.data.cameras.new("camera")
+    cam_data.sensor_fit = "VERTICAL"
+    cam_data.angle = math.radians(float(camera.get("fov_deg", 40.0)))
+    cam = bpy.data.objects.new("camera", cam_data)
+    pos = Vector(yup_to_blender(camera.get("position", [0.0, 0.0, 5.0])))
+    target = Vector(yup_to_blender(camera.get("look_at", [0.0, 0.0, 0.0])))
+    cam.location = pos
+    cam.rotation_euler = (target - pos).to_track_quat("-Z", "Y").to_euler()
+    scene.collection.objects.link(cam)
+    scene.camera = cam
+
+    # A black world, Cycles on the CPU, single scattering unless asked.
+    world = bpy.data.worlds.new("black")
+    world.use_nodes = True
+    world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
+    scene.world = world
+    scene.render.engine = "CYCLES"
+    scene.cycles.device = "CPU"
+    scene.cycles.samples = int(opts["samples"])
+    scene.cycles.use_denoising = False
+    scene.cycles.seed = int(opts["seed"])
+    bounces = int(opts["bounces"])
+    scene.cycles.max_bounces = max(bounces, 1)
+    scene.cycles.volume_bounces = bounces
+    scene.cycles.diffuse_bounces = 0
+    scene.cycles.glossy_bounces = 0
+    scene.cycles.transparent_max_bounces = 64
+    scene.cycles.pixel_filter_type = "BOX"
+    scene.cycles.filter_width = 1.0
+    scene.render.film_transparent = True
+    scene.render.resolution_x = int(opts["width"] or camera.get("width", 640))
+    scene.render.resolution_y = int(opts["height"] or camera.get("height", 480))
+    scene.render.resolution_percentage = 100
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    scene.view_settings.exposure = 0.0
+    scene.view_settings.gamma = 1.0
+
+    blend = opts["blend"] or os.path.splitext(path)[0] + ".blend"
+    bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(blend))
+    print(f"GASVDB saved {blend}")
+    if opts["render"]:
+        import time
+
+        settings = scene.render.image_settings
+        settings.file_format = "OPEN_EXR"
+        settings.color_mode = "RGBA"
+        settings.color_depth = "32"
+        scene.render.filepath = os.path.abspath(opts["render"])
+        start = time.perf_counter()
+        bpy.ops.render.render(write_still=True)
+        print(f"GASVDB cycles: {time.perf_counter() - start:.2f} s, {scene.render.threads} threads -> {opts['render']}")
+
+
+if __name__ == "__main__":
+    main(sys.argv)

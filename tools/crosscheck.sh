@@ -1,0 +1,106 @@
+#!/usr/bin/env bash
+# Cross-render comparison: bakes PRESET, renders it with gasvdb, Mitsuba 3 and Blender's
+# Cycles on the same camera, lights and medium (single scattering, gas only: no ambient
+# term, no background, no surfaces), optionally with OpenVDB's vdb_render, and prints one
+# table: each renderer's time and threads, and each pair's RMSE, PSNR and mean ratio, plain
+# and 4×4-binned. Images and difference images go into OUT_DIR.
+#
+#   tools/crosscheck.sh PRESET [--size WxH] [--spp N] [--ref-spp N] [--out DIR] [--vdb-render] [--shadows table|traced]
+#
+# gasvdb's shadow tables (the default, the chapter's method) darken dense gas slightly (the
+# optical path is interpolated before the exponential); --shadows traced compares its exact mode.
+#
+# Needs the Python of .ci/run's venv (bpy 5.0.1 and mitsuba 3.9.1), or PYTHON=... .
+set -euo pipefail
+cd "$(dirname "$0")/.."
+preset="${1:?usage: tools/crosscheck.sh PRESET [--size WxH] [--spp N] [--ref-spp N] [--out DIR] [--vdb-render]}"
+shift
+size=320x240; spp=16; ref_spp=256; out=""; with_vdb_render=0; shadows=table
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --size) size=$2; shift 2 ;;
+    --spp) spp=$2; shift 2 ;;
+    --ref-spp) ref_spp=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    --vdb-render) with_vdb_render=1; shift ;;
+    --shadows) shadows=$2; shift 2 ;;
+    *) echo "unknown option $1" >&2; exit 2 ;;
+  esac
+done
+w=${size%x*}; h=${size#*x}
+out="${out:-docs/images/crosscheck/$preset}"
+mkdir -p "$out"
+py="${PYTHON:-${GASVDB_BPY_PYTHON:-$HOME/.cache/gasvdb/venv-py311/bin/python}}"
+cargo build --release -q
+bin=$PWD/target/release/gasvdb
+threads=$(nproc)
+now() { date +%s.%N; }
+elapsed() { echo "$(now) - $1" | bc -l; }
+
+"$bin" bake "$preset" -q -o "$out/$preset.vdb"
+"$bin" bake "$preset" -q --up z -o "$out/$preset-zup.vdb"
+
+t=$(now)
+"$bin" render "$out/$preset.vdb" -q --width "$w" --height "$h" --spp "$spp" --shadows "$shadows" \
+  --ambient 0,0,0 --background 0,0,0 --no-surfaces -o "$out/gasvdb.exr" -o "$out/gasvdb.png"
+t_gasvdb=$(elapsed "$t")
+
+"$bin" export mitsuba "$out/$preset.vdb" --width "$w" --height "$h" --spp "$ref_spp" -o "$out/mitsuba" > /dev/null
+t=$(now)
+"$py" tools/mitsuba/render.py "$out/mitsuba/scene.xml" -o "$out/mitsuba.exr" > /dev/null
+t_mitsuba=$(elapsed "$t")
+
+t=$(now)
+cycles_line=$("$py" tools/blender/import_gas.py "$out/$preset-zup.vdb" --blend "$out/$preset.blend" \
+  --render "$out/cycles.exr" --width "$w" --height "$h" --samples "$ref_spp" 2>/dev/null | grep 'GASVDB cycles' || true)
+t_cycles=$(elapsed "$t")
+cycles_threads=$(echo "$cycles_line" | sed -n 's/.* \([0-9]*\) threads.*/\1/p')
+
+renderers="gasvdb mitsuba cycles"
+printf '\n%-12s %9s %8s\n' renderer seconds threads
+printf '%-12s %9.2f %8s\n' gasvdb "$t_gasvdb" "$threads" mitsuba "$t_mitsuba" "$threads" cycles "$t_cycles" "${cycles_threads:-?}"
+if [ "$with_vdb_render" = 1 ] && command -v vdb_render > /dev/null; then
+  # vdb_render: coefficients per voxel (index space), no phase function; -gain 0 is single scattering.
+  read -r cam look fov dir tau vs < <("$py" - "$out/$preset.vdb" <<'PY'
+import sys, math, tomllib, struct
+sys.path.insert(0, "tools/blender")
+from import_gas import grid_metadata
+m = grid_metadata(sys.argv[1]); p = tomllib.loads(m["gasvdb:parameters"])
+c = p["camera"]; w, h = c.get("width", 640), c.get("height", 480)
+hfov = 2 * math.degrees(math.atan(math.tan(math.radians(c.get("fov_deg", 40)) / 2) * w / h))
+d = p["light"][0]["direction"]; n = math.sqrt(sum(x * x for x in d))
+f = lambda v: ",".join(f"{x:g}" for x in v)
+print(f(c["position"]), f(c["look_at"]), f"{hfov:.4f}", f([-x / n for x in d]), p["render"]["extinction"], m.get("gasvdb:pixel_size", 0))
+PY
+)
+  vsz=$("$bin" info "$out/$preset.vdb" | sed -n 's/.*voxel size (\([0-9.e-]*\),.*/\1/p' | head -1)
+  sc=$(echo "$tau * $vsz" | bc -l)
+  t=$(now)
+  vdb_render "$out/$preset.vdb" "$out/vdb_render.exr" -name density -res "${w}x${h}" -step 1 -shadowstep 3 \
+    -translate "$cam" -lookat "$look" -fov "$fov" -light "$dir,1,1,1" -scatter "$sc,$sc,$sc" -absorb 0,0,0 -gain 0 -cpus 0 > /dev/null 2>&1
+  printf '%-12s %9.2f %8s   (no phase function: expect a constant ratio, not agreement)\n' vdb_render "$(elapsed "$t")" "$threads"
+  renderers="$renderers vdb_render"
+fi
+# PNG copies of the references, to look at.
+"$py" - "$out" $renderers <<'PY'
+import sys, os
+import mitsuba as mi
+mi.set_variant("scalar_rgb")
+out = sys.argv[1]
+for name in sys.argv[2:]:
+    exr = os.path.join(out, f"{name}.exr")
+    if os.path.exists(exr) and name != "gasvdb":
+        b = mi.Bitmap(exr).convert(mi.Bitmap.PixelFormat.RGB, mi.Struct.Type.UInt8, srgb_gamma=True)
+        b.write(os.path.join(out, f"{name}.png"))
+PY
+printf '\n%-22s %10s %9s %8s %12s %11s %10s\n' pair RMSE PSNR ratio binned_RMSE binned_PSNR bin_ratio
+set -- $renderers
+for a in "$@"; do
+  for b in "$@"; do
+    [[ "$a" < "$b" ]] || continue
+    res=$("$bin" compare "$out/$a.exr" "$out/$b.exr" --diff "$out/diff-$a-$b.png")
+    p=$(echo "$res" | sed -n 2p); q=$(echo "$res" | sed -n 3p)
+    printf '%-22s %10s %9s %8s %12s %11s %10s\n' "$a vs $b" $(echo "$p" | awk '{print $2, $3, $4}') $(echo "$q" | awk '{print $3, $4, $5}')
+  done
+done
+echo "images: $out"
