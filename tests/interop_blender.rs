@@ -11,6 +11,20 @@ use gasvdb::grid::{Leaf, Node};
 use gasvdb::vdb::{self, Codec, Metadata, Storage, VdbGrid};
 use glam::{DVec3, IVec3};
 
+/// The numbers of the JSON array `key` in a line `inspect_vdb.py` printed.
+fn json_vec3(line: &str, key: &str) -> DVec3 {
+    let s = &line[line
+        .find(&format!("\"{key}\": ["))
+        .expect("key in Blender's answer")
+        + key.len()
+        + 5..];
+    let v: Vec<f64> = s[..s.find(']').expect("closing bracket")]
+        .split(',')
+        .map(|x| x.trim().parse().expect("a number"))
+        .collect();
+    DVec3::new(v[0], v[1], v[2])
+}
+
 /// The world box Blender reports: leaves' and tiles' index box, ±0.5 voxel, in world.
 fn blender_bounds(g: &VdbGrid) -> (DVec3, DVec3) {
     let (mut lo, mut hi) = (IVec3::MAX, IVec3::MIN);
@@ -86,14 +100,6 @@ fn blender_imports_gasvdb_files() {
             line.contains("\"loaded\": true") && line.contains("\"error\": \"\""),
             "{label}: {line}"
         );
-        let nums = |key: &str| -> DVec3 {
-            let s = &line[line.find(&format!("\"{key}\": [")).unwrap() + key.len() + 5..];
-            let v: Vec<f64> = s[..s.find(']').unwrap()]
-                .split(',')
-                .map(|x| x.trim().parse().unwrap())
-                .collect();
-            DVec3::new(v[0], v[1], v[2])
-        };
         // Blender bounds the union of all grids.
         let (mut lo, mut hi) = blender_bounds(&grids[0]);
         for g in &grids[1..] {
@@ -101,7 +107,7 @@ fn blender_imports_gasvdb_files() {
             lo = lo.min(a);
             hi = hi.max(b);
         }
-        let (blo, bhi) = (nums("min"), nums("max"));
+        let (blo, bhi) = (json_vec3(line, "min"), json_vec3(line, "max"));
         assert!(
             (blo - lo).abs().max_element() < 1e-5 && (bhi - hi).abs().max_element() < 1e-5,
             "{label}: Blender {blo}..{bhi}, baked {lo}..{hi}"
@@ -135,18 +141,11 @@ fn cycles_agrees_with_gasvdb() {
             .find_map(|l| l.strip_prefix("GASVDB_JSON "))
             .unwrap()
             .to_string();
-        let get = |key: &str| -> Vec<f64> {
-            let s = &line[line.find(&format!("\"{key}\": [")).unwrap() + key.len() + 5..];
-            s[..s.find(']').unwrap()]
-                .split(',')
-                .map(|x| x.trim().parse().unwrap())
-                .collect()
-        };
-        let (lo, hi) = (get("min"), get("max"));
+        let (lo, hi) = (json_vec3(&line, "min"), json_vec3(&line, "max"));
         if preset == "smoke-column" {
             assert!(
-                hi[2] - lo[2] > 3.0 * (hi[1] - lo[1]),
-                "{preset} does not rise along +Z: {lo:?} {hi:?}"
+                hi.z - lo.z > 3.0 * (hi.y - lo.y),
+                "{preset} does not rise along +Z: {lo} {hi}"
             );
         }
         let cycles = dir.join(format!("{preset}-cycles.exr"));
