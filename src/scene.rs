@@ -300,6 +300,7 @@ impl RenderJob {
             .filter(|vg| vg.name.starts_with(GRID_PREFIX))
             .filter_map(|vg| ShadowTable::from_vdb_grid(vg).ok())
             .collect();
+        let mut stale_tables = false;
         let (camera, lights, render, surfaces) = match stored {
             Some(text) => {
                 let name = path
@@ -312,6 +313,8 @@ impl RenderJob {
                     text,
                 )?;
                 let p = loaded.preset;
+                // Stored tables hold the preset's surfaces' shadows: not valid without them.
+                stale_tables = options.no_surfaces && !p.surfaces.is_empty();
                 (
                     p.camera,
                     p.lights.iter().map(Light::from_spec).collect(),
@@ -338,6 +341,7 @@ impl RenderJob {
                 .map(|l| {
                     stored_tables
                         .iter()
+                        .filter(|_| !stale_tables)
                         .find(|t| {
                             t.light() == l
                                 && (options.shadow_resolution.is_none() || t.dims().x == resolution)

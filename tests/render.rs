@@ -358,3 +358,55 @@ fn vdb_files_written_by_openvdb_render() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn gas_alone_from_a_file_does_not_keep_the_surfaces_shadows() {
+    // The stored tables of a teacup preset hold the cup's shadow; without surfaces the file
+    // must render like the preset without surfaces.
+    let dir = temp_dir("render-no-surfaces");
+    let vdb = dir.join("steam.vdb");
+    let o = gasvdb()
+        .args(["bake", "steam-teacup", "--quiet", "-o"])
+        .arg(&vdb)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let common = [
+        "--width",
+        "96",
+        "--height",
+        "72",
+        "--no-surfaces",
+        "--background",
+        "0,0,0",
+        "-q",
+        "-o",
+    ];
+    let (a, b) = (dir.join("file.exr"), dir.join("preset.exr"));
+    assert!(
+        gasvdb()
+            .arg("render")
+            .arg(&vdb)
+            .args(common)
+            .arg(&a)
+            .status()
+            .unwrap()
+            .success()
+    );
+    assert!(
+        gasvdb()
+            .args(["render", "steam-teacup"])
+            .args(common)
+            .arg(&b)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let d = compare(
+        &Image::from_exr(&std::fs::read(&a).unwrap()).unwrap(),
+        &Image::from_exr(&std::fs::read(&b).unwrap()).unwrap(),
+    )
+    .unwrap();
+    assert!(d.psnr > 60.0 && (d.mean_ratio - 1.0).abs() < 1e-4, "{d:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
