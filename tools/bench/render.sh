@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Render benchmark: 640×480, 1 spp, for the smoke-column and steam-teacup presets baked to
 # .vdb: gasvdb's marcher with shadow tables, with traced shadows (step 1 voxel and 3 voxels)
-# and without shadows; beside them, in the same run, OpenVDB's vdb_render on the same file
+# and without shadows (gas only: --no-surfaces, as vdb_render has no surfaces); beside them, in the same run, OpenVDB's vdb_render on the same file
 # at the same resolution and step (-step 1 -shadowstep 3, -gain 0: single scattering).
 # Images go to OUT_DIR so they can be looked at.
 #
@@ -30,11 +30,11 @@ fmt = lambda v: ",".join(f"{x:g}" for x in v)
 print(fmt(c["position"]), fmt(c["look_at"]), f"{hfov:.4f}", fmt([-x / n for x in d]), p["render"]["extinction"])
 PY
 )
-  t_table=$(secs "$bin" render "$vdb" -q --shadows table -o "$out/$preset-table.png" -o "$out/$preset-table.exr")
-  t_traced=$(secs "$bin" render "$vdb" -q --shadows traced -o "$out/$preset-traced.png")
+  t_table=$(secs "$bin" render "$vdb" -q --no-surfaces --shadows table -o "$out/$preset-table.png" -o "$out/$preset-table.exr")
+  t_traced=$(secs "$bin" render "$vdb" -q --no-surfaces --shadows traced -o "$out/$preset-traced.png")
   vs=$("$bin" info "$vdb" | sed -n 's/.*voxel size (\([0-9.e-]*\),.*/\1/p' | head -1)
-  t_traced3=$(secs "$bin" render "$vdb" -q --shadows traced --shadow-step "$(echo "3 * $vs" | bc -l)" -o "$out/$preset-traced3.png")
-  t_off=$(secs "$bin" render "$vdb" -q --shadows off -o "$out/$preset-off.png")
+  t_traced3=$(secs "$bin" render "$vdb" -q --no-surfaces --shadows traced --shadow-step "$(echo "3 * $vs" | bc -l)" -o "$out/$preset-traced3.png")
+  t_off=$(secs "$bin" render "$vdb" -q --no-surfaces --shadows off -o "$out/$preset-off.png")
   # vdb_render integrates in index space: its coefficients are per voxel, so scatter = τ · voxel size.
   sc=$(echo "$tau * $vs" | bc -l)
   t_vdb=$(secs vdb_render "$vdb" "$out/$preset-vdb_render.exr" -name density -res 640x480 -step 1 -shadowstep 3 \
