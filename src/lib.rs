@@ -13,8 +13,22 @@
 //! | solid spaces: noise space and gas objects | [`solid_space`] |
 //! | volume density functions (`basic_gas`, fog, steam, smoke) | [`vdf`] |
 //! | presets: scene files, embedded and on disk | [`preset`] |
+//! | sparse 5-4-3 grids, transforms, trilinear sampling | [`grid`] |
+//! | baking a gas into a grid | [`bake`] |
+//! | the `.vdb` format (knows nothing of gases) | [`vdb`] |
+//! | preset → bake → file | [`pipeline`] |
+//! | lights | [`light`] |
+//! | density fields (grid or model) and line integrals | [`field`] |
+//! | shadow tables ("Volumetric Shadowing") | [`shadow`] |
+//! | the volume marcher, surfaces, the teacup, images | [`render`] |
+//! | render jobs from presets and files | [`scene`] |
+//! | image comparison | [`compare`] |
+//! | Mitsuba export | [`export`] |
+//! | atomic output files, progress | [`atomic_file`], [`progress`] |
 //!
 //! The command-line tool is a thin layer over this library ([`cli`]).
+
+#![warn(missing_docs)]
 
 pub mod aabb;
 pub mod atomic_file;

@@ -5,13 +5,13 @@
 //!
 //! | layer | module |
 //! |---|---|
-//! | constants, named once | [`format`] |
+//! | constants, named once | [`format`](mod@format) |
 //! | little-endian bytes with offsets | [`bytes`] |
 //! | metadata blocks | [`metadata`] |
 //! | transforms (maps) | [`map`] |
 //! | payload framing, zlib, blosc, half floats | [`codec`] |
 //! | node value arrays and selection codes | [`values`] |
-//! | whole files | [`write`], [`read`] |
+//! | whole files | [`write`](mod@write), [`read`] |
 
 pub mod bytes;
 pub mod codec;

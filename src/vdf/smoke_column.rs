@@ -330,7 +330,7 @@ impl Vdf for SmokeColumn {
     }
 
     /// Heights bound the column's swirl and width: the region may hold smoke only where
-    /// [`reach`](SmokeColumn::reach) over its heights overlaps it.
+    /// `reach` over its heights overlaps it.
     fn may_be_nonzero(&self, noise_region: &Aabb, region: &Aabb) -> bool {
         let (nl, nh) = self
             .turbulence
