@@ -9,8 +9,23 @@ use std::fs::{self, File};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
+/// A writer that can also seek (to patch offsets after the fact).
+pub trait WriteSeek: Write + io::Seek {}
+
+impl<T: Write + io::Seek> WriteSeek for T {}
+
 /// Writes `bytes` to `path` atomically. On error nothing is left at the temporary path.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    write_atomic_with(path, |w| w.write_all(bytes))
+}
+
+/// Streams a file to `path` atomically: `write` fills a buffered, seekable temporary file
+/// beside the target, which is then fsynced and renamed. A device target is filled in
+/// memory first and written in one go (it cannot seek).
+pub fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&mut dyn WriteSeek) -> io::Result<()>,
+) -> io::Result<()> {
     if let Ok(meta) = fs::metadata(path)
         && !meta.is_file()
     {
@@ -20,8 +35,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
                 "the target is a directory",
             ));
         }
+        let mut buffer = io::Cursor::new(Vec::new());
+        write(&mut buffer)?;
         let mut f = fs::OpenOptions::new().write(true).open(path)?;
-        f.write_all(bytes)?;
+        f.write_all(buffer.get_ref())?;
         return f.flush();
     }
     let dir = match path.parent() {
@@ -37,8 +54,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
         std::process::id()
     ));
     let result = (|| {
-        let mut f = File::create(&tmp)?;
-        f.write_all(bytes)?;
+        let mut f = io::BufWriter::with_capacity(1 << 20, File::create(&tmp)?);
+        write(&mut f)?;
+        let f = f.into_inner().map_err(|e| e.into_error())?;
         f.sync_all()?;
         drop(f);
         fs::rename(&tmp, path)?;

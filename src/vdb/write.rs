@@ -1,6 +1,9 @@
 //! The writer: grids to the bytes of a `.vdb` file (format 224).
 
+use std::io::{self, Cursor, Seek, SeekFrom, Write};
+
 use glam::IVec3;
+use rayon::prelude::*;
 
 use super::bytes::ByteWriter;
 use super::codec::round_to_half;
@@ -12,10 +15,11 @@ use super::values::{ArrayFormat, write_value_array};
 use super::{Storage, VdbGrid};
 use crate::grid::{Internal, Leaf, Node, RootEntry, Tree};
 
-/// The whole file for `grids`, with `file_metadata` at file level.
-///
-/// The UUID is derived from the grids' bytes, so the same grids give the same file.
-pub fn encode(grids: &[VdbGrid], file_metadata: &Metadata) -> Result<Vec<u8>, VdbError> {
+/// Leaves encoded in parallel per batch before they are written in order.
+const LEAF_BATCH: usize = 2048;
+
+/// Checks that the grids can go into one file: non-empty, unique names.
+pub fn check(grids: &[VdbGrid]) -> Result<(), VdbError> {
     let mut names = std::collections::HashSet::new();
     for g in grids {
         if g.name.is_empty() {
@@ -28,38 +32,138 @@ pub fn encode(grids: &[VdbGrid], file_metadata: &Metadata) -> Result<Vec<u8>, Vd
             )));
         }
     }
-    let bodies: Vec<Vec<u8>> = grids.iter().map(encode_body).collect();
+    Ok(())
+}
 
-    let mut head = Vec::new();
-    file_metadata.write_to(&mut head);
-    head.put_i32(grids.len() as i32);
+/// The whole file for `grids`, with `file_metadata` at file level, in memory.
+pub fn encode(grids: &[VdbGrid], file_metadata: &Metadata) -> Result<Vec<u8>, VdbError> {
+    check(grids)?;
+    let mut out = Cursor::new(Vec::new());
+    write_to(&mut out, grids, file_metadata).map_err(|e| VdbError::Write(e.to_string()))?;
+    Ok(out.into_inner())
+}
 
-    let mut out = Vec::with_capacity(
-        HEADER_LEN + head.len() + bodies.iter().map(|b| b.len() + 256).sum::<usize>(),
-    );
-    out.put_i64(MAGIC);
-    out.put_u32(FILE_VERSION);
-    out.put_u32(LIBRARY_VERSION.0);
-    out.put_u32(LIBRARY_VERSION.1);
-    out.push(1); // has grid offsets
-    out.extend_from_slice(uuid_of(&bodies).as_bytes());
-    out.extend_from_slice(&head);
-    for (g, (body, block_offset)) in grids
-        .iter()
-        .zip(bodies.iter().map(|b| (b, block_offset(b))))
-    {
+/// Streams the file for `grids` (already [`check`]ed) to `w`; returns its size.
+///
+/// Leaf buffers are encoded in parallel batches and written in order, so memory stays at
+/// the grids plus one batch; the descriptors' offsets and the UUID are patched in at the
+/// end. The UUID is derived from the bytes written, so the same grids give the same file.
+pub fn write_to<W: Write + Seek>(
+    w: &mut W,
+    grids: &[VdbGrid],
+    file_metadata: &Metadata,
+) -> io::Result<u64> {
+    let start = w.stream_position()?;
+    let mut head = Vec::with_capacity(HEADER_LEN);
+    head.put_i64(MAGIC);
+    head.put_u32(FILE_VERSION);
+    head.put_u32(LIBRARY_VERSION.0);
+    head.put_u32(LIBRARY_VERSION.1);
+    head.push(1); // has grid offsets
+    let uuid_at = start + head.len() as u64;
+    head.extend_from_slice(&[b'0'; UUID_LEN]);
+    w.write_all(&head)?;
+    let mut out = Hashed::new(w);
+    let mut meta = Vec::new();
+    file_metadata.write_to(&mut meta);
+    meta.put_i32(grids.len() as i32);
+    out.write_all(&meta)?;
+    for g in grids {
         let type_name = grid_type(g.storage);
-        let descriptor_len = 4 + g.name.len() + 4 + type_name.len() + 4 + 24;
-        let grid_pos = (out.len() + descriptor_len) as i64;
-        out.put_str(&g.name);
-        out.put_str(&type_name);
-        out.put_str("");
-        out.put_i64(grid_pos);
-        out.put_i64(grid_pos + block_offset as i64);
-        out.put_i64(grid_pos + (body.len() - 8) as i64);
-        out.extend_from_slice(&body[8..]);
+        let mut descriptor = Vec::new();
+        descriptor.put_str(&g.name);
+        descriptor.put_str(&type_name);
+        descriptor.put_str("");
+        let offsets_at = out.position()? + descriptor.len() as u64;
+        descriptor.extend_from_slice(&[0u8; 24]);
+        out.write_all(&descriptor)?;
+        let grid_pos = out.position()?;
+        let (prefix, f) = body_prefix(g);
+        out.write_all(&prefix)?;
+        let block_pos = out.position()?;
+        let leaves = g.grid.tree.leaves();
+        for batch in leaves.chunks(LEAF_BATCH) {
+            let encoded: Vec<Vec<u8>> = batch
+                .par_iter()
+                .map(|leaf| {
+                    let mut b = Vec::with_capacity(64 + 2048 + 16);
+                    leaf.mask.write_to(&mut b);
+                    write_value_array(&mut b, &leaf.values, leaf.mask.words(), None, f);
+                    b
+                })
+                .collect();
+            for b in &encoded {
+                out.write_all(b)?;
+            }
+        }
+        let end_pos = out.position()?;
+        let mut offsets = Vec::with_capacity(24);
+        for v in [grid_pos, block_pos, end_pos] {
+            offsets.put_i64(v as i64);
+        }
+        out.patch(offsets_at, &offsets, end_pos)?;
     }
-    Ok(out)
+    let end = out.position()?;
+    let uuid = out.uuid();
+    w.seek(SeekFrom::Start(uuid_at))?;
+    w.write_all(uuid.as_bytes())?;
+    w.seek(SeekFrom::Start(end))?;
+    w.flush()?;
+    Ok(end - start)
+}
+
+/// A writer that hashes what goes through it (FNV-1a, two lanes) for the UUID.
+struct Hashed<'a, W: Write + Seek> {
+    w: &'a mut W,
+    h: [u64; 2],
+}
+
+impl<'a, W: Write + Seek> Hashed<'a, W> {
+    fn new(w: &'a mut W) -> Self {
+        Self {
+            w,
+            h: [0xcbf2_9ce4_8422_2325, 0x8422_2325_cbf2_9ce4],
+        }
+    }
+
+    fn write_all(&mut self, bytes: &[u8]) -> io::Result<()> {
+        for &byte in bytes {
+            for (k, hk) in self.h.iter_mut().enumerate() {
+                *hk = (*hk ^ byte as u64 ^ k as u64).wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        }
+        self.w.write_all(bytes)
+    }
+
+    fn position(&mut self) -> io::Result<u64> {
+        self.w.stream_position()
+    }
+
+    /// Overwrites the bytes at `at` (not hashed: they follow from what was), then returns to `end`.
+    fn patch(&mut self, at: u64, bytes: &[u8], end: u64) -> io::Result<()> {
+        self.w.seek(SeekFrom::Start(at))?;
+        self.w.write_all(bytes)?;
+        self.w.seek(SeekFrom::Start(end))?;
+        Ok(())
+    }
+
+    /// A version-8 UUID (RFC 9562) from the hash.
+    fn uuid(&self) -> String {
+        let mut b = [0u8; 16];
+        b[..8].copy_from_slice(&self.h[0].to_be_bytes());
+        b[8..].copy_from_slice(&self.h[1].to_be_bytes());
+        b[6] = (b[6] & 0x0f) | 0x80;
+        b[8] = (b[8] & 0x3f) | 0x80;
+        let hex: String = b.iter().map(|x| format!("{x:02x}")).collect();
+        format!(
+            "{}-{}-{}-{}-{}",
+            &hex[..8],
+            &hex[8..12],
+            &hex[12..16],
+            &hex[16..20],
+            &hex[20..]
+        )
+    }
 }
 
 /// The grid type name for the storage.
@@ -69,39 +173,6 @@ pub fn grid_type(storage: Storage) -> String {
     } else {
         FLOAT_TREE_TYPE.to_string()
     }
-}
-
-/// The offset of the leaf buffers within a body, kept in the body's first 8 bytes.
-fn block_offset(body: &[u8]) -> usize {
-    let mut b = [0u8; 8];
-    b.copy_from_slice(&body[..8]);
-    u64::from_le_bytes(b) as usize
-}
-
-/// A deterministic UUID (version 8, RFC 9562) from FNV-1a hashes of the grid bodies.
-fn uuid_of(bodies: &[Vec<u8>]) -> String {
-    let mut h = [0xcbf2_9ce4_8422_2325u64, 0x8422_2325_cbf2_9ce4u64];
-    for body in bodies {
-        for &byte in body {
-            for (k, hk) in h.iter_mut().enumerate() {
-                *hk = (*hk ^ byte as u64 ^ k as u64).wrapping_mul(0x0000_0100_0000_01b3);
-            }
-        }
-    }
-    let mut b = [0u8; 16];
-    b[..8].copy_from_slice(&h[0].to_be_bytes());
-    b[8..].copy_from_slice(&h[1].to_be_bytes());
-    b[6] = (b[6] & 0x0f) | 0x80;
-    b[8] = (b[8] & 0x3f) | 0x80;
-    let hex: String = b.iter().map(|x| format!("{x:02x}")).collect();
-    format!(
-        "{}-{}-{}-{}-{}",
-        &hex[..8],
-        &hex[8..12],
-        &hex[12..16],
-        &hex[16..20],
-        &hex[20..]
-    )
 }
 
 /// The grid's metadata as written: the caller's entries plus the standard ones, sorted.
@@ -139,9 +210,9 @@ pub fn grid_metadata(g: &VdbGrid) -> Metadata {
     m
 }
 
-/// A grid body (flags, metadata, transform, topology, buffers), preceded by 8 bytes that
-/// hold the buffers' offset within the body (taken off by [`encode`]).
-fn encode_body(g: &VdbGrid) -> Vec<u8> {
+/// The start of a grid body — flags, metadata, transform, topology — and the format of
+/// its value arrays (the leaf buffers follow).
+fn body_prefix(g: &VdbGrid) -> (Vec<u8>, ArrayFormat) {
     let tree = &g.grid.tree;
     let storage = g.storage;
     let background = if storage.half {
@@ -155,18 +226,12 @@ fn encode_body(g: &VdbGrid) -> Vec<u8> {
         mask_compressed: true,
         background,
     };
-    let mut out = vec![0u8; 8];
+    let mut out = Vec::new();
     out.put_u32(COMPRESS_ACTIVE_MASK | storage.codec.flag());
     grid_metadata(g).write_to(&mut out);
     write_transform(&mut out, &g.grid.transform);
     write_topology(&mut out, tree, background, f);
-    let block = (out.len() - 8) as u64;
-    out[..8].copy_from_slice(&block.to_le_bytes());
-    tree.visit_leaves(&mut |leaf: &Leaf| {
-        leaf.mask.write_to(&mut out);
-        write_value_array(&mut out, &leaf.values, leaf.mask.words(), None, f);
-    });
-    out
+    (out, f)
 }
 
 fn write_topology(out: &mut Vec<u8>, tree: &Tree, background: f32, f: ArrayFormat) {
