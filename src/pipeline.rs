@@ -133,26 +133,23 @@ pub fn bake_preset(
         Some(s) => {
             let resolution = s.resolution.unwrap_or(p.render.shadow_resolution);
             let surfaces = crate::render::Surfaces::from_specs(&p.surfaces);
-            p.lights
-                .iter()
-                .map(Light::from_spec)
-                .map(|light| match s.source {
-                    ShadowSource::Grid => ShadowTable::build_occluded(
-                        &GridField::new(&grid),
-                        &light,
-                        resolution,
-                        s.source,
-                        &surfaces,
-                    ),
-                    ShadowSource::Model => ShadowTable::build_occluded(
-                        &ModelField::new(&gas, voxel_size),
-                        &light,
-                        resolution,
-                        s.source,
-                        &surfaces,
-                    ),
-                })
-                .collect()
+            let lights: Vec<Light> = p.lights.iter().map(Light::from_spec).collect();
+            match s.source {
+                ShadowSource::Grid => ShadowTable::build_all(
+                    &GridField::new(&grid),
+                    &lights,
+                    resolution,
+                    s.source,
+                    &surfaces,
+                ),
+                ShadowSource::Model => ShadowTable::build_all(
+                    &ModelField::new(&gas, voxel_size),
+                    &lights,
+                    resolution,
+                    s.source,
+                    &surfaces,
+                ),
+            }
         }
     };
     let shadow_seconds = start.elapsed().as_secs_f64();

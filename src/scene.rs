@@ -10,7 +10,7 @@ use crate::aabb::Aabb;
 use crate::bake::BakeError;
 use crate::field::{GridField, ModelField};
 use crate::grid::Grid;
-use crate::light::{Light, LightShape};
+use crate::light::Light;
 use crate::pipeline::{self, BakeOptions, META_PARAMETERS};
 use crate::preset::{
     self, CameraSpec, LightKind, LightSpec, LoadedPreset, PresetError, RenderSpec,
@@ -192,18 +192,7 @@ impl RenderJob {
             let gas = p.gas_object(pixel);
             let tables = if want_tables {
                 let field = ModelField::new(&gas, voxel_size);
-                lights
-                    .iter()
-                    .map(|l| {
-                        ShadowTable::build_occluded(
-                            &field,
-                            l,
-                            resolution,
-                            ShadowSource::Model,
-                            &surfaces,
-                        )
-                    })
-                    .collect()
+                ShadowTable::build_all(&field, &lights, resolution, ShadowSource::Model, &surfaces)
             } else {
                 Vec::new()
             };
@@ -224,18 +213,7 @@ impl RenderJob {
             let grid = baked.density.grid;
             let tables = if want_tables {
                 let field = GridField::new(&grid);
-                lights
-                    .iter()
-                    .map(|l| {
-                        ShadowTable::build_occluded(
-                            &field,
-                            l,
-                            resolution,
-                            ShadowSource::Grid,
-                            &surfaces,
-                        )
-                    })
-                    .collect()
+                ShadowTable::build_all(&field, &lights, resolution, ShadowSource::Grid, &surfaces)
             } else {
                 Vec::new()
             };
@@ -566,16 +544,4 @@ fn default_scene(grid: &Grid, tables: &[ShadowTable]) -> (CameraSpec, Vec<Light>
         ..RenderSpec::default()
     };
     (camera, lights, render)
-}
-
-/// A light's shape for reports: `sun (x, y, z)` or `point (x, y, z)`.
-pub fn describe_light(l: &Light) -> String {
-    match l.shape {
-        LightShape::Sun { direction: d } => {
-            format!("sun {} toward ({:.3}, {:.3}, {:.3})", l.name, d.x, d.y, d.z)
-        }
-        LightShape::Point { position: p } => {
-            format!("point {} at ({:.3}, {:.3}, {:.3})", l.name, p.x, p.y, p.z)
-        }
-    }
 }

@@ -210,6 +210,20 @@ impl ShadowTable {
         }
     }
 
+    /// One table per light, in order, each built with [`build_occluded`](Self::build_occluded).
+    pub fn build_all<F: DensityField>(
+        field: &F,
+        lights: &[Light],
+        resolution: u32,
+        source: ShadowSource,
+        occluders: &dyn Occluder,
+    ) -> Vec<ShadowTable> {
+        lights
+            .iter()
+            .map(|l| Self::build_occluded(field, l, resolution, source, occluders))
+            .collect()
+    }
+
     /// The light.
     pub fn light(&self) -> &Light {
         &self.light
