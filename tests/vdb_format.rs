@@ -151,3 +151,35 @@ fn empty_grid_round_trips() {
     let f = vdb::from_bytes(&vdb::to_bytes(&[g], &Metadata::new()).unwrap()).unwrap();
     assert_eq!(f.grid("density").unwrap().grid.stats().active_voxels, 0);
 }
+
+#[test]
+fn origins_at_the_edge_of_the_index_range_are_refused_not_overflowed() {
+    // A root child at x = 2147479552 (a multiple of 4096 next to i32::MAX).
+    let mut grid = Grid::new(Transform::uniform(1.0));
+    grid.tree.set(IVec3::new(5, 5, 5), 1.0);
+    let g = VdbGrid {
+        name: "density".into(),
+        metadata: Metadata::new(),
+        grid,
+        storage: Storage {
+            codec: Codec::None,
+            half: false,
+        },
+    };
+    let mut bytes = vdb::to_bytes(&[g], &Metadata::new()).unwrap();
+    // Find the root child's origin (0, 0, 0) after "1 buffer, bg, 0 tiles, 1 child" and move it.
+    let pattern: Vec<u8> = [
+        1i32.to_le_bytes(),
+        0f32.to_le_bytes(),
+        0u32.to_le_bytes(),
+        1u32.to_le_bytes(),
+    ]
+    .concat();
+    let at = bytes
+        .windows(pattern.len())
+        .position(|w| w == pattern.as_slice())
+        .unwrap()
+        + pattern.len();
+    bytes[at..at + 4].copy_from_slice(&(i32::MAX - 4095).to_le_bytes());
+    assert!(vdb::from_bytes(&bytes).is_err());
+}

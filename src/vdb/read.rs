@@ -171,8 +171,15 @@ fn read_tree(r: &mut ByteReader<'_>, flags: u32, storage: Storage) -> Result<Tre
         )));
     }
     let root_mask = (1i32 << ROOT_TILE_LOG2_DIM) - 1;
+    // Origins must leave room for a whole 4096³ region below i32::MAX (no overflow later).
+    let limit = i32::MAX - (2 << ROOT_TILE_LOG2_DIM);
     let check_origin = |r: &ByteReader<'_>, o: IVec3| {
-        if (o & root_mask) != IVec3::ZERO {
+        if o.abs().max_element() > limit || o.min_element() == i32::MIN {
+            Err(r.unsupported(format!(
+                "root entry origin ({}, {}, {}) lies at the edge of the index range",
+                o.x, o.y, o.z
+            )))
+        } else if (o & root_mask) != IVec3::ZERO {
             Err(r.invalid(format!(
                 "root entry origin ({}, {}, {}) is not a multiple of 4096",
                 o.x, o.y, o.z
