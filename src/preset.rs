@@ -30,9 +30,23 @@
 //! position = [0.0, 1.0, 5.0]
 //! look_at = [0.0, 0.8, 0.0]
 //!
+//! [[surface]]            # plane, disk, sphere, box, cylinder, torus, or the teacup group
+//! type = "teacup"
+//! position = [0.0, -0.63, 0.0]
+//! radius = 0.6
+//! height = 0.68
+//!
 //! [render]
 //! extinction = 10.0      # τ, per world unit
+//! albedo = 1.0
+//! phase = [{ weight = 0.7, g = 0.6 }, { weight = 0.3, g = -0.2 }]   # HG lobes
+//! ambient = [0.05, 0.05, 0.05]
+//! shadow_resolution = 64
 //! ```
+//!
+//! Every key of every section is documented on its struct below ([`Preset`], [`ObjectSpec`],
+//! [`GridSpec`], [`LightSpec`], [`CameraSpec`], [`RenderSpec`], [`SurfaceSpec`]); each model's
+//! parameters are the table in its file under `src/vdf/`.
 
 use std::fmt;
 use std::ops::Range;
