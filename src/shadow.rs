@@ -41,6 +41,11 @@ pub const MIN_RESOLUTION: u32 = 2;
 pub const MAX_RESOLUTION: u32 = 1024;
 /// Prefix of shadow grid names in `.vdb` files: `shadow.<light name>`.
 pub const GRID_PREFIX: &str = "shadow.";
+/// Planes (or shells) between a point and the upstream layer its ray is continued from.
+/// Each continuation interpolates, which blurs the path field a little and, through the
+/// convex exponential, darkens dense gas; skipping layers cuts the number of interpolations
+/// along a ray by this factor for this factor more density samples.
+const SWEEP_STRIDE: u32 = 4;
 /// Density samples per density voxel along each segment.
 const SAMPLES_PER_VOXEL: f32 = 2.0;
 
@@ -150,24 +155,7 @@ impl ShadowTable {
         occluders: &dyn Occluder,
     ) -> ShadowTable {
         let n = resolution.clamp(MIN_RESOLUTION, MAX_RESOLUTION);
-        let base = field.bounds();
-        let base = if base.is_empty() || !base.is_finite() {
-            Aabb::centered(Vec3::ZERO, Vec3::splat(field.step().max(1e-3)))
-        } else {
-            base
-        };
-        let size = base.size().max(Vec3::splat(field.step().max(1e-6)));
-        let cell = size / (n - 1) as f32;
-        let extended = Aabb::new(base.min - cell, base.min + size + cell);
-        let (origin, spacing) = match light.shape {
-            LightShape::Sun { .. } => (extended.min, extended.size() / (n - 1) as f32),
-            LightShape::Point { position } => {
-                // One cell more than needed, so the lattice can shift to hold the light.
-                let spacing = extended.size() / (n - 2).max(1) as f32;
-                let k = ((position - extended.min) / spacing).ceil();
-                (position - k * spacing, spacing)
-            }
-        };
+        let (origin, spacing) = Self::layout(field, light, n);
         let mut table = ShadowTable {
             light: light.clone(),
             source,
@@ -206,6 +194,70 @@ impl ShadowTable {
         for (v, h) in self.values.iter_mut().zip(hidden) {
             if h {
                 *v = OPAQUE_PATH;
+            }
+        }
+    }
+
+    /// The table of [`build_occluded`](Self::build_occluded)'s layout with every value from
+    /// its own march toward the light (cost N³ marches): the reference the sweeps are
+    /// measured against.
+    pub fn build_marched<F: DensityField>(
+        field: &F,
+        light: &Light,
+        resolution: u32,
+        source: ShadowSource,
+        occluders: &dyn Occluder,
+    ) -> ShadowTable {
+        let n = resolution.clamp(MIN_RESOLUTION, MAX_RESOLUTION);
+        let (origin, spacing) = Self::layout(field, light, n);
+        let mut table = ShadowTable {
+            light: light.clone(),
+            source,
+            origin,
+            spacing,
+            dims: UVec3::splat(n),
+            values: Vec::new(),
+        };
+        let bounds = field.bounds();
+        let step = field.step() / SAMPLES_PER_VOXEL;
+        let d = table.dims;
+        let this = &table;
+        let values: Vec<f32> = (0..(n as usize).pow(3))
+            .into_par_iter()
+            .map_init(
+                || field.sampler(),
+                |s, idx| {
+                    let k = (idx % d.z as usize) as u32;
+                    let j = ((idx / d.z as usize) % d.y as usize) as u32;
+                    let i = (idx / (d.y as usize * d.z as usize)) as u32;
+                    march_optical_path(s, this.point(UVec3::new(i, j, k)), light, &bounds, step)
+                },
+            )
+            .collect();
+        table.values = values;
+        table.occlude(occluders);
+        table
+    }
+
+    /// Where the `n³` table points of `light` go over `field`: its bounds plus one cell, the
+    /// lattice shifted for a point light so that the light sits on a lattice point.
+    fn layout<F: DensityField>(field: &F, light: &Light, n: u32) -> (Vec3, Vec3) {
+        let base = field.bounds();
+        let base = if base.is_empty() || !base.is_finite() {
+            Aabb::centered(Vec3::ZERO, Vec3::splat(field.step().max(1e-3)))
+        } else {
+            base
+        };
+        let size = base.size().max(Vec3::splat(field.step().max(1e-6)));
+        let cell = size / (n - 1) as f32;
+        let extended = Aabb::new(base.min - cell, base.min + size + cell);
+        match light.shape {
+            LightShape::Sun { .. } => (extended.min, extended.size() / (n - 1) as f32),
+            LightShape::Point { position } => {
+                // One cell more than needed, so the lattice can shift to hold the light.
+                let spacing = extended.size() / (n - 2).max(1) as f32;
+                let k = ((position - extended.min) / spacing).ceil();
+                (position - k * spacing, spacing)
             }
         }
     }
@@ -353,17 +405,18 @@ impl ShadowTable {
         let (ab, ac) = other_axes(axis);
         let n = self.dims[axis];
         let toward_high = u[axis] > 0.0;
-        // Distance along u to the neighbouring plane toward the light, and the shift of
-        // the other two table coordinates over it.
-        let t_step = self.spacing[axis] / u[axis].abs();
-        let shift_b = u[ab] * t_step / self.spacing[ab];
-        let shift_c = u[ac] * t_step / self.spacing[ac];
         let box_ = self.bounds();
         let (nb, nc) = (self.dims[ab], self.dims[ac]);
         let mut plane = vec![0.0f32; (nb * nc) as usize];
         for s in 1..n {
             let a = if toward_high { n - 1 - s } else { s };
-            let upstream = if toward_high { a + 1 } else { a - 1 };
+            // The upstream plane SWEEP_STRIDE planes toward the light (or the first plane),
+            // the distance along u to it, and the shift of the other two coordinates.
+            let k = s.min(SWEEP_STRIDE);
+            let upstream = if toward_high { a + k } else { a - k };
+            let t_step = k as f32 * self.spacing[axis] / u[axis].abs();
+            let shift_b = u[ab] * t_step / self.spacing[ab];
+            let shift_c = u[ac] * t_step / self.spacing[ac];
             let this = &*self;
             plane.par_chunks_mut(nc as usize).enumerate().for_each_init(
                 || field.sampler(),
@@ -450,13 +503,15 @@ impl ShadowTable {
         let rel = ijk.as_i64vec3() - l;
         let axis = rel.abs().max_position();
         let (ab, ac) = other_axes(axis);
-        // Where the segment to the light crosses shell s − 1: on the plane axis = l ± (s−1).
-        let f = (s - 1) as f32 / s as f32;
+        // Where the segment to the light crosses shell s − k (k = SWEEP_STRIDE, or s near the
+        // light): on the plane axis = l ± (s − k), whose interpolation corners lie on that shell.
+        let k = s.min(SWEEP_STRIDE as i64);
+        let f = (s - k) as f32 / s as f32;
         let q_idx = l.as_vec3() + rel.as_vec3() * f;
         let top = (self.dims - UVec3::ONE).as_vec3();
         let inside = q_idx.cmpge(Vec3::ZERO).all() && q_idx.cmple(top).all();
         if inside {
-            let plane = (l[axis] + rel[axis].signum() * (s - 1)) as u32;
+            let plane = (l[axis] + rel[axis].signum() * (s - k)) as u32;
             let q = self.origin + self.spacing * q_idx;
             self.bilinear_on_plane(axis, plane, q_idx[ab], q_idx[ac])
                 + integrate_segment(sampler, p, q, step)
