@@ -11,8 +11,11 @@
 //!
 //! Neither kind of light costs a march per table point. Both are sweeps that reuse the
 //! upstream neighbours' sums: the value at a point is the value where its ray to the light
-//! crosses the previous layer of the table (interpolated bilinearly there) plus the
-//! integral over that one short segment.
+//! crosses an upstream layer of the table (interpolated bilinearly there) plus the integral
+//! over that short segment. The layer is four layers upstream rather than the next one
+//! ([`SWEEP_STRIDE`]): every interpolation blurs the field of paths a little, and through the
+//! convex exponential a blur darkens dense gas (4.5 % on the steam slab at 64³ with one
+//! layer, 1.6 % with four, 1.0 % for exact values at the table points).
 //! - A sun sweeps plane by plane along the axis its direction is most aligned with,
 //!   starting at the face nearest the light.
 //! - A point light sweeps shell by shell outward from the light, a shell being the points at
@@ -45,7 +48,7 @@ pub const GRID_PREFIX: &str = "shadow.";
 /// Each continuation interpolates, which blurs the path field a little and, through the
 /// convex exponential, darkens dense gas; skipping layers cuts the number of interpolations
 /// along a ray by this factor for this factor more density samples.
-const SWEEP_STRIDE: u32 = 4;
+pub const SWEEP_STRIDE: u32 = 4;
 /// Density samples per density voxel along each segment.
 const SAMPLES_PER_VOXEL: f32 = 2.0;
 
