@@ -128,6 +128,17 @@ impl Default for RenderOptions {
     }
 }
 
+impl RenderOptions {
+    /// The surfaces of `specs`, or none with `no_surfaces`.
+    fn surfaces(&self, specs: &[preset::SurfaceSpec]) -> Surfaces {
+        if self.no_surfaces {
+            Surfaces::default()
+        } else {
+            Surfaces::from_specs(specs)
+        }
+    }
+}
+
 /// The density a job renders.
 pub enum Density {
     /// A grid (baked, or read from a file).
@@ -174,11 +185,7 @@ impl RenderJob {
     ) -> Result<RenderJob, SceneError> {
         let p = &loaded.preset;
         let lights: Vec<Light> = p.lights.iter().map(Light::from_spec).collect();
-        let surfaces = if options.no_surfaces {
-            Surfaces::default()
-        } else {
-            Surfaces::from_specs(&p.surfaces)
-        };
+        let surfaces = options.surfaces(&p.surfaces);
         let resolution = options
             .shadow_resolution
             .unwrap_or(p.render.shadow_resolution);
@@ -297,11 +304,7 @@ impl RenderJob {
                     p.camera,
                     p.lights.iter().map(Light::from_spec).collect(),
                     p.render,
-                    if options.no_surfaces {
-                        Surfaces::default()
-                    } else {
-                        Surfaces::from_specs(&p.surfaces)
-                    },
+                    options.surfaces(&p.surfaces),
                 )
             }
             None => {

@@ -157,16 +157,7 @@ impl ShadowTable {
         source: ShadowSource,
         occluders: &dyn Occluder,
     ) -> ShadowTable {
-        let n = resolution.clamp(MIN_RESOLUTION, MAX_RESOLUTION);
-        let (origin, spacing) = Self::layout(field, light, n);
-        let mut table = ShadowTable {
-            light: light.clone(),
-            source,
-            origin,
-            spacing,
-            dims: UVec3::splat(n),
-            values: vec![0.0; (n as usize).pow(3)],
-        };
+        let mut table = Self::zeros(field, light, resolution, source);
         let step = field.step() / SAMPLES_PER_VOXEL;
         match light.shape {
             LightShape::Sun { direction } => table.sweep_sun(field, -direction, step),
@@ -180,15 +171,12 @@ impl ShadowTable {
     fn occlude(&mut self, occluders: &dyn Occluder) {
         let slack = self.spacing.max_element();
         let reach = self.bounds().size().length() * 4.0 + 1.0;
-        let (d, light) = (self.dims, self.light.clone());
+        let light = self.light.clone();
         let this = &*self;
         let hidden: Vec<bool> = (0..self.values.len())
             .into_par_iter()
             .map(|idx| {
-                let k = (idx % d.z as usize) as u32;
-                let j = ((idx / d.z as usize) % d.y as usize) as u32;
-                let i = (idx / (d.y as usize * d.z as usize)) as u32;
-                let p = this.point(UVec3::new(i, j, k));
+                let p = this.point(this.coord(idx));
                 let (dir, dist) = light.toward(p);
                 let end = p + dir * dist.min(reach);
                 occluders.blocks(p, end).is_some_and(|t| t > slack)
@@ -211,35 +199,50 @@ impl ShadowTable {
         source: ShadowSource,
         occluders: &dyn Occluder,
     ) -> ShadowTable {
-        let n = resolution.clamp(MIN_RESOLUTION, MAX_RESOLUTION);
-        let (origin, spacing) = Self::layout(field, light, n);
-        let mut table = ShadowTable {
-            light: light.clone(),
-            source,
-            origin,
-            spacing,
-            dims: UVec3::splat(n),
-            values: Vec::new(),
-        };
+        let mut table = Self::zeros(field, light, resolution, source);
         let bounds = field.bounds();
         let step = field.step() / SAMPLES_PER_VOXEL;
-        let d = table.dims;
         let this = &table;
-        let values: Vec<f32> = (0..(n as usize).pow(3))
+        let values: Vec<f32> = (0..table.values.len())
             .into_par_iter()
             .map_init(
                 || field.sampler(),
-                |s, idx| {
-                    let k = (idx % d.z as usize) as u32;
-                    let j = ((idx / d.z as usize) % d.y as usize) as u32;
-                    let i = (idx / (d.y as usize * d.z as usize)) as u32;
-                    march_optical_path(s, this.point(UVec3::new(i, j, k)), light, &bounds, step)
-                },
+                |s, idx| march_optical_path(s, this.point(this.coord(idx)), light, &bounds, step),
             )
             .collect();
         table.values = values;
         table.occlude(occluders);
         table
+    }
+
+    /// A table of zeros in the layout of `light` over `field`.
+    fn zeros<F: DensityField>(
+        field: &F,
+        light: &Light,
+        resolution: u32,
+        source: ShadowSource,
+    ) -> ShadowTable {
+        let n = resolution.clamp(MIN_RESOLUTION, MAX_RESOLUTION);
+        let (origin, spacing) = Self::layout(field, light, n);
+        ShadowTable {
+            light: light.clone(),
+            source,
+            origin,
+            spacing,
+            dims: UVec3::splat(n),
+            values: vec![0.0; (n as usize).pow(3)],
+        }
+    }
+
+    /// The table coordinate of flat index `idx` (the inverse of `index`).
+    #[inline]
+    fn coord(&self, idx: usize) -> UVec3 {
+        let (ny, nz) = (self.dims.y as usize, self.dims.z as usize);
+        UVec3::new(
+            (idx / (ny * nz)) as u32,
+            ((idx / nz) % ny) as u32,
+            (idx % nz) as u32,
+        )
     }
 
     /// Where the `n³` table points of `light` go over `field`: its bounds plus one cell, the
