@@ -46,7 +46,7 @@ fn main() {
         let grid = &baked.density.grid;
         let field = GridField::new(grid);
         let b = field.bounds();
-        let sun = Light::from_spec(&loaded.preset.lights[0]);
+        let sun = gasvdb::scene::build::light(&loaded.preset.lights[0]);
         let bulb = Light {
             name: "bulb".into(),
             shape: LightShape::Point {

@@ -1,22 +1,105 @@
 //! Writes that lose nothing: the bytes go to a temporary file beside the target, are
 //! fsynced, and the file is renamed over the target. An interrupted or failed write leaves
-//! the previous file intact and no partial file behind.
+//! the previous file intact.
 //!
-//! A target that exists and is not a regular file (a device such as `/dev/null` or
-//! `/dev/full`, a pipe) is written directly: renaming over it would replace the device.
+//! - Temporary files have unique names (`.NAME.PID.RANDOM.gasvdb-tmp`, made by the
+//!   `tempfile` crate), so two writes to one target never collide; a failed write removes
+//!   its own. One killed mid-write (SIGKILL leaves no chance to clean up) is recognised by
+//!   the next write to the same target, its process being gone, and removed.
+//! - Writes respect the target: a symlink's file is updated (the link stays a link); the
+//!   target's mode (and, for root, its owner) carry over; a read-only target is refused
+//!   unless [`WriteOptions::force`] is set.
+//! - A target that exists and is not a regular file (a device such as `/dev/null` or
+//!   `/dev/full`, a pipe) is written directly: renaming over it would replace the device.
 
 use std::fs::{self, File};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
+
+/// Suffix of gasvdb's temporary files.
+pub const TEMP_SUFFIX: &str = ".gasvdb-tmp";
 
 /// A writer that can also seek (to patch offsets after the fact).
 pub trait WriteSeek: Write + io::Seek {}
 
 impl<T: Write + io::Seek> WriteSeek for T {}
 
+/// How to treat an existing target.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct WriteOptions {
+    /// Replace a read-only target (its mode is kept).
+    pub force: bool,
+}
+
+impl WriteOptions {
+    /// Checks before any work that `path` may be written: not a directory, and not
+    /// read-only unless forced.
+    pub fn check(&self, path: &Path) -> io::Result<()> {
+        let target = resolve(path);
+        match fs::metadata(&target) {
+            Ok(m) if m.is_dir() => Err(io::Error::new(
+                io::ErrorKind::IsADirectory,
+                "the target is a directory",
+            )),
+            Ok(m) if m.is_file() && m.permissions().readonly() && !self.force => {
+                Err(io::Error::new(
+                    io::ErrorKind::PermissionDenied,
+                    "the target is read-only (--force replaces it)",
+                ))
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
 /// Writes `bytes` to `path` atomically. On error nothing is left at the temporary path.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    write_atomic_with(path, |w| w.write_all(bytes))
+    write_atomic_with(path, &WriteOptions::default(), |w| w.write_all(bytes))
+}
+
+/// The file a write to `path` updates: the file a symlink points to (followed to the end,
+/// even when it does not exist yet), else `path`.
+fn resolve(path: &Path) -> PathBuf {
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match fs::read_link(&p) {
+            Ok(target) => {
+                p = match p.parent() {
+                    Some(dir) if target.is_relative() => dir.join(target),
+                    _ => target,
+                }
+            }
+            Err(_) => break,
+        }
+    }
+    p
+}
+
+/// Removes temporary files of earlier writes to `name` in `dir` whose process is gone.
+/// Returns how many were removed.
+pub fn remove_stale(dir: &Path, name: &str) -> usize {
+    let prefix = format!(".{name}.");
+    let Ok(entries) = fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let file = entry.file_name().to_string_lossy().into_owned();
+        let Some(middle) = file
+            .strip_prefix(&prefix)
+            .and_then(|rest| rest.strip_suffix(TEMP_SUFFIX))
+        else {
+            continue;
+        };
+        let pid = middle.split('.').next().and_then(|p| p.parse::<u32>().ok());
+        let gone = pid.is_some_and(|pid| {
+            pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists()
+        });
+        if gone && fs::remove_file(entry.path()).is_ok() {
+            removed += 1;
+        }
+    }
+    removed
 }
 
 /// Streams a file to `path` atomically: `write` fills a buffered, seekable temporary file
@@ -24,62 +107,86 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
 /// memory first and written in one go (it cannot seek).
 pub fn write_atomic_with(
     path: &Path,
+    options: &WriteOptions,
     write: impl FnOnce(&mut dyn WriteSeek) -> io::Result<()>,
 ) -> io::Result<()> {
-    if let Ok(meta) = fs::metadata(path)
+    options.check(path)?;
+    let target = resolve(path);
+    let existing = fs::metadata(&target).ok();
+    if let Some(meta) = &existing
         && !meta.is_file()
     {
-        if meta.is_dir() {
-            return Err(io::Error::new(
-                io::ErrorKind::IsADirectory,
-                "the target is a directory",
-            ));
-        }
         let mut buffer = io::Cursor::new(Vec::new());
         write(&mut buffer)?;
-        let mut f = fs::OpenOptions::new().write(true).open(path)?;
+        let mut f = fs::OpenOptions::new().write(true).open(&target)?;
         f.write_all(buffer.get_ref())?;
         return f.flush();
     }
-    let dir = match path.parent() {
+    let dir = match target.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let name = path
+    let name = target
         .file_name()
-        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "the path has no file name"))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
+        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "the path has no file name"))?
+        .to_string_lossy()
+        .into_owned();
+    remove_stale(&dir, &name);
+    let tmp = tempfile::Builder::new()
+        .prefix(&format!(".{name}.{}.", std::process::id()))
+        .suffix(TEMP_SUFFIX)
+        .tempfile_in(&dir)?;
+    let (file, tmp_path) = tmp.into_parts();
     let result = (|| {
-        let mut f = io::BufWriter::with_capacity(1 << 20, File::create(&tmp)?);
-        write(&mut f)?;
-        let f = f.into_inner().map_err(|e| e.into_error())?;
+        let mut w = io::BufWriter::with_capacity(1 << 20, file);
+        write(&mut w)?;
+        let f = w.into_inner().map_err(|e| e.into_error())?;
+        if let Some(meta) = &existing {
+            keep_mode_and_owner(&f, meta)?;
+        }
         f.sync_all()?;
         drop(f);
-        fs::rename(&tmp, path)?;
+        tmp_path.persist(&target).map_err(|e| e.error)?;
         // Make the rename itself durable.
         if let Ok(d) = File::open(&dir) {
             let _ = d.sync_all();
         }
         Ok(())
     })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
+    // On error the TempPath (moved into the closure's persist or dropped there) has
+    // removed the temporary file.
     result
+}
+
+/// Gives the new file the old one's permissions and, where allowed, its owner.
+fn keep_mode_and_owner(f: &File, old: &fs::Metadata) -> io::Result<()> {
+    f.set_permissions(old.permissions())?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        let new = f.metadata()?;
+        if new.uid() != old.uid() || new.gid() != old.gid() {
+            // Only root may give a file away; others keep their own ownership.
+            let _ = std::os::unix::fs::fchown(f, Some(old.uid()), Some(old.gid()));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("gasvdb-atomic-{name}-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
     #[test]
     fn replaces_the_target_and_leaves_no_temporary() {
-        let dir = std::env::temp_dir().join(format!("gasvdb-atomic-{}", std::process::id()));
-        fs::create_dir_all(&dir).unwrap();
+        let dir = scratch("replace");
         let p = dir.join("out.bin");
         write_atomic(&p, b"first").unwrap();
         write_atomic(&p, b"second").unwrap();
@@ -87,12 +194,76 @@ mod tests {
         assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
         assert!(write_atomic(&dir.join("no/such/dir/x"), b"x").is_err());
         assert!(write_atomic(&dir, b"x").is_err());
+        // A failing writer leaves the old file and no temporary.
+        let e = write_atomic_with(&p, &WriteOptions::default(), |_| {
+            Err(io::Error::other("boom"))
+        });
+        assert!(e.is_err());
+        assert_eq!(fs::read(&p).unwrap(), b"second");
+        assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
         // A device is written in place and its errors come through.
         write_atomic(Path::new("/dev/null"), b"x").unwrap();
         if Path::new("/dev/full").exists() {
             let e = write_atomic(Path::new("/dev/full"), &[0u8; 1 << 16]).unwrap_err();
             assert_eq!(e.raw_os_error(), Some(28), "{e}");
         }
+        fs::remove_dir_all(&dir).ok();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn symlinks_modes_and_read_only_targets() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = scratch("respect");
+        let real = dir.join("real.vdb");
+        let link = dir.join("link.vdb");
+        fs::write(&real, b"old").unwrap();
+        fs::set_permissions(&real, fs::Permissions::from_mode(0o640)).unwrap();
+        std::os::unix::fs::symlink("real.vdb", &link).unwrap();
+        write_atomic(&link, b"new").unwrap();
+        assert!(
+            fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(fs::read(&real).unwrap(), b"new");
+        assert_eq!(
+            fs::metadata(&real).unwrap().permissions().mode() & 0o777,
+            0o640
+        );
+        // Read-only: refused unless forced, mode kept when forced.
+        fs::set_permissions(&real, fs::Permissions::from_mode(0o444)).unwrap();
+        let e = write_atomic(&real, b"x").unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::PermissionDenied);
+        assert_eq!(fs::read(&real).unwrap(), b"new");
+        write_atomic_with(&real, &WriteOptions { force: true }, |w| {
+            w.write_all(b"forced")
+        })
+        .unwrap();
+        assert_eq!(fs::read(&real).unwrap(), b"forced");
+        assert_eq!(
+            fs::metadata(&real).unwrap().permissions().mode() & 0o777,
+            0o444
+        );
+        fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn stale_temporaries_of_dead_processes_are_removed() {
+        let dir = scratch("stale");
+        let p = dir.join("out.vdb");
+        // A pid far above any pid_max: its process is gone.
+        let dead = dir.join(format!(".out.vdb.4194999.abc123{TEMP_SUFFIX}"));
+        let alive = dir.join(format!(".out.vdb.{}.xyz{TEMP_SUFFIX}", std::process::id()));
+        let other = dir.join(format!(".other.vdb.4194999.abc{TEMP_SUFFIX}"));
+        for f in [&dead, &alive, &other] {
+            fs::write(f, b"partial").unwrap();
+        }
+        write_atomic(&p, b"done").unwrap();
+        assert!(!dead.exists(), "the dead process's temporary is removed");
+        assert!(alive.exists(), "a live process's temporary is left alone");
+        assert!(other.exists(), "another target's temporary is left alone");
         fs::remove_dir_all(&dir).ok();
     }
 }

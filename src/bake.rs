@@ -15,8 +15,7 @@ use crate::aabb::Aabb;
 use crate::grid::{Grid, LEAF_DIM, LEAF_LOG2_DIM, LEAF_SIZE, Leaf, LeafMask, Node, Transform};
 use crate::solid_space::GasObject;
 
-/// The most leaves a bake may cover (2^26 leaves, 2^35 voxels).
-pub const MAX_LEAVES: u64 = 1 << 26;
+pub use crate::limits::MAX_LEAVES;
 /// Leaves evaluated per progress report.
 const PROGRESS_CHUNK: usize = 64;
 
@@ -55,6 +54,9 @@ pub enum BakeError {
     /// A grid without a uniform, untranslated transform cannot be turned Z-up.
     #[error("the grid's transform is not a uniform scale, so it cannot be turned Z-up")]
     NotUniform,
+    /// The grid's metadata could not be written.
+    #[error("{0}")]
+    Metadata(String),
     /// The grid would be too large.
     #[error(
         "{leaves} leaves of 8³ voxels at voxel size {voxel_size} is more than the {MAX_LEAVES} a bake may cover; use a larger voxel size"

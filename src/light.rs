@@ -1,8 +1,6 @@
-//! Lights: suns (at infinity) and point lights, as the presets give them.
+//! Lights: suns (at infinity) and point lights.
 
 use glam::Vec3;
-
-use crate::preset::{LightKind, LightSpec};
 
 /// Where a light is.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -31,24 +29,6 @@ pub struct Light {
 }
 
 impl Light {
-    /// The light a preset's `[[light]]` describes (the preset has been validated).
-    pub fn from_spec(spec: &LightSpec) -> Light {
-        let shape = match spec.kind {
-            LightKind::Sun => LightShape::Sun {
-                direction: Vec3::from(spec.direction.unwrap_or([0.0, -1.0, 0.0]))
-                    .normalize_or(Vec3::NEG_Y),
-            },
-            LightKind::Point => LightShape::Point {
-                position: Vec3::from(spec.position.unwrap_or([0.0; 3])),
-            },
-        };
-        Light {
-            name: spec.name.clone(),
-            shape,
-            intensity: Vec3::from(spec.intensity),
-        }
-    }
-
     /// The unit direction from `p` toward the light, and the distance to it (∞ for a sun).
     #[inline]
     pub fn toward(&self, p: Vec3) -> (Vec3, f32) {

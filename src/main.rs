@@ -1,5 +1,7 @@
-//! The `gasvdb` command: see [`gasvdb::cli`].
+//! The `gasvdb` command: a thin layer over the `gasvdb` library (see [`cli`]).
+
+mod cli;
 
 fn main() -> std::process::ExitCode {
-    gasvdb::cli::main()
+    cli::main()
 }

@@ -34,16 +34,10 @@ use crate::aabb::Aabb;
 use crate::field::{DensityField, Sample, integrate_segment, ray_box};
 use crate::grid::{Grid, LEAF_DIM, Leaf, Node, Transform};
 use crate::light::{Light, LightShape};
-use crate::vdb::{MetaValue, Metadata, Storage, VdbGrid};
+use crate::limits::{
+    MAX_SHADOW_RESOLUTION as MAX_RESOLUTION, MIN_SHADOW_RESOLUTION as MIN_RESOLUTION,
+};
 
-/// Default table resolution (points per axis); the chapter uses 32³ or 64³.
-pub const DEFAULT_RESOLUTION: u32 = 64;
-/// Smallest and largest table resolution.
-pub const MIN_RESOLUTION: u32 = 2;
-/// See [`MIN_RESOLUTION`].
-pub const MAX_RESOLUTION: u32 = 1024;
-/// Prefix of shadow grid names in `.vdb` files: `shadow.<light name>`.
-pub const GRID_PREFIX: &str = "shadow.";
 /// Planes (or shells) between a point and the upstream layer its ray is continued from.
 /// Each continuation interpolates, which blurs the path field a little and, through the
 /// convex exponential, darkens dense gas; skipping layers cuts the number of interpolations
@@ -51,25 +45,8 @@ pub const GRID_PREFIX: &str = "shadow.";
 pub const SWEEP_STRIDE: u32 = 4;
 /// Density samples per density voxel along each segment.
 const SAMPLES_PER_VOXEL: f32 = 2.0;
-
-/// Grid metadata keys of a shadow grid.
-pub const META_LIGHT_TYPE: &str = "gasvdb:light_type";
-/// See [`META_LIGHT_TYPE`].
-pub const META_LIGHT_DIRECTION: &str = "gasvdb:light_direction";
-/// See [`META_LIGHT_TYPE`].
-pub const META_LIGHT_POSITION: &str = "gasvdb:light_position";
-/// See [`META_LIGHT_TYPE`].
-pub const META_LIGHT_INTENSITY: &str = "gasvdb:light_intensity";
-/// See [`META_LIGHT_TYPE`].
-pub const META_SOURCE: &str = "gasvdb:shadow_source";
-/// See [`META_LIGHT_TYPE`].
-pub const META_RESOLUTION: &str = "gasvdb:shadow_resolution";
-/// See [`META_LIGHT_TYPE`].
-pub const META_DIMS: &str = "gasvdb:shadow_dims";
-/// See [`META_LIGHT_TYPE`].
-pub const META_VALUE: &str = "gasvdb:value";
-/// What a shadow grid's values mean, as written in its metadata.
-pub const VALUE_MEANING: &str = "optical path: integral of density ds from the point to the light, world units; transmittance = exp(-tau * value)";
+/// Most density samples per table cell along each segment.
+pub const SAMPLES_PER_CELL: f32 = 8.0;
 
 /// Optical path stored for table points that a surface hides from the light: far beyond
 /// any gas's, so that `exp(−τ·value)` is 0 for every τ a render uses.
@@ -79,6 +56,11 @@ pub const OPAQUE_PATH: f32 = 1.0e3;
 pub trait Occluder: Sync {
     /// The distance from `a` to the first solid hit on the segment `a → b`, if any.
     fn blocks(&self, a: Vec3, b: Vec3) -> Option<f32>;
+
+    /// True when nothing is there at all (the occlusion pass is skipped).
+    fn is_empty(&self) -> bool {
+        false
+    }
 }
 
 /// No surfaces at all.
@@ -88,10 +70,15 @@ impl Occluder for NoOccluders {
     fn blocks(&self, _a: Vec3, _b: Vec3) -> Option<f32> {
         None
     }
+
+    fn is_empty(&self) -> bool {
+        true
+    }
 }
 
 /// Where a table's densities come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum ShadowSource {
     /// The baked sparse grid, sampled trilinearly (the default).
     Grid,
@@ -107,19 +94,6 @@ impl ShadowSource {
             ShadowSource::Model => "model",
         }
     }
-}
-
-/// Why a grid could not be read as a shadow table.
-#[derive(Debug, thiserror::Error)]
-pub enum ShadowError {
-    /// The grid lacks what a shadow table records.
-    #[error("grid `{grid}` is not a gasvdb shadow table: {what}")]
-    NotATable {
-        /// The grid's name.
-        grid: String,
-        /// What is missing or wrong.
-        what: String,
-    },
 }
 
 /// One light's shadow table.
@@ -158,7 +132,7 @@ impl ShadowTable {
         occluders: &dyn Occluder,
     ) -> ShadowTable {
         let mut table = Self::zeros(field, light, resolution, source);
-        let step = field.step() / SAMPLES_PER_VOXEL;
+        let step = table.sample_step(field);
         match light.shape {
             LightShape::Sun { direction } => table.sweep_sun(field, -direction, step),
             LightShape::Point { position } => table.sweep_point(field, position, step),
@@ -169,24 +143,21 @@ impl ShadowTable {
 
     /// Marks the points that surfaces hide from the light.
     fn occlude(&mut self, occluders: &dyn Occluder) {
+        if occluders.is_empty() {
+            return;
+        }
         let slack = self.spacing.max_element();
         let reach = self.bounds().size().length() * 4.0 + 1.0;
-        let light = self.light.clone();
-        let this = &*self;
-        let hidden: Vec<bool> = (0..self.values.len())
-            .into_par_iter()
-            .map(|idx| {
-                let p = this.point(this.coord(idx));
-                let (dir, dist) = light.toward(p);
-                let end = p + dir * dist.min(reach);
-                occluders.blocks(p, end).is_some_and(|t| t > slack)
-            })
-            .collect();
-        for (v, h) in self.values.iter_mut().zip(hidden) {
-            if h {
+        let (origin, spacing, dims) = (self.origin, self.spacing, self.dims);
+        let light = &self.light;
+        self.values.par_iter_mut().enumerate().for_each(|(idx, v)| {
+            let p = origin + spacing * coord_of(dims, idx).as_vec3();
+            let (dir, dist) = light.toward(p);
+            let end = p + dir * dist.min(reach);
+            if occluders.blocks(p, end).is_some_and(|t| t > slack) {
                 *v = OPAQUE_PATH;
             }
-        }
+        });
     }
 
     /// The table of [`build_occluded`](Self::build_occluded)'s layout with every value from
@@ -201,7 +172,7 @@ impl ShadowTable {
     ) -> ShadowTable {
         let mut table = Self::zeros(field, light, resolution, source);
         let bounds = field.bounds();
-        let step = field.step() / SAMPLES_PER_VOXEL;
+        let step = table.sample_step(field);
         let this = &table;
         let values: Vec<f32> = (0..table.values.len())
             .into_par_iter()
@@ -237,12 +208,15 @@ impl ShadowTable {
     /// The table coordinate of flat index `idx` (the inverse of `index`).
     #[inline]
     fn coord(&self, idx: usize) -> UVec3 {
-        let (ny, nz) = (self.dims.y as usize, self.dims.z as usize);
-        UVec3::new(
-            (idx / (ny * nz)) as u32,
-            ((idx / nz) % ny) as u32,
-            (idx % nz) as u32,
-        )
+        coord_of(self.dims, idx)
+    }
+
+    /// The step of the density samples along the sweeps' segments: half a density voxel,
+    /// but no finer than [`SAMPLES_PER_CELL`] per table cell, so that a table's cost is
+    /// bounded by its own points whatever the grid holds (a root tile of 4096³ voxels costs
+    /// what a leaf does).
+    fn sample_step<F: DensityField>(&self, field: &F) -> f32 {
+        (field.step() / SAMPLES_PER_VOXEL).max(self.spacing.min_element() / SAMPLES_PER_CELL)
     }
 
     /// Where the `n³` table points of `light` go over `field`: its bounds plus one cell, the
@@ -512,14 +486,19 @@ impl ShadowTable {
         // Where the segment to the light crosses shell s − k (k = SWEEP_STRIDE, or s near the
         // light): on the plane axis = l ± (s − k), whose interpolation corners lie on that shell.
         let k = s.min(SWEEP_STRIDE as i64);
-        let f = (s - k) as f32 / s as f32;
-        let q_idx = l.as_vec3() + rel.as_vec3() * f;
-        let top = (self.dims - UVec3::ONE).as_vec3();
-        let inside = q_idx.cmpge(Vec3::ZERO).all() && q_idx.cmple(top).all();
+        // In f64: the light may lie far outside the table, where f32 index coordinates
+        // would no longer tell neighbouring planes apart.
+        let f = (s - k) as f64 / s as f64;
+        let q_idx = l.as_dvec3() + rel.as_dvec3() * f;
+        let top = (self.dims - UVec3::ONE).as_dvec3();
+        let plane = l[axis] + rel[axis].signum() * (s - k);
+        let inside = q_idx.cmpge(glam::DVec3::ZERO).all()
+            && q_idx.cmple(top).all()
+            && (0..=self.dims[axis] as i64 - 1).contains(&plane);
         if inside {
-            let plane = (l[axis] + rel[axis].signum() * (s - k)) as u32;
+            let q_idx = q_idx.as_vec3();
             let q = self.origin + self.spacing * q_idx;
-            self.bilinear_on_plane(axis, plane, q_idx[ab], q_idx[ac])
+            self.bilinear_on_plane(axis, plane as u32, q_idx[ab], q_idx[ac])
                 + integrate_segment(sampler, p, q, step)
         } else {
             // The segment leaves the (convex) table before the next shell: nothing is beyond.
@@ -567,110 +546,42 @@ impl ShadowTable {
         grid
     }
 
-    /// The table as a named VDB grid `shadow.<light>` with the metadata that records the
-    /// light, the source, the resolution and what the values mean.
-    pub fn to_vdb_grid(&self, storage: Storage) -> VdbGrid {
-        let mut m = Metadata::new();
-        m.insert("class", MetaValue::String("unknown".into()));
-        m.insert(
-            META_LIGHT_TYPE,
-            MetaValue::String(self.light.kind_name().into()),
-        );
-        match self.light.shape {
-            LightShape::Sun { direction } => {
-                m.insert(META_LIGHT_DIRECTION, MetaValue::Vec3d(direction.as_dvec3()))
-            }
-            LightShape::Point { position } => {
-                m.insert(META_LIGHT_POSITION, MetaValue::Vec3d(position.as_dvec3()))
-            }
-        }
-        m.insert(
-            META_LIGHT_INTENSITY,
-            MetaValue::Vec3d(self.light.intensity.as_dvec3()),
-        );
-        m.insert(META_SOURCE, MetaValue::String(self.source.name().into()));
-        m.insert(
-            META_RESOLUTION,
-            MetaValue::Int32(self.dims.max_element() as i32),
-        );
-        m.insert(META_DIMS, MetaValue::Vec3i(self.dims.as_ivec3()));
-        m.insert(META_VALUE, MetaValue::String(VALUE_MEANING.into()));
-        VdbGrid {
-            name: format!("{GRID_PREFIX}{}", self.light.name),
-            metadata: m,
-            grid: self.to_grid(),
-            storage,
-        }
-    }
-
-    /// Reads back a table written by [`to_vdb_grid`](Self::to_vdb_grid).
-    pub fn from_vdb_grid(g: &VdbGrid) -> Result<ShadowTable, ShadowError> {
-        let bad = |what: &str| ShadowError::NotATable {
-            grid: g.name.clone(),
-            what: what.to_string(),
-        };
-        let name = g
-            .name
-            .strip_prefix(GRID_PREFIX)
-            .ok_or_else(|| bad("its name does not start with `shadow.`"))?;
-        let vec3 = |key: &str| match g.metadata.get(key) {
-            Some(MetaValue::Vec3d(v)) => Some(v.as_vec3()),
-            Some(MetaValue::Vec3s(v)) => Some(*v),
-            _ => None,
-        };
-        let intensity = vec3(META_LIGHT_INTENSITY).ok_or_else(|| bad("no light intensity"))?;
-        let shape = match g.metadata.get(META_LIGHT_TYPE).and_then(MetaValue::as_str) {
-            Some("sun") => LightShape::Sun {
-                direction: vec3(META_LIGHT_DIRECTION)
-                    .ok_or_else(|| bad("no light direction"))?
-                    .normalize_or(Vec3::NEG_Y),
-            },
-            Some("point") => LightShape::Point {
-                position: vec3(META_LIGHT_POSITION).ok_or_else(|| bad("no light position"))?,
-            },
-            _ => return Err(bad("no light type (sun or point)")),
-        };
-        let dims = match g.metadata.get(META_DIMS) {
-            Some(MetaValue::Vec3i(d))
-                if d.cmpge(IVec3::splat(MIN_RESOLUTION as i32)).all()
-                    && d.cmple(IVec3::splat(MAX_RESOLUTION as i32)).all() =>
-            {
-                d.as_uvec3()
-            }
-            _ => return Err(bad("no valid table dimensions")),
-        };
-        let scale = g
-            .grid
-            .transform
-            .axis_scale()
-            .ok_or_else(|| bad("its transform is not axis aligned"))?;
-        let source = match g.metadata.get(META_SOURCE).and_then(MetaValue::as_str) {
-            Some("model") => ShadowSource::Model,
-            _ => ShadowSource::Grid,
-        };
-        let mut table = ShadowTable {
-            light: Light {
-                name: name.to_string(),
-                shape,
-                intensity,
-            },
+    /// A table from its parts, as [`to_grid`](Self::to_grid) and the accessors give them
+    /// (how [`crate::schema`] reads one back); `None` when the values do not fill `dims`.
+    pub fn from_parts(
+        light: Light,
+        source: ShadowSource,
+        origin: Vec3,
+        spacing: Vec3,
+        dims: UVec3,
+        values: Vec<f32>,
+    ) -> Option<ShadowTable> {
+        let ok = dims.cmpge(UVec3::splat(MIN_RESOLUTION)).all()
+            && dims.cmple(UVec3::splat(MAX_RESOLUTION)).all()
+            && values.len() == (dims.x as usize * dims.y as usize * dims.z as usize)
+            && origin.is_finite()
+            && spacing.is_finite()
+            && spacing.cmpgt(Vec3::ZERO).all();
+        ok.then_some(ShadowTable {
+            light,
             source,
-            origin: g.grid.transform.translation().as_vec3(),
-            spacing: scale.as_vec3(),
+            origin,
+            spacing,
             dims,
-            values: vec![0.0; (dims.x * dims.y * dims.z) as usize],
-        };
-        let mut acc = g.grid.tree.accessor();
-        for i in 0..dims.x {
-            for j in 0..dims.y {
-                for k in 0..dims.z {
-                    let idx = table.index(i, j, k);
-                    table.values[idx] = acc.get(UVec3::new(i, j, k).as_ivec3());
-                }
-            }
-        }
-        Ok(table)
+            values,
+        })
     }
+}
+
+/// The coordinate of flat index `idx` in a table of `dims` (x slowest, z fastest).
+#[inline]
+fn coord_of(dims: UVec3, idx: usize) -> UVec3 {
+    let (ny, nz) = (dims.y as usize, dims.z as usize);
+    UVec3::new(
+        (idx / (ny * nz)) as u32,
+        ((idx / nz) % ny) as u32,
+        (idx % nz) as u32,
+    )
 }
 
 /// The two axes other than `axis`, in increasing order.

@@ -10,10 +10,11 @@ use gasvdb::compare::{binned, compare};
 use gasvdb::field::{GridField, ModelField};
 use gasvdb::grid::{Grid, Transform};
 use gasvdb::light::{Light, LightShape};
+use gasvdb::preset::Override;
 use gasvdb::render::{
     self, Camera, Image, Occupancy, Phase, RenderSettings, Scene, ShadowMode, Surfaces,
 };
-use gasvdb::scene::{Overrides, RenderJob, RenderOptions};
+use gasvdb::scene::{RenderJob, RenderOptions};
 use gasvdb::shadow::{ShadowSource, ShadowTable};
 use gasvdb::solid_space::{GasObject, NoiseSpace};
 use glam::{IVec3, Vec3};
@@ -126,22 +127,20 @@ fn uniform_box_lit_from_behind_the_camera_matches_single_scattering() {
 }
 
 fn job(preset: &str, direct: bool, resolution: Option<u32>, shadows: ShadowMode) -> RenderJob {
-    let loaded = gasvdb::preset::load(preset).unwrap();
+    let mut overrides = vec![
+        Override::new("camera.width", "160", "test"),
+        Override::new("camera.height", "120", "test"),
+    ];
+    if let Some(r) = resolution {
+        overrides.push(Override::new("grid.resolution", r.to_string(), "test"));
+    }
     let options = RenderOptions {
-        overrides: Overrides {
-            width: Some(160),
-            height: Some(120),
-            ..Overrides::default()
-        },
+        overrides,
         direct,
-        bake: gasvdb::pipeline::BakeOptions {
-            resolution,
-            ..Default::default()
-        },
         shadows,
         ..RenderOptions::default()
     };
-    RenderJob::from_preset(&loaded, &options).unwrap()
+    RenderJob::from_input(preset, &options).unwrap()
 }
 
 #[test]

@@ -204,7 +204,7 @@ fn tables_match_brute_force_on_real_presets() {
         let field = GridField::new(&density.grid);
         let b = field.bounds();
         let loaded = gasvdb::preset::load(preset).unwrap();
-        let key = Light::from_spec(&loaded.preset.lights[0]);
+        let key = gasvdb::scene::build::light(&loaded.preset.lights[0]);
         let inside = point(b.center() + Vec3::new(0.0, b.size().y * 0.1, 0.0));
         // Bounds relative to the largest path: at the default 64³ the mean error within 1 %,
         // the worst (grazing the thin smoke column's edge) within 30 %; both fall as the
@@ -255,14 +255,14 @@ fn tables_round_trip_through_vdb_files() {
     );
     let grids = [
         density.clone(),
-        sun_t.to_vdb_grid(Storage::default()),
-        pt.to_vdb_grid(Storage::default()),
+        gasvdb::schema::shadow_grid(&sun_t, Storage::default()),
+        gasvdb::schema::shadow_grid(&pt, Storage::default()),
     ];
     let bytes = vdb::to_bytes(&grids, &Metadata::new()).unwrap();
     let file = vdb::from_bytes(&bytes).unwrap();
     for t in [&sun_t, &pt] {
         let g = file.grid(&format!("shadow.{}", t.light().name)).unwrap();
-        let back = ShadowTable::from_vdb_grid(g).unwrap();
+        let back = gasvdb::schema::read_shadow_grid(g).unwrap();
         assert_eq!(back.dims(), t.dims());
         assert_eq!(back.light(), t.light());
         let d = t.dims();
@@ -277,7 +277,7 @@ fn tables_round_trip_through_vdb_files() {
             assert!((back.optical_path(p) - t.optical_path(p)).abs() < 1e-5);
         }
     }
-    assert!(ShadowTable::from_vdb_grid(&density).is_err());
+    assert!(gasvdb::schema::read_shadow_grid(&density).is_err());
 }
 
 #[test]

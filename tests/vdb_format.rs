@@ -183,3 +183,38 @@ fn origins_at_the_edge_of_the_index_range_are_refused_not_overflowed() {
     bytes[at..at + 4].copy_from_slice(&(i32::MAX - 4095).to_le_bytes());
     assert!(vdb::from_bytes(&bytes).is_err());
 }
+
+#[test]
+fn inflated_and_truncated_counts_never_panic_or_allocate_wildly() {
+    // Every 32-bit word of each small file in turn set to huge, negative and off-by-one
+    // values (counts of grids, metadata entries, strings, nodes, compressed sizes), and
+    // every file cut after each such word: an error or a value, never a panic.
+    let mut noticed = 0;
+    let mut total = 0;
+    for (_, bytes) in small_files() {
+        for at in (0..bytes.len().saturating_sub(4)).step_by(1) {
+            let word = u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
+            for v in [
+                u32::MAX,
+                0x7fff_ffff,
+                0x8000_0000,
+                word.wrapping_add(1),
+                word << 8,
+            ] {
+                let mut b = bytes.clone();
+                b[at..at + 4].copy_from_slice(&v.to_le_bytes());
+                total += 1;
+                if vdb::from_bytes(&b).is_err() {
+                    noticed += 1;
+                }
+            }
+            if at % 4 == 0 {
+                let _ = vdb::from_bytes(&bytes[..at + 4]);
+            }
+        }
+    }
+    assert!(
+        noticed > total / 10,
+        "{noticed} of {total} inflations noticed"
+    );
+}

@@ -2,52 +2,22 @@
 
 use std::path::PathBuf;
 
-use clap::{Args, ValueEnum};
+use clap::Args;
+use serde_json::json;
 
 use super::progress::Bar;
-use super::{CliError, load_preset, parse_count, parse_non_negative, parse_positive, with_threads};
-use crate::pipeline::{self, BakeOptions, ShadowOptions};
-use crate::shadow::ShadowSource;
-use crate::vdb::{Codec, Storage};
-
-/// How the grid's values are compressed in the file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum Compression {
-    /// zlib, readable everywhere.
-    Zip,
-    /// blosc (LZ4), OpenVDB's default.
-    Blosc,
-    /// Uncompressed.
-    None,
-}
-
-impl From<Compression> for Codec {
-    fn from(c: Compression) -> Codec {
-        match c {
-            Compression::Zip => Codec::Zip,
-            Compression::Blosc => Codec::Blosc,
-            Compression::None => Codec::None,
-        }
-    }
-}
-
-/// Where shadow tables take their densities from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ShadowSourceArg {
-    /// The baked sparse grid, sampled trilinearly.
-    Grid,
-    /// The procedural model, evaluated directly.
-    Model,
-}
-
-/// The up axis of the written grid.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum UpArg {
-    /// +Y up: the chapter's and OpenVDB's frame.
-    Y,
-    /// +Z up: Blender's frame (index axes permuted so the gas rises along +Z; no shadow tables).
-    Z,
-}
+use super::{
+    CliError, SceneArgs, float, grid_overrides, load_preset, output, parse_non_negative,
+    parse_number, parse_whole, push, whole, with_threads,
+};
+use gasvdb::atomic_file::WriteOptions;
+use gasvdb::grid::UpAxis;
+use gasvdb::limits::human_bytes;
+use gasvdb::pipeline::{self, BakeOptions};
+use gasvdb::preset::Override;
+use gasvdb::scene::{Estimate, budget};
+use gasvdb::shadow::ShadowSource;
+use gasvdb::vdb::{Codec, Storage};
 
 /// Options of `gasvdb bake`.
 #[derive(Debug, Args)]
@@ -57,127 +27,168 @@ pub struct BakeArgs {
     /// Where to write the .vdb file [default: PRESET_NAME.vdb in the current directory].
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
-    /// World size of a voxel, overriding the preset's grid section.
-    #[arg(long, value_name = "SIZE", value_parser = parse_positive, conflicts_with = "resolution")]
+    /// World size of a voxel (the preset key `grid.voxel_size`).
+    #[arg(long, value_name = "SIZE", value_parser = parse_number, allow_hyphen_values = true, conflicts_with = "resolution")]
     pub voxel_size: Option<f32>,
-    /// Voxels along the longest axis of the gas's bounds, overriding the preset's grid section.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=16384))]
+    /// Voxels along the longest axis of the gas's bounds, 1 to 16384 (`grid.resolution`).
+    #[arg(long, value_name = "N", value_parser = parse_whole)]
     pub resolution: Option<u32>,
-    /// Turbulence pixel size in noise space [default: the preset's, else one voxel in noise space].
-    #[arg(long, value_name = "SIZE", value_parser = parse_positive)]
+    /// Turbulence pixel size in noise space (`object.pixel_size`) [default: one voxel in
+    /// noise space].
+    #[arg(long, value_name = "SIZE", value_parser = parse_number, allow_hyphen_values = true)]
     pub pixel_size: Option<f32>,
     /// Densities at or below this value are inactive (0 drops exact zeros only).
     #[arg(long, value_name = "VALUE", default_value = "0", value_parser = parse_non_negative)]
     pub cutoff: f32,
     /// How to compress the values.
-    #[arg(long, value_enum, default_value = "zip")]
-    pub compression: Compression,
+    #[arg(long, value_enum, ignore_case = true, default_value = "zip")]
+    pub compression: Codec,
     /// Store values as half floats (16 bits).
     #[arg(long)]
     pub half: bool,
-    /// Shadow-table points per axis, 2 to 1024 [default: the preset's render.shadow_resolution, 64].
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..=1024), conflicts_with = "no_shadows")]
+    /// Shadow-table points per axis, 2 to 1024 (`render.shadow_resolution`) [default: the
+    /// preset's, else 64].
+    #[arg(long, value_name = "N", value_parser = parse_whole, conflicts_with = "no_shadows")]
     pub shadow_resolution: Option<u32>,
     /// Compute shadow tables from the baked grid or straight from the model.
     #[arg(
         long,
         value_enum,
+        ignore_case = true,
         default_value = "grid",
         conflicts_with = "no_shadows"
     )]
-    pub shadow_source: ShadowSourceArg,
+    pub shadow_source: ShadowSource,
     /// Write no shadow tables (by default one `shadow.<light>` grid per light of the preset).
     #[arg(long)]
     pub no_shadows: bool,
-    /// Which axis is up in the file: y (the chapter, OpenVDB) or z (Blender).
-    #[arg(long, value_enum, default_value = "y")]
-    pub up: UpArg,
-    /// Worker threads [default: all cores]. The file is the same for any number.
-    #[arg(long, value_name = "N", value_parser = parse_count)]
-    pub threads: Option<usize>,
+    /// Which axis is up in the file: y (the chapter, OpenVDB) or z (Blender; no shadow
+    /// tables are built, gasvdb rebuilds them when it renders such a file).
+    #[arg(long, value_enum, ignore_case = true, default_value = "y")]
+    pub up: UpAxis,
+    /// Replace a read-only output file.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
     /// No progress bar and no summary line.
     #[arg(short, long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub scene: SceneArgs,
+}
+
+impl BakeArgs {
+    /// The options that are preset keys, then `--set`.
+    fn overrides(&self) -> Vec<Override> {
+        let mut o = grid_overrides(self.voxel_size, self.resolution);
+        push(
+            &mut o,
+            "object.pixel_size",
+            "--pixel-size",
+            self.pixel_size,
+            float,
+        );
+        push(
+            &mut o,
+            "render.shadow_resolution",
+            "--shadow-resolution",
+            self.shadow_resolution,
+            whole,
+        );
+        o.extend(self.scene.set.iter().cloned());
+        o
+    }
 }
 
 /// Runs `gasvdb bake`.
 pub fn run(args: &BakeArgs) -> Result<(), CliError> {
-    let loaded = load_preset(&args.preset)?;
+    let loaded = load_preset(&args.preset, &args.overrides())?;
+    let shadows = (!args.no_shadows && args.up == UpAxis::Y).then_some(args.shadow_source);
     let options = BakeOptions {
-        voxel_size: args.voxel_size,
-        resolution: args.resolution,
-        pixel_size: args.pixel_size,
         cutoff: args.cutoff,
         storage: Storage {
-            codec: args.compression.into(),
+            codec: args.compression,
             half: args.half,
         },
-        shadows: (!args.no_shadows).then_some(ShadowOptions {
-            resolution: args.shadow_resolution,
-            source: match args.shadow_source {
-                ShadowSourceArg::Grid => ShadowSource::Grid,
-                ShadowSourceArg::Model => ShadowSource::Model,
-            },
-        }),
-        up: match args.up {
-            UpArg::Y => crate::grid::UpAxis::Y,
-            UpArg::Z => crate::grid::UpAxis::Z,
-        },
+        shadows,
+        up: args.up,
     };
+    let p = &loaded.preset;
+    let mut estimate = Estimate::default();
+    budget::add_grid(&mut estimate, p);
+    if shadows.is_some() {
+        budget::add_tables(&mut estimate, &p.render, p.lights.len(), 2);
+    }
+    estimate
+        .check(args.scene.max_memory())
+        .map_err(|e| CliError::bad_input(format!("{}: {e}", loaded.origin)))?;
     let output = args
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{}.vdb", loaded.name)));
-    let bar = Bar::new(&format!("baking {}", loaded.name), args.quiet);
-    let baked = with_threads(args.threads, || {
+    let write = WriteOptions { force: args.force };
+    write
+        .check(&output)
+        .map_err(|e| CliError::bad_input(format!("{}: {e}", output.display())))?;
+    let bar = Bar::new(&format!("baking {}", loaded.name), args.quiet || args.json);
+    let baked = with_threads(args.scene.threads, || {
         pipeline::bake_preset(&loaded, &options, &bar)
     })?
     .map_err(|e| CliError::bad_input(format!("{}: {e}", loaded.origin)))?;
     bar.finish();
     let write_start = std::time::Instant::now();
-    let size = pipeline::write_vdb(&output, &baked.vdb_grids())
+    let size = pipeline::write_vdb_with(&output, &baked.vdb_grids(), &write)
         .map_err(|e| CliError::failure(format!("writing {}: {e}", output.display())))?;
     let write_seconds = write_start.elapsed().as_secs_f64();
+    let r = &baked.report;
+    let memory = baked.density.grid.tree.memory_bytes() as u64;
+    let rate = r.evaluated_voxels as f64 / r.seconds.max(1e-9);
+    let tables = baked.shadows.len();
+    let table_dims = baked.shadows.first().map(|t| t.dims().x);
+    if args.json {
+        return output::json(&json!({
+            "preset": loaded.name,
+            "output": output.display().to_string(),
+            "active_voxels": r.active_voxels,
+            "leaves": r.leaves,
+            "tiles": r.tiles,
+            "evaluated_leaves": r.evaluated_leaves,
+            "evaluated_voxels": r.evaluated_voxels,
+            "seconds": r.seconds,
+            "voxels_per_second": rate,
+            "shadow_tables": tables,
+            "shadow_resolution": table_dims,
+            "shadow_seconds": baked.shadow_seconds,
+            "file_bytes": size,
+            "write_seconds": write_seconds,
+            "grid_memory_bytes": memory,
+            "estimated_memory_bytes": estimate.total(),
+            "voxel_size": baked.voxel_size,
+            "pixel_size": baked.pixel_size,
+        }));
+    }
     if !args.quiet {
-        let r = &baked.report;
-        let memory = baked.density.grid.tree.memory_bytes();
-        println!(
-            "baked {} into {}: {} active voxels, {} leaves, {} tiles, {:.2} s, {:.1} M voxels/s, {} shadow tables {} in {:.2} s, file {} written in {:.2} s, grid memory {} (voxel {}, pixel size {})",
+        output::line(format!(
+            "baked {} into {}: {} active voxels, {} leaves, {} tiles, {:.2} s, {:.1} M voxels/s, {} shadow table{}{} in {:.2} s, file {} written in {:.2} s, grid memory {} (voxel {}, pixel size {})",
             loaded.name,
             output.display(),
             r.active_voxels,
             r.leaves,
             r.tiles,
             r.seconds,
-            r.evaluated_voxels as f64 / r.seconds.max(1e-9) / 1e6,
-            baked.shadows.len(),
-            baked
-                .shadows
-                .first()
-                .map_or(String::new(), |t| format!("({}³)", t.dims().x)),
+            rate / 1e6,
+            tables,
+            if tables == 1 { "" } else { "s" },
+            table_dims.map_or(String::new(), |n| format!(" ({n}³)")),
             baked.shadow_seconds,
             human_bytes(size),
             write_seconds,
-            human_bytes(memory as u64),
+            human_bytes(memory),
             baked.voxel_size,
             baked.pixel_size,
-        );
+        ))?;
     }
     Ok(())
-}
-
-/// `1234567` → `1.23 MB`.
-pub fn human_bytes(n: u64) -> String {
-    const UNITS: [&str; 5] = ["B", "kB", "MB", "GB", "TB"];
-    let mut v = n as f64;
-    let mut u = 0;
-    while v >= 1000.0 && u + 1 < UNITS.len() {
-        v /= 1000.0;
-        u += 1;
-    }
-    if u == 0 {
-        format!("{n} B")
-    } else {
-        format!("{v:.2} {}", UNITS[u])
-    }
 }

@@ -4,9 +4,11 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::{CliError, parse_non_negative};
-use crate::compare::{BIN, binned, compare, difference_image};
-use crate::render::Image;
+use serde_json::json;
+
+use super::{CliError, output, parse_non_negative};
+use gasvdb::compare::{BIN, binned, compare, difference_image};
+use gasvdb::render::Image;
 
 /// Options of `gasvdb compare`.
 #[derive(Debug, Args)]
@@ -22,8 +24,11 @@ pub struct CompareArgs {
     #[arg(long, value_name = "X", value_parser = parse_non_negative, conflicts_with = "min_psnr")]
     pub max_rmse: Option<f32>,
     /// Fail (exit 1) when the binned PSNR is below this many dB.
-    #[arg(long, value_name = "DB")]
+    #[arg(long, value_name = "DB", allow_hyphen_values = true)]
     pub min_psnr: Option<f64>,
+    /// Print the figures as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 fn load(path: &PathBuf) -> Result<Image, CliError> {
@@ -38,21 +43,32 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
     let full = compare(&a, &b).map_err(|e| CliError::bad_input(e.to_string()))?;
     let bin = compare(&binned(&a, BIN), &binned(&b, BIN))
         .map_err(|e| CliError::bad_input(e.to_string()))?;
-    println!(
-        "{:<10} {:>12} {:>10} {:>11}",
-        "", "RMSE", "PSNR dB", "mean ratio"
-    );
-    println!(
-        "{:<10} {:>12.6} {:>10.2} {:>11.4}",
-        "pixels", full.rmse, full.psnr, full.mean_ratio
-    );
-    println!(
-        "{:<10} {:>12.6} {:>10.2} {:>11.4}",
-        format!("{BIN}x{BIN} bins"),
-        bin.rmse,
-        bin.psnr,
-        bin.mean_ratio
-    );
+    if args.json {
+        let figures = |m: &gasvdb::compare::Difference| json!({ "rmse": m.rmse, "psnr": finite(m.psnr), "mean_ratio": finite(m.mean_ratio) });
+        output::json(&json!({
+            "test": args.test.display().to_string(),
+            "reference": args.reference.display().to_string(),
+            "pixels": figures(&full),
+            "bins": figures(&bin),
+            "bin": BIN,
+        }))?;
+    } else {
+        output::line(format!(
+            "{:<10} {:>12} {:>10} {:>11}",
+            "", "RMSE", "PSNR dB", "mean ratio"
+        ))?;
+        output::line(format!(
+            "{:<10} {:>12.6} {:>10.2} {:>11.4}",
+            "pixels", full.rmse, full.psnr, full.mean_ratio
+        ))?;
+        output::line(format!(
+            "{:<10} {:>12.6} {:>10.2} {:>11.4}",
+            format!("{BIN}x{BIN} bins"),
+            bin.rmse,
+            bin.psnr,
+            bin.mean_ratio
+        ))?;
+    }
     if let Some(path) = &args.diff {
         let peak = b
             .rgba
@@ -62,7 +78,7 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
         let png = difference_image(&a, &b, (peak * 0.1).max(1e-6))
             .to_png(0.0)
             .map_err(|e| CliError::failure(e.to_string()))?;
-        crate::atomic_file::write_atomic(path, &png)
+        gasvdb::atomic_file::write_atomic(path, &png)
             .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;
     }
     if let Some(x) = args.max_rmse
@@ -82,4 +98,9 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
         )));
     }
     Ok(())
+}
+
+/// A finite figure as JSON, `null` for ∞ (identical images) or NaN.
+fn finite(v: f64) -> serde_json::Value {
+    serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number)
 }

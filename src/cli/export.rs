@@ -1,15 +1,15 @@
 //! `gasvdb export mitsuba`: a preset or `.vdb` file as a Mitsuba 3 scene.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 
-use super::render::is_vdb;
-use super::{CliError, load_preset};
-use crate::export::mitsuba;
-use crate::pipeline::BakeOptions;
-use crate::render::ShadowMode;
-use crate::scene::{Overrides, RenderJob, RenderOptions};
+use super::{CliError, SceneArgs, output, parse_whole, push, whole};
+use gasvdb::export::mitsuba;
+use gasvdb::limits::MAX_SPP;
+use gasvdb::preset::Override;
+use gasvdb::render::ShadowMode;
+use gasvdb::scene::{RenderJob, RenderOptions};
 
 /// The export targets.
 #[derive(Debug, Subcommand)]
@@ -29,47 +29,51 @@ pub struct MitsubaArgs {
     /// The float grid to export from a .vdb file.
     #[arg(long, value_name = "NAME", default_value = "density")]
     pub grid: String,
-    /// Bake resolution for a preset: voxels along the longest axis of its bounds.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4096))]
+    /// Bake resolution for a preset, 1 to 16384 (`grid.resolution`).
+    #[arg(long, value_name = "N", value_parser = parse_whole)]
     pub resolution: Option<u32>,
-    /// Image width [default: the preset's].
-    #[arg(long, value_name = "PIXELS", value_parser = clap::value_parser!(u32).range(1..=65536))]
+    /// Image width, 1 to 16384 (`camera.width`) [default: the preset's].
+    #[arg(long, value_name = "PIXELS", value_parser = parse_whole)]
     pub width: Option<u32>,
-    /// Image height [default: the preset's].
-    #[arg(long, value_name = "PIXELS", value_parser = clap::value_parser!(u32).range(1..=65536))]
+    /// Image height, 1 to 16384 (`camera.height`) [default: the preset's].
+    #[arg(long, value_name = "PIXELS", value_parser = parse_whole)]
     pub height: Option<u32>,
-    /// Samples per pixel written into the scene.
-    #[arg(long, value_name = "N", default_value = "64", value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    /// Samples per pixel written into the scene, 1 to 65536.
+    #[arg(long, value_name = "N", default_value = "64", value_parser = clap::value_parser!(u32).range(1..=MAX_SPP as i64))]
     pub spp: u32,
     /// Mitsuba's max_depth: 2 is exactly single scattering, more adds multiple scattering.
     #[arg(long, value_name = "N", default_value = "2", value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub max_depth: u32,
+    #[command(flatten)]
+    pub scene: SceneArgs,
 }
 
 /// Runs `gasvdb export`.
 pub fn run(target: &ExportTarget) -> Result<(), CliError> {
     let ExportTarget::Mitsuba(args) = target;
+    let mut overrides: Vec<Override> = super::grid_overrides(None, args.resolution);
+    push(&mut overrides, "camera.width", "--width", args.width, whole);
+    push(
+        &mut overrides,
+        "camera.height",
+        "--height",
+        args.height,
+        whole,
+    );
+    overrides.extend(args.scene.set.iter().cloned());
     let options = RenderOptions {
-        overrides: Overrides {
-            width: args.width,
-            height: args.height,
-            ..Overrides::default()
-        },
+        overrides,
         grid_name: args.grid.clone(),
-        bake: BakeOptions {
-            resolution: args.resolution,
-            ..BakeOptions::default()
-        },
         shadows: ShadowMode::Off,
         no_surfaces: true,
+        max_memory: args.scene.max_memory(),
         ..RenderOptions::default()
     };
-    let job = if is_vdb(&args.input) {
-        RenderJob::from_vdb(Path::new(&args.input), &options)
-    } else {
-        RenderJob::from_preset(&load_preset(&args.input)?, &options)
-    }
+    let job = super::with_threads(args.scene.threads, || {
+        RenderJob::from_input(&args.input, &options)
+    })?
     .map_err(|e| CliError::bad_input(e.to_string()))?;
+    output::warnings(&job.warnings);
     let scene = mitsuba::export(&job, args.spp, args.max_depth)
         .map_err(|e| CliError::bad_input(e.to_string()))?;
     std::fs::create_dir_all(&args.output)
@@ -79,13 +83,12 @@ pub fn run(target: &ExportTarget) -> Result<(), CliError> {
         ("scene.xml", scene.xml.as_bytes()),
     ] {
         let path = args.output.join(name);
-        crate::atomic_file::write_atomic(&path, bytes)
+        gasvdb::atomic_file::write_atomic(&path, bytes)
             .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;
     }
-    println!(
+    output::line(format!(
         "exported {} to {}/scene.xml and density.vol",
         job.name,
         args.output.display()
-    );
-    Ok(())
+    ))
 }

@@ -1,12 +1,13 @@
-//! `gasvdb info`: what is in a `.vdb` file, grid by grid.
+//! `gasvdb info`: what is in a `.vdb` file, grid by grid, as text or JSON.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use clap::Args;
+use serde_json::{Value, json};
 
-use super::{CliError, stdout_error};
-use crate::vdb::{self, VdbError};
+use super::{CliError, output};
+use gasvdb::schema::META_PARAMETERS;
+use gasvdb::vdb::{self, FileGrid, VdbError, VdbFile};
 
 /// Options of `gasvdb info`.
 #[derive(Debug, Args)]
@@ -16,6 +17,9 @@ pub struct InfoArgs {
     /// Also print every metadata entry of each grid.
     #[arg(long)]
     pub metadata: bool,
+    /// Print the description as JSON (every metadata entry included).
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs `gasvdb info`.
@@ -24,90 +28,165 @@ pub fn run(args: &InfoArgs) -> Result<(), CliError> {
         VdbError::Io { .. } => CliError::bad_input(e.to_string()),
         other => CliError::bad_input(format!("{}: {other}", args.file.display())),
     })?;
-    let mut out = std::io::stdout().lock();
-    let mut w = |s: String| writeln!(out, "{s}").map_err(stdout_error);
-    w(format!(
-        "{}: format {}, library {}.{}, {} grid(s), uuid {}",
+    if args.json {
+        return output::json(&to_json(args, &file));
+    }
+    output::line(format!(
+        "{}: format {}, library {}.{}, {} grid{}, uuid {}",
         args.file.display(),
         file.version,
         file.library.0,
         file.library.1,
         file.grids.len(),
+        if file.grids.len() == 1 { "" } else { "s" },
         file.uuid
     ))?;
     for g in &file.grids {
-        let Some(grid) = &g.grid else {
-            w(format!(
-                "grid {}: {} (not read: {})",
-                g.name,
-                g.type_name,
-                g.skipped.as_deref().unwrap_or("")
-            ))?;
-            continue;
-        };
-        let s = grid.grid.stats();
-        let t = &grid.grid.transform;
-        w(format!(
-            "grid {}: {}, class {}, {}{}",
-            grid.name,
+        describe(args, g)?;
+    }
+    Ok(())
+}
+
+fn describe(args: &InfoArgs, g: &FileGrid) -> Result<(), CliError> {
+    let Some(grid) = &g.grid else {
+        return output::line(format!(
+            "grid {}: {} (not read: {})",
+            g.name,
             g.type_name,
-            grid.class().unwrap_or("unknown"),
-            grid.storage.codec.description(true),
-            if grid.storage.half {
-                ", half floats"
-            } else {
-                ""
-            }
-        ))?;
-        let vs = t.voxel_size();
-        let tr = t.translation();
-        w(format!(
-            "  transform: {}, voxel size ({}, {}, {}), translation ({}, {}, {})",
-            g.map_name.as_deref().unwrap_or("?"),
-            vs.x,
-            vs.y,
-            vs.z,
-            tr.x,
-            tr.y,
-            tr.z
-        ))?;
-        w(format!(
-            "  active voxels: {}, leaves: {}, active tiles: {}",
-            s.active_voxels, s.leaves, s.active_tiles
-        ))?;
-        match (s.index_bbox, s.world_bbox) {
-            (Some((lo, hi)), Some((wlo, whi))) => {
-                w(format!(
-                    "  index bbox: ({}, {}, {}) .. ({}, {}, {})",
-                    lo.x, lo.y, lo.z, hi.x, hi.y, hi.z
-                ))?;
-                w(format!(
-                    "  world bbox: ({:.6}, {:.6}, {:.6}) .. ({:.6}, {:.6}, {:.6})",
-                    wlo.x, wlo.y, wlo.z, whi.x, whi.y, whi.z
-                ))?;
-            }
-            _ => w("  empty: no active voxels".to_string())?,
+            g.skipped.as_deref().unwrap_or("")
+        ));
+    };
+    let s = grid.grid.stats();
+    let t = &grid.grid.transform;
+    output::line(format!(
+        "grid {}: {}, class {}, {}{}",
+        grid.name,
+        g.type_name,
+        grid.class().unwrap_or("unknown"),
+        grid.storage.codec.description(true),
+        if grid.storage.half {
+            ", half floats"
+        } else {
+            ""
         }
-        if let Some((lo, hi)) = s.min_max {
-            w(format!(
-                "  values: min {lo}, max {hi}, background {}",
-                grid.grid.tree.background()
+    ))?;
+    let vs = t.voxel_size();
+    let tr = t.translation();
+    output::line(format!(
+        "  transform: {}, voxel size ({}, {}, {}), translation ({}, {}, {})",
+        g.map_name.as_deref().unwrap_or("?"),
+        vs.x,
+        vs.y,
+        vs.z,
+        tr.x,
+        tr.y,
+        tr.z
+    ))?;
+    output::line(format!(
+        "  active voxels: {}, leaves: {}, active tiles: {}",
+        s.active_voxels, s.leaves, s.active_tiles
+    ))?;
+    match (s.index_bbox, s.world_bbox) {
+        (Some((lo, hi)), Some((wlo, whi))) => {
+            output::line(format!(
+                "  index bbox: ({}, {}, {}) .. ({}, {}, {})",
+                lo.x, lo.y, lo.z, hi.x, hi.y, hi.z
+            ))?;
+            output::line(format!(
+                "  world bbox: ({:.6}, {:.6}, {:.6}) .. ({:.6}, {:.6}, {:.6})",
+                wlo.x, wlo.y, wlo.z, whi.x, whi.y, whi.z
             ))?;
         }
-        w(format!("  memory: {} bytes", s.memory_bytes))?;
-        for (key, value) in grid.metadata.iter() {
-            let show = args.metadata
-                || key.starts_with("gasvdb:") && key != crate::pipeline::META_PARAMETERS;
-            if show {
-                let text = value.to_string();
-                let text = if args.metadata {
-                    text
-                } else {
-                    text.lines().next().unwrap_or("").to_string()
-                };
-                w(format!("  {key}: {text}"))?;
-            }
+        _ => output::line("  empty: no active voxels")?,
+    }
+    let background = grid.grid.tree.background();
+    match s.min_max {
+        Some((lo, hi)) => output::line(format!(
+            "  values: min {lo}, max {hi}, background {background}"
+        ))?,
+        None if s.active_voxels > 0 => output::line(format!(
+            "  values: no finite values, background {background}"
+        ))?,
+        None => {}
+    }
+    if s.nan_voxels > 0 || s.infinite_voxels > 0 {
+        output::line(format!(
+            "  non-finite values: {} NaN, {} infinite voxels",
+            s.nan_voxels, s.infinite_voxels
+        ))?;
+    }
+    output::line(format!("  memory: {} bytes", s.memory_bytes))?;
+    for (key, value) in grid.metadata.iter() {
+        let show = args.metadata || key.starts_with("gasvdb:") && key != META_PARAMETERS;
+        if show {
+            let text = value.to_string();
+            let text = if args.metadata {
+                text
+            } else {
+                text.lines().next().unwrap_or("").to_string()
+            };
+            output::line(format!("  {key}: {text}"))?;
         }
     }
     Ok(())
+}
+
+/// A finite number as JSON, or `null`.
+fn number(v: f64) -> Value {
+    serde_json::Number::from_f64(v).map_or(Value::Null, Value::Number)
+}
+
+fn to_json(args: &InfoArgs, file: &VdbFile) -> Value {
+    let grids: Vec<Value> = file
+        .grids
+        .iter()
+        .map(|g| {
+            let Some(grid) = &g.grid else {
+                return json!({
+                    "name": g.name,
+                    "type": g.type_name,
+                    "read": false,
+                    "skipped": g.skipped,
+                });
+            };
+            let s = grid.grid.stats();
+            let t = &grid.grid.transform;
+            let v3 = |v: glam::DVec3| json!([number(v.x), number(v.y), number(v.z)]);
+            let metadata: serde_json::Map<String, Value> = grid
+                .metadata
+                .iter()
+                .map(|(k, v)| (k.to_string(), Value::String(v.to_string())))
+                .collect();
+            json!({
+                "name": grid.name,
+                "type": g.type_name,
+                "read": true,
+                "class": grid.class().unwrap_or("unknown"),
+                "codec": grid.storage.codec.description(false),
+                "half": grid.storage.half,
+                "map": g.map_name,
+                "voxel_size": v3(t.voxel_size()),
+                "translation": v3(t.translation()),
+                "active_voxels": s.active_voxels,
+                "leaves": s.leaves,
+                "active_tiles": s.active_tiles,
+                "index_bbox": s.index_bbox.map(|(lo, hi)| json!([lo.to_array(), hi.to_array()])),
+                "world_bbox": s.world_bbox.map(|(lo, hi)| json!([v3(lo), v3(hi)])),
+                "min": s.min_max.map(|m| number(m.0 as f64)),
+                "max": s.min_max.map(|m| number(m.1 as f64)),
+                "nan_voxels": s.nan_voxels,
+                "infinite_voxels": s.infinite_voxels,
+                "background": number(grid.grid.tree.background() as f64),
+                "memory_bytes": s.memory_bytes,
+                "metadata": metadata,
+            })
+        })
+        .collect();
+    json!({
+        "file": args.file.display().to_string(),
+        "format": file.version,
+        "library": [file.library.0, file.library.1],
+        "uuid": file.uuid,
+        "grids": grids,
+    })
 }

@@ -1,27 +1,24 @@
 //! The command-line tool: a thin layer over the library. Each subcommand parses its
-//! options, calls the library, and turns library errors into messages with context and
-//! exit statuses (2 for bad input, 1 for other failures).
+//! options, turns the ones that are preset keys into [`Override`]s (so they are checked
+//! exactly as the same key in a file), calls the library, and turns library errors into
+//! messages with context and exit statuses (2 for bad input, 1 for other failures).
 
 mod bake;
 mod compare;
 mod export;
 mod info;
+mod output;
 mod progress;
 mod render;
 mod sample;
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use glam::Vec3;
 
-use crate::preset::{self, LoadedPreset, PresetError};
-
-pub use bake::BakeArgs;
-pub use compare::CompareArgs;
-pub use info::InfoArgs;
-pub use render::RenderArgs;
-pub use sample::SampleArgs;
+use gasvdb::limits::{DEFAULT_MAX_MEMORY, MAX_THREADS, parse_bytes};
+use gasvdb::preset::{self, LoadedPreset, Override, PresetError};
 
 /// Exit status for bad input: unknown preset, invalid preset or file, bad option values.
 pub const EXIT_BAD_INPUT: u8 = 2;
@@ -41,20 +38,44 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Bake a preset's gas into a sparse grid and write it as a .vdb file.
-    Bake(BakeArgs),
+    Bake(bake::BakeArgs),
     /// Compare two EXR images: RMSE, PSNR and mean-luminance ratio, plain and 4×4-binned.
-    Compare(CompareArgs),
+    Compare(compare::CompareArgs),
     /// Export a preset or .vdb file to another renderer's scene format.
     #[command(subcommand)]
     Export(export::ExportTarget),
     /// Describe the grids of a .vdb file (ours or any other float VDB).
-    Info(InfoArgs),
+    Info(info::InfoArgs),
     /// List the embedded presets, one line each.
-    Presets,
+    Presets(sample::PresetsArgs),
     /// Render a preset or a .vdb file with the built-in volume marcher, to EXR and PNG.
-    Render(RenderArgs),
+    Render(render::RenderArgs),
     /// Print the density of a preset's gas at world points (for debugging presets).
-    Sample(SampleArgs),
+    Sample(sample::SampleArgs),
+}
+
+/// Options every command that loads a scene shares.
+#[derive(Debug, Args)]
+pub struct SceneArgs {
+    /// Set any preset key, as in a preset file: KEY=VALUE with a dotted key and a TOML
+    /// value (`render.albedo=0.8`, `light[0].intensity=[2,2,2]`, `model.steam.exponent=4`).
+    /// Repeat for more keys; checked like the same key in a file.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse_set, allow_hyphen_values = true)]
+    pub set: Vec<Override>,
+    /// Refuse a job whose estimated memory (grid, shadow tables, image) exceeds this
+    /// (bytes, or with K, M, G, T: 512M, 8GiB) [default: 4GiB].
+    #[arg(long, value_name = "SIZE", value_parser = parse_bytes)]
+    pub max_memory: Option<u64>,
+    /// Worker threads, 1 to 256 [default: all cores]. Results are the same for any number.
+    #[arg(long, value_name = "N", value_parser = parse_threads)]
+    pub threads: Option<usize>,
+}
+
+impl SceneArgs {
+    /// The memory limit in bytes.
+    pub fn max_memory(&self) -> u64 {
+        self.max_memory.unwrap_or(DEFAULT_MAX_MEMORY)
+    }
 }
 
 /// An error for the user: the message already carries its context.
@@ -95,6 +116,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.code == 0 => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("gasvdb: error: {}", e.message);
             ExitCode::from(e.code)
@@ -109,19 +131,61 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Compare(args) => compare::run(&args),
         Command::Export(target) => export::run(&target),
         Command::Info(args) => info::run(&args),
-        Command::Presets => sample::presets(),
+        Command::Presets(args) => sample::presets(&args),
         Command::Render(args) => render::run(&args),
         Command::Sample(args) => sample::sample(&args),
     }
 }
 
-/// Loads a preset by name or path.
-pub fn load_preset(name_or_path: &str) -> Result<LoadedPreset, CliError> {
-    Ok(preset::load(name_or_path)?)
+/// Loads a preset by name or path with command-line values merged in.
+pub fn load_preset(name_or_path: &str, overrides: &[Override]) -> Result<LoadedPreset, CliError> {
+    Ok(preset::load_with(name_or_path, overrides)?)
 }
 
-fn stdout_error(e: std::io::Error) -> CliError {
-    CliError::failure(format!("writing to standard output: {e}"))
+/// Pushes `key = value` for an option the user gave.
+pub(crate) fn push<T: std::fmt::Display>(
+    out: &mut Vec<Override>,
+    key: &str,
+    flag: &str,
+    value: Option<T>,
+    toml: impl Fn(&T) -> String,
+) {
+    if let Some(v) = value {
+        out.push(Override::new(key, toml(&v), format!("{flag} {v}")));
+    }
+}
+
+/// `--voxel-size` and `--resolution` as the grid keys they set (each removes the other).
+pub(crate) fn grid_overrides(voxel_size: Option<f32>, resolution: Option<u32>) -> Vec<Override> {
+    let mut o = Vec::new();
+    if let Some(v) = voxel_size {
+        o.push(
+            Override::new("grid.voxel_size", float(&v), format!("--voxel-size {v}"))
+                .removing("grid.resolution"),
+        );
+    }
+    if let Some(r) = resolution {
+        o.push(
+            Override::new("grid.resolution", whole(&r), format!("--resolution {r}"))
+                .removing("grid.voxel_size"),
+        );
+    }
+    o
+}
+
+/// A number as a TOML float.
+pub(crate) fn float(v: &f32) -> String {
+    format!("{v:?}")
+}
+
+/// A whole number as TOML.
+pub(crate) fn whole(v: &u32) -> String {
+    v.to_string()
+}
+
+/// A point as a TOML array.
+pub(crate) fn array(v: &Vec3) -> String {
+    format!("[{:?}, {:?}, {:?}]", v.x, v.y, v.z)
 }
 
 /// Runs `f` on a rayon pool of `threads` threads (all cores when `None`).
@@ -139,7 +203,7 @@ fn with_threads<T: Send>(
     Ok(pool.install(f))
 }
 
-/// Parses `X,Y,Z` into a point.
+/// Parses `X,Y,Z` into a point (any finite numbers, negative ones too).
 pub(crate) fn parse_point(s: &str) -> Result<Vec3, String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 3 {
@@ -156,27 +220,37 @@ pub(crate) fn parse_point(s: &str) -> Result<Vec3, String> {
     Ok(Vec3::from(v))
 }
 
-/// Parses a whole number ≥ 1.
-pub(crate) fn parse_count(s: &str) -> Result<usize, String> {
-    match s.parse::<usize>() {
-        Ok(v) if v >= 1 => Ok(v),
-        _ => Err(format!("expected a whole number >= 1, found `{s}`")),
+/// Parses a finite number; its range is the preset key's, checked with the preset.
+pub(crate) fn parse_number(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("expected a finite number, found `{s}`")),
+    }
+}
+
+/// Parses a whole number; its range is the preset key's, checked with the preset.
+pub(crate) fn parse_whole(s: &str) -> Result<u32, String> {
+    s.trim().parse::<u32>().map_err(|_| {
+        format!(
+            "expected a whole number from 0 to {}, found `{s}`",
+            u32::MAX
+        )
+    })
+}
+
+/// Parses a thread count, 1 to [`MAX_THREADS`].
+fn parse_threads(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(v) if (1..=MAX_THREADS).contains(&v) => Ok(v),
+        _ => Err(format!("expected 1 to {MAX_THREADS} threads, found `{s}`")),
     }
 }
 
 /// Parses a finite number ≥ 0.
 pub(crate) fn parse_non_negative(s: &str) -> Result<f32, String> {
-    match s.parse::<f32>() {
+    match s.trim().parse::<f32>() {
         Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
         _ => Err(format!("expected a number >= 0, found `{s}`")),
-    }
-}
-
-/// Parses a finite number > 0.
-pub(crate) fn parse_positive(s: &str) -> Result<f32, String> {
-    match s.parse::<f32>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("expected a number > 0, found `{s}`")),
     }
 }
 
@@ -196,5 +270,7 @@ mod tests {
         assert!(parse_point("1,2").is_err());
         assert!(parse_point("1,x,3").is_err());
         assert!(parse_point("1,nan,3").is_err());
+        assert!(parse_threads("100000").is_err());
+        assert_eq!(parse_threads("2"), Ok(2));
     }
 }

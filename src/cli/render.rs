@@ -1,32 +1,25 @@
 //! `gasvdb render`: a preset or a `.vdb` file to EXR and PNG images.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
-use clap::{Args, ValueEnum};
+use clap::Args;
 use glam::Vec3;
+use serde_json::json;
 
 use super::progress::Bar;
 use super::{
-    CliError, load_preset, parse_count, parse_non_negative, parse_point, parse_positive,
-    with_threads,
+    CliError, SceneArgs, array, float, grid_overrides, output, parse_number, parse_point,
+    parse_whole, push, whole, with_threads,
 };
-use crate::pipeline::BakeOptions;
-use crate::render::ShadowMode;
-use crate::scene::{Overrides, RenderJob, RenderOptions, SceneError};
+use gasvdb::atomic_file::{self, WriteOptions};
+use gasvdb::pipeline::BakeOptions;
+use gasvdb::preset::Override;
+use gasvdb::render::ShadowMode;
+use gasvdb::scene::{RenderJob, RenderOptions};
 
-/// How the marcher finds the light reaching each sample.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ShadowsArg {
-    /// Trilinear lookups in precomputed shadow tables (the chapter's method).
-    Table,
-    /// A shadow ray marched toward each light from every sample.
-    Traced,
-    /// No self-shadowing.
-    Off,
-}
-
-/// Options of `gasvdb render`.
+/// Options of `gasvdb render`. Options named after a preset key set that key (checked as
+/// in a file, e.g. `--fov` is `camera.fov_deg`, 0 < fov < 180); `--set` sets any other.
 #[derive(Debug, Args)]
 pub struct RenderArgs {
     /// A preset (embedded name or file; baked in memory) or a .vdb file.
@@ -34,74 +27,77 @@ pub struct RenderArgs {
     /// Output image, .exr (linear RGBA float) or .png (sRGB 8-bit); repeat for both.
     #[arg(short, long = "output", value_name = "FILE", required = true)]
     pub outputs: Vec<PathBuf>,
-    /// The float grid to render from a .vdb file.
+    /// The float grid to render from a .vdb file [default: `density`, else the file's only
+    /// float grid].
     #[arg(long, value_name = "NAME", default_value = "density")]
     pub grid: String,
     /// Evaluate the procedural model at every sample instead of a baked grid (presets only).
     #[arg(long)]
     pub direct: bool,
-    /// Bake resolution for a preset: voxels along the longest axis of its bounds.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=16384))]
+    /// Bake resolution for a preset, 1 to 16384 (`grid.resolution`).
+    #[arg(long, value_name = "N", value_parser = parse_whole)]
     pub resolution: Option<u32>,
-    /// Bake voxel size for a preset.
-    #[arg(long, value_name = "SIZE", value_parser = parse_positive, conflicts_with = "resolution")]
+    /// Bake voxel size for a preset (`grid.voxel_size`).
+    #[arg(long, value_name = "SIZE", value_parser = parse_number, allow_hyphen_values = true, conflicts_with = "resolution")]
     pub voxel_size: Option<f32>,
     /// Self-shadowing method.
-    #[arg(long, value_enum, default_value = "table")]
-    pub shadows: ShadowsArg,
-    /// Shadow-table points per axis [default: the preset's, else 64].
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..=1024))]
+    #[arg(long, value_enum, ignore_case = true, default_value = "table")]
+    pub shadows: ShadowMode,
+    /// Shadow-table points per axis, 2 to 1024 (`render.shadow_resolution`).
+    #[arg(long, value_name = "N", value_parser = parse_whole)]
     pub shadow_resolution: Option<u32>,
-    /// Image width in pixels [default: the preset's camera, else 640].
-    #[arg(long, value_name = "PIXELS", value_parser = clap::value_parser!(u32).range(1..=65536))]
+    /// Image width in pixels, 1 to 16384 (`camera.width`).
+    #[arg(long, value_name = "PIXELS", value_parser = parse_whole)]
     pub width: Option<u32>,
-    /// Image height in pixels [default: the preset's camera, else 480].
-    #[arg(long, value_name = "PIXELS", value_parser = clap::value_parser!(u32).range(1..=65536))]
+    /// Image height in pixels, 1 to 16384 (`camera.height`).
+    #[arg(long, value_name = "PIXELS", value_parser = parse_whole)]
     pub height: Option<u32>,
-    /// Samples per pixel, stratified.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65536))]
+    /// Samples per pixel, stratified, 1 to 65536 (`render.spp`).
+    #[arg(long, value_name = "N", value_parser = parse_whole)]
     pub spp: Option<u32>,
-    /// March step in world units [default: the preset's, else one voxel].
-    #[arg(long, value_name = "LENGTH", value_parser = parse_positive)]
+    /// March step in world units, > 0 (`render.step`) [default: one voxel].
+    #[arg(long, value_name = "LENGTH", value_parser = parse_number, allow_hyphen_values = true)]
     pub step: Option<f32>,
-    /// Step of traced shadow rays in world units [default: the march step].
-    #[arg(long, value_name = "LENGTH", value_parser = parse_positive)]
+    /// Step of traced shadow rays in world units, > 0 (`render.shadow_step`).
+    #[arg(long, value_name = "LENGTH", value_parser = parse_number, allow_hyphen_values = true)]
     pub shadow_step: Option<f32>,
-    /// τ, the extinction per world unit per unit density.
-    #[arg(long, value_name = "TAU", value_parser = parse_non_negative)]
+    /// τ, the extinction per world unit per unit density, 0 to 1e6 (`render.extinction`).
+    #[arg(long, value_name = "TAU", value_parser = parse_number, allow_hyphen_values = true)]
     pub extinction: Option<f32>,
-    /// Scattering albedo, 0 to 1.
-    #[arg(long, value_name = "A", value_parser = parse_non_negative)]
+    /// Scattering albedo, 0 to 1 (`render.albedo`).
+    #[arg(long, value_name = "A", value_parser = parse_number, allow_hyphen_values = true)]
     pub albedo: Option<f32>,
-    /// Replace the phase function by one Henyey-Greenstein lobe of asymmetry G (−1 < G < 1).
-    #[arg(long = "g", value_name = "G", allow_hyphen_values = true)]
+    /// Replace the phase function by one Henyey-Greenstein lobe, −1 < G < 1 (`render.phase`).
+    #[arg(long = "g", value_name = "G", value_parser = parse_number, allow_hyphen_values = true)]
     pub phase_g: Option<f32>,
-    /// Vertical field of view in degrees.
-    #[arg(long, value_name = "DEGREES", value_parser = parse_positive)]
+    /// Vertical field of view in degrees, 0 < FOV < 180 (`camera.fov_deg`).
+    #[arg(long, value_name = "DEGREES", value_parser = parse_number, allow_hyphen_values = true)]
     pub fov: Option<f32>,
-    /// Camera position X,Y,Z.
+    /// Camera position X,Y,Z (`camera.position`).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_point, allow_hyphen_values = true)]
     pub camera: Option<Vec3>,
-    /// Point the camera looks at, X,Y,Z.
+    /// Point the camera looks at, X,Y,Z (`camera.look_at`).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_point, allow_hyphen_values = true)]
     pub look_at: Option<Vec3>,
-    /// Stop a ray once its transmittance falls below this (the chapter's 0.01).
-    #[arg(long, value_name = "T", value_parser = parse_non_negative)]
+    /// Stop a ray once its transmittance falls below this, 0 to 1 (`render.min_transmittance`).
+    #[arg(long, value_name = "T", value_parser = parse_number, allow_hyphen_values = true)]
     pub min_transmittance: Option<f32>,
-    /// Background colour R,G,B (linear).
-    #[arg(long, value_name = "R,G,B", value_parser = parse_point)]
+    /// Background colour R,G,B, linear, >= 0 (`render.background`).
+    #[arg(long, value_name = "R,G,B", value_parser = parse_point, allow_hyphen_values = true)]
     pub background: Option<Vec3>,
-    /// Ambient light R,G,B for higher-order scattering.
-    #[arg(long, value_name = "R,G,B", value_parser = parse_point)]
+    /// Ambient light R,G,B for higher-order scattering, >= 0 (`render.ambient`).
+    #[arg(long, value_name = "R,G,B", value_parser = parse_point, allow_hyphen_values = true)]
     pub ambient: Option<Vec3>,
-    /// Atmospheric attenuation of the background per world unit.
-    #[arg(long, value_name = "K", value_parser = parse_non_negative)]
+    /// Atmospheric attenuation of the background per world unit, >= 0
+    /// (`render.background_attenuation`).
+    #[arg(long, value_name = "K", value_parser = parse_number, allow_hyphen_values = true)]
     pub background_attenuation: Option<f32>,
     /// PNG exposure in stops (the EXR is written unscaled).
     #[arg(
         long,
         value_name = "STOPS",
         default_value = "0",
+        value_parser = parse_number,
         allow_hyphen_values = true
     )]
     pub exposure: f32,
@@ -111,37 +107,94 @@ pub struct RenderArgs {
     /// Seed of the sample jitter.
     #[arg(long, value_name = "N", default_value = "0")]
     pub seed: u64,
-    /// Worker threads [default: all cores]. The image is the same for any number.
-    #[arg(long, value_name = "N", value_parser = parse_count)]
-    pub threads: Option<usize>,
+    /// Replace read-only output files.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
     /// No progress bar and no summary line.
     #[arg(short, long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub scene: SceneArgs,
 }
 
-fn scene_error(e: SceneError) -> CliError {
-    CliError::bad_input(e.to_string())
-}
-
-/// True when `input` names a VDB file (by extension, or by its magic number).
-pub(crate) fn is_vdb(input: &str) -> bool {
-    let path = Path::new(input);
-    if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("vdb"))
-    {
-        return true;
+impl RenderArgs {
+    /// The options that are preset keys, then `--set`.
+    fn overrides(&self) -> Vec<Override> {
+        let mut o = grid_overrides(self.voxel_size, self.resolution);
+        let s = self;
+        push(
+            &mut o,
+            "render.shadow_resolution",
+            "--shadow-resolution",
+            s.shadow_resolution,
+            whole,
+        );
+        push(&mut o, "camera.width", "--width", s.width, whole);
+        push(&mut o, "camera.height", "--height", s.height, whole);
+        push(&mut o, "render.spp", "--spp", s.spp, whole);
+        push(&mut o, "render.step", "--step", s.step, float);
+        push(
+            &mut o,
+            "render.shadow_step",
+            "--shadow-step",
+            s.shadow_step,
+            float,
+        );
+        push(
+            &mut o,
+            "render.extinction",
+            "--extinction",
+            s.extinction,
+            float,
+        );
+        push(&mut o, "render.albedo", "--albedo", s.albedo, float);
+        push(&mut o, "camera.fov_deg", "--fov", s.fov, float);
+        push(
+            &mut o,
+            "render.min_transmittance",
+            "--min-transmittance",
+            s.min_transmittance,
+            float,
+        );
+        push(
+            &mut o,
+            "render.background_attenuation",
+            "--background-attenuation",
+            s.background_attenuation,
+            float,
+        );
+        for (key, flag, v) in [
+            ("camera.position", "--camera", s.camera),
+            ("camera.look_at", "--look-at", s.look_at),
+            ("render.background", "--background", s.background),
+            ("render.ambient", "--ambient", s.ambient),
+        ] {
+            if let Some(v) = v {
+                o.push(Override::new(
+                    key,
+                    array(&v),
+                    format!("{flag} {},{},{}", v.x, v.y, v.z),
+                ));
+            }
+        }
+        if let Some(g) = s.phase_g {
+            o.push(Override::new(
+                "render.phase",
+                format!("[{{ weight = 1.0, g = {} }}]", float(&g)),
+                format!("--g {g}"),
+            ));
+        }
+        o.extend(s.scene.set.iter().cloned());
+        o
     }
-    std::fs::File::open(path)
-        .and_then(|mut f| {
-            let mut magic = [0u8; 8];
-            std::io::Read::read_exact(&mut f, &mut magic).map(|_| magic)
-        })
-        .is_ok_and(|m| i64::from_le_bytes(m) == crate::vdb::format::MAGIC)
 }
 
 /// Runs `gasvdb render`.
 pub fn run(args: &RenderArgs) -> Result<(), CliError> {
+    let write = WriteOptions { force: args.force };
     for out in &args.outputs {
         match out
             .extension()
@@ -157,63 +210,26 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
                 )));
             }
         }
-    }
-    if let Some(g) = args.phase_g
-        && !(g > -1.0 && g < 1.0)
-    {
-        return Err(CliError::bad_input(format!(
-            "--g must lie strictly between -1 and 1, found {g}"
-        )));
+        write
+            .check(out)
+            .map_err(|e| CliError::bad_input(format!("{}: {e}", out.display())))?;
     }
     let options = RenderOptions {
-        overrides: Overrides {
-            width: args.width,
-            height: args.height,
-            spp: args.spp,
-            step: args.step,
-            shadow_step: args.shadow_step,
-            extinction: args.extinction,
-            albedo: args.albedo,
-            fov_deg: args.fov,
-            camera_position: args.camera,
-            look_at: args.look_at,
-            min_transmittance: args.min_transmittance,
-            background: args.background,
-            ambient: args.ambient,
-            background_attenuation: args.background_attenuation,
-            phase_g: args.phase_g,
-        },
+        overrides: args.overrides(),
         direct: args.direct,
         grid_name: args.grid.clone(),
-        bake: BakeOptions {
-            resolution: args.resolution,
-            voxel_size: args.voxel_size,
-            ..BakeOptions::default()
-        },
-        shadow_resolution: args.shadow_resolution,
-        shadows: match args.shadows {
-            ShadowsArg::Table => ShadowMode::Table,
-            ShadowsArg::Traced => ShadowMode::Traced,
-            ShadowsArg::Off => ShadowMode::Off,
-        },
+        bake: BakeOptions::default(),
+        shadows: args.shadows,
         seed: args.seed,
         no_surfaces: args.no_surfaces,
+        max_memory: args.scene.max_memory(),
     };
-    let vdb_input = is_vdb(&args.input);
-    if vdb_input && args.direct {
-        return Err(CliError::bad_input(
-            "--direct needs a preset: a .vdb file holds no model",
-        ));
-    }
     let start = Instant::now();
-    let (job, image) = with_threads(args.threads, || -> Result<_, CliError> {
-        let job = if vdb_input {
-            RenderJob::from_vdb(Path::new(&args.input), &options).map_err(scene_error)?
-        } else {
-            let loaded = load_preset(&args.input)?;
-            RenderJob::from_preset(&loaded, &options).map_err(scene_error)?
-        };
-        let bar = Bar::new(&format!("rendering {}", job.name), args.quiet);
+    let (job, image) = with_threads(args.scene.threads, || -> Result<_, CliError> {
+        let job = RenderJob::from_input(&args.input, &options)
+            .map_err(|e| CliError::bad_input(e.to_string()))?;
+        output::warnings(&job.warnings);
+        let bar = Bar::new(&format!("rendering {}", job.name), args.quiet || args.json);
         let image = job.render(&bar);
         bar.finish();
         Ok((job, image))
@@ -229,27 +245,47 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
             image.to_png(args.exposure)
         }
         .map_err(|e| CliError::failure(format!("encoding {}: {e}", out.display())))?;
-        crate::atomic_file::write_atomic(out, &bytes)
+        atomic_file::write_atomic_with(out, &write, |w| w.write_all(&bytes))
             .map_err(|e| CliError::failure(format!("writing {}: {e}", out.display())))?;
     }
+    let s = job.settings();
+    let shadows = match s.shadows {
+        ShadowMode::Table => "table",
+        ShadowMode::Traced => "traced",
+        ShadowMode::Off => "off",
+    };
+    let outputs: Vec<String> = args
+        .outputs
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
+    if args.json {
+        return output::json(&json!({
+            "name": job.name,
+            "width": image.width,
+            "height": image.height,
+            "spp": s.spp,
+            "step": s.step,
+            "extinction": s.extinction,
+            "shadows": shadows,
+            "shadow_tables": job.tables.len(),
+            "seconds": seconds,
+            "outputs": outputs,
+            "warnings": job.warnings,
+        }));
+    }
     if !args.quiet {
-        let s = job.settings();
-        println!(
-            "rendered {} at {}×{}, {} spp, step {}, τ {}, shadows {:?}, in {:.2} s → {}",
+        output::line(format!(
+            "rendered {} at {}×{}, {} spp, step {}, τ {}, shadows: {shadows}, in {:.2} s → {}",
             job.name,
             image.width,
             image.height,
             s.spp,
             s.step,
             s.extinction,
-            s.shadows,
             seconds,
-            args.outputs
-                .iter()
-                .map(|p| p.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
+            outputs.join(", ")
+        ))?;
     }
     Ok(())
 }

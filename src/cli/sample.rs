@@ -1,12 +1,19 @@
 //! `gasvdb presets` and `gasvdb sample`: the embedded presets, and densities at points.
 
-use std::io::Write;
-
 use clap::Args;
 use glam::Vec3;
+use serde_json::json;
 
-use super::{CliError, load_preset, parse_point, parse_positive, stdout_error};
-use crate::preset::{self, EMBEDDED};
+use super::{CliError, SceneArgs, float, load_preset, output, parse_number, parse_point, push};
+use gasvdb::preset::{self, EMBEDDED};
+
+/// Options of `gasvdb presets`.
+#[derive(Debug, Args)]
+pub struct PresetsArgs {
+    /// Print the list as JSON: name, description, model, and the whole preset as TOML.
+    #[arg(long)]
+    pub json: bool,
+}
 
 /// Options of `gasvdb sample`.
 #[derive(Debug, Args)]
@@ -16,42 +23,64 @@ pub struct SampleArgs {
     /// A world point `X,Y,Z` to sample; repeat for more points.
     #[arg(long = "at", value_name = "X,Y,Z", value_parser = parse_point, required = true, allow_hyphen_values = true)]
     pub at: Vec<Vec3>,
-    /// Turbulence pixel size in noise space [default: the preset's, else one voxel of the
-    /// grid in noise space].
-    #[arg(long, value_name = "SIZE", value_parser = parse_positive)]
+    /// Turbulence pixel size in noise space (`object.pixel_size`) [default: one voxel of
+    /// the grid in noise space].
+    #[arg(long, value_name = "SIZE", value_parser = parse_number, allow_hyphen_values = true)]
     pub pixel_size: Option<f32>,
+    /// Print the samples as JSON.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub scene: SceneArgs,
 }
 
 /// Lists the embedded presets.
-pub fn presets() -> Result<(), CliError> {
-    let mut out = std::io::stdout().lock();
+pub fn presets(args: &PresetsArgs) -> Result<(), CliError> {
     let width = EMBEDDED.iter().map(|(n, _)| n.len()).max().unwrap_or(0);
-    for (name, _) in EMBEDDED {
+    let mut list = Vec::new();
+    for (name, source) in EMBEDDED {
         let loaded = preset::load(name)?;
-        writeln!(out, "{name:width$}  {}", loaded.preset.description).map_err(stdout_error)?;
+        if args.json {
+            list.push(json!({
+                "name": name,
+                "description": loaded.preset.description,
+                "model": loaded.preset.model.name(),
+                "preset": source,
+            }));
+        } else {
+            output::line(format!("{name:width$}  {}", loaded.preset.description))?;
+        }
+    }
+    if args.json {
+        output::json(&serde_json::Value::Array(list))?;
     }
     Ok(())
 }
 
 /// Prints the density at each `--at` point.
 pub fn sample(args: &SampleArgs) -> Result<(), CliError> {
-    let loaded = load_preset(&args.preset)?;
+    let mut overrides = Vec::new();
+    push(
+        &mut overrides,
+        "object.pixel_size",
+        "--pixel-size",
+        args.pixel_size,
+        float,
+    );
+    overrides.extend(args.scene.set.iter().cloned());
+    let loaded = load_preset(&args.preset, &overrides)?;
     let p = &loaded.preset;
-    let pixel_size = args
-        .pixel_size
-        .unwrap_or_else(|| p.pixel_size(p.voxel_size()));
-    let gas = p.gas_object(pixel_size);
-    let mut out = std::io::stdout().lock();
-    for point in &args.at {
-        writeln!(
-            out,
-            "{} {} {} {}",
-            point.x,
-            point.y,
-            point.z,
-            gas.density(*point)
-        )
-        .map_err(stdout_error)?;
+    let gas = p.gas_object(p.pixel_size(p.voxel_size()));
+    let samples: Vec<(Vec3, f32)> = args.at.iter().map(|&q| (q, gas.density(q))).collect();
+    if args.json {
+        let list: Vec<_> = samples
+            .iter()
+            .map(|(q, d)| json!({ "at": q.to_array(), "density": d }))
+            .collect();
+        return output::json(&serde_json::Value::Array(list));
+    }
+    for (q, d) in samples {
+        output::line(format!("{} {} {} {d}", q.x, q.y, q.z))?;
     }
     Ok(())
 }

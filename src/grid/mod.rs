@@ -44,8 +44,12 @@ pub struct GridStats {
     pub index_bbox: Option<(IVec3, IVec3)>,
     /// World bounds of those voxels (centres ± half a voxel).
     pub world_bbox: Option<(DVec3, DVec3)>,
-    /// Smallest and largest active value.
+    /// Smallest and largest finite active value.
     pub min_max: Option<(f32, f32)>,
+    /// Active voxels holding NaN.
+    pub nan_voxels: u64,
+    /// Active voxels holding ±∞.
+    pub infinite_voxels: u64,
     /// Bytes of memory the tree uses.
     pub memory_bytes: usize,
 }
@@ -62,13 +66,16 @@ impl Grid {
     /// Counts, bounds, range and memory of the grid.
     pub fn stats(&self) -> GridStats {
         let index_bbox = self.tree.active_bbox();
+        let (min_max, nan_voxels, infinite_voxels) = self.tree.active_min_max();
         GridStats {
             active_voxels: self.tree.active_voxel_count(),
             leaves: self.tree.leaf_count(),
             active_tiles: self.tree.active_tile_count(),
             index_bbox,
             world_bbox: index_bbox.map(|(lo, hi)| self.transform.world_bounds(lo, hi)),
-            min_max: self.tree.active_min_max(),
+            min_max,
+            nan_voxels,
+            infinite_voxels,
             memory_bytes: self.tree.memory_bytes(),
         }
     }
@@ -76,6 +83,7 @@ impl Grid {
 
 /// Which world axis is up in a grid gasvdb wrote: the chapter and OpenVDB use +Y, Blender +Z.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum UpAxis {
     /// +Y up (the chapter's frame, gasvdb's own).
     #[default]

@@ -222,23 +222,25 @@ impl Tree {
         (lo.cmple(hi).all()).then_some((lo, hi))
     }
 
-    /// Smallest and largest active value (voxels and tiles); `None` when nothing is active.
-    pub fn active_min_max(&self) -> Option<(f32, f32)> {
+    /// Smallest and largest finite active value (voxels and tiles), `None` when there is
+    /// none, and the active voxels holding NaN and ±∞ (a tile counts all its voxels).
+    pub fn active_min_max(&self) -> (Option<(f32, f32)>, u64, u64) {
         let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-        let mut any = false;
-        self.visit_leaves(&mut |l| {
-            l.for_each_active(|_, v| {
+        let (mut any, mut nan, mut inf) = (false, 0u64, 0u64);
+        let mut see = |v: f32, count: u64| {
+            if v.is_nan() {
+                nan += count;
+            } else if v.is_infinite() {
+                inf += count;
+            } else {
                 lo = lo.min(v);
                 hi = hi.max(v);
                 any = true;
-            })
-        });
-        self.visit_active_tiles(&mut |_, _, v| {
-            lo = lo.min(v);
-            hi = hi.max(v);
-            any = true;
-        });
-        any.then_some((lo, hi))
+            }
+        };
+        self.visit_leaves(&mut |l| l.for_each_active(|_, v| see(v, 1)));
+        self.visit_active_tiles(&mut |_, log2, v| see(v, 1u64 << (3 * log2)));
+        (any.then_some((lo, hi)), nan, inf)
     }
 
     /// Bytes of memory the tree uses.
@@ -335,7 +337,7 @@ mod tests {
             t.active_bbox(),
             Some((IVec3::new(-1, -1, -4097), IVec3::new(4095, 4096, 7)))
         );
-        assert_eq!(t.active_min_max(), Some((1.0, 4.0)));
+        assert_eq!(t.active_min_max(), (Some((1.0, 4.0)), 0, 0));
         // Root entries come sorted by (x, y, z).
         let keys: Vec<IVec3> = t.root_entries().map(|(o, _)| o).collect();
         let mut sorted = keys.clone();

@@ -5,10 +5,10 @@ use glam::Vec3;
 use super::occupancy::Occupancy;
 use super::phase::Phase;
 use super::rng::Rng;
-use super::surface::{Hit, SURFACE_EPSILON, Surfaces};
 use super::{RenderSettings, ShadowMode};
 use crate::aabb::Aabb;
 use crate::field::{Sample, ray_box};
+use crate::geometry::{Hit, SURFACE_EPSILON, Surfaces};
 use crate::light::Light;
 use crate::shadow::{ShadowTable, march_optical_path};
 

@@ -25,7 +25,7 @@
 //! - **Termination**: a ray stops when T < `min_transmittance` (the chapter's 0.01).
 //! - **Background**: its colour times T, times `e^{−k·d}` for an optional atmospheric
 //!   attenuation k over the distance d to where the ray leaves the density's box.
-//! - **Surfaces** ([`surface`], [`teacup`]): the march along a ray stops at the first surface
+//! - **Surfaces** ([`crate::geometry`]): the march along a ray stops at the first surface
 //!   hit; the surface's shaded colour, attenuated by the gas's transmittance in front of it,
 //!   is added to the gas's light, so gas hidden behind a surface is not seen. Surfaces are
 //!   lit by the same lights, shadowed by other surfaces (a shadow ray) and by the gas (the
@@ -44,18 +44,16 @@ pub mod march;
 pub mod occupancy;
 pub mod phase;
 pub mod rng;
-pub mod surface;
-pub mod teacup;
 
 use glam::Vec3;
 use rayon::prelude::*;
 
+pub use crate::geometry::{Hit, Material, Shape, Surface, Surfaces};
 pub use camera::Camera;
 pub use image::{Image, ImageError};
 pub use march::{Marcher, RaySample};
 pub use occupancy::Occupancy;
 pub use phase::{Lobe, Phase};
-pub use surface::{Hit, Material, Shape, Surface, Surfaces};
 
 use crate::aabb::Aabb;
 use crate::field::DensityField;
@@ -66,6 +64,7 @@ use rng::Rng;
 
 /// How the transmittance toward the lights is found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum ShadowMode {
     /// Trilinear lookups in the shadow tables (the chapter's method).
     Table,

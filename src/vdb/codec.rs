@@ -11,6 +11,7 @@ use super::format::*;
 
 /// How a grid's value arrays are compressed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Codec {
     /// Stored as is.
     None,

@@ -25,6 +25,8 @@ pub mod write;
 
 use std::path::Path;
 
+use crate::atomic_file::WriteOptions;
+
 pub use codec::Codec;
 pub use error::VdbError;
 pub use metadata::{MetaValue, Metadata};
@@ -108,18 +110,34 @@ pub fn to_bytes(grids: &[VdbGrid], file_metadata: &Metadata) -> Result<Vec<u8>, 
     write::encode(grids, file_metadata)
 }
 
-/// Writes `grids` to `path` atomically (temporary file, fsync, rename); returns the size.
+/// Writes `grids` to `path` atomically (temporary file, fsync, rename), streaming the
+/// leaf buffers as they are encoded; returns the size.
 pub fn write_file(
     path: &Path,
     grids: &[VdbGrid],
     file_metadata: &Metadata,
 ) -> Result<u64, VdbError> {
-    let bytes = to_bytes(grids, file_metadata)?;
-    crate::atomic_file::write_atomic(path, &bytes).map_err(|source| VdbError::Io {
+    write_file_with(path, grids, file_metadata, &WriteOptions::default())
+}
+
+/// [`write_file`] with a choice about an existing target (replace a read-only one).
+pub fn write_file_with(
+    path: &Path,
+    grids: &[VdbGrid],
+    file_metadata: &Metadata,
+    options: &WriteOptions,
+) -> Result<u64, VdbError> {
+    write::check(grids)?;
+    let mut size = 0;
+    crate::atomic_file::write_atomic_with(path, options, |mut w| {
+        size = write::write_to(&mut w, grids, file_metadata)?;
+        Ok(())
+    })
+    .map_err(|source| VdbError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    Ok(bytes.len() as u64)
+    Ok(size)
 }
 
 /// Parses the bytes of a `.vdb` file.
@@ -127,11 +145,27 @@ pub fn from_bytes(bytes: &[u8]) -> Result<VdbFile, VdbError> {
     read::decode(bytes)
 }
 
-/// Reads a `.vdb` file.
+/// Reads a `.vdb` file. Anything that does not start with the VDB magic number is refused
+/// after its first 8 bytes (so `/dev/zero` is not read to the end of memory).
 pub fn read_file(path: &Path) -> Result<VdbFile, VdbError> {
-    let bytes = std::fs::read(path).map_err(|source| VdbError::Io {
+    use std::io::Read;
+    let io = |source| VdbError::Io {
         path: path.to_path_buf(),
         source,
-    })?;
+    };
+    let mut f = std::fs::File::open(path).map_err(io)?;
+    let mut bytes = Vec::new();
+    (&mut f).take(8).read_to_end(&mut bytes).map_err(io)?;
+    if bytes.len() < 8
+        || i64::from_le_bytes(bytes[..8].try_into().unwrap_or([0; 8])) != format::MAGIC
+    {
+        return from_bytes(&bytes);
+    }
+    if let Ok(m) = f.metadata()
+        && m.is_file()
+    {
+        bytes.reserve(m.len().saturating_sub(8) as usize);
+    }
+    f.read_to_end(&mut bytes).map_err(io)?;
     from_bytes(&bytes)
 }

@@ -29,6 +29,9 @@ pub use patchy_fog::PatchyFogParams;
 pub use smoke_column::{SmokeColumn, SmokeColumnParams};
 pub use steam::{Steam, SteamParams};
 
+/// Turbulence (a sum of octaves of noise in [0, 1) weighted 1, ½, ¼, …) stays below this.
+pub const TURBULENCE_BOUND: f64 = 2.0;
+
 /// A volume density function in solid space.
 pub trait Vdf: Send + Sync {
     /// The density at `pnt` (noise space), which is `pnt_world` (world space) mapped through
@@ -137,6 +140,32 @@ impl ModelSpec {
             ModelSpec::PatchyFog(p) => p.validate(),
             ModelSpec::Steam(p) => p.validate(),
             ModelSpec::SmokeColumn(p) => p.validate(),
+        }
+    }
+
+    /// An upper bound of the densities the model can give, from its parameters alone:
+    /// turbulence is a sum of octaves of noise below 1 weighted 1, ½, ¼, …, so below
+    /// [`TURBULENCE_BOUND`]; the powered models raise `max_density · turbulence` to their
+    /// exponent, the smoke column scales `1 + 0.05 · turbulence` by its `density_scale`.
+    pub fn density_bound(&self) -> f64 {
+        let powered =
+            |max: f32, exponent: f32| (TURBULENCE_BOUND * max as f64).powf(exponent as f64);
+        match self {
+            ModelSpec::BasicGas(p) => powered(p.max_density, p.exponent),
+            ModelSpec::PatchyFog(p) => powered(p.max_density, p.exponent),
+            ModelSpec::Steam(p) => powered(p.max_density, p.exponent),
+            ModelSpec::SmokeColumn(p) => {
+                (1.0 + smoke_column::DENSITY_TURB as f64 * TURBULENCE_BOUND)
+                    * p.density_scale as f64
+            }
+        }
+    }
+
+    /// The key of the parameter that scales the density (`max_density` or `density_scale`).
+    pub fn density_key(&self) -> &'static str {
+        match self {
+            ModelSpec::SmokeColumn(_) => "density_scale",
+            _ => "max_density",
         }
     }
 

@@ -48,7 +48,7 @@ const HELIX_Z_TURB: f32 = 0.03;
 /// The centre moves by the turbulence along x and by 0.75 of it along z.
 const CENTER_Z_TURB: f32 = 0.75;
 /// Turbulence added to the radial falloff.
-const DENSITY_TURB: f32 = 0.05;
+pub(crate) const DENSITY_TURB: f32 = 0.05;
 /// The column widens over heights up to this many times the zero-density height.
 const WIDENING_LENGTH: f32 = 1.75;
 

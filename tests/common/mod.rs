@@ -163,9 +163,16 @@ use glam::DVec3;
 
 /// A real baked density grid: `preset_name` at `resolution` voxels along its longest axis.
 pub fn baked(preset_name: &str, resolution: u32, storage: Storage) -> VdbGrid {
-    let loaded = preset::load(preset_name).expect("embedded preset");
+    let loaded = preset::load_with(
+        preset_name,
+        &[preset::Override::new(
+            "grid.resolution",
+            resolution.to_string(),
+            "test",
+        )],
+    )
+    .expect("embedded preset");
     let options = BakeOptions {
-        resolution: Some(resolution),
         storage,
         ..BakeOptions::default()
     };
@@ -177,17 +184,16 @@ pub fn baked(preset_name: &str, resolution: u32, storage: Storage) -> VdbGrid {
 /// A real shadow table of `density` for the preset's first light, as a grid.
 pub fn shadow_of(preset_name: &str, density: &VdbGrid, resolution: u32) -> VdbGrid {
     use gasvdb::field::GridField;
-    use gasvdb::light::Light;
     use gasvdb::shadow::{ShadowSource, ShadowTable};
     let loaded = preset::load(preset_name).expect("embedded preset");
-    let light = Light::from_spec(&loaded.preset.lights[0]);
-    ShadowTable::build(
+    let light = gasvdb::scene::build::light(&loaded.preset.lights[0]);
+    let table = ShadowTable::build(
         &GridField::new(&density.grid),
         &light,
         resolution,
         ShadowSource::Grid,
-    )
-    .to_vdb_grid(density.storage)
+    );
+    gasvdb::schema::shadow_grid(&table, density.storage)
 }
 
 /// A grid with every structure the format has: leaves at negative coordinates, inactive

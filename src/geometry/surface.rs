@@ -375,71 +375,6 @@ impl Surfaces {
     }
 }
 
-impl Surfaces {
-    /// The surfaces a preset's `[[surface]]` entries describe (validated), the teacup
-    /// group expanded into its parts.
-    pub fn from_specs(specs: &[crate::preset::SurfaceSpec]) -> Surfaces {
-        use crate::preset::SurfaceKind;
-        let mut list = Vec::new();
-        for s in specs {
-            let material = Material {
-                color: Vec3::from(s.color),
-                specular: s.specular,
-                shininess: s.shininess,
-            };
-            let shape = match s.kind {
-                SurfaceKind::Plane => Shape::Plane {
-                    half_size: s.size.map(Vec2::from),
-                },
-                SurfaceKind::Disk => Shape::Disk {
-                    radius: s.radius.unwrap_or(1.0),
-                    inner_radius: s.inner_radius.unwrap_or(0.0),
-                },
-                SurfaceKind::Sphere => Shape::Sphere {
-                    radius: s.radius.unwrap_or(1.0),
-                },
-                SurfaceKind::Box => Shape::Box {
-                    half: Vec3::from(s.half_extents.unwrap_or([0.5; 3])),
-                },
-                SurfaceKind::Cylinder => Shape::Cylinder {
-                    radius: s.radius.unwrap_or(1.0),
-                    height: s.height.unwrap_or(1.0),
-                    capped: s.capped.unwrap_or(false),
-                },
-                SurfaceKind::Torus => Shape::Torus {
-                    major: s.major_radius.unwrap_or(1.0),
-                    minor: s.minor_radius.unwrap_or(0.25),
-                },
-                SurfaceKind::Teacup => Shape::Sphere { radius: 0.0 },
-            };
-            let placed = Surface::placed(
-                shape,
-                Vec3::from(s.position),
-                Vec3::from(s.rotation_deg),
-                s.scale,
-                material,
-            );
-            if s.kind == SurfaceKind::Teacup {
-                let table = (s.table != Some(false))
-                    .then(|| Vec3::from(s.table_color.unwrap_or([0.55, 0.40, 0.28])));
-                list.extend(super::teacup::teacup(
-                    s.radius.unwrap_or(0.5),
-                    s.height.unwrap_or(0.6),
-                    s.wall,
-                    s.tea_level,
-                    s.tea_color.map(Vec3::from),
-                    s.saucer_radius,
-                    table,
-                    &placed,
-                ));
-            } else {
-                list.push(placed);
-            }
-        }
-        Surfaces { list }
-    }
-}
-
 impl crate::shadow::Occluder for Surfaces {
     fn blocks(&self, a: Vec3, b: Vec3) -> Option<f32> {
         let d = b - a;
@@ -448,6 +383,10 @@ impl crate::shadow::Occluder for Surfaces {
             return None;
         }
         self.intersect(a, d / len, len).map(|h| h.t)
+    }
+
+    fn is_empty(&self) -> bool {
+        self.list.is_empty()
     }
 }
 

@@ -33,14 +33,19 @@ pub fn teacup(
     placement: &Surface,
 ) -> Vec<Surface> {
     let china = placement.material;
-    let wall = wall.unwrap_or(0.06 * radius).min(radius * 0.5);
+    // Validation keeps the wall below half the radius and the height; the clamps only keep
+    // a cup built from unchecked values well formed.
+    let wall = wall
+        .unwrap_or(0.06 * radius)
+        .min(radius * 0.5)
+        .min(height * 0.5);
     let tea = Material {
         color: tea_color.unwrap_or(Vec3::new(0.25, 0.12, 0.05)),
         specular: 0.3,
         shininess: 64.0,
     };
     let inner = radius - wall;
-    let tea_level = tea_level.unwrap_or(0.9 * height).clamp(wall, height);
+    let tea_level = tea_level.unwrap_or(0.9 * height).max(wall).min(height);
     let saucer_radius = saucer_radius.unwrap_or(1.7 * radius);
     let saucer_thickness = 0.05 * radius;
     let minor = 0.05 * height;

@@ -48,15 +48,20 @@
 //! [`GridSpec`], [`LightSpec`], [`CameraSpec`], [`RenderSpec`], [`SurfaceSpec`]); each model's
 //! parameters are the table in its file under `src/vdf/`.
 
+mod document;
+mod validate;
+
 use std::fmt;
-use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
-use toml_edit::{Item, Key, Value};
+
+pub use document::Override;
+pub use validate::{Invalid, validate_view};
 
 use crate::aabb::Aabb;
+use crate::limits::{DEFAULT_RESOLUTION, DEFAULT_SHADOW_RESOLUTION};
 use crate::noise::{NoiseLattice, Turbulence};
 use crate::solid_space::{GasObject, NoiseSpace};
 use crate::vdf::ModelSpec;
@@ -65,37 +70,41 @@ use crate::vdf::ModelSpec;
 pub const EMBEDDED: &[(&str, &str)] = &[
     (
         "basic-gas-pow1",
-        include_str!("../presets/basic-gas-pow1.toml"),
+        include_str!("../../presets/basic-gas-pow1.toml"),
     ),
     (
         "basic-gas-pow2",
-        include_str!("../presets/basic-gas-pow2.toml"),
+        include_str!("../../presets/basic-gas-pow2.toml"),
     ),
     (
         "basic-gas-pow3",
-        include_str!("../presets/basic-gas-pow3.toml"),
+        include_str!("../../presets/basic-gas-pow3.toml"),
     ),
     (
         "basic-gas-sine",
-        include_str!("../presets/basic-gas-sine.toml"),
+        include_str!("../../presets/basic-gas-sine.toml"),
     ),
-    ("patchy-fog", include_str!("../presets/patchy-fog.toml")),
-    ("steam-plain", include_str!("../presets/steam-plain.toml")),
+    ("patchy-fog", include_str!("../../presets/patchy-fog.toml")),
+    (
+        "steam-plain",
+        include_str!("../../presets/steam-plain.toml"),
+    ),
     (
         "steam-spherical",
-        include_str!("../presets/steam-spherical.toml"),
+        include_str!("../../presets/steam-spherical.toml"),
     ),
-    ("steam-teacup", include_str!("../presets/steam-teacup.toml")),
-    ("smoke-column", include_str!("../presets/smoke-column.toml")),
+    (
+        "steam-teacup",
+        include_str!("../../presets/steam-teacup.toml"),
+    ),
+    (
+        "smoke-column",
+        include_str!("../../presets/smoke-column.toml"),
+    ),
 ];
 
 /// The preset that commands use when none is named.
 pub const DEFAULT_PRESET: &str = "steam-teacup";
-
-/// Default grid resolution: voxels along the longest axis of the object's bounds.
-pub const DEFAULT_RESOLUTION: u32 = 128;
-/// Largest grid resolution a preset may ask for along one axis.
-pub const MAX_RESOLUTION: u32 = 16_384;
 
 /// A scene file: model, object, grid, lights, camera and render settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -121,6 +130,25 @@ pub struct Preset {
     #[serde(default)]
     pub render: RenderSpec,
     /// Solid surfaces composited with the gas (`[[surface]]`).
+    #[serde(default, rename = "surface")]
+    pub surfaces: Vec<SurfaceSpec>,
+}
+
+/// What surrounds a gas, without the gas: lights, camera, render settings and surfaces.
+/// A `.vdb` file without a gasvdb preset is rendered with one of these.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct View {
+    /// The lights (`[[light]]`).
+    #[serde(default, rename = "light")]
+    pub lights: Vec<LightSpec>,
+    /// The camera.
+    #[serde(default)]
+    pub camera: CameraSpec,
+    /// Render settings.
+    #[serde(default)]
+    pub render: RenderSpec,
+    /// Surfaces (`[[surface]]`).
     #[serde(default, rename = "surface")]
     pub surfaces: Vec<SurfaceSpec>,
 }
@@ -225,127 +253,6 @@ fn grey() -> [f32; 3] {
 
 fn shininess() -> f32 {
     32.0
-}
-
-impl SurfaceSpec {
-    /// The keys this kind needs and the optional keys it may take, beside the common ones.
-    fn keys(&self) -> (&'static [&'static str], &'static [&'static str]) {
-        match self.kind {
-            SurfaceKind::Plane => (&[], &["size"]),
-            SurfaceKind::Disk => (&["radius"], &["inner_radius"]),
-            SurfaceKind::Sphere => (&["radius"], &[]),
-            SurfaceKind::Box => (&["half_extents"], &[]),
-            SurfaceKind::Cylinder => (&["radius", "height"], &["capped"]),
-            SurfaceKind::Torus => (&["major_radius", "minor_radius"], &[]),
-            SurfaceKind::Teacup => (
-                &["radius", "height"],
-                &[
-                    "wall",
-                    "tea_level",
-                    "tea_color",
-                    "saucer_radius",
-                    "table_color",
-                    "table",
-                ],
-            ),
-        }
-    }
-
-    /// The shape keys that are set.
-    fn set_keys(&self) -> Vec<&'static str> {
-        let mut k = Vec::new();
-        let mut add = |set: bool, name: &'static str| {
-            if set {
-                k.push(name)
-            }
-        };
-        add(self.size.is_some(), "size");
-        add(self.radius.is_some(), "radius");
-        add(self.inner_radius.is_some(), "inner_radius");
-        add(self.half_extents.is_some(), "half_extents");
-        add(self.height.is_some(), "height");
-        add(self.capped.is_some(), "capped");
-        add(self.major_radius.is_some(), "major_radius");
-        add(self.minor_radius.is_some(), "minor_radius");
-        add(self.wall.is_some(), "wall");
-        add(self.tea_level.is_some(), "tea_level");
-        add(self.tea_color.is_some(), "tea_color");
-        add(self.saucer_radius.is_some(), "saucer_radius");
-        add(self.table_color.is_some(), "table_color");
-        add(self.table.is_some(), "table");
-        k
-    }
-
-    /// Checks that the kind's keys are there, that no other shape key is, and the ranges.
-    fn validate(&self, key: &dyn Fn(&str) -> String) -> Result<(), (String, String)> {
-        let (required, optional) = self.keys();
-        let set = self.set_keys();
-        for r in required {
-            if !set.contains(r) {
-                return Err((
-                    key(r),
-                    format!("a {:?} surface needs `{r}`", self.kind).to_lowercase(),
-                ));
-            }
-        }
-        for s in &set {
-            if !required.contains(s) && !optional.contains(s) {
-                return Err((
-                    key(s),
-                    format!("`{s}` is not used by a {:?} surface", self.kind).to_lowercase(),
-                ));
-            }
-        }
-        let positive = |name: &str, v: Option<f32>| match v {
-            Some(x) if !(x.is_finite() && x > 0.0) => {
-                Err((key(name), format!("expected a number > 0, found {x}")))
-            }
-            _ => Ok(()),
-        };
-        positive("scale", Some(self.scale))?;
-        positive("radius", self.radius)?;
-        positive("height", self.height)?;
-        positive("major_radius", self.major_radius)?;
-        positive("minor_radius", self.minor_radius)?;
-        positive("wall", self.wall)?;
-        positive("saucer_radius", self.saucer_radius)?;
-        if let Some(h) = self.half_extents
-            && h.iter().any(|v| *v <= 0.0)
-        {
-            return Err((key("half_extents"), "expected half extents > 0".into()));
-        }
-        if let Some(s) = self.size
-            && s.iter().any(|v| *v <= 0.0)
-        {
-            return Err((key("size"), "expected extents > 0".into()));
-        }
-        if let (Some(i), Some(r)) = (self.inner_radius, self.radius)
-            && !(0.0..r).contains(&i)
-        {
-            return Err((
-                key("inner_radius"),
-                format!("expected 0 <= inner_radius < radius ({r}), found {i}"),
-            ));
-        }
-        if let (Some(w), Some(r)) = (self.wall, self.radius)
-            && w >= r
-        {
-            return Err((
-                key("wall"),
-                format!("expected a wall thinner than the radius ({r}), found {w}"),
-            ));
-        }
-        if self
-            .color
-            .iter()
-            .chain(self.tea_color.iter().flatten())
-            .any(|c| *c < 0.0)
-            || self.specular < 0.0
-        {
-            return Err((key("color"), "expected colours and specular >= 0".into()));
-        }
-        Ok(())
-    }
 }
 
 /// The gas object: world bounds and the noise-space transform (the chapter's solid space).
@@ -504,7 +411,7 @@ impl Default for RenderSpec {
             step: None,
             shadow_step: None,
             min_transmittance: 0.01,
-            shadow_resolution: 64,
+            shadow_resolution: DEFAULT_SHADOW_RESOLUTION,
         }
     }
 }
@@ -522,13 +429,18 @@ pub enum PresetError {
         source: std::io::Error,
     },
     /// Neither an embedded name nor a file.
-    #[error("unknown preset `{name}` (no such file either); embedded presets: {known}")]
+    #[error("unknown preset `{name}` (no such file either); {suggestion}embedded presets: {known}")]
     Unknown {
         /// What was asked for.
         name: String,
+        /// `did you mean `NAME`? ` for a near miss, else empty.
+        suggestion: String,
         /// The embedded names, comma separated.
         known: String,
     },
+    /// A description could not be written as TOML.
+    #[error("cannot write the preset as TOML: {0}")]
+    Serialize(String),
     /// The TOML is malformed, or a key is unknown, of the wrong type, missing or out of range.
     #[error("{0}")]
     Invalid(Box<InvalidPreset>),
@@ -578,16 +490,53 @@ pub fn embedded(name: &str) -> Option<&'static str> {
     EMBEDDED.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
 }
 
+/// The embedded preset whose name is nearest `name` (by edit distance), if one is near.
+pub fn nearest_embedded(name: &str) -> Option<&'static str> {
+    EMBEDDED
+        .iter()
+        .map(|(n, _)| (edit_distance(name, n), *n))
+        .filter(|(d, n)| *d <= (n.len() / 3).max(2))
+        .min()
+        .map(|(_, n)| n)
+}
+
+/// Levenshtein distance between two strings, by characters.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let above = row[j + 1];
+            row[j + 1] = (above + 1)
+                .min(row[j] + 1)
+                .min(diagonal + usize::from(ca != *cb));
+            diagonal = above;
+        }
+    }
+    row[b.len()]
+}
+
 /// Loads a preset by embedded name, or else by path.
 pub fn load(name_or_path: &str) -> Result<LoadedPreset, PresetError> {
+    load_with(name_or_path, &[])
+}
+
+/// Loads a preset by embedded name, or else by path, with command-line values merged in
+/// before validation.
+pub fn load_with(name_or_path: &str, overrides: &[Override]) -> Result<LoadedPreset, PresetError> {
     if let Some(source) = embedded(name_or_path) {
         let origin = format!("preset {name_or_path}");
-        return parse(name_or_path, &origin, source);
+        return parse_with(name_or_path, &origin, source, overrides);
     }
     let path = Path::new(name_or_path);
     if !path.exists() && !name_or_path.contains(['/', '\\']) && !name_or_path.ends_with(".toml") {
         return Err(PresetError::Unknown {
             name: name_or_path.to_string(),
+            suggestion: nearest_embedded(name_or_path)
+                .map(|n| format!("did you mean `{n}`? "))
+                .unwrap_or_default(),
             known: EMBEDDED
                 .iter()
                 .map(|(n, _)| *n)
@@ -595,24 +544,135 @@ pub fn load(name_or_path: &str) -> Result<LoadedPreset, PresetError> {
                 .join(", "),
         });
     }
-    load_file(path)
+    load_file_with(path, overrides)
 }
 
 /// Loads and validates a preset file.
 pub fn load_file(path: &Path) -> Result<LoadedPreset, PresetError> {
-    let source = std::fs::read_to_string(path).map_err(|source| PresetError::Io {
+    load_file_with(path, &[])
+}
+
+/// Loads a preset file with command-line values merged in before validation.
+pub fn load_file_with(path: &Path, overrides: &[Override]) -> Result<LoadedPreset, PresetError> {
+    let origin = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| PresetError::Io {
         path: path.to_path_buf(),
         source,
+    })?;
+    let source = String::from_utf8(bytes).map_err(|e| {
+        let offset = e.utf8_error().valid_up_to();
+        let text = String::from_utf8_lossy(e.as_bytes());
+        let byte = e.as_bytes()[offset];
+        PresetError::Invalid(Box::new(InvalidPreset {
+            origin: origin.clone(),
+            position: Some(document::line_column(&text, offset)),
+            key: None,
+            message: format!("expected UTF-8 text, found byte {byte:#04x} at byte offset {offset}"),
+        }))
     })?;
     let name = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "preset".to_string());
-    parse(&name, &path.display().to_string(), &source)
+    parse_with(&name, &origin, &source, overrides)
 }
 
 /// Parses and validates preset text; `origin` names it in errors.
 pub fn parse(name: &str, origin: &str, source: &str) -> Result<LoadedPreset, PresetError> {
+    parse_with(name, origin, source, &[])
+}
+
+/// Parses preset text, merges `overrides` in and validates the result: an error in a key
+/// of the text names the file, line and column; an error in a key the command line set
+/// names the option.
+pub fn parse_with(
+    name: &str,
+    origin: &str,
+    source: &str,
+    overrides: &[Override],
+) -> Result<LoadedPreset, PresetError> {
+    let (preset, source) = parse_merged(origin, source, overrides, Preset::validate)?;
+    Ok(LoadedPreset {
+        name: name.to_string(),
+        origin: origin.to_string(),
+        source,
+        preset,
+    })
+}
+
+impl View {
+    /// The view serialised, `overrides` merged in, and validated again: how a scene made
+    /// for a file without a preset takes command-line values.
+    pub fn with_overrides(
+        &self,
+        origin: &str,
+        overrides: &[Override],
+    ) -> Result<View, PresetError> {
+        let text = toml::to_string(self).map_err(|e| PresetError::Serialize(e.to_string()))?;
+        Ok(parse_merged(origin, &text, overrides, View::validate)?.0)
+    }
+}
+
+/// Parses `source` as a `T`, merges `overrides`, validates; returns the value and the
+/// merged text.
+fn parse_merged<T: serde::de::DeserializeOwned>(
+    origin: &str,
+    source: &str,
+    overrides: &[Override],
+    validate: fn(&T) -> Result<(), validate::Invalid>,
+) -> Result<(T, String), PresetError> {
+    // The text alone first: its errors carry its own lines and columns, except in keys
+    // that the command line replaces.
+    match parse_document(origin, source, validate) {
+        Ok(t) if overrides.is_empty() => return Ok((t, source.to_string())),
+        Err(e) if overrides.is_empty() => return Err(e),
+        Err(PresetError::Invalid(e))
+            if !e
+                .key
+                .as_deref()
+                .is_some_and(|k| overrides.iter().any(|o| o.covers(k))) =>
+        {
+            return Err(PresetError::Invalid(e));
+        }
+        _ => {}
+    }
+    let from_command_line = |o: &Override, key: Option<String>, message: String| {
+        PresetError::Invalid(Box::new(InvalidPreset {
+            origin: format!("command line `{}`", o.flag),
+            position: None,
+            key: key.or_else(|| Some(o.key.clone())),
+            message,
+        }))
+    };
+    let merged = document::merge(source, overrides)
+        .map_err(|(o, message)| from_command_line(&o, None, message))?;
+    let merged_origin = format!("{origin} with the command line's values");
+    match parse_document(&merged_origin, &merged, validate) {
+        Ok(t) => Ok((t, merged)),
+        Err(PresetError::Invalid(e)) => {
+            let culprit = e
+                .key
+                .as_deref()
+                .and_then(|k| overrides.iter().rev().find(|o| o.covers(k)));
+            Err(match culprit {
+                Some(o) => from_command_line(o, e.key.clone(), e.message.clone()),
+                None => PresetError::Invalid(Box::new(InvalidPreset {
+                    position: None,
+                    ..*e
+                })),
+            })
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// Parses and validates one document.
+fn parse_document<T: serde::de::DeserializeOwned>(
+    origin: &str,
+    source: &str,
+    validate: fn(&T) -> Result<(), validate::Invalid>,
+) -> Result<T, PresetError> {
+    use document::{entries, key_at, line_column, plain};
     let invalid = |position, key, message: String| {
         PresetError::Invalid(Box::new(InvalidPreset {
             origin: origin.to_string(),
@@ -627,27 +687,29 @@ pub fn parse(name: &str, origin: &str, source: &str) -> Result<LoadedPreset, Pre
         invalid(position, None, e.message().trim().to_string())
     })?;
     let entries = entries(&document);
-    let preset: Preset = toml::from_str(source).map_err(|e| {
+    let value: T = toml::from_str(source).map_err(|e| {
         let span = e.span();
         let position = span.as_ref().map(|s| line_column(source, s.start));
         let key = span.and_then(|s| key_at(&entries, s.start));
-        invalid(position, key, e.message().trim().to_string())
+        invalid(position, key, plain(e.message()))
     })?;
-    if let Some(e) = entries
-        .iter()
-        .find(|e| e.float.is_some_and(|f| !f.is_finite()))
-    {
+    // Every number must be a finite 32-bit float: TOML's are 64-bit.
+    if let Some(e) = entries.iter().find(|e| {
+        e.float
+            .is_some_and(|f| !(f.is_finite() && f.abs() <= f32::MAX as f64))
+    }) {
         let position = e.value_span.as_ref().map(|s| line_column(source, s.start));
         return Err(invalid(
             position,
             Some(e.path.clone()),
             format!(
-                "expected a finite number, found {}",
+                "expected a finite number within ±{:e} (32 bits), found {}",
+                f32::MAX,
                 e.float.unwrap_or_default()
             ),
         ));
     }
-    preset.validate().map_err(|(key, message)| {
+    validate(&value).map_err(|(key, message)| {
         let position = entries
             .iter()
             .find(|e| e.path == key)
@@ -661,194 +723,10 @@ pub fn parse(name: &str, origin: &str, source: &str) -> Result<LoadedPreset, Pre
             .map(|s| line_column(source, s.start));
         invalid(position, Some(key), message)
     })?;
-    Ok(LoadedPreset {
-        name: name.to_string(),
-        origin: origin.to_string(),
-        source: source.to_string(),
-        preset,
-    })
+    Ok(value)
 }
 
 impl Preset {
-    /// Checks every value's range; on failure the dotted key and what was expected.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        let model_key = format!("model.{}", self.model.name());
-        self.model
-            .validate()
-            .map_err(|e| (format!("{model_key}.{}", e.key), e.message))?;
-        let o = &self.object;
-        let bounds = self.bounds();
-        if bounds.is_empty() || bounds.size().min_element() <= 0.0 {
-            return Err((
-                "object.bounds_max".into(),
-                format!(
-                    "expected bounds_max above bounds_min on every axis (a non-empty box), found {:?} .. {:?}",
-                    o.bounds_min, o.bounds_max
-                ),
-            ));
-        }
-        if o.noise_scale.contains(&0.0) {
-            return Err((
-                "object.noise_scale".into(),
-                "expected non-zero scales".into(),
-            ));
-        }
-        if let Some(p) = o.pixel_size
-            && (!p.is_finite() || p <= 0.0)
-        {
-            return Err((
-                "object.pixel_size".into(),
-                format!("expected a number > 0, found {p}"),
-            ));
-        }
-        match (self.grid.resolution, self.grid.voxel_size) {
-            (Some(_), Some(_)) => {
-                return Err((
-                    "grid.voxel_size".into(),
-                    "give either grid.resolution or grid.voxel_size, not both".into(),
-                ));
-            }
-            (Some(r), None) if !(1..=MAX_RESOLUTION).contains(&r) => {
-                return Err((
-                    "grid.resolution".into(),
-                    format!("expected 1 to {MAX_RESOLUTION}, found {r}"),
-                ));
-            }
-            (None, Some(v)) if !v.is_finite() || v <= 0.0 => {
-                return Err((
-                    "grid.voxel_size".into(),
-                    format!("expected a number > 0, found {v}"),
-                ));
-            }
-            _ => {}
-        }
-        let mut names = std::collections::HashSet::new();
-        for (i, light) in self.lights.iter().enumerate() {
-            let key = |k: &str| format!("light[{i}].{k}");
-            if light.name.is_empty() || !names.insert(light.name.as_str()) {
-                return Err((
-                    key("name"),
-                    format!("expected a unique, non-empty name, found `{}`", light.name),
-                ));
-            }
-            match light.kind {
-                LightKind::Sun => match light.direction {
-                    Some(d) if Vec3::from(d).length() > 0.0 => {}
-                    _ => return Err((key("direction"), "a sun needs a non-zero direction".into())),
-                },
-                LightKind::Point => {
-                    if light.position.is_none() {
-                        return Err((key("position"), "a point light needs a position".into()));
-                    }
-                }
-            }
-            if light.intensity.iter().any(|c| *c < 0.0) {
-                return Err((key("intensity"), "expected intensities >= 0".into()));
-            }
-        }
-        for (i, surface) in self.surfaces.iter().enumerate() {
-            surface.validate(&|k: &str| format!("surface[{i}].{k}"))?;
-        }
-        let c = &self.camera;
-        if c.width == 0 || c.height == 0 {
-            return Err((
-                "camera.width".into(),
-                "expected an image of at least 1×1 pixels".into(),
-            ));
-        }
-        if !(c.fov_deg > 0.0 && c.fov_deg < 180.0) {
-            return Err((
-                "camera.fov_deg".into(),
-                format!("expected 0 < fov_deg < 180, found {}", c.fov_deg),
-            ));
-        }
-        let forward = Vec3::from(c.look_at) - Vec3::from(c.position);
-        if forward.length() == 0.0 || forward.cross(Vec3::from(c.up)).length() == 0.0 {
-            return Err((
-                "camera.up".into(),
-                "expected look_at away from position and up not along the view".into(),
-            ));
-        }
-        let r = &self.render;
-        if r.extinction < 0.0 {
-            return Err((
-                "render.extinction".into(),
-                format!("expected >= 0, found {}", r.extinction),
-            ));
-        }
-        if r.background_attenuation < 0.0 {
-            return Err((
-                "render.background_attenuation".into(),
-                "expected >= 0".into(),
-            ));
-        }
-        if !(0.0..=1.0).contains(&r.albedo) {
-            return Err((
-                "render.albedo".into(),
-                format!("expected 0 to 1, found {}", r.albedo),
-            ));
-        }
-        if r.phase.is_empty() {
-            return Err(("render.phase".into(), "expected at least one lobe".into()));
-        }
-        for (i, lobe) in r.phase.iter().enumerate() {
-            if !(lobe.g > -1.0 && lobe.g < 1.0) {
-                return Err((
-                    format!("render.phase[{i}].g"),
-                    format!("expected -1 < g < 1, found {}", lobe.g),
-                ));
-            }
-            if lobe.weight < 0.0 {
-                return Err((
-                    format!("render.phase[{i}].weight"),
-                    "expected a weight >= 0".into(),
-                ));
-            }
-        }
-        let total: f32 = r.phase.iter().map(|l| l.weight).sum();
-        if (total - 1.0).abs() > 1e-3 {
-            return Err((
-                "render.phase".into(),
-                format!("expected lobe weights summing to 1, found {total}"),
-            ));
-        }
-        if r.spp == 0 {
-            return Err((
-                "render.spp".into(),
-                "expected at least 1 sample per pixel".into(),
-            ));
-        }
-        if let Some(s) = r.step
-            && (!s.is_finite() || s <= 0.0)
-        {
-            return Err((
-                "render.step".into(),
-                format!("expected a step > 0, found {s}"),
-            ));
-        }
-        if let Some(s) = r.shadow_step
-            && (!s.is_finite() || s <= 0.0)
-        {
-            return Err((
-                "render.shadow_step".into(),
-                format!("expected a step > 0, found {s}"),
-            ));
-        }
-        if !(0.0..1.0).contains(&r.min_transmittance) {
-            return Err((
-                "render.min_transmittance".into(),
-                "expected 0 <= min_transmittance < 1".into(),
-            ));
-        }
-        if !(1..=4096).contains(&r.shadow_resolution) {
-            return Err((
-                "render.shadow_resolution".into(),
-                "expected 1 to 4096".into(),
-            ));
-        }
-        Ok(())
-    }
-
     /// The object's world bounds.
     pub fn bounds(&self) -> Aabb {
         Aabb::new(
@@ -903,123 +781,14 @@ impl Preset {
     }
 
     /// The preset as TOML text (for metadata and for `--print-preset`).
-    pub fn to_toml(&self) -> String {
-        toml::to_string(self).unwrap_or_default()
+    pub fn to_toml(&self) -> Result<String, PresetError> {
+        toml::to_string(self).map_err(|e| PresetError::Serialize(e.to_string()))
     }
-}
-
-/// One key of the document, flattened: dotted path, spans, and its value if a float.
-#[derive(Debug)]
-struct Entry {
-    path: String,
-    key_span: Option<Range<usize>>,
-    value_span: Option<Range<usize>>,
-    float: Option<f64>,
-}
-
-/// Every key and array element of the document, depth first.
-fn entries<S>(document: &toml_edit::Document<S>) -> Vec<Entry> {
-    let mut out = Vec::new();
-    walk_item(document.as_item(), "", None, &mut out);
-    out
-}
-
-fn join(path: &str, key: &str) -> String {
-    if path.is_empty() {
-        key.to_string()
-    } else {
-        format!("{path}.{key}")
-    }
-}
-
-fn walk_item(item: &Item, path: &str, key: Option<&Key>, out: &mut Vec<Entry>) {
-    if !path.is_empty() {
-        out.push(Entry {
-            path: path.to_string(),
-            key_span: key.and_then(|k| k.span()),
-            value_span: item.span(),
-            float: item.as_float(),
-        });
-    }
-    match item {
-        Item::Table(t) => {
-            for (k, v) in t.iter() {
-                walk_item(v, &join(path, k), t.key(k), out);
-            }
-        }
-        Item::ArrayOfTables(a) => {
-            for (i, t) in a.iter().enumerate() {
-                let p = format!("{path}[{i}]");
-                out.push(Entry {
-                    path: p.clone(),
-                    key_span: None,
-                    value_span: t.span(),
-                    float: None,
-                });
-                for (k, v) in t.iter() {
-                    walk_item(v, &join(&p, k), t.key(k), out);
-                }
-            }
-        }
-        Item::Value(v) => walk_value_children(v, path, out),
-        Item::None => {}
-    }
-}
-
-fn walk_value_children(value: &Value, path: &str, out: &mut Vec<Entry>) {
-    match value {
-        Value::Array(a) => {
-            for (i, v) in a.iter().enumerate() {
-                let p = format!("{path}[{i}]");
-                out.push(Entry {
-                    path: p.clone(),
-                    key_span: None,
-                    value_span: v.span(),
-                    float: v.as_float(),
-                });
-                walk_value_children(v, &p, out);
-            }
-        }
-        Value::InlineTable(t) => {
-            for (k, v) in t.iter() {
-                let p = join(path, k);
-                out.push(Entry {
-                    path: p.clone(),
-                    key_span: t.key(k).and_then(|k| k.span()),
-                    value_span: v.span(),
-                    float: v.as_float(),
-                });
-                walk_value_children(v, &p, out);
-            }
-        }
-        _ => {}
-    }
-}
-
-/// The innermost key whose key or value covers byte `offset`.
-fn key_at(entries: &[Entry], offset: usize) -> Option<String> {
-    entries
-        .iter()
-        .filter_map(|e| {
-            let start = e.key_span.as_ref().or(e.value_span.as_ref())?.start;
-            let end = e.value_span.as_ref().or(e.key_span.as_ref())?.end;
-            (start <= offset && offset < end.max(start + 1)).then_some((end - start, &e.path))
-        })
-        .min_by_key(|(len, _)| *len)
-        .map(|(_, p)| p.clone())
-}
-
-/// 1-based line and column (in characters) of a byte offset.
-fn line_column(source: &str, offset: usize) -> (usize, usize) {
-    let offset = offset.min(source.len());
-    let before = source.get(..offset).unwrap_or(source);
-    let line = before.matches('\n').count() + 1;
-    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, column)
 }
 
 #[cfg(test)]
 mod tests {
+    use super::document::line_column;
     use super::*;
 
     const GOOD: &str = r#"
@@ -1072,7 +841,7 @@ bounds_max = [1.0, 1.0, 1.0]
         assert_eq!(p.voxel_size(), 2.0 / 128.0);
         assert_eq!(p.pixel_size(0.25), 0.25);
         // Round trip through TOML.
-        let again = parse("t", "t.toml", &p.to_toml()).unwrap().preset;
+        let again = parse("t", "t.toml", &p.to_toml().unwrap()).unwrap().preset;
         assert_eq!(again, p);
     }
 

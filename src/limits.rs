@@ -1,0 +1,127 @@
+//! Every limit gasvdb enforces, named once (as OpenVDB's `version.h` names its format
+//! constants): preset validation, command-line ranges, the up-front budgets and the
+//! algorithms read them from here and nowhere else.
+//!
+//! The limits keep every finite input to a result or an error in bounded time and memory:
+//!
+//! | limit | value | why |
+//! |---|---|---|
+//! | [`MIN_RESOLUTION`]..[`MAX_RESOLUTION`] | 1 to 16384 | voxels along the longest axis of the bounds (`grid.resolution`, or `grid.voxel_size` through it) |
+//! | [`MAX_LEAVES`] | 2²⁶ | 8³ leaves a bake may visit (2³⁵ voxels) |
+//! | [`MAX_WORLD_COORDINATE`] | 10⁶ | world coordinates (bounds, lights, camera, surfaces): squared distances stay far inside `f32` |
+//! | [`MAX_VOXELS_FROM_ORIGIN`] | 2²⁰ | distance of the bounds from the origin in voxels: 32-bit positions still resolve ⅛ voxel |
+//! | [`MAX_NOISE_COORDINATE`] | 10⁵ | noise-space coordinates of the bounds: the lattice's fractions keep 3 digits |
+//! | [`MIN_PIXEL_SIZE`] | 2⁻²⁰ | turbulence pixel size in noise space (at most 21 octaves) |
+//! | [`MAX_DENSITY`] | 10⁶ | the largest density a model's parameters can give |
+//! | [`MAX_EXTINCTION`] | 10⁶ | τ per world unit per unit density |
+//! | [`MAX_RADIANCE`] | 10⁹ | light intensities, ambient, background and colours |
+//! | [`MIN_SHADOW_RESOLUTION`]..[`MAX_SHADOW_RESOLUTION`] | 2 to 1024 | shadow-table points per axis |
+//! | [`MAX_IMAGE_SIDE`], [`MAX_PIXELS`] | 16384, 2²⁶ | image width or height, and pixels |
+//! | [`MAX_SPP`] | 65536 | samples per pixel |
+//! | [`MAX_SAMPLES_PER_RAY`] | 2²⁰ | march steps along the longest ray through the gas (`render.step`, `render.shadow_step`) |
+//! | [`MAX_THREADS`] | 256 | worker threads |
+//! | [`DEFAULT_MAX_MEMORY`] | 4 GiB | estimated memory of a job (grid, tables, image); `--max-memory` raises it |
+//! | [`MAX_FOV_DEG`] | 180 (exclusive) | vertical field of view |
+
+/// Default grid resolution: voxels along the longest axis of the object's bounds.
+pub const DEFAULT_RESOLUTION: u32 = 128;
+/// Smallest grid resolution.
+pub const MIN_RESOLUTION: u32 = 1;
+/// Largest grid resolution along one axis.
+pub const MAX_RESOLUTION: u32 = 16_384;
+/// The most 8³ leaves a bake may cover (2²⁶ leaves, 2³⁵ voxels).
+pub const MAX_LEAVES: u64 = 1 << 26;
+/// Largest magnitude of a world coordinate.
+pub const MAX_WORLD_COORDINATE: f32 = 1.0e6;
+/// Largest distance of the object's bounds from the origin, in voxels.
+pub const MAX_VOXELS_FROM_ORIGIN: f64 = (1u64 << 20) as f64;
+/// Largest magnitude of a noise-space coordinate over the object's bounds.
+pub const MAX_NOISE_COORDINATE: f32 = 1.0e5;
+/// Smallest turbulence pixel size in noise space.
+pub const MIN_PIXEL_SIZE: f32 = 1.0 / (1u32 << 20) as f32;
+/// Largest density a model's parameters may give.
+pub const MAX_DENSITY: f32 = 1.0e6;
+/// Largest extinction τ.
+pub const MAX_EXTINCTION: f32 = 1.0e6;
+/// Largest light intensity, ambient, background or colour component.
+pub const MAX_RADIANCE: f32 = 1.0e9;
+/// Default shadow-table points per axis (the chapter uses 32³ or 64³).
+pub const DEFAULT_SHADOW_RESOLUTION: u32 = 64;
+/// Smallest shadow-table points per axis.
+pub const MIN_SHADOW_RESOLUTION: u32 = 2;
+/// Largest shadow-table points per axis.
+pub const MAX_SHADOW_RESOLUTION: u32 = 1024;
+/// Largest image width or height.
+pub const MAX_IMAGE_SIDE: u32 = 16_384;
+/// Most pixels of an image.
+pub const MAX_PIXELS: u64 = 1 << 26;
+/// Most samples per pixel.
+pub const MAX_SPP: u32 = 65_536;
+/// Most march steps along one ray through the gas's box.
+pub const MAX_SAMPLES_PER_RAY: f64 = (1u64 << 20) as f64;
+/// Most worker threads.
+pub const MAX_THREADS: usize = 256;
+/// Default limit of a job's estimated memory, in bytes.
+pub const DEFAULT_MAX_MEMORY: u64 = 4 << 30;
+/// The field of view must stay below this many degrees.
+pub const MAX_FOV_DEG: f32 = 180.0;
+
+/// `1234567` bytes → `1.2 MiB`.
+pub fn human_bytes(n: u64) -> String {
+    const UNITS: [&str; 5] = ["B", "KiB", "MiB", "GiB", "TiB"];
+    let mut v = n as f64;
+    let mut u = 0;
+    while v >= 1024.0 && u + 1 < UNITS.len() {
+        v /= 1024.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{n} B")
+    } else {
+        format!("{v:.1} {}", UNITS[u])
+    }
+}
+
+/// Parses a memory size: bytes, or a number with `K`, `M`, `G`, `T` (powers of 1024,
+/// optionally followed by `iB` or `B`), e.g. `4GiB`, `512M`, `1.5G`.
+pub fn parse_bytes(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let split = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(t.len());
+    let (number, unit) = t.split_at(split);
+    let scale: u64 = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 1,
+        "k" | "kb" | "kib" => 1 << 10,
+        "m" | "mb" | "mib" => 1 << 20,
+        "g" | "gb" | "gib" => 1 << 30,
+        "t" | "tb" | "tib" => 1 << 40,
+        _ => return Err(format!("expected a size such as 4GiB or 512M, found `{s}`")),
+    };
+    match number.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v * (scale as f64) < u64::MAX as f64 => {
+            Ok((v * scale as f64) as u64)
+        }
+        _ => Err(format!(
+            "expected a size > 0 such as 4GiB or 512M, found `{s}`"
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse_and_print() {
+        assert_eq!(parse_bytes("4GiB"), Ok(4 << 30));
+        assert_eq!(parse_bytes("512M"), Ok(512 << 20));
+        assert_eq!(parse_bytes("1.5g"), Ok(3 << 29));
+        assert_eq!(parse_bytes("1000"), Ok(1000));
+        assert!(parse_bytes("-1G").is_err());
+        assert!(parse_bytes("4 apples").is_err());
+        assert!(parse_bytes("0").is_err());
+        assert_eq!(human_bytes(4 << 30), "4.0 GiB");
+        assert_eq!(human_bytes(12), "12 B");
+    }
+}

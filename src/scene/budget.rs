@@ -1,0 +1,206 @@
+//! Budgets checked before work starts: the memory a job will need (grid, shadow tables,
+//! image) and the work along its rays, estimated from the validated scene and refused up
+//! front with a message that names the key, the estimate and the limit.
+//!
+//! The grid's estimate is an upper bound: every leaf of the object's bounds that the
+//! model's support box does not rule out, stored. The tables' is exact (4 bytes a point,
+//! twice that while a bake writes them). A grid read from a file is already in memory and
+//! is budgeted by what it holds.
+
+use crate::grid::{LEAF_DIM, Leaf};
+use crate::limits::{MAX_SAMPLES_PER_RAY, human_bytes};
+use crate::preset::{CameraSpec, Preset, RenderSpec};
+
+/// Memory of one stored leaf, with its share of the tree's nodes.
+const LEAF_BYTES: u64 = std::mem::size_of::<Leaf>() as u64 + 16;
+/// Memory of one table point.
+const TABLE_POINT_BYTES: u64 = 4;
+/// Memory of one pixel: the image, the EXR or PNG being encoded.
+const PIXEL_BYTES: u64 = 48;
+
+/// A job that would need more than it may have: the key whose value costs the most, and
+/// the estimate against the limit.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("key `{key}` {message}")]
+pub struct BudgetError {
+    /// The preset key to change.
+    pub key: String,
+    /// Its value, what it needs, and the limit.
+    pub message: String,
+}
+
+/// One part of an estimate: the key that sets it, its value, bytes, and how it is made up.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Part {
+    /// The preset key whose value decides this part.
+    pub key: String,
+    /// Its value, as written.
+    pub value: String,
+    /// Bytes.
+    pub bytes: u64,
+    /// How the bytes are made up.
+    pub detail: String,
+}
+
+/// The memory a job is estimated to need, part by part.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Estimate {
+    /// The parts.
+    pub parts: Vec<Part>,
+}
+
+impl Estimate {
+    /// All parts together.
+    pub fn total(&self) -> u64 {
+        self.parts.iter().map(|p| p.bytes).sum()
+    }
+
+    /// Adds a part.
+    pub fn add(&mut self, key: &str, value: impl ToString, bytes: u64, detail: String) {
+        self.parts.push(Part {
+            key: key.to_string(),
+            value: value.to_string(),
+            bytes,
+            detail,
+        });
+    }
+
+    /// Refuses the job when the total exceeds `limit`, naming the costliest part.
+    pub fn check(&self, limit: u64) -> Result<(), BudgetError> {
+        let total = self.total();
+        if total <= limit {
+            return Ok(());
+        }
+        let worst = self
+            .parts
+            .iter()
+            .max_by_key(|p| p.bytes)
+            .cloned()
+            .unwrap_or(Part {
+                key: "?".into(),
+                value: String::new(),
+                bytes: total,
+                detail: String::new(),
+            });
+        let detail = if worst.detail.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", worst.detail)
+        };
+        Err(BudgetError {
+            key: worst.key,
+            message: format!(
+                "= {} needs {}{detail}: the job would need {} in all, more than the memory limit of {} (raise it with --max-memory)",
+                worst.value,
+                human_bytes(worst.bytes),
+                human_bytes(total),
+                human_bytes(limit)
+            ),
+        })
+    }
+}
+
+/// The grid key of a preset and its value, for messages.
+fn grid_key(p: &Preset) -> (&'static str, String) {
+    match (p.grid.voxel_size, p.grid.resolution) {
+        (Some(v), _) => ("grid.voxel_size", v.to_string()),
+        (None, Some(r)) => ("grid.resolution", r.to_string()),
+        (None, None) => (
+            "grid.resolution",
+            format!("{} (default)", crate::limits::DEFAULT_RESOLUTION),
+        ),
+    }
+}
+
+/// Adds the baked grid's upper bound: leaves over the bounds that the model's support
+/// box does not rule out.
+pub fn add_grid(estimate: &mut Estimate, p: &Preset) {
+    let voxel = p.voxel_size();
+    let gas = p.gas_object(p.pixel_size(voxel));
+    let support = p.bounds().intersect(&gas.vdf().support());
+    let leaves = |b: &crate::aabb::Aabb| -> u64 {
+        if b.is_empty() {
+            return 0;
+        }
+        let n = (b.size() / (voxel * LEAF_DIM as f32)).floor() + glam::Vec3::splat(2.0);
+        n.x as u64 * n.y as u64 * n.z as u64
+    };
+    let stored = leaves(&support);
+    let visited = leaves(&p.bounds());
+    let (key, value) = grid_key(p);
+    estimate.add(
+        key,
+        value,
+        stored * LEAF_BYTES + visited * 16,
+        format!(
+            "at most {stored} leaves of 8³ voxels of {voxel}, {} each",
+            human_bytes(LEAF_BYTES)
+        ),
+    );
+}
+
+/// Adds the shadow tables: one per light, `copies` arrays of `N³` points each (2 while a
+/// bake writes them as grids, 1 in a render).
+pub fn add_tables(estimate: &mut Estimate, render: &RenderSpec, lights: usize, copies: u64) {
+    if lights == 0 {
+        return;
+    }
+    let n = render.shadow_resolution as u64;
+    let per_light = n.pow(3) * TABLE_POINT_BYTES * copies;
+    estimate.add(
+        "render.shadow_resolution",
+        n,
+        per_light * lights as u64,
+        format!(
+            "{} per light, {lights} light{}",
+            human_bytes(per_light),
+            if lights == 1 { "" } else { "s" }
+        ),
+    );
+}
+
+/// Adds the image.
+pub fn add_image(estimate: &mut Estimate, camera: &CameraSpec) {
+    let pixels = camera.width as u64 * camera.height as u64;
+    estimate.add(
+        "camera.width",
+        format!("{} (× {})", camera.width, camera.height),
+        pixels * PIXEL_BYTES,
+        format!("{pixels} pixels"),
+    );
+}
+
+/// Refuses march and shadow steps that would take more than [`MAX_SAMPLES_PER_RAY`] steps
+/// along the longest ray through the gas's box (its diagonal, `length`).
+pub fn check_steps(
+    render: &RenderSpec,
+    length: f32,
+    default_step: f32,
+    traced: bool,
+) -> Result<(), BudgetError> {
+    let step = render.step.unwrap_or(default_step);
+    let mut checks = vec![(
+        if render.step.is_some() {
+            "render.step"
+        } else {
+            "grid.resolution"
+        },
+        step,
+    )];
+    if traced {
+        checks.push(("render.shadow_step", render.shadow_step.unwrap_or(step)));
+    }
+    for (key, step) in checks {
+        let samples = length as f64 / step as f64;
+        if samples.is_nan() || samples > MAX_SAMPLES_PER_RAY {
+            let least = (length as f64 / MAX_SAMPLES_PER_RAY) as f32;
+            return Err(BudgetError {
+                key: key.to_string(),
+                message: format!(
+                    "= {step} gives {samples:.3e} steps along the longest ray through the gas ({length}), more than the limit of {MAX_SAMPLES_PER_RAY:e}: use a step of at least {least:e}"
+                ),
+            });
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,96 @@
+//! Descriptions become runtime objects: a preset's `[[light]]` entries become [`Light`]s,
+//! its `[[surface]]` entries [`Surfaces`] (the teacup group expanded into its parts). The
+//! descriptions have been validated; nothing here fails.
+
+use glam::{Vec2, Vec3};
+
+use crate::geometry::{Material, Shape, Surface, Surfaces, teacup};
+use crate::light::{Light, LightShape};
+use crate::preset::{LightKind, LightSpec, SurfaceKind, SurfaceSpec};
+
+/// Colour of the teacup's table when the preset gives none.
+const TABLE_COLOR: [f32; 3] = [0.55, 0.40, 0.28];
+
+/// The light a `[[light]]` entry describes.
+pub fn light(spec: &LightSpec) -> Light {
+    let shape = match spec.kind {
+        LightKind::Sun => LightShape::Sun {
+            direction: Vec3::from(spec.direction.unwrap_or([0.0, -1.0, 0.0]))
+                .normalize_or(Vec3::NEG_Y),
+        },
+        LightKind::Point => LightShape::Point {
+            position: Vec3::from(spec.position.unwrap_or([0.0; 3])),
+        },
+    };
+    Light {
+        name: spec.name.clone(),
+        shape,
+        intensity: Vec3::from(spec.intensity),
+    }
+}
+
+/// The lights of `specs`, in order.
+pub fn lights(specs: &[LightSpec]) -> Vec<Light> {
+    specs.iter().map(light).collect()
+}
+
+/// The surfaces `[[surface]]` entries describe, the teacup group expanded into its parts.
+pub fn surfaces(specs: &[SurfaceSpec]) -> Surfaces {
+    let mut list = Vec::new();
+    for s in specs {
+        let material = Material {
+            color: Vec3::from(s.color),
+            specular: s.specular,
+            shininess: s.shininess,
+        };
+        let shape = match s.kind {
+            SurfaceKind::Plane => Shape::Plane {
+                half_size: s.size.map(Vec2::from),
+            },
+            SurfaceKind::Disk => Shape::Disk {
+                radius: s.radius.unwrap_or(1.0),
+                inner_radius: s.inner_radius.unwrap_or(0.0),
+            },
+            SurfaceKind::Sphere => Shape::Sphere {
+                radius: s.radius.unwrap_or(1.0),
+            },
+            SurfaceKind::Box => Shape::Box {
+                half: Vec3::from(s.half_extents.unwrap_or([0.5; 3])),
+            },
+            SurfaceKind::Cylinder => Shape::Cylinder {
+                radius: s.radius.unwrap_or(1.0),
+                height: s.height.unwrap_or(1.0),
+                capped: s.capped.unwrap_or(false),
+            },
+            SurfaceKind::Torus => Shape::Torus {
+                major: s.major_radius.unwrap_or(1.0),
+                minor: s.minor_radius.unwrap_or(0.25),
+            },
+            SurfaceKind::Teacup => Shape::Sphere { radius: 0.0 },
+        };
+        let placed = Surface::placed(
+            shape,
+            Vec3::from(s.position),
+            Vec3::from(s.rotation_deg),
+            s.scale,
+            material,
+        );
+        if s.kind == SurfaceKind::Teacup {
+            let table =
+                (s.table != Some(false)).then(|| Vec3::from(s.table_color.unwrap_or(TABLE_COLOR)));
+            list.extend(teacup::teacup(
+                s.radius.unwrap_or(0.5),
+                s.height.unwrap_or(0.6),
+                s.wall,
+                s.tea_level,
+                s.tea_color.map(Vec3::from),
+                s.saucer_radius,
+                table,
+                &placed,
+            ));
+        } else {
+            list.push(placed);
+        }
+    }
+    Surfaces::new(list)
+}

@@ -1,0 +1,313 @@
+//! gasvdb's own files, in one place: the names of its grids, the metadata keys it writes,
+//! how a shadow table is encoded as a grid, and reading all of it back. The `.vdb` format
+//! code ([`crate::vdb`]) knows nothing of this; the rest of gasvdb and the tools in `tools/`
+//! (through `gasvdb info --json`) read our files only through here.
+//!
+//! | grid | metadata key | meaning |
+//! |---|---|---|
+//! | `density` | `gasvdb:preset` | the preset's name |
+//! | | `gasvdb:model` | the model's name |
+//! | | `gasvdb:parameters` | the whole preset as TOML (command-line values included) |
+//! | | `gasvdb:pixel_size` | the turbulence pixel size used, in noise space |
+//! | | `gasvdb:up` | `y` (the chapter's frame) or `z` (Blender's) |
+//! | | `gasvdb:version` | the version of gasvdb that baked it |
+//! | `shadow.<light>` | `gasvdb:light_type` | `sun` or `point` |
+//! | | `gasvdb:light_direction` / `gasvdb:light_position` | the sun's direction of travel / the point light's position |
+//! | | `gasvdb:light_intensity` | RGB |
+//! | | `gasvdb:shadow_source` | `grid` or `model` |
+//! | | `gasvdb:shadow_resolution`, `gasvdb:shadow_dims` | points per axis |
+//! | | `gasvdb:value` | what the values mean ([`VALUE_MEANING`]) |
+
+use glam::{IVec3, UVec3};
+
+use crate::grid::{Grid, UpAxis};
+use crate::light::{Light, LightShape};
+use crate::shadow::{ShadowSource, ShadowTable};
+use crate::vdb::format::{CLASS_FOG_VOLUME, META_CLASS};
+use crate::vdb::{MetaValue, Metadata, Storage, VdbFile, VdbGrid};
+
+/// The name of the density grid in the files gasvdb writes.
+pub const DENSITY_GRID: &str = "density";
+/// Prefix of shadow grid names: `shadow.<light name>`.
+pub const SHADOW_PREFIX: &str = "shadow.";
+
+/// Density grid metadata: the preset's name.
+pub const META_PRESET: &str = "gasvdb:preset";
+/// Density grid metadata: the model's name.
+pub const META_MODEL: &str = "gasvdb:model";
+/// Density grid metadata: the whole preset as TOML.
+pub const META_PARAMETERS: &str = "gasvdb:parameters";
+/// Density grid metadata: the version of gasvdb that baked the grid.
+pub const META_VERSION: &str = "gasvdb:version";
+/// Density grid metadata: the up axis of the stored grid, `y` or `z`.
+pub const META_UP: &str = "gasvdb:up";
+/// Density grid metadata: the turbulence pixel size used, in noise space.
+pub const META_PIXEL_SIZE: &str = "gasvdb:pixel_size";
+
+/// Shadow grid metadata: `sun` or `point`.
+pub const META_LIGHT_TYPE: &str = "gasvdb:light_type";
+/// Shadow grid metadata: a sun's direction of travel.
+pub const META_LIGHT_DIRECTION: &str = "gasvdb:light_direction";
+/// Shadow grid metadata: a point light's position.
+pub const META_LIGHT_POSITION: &str = "gasvdb:light_position";
+/// Shadow grid metadata: the light's RGB intensity.
+pub const META_LIGHT_INTENSITY: &str = "gasvdb:light_intensity";
+/// Shadow grid metadata: `grid` or `model`.
+pub const META_SOURCE: &str = "gasvdb:shadow_source";
+/// Shadow grid metadata: points per axis (the largest).
+pub const META_RESOLUTION: &str = "gasvdb:shadow_resolution";
+/// Shadow grid metadata: points along each axis.
+pub const META_DIMS: &str = "gasvdb:shadow_dims";
+/// Shadow grid metadata: what the values mean.
+pub const META_VALUE: &str = "gasvdb:value";
+/// What a shadow grid's values mean, as written in its metadata.
+pub const VALUE_MEANING: &str = "optical path: integral of density ds from the point to the light, world units; transmittance = exp(-tau * value)";
+/// OpenVDB's class of grids that are neither fog volumes nor level sets.
+pub const CLASS_UNKNOWN: &str = "unknown";
+
+/// Why one of our grids could not be read back.
+#[derive(Debug, thiserror::Error)]
+pub enum SchemaError {
+    /// A shadow grid lacks what a shadow table records.
+    #[error("grid `{grid}` is not a readable gasvdb shadow table: {what}")]
+    NotATable {
+        /// The grid's name.
+        grid: String,
+        /// What is missing or wrong.
+        what: String,
+    },
+    /// The file has no float grid to use.
+    #[error("no float grid `{name}`; the file's float grids: {available}")]
+    NoGrid {
+        /// The name asked for.
+        name: String,
+        /// The float grids there are.
+        available: String,
+    },
+    /// A Z-up grid whose transform cannot be turned back.
+    #[error("grid `{0}` is marked Z-up but its transform is not a uniform scale")]
+    NotUniform(String),
+}
+
+/// The metadata of a baked density grid.
+pub fn density_metadata(
+    preset_name: &str,
+    model: &str,
+    preset_toml: String,
+    pixel_size: f32,
+    up: UpAxis,
+) -> Metadata {
+    let mut m = Metadata::new();
+    m.insert(META_CLASS, MetaValue::String(CLASS_FOG_VOLUME.into()));
+    m.insert(META_PRESET, MetaValue::String(preset_name.into()));
+    m.insert(META_MODEL, MetaValue::String(model.into()));
+    m.insert(META_PARAMETERS, MetaValue::String(preset_toml));
+    m.insert(
+        META_VERSION,
+        MetaValue::String(env!("CARGO_PKG_VERSION").into()),
+    );
+    m.insert(META_PIXEL_SIZE, MetaValue::Float(pixel_size));
+    m.insert(META_UP, MetaValue::String(up.name().into()));
+    m
+}
+
+/// A shadow table as the named grid `shadow.<light>`, with the metadata that records the
+/// light, the source, the resolution and what the values mean.
+pub fn shadow_grid(table: &ShadowTable, storage: Storage) -> VdbGrid {
+    let light = table.light();
+    let mut m = Metadata::new();
+    m.insert(META_CLASS, MetaValue::String(CLASS_UNKNOWN.into()));
+    m.insert(META_LIGHT_TYPE, MetaValue::String(light.kind_name().into()));
+    match light.shape {
+        LightShape::Sun { direction } => {
+            m.insert(META_LIGHT_DIRECTION, MetaValue::Vec3d(direction.as_dvec3()))
+        }
+        LightShape::Point { position } => {
+            m.insert(META_LIGHT_POSITION, MetaValue::Vec3d(position.as_dvec3()))
+        }
+    }
+    m.insert(
+        META_LIGHT_INTENSITY,
+        MetaValue::Vec3d(light.intensity.as_dvec3()),
+    );
+    m.insert(META_SOURCE, MetaValue::String(table.source().name().into()));
+    m.insert(
+        META_RESOLUTION,
+        MetaValue::Int32(table.dims().max_element() as i32),
+    );
+    m.insert(META_DIMS, MetaValue::Vec3i(table.dims().as_ivec3()));
+    m.insert(META_VALUE, MetaValue::String(VALUE_MEANING.into()));
+    VdbGrid {
+        name: format!("{SHADOW_PREFIX}{}", light.name),
+        metadata: m,
+        grid: table.to_grid(),
+        storage,
+    }
+}
+
+/// Reads back a table written by [`shadow_grid`].
+pub fn read_shadow_grid(g: &VdbGrid) -> Result<ShadowTable, SchemaError> {
+    let bad = |what: &str| SchemaError::NotATable {
+        grid: g.name.clone(),
+        what: what.to_string(),
+    };
+    let name = g
+        .name
+        .strip_prefix(SHADOW_PREFIX)
+        .ok_or_else(|| bad("its name does not start with `shadow.`"))?;
+    let vec3 = |key: &str| {
+        match g.metadata.get(key) {
+            Some(MetaValue::Vec3d(v)) => Some(v.as_vec3()),
+            Some(MetaValue::Vec3s(v)) => Some(*v),
+            _ => None,
+        }
+        .filter(|v| v.is_finite())
+    };
+    let intensity = vec3(META_LIGHT_INTENSITY).ok_or_else(|| bad("no light intensity"))?;
+    let shape = match g.metadata.get(META_LIGHT_TYPE).and_then(MetaValue::as_str) {
+        Some("sun") => LightShape::Sun {
+            direction: vec3(META_LIGHT_DIRECTION)
+                .filter(|d| d.length() > 0.0)
+                .ok_or_else(|| bad("no light direction"))?
+                .normalize(),
+        },
+        Some("point") => LightShape::Point {
+            position: vec3(META_LIGHT_POSITION).ok_or_else(|| bad("no light position"))?,
+        },
+        _ => return Err(bad("no light type (sun or point)")),
+    };
+    let dims = match g.metadata.get(META_DIMS) {
+        Some(MetaValue::Vec3i(d)) if d.cmpge(IVec3::ONE).all() => d.as_uvec3(),
+        _ => return Err(bad("no valid table dimensions")),
+    };
+    let scale = g
+        .grid
+        .transform
+        .axis_scale()
+        .ok_or_else(|| bad("its transform is not axis aligned"))?;
+    let source = match g.metadata.get(META_SOURCE).and_then(MetaValue::as_str) {
+        Some("model") => ShadowSource::Model,
+        _ => ShadowSource::Grid,
+    };
+    let light = Light {
+        name: name.to_string(),
+        shape,
+        intensity,
+    };
+    let count = dims.as_u64vec3().element_product();
+    if count > (crate::limits::MAX_SHADOW_RESOLUTION as u64).pow(3) {
+        return Err(bad("more table points than a table may hold"));
+    }
+    let mut values = Vec::with_capacity(count as usize);
+    let mut acc = g.grid.tree.accessor();
+    for i in 0..dims.x {
+        for j in 0..dims.y {
+            for k in 0..dims.z {
+                values.push(acc.get(UVec3::new(i, j, k).as_ivec3()));
+            }
+        }
+    }
+    if values.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+        return Err(bad("values that are not finite optical paths >= 0"));
+    }
+    ShadowTable::from_parts(
+        light,
+        source,
+        g.grid.transform.translation().as_vec3(),
+        scale.as_vec3(),
+        dims,
+        values,
+    )
+    .ok_or_else(|| bad("dimensions or placement out of range"))
+}
+
+/// What gasvdb reads back from a `.vdb` file: the density grid (turned Y-up), the stored
+/// preset if there is one, and the shadow tables, with the reasons any could not be read.
+pub struct GasFile {
+    /// The grid's name.
+    pub grid_name: String,
+    /// The density, Y-up.
+    pub grid: Grid,
+    /// The whole preset as TOML, when the grid was baked by gasvdb.
+    pub preset_toml: Option<String>,
+    /// The readable shadow tables.
+    pub tables: Vec<ShadowTable>,
+    /// One message per `shadow.*` grid that could not be read.
+    pub table_errors: Vec<String>,
+}
+
+/// The float grids of `file` that are not shadow tables.
+fn density_grids(file: &VdbFile) -> impl Iterator<Item = &VdbGrid> {
+    file.grids
+        .iter()
+        .filter_map(|g| g.grid.as_ref())
+        .filter(|g| !g.name.starts_with(SHADOW_PREFIX))
+}
+
+/// Reads our view of `file`: the float grid `name`, or else, when `name` is
+/// [`DENSITY_GRID`] and the file has no such grid, its only float grid.
+pub fn read_gas_file(file: &VdbFile, name: &str) -> Result<GasFile, SchemaError> {
+    let chosen = file.grid(name).or_else(|| {
+        let mut candidates = density_grids(file);
+        match (name == DENSITY_GRID, candidates.next(), candidates.next()) {
+            (true, Some(only), None) => Some(only),
+            _ => None,
+        }
+    });
+    let Some(g) = chosen else {
+        let available: Vec<&str> = file
+            .grids
+            .iter()
+            .filter_map(|g| g.grid.as_ref())
+            .map(|g| g.name.as_str())
+            .collect();
+        return Err(SchemaError::NoGrid {
+            name: name.to_string(),
+            available: if available.is_empty() {
+                "none".into()
+            } else {
+                available.join(", ")
+            },
+        });
+    };
+    let grid = match g.metadata.get(META_UP).and_then(MetaValue::as_str) {
+        Some("z") => g
+            .grid
+            .to_y_up()
+            .ok_or_else(|| SchemaError::NotUniform(g.name.clone()))?,
+        _ => g.grid.clone(),
+    };
+    let mut tables = Vec::new();
+    let mut table_errors = Vec::new();
+    for t in file
+        .grids
+        .iter()
+        .filter_map(|fg| fg.grid.as_ref())
+        .filter(|vg| vg.name.starts_with(SHADOW_PREFIX))
+    {
+        match read_shadow_grid(t) {
+            Ok(table) => tables.push(table),
+            Err(e) => table_errors.push(e.to_string()),
+        }
+    }
+    for fg in &file.grids {
+        if fg.grid.is_none() && fg.name.starts_with(SHADOW_PREFIX) {
+            table_errors.push(format!(
+                "grid `{}` was not read: {}",
+                fg.name,
+                fg.skipped.as_deref().unwrap_or("unsupported")
+            ));
+        }
+    }
+    Ok(GasFile {
+        grid_name: g.name.clone(),
+        grid,
+        preset_toml: g
+            .metadata
+            .get(META_PARAMETERS)
+            .and_then(MetaValue::as_str)
+            .map(str::to_string),
+        tables,
+        table_errors,
+    })
+}
