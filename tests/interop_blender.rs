@@ -150,6 +150,7 @@ fn cycles_agrees_with_gasvdb() {
         }
         let cycles = dir.join(format!("{preset}-cycles.exr"));
         let out = run(Command::new(&py)
+            .env("GASVDB", bin)
             .arg(root().join("tools/blender/import_gas.py"))
             .arg(&zup)
             .args([

@@ -3,9 +3,10 @@
 # Cycles on the same camera, lights and medium (single scattering, gas only: no ambient
 # term, no background, no surfaces), optionally with OpenVDB's vdb_render, and prints one
 # table: each renderer's time and threads, and each pair's RMSE, PSNR and mean ratio, plain
-# and 4×4-binned. Images and difference images go into OUT_DIR.
+# and 4×4-binned. Images and difference images go into OUT_DIR (default
+# crosscheck/PRESET); --update-docs also copies the PNGs into docs/images/crosscheck/PRESET.
 #
-#   tools/crosscheck.sh PRESET [--size WxH] [--spp N] [--ref-spp N] [--out DIR] [--vdb-render] [--shadows table|traced]
+#   tools/crosscheck.sh PRESET [--size WxH] [--spp N] [--ref-spp N] [--out DIR] [--vdb-render] [--shadows table|traced] [--update-docs]
 #
 # gasvdb's shadow tables (the default, the chapter's method) darken dense gas slightly (the
 # optical path is interpolated before the exponential); --shadows traced compares its exact mode.
@@ -15,7 +16,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 preset="${1:?usage: tools/crosscheck.sh PRESET [--size WxH] [--spp N] [--ref-spp N] [--out DIR] [--vdb-render]}"
 shift
-size=320x240; spp=16; ref_spp=256; out=""; with_vdb_render=0; shadows=table
+size=320x240; spp=16; ref_spp=256; out=""; with_vdb_render=0; shadows=table; update_docs=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --size) size=$2; shift 2 ;;
@@ -24,11 +25,12 @@ while [ $# -gt 0 ]; do
     --out) out=$2; shift 2 ;;
     --vdb-render) with_vdb_render=1; shift ;;
     --shadows) shadows=$2; shift 2 ;;
+    --update-docs) update_docs=1; shift ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
 w=${size%x*}; h=${size#*x}
-out="${out:-docs/images/crosscheck/$preset}"
+out="${out:-crosscheck/$preset}"
 mkdir -p "$out"
 py="${PYTHON:-${GASVDB_BPY_PYTHON:-$HOME/.cache/gasvdb/venv-py311/bin/python}}"
 cargo build --release -q
@@ -61,19 +63,18 @@ printf '\n%-12s %9s %8s\n' renderer seconds threads
 printf '%-12s %9.2f %8s\n' gasvdb "$t_gasvdb" "$threads" mitsuba "$t_mitsuba" "$threads" cycles "$t_cycles" "${cycles_threads:-?}"
 if [ "$with_vdb_render" = 1 ] && command -v vdb_render > /dev/null; then
   # vdb_render: coefficients per voxel (index space), no phase function; -gain 0 is single scattering.
-  read -r cam look fov dir tau vs < <("$py" - "$out/$preset.vdb" <<'PY'
-import sys, math, tomllib, struct
-sys.path.insert(0, "tools/blender")
-from import_gas import grid_metadata
-m = grid_metadata(sys.argv[1]); p = tomllib.loads(m["gasvdb:parameters"])
+  read -r cam look fov dir tau vsz < <("$py" - "$out/$preset.vdb" "$bin" <<'PY'
+import sys, math, tomllib, json, subprocess
+info = json.loads(subprocess.run([sys.argv[2], "info", "--json", sys.argv[1]], check=True, capture_output=True).stdout)
+g = next(g for g in info["grids"] if g["name"] == "density")
+m = g["metadata"]; p = tomllib.loads(m["gasvdb:parameters"])
 c = p["camera"]; w, h = c.get("width", 640), c.get("height", 480)
 hfov = 2 * math.degrees(math.atan(math.tan(math.radians(c.get("fov_deg", 40)) / 2) * w / h))
 d = p["light"][0]["direction"]; n = math.sqrt(sum(x * x for x in d))
 f = lambda v: ",".join(f"{x:g}" for x in v)
-print(f(c["position"]), f(c["look_at"]), f"{hfov:.4f}", f([-x / n for x in d]), p["render"]["extinction"], m.get("gasvdb:pixel_size", 0))
+print(f(c["position"]), f(c["look_at"]), f"{hfov:.4f}", f([-x / n for x in d]), p["render"]["extinction"], g["voxel_size"][0])
 PY
 )
-  vsz=$("$bin" info "$out/$preset.vdb" | sed -n 's/.*voxel size (\([0-9.e-]*\),.*/\1/p' | head -1)
   sc=$(echo "$tau * $vsz" | bc -l)
   t=$(now)
   vdb_render "$out/$preset.vdb" "$out/vdb_render.exr" -name density -res "${w}x${h}" -step 1 -shadowstep 3 \
@@ -98,9 +99,18 @@ set -- $renderers
 for a in "$@"; do
   for b in "$@"; do
     [[ "$a" < "$b" ]] || continue
-    res=$("$bin" compare "$out/$a.exr" "$out/$b.exr" --diff "$out/diff-$a-$b.png")
-    p=$(echo "$res" | sed -n 2p); q=$(echo "$res" | sed -n 3p)
-    printf '%-22s %10s %9s %8s %12s %11s %10s\n' "$a vs $b" $(echo "$p" | awk '{print $2, $3, $4}') $(echo "$q" | awk '{print $3, $4, $5}')
+    "$bin" compare "$out/$a.exr" "$out/$b.exr" --diff "$out/diff-$a-$b.png" --json | "$py" -c '
+import json, sys
+r = json.load(sys.stdin); p, q = r["pixels"], r["bins"]
+f = lambda v, spec: "inf" if v is None else format(v, spec)
+print(f"{sys.argv[1]:<22} {p[\"rmse\"]:>10.6f} {f(p[\"psnr\"], \">9.2f\")} {f(p[\"mean_ratio\"], \">8.4f\")} {q[\"rmse\"]:>12.6f} {f(q[\"psnr\"], \">11.2f\")} {f(q[\"mean_ratio\"], \">10.4f\")}")
+' "$a vs $b"
   done
 done
+if [ "$update_docs" = 1 ]; then
+  docs="docs/images/crosscheck/$preset"
+  mkdir -p "$docs"
+  cp "$out"/*.png "$docs"/
+  echo "updated: $docs"
+fi
 echo "images: $out"

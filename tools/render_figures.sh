@@ -6,8 +6,8 @@ cd "$(dirname "$0")/.."
 spp="${1:-4}"
 cargo build --release -q
 mkdir -p docs/images
-for preset in basic-gas-pow1 basic-gas-pow2 basic-gas-pow3 basic-gas-sine patchy-fog \
-              steam-plain steam-spherical steam-teacup smoke-column; do
+presets=$(target/release/gasvdb presets --json | python3 -c 'import json, sys; print(" ".join(p["name"] for p in json.load(sys.stdin)))')
+for preset in $presets; do
   target/release/gasvdb render "$preset" --spp "$spp" -q -o "docs/images/$preset.png"
   echo "docs/images/$preset.png"
 done

@@ -703,7 +703,7 @@ fn parse_document<T: serde::de::DeserializeOwned>(
             position,
             Some(e.path.clone()),
             format!(
-                "expected a finite number within ±{:e} (32 bits), found {}",
+                "expected a finite number within ±{:e} (32 bits), found {:e}",
                 f32::MAX,
                 e.float.unwrap_or_default()
             ),

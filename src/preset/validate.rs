@@ -11,6 +11,16 @@ use crate::limits::*;
 /// A failed check: the dotted key and what was expected.
 pub type Invalid = (String, String);
 
+/// A number as people read it: plain when moderate, in exponent form when huge or tiny.
+fn show(x: f32) -> String {
+    let a = x.abs();
+    if a != 0.0 && !(1e-4..1e7).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 fn fail<T>(key: impl Into<String>, message: impl Into<String>) -> Result<T, Invalid> {
     Err((key.into(), message.into()))
 }
@@ -22,7 +32,7 @@ fn world_point(key: &str, p: [f32; 3]) -> Result<(), Invalid> {
             format!("{key}[{i}]"),
             format!(
                 "expected world coordinates within ±{MAX_WORLD_COORDINATE:e}, found {}",
-                p[i]
+                show(p[i])
             ),
         ),
         None => Ok(()),
@@ -34,7 +44,7 @@ fn radiance(key: &str, c: [f32; 3]) -> Result<(), Invalid> {
     match c.iter().position(|v| !(0.0..=MAX_RADIANCE).contains(v)) {
         Some(i) => fail(
             format!("{key}[{i}]"),
-            format!("expected 0 to {MAX_RADIANCE:e}, found {}", c[i]),
+            format!("expected 0 to {MAX_RADIANCE:e}, found {}", show(c[i])),
         ),
         None => Ok(()),
     }
@@ -96,7 +106,7 @@ impl Preset {
                 format!("object.noise_translation[{i}]"),
                 format!(
                     "expected noise-space coordinates within ±{MAX_NOISE_COORDINATE:e}, found {}",
-                    o.noise_translation[i]
+                    show(o.noise_translation[i])
                 ),
             );
         }
@@ -144,7 +154,8 @@ impl Preset {
                     return fail(
                         "grid.voxel_size",
                         format!(
-                            "expected {lo:e} to {hi} ({MIN_RESOLUTION} to {MAX_RESOLUTION} voxels along the longest axis of the bounds, {longest}), found {v}"
+                            "expected {lo:e} to {hi} ({MIN_RESOLUTION} to {MAX_RESOLUTION} voxels along the longest axis of the bounds, {longest}), found {}",
+                            show(v)
                         ),
                     );
                 }

@@ -23,12 +23,10 @@ for preset in smoke-column steam-teacup; do
     for variant in zip blosc none zip-half; do
       codec=${variant%-half}; half=(); [ "$variant" = zip-half ] && half=(--half)
       f="$out/$preset-$res-$variant.vdb"
-      /usr/bin/time -v "$bin" bake "$preset" --resolution "$res" --compression "$codec" "${half[@]}" -o "$f" \
-        > "$out/summary.txt" 2> "$out/time.txt"
-      secs=$(sed -n 's/.*tiles, \([0-9.]*\) s,.*/\1/p' "$out/summary.txt")
-      rate=$(sed -n 's/.* s, \([0-9.]*\) M voxels.*/\1/p' "$out/summary.txt")
-      act=$(sed -n 's/.*: \([0-9]*\) active voxels.*/\1/p' "$out/summary.txt")
-      wsecs=$(sed -n 's/.* written in \([0-9.]*\) s,.*/\1/p' "$out/summary.txt")
+      /usr/bin/time -v "$bin" bake "$preset" --resolution "$res" --compression "$codec" "${half[@]}" -o "$f" --json \
+        > "$out/summary.json" 2> "$out/time.txt"
+      read -r secs rate act wsecs < <("$py" -c 'import json, sys; r = json.load(open(sys.argv[1]))
+print(f"{r[\"seconds\"]:.2f} {r[\"voxels_per_second\"] / 1e6:.1f} {r[\"active_voxels\"]} {r[\"write_seconds\"]:.2f}")' "$out/summary.json")
       printf '%-13s %4s %-16s %8s %8s %8s %8.1f %11s %10s %8sM\n' "$preset" "$res" "gasvdb-$variant" "$secs" "$wsecs" \
         "$(wall "$out/time.txt")" "$(echo "$(rss "$out/time.txt") / 1024" | bc -l)" "$(size "$f")" "$act" "$rate"
     done

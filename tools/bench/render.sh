@@ -32,7 +32,7 @@ PY
 )
   t_table=$(secs "$bin" render "$vdb" -q --no-surfaces --shadows table -o "$out/$preset-table.png" -o "$out/$preset-table.exr")
   t_traced=$(secs "$bin" render "$vdb" -q --no-surfaces --shadows traced -o "$out/$preset-traced.png")
-  vs=$("$bin" info "$vdb" | sed -n 's/.*voxel size (\([0-9.e-]*\),.*/\1/p' | head -1)
+  vs=$("$bin" info "$vdb" --json | python3 -c 'import json, sys; print(next(g for g in json.load(sys.stdin)["grids"] if g["name"] == "density")["voxel_size"][0])')
   t_traced3=$(secs "$bin" render "$vdb" -q --no-surfaces --shadows traced --shadow-step "$(echo "3 * $vs" | bc -l)" -o "$out/$preset-traced3.png")
   t_off=$(secs "$bin" render "$vdb" -q --no-surfaces --shadows off -o "$out/$preset-off.png")
   # vdb_render integrates in index space: its coefficients are per voxel, so scatter = τ · voxel size.

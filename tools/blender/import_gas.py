@@ -11,6 +11,8 @@ Options:
     --samples N            Cycles samples per pixel (default 64)
     --bounces N            volume bounces: 0 is single scattering (default 0)
     --seed N               Cycles seed (default 0)
+    --gasvdb PATH          the gasvdb command that reads the file's metadata (default:
+                           $GASVDB, gasvdb on PATH, or this checkout's target/release/gasvdb)
 
 What is mapped, from the grid's gasvdb metadata (the preset it was baked from):
     density grid ρ          Attribute "density" (grids are imported with their names)
@@ -26,59 +28,31 @@ What is mapped, from the grid's gasvdb metadata (the preset it was baked from):
 The volume's render precision is full and its clipping 0; the world is black; shadow grids
 (`shadow.*`) are ignored.
 """
+import json
 import math
 import os
-import struct
+import shutil
+import subprocess
 import sys
 import tomllib
 
 
-def grid_metadata(path, grid="density"):
-    """The metadata of one grid of a .vdb file, read with the format's own layout."""
-    with open(path, "rb") as f:
-        data = f.read()
-    at = 0
+def gasvdb_binary(given=None):
+    """The gasvdb command: --gasvdb, $GASVDB, gasvdb on PATH, or this checkout's release build."""
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "target", "release", "gasvdb")
+    for candidate in (given, os.environ.get("GASVDB"), shutil.which("gasvdb"), here):
+        if candidate and os.path.exists(candidate):
+            return candidate
+    sys.exit("gasvdb not found: pass --gasvdb PATH, set GASVDB, or build it (cargo build --release)")
 
-    def take(n):
-        nonlocal at
-        s = data[at : at + n]
-        if len(s) != n:
-            raise ValueError(f"{path}: truncated at byte {at}")
-        at += n
-        return s
 
-    def u32():
-        return struct.unpack("<I", take(4))[0]
-
-    def text():
-        return take(u32()).decode("utf-8", "replace")
-
-    def metadata():
-        out = {}
-        for _ in range(u32()):
-            name, kind = text(), text()
-            payload = take(u32())
-            if kind == "string":
-                out[name] = payload.decode("utf-8", "replace")
-            elif kind == "float":
-                out[name] = struct.unpack("<f", payload)[0]
-            else:
-                out[name] = payload
-        return out
-
-    if struct.unpack("<q", take(8))[0] != 0x56444220:
-        raise ValueError(f"{path} is not a VDB file")
-    take(4 + 8 + 1 + 36)
-    metadata()
-    for _ in range(struct.unpack("<i", take(4))[0]):
-        name, _type, _parent = text(), text(), text()
-        grid_pos, _block, end = struct.unpack("<qqq", take(24))
-        at = grid_pos
-        take(4)
-        meta = metadata()
-        if meta.get("name", name) == grid:
-            return meta
-        at = end
+def grid_metadata(path, grid="density", binary=None):
+    """The metadata of one grid of a .vdb file, as `gasvdb info --json` reads it (gasvdb's
+    own reader and schema: no second parser of the format here)."""
+    out = subprocess.run([gasvdb_binary(binary), "info", "--json", path], check=True, capture_output=True)
+    for g in json.loads(out.stdout)["grids"]:
+        if g["name"] == grid:
+            return g.get("metadata", {})
     return {}
 
 
@@ -89,7 +63,7 @@ def yup_to_blender(v):
 
 def args_of(argv):
     argv = argv[argv.index("--") + 1 :] if "--" in argv else argv[1:]
-    opts = {"blend": None, "render": None, "width": None, "height": None, "samples": 64, "bounces": 0, "seed": 0}
+    opts = {"gasvdb": None, "blend": None, "render": None, "width": None, "height": None, "samples": 64, "bounces": 0, "seed": 0}
     files = []
     i = 0
     while i < len(argv):
@@ -110,7 +84,7 @@ def args_of(argv):
 def main(argv):
     path, opts = args_of(argv)
     path = os.path.abspath(path)
-    meta = grid_metadata(path)
+    meta = grid_metadata(path, binary=opts["gasvdb"])
     preset = tomllib.loads(meta.get("gasvdb:parameters", "")) if "gasvdb:parameters" in meta else {}
     z_up = meta.get("gasvdb:up", "y") == "z"
     camera = preset.get("camera", {})
