@@ -90,7 +90,7 @@ impl Estimate {
         Err(BudgetError {
             key: worst.key,
             message: format!(
-                "= {} needs {}{detail}: the job would need {} in all, more than the memory limit of {} (raise it with --max-memory)",
+                "= {} needs {}{detail}: the job would need {} in all, more than the memory limit of {} (the `max_memory` option, `--max-memory` on the command line)",
                 worst.value,
                 human_bytes(worst.bytes),
                 human_bytes(total),
