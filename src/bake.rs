@@ -54,6 +54,14 @@ pub enum BakeError {
     /// A grid without a uniform, untranslated transform cannot be turned Z-up.
     #[error("the grid's transform is not a uniform scale, so it cannot be turned Z-up")]
     NotUniform,
+    /// The frame asked for cannot be evaluated.
+    #[error("key `{key}`: {message}")]
+    Frame {
+        /// The preset key to change.
+        key: String,
+        /// Why.
+        message: String,
+    },
     /// The grid's metadata could not be written.
     #[error("{0}")]
     Metadata(String),

@@ -22,6 +22,8 @@
 //! | [`MAX_THREADS`] | 256 | worker threads |
 //! | [`DEFAULT_MAX_MEMORY`] | 4 GiB | estimated memory of a job (grid, tables, image); `--max-memory` raises it |
 //! | [`MAX_FOV_DEG`] | 180 (exclusive) | vertical field of view |
+//! | [`MAX_FPS`], [`MAX_FRAME`] | 1000, 99999 | frames per second, last frame of a sequence |
+//! | [`MAX_NOISE_SPEED`] | 100 | noise units a second of a solid space's flow and evolution (each frame's noise coordinates must still lie within ±10⁵) |
 
 /// Default grid resolution: voxels along the longest axis of the object's bounds.
 pub const DEFAULT_RESOLUTION: u32 = 128;
@@ -63,6 +65,12 @@ pub const MAX_SAMPLES_PER_RAY: f64 = (1u64 << 20) as f64;
 pub const MAX_THREADS: usize = 256;
 /// Default limit of a job's estimated memory, in bytes.
 pub const DEFAULT_MAX_MEMORY: u64 = 4 << 30;
+/// Most frames per second.
+pub const MAX_FPS: f32 = 1000.0;
+/// The last frame number a sequence may have.
+pub const MAX_FRAME: u32 = 99_999;
+/// Largest speed of a solid space (and of its turbulence's evolution), noise units a second.
+pub const MAX_NOISE_SPEED: f32 = 100.0;
 /// The field of view must stay below this many degrees.
 pub const MAX_FOV_DEG: f32 = 180.0;
 

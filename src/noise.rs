@@ -178,6 +178,9 @@ pub struct Turbulence {
     pixel_size: f32,
     /// `(1 / scale, scale)` for each octave, coarsest first.
     octaves: Vec<(f32, f32)>,
+    /// Per octave, an offset added to the octave's lattice point (time's drift of each
+    /// octave; zero for a still).
+    offsets: Vec<Vec3>,
 }
 
 impl Turbulence {
@@ -193,11 +196,27 @@ impl Turbulence {
             octaves.push((1.0 / scale, scale));
             scale /= 2.0;
         }
+        let offsets = vec![Vec3::ZERO; octaves.len()];
         Self {
             lattice,
             pixel_size,
             octaves,
+            offsets,
         }
+    }
+
+    /// The same turbulence with octave `k` evaluated at `p · 2^k + offset(k, 2^k)`: each
+    /// octave's lattice shifted by its own offset (how animated solid spaces make structure
+    /// evolve, see [`crate::solid_space::Motion`]). Zero offsets give the same values, bit
+    /// for bit (`x + 0.0 == x`).
+    pub fn with_offsets(mut self, offset: impl Fn(usize, f32) -> Vec3) -> Self {
+        self.offsets = self
+            .octaves
+            .iter()
+            .enumerate()
+            .map(|(k, &(frequency, _))| offset(k, frequency))
+            .collect();
+        self
     }
 
     /// The book's lattice at `pixel_size`.
@@ -225,12 +244,13 @@ impl Turbulence {
         turbulence(&self.lattice, p, self.pixel_size)
     }
 
-    /// Fast turbulence at `p`: the same value as [`plain`](Self::plain).
+    /// Fast turbulence at `p`: the same value as [`plain`](Self::plain) when the octaves
+    /// have no offsets (a still).
     #[inline]
     pub fn fast(&self, p: Vec3) -> f32 {
         let mut t = 0.0;
-        for &(frequency, scale) in &self.octaves {
-            t += self.lattice.fast_noise(p * frequency) * scale;
+        for (&(frequency, scale), &offset) in self.octaves.iter().zip(&self.offsets) {
+            t += self.lattice.fast_noise(p * frequency + offset) * scale;
         }
         t
     }
@@ -245,8 +265,10 @@ impl Turbulence {
     /// of each octave's [`NoiseLattice::range_over`], weighted.
     pub fn range_over(&self, lo: Vec3, hi: Vec3) -> (f32, f32) {
         let (mut a, mut b) = (0.0, 0.0);
-        for &(frequency, scale) in &self.octaves {
-            let (l, h) = self.lattice.range_over(lo * frequency, hi * frequency);
+        for (&(frequency, scale), &offset) in self.octaves.iter().zip(&self.offsets) {
+            let (l, h) = self
+                .lattice
+                .range_over(lo * frequency + offset, hi * frequency + offset);
             a += l * scale;
             b += h * scale;
         }

@@ -30,6 +30,9 @@ pub struct BakeOptions {
     /// they describe the Y-up scene, Blender does not use them, and gasvdb rebuilds them
     /// when it renders such a file.
     pub up: UpAxis,
+    /// The frame of the preset's `[animation]` to bake (at time `(frame − 1) / fps`);
+    /// `None` for the still, which frame 1 equals value for value.
+    pub frame: Option<u32>,
 }
 
 /// A baked preset: the density grid ready to write, and what the bake did.
@@ -71,7 +74,15 @@ pub fn bake_preset(
     let p = &loaded.preset;
     let voxel_size = p.voxel_size();
     let pixel_size = p.pixel_size(voxel_size);
-    let gas = p.gas_object(pixel_size);
+    let time = match options.frame {
+        Some(frame) => {
+            p.validate_frame(frame)
+                .map_err(|(key, message)| BakeError::Frame { key, message })?;
+            p.animation.time_of(frame)
+        }
+        None => 0.0,
+    };
+    let gas = p.gas_object_at(pixel_size, time);
     let settings = BakeSettings {
         voxel_size,
         cutoff: options.cutoff,
@@ -115,8 +126,11 @@ pub fn bake_preset(
     let toml = p
         .to_toml()
         .map_err(|e| BakeError::Metadata(e.to_string()))?;
-    let metadata =
+    let mut metadata =
         schema::density_metadata(&loaded.name, p.model.name(), toml, pixel_size, options.up);
+    if let Some(frame) = options.frame {
+        schema::add_frame_metadata(&mut metadata, frame, time, p.animation.fps());
+    }
     Ok(Baked {
         density: VdbGrid {
             name: DENSITY_GRID.into(),

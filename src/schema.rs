@@ -11,6 +11,7 @@
 //! | | `gasvdb:pixel_size` | the turbulence pixel size used, in noise space |
 //! | | `gasvdb:up` | `y` (the chapter's frame) or `z` (Blender's) |
 //! | | `gasvdb:version` | the version of gasvdb that baked it |
+//! | | `gasvdb:frame`, `gasvdb:time`, `gasvdb:fps` | a frame of a sequence: its number, `(frame − 1) / fps` seconds, the rate |
 //! | `shadow.<light>` | `gasvdb:light_type` | `sun` or `point` |
 //! | | `gasvdb:light_direction` / `gasvdb:light_position` | the sun's direction of travel / the point light's position |
 //! | | `gasvdb:light_intensity` | RGB |
@@ -43,6 +44,13 @@ pub const META_VERSION: &str = "gasvdb:version";
 pub const META_UP: &str = "gasvdb:up";
 /// Density grid metadata: the turbulence pixel size used, in noise space.
 pub const META_PIXEL_SIZE: &str = "gasvdb:pixel_size";
+
+/// Density grid metadata of a frame of a sequence: its frame number.
+pub const META_FRAME: &str = "gasvdb:frame";
+/// Density grid metadata of a frame: its time in seconds, `(frame − 1) / fps`.
+pub const META_TIME: &str = "gasvdb:time";
+/// Density grid metadata of a frame: frames per second.
+pub const META_FPS: &str = "gasvdb:fps";
 
 /// Shadow grid metadata: `sun` or `point`.
 pub const META_LIGHT_TYPE: &str = "gasvdb:light_type";
@@ -109,6 +117,13 @@ pub fn density_metadata(
     m.insert(META_PIXEL_SIZE, MetaValue::Float(pixel_size));
     m.insert(META_UP, MetaValue::String(up.name().into()));
     m
+}
+
+/// Adds a frame's number, time and rate to a density grid's metadata.
+pub fn add_frame_metadata(m: &mut Metadata, frame: u32, time: f32, fps: f32) {
+    m.insert(META_FRAME, MetaValue::Int32(frame as i32));
+    m.insert(META_TIME, MetaValue::Float(time));
+    m.insert(META_FPS, MetaValue::Float(fps));
 }
 
 /// A shadow table as the named grid `shadow.<light>`, with the metadata that records the

@@ -38,11 +38,67 @@ impl NoiseSpace {
         world * self.scale + self.translation
     }
 
+    /// The noise space at time `t` of a solid space moving with `velocity` noise units per
+    /// second: the translation less `velocity · t` (exactly the still's at `t = 0`).
+    pub fn at(&self, velocity: Vec3, t: f32) -> NoiseSpace {
+        NoiseSpace {
+            scale: self.scale,
+            translation: self.translation - velocity * t,
+        }
+    }
+
+    /// World units per second at which features moving `velocity` noise units per second
+    /// travel.
+    pub fn world_velocity(&self, velocity: Vec3) -> Vec3 {
+        velocity / self.scale
+    }
+
     /// The size in noise space of a world-space cell of `world_size` per axis: the largest
     /// of its scaled extents, so turbulence summed down to it holds no detail finer than
     /// the cell on any axis.
     pub fn noise_size_of(&self, world_size: Vec3) -> f32 {
         (world_size * self.scale).abs().max_element()
+    }
+}
+
+/// The motion of a solid space: how the gas moves through its fixed envelope in time.
+///
+/// The chapter animates a gas by moving its solid space through the object (it gives no
+/// listing for it): the object and its shaping stay where they are, while the point at
+/// which noise and turbulence are evaluated moves. At time `t` (seconds):
+///
+/// - **Flow**: the noise-space point is the still's minus `velocity · t`, so the gas's
+///   features move with `velocity` noise-space units per second — `velocity / noise_scale`
+///   world units per second ([`NoiseSpace::world_velocity`]). This is the smoke's
+///   `parms[7]`, "speed for rising" (2.0 up), the steam's rise and the fog's wind.
+/// - **Evolution**: turbulence octave `k` (frequency `f = 2^k`) drifts further, relative to
+///   the flow, by `evolution · f^(-1/3)` noise units per second along its own fixed direction:
+///   Kolmogorov's scaling of eddy speeds with size (`u ∝ ℓ^{1/3}`), so a small eddy turns
+///   over in a shorter time than a large one (`ℓ/u ∝ ℓ^{2/3}`) and the structure changes
+///   shape, not only place. The offsets are added in each octave's lattice coordinates
+///   ([`crate::noise::Turbulence::with_offsets`]).
+/// - The smoke column's helix advances upward with the flow (see its model).
+///
+/// Frame `f` of a sequence is at `t = (f − 1) / fps`: frame 1 is the still, value for value.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Motion {
+    /// Noise-space units per second the solid space's features move.
+    pub velocity: Vec3,
+    /// Noise-space units per second of the coarsest octave's drift relative to the flow.
+    pub evolution: f32,
+}
+
+impl Motion {
+    /// The drift of octave `k` (of lattice frequency `frequency`) at time `t`, in that
+    /// octave's lattice units.
+    pub fn octave_offset(&self, k: usize, frequency: f32, t: f32) -> Vec3 {
+        if t == 0.0 || self.evolution == 0.0 {
+            return Vec3::ZERO;
+        }
+        // Fixed directions, one per octave, spread by the golden angle.
+        let a = k as f32 * 2.399_963 + 0.5;
+        let direction = Vec3::new(a.cos(), 0.5 * (1.7 * a).sin(), a.sin()).normalize();
+        direction * (self.evolution * t * frequency.powf(2.0 / 3.0))
     }
 }
 

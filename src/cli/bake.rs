@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 use serde_json::json;
 
+use super::frames::{FrameArgs, check_pattern, frame_path};
 use super::progress::Bar;
 use super::{
     CliError, SceneArgs, float, grid_overrides, load_preset, output, parse_non_negative,
@@ -77,6 +78,8 @@ pub struct BakeArgs {
     pub quiet: bool,
     #[command(flatten)]
     pub scene: SceneArgs,
+    #[command(flatten)]
+    pub frames: FrameArgs,
 }
 
 impl BakeArgs {
@@ -114,6 +117,7 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
         },
         shadows,
         up: args.up,
+        frame: None,
     };
     let p = &loaded.preset;
     let mut estimate = Estimate::default();
@@ -124,6 +128,9 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
     estimate
         .check(args.scene.max_memory())
         .map_err(|e| CliError::bad_input(format!("{}: {e}", loaded.origin)))?;
+    if let Some(frames) = args.frames.list() {
+        return run_sequence(args, &loaded, options, &frames);
+    }
     let output = args
         .output
         .clone()
@@ -188,6 +195,90 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
             human_bytes(memory),
             baked.voxel_size,
             baked.pixel_size,
+        ))?;
+    }
+    Ok(())
+}
+
+/// Bakes frames of the preset's `[animation]`, one file each.
+fn run_sequence(
+    args: &BakeArgs,
+    loaded: &gasvdb::LoadedPreset,
+    options: BakeOptions,
+    frames: &[u32],
+) -> Result<(), CliError> {
+    let pattern = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{}.####.vdb", loaded.name)));
+    check_pattern(&pattern, frames.len())?;
+    let p = &loaded.preset;
+    for f in [frames.first(), frames.last()].into_iter().flatten() {
+        p.validate_frame(*f).map_err(|(key, message)| {
+            CliError::bad_input(format!("{}: key `{key}`: {message}", loaded.origin))
+        })?;
+    }
+    let write = WriteOptions { force: args.force };
+    let bar = Bar::new(&format!("baking {}", loaded.name), args.quiet || args.json);
+    gasvdb::progress::Progress::begin(&bar, frames.len() as u64);
+    let start = std::time::Instant::now();
+    let (mut done, mut skipped, mut bytes) = (Vec::new(), 0usize, 0u64);
+    for &frame in frames {
+        let path = frame_path(&pattern, frame);
+        if args.frames.skip_existing && path.exists() {
+            skipped += 1;
+            gasvdb::progress::Progress::advance(&bar, 1);
+            continue;
+        }
+        write
+            .check(&path)
+            .map_err(|e| CliError::bad_input(format!("{}: {e}", path.display())))?;
+        let options = BakeOptions {
+            frame: Some(frame),
+            ..options.clone()
+        };
+        let baked = with_threads(args.scene.threads, || {
+            pipeline::bake_preset(loaded, &options, &())
+        })?
+        .map_err(|e| CliError::bad_input(format!("{}: frame {frame}: {e}", loaded.origin)))?;
+        let size = pipeline::write_vdb_with(&path, &baked.vdb_grids(), &write)
+            .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;
+        bytes += size;
+        done.push(json!({
+            "frame": frame,
+            "file": path.display().to_string(),
+            "active_voxels": baked.report.active_voxels,
+            "file_bytes": size,
+        }));
+        gasvdb::progress::Progress::advance(&bar, 1);
+    }
+    bar.finish();
+    let seconds = start.elapsed().as_secs_f64();
+    let rate = done.len() as f64 / seconds.max(1e-9);
+    if args.json {
+        return output::json(&json!({
+            "preset": loaded.name,
+            "pattern": pattern.display().to_string(),
+            "frames": done,
+            "skipped": skipped,
+            "seconds": seconds,
+            "frames_per_second": rate,
+            "bytes": bytes,
+        }));
+    }
+    if !args.quiet {
+        output::line(format!(
+            "baked {} frame{} of {} into {}{}: {seconds:.2} s, {rate:.2} frames/s, {}",
+            done.len(),
+            if done.len() == 1 { "" } else { "s" },
+            loaded.name,
+            pattern.display(),
+            if skipped > 0 {
+                format!(" ({skipped} existing skipped)")
+            } else {
+                String::new()
+            },
+            human_bytes(bytes)
         ))?;
     }
     Ok(())

@@ -44,6 +44,9 @@ pub struct MitsubaArgs {
     /// Mitsuba's max_depth: 2 is exactly single scattering, more adds multiple scattering.
     #[arg(long, value_name = "N", default_value = "2", value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub max_depth: u32,
+    /// The frame of the preset's `[animation]` to export (frame 1 is the still).
+    #[arg(long, value_name = "N", value_parser = super::frames::parse_range)]
+    pub frame: Option<(u32, u32)>,
     #[command(flatten)]
     pub scene: SceneArgs,
 }
@@ -67,6 +70,7 @@ pub fn run(target: &ExportTarget) -> Result<(), CliError> {
         shadows: ShadowMode::Off,
         no_surfaces: true,
         max_memory: args.scene.max_memory(),
+        frame: args.frame.map(|(first, _)| first),
         ..RenderOptions::default()
     };
     let job = super::with_threads(args.scene.threads, || {

@@ -6,6 +6,7 @@
 mod bake;
 mod compare;
 mod export;
+mod frames;
 mod info;
 mod output;
 mod progress;

@@ -7,6 +7,7 @@ use clap::Args;
 use glam::Vec3;
 use serde_json::json;
 
+use super::frames::{FrameArgs, check_pattern, frame_path, has_frame_number};
 use super::progress::Bar;
 use super::{
     CliError, SceneArgs, array, float, grid_overrides, output, parse_number, parse_point,
@@ -118,6 +119,8 @@ pub struct RenderArgs {
     pub quiet: bool,
     #[command(flatten)]
     pub scene: SceneArgs,
+    #[command(flatten)]
+    pub frames: FrameArgs,
 }
 
 impl RenderArgs {
@@ -210,9 +213,11 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
                 )));
             }
         }
-        write
-            .check(out)
-            .map_err(|e| CliError::bad_input(format!("{}: {e}", out.display())))?;
+        if !has_frame_number(out) {
+            write
+                .check(out)
+                .map_err(|e| CliError::bad_input(format!("{}: {e}", out.display())))?;
+        }
     }
     let options = RenderOptions {
         overrides: args.overrides(),
@@ -223,7 +228,11 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         seed: args.seed,
         no_surfaces: args.no_surfaces,
         max_memory: args.scene.max_memory(),
+        frame: None,
     };
+    if let Some(frames) = args.frames.list() {
+        return run_sequence(args, options, &frames, &write);
+    }
     let start = Instant::now();
     let (job, image) = with_threads(args.scene.threads, || -> Result<_, CliError> {
         let job = RenderJob::from_input(&args.input, &options)
@@ -235,19 +244,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         Ok((job, image))
     })??;
     let seconds = start.elapsed().as_secs_f64();
-    for out in &args.outputs {
-        let bytes = if out
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
-        {
-            image.to_exr()
-        } else {
-            image.to_png(args.exposure)
-        }
-        .map_err(|e| CliError::failure(format!("encoding {}: {e}", out.display())))?;
-        atomic_file::write_atomic_with(out, &write, |w| w.write_all(&bytes))
-            .map_err(|e| CliError::failure(format!("writing {}: {e}", out.display())))?;
-    }
+    write_images(&image, &args.outputs, args.exposure, &write)?;
     let s = job.settings();
     let shadows = match s.shadows {
         ShadowMode::Table => "table",
@@ -285,6 +282,106 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
             s.extinction,
             seconds,
             outputs.join(", ")
+        ))?;
+    }
+    Ok(())
+}
+
+/// Encodes `image` into each output (EXR or PNG by extension), atomically.
+fn write_images(
+    image: &gasvdb::Image,
+    outputs: &[PathBuf],
+    exposure: f32,
+    write: &WriteOptions,
+) -> Result<(), CliError> {
+    for out in outputs {
+        let bytes = if out
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+        {
+            image.to_exr()
+        } else {
+            image.to_png(exposure)
+        }
+        .map_err(|e| CliError::failure(format!("encoding {}: {e}", out.display())))?;
+        atomic_file::write_atomic_with(out, write, |w| w.write_all(&bytes))
+            .map_err(|e| CliError::failure(format!("writing {}: {e}", out.display())))?;
+    }
+    Ok(())
+}
+
+/// Renders frames: of a `.vdb` sequence when the input holds `#`, else of a preset's
+/// `[animation]`; each frame exactly as its file (or frame) alone.
+fn run_sequence(
+    args: &RenderArgs,
+    options: RenderOptions,
+    frames: &[u32],
+    write: &WriteOptions,
+) -> Result<(), CliError> {
+    for out in &args.outputs {
+        check_pattern(out, frames.len())?;
+    }
+    let from_files = has_frame_number(std::path::Path::new(&args.input));
+    let bar = Bar::new(
+        &format!("rendering {}", args.input),
+        args.quiet || args.json,
+    );
+    gasvdb::progress::Progress::begin(&bar, frames.len() as u64);
+    let start = Instant::now();
+    let (mut done, mut skipped) = (Vec::new(), 0usize);
+    for &frame in frames {
+        let outputs: Vec<PathBuf> = args.outputs.iter().map(|o| frame_path(o, frame)).collect();
+        if args.frames.skip_existing && outputs.iter().all(|o| o.exists()) {
+            skipped += 1;
+            gasvdb::progress::Progress::advance(&bar, 1);
+            continue;
+        }
+        let (input, options) = if from_files {
+            let path = frame_path(std::path::Path::new(&args.input), frame);
+            (path.display().to_string(), options.clone())
+        } else {
+            let options = RenderOptions {
+                frame: Some(frame),
+                ..options.clone()
+            };
+            (args.input.clone(), options)
+        };
+        let image = with_threads(args.scene.threads, || -> Result<_, CliError> {
+            let job = RenderJob::from_input(&input, &options)
+                .map_err(|e| CliError::bad_input(format!("frame {frame}: {e}")))?;
+            output::warnings(&job.warnings);
+            Ok(job.render(&()))
+        })??;
+        write_images(&image, &outputs, args.exposure, write)?;
+        done.push(json!({
+            "frame": frame,
+            "outputs": outputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        }));
+        gasvdb::progress::Progress::advance(&bar, 1);
+    }
+    bar.finish();
+    let seconds = start.elapsed().as_secs_f64();
+    let rate = done.len() as f64 / seconds.max(1e-9);
+    if args.json {
+        return output::json(&json!({
+            "input": args.input,
+            "frames": done,
+            "skipped": skipped,
+            "seconds": seconds,
+            "frames_per_second": rate,
+        }));
+    }
+    if !args.quiet {
+        output::line(format!(
+            "rendered {} frame{} of {}{}: {seconds:.2} s, {rate:.2} frames/s",
+            done.len(),
+            if done.len() == 1 { "" } else { "s" },
+            args.input,
+            if skipped > 0 {
+                format!(" ({skipped} existing skipped)")
+            } else {
+                String::new()
+            },
         ))?;
     }
     Ok(())

@@ -27,6 +27,10 @@ pub struct SampleArgs {
     /// the grid in noise space].
     #[arg(long, value_name = "SIZE", value_parser = parse_number, allow_hyphen_values = true)]
     pub pixel_size: Option<f32>,
+    /// Time in seconds of the preset's `[animation]` (0 is the still, frame f is at
+    /// (f − 1) / fps).
+    #[arg(long, value_name = "SECONDS", default_value = "0", value_parser = super::parse_non_negative)]
+    pub time: f32,
     /// Print the samples as JSON.
     #[arg(long)]
     pub json: bool,
@@ -70,7 +74,7 @@ pub fn sample(args: &SampleArgs) -> Result<(), CliError> {
     overrides.extend(args.scene.set.iter().cloned());
     let loaded = load_preset(&args.preset, &overrides)?;
     let p = &loaded.preset;
-    let gas = p.gas_object(p.pixel_size(p.voxel_size()));
+    let gas = p.gas_object_at(p.pixel_size(p.voxel_size()), args.time);
     let samples: Vec<(Vec3, f32)> = args.at.iter().map(|&q| (q, gas.density(q))).collect();
     if args.json {
         let list: Vec<_> = samples

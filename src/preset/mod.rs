@@ -63,7 +63,7 @@ pub use validate::{Invalid, validate_view};
 use crate::aabb::Aabb;
 use crate::limits::{DEFAULT_RESOLUTION, DEFAULT_SHADOW_RESOLUTION};
 use crate::noise::{NoiseLattice, Turbulence};
-use crate::solid_space::{GasObject, NoiseSpace};
+use crate::solid_space::{GasObject, Motion, NoiseSpace};
 use crate::vdf::ModelSpec;
 
 /// The embedded presets: name and TOML text. Each file in `presets/` is one of these.
@@ -132,6 +132,64 @@ pub struct Preset {
     /// Solid surfaces composited with the gas (`[[surface]]`).
     #[serde(default, rename = "surface")]
     pub surfaces: Vec<SurfaceSpec>,
+    /// How the gas moves in time (`[animation]`); a still needs none.
+    #[serde(default, skip_serializing_if = "AnimationSpec::is_default")]
+    pub animation: AnimationSpec,
+}
+
+/// Gas in motion (`[animation]`): frame `f` is at time `(f − 1) / fps`, so frame 1 is the
+/// still. The motion itself is [`Motion`](crate::solid_space::Motion): the solid space
+/// moves with `velocity` and its turbulence evolves at `evolution`; each model has its own
+/// defaults ([`ModelSpec::default_motion`]).
+///
+/// | key | default | meaning |
+/// |---|---|---|
+/// | `fps` | 24 | frames per second |
+/// | `frames` | `[1, 48]` | the first and last frame a sequence bakes by default |
+/// | `velocity` | the model's | noise-space units per second the gas's features move (the smoke's `parms[7]` = 2 up) |
+/// | `evolution` | the model's | noise-space units per second of the coarsest octave's drift relative to the flow |
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnimationSpec {
+    /// Frames per second.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fps: Option<f32>,
+    /// First and last frame.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frames: Option<[u32; 2]>,
+    /// Noise-space velocity of the solid space.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f32; 3]>,
+    /// Evolution speed of the turbulence.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub evolution: Option<f32>,
+}
+
+/// Frames per second when `[animation]` gives none.
+pub const DEFAULT_FPS: f32 = 24.0;
+/// The frames a sequence bakes when neither `[animation]` nor the command line says.
+pub const DEFAULT_FRAMES: [u32; 2] = [1, 48];
+
+impl AnimationSpec {
+    /// True when nothing is set (a still's preset).
+    pub fn is_default(&self) -> bool {
+        *self == AnimationSpec::default()
+    }
+
+    /// Frames per second.
+    pub fn fps(&self) -> f32 {
+        self.fps.unwrap_or(DEFAULT_FPS)
+    }
+
+    /// The default frame range.
+    pub fn frames(&self) -> [u32; 2] {
+        self.frames.unwrap_or(DEFAULT_FRAMES)
+    }
+
+    /// Seconds from frame 1 to frame `frame`.
+    pub fn time_of(&self, frame: u32) -> f32 {
+        (frame.max(1) - 1) as f32 / self.fps()
+    }
 }
 
 /// What surrounds a gas, without the gas: lights, camera, render settings and surfaces.
@@ -772,10 +830,36 @@ impl Preset {
 
     /// Builds the gas object with turbulence down to `pixel_size` (noise space).
     pub fn gas_object(&self, pixel_size: f32) -> GasObject {
-        let turbulence = Turbulence::new(self.lattice(), pixel_size);
+        self.gas_object_at(pixel_size, 0.0)
+    }
+
+    /// The gas's motion: `[animation]`'s, else the model's defaults.
+    pub fn motion(&self) -> Motion {
+        let (velocity, evolution) = self.model.default_motion();
+        Motion {
+            velocity: self.animation.velocity.map_or(velocity, Vec3::from),
+            evolution: self.animation.evolution.unwrap_or(evolution),
+        }
+    }
+
+    /// World units per second at which the gas's features move (the flow of its solid
+    /// space; the velocity a `vel` grid records).
+    pub fn world_velocity(&self) -> Vec3 {
+        self.noise_space().world_velocity(self.motion().velocity)
+    }
+
+    /// The gas object at time `t` seconds: its solid space moved and its turbulence evolved
+    /// by [`motion`](Self::motion) (see [`Motion`]); `t = 0` is the still, value for value.
+    pub fn gas_object_at(&self, pixel_size: f32, t: f32) -> GasObject {
+        let motion = self.motion();
+        let mut turbulence = Turbulence::new(self.lattice(), pixel_size);
+        if t != 0.0 {
+            turbulence = turbulence.with_offsets(|k, f| motion.octave_offset(k, f, t));
+        }
+        let rise = self.world_velocity().y * t;
         GasObject::new(
-            self.model.build(turbulence),
-            self.noise_space(),
+            self.model.build_at(turbulence, motion.velocity * t, rise),
+            self.noise_space().at(motion.velocity, t),
             self.bounds(),
         )
     }

@@ -57,6 +57,7 @@ impl Preset {
         self.validate_model()?;
         self.validate_object()?;
         self.validate_grid()?;
+        self.validate_animation()?;
         validate_view(&self.lights, &self.camera, &self.render, &self.surfaces)
     }
 
@@ -202,6 +203,86 @@ impl Preset {
                     ),
                 );
             }
+        }
+        Ok(())
+    }
+}
+
+impl Preset {
+    fn validate_animation(&self) -> Result<(), Invalid> {
+        let a = &self.animation;
+        if let Some(fps) = a.fps
+            && !(fps > 0.0 && fps <= MAX_FPS)
+        {
+            return fail(
+                "animation.fps",
+                format!("expected 0 < fps <= {MAX_FPS}, found {}", show(fps)),
+            );
+        }
+        if let Some([first, last]) = a.frames
+            && !(first >= 1 && first <= last && last <= MAX_FRAME)
+        {
+            return fail(
+                "animation.frames",
+                format!(
+                    "expected [first, last] with 1 <= first <= last <= {MAX_FRAME}, found [{first}, {last}]"
+                ),
+            );
+        }
+        if let Some(e) = a.evolution
+            && !(0.0..=MAX_NOISE_SPEED).contains(&e)
+        {
+            return fail(
+                "animation.evolution",
+                format!(
+                    "expected 0 to {MAX_NOISE_SPEED} noise units per second, found {}",
+                    show(e)
+                ),
+            );
+        }
+        let motion = self.motion();
+        if let Some(i) = (0..3)
+            .find(|&i| motion.velocity[i].is_nan() || motion.velocity[i].abs() > MAX_NOISE_SPEED)
+        {
+            return fail(
+                format!("animation.velocity[{i}]"),
+                format!(
+                    "expected a speed within ±{MAX_NOISE_SPEED} noise units per second, found {}",
+                    show(motion.velocity[i])
+                ),
+            );
+        }
+        Ok(())
+    }
+}
+
+impl Preset {
+    /// Checks that the gas can be evaluated at `frame` (of `[animation]`'s time line): its
+    /// moved solid space must keep the bounds' noise coordinates within
+    /// ±[`MAX_NOISE_COORDINATE`].
+    pub fn validate_frame(&self, frame: u32) -> Result<(), Invalid> {
+        if !(1..=MAX_FRAME).contains(&frame) {
+            return fail(
+                "animation.frames",
+                format!("expected frames 1 to {MAX_FRAME}, found {frame}"),
+            );
+        }
+        let t = self.animation.time_of(frame);
+        let space = self.noise_space().at(self.motion().velocity, t);
+        let b = self.bounds();
+        let reach = space
+            .to_noise(b.min)
+            .abs()
+            .max(space.to_noise(b.max).abs())
+            .max_element();
+        if reach.is_nan() || reach > MAX_NOISE_COORDINATE {
+            return fail(
+                "animation.velocity",
+                format!(
+                    "at frame {frame} ({t} s) the moving solid space reaches noise coordinate {}, beyond ±{MAX_NOISE_COORDINATE:e}",
+                    show(reach)
+                ),
+            );
         }
         Ok(())
     }

@@ -84,6 +84,8 @@ pub struct RenderOptions {
     pub no_surfaces: bool,
     /// Limit of the job's estimated memory, in bytes.
     pub max_memory: u64,
+    /// The frame of a preset's `[animation]` to render (`None`: the still).
+    pub frame: Option<u32>,
 }
 
 impl Default for RenderOptions {
@@ -97,6 +99,7 @@ impl Default for RenderOptions {
             seed: 0,
             no_surfaces: false,
             max_memory: DEFAULT_MAX_MEMORY,
+            frame: None,
         }
     }
 }
@@ -197,7 +200,16 @@ impl RenderJob {
         let surfaces = options.surfaces(&p.surfaces);
         let resolution = p.render.shadow_resolution;
         let (density, tables) = if options.direct {
-            let gas = p.gas_object(p.pixel_size(voxel_size));
+            let time = match options.frame {
+                Some(f) => {
+                    p.validate_frame(f).map_err(|(key, message)| {
+                        SceneError::Bake(BakeError::Frame { key, message })
+                    })?;
+                    p.animation.time_of(f)
+                }
+                None => 0.0,
+            };
+            let gas = p.gas_object_at(p.pixel_size(voxel_size), time);
             let tables = if want_tables {
                 let field = ModelField::new(&gas, voxel_size);
                 ShadowTable::build_all(&field, &lights, resolution, ShadowSource::Model, &surfaces)
@@ -212,6 +224,7 @@ impl RenderJob {
         } else {
             let bake = BakeOptions {
                 shadows: None,
+                frame: options.frame,
                 ..options.bake.clone()
             };
             let baked = pipeline::bake_preset(loaded, &bake, &())?;

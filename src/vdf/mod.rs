@@ -172,11 +172,34 @@ impl ModelSpec {
     /// Builds the model over `turbulence` (which fixes the lattice and the pixel size).
     /// The parameters must have passed [`validate`](Self::validate).
     pub fn build(&self, turbulence: Turbulence) -> Box<dyn Vdf> {
+        self.build_at(turbulence, Vec3::ZERO, 0.0)
+    }
+
+    /// Builds the model at a time when its solid space has moved `shift` noise units and
+    /// its flow risen `rise` world units since the still: the steam keeps its falloffs'
+    /// jitter with the envelope ([`Steam::moved`]), the smoke's helix climbs with the
+    /// stream ([`SmokeColumn::risen`]); the others need nothing beyond their turbulence.
+    pub fn build_at(&self, turbulence: Turbulence, shift: Vec3, rise: f32) -> Box<dyn Vdf> {
         match self {
             ModelSpec::BasicGas(p) => Box::new(BasicGas::new(p, turbulence)),
             ModelSpec::PatchyFog(p) => Box::new(BasicGas::new(&p.as_basic_gas(), turbulence)),
-            ModelSpec::Steam(p) => Box::new(Steam::new(p, turbulence)),
-            ModelSpec::SmokeColumn(p) => Box::new(SmokeColumn::new(p, turbulence)),
+            ModelSpec::Steam(p) => Box::new(Steam::new(p, turbulence).moved(shift)),
+            ModelSpec::SmokeColumn(p) => Box::new(SmokeColumn::new(p, turbulence).risen(rise)),
+        }
+    }
+
+    /// The model's motion when the preset's `[animation]` gives none (noise-space units
+    /// per second): the smoke's `parms[7]`, 2.0 up (Table 7.2); the steam rising 1.2 (about
+    /// one world unit a second at the presets' vertical noise scale); the fog drifting on a
+    /// wind of 0.4 along x and 0.15 along z; the basic gas rising 0.5. The evolution is a
+    /// tenth of the flow's speed, so features are carried visibly farther than they change
+    /// (at a half of it the carried pattern was no longer recognisable from frame to frame).
+    pub fn default_motion(&self) -> (Vec3, f32) {
+        match self {
+            ModelSpec::BasicGas(_) => (Vec3::new(0.0, 0.5, 0.0), 0.05),
+            ModelSpec::PatchyFog(_) => (Vec3::new(0.4, 0.0, 0.15), 0.04),
+            ModelSpec::Steam(_) => (Vec3::new(0.0, 1.2, 0.0), 0.12),
+            ModelSpec::SmokeColumn(_) => (Vec3::new(0.0, 2.0, 0.0), 0.2),
         }
     }
 }

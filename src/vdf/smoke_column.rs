@@ -14,8 +14,10 @@
 //! | `bottom_x`, `bottom_z` | `bottom.x/z` | 0, 0 | world x and z of the column's axis |
 //!
 //! Heights are measured from the bottom. `parms[7]` (speed for rising) is never read by the
-//! still-image procedure (the next chapter animates with it), so it is not a parameter here
-//! and a preset that sets it is rejected as an unknown key.
+//! still-image procedure; animation (`[animation]`, [`crate::solid_space::Motion`]) moves
+//! the solid space up at that speed (`velocity = [0, 2, 0]`, its default) and advances the
+//! helix with the stream: the helix's phase is taken at `y − rise` (`rise` the world
+//! height the flow has risen since the still), so the swirl climbs instead of standing.
 //!
 //! Readings of the listing: `fast_turbulence(pnt)` is called without a pixel size, and uses
 //! the object's; `ease` is the sine ease-in/ease-out of [`crate::shaping::ease`]; the
@@ -141,9 +143,18 @@ pub struct SmokeColumn {
     cos_theta2: f32,
     sin_theta2: f32,
     support: Aabb,
+    /// World height the flow has risen since the still (0 for a still).
+    rise: f32,
 }
 
 impl SmokeColumn {
+    /// The model at a time when the flow has risen `rise` world units: the helix's phase
+    /// moves up with it.
+    pub fn risen(mut self, rise: f32) -> Self {
+        self.rise = rise;
+        self
+    }
+
     /// The model for validated `params` over `turbulence`.
     pub fn new(params: &SmokeColumnParams, turbulence: Turbulence) -> Self {
         let theta = params.swirl_angle_deg.to_radians();
@@ -162,6 +173,7 @@ impl SmokeColumn {
             sin_theta2: HELIX_Z * theta.sin(),
             support: Aabb::EVERYWHERE,
             turbulence,
+            rise: 0.0,
         };
         column.support = column.compute_support();
         column
@@ -297,7 +309,7 @@ impl Vdf for SmokeColumn {
             r * r
         };
         // The helical path of the unperturbed flow, perturbed by turbulence.
-        let angle = pnt_world.y * std::f32::consts::TAU;
+        let angle = (pnt_world.y - self.rise) * std::f32::consts::TAU;
         let ease_factor = 1.0 + t_ease * HELIX_EASE;
         let hel_x = self.cos_theta2
             * (1.0 + path_turb)

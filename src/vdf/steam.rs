@@ -129,9 +129,20 @@ pub struct Steam {
     spherical: bool,
     height: bool,
     radius: f32,
+    /// Noise-space displacement of the moving solid space since the still: the falloffs'
+    /// jitter is looked up at the still's point, so the envelope stays put (0 for a still).
+    jitter_shift: Vec3,
 }
 
 impl Steam {
+    /// The model at a time when its solid space has moved `shift` noise units: the
+    /// jitter of its falloffs (the offset table) stays with the envelope, not the flow —
+    /// otherwise the table's cells, which are steps, would make the gas flicker.
+    pub fn moved(mut self, shift: Vec3) -> Self {
+        self.jitter_shift = shift;
+        self
+    }
+
     /// The model for validated `params` over `turbulence`.
     pub fn new(params: &SteamParams, turbulence: Turbulence) -> Self {
         Self {
@@ -150,6 +161,7 @@ impl Steam {
             spherical: params.spherical_falloff,
             height: params.height_falloff,
             radius: params.radius,
+            jitter_shift: Vec3::ZERO,
         }
     }
 
@@ -180,7 +192,7 @@ impl Vdf for Steam {
     fn density(&self, pnt: Vec3, pnt_world: Vec3) -> f32 {
         let turb = self.turbulence.fast(pnt);
         let mut density = self.power.eval(turb);
-        let indx = OffsetTable::index(pnt);
+        let indx = OffsetTable::index(pnt + self.jitter_shift);
         let offset = self.offset.get(indx);
         if self.spherical {
             let diff = self.center - pnt_world;
