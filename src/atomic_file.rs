@@ -132,10 +132,16 @@ pub fn write_atomic_with(
         .to_string_lossy()
         .into_owned();
     remove_stale(&dir, &name);
-    let tmp = tempfile::Builder::new()
-        .prefix(&format!(".{name}.{}.", std::process::id()))
-        .suffix(TEMP_SUFFIX)
-        .tempfile_in(&dir)?;
+    let prefix = format!(".{name}.{}.", std::process::id());
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(TEMP_SUFFIX);
+    // A new file gets the usual 0666 less the umask (tempfile's own default is 0600).
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(fs::Permissions::from_mode(0o666));
+    }
+    let tmp = builder.tempfile_in(&dir)?;
     let (file, tmp_path) = tmp.into_parts();
     let result = (|| {
         let mut w = io::BufWriter::with_capacity(1 << 20, file);
@@ -189,6 +195,13 @@ mod tests {
         let dir = scratch("replace");
         let p = dir.join("out.bin");
         write_atomic(&p, b"first").unwrap();
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            // A new file is readable by others, as files made by `create` are (umask 022).
+            let mode = fs::metadata(&p).unwrap().permissions().mode() & 0o777;
+            assert_eq!(mode & 0o044, 0o044 & !umask_guess(), "mode {mode:o}");
+        }
         write_atomic(&p, b"second").unwrap();
         assert_eq!(fs::read(&p).unwrap(), b"second");
         assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
@@ -208,6 +221,17 @@ mod tests {
             assert_eq!(e.raw_os_error(), Some(28), "{e}");
         }
         fs::remove_dir_all(&dir).ok();
+    }
+
+    /// The process's umask, read back from a file made the usual way.
+    #[cfg(unix)]
+    fn umask_guess() -> u32 {
+        use std::os::unix::fs::PermissionsExt;
+        let p = std::env::temp_dir().join(format!("gasvdb-umask-{}", std::process::id()));
+        fs::write(&p, b"").unwrap();
+        let mode = fs::metadata(&p).unwrap().permissions().mode() & 0o777;
+        fs::remove_file(&p).ok();
+        0o666 & !mode
     }
 
     #[cfg(unix)]

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 use serde_json::json;
 
-use super::frames::{FrameArgs, check_pattern, frame_path};
+use super::frames::{FrameArgs, check_pattern, frame_path, make_parent};
 use super::progress::Bar;
 use super::{
     CliError, SceneArgs, float, grid_overrides, load_preset, output, parse_non_negative,
@@ -241,6 +241,7 @@ fn run_sequence(
             pipeline::bake_preset(loaded, &options, &())
         })?
         .map_err(|e| CliError::bad_input(format!("{}: frame {frame}: {e}", loaded.origin)))?;
+        make_parent(&path)?;
         let size = pipeline::write_vdb_with(&path, &baked.vdb_grids(), &write)
             .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;
         bytes += size;

@@ -83,6 +83,15 @@ pub fn frame_path(path: &Path, frame: u32) -> PathBuf {
     PathBuf::from(out)
 }
 
+/// Creates the folder a frame's file goes into, as sequence writers do.
+pub fn make_parent(path: &Path) -> Result<(), CliError> {
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::failure(format!("creating {}: {e}", dir.display()))),
+        _ => Ok(()),
+    }
+}
+
 /// Refuses a name without `#` for several frames, saying how to write one.
 pub fn check_pattern(path: &Path, frames: usize) -> Result<(), CliError> {
     if frames > 1 && !has_frame_number(path) {

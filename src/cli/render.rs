@@ -7,7 +7,7 @@ use clap::Args;
 use glam::Vec3;
 use serde_json::json;
 
-use super::frames::{FrameArgs, check_pattern, frame_path, has_frame_number};
+use super::frames::{FrameArgs, check_pattern, frame_path, has_frame_number, make_parent};
 use super::progress::Bar;
 use super::{
     CliError, SceneArgs, array, float, grid_overrides, output, parse_number, parse_point,
@@ -108,6 +108,10 @@ pub struct RenderArgs {
     /// Seed of the sample jitter.
     #[arg(long, value_name = "N", default_value = "0")]
     pub seed: u64,
+    /// With --frames: also write the frames as one looping animated PNG (APNG) at the
+    /// preset's fps.
+    #[arg(long, value_name = "FILE.png", requires = "frames")]
+    pub apng: Option<PathBuf>,
     /// Replace read-only output files.
     #[arg(long)]
     pub force: bool,
@@ -329,6 +333,7 @@ fn run_sequence(
     gasvdb::progress::Progress::begin(&bar, frames.len() as u64);
     let start = Instant::now();
     let (mut done, mut skipped) = (Vec::new(), 0usize);
+    let (mut movie, mut fps) = (Vec::new(), gasvdb::preset::DEFAULT_FPS);
     for &frame in frames {
         let outputs: Vec<PathBuf> = args.outputs.iter().map(|o| frame_path(o, frame)).collect();
         if args.frames.skip_existing && outputs.iter().all(|o| o.exists()) {
@@ -346,13 +351,20 @@ fn run_sequence(
             };
             (args.input.clone(), options)
         };
-        let image = with_threads(args.scene.threads, || -> Result<_, CliError> {
+        let (image, job_fps) = with_threads(args.scene.threads, || -> Result<_, CliError> {
             let job = RenderJob::from_input(&input, &options)
                 .map_err(|e| CliError::bad_input(format!("frame {frame}: {e}")))?;
             output::warnings(&job.warnings);
-            Ok(job.render(&()))
+            Ok((job.render(&()), job.fps))
         })??;
+        for o in &outputs {
+            make_parent(o)?;
+        }
         write_images(&image, &outputs, args.exposure, write)?;
+        if args.apng.is_some() {
+            fps = job_fps;
+            movie.push(image);
+        }
         done.push(json!({
             "frame": frame,
             "outputs": outputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
@@ -360,6 +372,13 @@ fn run_sequence(
         gasvdb::progress::Progress::advance(&bar, 1);
     }
     bar.finish();
+    if let Some(path) = &args.apng {
+        let rate = fps / args.frames.frame_step as f32;
+        let bytes = gasvdb::render::to_apng(&movie, rate, args.exposure)
+            .map_err(|e| CliError::failure(format!("encoding {}: {e}", path.display())))?;
+        atomic_file::write_atomic_with(path, write, |w| w.write_all(&bytes))
+            .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;
+    }
     let seconds = start.elapsed().as_secs_f64();
     let rate = done.len() as f64 / seconds.max(1e-9);
     if args.json {

@@ -117,12 +117,7 @@ impl Image {
 
     /// The PNG file's bytes: RGB scaled by `2^exposure`, sRGB-encoded, 8 bits.
     pub fn to_png(&self, exposure: f32) -> Result<Vec<u8>, ImageError> {
-        let scale = exposure.exp2();
-        let data: Vec<u8> = self
-            .rgba
-            .iter()
-            .flat_map(|p| [p[0], p[1], p[2]].map(|c| to_srgb8(c * scale)))
-            .collect();
+        let data = self.srgb8(exposure);
         let mut out = Vec::new();
         {
             let mut enc = png::Encoder::new(&mut out, self.width, self.height);
@@ -137,6 +132,49 @@ impl Image {
         }
         Ok(out)
     }
+
+    /// The image as 8-bit sRGB RGB bytes, scaled by `2^exposure`.
+    fn srgb8(&self, exposure: f32) -> Vec<u8> {
+        let scale = exposure.exp2();
+        self.rgba
+            .iter()
+            .flat_map(|p| [p[0], p[1], p[2]].map(|c| to_srgb8(c * scale)))
+            .collect()
+    }
+}
+
+/// Frames of one size as an animated PNG (APNG) that loops forever, at `fps` frames per
+/// second; browsers and GitHub show it as a movie, other viewers its first frame.
+pub fn to_apng(frames: &[Image], fps: f32, exposure: f32) -> Result<Vec<u8>, ImageError> {
+    let Some(first) = frames.first() else {
+        return Err(ImageError::Png(
+            "an animation needs at least one frame".into(),
+        ));
+    };
+    if frames
+        .iter()
+        .any(|f| (f.width, f.height) != (first.width, first.height))
+    {
+        return Err(ImageError::Png("the frames differ in size".into()));
+    }
+    let png = |e: png::EncodingError| ImageError::Png(e.to_string());
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, first.width, first.height);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        enc.set_animated(frames.len() as u32, 0).map_err(png)?;
+        // The delay as a fraction: 1000 / (1000 · fps) seconds.
+        let ms = (1000.0 / fps.max(1e-3)).round().clamp(1.0, 65_535.0) as u16;
+        enc.set_frame_delay(ms, 1000).map_err(png)?;
+        let mut w = enc.write_header().map_err(png)?;
+        for f in frames {
+            w.write_image_data(&f.srgb8(exposure)).map_err(png)?;
+        }
+        w.finish().map_err(png)?;
+    }
+    Ok(out)
 }
 
 /// Linear to 8-bit sRGB.

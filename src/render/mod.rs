@@ -50,7 +50,7 @@ use rayon::prelude::*;
 
 pub use crate::geometry::{Hit, Material, Shape, Surface, Surfaces};
 pub use camera::Camera;
-pub use image::{Image, ImageError};
+pub use image::{Image, ImageError, to_apng};
 pub use march::{Marcher, RaySample};
 pub use occupancy::Occupancy;
 pub use phase::{Lobe, Phase};

@@ -153,6 +153,8 @@ pub struct RenderJob {
     pub voxel_size: f32,
     /// What the user should know (tables that could not be read, a grid picked for them).
     pub warnings: Vec<String>,
+    /// Frames per second of the preset's `[animation]` (for movies of its frames).
+    pub fps: f32,
 }
 
 impl RenderJob {
@@ -249,6 +251,7 @@ impl RenderJob {
             seed: options.seed,
             voxel_size,
             warnings: Vec::new(),
+            fps: p.animation.fps(),
         })
     }
 
@@ -280,10 +283,12 @@ impl RenderJob {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
+        let mut fps = crate::preset::DEFAULT_FPS;
         let (view, stale_tables) = match &gas.preset_toml {
             Some(text) => {
                 let origin = format!("{shown} (gasvdb:parameters of grid {})", gas.grid_name);
                 let p = preset::parse_with(&name, &origin, text, &options.overrides)?.preset;
+                fps = p.animation.fps();
                 // Stored tables hold the preset's surfaces' shadows: not valid without them,
                 // nor once the command line changed the lights or the surfaces.
                 let changed = options
@@ -373,6 +378,7 @@ impl RenderJob {
             seed: options.seed,
             voxel_size,
             warnings,
+            fps,
         })
     }
 
