@@ -200,3 +200,95 @@ fn cycles_agrees_with_gasvdb() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A frame sequence baked Z-up imports into Blender as one volume sequence (Blender's
+/// sequence detection), and Cycles renders the frame asked for: frame 2 of three frames
+/// half a second apart agrees with gasvdb's frame 2 far better than with its frame 3.
+#[test]
+fn blender_imports_a_frame_sequence_and_renders_its_frames() {
+    let Some(py) = bpy() else {
+        return;
+    };
+    use gasvdb::compare::{binned, compare};
+    use gasvdb::render::Image;
+    let bin = env!("CARGO_BIN_EXE_gasvdb");
+    let dir = temp_dir("sequence");
+    let bake = |up: &str, pattern: &str| {
+        run(Command::new(bin)
+            .args([
+                "bake",
+                "smoke-column",
+                "--frames",
+                "1-3",
+                "--resolution",
+                "96",
+            ])
+            .args(["--set", "animation.fps=2", "--up", up, "-q", "-o"])
+            .arg(dir.join(pattern)));
+    };
+    bake("z", "z.####.vdb");
+    bake("y", "y.####.vdb");
+    let cycles = dir.join("cycles-2.exr");
+    let out = run(Command::new(&py)
+        .env("GASVDB", bin)
+        .arg(root().join("tools/blender/import_gas.py"))
+        .arg(dir.join("z.####.vdb"))
+        .args([
+            "--frame",
+            "2",
+            "--width",
+            "120",
+            "--height",
+            "160",
+            "--samples",
+            "32",
+            "--render",
+        ])
+        .arg(&cycles));
+    let line = out
+        .lines()
+        .find_map(|l| l.strip_prefix("GASVDB_JSON "))
+        .unwrap_or_else(|| panic!("no JSON line: {out}"));
+    let v: serde_json::Value = serde_json::from_str(line).unwrap();
+    assert_eq!(v["is_sequence"], true, "{line}");
+    assert_eq!(v["frame_duration"], 3, "{line}");
+    assert_eq!(v["scene_frames"], serde_json::json!([1, 3, 2]), "{line}");
+    assert!(
+        v["grids"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|g| g == "density"),
+        "{line}"
+    );
+    let read = |p: &std::path::Path| Image::from_exr(&std::fs::read(p).unwrap()).unwrap();
+    let ours = |frame: u32| {
+        let path = dir.join(format!("gasvdb-{frame}.exr"));
+        run(Command::new(bin)
+            .arg("render")
+            .arg(dir.join(format!("y.{frame:04}.vdb")))
+            .args([
+                "--width",
+                "120",
+                "--height",
+                "160",
+                "--spp",
+                "8",
+                "--ambient",
+                "0,0,0",
+            ])
+            .args(["--background", "0,0,0", "--no-surfaces", "-q", "-o"])
+            .arg(&path));
+        read(&path)
+    };
+    let c = binned(&read(&cycles), 4);
+    let same = compare(&binned(&ours(2), 4), &c).unwrap();
+    let other = compare(&binned(&ours(3), 4), &c).unwrap();
+    eprintln!(
+        "Cycles frame 2 vs gasvdb frame 2: {:.2} dB, vs frame 3: {:.2} dB",
+        same.psnr, other.psnr
+    );
+    assert!(same.psnr > other.psnr + 3.0, "{same:?} vs {other:?}");
+    assert!((same.mean_ratio - 1.0).abs() < 0.05, "{same:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}

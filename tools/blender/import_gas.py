@@ -2,7 +2,12 @@
 and optionally render it with Cycles on the CPU.
 
     python tools/blender/import_gas.py FILE.vdb [options]          (Python 3.11, bpy==5.0.1)
+    python tools/blender/import_gas.py NAME.####.vdb [options]     (a frame sequence)
     blender -b -P tools/blender/import_gas.py -- FILE.vdb [options]
+
+A name with a run of # is a sequence (`gasvdb bake PRESET --frames A-B -o NAME.####.vdb`):
+every existing frame file is imported as one volume with Blender's sequence detection, the
+scene's frame range set to the files', and --frame picks the frame to render.
 
 Options:
     --blend OUT.blend      save the scene (default: FILE.blend beside the .vdb)
@@ -11,6 +16,7 @@ Options:
     --samples N            Cycles samples per pixel (default 64)
     --bounces N            volume bounces: 0 is single scattering (default 0)
     --seed N               Cycles seed (default 0)
+    --frame N              the scene frame to render a sequence at (default: its first)
     --gasvdb PATH          the gasvdb command that reads the file's metadata (default:
                            $GASVDB, gasvdb on PATH, or this checkout's target/release/gasvdb)
 
@@ -31,6 +37,7 @@ The volume's render precision is full and its clipping 0; the world is black; sh
 import json
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -63,7 +70,7 @@ def yup_to_blender(v):
 
 def args_of(argv):
     argv = argv[argv.index("--") + 1 :] if "--" in argv else argv[1:]
-    opts = {"gasvdb": None, "blend": None, "render": None, "width": None, "height": None, "samples": 64, "bounces": 0, "seed": 0}
+    opts = {"gasvdb": None, "frame": None, "blend": None, "render": None, "width": None, "height": None, "samples": 64, "bounces": 0, "seed": 0}
     files = []
     i = 0
     while i < len(argv):
@@ -81,9 +88,24 @@ def args_of(argv):
     return files[0], opts
 
 
+def sequence_files(pattern):
+    """The frames of NAME.####.vdb that exist, as (frame number, path), in order."""
+    directory, name = os.path.split(os.path.abspath(pattern))
+    regex = re.compile("^" + re.sub(r"#+", lambda m: r"(\d{%d,})" % len(m.group(0)), re.escape(name).replace(r"\#", "#")) + "$")
+    found = []
+    for entry in sorted(os.listdir(directory or ".")):
+        m = regex.match(entry)
+        if m:
+            found.append((int(m.group(1)), os.path.join(directory, entry)))
+    if not found:
+        sys.exit(f"no files match {pattern}")
+    return found
+
+
 def main(argv):
     path, opts = args_of(argv)
-    path = os.path.abspath(path)
+    frames = sequence_files(path) if "#" in path else None
+    path = os.path.abspath(frames[0][1] if frames else path)
     meta = grid_metadata(path, binary=opts["gasvdb"])
     preset = tomllib.loads(meta.get("gasvdb:parameters", "")) if "gasvdb:parameters" in meta else {}
     z_up = meta.get("gasvdb:up", "y") == "z"
@@ -96,8 +118,22 @@ def main(argv):
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
-    bpy.ops.object.volume_import(filepath=path)
+    if frames:
+        bpy.ops.object.volume_import(
+            filepath=path,
+            directory=os.path.dirname(path),
+            files=[{"name": os.path.basename(f)} for _, f in frames],
+            use_sequence_detection=True,
+        )
+    else:
+        bpy.ops.object.volume_import(filepath=path)
     obj = bpy.context.active_object or bpy.context.selected_objects[0]
+    if frames:
+        first, last = frames[0][0], frames[-1][0]
+        obj.data.frame_start = first
+        scene.frame_start, scene.frame_end = first, last
+        scene.render.fps = round(float(meta.get("gasvdb:fps", 24)))
+        scene.frame_set(int(opts["frame"] or first))
     if not z_up:
         obj.rotation_euler = (math.pi / 2, 0.0, 0.0)
     volume = obj.data
@@ -201,6 +237,14 @@ def main(argv):
     scene.view_settings.exposure = 0.0
     scene.view_settings.gamma = 1.0
 
+    volume.grids.load()
+    print("GASVDB_JSON " + json.dumps({
+        "is_sequence": bool(volume.is_sequence),
+        "frame_start": volume.frame_start,
+        "frame_duration": volume.frame_duration,
+        "scene_frames": [scene.frame_start, scene.frame_end, scene.frame_current],
+        "grids": [g.name for g in volume.grids],
+    }))
     blend = opts["blend"] or os.path.splitext(path)[0] + ".blend"
     bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(blend))
     print(f"GASVDB saved {blend}")
