@@ -215,7 +215,7 @@ fn bake_leaf(
                 let ijk = origin + IVec3::new(x, y, z);
                 let d = gas.density(voxel_center(ijk, vs));
                 if d > cutoff {
-                    let i = Leaf::offset(ijk);
+                    let i = crate::grid::leaf::offset(ijk);
                     values[i] = d;
                     mask.set(i, true);
                 }

@@ -13,7 +13,7 @@ use crate::preset::LoadedPreset;
 use crate::scene::build;
 use crate::schema::{self, DENSITY_GRID};
 use crate::shadow::{ShadowSource, ShadowTable};
-use crate::vdb::{Metadata, Storage, VdbError, VdbGrid};
+use crate::vdb::{GridRef, Metadata, Storage, VdbError, VdbGrid};
 
 /// Options of a bake beyond what the preset says (resolution, voxel size, pixel size and
 /// shadow resolution are preset keys: set them on the preset, or through
@@ -49,10 +49,21 @@ pub struct Baked {
     pub shadows: Vec<ShadowTable>,
     /// Seconds spent building the shadow tables.
     pub shadow_seconds: f64,
+    /// A frame's `vel` grid (none for a still).
+    pub velocity: Option<VdbGrid<glam::Vec3>>,
 }
 
 impl Baked {
-    /// The grids to write: the density, then one `shadow.<light>` per table.
+    /// Writes the file: the density, the velocity of a frame, then the shadow tables.
+    pub fn write(&self, path: &Path, options: &WriteOptions) -> Result<u64, VdbError> {
+        let floats = self.vdb_grids();
+        let mut grids = vec![GridRef::Float(&floats[0])];
+        grids.extend(self.velocity.iter().map(GridRef::Vector));
+        grids.extend(floats[1..].iter().map(GridRef::Float));
+        crate::vdb::write_file_with(path, &grids, &Metadata::new(), options)
+    }
+
+    /// The float grids to write: the density, then one `shadow.<light>` per table.
     pub fn vdb_grids(&self) -> Vec<VdbGrid> {
         let mut grids = vec![self.density.clone()];
         grids.extend(
@@ -131,13 +142,18 @@ pub fn bake_preset(
     if let Some(frame) = options.frame {
         schema::add_frame_metadata(&mut metadata, frame, time, p.animation.fps());
     }
+    let density = VdbGrid {
+        name: DENSITY_GRID.into(),
+        metadata,
+        grid,
+        storage: options.storage,
+    };
+    let velocity = options
+        .frame
+        .map(|f| schema::velocity_grid(&density, p.world_velocity(), options.up, f, time));
     Ok(Baked {
-        density: VdbGrid {
-            name: DENSITY_GRID.into(),
-            metadata,
-            grid,
-            storage: options.storage,
-        },
+        density,
+        velocity,
         report,
         voxel_size,
         pixel_size,
@@ -157,5 +173,5 @@ pub fn write_vdb_with(
     grids: &[VdbGrid],
     options: &WriteOptions,
 ) -> Result<u64, VdbError> {
-    crate::vdb::write_file_with(path, grids, &Metadata::new(), options)
+    crate::vdb::write_file_with(path, &crate::vdb::floats(grids), &Metadata::new(), options)
 }

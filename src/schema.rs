@@ -12,6 +12,9 @@
 //! | | `gasvdb:up` | `y` (the chapter's frame) or `z` (Blender's) |
 //! | | `gasvdb:version` | the version of gasvdb that baked it |
 //! | | `gasvdb:frame`, `gasvdb:time`, `gasvdb:fps` | a frame of a sequence: its number, `(frame − 1) / fps` seconds, the rate |
+//! | `vel` (frames only) | `vector_type` | `contravariant relative` (OpenVDB's and Houdini's velocity type) |
+//! | | `gasvdb:velocity_unit` | `world units per second` |
+//! | | `gasvdb:up`, `gasvdb:frame`, `gasvdb:time` | as the density's |
 //! | `shadow.<light>` | `gasvdb:light_type` | `sun` or `point` |
 //! | | `gasvdb:light_direction` / `gasvdb:light_position` | the sun's direction of travel / the point light's position |
 //! | | `gasvdb:light_intensity` | RGB |
@@ -51,6 +54,17 @@ pub const META_FRAME: &str = "gasvdb:frame";
 pub const META_TIME: &str = "gasvdb:time";
 /// Density grid metadata of a frame: frames per second.
 pub const META_FPS: &str = "gasvdb:fps";
+
+/// The name of a frame's velocity grid (Blender looks for `velocity`, `vel`, `v`; Houdini
+/// writes `vel`).
+pub const VELOCITY_GRID: &str = "vel";
+/// Velocity grid metadata: the unit of its values.
+pub const META_VELOCITY_UNIT: &str = "gasvdb:velocity_unit";
+/// OpenVDB's metadata key of a vector grid's transformation type.
+pub const META_VECTOR_TYPE: &str = "vector_type";
+/// What a velocity is to OpenVDB (`VEC_CONTRAVARIANT_RELATIVE`, as Houdini's SOPs mark
+/// velocity grids; Blender picks the velocity grid by name and ignores this).
+pub const VECTOR_TYPE_VELOCITY: &str = "contravariant relative";
 
 /// Shadow grid metadata: `sun` or `point`.
 pub const META_LIGHT_TYPE: &str = "gasvdb:light_type";
@@ -124,6 +138,45 @@ pub fn add_frame_metadata(m: &mut Metadata, frame: u32, time: f32, fps: f32) {
     m.insert(META_FRAME, MetaValue::Int32(frame as i32));
     m.insert(META_TIME, MetaValue::Float(time));
     m.insert(META_FPS, MetaValue::Float(fps));
+}
+
+/// The `vel` grid of a frame: on the density's active voxels and tiles (same transform),
+/// the velocity `world_velocity` in world units per second at which the gas's features
+/// move there, in the stored grid's frame (`up`: a Z-up grid stores (x, −z, y)).
+pub fn velocity_grid(
+    density: &VdbGrid,
+    world_velocity: glam::Vec3,
+    up: UpAxis,
+    frame: u32,
+    time: f32,
+) -> VdbGrid<glam::Vec3> {
+    let v = match up {
+        UpAxis::Y => world_velocity,
+        UpAxis::Z => glam::Vec3::new(world_velocity.x, -world_velocity.z, world_velocity.y),
+    };
+    let tree = density.grid.tree.map_active(glam::Vec3::ZERO, |_| v);
+    let mut m = Metadata::new();
+    m.insert(META_CLASS, MetaValue::String(CLASS_UNKNOWN.into()));
+    m.insert(
+        META_VECTOR_TYPE,
+        MetaValue::String(VECTOR_TYPE_VELOCITY.into()),
+    );
+    m.insert(
+        META_VELOCITY_UNIT,
+        MetaValue::String("world units per second".into()),
+    );
+    m.insert(META_UP, MetaValue::String(up.name().into()));
+    m.insert(META_FRAME, MetaValue::Int32(frame as i32));
+    m.insert(META_TIME, MetaValue::Float(time));
+    VdbGrid {
+        name: VELOCITY_GRID.into(),
+        metadata: m,
+        grid: Grid {
+            tree,
+            transform: density.grid.transform,
+        },
+        storage: density.storage,
+    }
 }
 
 /// A shadow table as the named grid `shadow.<light>`, with the metadata that records the

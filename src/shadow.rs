@@ -526,7 +526,7 @@ impl ShadowTable {
                                 let ijk = origin + IVec3::new(x, y, z);
                                 if ijk.cmplt(n).all() {
                                     let u = ijk.as_uvec3();
-                                    let i = Leaf::offset(ijk);
+                                    let i = crate::grid::leaf::offset(ijk);
                                     leaf.values[i] = self.value(u.x, u.y, u.z);
                                     leaf.mask.set(i, true);
                                 }

@@ -152,3 +152,209 @@ fn gasvdb_reads_what_openvdb_writes() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A vector grid with what the format has: varied vectors, inactive values of several kinds
+/// (selection codes), tiles at three levels, negative coordinates.
+fn vector_grid(storage: Storage) -> gasvdb::vdb::VdbGrid<glam::Vec3> {
+    use gasvdb::grid::{Grid, Transform, Tree};
+    use glam::{IVec3, Vec3};
+    let mut tree = Tree::new(Vec3::ZERO);
+    for i in -12..12 {
+        for j in 0..20 {
+            for k in -4..9 {
+                let p = IVec3::new(i, j, k);
+                if (i + j + k).rem_euclid(3) == 0 {
+                    tree.set(
+                        p,
+                        Vec3::new(0.1 * i as f32, 0.05 * j as f32, -0.2 * k as f32),
+                    );
+                } else if (i * j).rem_euclid(7) == 1 {
+                    tree.set_with_state(p, Vec3::new(-0.5, 0.25, 1.0), false);
+                }
+            }
+        }
+    }
+    tree.set_tile(IVec3::new(256, 0, 0), 3, Vec3::new(1.0, 2.0, 3.0), true);
+    tree.set_tile(IVec3::new(512, 0, 0), 7, Vec3::new(0.0, -1.0, 0.5), true);
+    tree.set_tile(IVec3::new(-4096, 0, 0), 12, Vec3::new(4.0, 0.0, -4.0), true);
+    gasvdb::vdb::VdbGrid {
+        name: "vel".into(),
+        metadata: Metadata::new(),
+        grid: Grid {
+            tree,
+            transform: Transform::uniform(0.05),
+        },
+        storage,
+    }
+}
+
+/// An active vector: voxel or tile extent and value.
+type VecRecord = (glam::IVec3, glam::IVec3, [u32; 3]);
+
+fn vec_records(t: &gasvdb::grid::Tree<glam::Vec3>, half_leaves: bool) -> Vec<VecRecord> {
+    let bits = |v: glam::Vec3, half: bool| {
+        v.to_array().map(|c| {
+            if half {
+                gasvdb::vdb::codec::round_to_half(c).to_bits()
+            } else {
+                c.to_bits()
+            }
+        })
+    };
+    let mut out = Vec::new();
+    t.visit_leaves(&mut |l| l.for_each_active(|p, v| out.push((p, p, bits(v, half_leaves)))));
+    // Internal tiles are halves in a half grid; root tiles stay full floats.
+    t.visit_active_tiles(&mut |o, log2, v| {
+        out.push((
+            o,
+            o + glam::IVec3::splat((1 << log2) - 1),
+            bits(v, half_leaves && log2 < 12),
+        ))
+    });
+    out.sort_by_key(|(a, b, _)| (a.x, a.y, a.z, b.x, b.y, b.z));
+    out
+}
+
+fn read_vec_dump(path: &std::path::Path) -> Vec<(String, Vec<VecRecord>)> {
+    let bytes = std::fs::read(path).unwrap();
+    let (mut at, mut out) = (0usize, Vec::new());
+    while at < bytes.len() {
+        let mut take = |n: usize| {
+            let s = &bytes[at..at + n];
+            at += n;
+            s
+        };
+        let len = u32::from_le_bytes(take(4).try_into().unwrap()) as usize;
+        let name = String::from_utf8(take(len).to_vec()).unwrap();
+        let count = u64::from_le_bytes(take(8).try_into().unwrap()) as usize;
+        let mut recs = Vec::with_capacity(count);
+        for _ in 0..count {
+            let r = take(36);
+            let w = |k: usize| u32::from_le_bytes(r[4 * k..4 * k + 4].try_into().unwrap());
+            let i = |k: usize| w(k) as i32;
+            recs.push((
+                glam::IVec3::new(i(0), i(1), i(2)),
+                glam::IVec3::new(i(3), i(4), i(5)),
+                [w(6), w(7), w(8)],
+            ));
+        }
+        recs.sort_by_key(|(a, b, _)| (a.x, a.y, a.z, b.x, b.y, b.z));
+        out.push((name, recs));
+    }
+    out
+}
+
+#[test]
+fn openvdb_reads_gasvdb_vector_grids_and_gasvdb_reads_openvdbs() {
+    let (Some(py), Some(vdb_print)) = (
+        pyopenvdb(),
+        on_path("vdb_print").or_else(|| missing("vdb_print")),
+    ) else {
+        return;
+    };
+    let dir = temp_dir("ov-vec");
+    let pyvdb = root().join("tools/openvdb/pyvdb.py");
+    for codec in CODECS {
+        for half in [false, true] {
+            let storage = Storage { codec, half };
+            let g = vector_grid(storage);
+            let path = dir.join(format!("vec-{codec:?}-{half}.vdb"));
+            vdb::write_file_with(
+                &path,
+                &[vdb::GridRef::Vector(&g)],
+                &Metadata::new(),
+                &Default::default(),
+            )
+            .unwrap();
+            let what = path.display().to_string();
+            let listing = run(Command::new(&vdb_print).arg("-l").arg(&path));
+            assert!(listing.contains("Tree_vec3s_5_4_3"), "{what}: {listing}");
+            let dump = dir.join("vdump.bin");
+            run(Command::new(&py)
+                .arg(&pyvdb)
+                .arg("dumpvec")
+                .arg(&path)
+                .arg(&dump));
+            let theirs = read_vec_dump(&dump);
+            assert_eq!(theirs.len(), 1, "{what}");
+            let want = vec_records(&g.grid.tree, half);
+            assert_eq!(
+                theirs[0].1, want,
+                "{what}: OpenVDB reads other vectors than were written"
+            );
+            let ours = vdb::read_file(&path).unwrap();
+            let back = ours.grids[0].vector.as_ref().expect("a vector grid");
+            assert_eq!(
+                vec_records(&back.grid.tree, false),
+                want,
+                "{what}: gasvdb's reader"
+            );
+        }
+    }
+    // What OpenVDB writes (blosc, half), gasvdb reads value for value.
+    run(Command::new(&py).arg(&pyvdb).arg("makevec").arg(&dir));
+    for f in ["vel_blosc.vdb", "vel_half_blosc.vdb"] {
+        let path = dir.join(f);
+        let dump = dir.join("vdump.bin");
+        run(Command::new(&py)
+            .arg(&pyvdb)
+            .arg("dumpvec")
+            .arg(&path)
+            .arg(&dump));
+        let theirs = read_vec_dump(&dump);
+        let ours = vdb::read_file(&path).unwrap();
+        let g = ours.grids[0].vector.as_ref().expect("a vector grid");
+        assert_eq!(vec_records(&g.grid.tree, false), theirs[0].1, "{f}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_baked_frame_carries_a_velocity_grid_openvdb_reads() {
+    let Some(py) = pyopenvdb() else {
+        return;
+    };
+    let dir = temp_dir("ov-frame");
+    let bin = env!("CARGO_BIN_EXE_gasvdb");
+    run(Command::new(bin)
+        .args([
+            "bake",
+            "smoke-column",
+            "--resolution",
+            "64",
+            "--frames",
+            "4",
+            "-q",
+            "-o",
+        ])
+        .arg(dir.join("s.####.vdb")));
+    let path = dir.join("s.0004.vdb");
+    let dump = dir.join("vdump.bin");
+    run(Command::new(&py)
+        .arg(root().join("tools/openvdb/pyvdb.py"))
+        .arg("dumpvec")
+        .arg(&path)
+        .arg(&dump));
+    let theirs = read_vec_dump(&dump);
+    let ours = vdb::read_file(&path).unwrap();
+    let density = ours.grid("density").unwrap();
+    assert_eq!(theirs.len(), 1);
+    assert_eq!(theirs[0].0, "vel");
+    // On the density's active voxels, the smoke's rise: 2 noise units/s over a scale of 5.
+    assert_eq!(
+        theirs[0].1.len() as u64,
+        density.grid.tree.active_voxel_count()
+    );
+    let want = [0.0f32, 0.4, 0.0].map(f32::to_bits);
+    assert!(theirs[0].1.iter().all(|r| r.2 == want));
+    let mut positions: Vec<_> = theirs[0].1.iter().map(|r| r.0).collect();
+    let mut active = Vec::new();
+    density
+        .grid
+        .tree
+        .visit_leaves(&mut |l| l.for_each_active(|p, _| active.push(p)));
+    positions.sort_by_key(|p| (p.x, p.y, p.z));
+    active.sort_by_key(|p| (p.x, p.y, p.z));
+    assert_eq!(positions, active);
+    std::fs::remove_dir_all(&dir).ok();
+}

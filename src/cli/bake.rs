@@ -242,7 +242,8 @@ fn run_sequence(
         })?
         .map_err(|e| CliError::bad_input(format!("{}: frame {frame}: {e}", loaded.origin)))?;
         make_parent(&path)?;
-        let size = pipeline::write_vdb_with(&path, &baked.vdb_grids(), &write)
+        let size = baked
+            .write(&path, &write)
             .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;
         bytes += size;
         done.push(json!({

@@ -47,7 +47,67 @@ pub fn run(args: &InfoArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// Component-wise smallest and largest active vector.
+fn vector_range(t: &gasvdb::grid::Tree<glam::Vec3>) -> Option<(glam::Vec3, glam::Vec3)> {
+    let (mut lo, mut hi) = (glam::Vec3::INFINITY, glam::Vec3::NEG_INFINITY);
+    let mut any = false;
+    let mut see = |v: glam::Vec3| {
+        lo = lo.min(v);
+        hi = hi.max(v);
+        any = true;
+    };
+    t.visit_leaves(&mut |l| l.for_each_active(|_, v| see(v)));
+    t.visit_active_tiles(&mut |_, _, v| see(v));
+    any.then_some((lo, hi))
+}
+
+fn describe_vector(
+    args: &InfoArgs,
+    g: &FileGrid,
+    grid: &gasvdb::vdb::VdbGrid<glam::Vec3>,
+) -> Result<(), CliError> {
+    let t = &grid.grid.tree;
+    output::line(format!(
+        "grid {}: {}, class {}, {}{}",
+        grid.name,
+        g.type_name,
+        grid.class().unwrap_or("unknown"),
+        grid.storage.codec.description(true),
+        if grid.storage.half {
+            ", half floats"
+        } else {
+            ""
+        }
+    ))?;
+    let vs = grid.grid.transform.voxel_size();
+    output::line(format!(
+        "  transform: {}, voxel size ({}, {}, {})",
+        g.map_name.as_deref().unwrap_or("?"),
+        vs.x,
+        vs.y,
+        vs.z
+    ))?;
+    output::line(format!(
+        "  active voxels: {}, leaves: {}, active tiles: {}",
+        t.active_voxel_count(),
+        t.leaf_count(),
+        t.active_tile_count()
+    ))?;
+    if let Some((lo, hi)) = vector_range(t) {
+        output::line(format!("  vectors: min {lo}, max {hi} (component-wise)"))?;
+    }
+    for (key, value) in grid.metadata.iter() {
+        if args.metadata || key.starts_with("gasvdb:") || key == "vector_type" {
+            output::line(format!("  {key}: {value}"))?;
+        }
+    }
+    Ok(())
+}
+
 fn describe(args: &InfoArgs, g: &FileGrid) -> Result<(), CliError> {
+    if let Some(v) = &g.vector {
+        return describe_vector(args, g, v);
+    }
     let Some(grid) = &g.grid else {
         return output::line(format!(
             "grid {}: {} (not read: {})",
@@ -141,6 +201,29 @@ fn to_json(args: &InfoArgs, file: &VdbFile) -> Value {
         .grids
         .iter()
         .map(|g| {
+            if let Some(v) = &g.vector {
+                let t = &v.grid.tree;
+                let range = vector_range(t);
+                let metadata: serde_json::Map<String, Value> = v
+                    .metadata
+                    .iter()
+                    .map(|(k, m)| (k.to_string(), Value::String(m.to_string())))
+                    .collect();
+                return json!({
+                    "name": v.name,
+                    "type": g.type_name,
+                    "read": true,
+                    "class": v.class().unwrap_or("unknown"),
+                    "codec": v.storage.codec.description(false),
+                    "half": v.storage.half,
+                    "active_voxels": t.active_voxel_count(),
+                    "leaves": t.leaf_count(),
+                    "active_tiles": t.active_tile_count(),
+                    "min": range.map(|r| r.0.to_array()),
+                    "max": range.map(|r| r.1.to_array()),
+                    "metadata": metadata,
+                });
+            }
             let Some(grid) = &g.grid else {
                 return json!({
                     "name": g.name,

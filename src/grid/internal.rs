@@ -9,14 +9,14 @@ use super::node::Node;
 
 /// An internal node with `64 · W` slots over children of type `C`.
 #[derive(Clone, Debug)]
-pub struct Internal<C, const W: usize> {
+pub struct Internal<C: Node, const W: usize> {
     origin: IVec3,
     /// Slots that hold a child.
     pub child_mask: BitMask<W>,
     /// Slots that hold an active tile.
     pub value_mask: BitMask<W>,
     /// Tile values (a child's slot holds 0, as OpenVDB writes).
-    pub values: Box<[f32]>,
+    pub values: Box<[C::Value]>,
     children: Box<[Option<Box<C>>]>,
 }
 
@@ -58,7 +58,7 @@ impl<C: Node, const W: usize> Internal<C, W> {
         self.children[slot] = Some(child);
         self.child_mask.set(slot, true);
         self.value_mask.set(slot, false);
-        self.values[slot] = 0.0;
+        self.values[slot] = C::Value::default();
     }
 
     /// The child in `slot`, made from its tile if the slot holds one.
@@ -76,13 +76,15 @@ impl<C: Node, const W: usize> Internal<C, W> {
 }
 
 impl<C: Node, const W: usize> Node for Internal<C, W> {
+    type Value = C::Value;
+
     const LOG2_TOTAL: u32 = C::LOG2_TOTAL + (W * 64).trailing_zeros() / 3;
 
     fn origin(&self) -> IVec3 {
         self.origin
     }
 
-    fn filled(origin: IVec3, value: f32, active: bool) -> Self {
+    fn filled(origin: IVec3, value: C::Value, active: bool) -> Self {
         let origin = origin & !((1i32 << Self::LOG2_TOTAL) - 1);
         Self {
             origin,
@@ -98,7 +100,7 @@ impl<C: Node, const W: usize> Node for Internal<C, W> {
     }
 
     #[inline]
-    fn probe(&self, ijk: IVec3) -> (f32, bool) {
+    fn probe(&self, ijk: IVec3) -> (C::Value, bool) {
         let slot = Self::offset(ijk);
         match &self.children[slot] {
             Some(child) => child.probe(ijk),
@@ -106,21 +108,21 @@ impl<C: Node, const W: usize> Node for Internal<C, W> {
         }
     }
 
-    fn set(&mut self, ijk: IVec3, value: f32, active: bool) {
+    fn set(&mut self, ijk: IVec3, value: C::Value, active: bool) {
         let slot = Self::offset(ijk);
         self.child_or_densify(slot).set(ijk, value, active);
     }
 
     #[inline]
-    fn probe_leaf(&self, ijk: IVec3) -> Option<&Leaf> {
+    fn probe_leaf(&self, ijk: IVec3) -> Option<&Leaf<C::Value>> {
         self.children[Self::offset(ijk)].as_ref()?.probe_leaf(ijk)
     }
 
-    fn from_leaf(leaf: Box<Leaf>) -> Result<Box<Self>, Box<Leaf>> {
+    fn from_leaf(leaf: Box<Leaf<C::Value>>) -> Result<Box<Self>, Box<Leaf<C::Value>>> {
         Err(leaf)
     }
 
-    fn insert_leaf(&mut self, leaf: Box<Leaf>) {
+    fn insert_leaf(&mut self, leaf: Box<Leaf<C::Value>>) {
         let slot = Self::offset(leaf.origin());
         match C::from_leaf(leaf) {
             Ok(child) => self.set_child(slot, child),
@@ -128,7 +130,7 @@ impl<C: Node, const W: usize> Node for Internal<C, W> {
         }
     }
 
-    fn set_tile(&mut self, origin: IVec3, log2_dim: u32, value: f32, active: bool) {
+    fn set_tile(&mut self, origin: IVec3, log2_dim: u32, value: C::Value, active: bool) {
         let slot = Self::offset(origin);
         if log2_dim >= C::LOG2_TOTAL {
             self.children[slot] = None;
@@ -141,7 +143,7 @@ impl<C: Node, const W: usize> Node for Internal<C, W> {
         }
     }
 
-    fn visit_leaves<'a>(&'a self, f: &mut dyn FnMut(&'a Leaf)) {
+    fn visit_leaves<'a>(&'a self, f: &mut dyn FnMut(&'a Leaf<C::Value>)) {
         for slot in self.child_mask.iter_ones() {
             if let Some(child) = &self.children[slot] {
                 child.visit_leaves(f);
@@ -149,13 +151,13 @@ impl<C: Node, const W: usize> Node for Internal<C, W> {
         }
     }
 
-    fn visit_leaves_mut(&mut self, f: &mut dyn FnMut(&mut Leaf)) {
+    fn visit_leaves_mut(&mut self, f: &mut dyn FnMut(&mut Leaf<C::Value>)) {
         for child in self.children.iter_mut().flatten() {
             child.visit_leaves_mut(f);
         }
     }
 
-    fn visit_active_tiles(&self, f: &mut dyn FnMut(IVec3, u32, f32)) {
+    fn visit_active_tiles(&self, f: &mut dyn FnMut(IVec3, u32, C::Value)) {
         for slot in self.value_mask.iter_ones() {
             f(self.slot_origin(slot), C::LOG2_TOTAL, self.values[slot]);
         }
@@ -166,7 +168,7 @@ impl<C: Node, const W: usize> Node for Internal<C, W> {
 
     fn memory_bytes(&self) -> usize {
         std::mem::size_of::<Self>()
-            + self.values.len() * std::mem::size_of::<f32>()
+            + self.values.len() * std::mem::size_of::<C::Value>()
             + self.children.len() * std::mem::size_of::<Option<Box<C>>>()
             + self
                 .children
@@ -176,7 +178,7 @@ impl<C: Node, const W: usize> Node for Internal<C, W> {
                 .sum::<usize>()
     }
 
-    fn prune_inactive(&mut self, background: f32) -> bool {
+    fn prune_inactive(&mut self, background: C::Value) -> bool {
         for slot in 0..Self::SLOTS {
             if let Some(child) = &mut self.children[slot]
                 && child.prune_inactive(background)
@@ -193,9 +195,9 @@ impl<C: Node, const W: usize> Node for Internal<C, W> {
 }
 
 /// A node of 16³ slots over leaves, spanning 128³ voxels.
-pub type Node4 = Internal<Leaf, 64>;
+pub type Node4<V = f32> = Internal<Leaf<V>, 64>;
 /// A node of 32³ slots over [`Node4`]s, spanning 4096³ voxels.
-pub type Node5 = Internal<Node4, 512>;
+pub type Node5<V = f32> = Internal<Node4<V>, 512>;
 
 #[cfg(test)]
 mod tests {
@@ -203,21 +205,21 @@ mod tests {
 
     #[test]
     fn levels_and_offsets_match_openvdb() {
-        assert_eq!(Node4::LOG2_DIM, 4);
-        assert_eq!(Node5::LOG2_DIM, 5);
-        assert_eq!(Node4::LOG2_TOTAL, 7);
-        assert_eq!(Node5::LOG2_TOTAL, 12);
+        assert_eq!(<Node4>::LOG2_DIM, 4);
+        assert_eq!(<Node5>::LOG2_DIM, 5);
+        assert_eq!(<Node4>::LOG2_TOTAL, 7);
+        assert_eq!(<Node5>::LOG2_TOTAL, 12);
         let ijk = IVec3::new(1000, -3, 77);
         // N4: (((x & 127) >> 3) << 8) | (((y & 127) >> 3) << 4) | ((z & 127) >> 3)
         let want4 =
             ((((1000 & 127) >> 3) << 8) | (((-3i32 & 127) >> 3) << 4) | ((77 & 127) >> 3)) as usize;
-        assert_eq!(Node4::offset(ijk), want4);
+        assert_eq!(<Node4>::offset(ijk), want4);
         // (77 & 4095) >> 7 is 0: z lies in the first slot.
         let want5 = ((((1000 & 4095) >> 7) << 10) | (((-3i32 & 4095) >> 7) << 5)) as usize;
-        assert_eq!(Node5::offset(ijk), want5);
-        let n = Node4::filled(IVec3::new(128, -128, 0), 0.0, false);
+        assert_eq!(<Node5>::offset(ijk), want5);
+        let n = <Node4>::filled(IVec3::new(128, -128, 0), 0.0, false);
         assert_eq!(
-            n.slot_origin(Node4::offset(IVec3::new(200, -1, 9))),
+            n.slot_origin(<Node4>::offset(IVec3::new(200, -1, 9))),
             IVec3::new(200 & !7, -8, 8)
         );
     }

@@ -4,6 +4,7 @@ use glam::IVec3;
 
 use super::mask::BitMask;
 use super::node::Node;
+use super::value::Value;
 
 /// log2 of a leaf's voxels per axis.
 pub const LEAF_LOG2_DIM: u32 = 3;
@@ -12,23 +13,30 @@ pub const LEAF_DIM: i32 = 1 << LEAF_LOG2_DIM;
 /// Voxels in a leaf.
 pub const LEAF_SIZE: usize = 1 << (3 * LEAF_LOG2_DIM);
 
+/// The slot of `ijk` inside its leaf: `((x & 7) << 6) | ((y & 7) << 3) | (z & 7)`.
+#[inline]
+pub fn offset(ijk: IVec3) -> usize {
+    let m = LEAF_DIM - 1;
+    (((ijk.x & m) << (2 * LEAF_LOG2_DIM)) | ((ijk.y & m) << LEAF_LOG2_DIM) | (ijk.z & m)) as usize
+}
+
 /// The value mask of a leaf.
 pub type LeafMask = BitMask<{ LEAF_SIZE / 64 }>;
 
 /// A leaf: the values of 8³ voxels and which of them are active.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Leaf {
+pub struct Leaf<V: Value = f32> {
     origin: IVec3,
     /// Active voxels.
     pub mask: LeafMask,
     /// Values, `x` slowest, `z` fastest.
-    pub values: [f32; LEAF_SIZE],
+    pub values: [V; LEAF_SIZE],
 }
 
-impl Leaf {
+impl<V: Value> Leaf<V> {
     /// A leaf at `origin` (rounded down to a multiple of 8) with every voxel `value`,
     /// inactive.
-    pub fn new(origin: IVec3, value: f32) -> Self {
+    pub fn new(origin: IVec3, value: V) -> Self {
         Self {
             origin: origin & !(LEAF_DIM - 1),
             mask: LeafMask::new(),
@@ -39,9 +47,7 @@ impl Leaf {
     /// The slot of `ijk` inside its leaf: `((x & 7) << 6) | ((y & 7) << 3) | (z & 7)`.
     #[inline]
     pub fn offset(ijk: IVec3) -> usize {
-        let m = LEAF_DIM - 1;
-        (((ijk.x & m) << (2 * LEAF_LOG2_DIM)) | ((ijk.y & m) << LEAF_LOG2_DIM) | (ijk.z & m))
-            as usize
+        offset(ijk)
     }
 
     /// The index coordinate of slot `offset`.
@@ -58,27 +64,29 @@ impl Leaf {
     }
 
     /// The value when every voxel is active and equal: the leaf can be a tile.
-    pub fn constant_value(&self) -> Option<f32> {
+    pub fn constant_value(&self) -> Option<V> {
         let first = self.values[0];
         (self.mask.is_on() && self.values.iter().all(|v| *v == first)).then_some(first)
     }
 
     /// Calls `f(ijk, value)` for every active voxel, in slot order.
-    pub fn for_each_active(&self, mut f: impl FnMut(IVec3, f32)) {
+    pub fn for_each_active(&self, mut f: impl FnMut(IVec3, V)) {
         for i in self.mask.iter_ones() {
             f(self.coord(i), self.values[i]);
         }
     }
 }
 
-impl Node for Leaf {
+impl<V: Value> Node for Leaf<V> {
+    type Value = V;
+
     const LOG2_TOTAL: u32 = LEAF_LOG2_DIM;
 
     fn origin(&self) -> IVec3 {
         self.origin
     }
 
-    fn filled(origin: IVec3, value: f32, active: bool) -> Self {
+    fn filled(origin: IVec3, value: V, active: bool) -> Self {
         let mut leaf = Leaf::new(origin, value);
         if active {
             leaf.mask = LeafMask::all_on();
@@ -87,48 +95,48 @@ impl Node for Leaf {
     }
 
     #[inline]
-    fn probe(&self, ijk: IVec3) -> (f32, bool) {
+    fn probe(&self, ijk: IVec3) -> (V, bool) {
         let i = Self::offset(ijk);
         (self.values[i], self.mask.get(i))
     }
 
-    fn set(&mut self, ijk: IVec3, value: f32, active: bool) {
+    fn set(&mut self, ijk: IVec3, value: V, active: bool) {
         let i = Self::offset(ijk);
         self.values[i] = value;
         self.mask.set(i, active);
     }
 
-    fn probe_leaf(&self, _ijk: IVec3) -> Option<&Leaf> {
+    fn probe_leaf(&self, _ijk: IVec3) -> Option<&Leaf<V>> {
         Some(self)
     }
 
-    fn from_leaf(leaf: Box<Leaf>) -> Result<Box<Self>, Box<Leaf>> {
+    fn from_leaf(leaf: Box<Leaf<V>>) -> Result<Box<Self>, Box<Leaf<V>>> {
         Ok(leaf)
     }
 
-    fn insert_leaf(&mut self, leaf: Box<Leaf>) {
+    fn insert_leaf(&mut self, leaf: Box<Leaf<V>>) {
         *self = *leaf;
     }
 
-    fn set_tile(&mut self, _origin: IVec3, _log2_dim: u32, value: f32, active: bool) {
+    fn set_tile(&mut self, _origin: IVec3, _log2_dim: u32, value: V, active: bool) {
         *self = Leaf::filled(self.origin, value, active);
     }
 
-    fn visit_leaves<'a>(&'a self, f: &mut dyn FnMut(&'a Leaf)) {
+    fn visit_leaves<'a>(&'a self, f: &mut dyn FnMut(&'a Leaf<V>)) {
         f(self)
     }
 
-    fn visit_leaves_mut(&mut self, f: &mut dyn FnMut(&mut Leaf)) {
+    fn visit_leaves_mut(&mut self, f: &mut dyn FnMut(&mut Leaf<V>)) {
         f(self)
     }
 
-    fn visit_active_tiles(&self, _f: &mut dyn FnMut(IVec3, u32, f32)) {}
+    fn visit_active_tiles(&self, _f: &mut dyn FnMut(IVec3, u32, V)) {}
 
     fn memory_bytes(&self) -> usize {
         std::mem::size_of::<Self>()
     }
 
-    fn prune_inactive(&mut self, background: f32) -> bool {
+    fn prune_inactive(&mut self, background: V) -> bool {
         self.mask.is_off() && self.values.iter().all(|v| *v == background)
     }
 }

@@ -11,6 +11,7 @@ pub mod node;
 pub mod sampler;
 pub mod transform;
 pub mod tree;
+pub mod value;
 
 use glam::{DVec3, IVec3};
 
@@ -21,12 +22,14 @@ pub use node::Node;
 pub use sampler::BoxSampler;
 pub use transform::{MapKind, Transform};
 pub use tree::{Accessor, ROOT_TILE_LOG2_DIM, RootEntry, Tree};
+pub use value::Value;
 
-/// A float grid: values in a sparse tree, placed in the world by a transform.
+/// A grid: values in a sparse tree (floats by default, or vectors), placed in the world
+/// by a transform.
 #[derive(Clone, Debug)]
-pub struct Grid {
+pub struct Grid<V: Value = f32> {
     /// The voxels.
-    pub tree: Tree,
+    pub tree: Tree<V>,
     /// Index to world.
     pub transform: Transform,
 }

@@ -3,10 +3,14 @@
 use glam::IVec3;
 
 use super::leaf::Leaf;
+use super::value::Value;
 
 /// A node of the 5-4-3 tree: a leaf (8³ voxels) or an internal node (16³ or 32³ slots,
 /// each a child or a constant tile).
 pub trait Node: Sized {
+    /// What the voxels hold.
+    type Value: Value;
+
     /// log2 of the voxels the node spans along one axis (leaf 3, N4 7, N5 12).
     const LOG2_TOTAL: u32;
 
@@ -14,35 +18,35 @@ pub trait Node: Sized {
     fn origin(&self) -> IVec3;
 
     /// A node at `origin` whose every voxel is `value`, active or not.
-    fn filled(origin: IVec3, value: f32, active: bool) -> Self;
+    fn filled(origin: IVec3, value: Self::Value, active: bool) -> Self;
 
     /// The value and active state at `ijk`, which must lie inside the node.
-    fn probe(&self, ijk: IVec3) -> (f32, bool);
+    fn probe(&self, ijk: IVec3) -> (Self::Value, bool);
 
     /// Sets the value and active state at `ijk`, which must lie inside the node.
-    fn set(&mut self, ijk: IVec3, value: f32, active: bool);
+    fn set(&mut self, ijk: IVec3, value: Self::Value, active: bool);
 
     /// The leaf holding `ijk`, if it is stored (not a tile).
-    fn probe_leaf(&self, ijk: IVec3) -> Option<&Leaf>;
+    fn probe_leaf(&self, ijk: IVec3) -> Option<&Leaf<Self::Value>>;
 
     /// `Ok(node)` when a leaf is this node type (the leaf level), else `Err(leaf)` back.
-    fn from_leaf(leaf: Box<Leaf>) -> Result<Box<Self>, Box<Leaf>>;
+    fn from_leaf(leaf: Box<Leaf<Self::Value>>) -> Result<Box<Self>, Box<Leaf<Self::Value>>>;
 
     /// Puts `leaf` at its origin, replacing whatever was there.
-    fn insert_leaf(&mut self, leaf: Box<Leaf>);
+    fn insert_leaf(&mut self, leaf: Box<Leaf<Self::Value>>);
 
     /// Makes the region of `2^log2_dim` voxels at `origin` a constant tile (replacing any
     /// child there); `log2_dim` is that of a child level below this node.
-    fn set_tile(&mut self, origin: IVec3, log2_dim: u32, value: f32, active: bool);
+    fn set_tile(&mut self, origin: IVec3, log2_dim: u32, value: Self::Value, active: bool);
 
     /// Calls `f` on every leaf, in slot order.
-    fn visit_leaves<'a>(&'a self, f: &mut dyn FnMut(&'a Leaf));
+    fn visit_leaves<'a>(&'a self, f: &mut dyn FnMut(&'a Leaf<Self::Value>));
 
     /// Calls `f` on every leaf, in slot order, mutably.
-    fn visit_leaves_mut(&mut self, f: &mut dyn FnMut(&mut Leaf));
+    fn visit_leaves_mut(&mut self, f: &mut dyn FnMut(&mut Leaf<Self::Value>));
 
     /// Calls `f(origin, log2_dim, value)` on every active tile below this node.
-    fn visit_active_tiles(&self, f: &mut dyn FnMut(IVec3, u32, f32));
+    fn visit_active_tiles(&self, f: &mut dyn FnMut(IVec3, u32, Self::Value));
 
     /// Bytes of memory the node and everything below it use.
     fn memory_bytes(&self) -> usize;
@@ -50,5 +54,5 @@ pub trait Node: Sized {
     /// Drops children with no active voxel and inactive values all equal to `background`,
     /// turning them into inactive background tiles; returns true when the node itself is
     /// such a node.
-    fn prune_inactive(&mut self, background: f32) -> bool;
+    fn prune_inactive(&mut self, background: Self::Value) -> bool;
 }

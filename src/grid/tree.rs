@@ -7,22 +7,23 @@ use glam::IVec3;
 use super::internal::Node5;
 use super::leaf::{LEAF_LOG2_DIM, Leaf};
 use super::node::Node;
+use super::value::Value;
 
 /// log2 of the voxels per axis of one root entry (a root tile or an N5 child).
-pub const ROOT_TILE_LOG2_DIM: u32 = Node5::LOG2_TOTAL;
+pub const ROOT_TILE_LOG2_DIM: u32 = <Node5 as Node>::LOG2_TOTAL;
 
 /// What the root holds for one 4096³ region.
 #[derive(Clone, Debug)]
-pub enum RootEntry {
+pub enum RootEntry<V: Value = f32> {
     /// A constant value over the whole region.
     Tile {
         /// The value.
-        value: f32,
+        value: V,
         /// Whether the region's voxels are active.
         active: bool,
     },
     /// An internal node.
-    Child(Box<Node5>),
+    Child(Box<Node5<V>>),
 }
 
 /// A float tree of OpenVDB's standard shape, 5-4-3.
@@ -30,9 +31,9 @@ pub enum RootEntry {
 /// Root entries are kept sorted by origin (x, then y, then z), the order OpenVDB's file
 /// format requires for root children.
 #[derive(Clone, Debug)]
-pub struct Tree {
-    background: f32,
-    root: BTreeMap<(i32, i32, i32), RootEntry>,
+pub struct Tree<V: Value = f32> {
+    background: V,
+    root: BTreeMap<(i32, i32, i32), RootEntry<V>>,
 }
 
 /// The root key of the region holding `ijk`.
@@ -42,9 +43,9 @@ fn root_key(ijk: IVec3) -> (i32, i32, i32) {
     (ijk.x & m, ijk.y & m, ijk.z & m)
 }
 
-impl Tree {
+impl<V: Value> Tree<V> {
     /// An empty tree: every voxel is the inactive `background`.
-    pub fn new(background: f32) -> Self {
+    pub fn new(background: V) -> Self {
         Self {
             background,
             root: BTreeMap::new(),
@@ -52,25 +53,25 @@ impl Tree {
     }
 
     /// The value of voxels nothing is stored for.
-    pub fn background(&self) -> f32 {
+    pub fn background(&self) -> V {
         self.background
     }
 
     /// The root entries, sorted by origin.
-    pub fn root_entries(&self) -> impl Iterator<Item = (IVec3, &RootEntry)> {
+    pub fn root_entries(&self) -> impl Iterator<Item = (IVec3, &RootEntry<V>)> {
         self.root
             .iter()
             .map(|(&(x, y, z), e)| (IVec3::new(x, y, z), e))
     }
 
     /// Sets the root entry at `origin` (a multiple of 4096 on each axis).
-    pub fn set_root_entry(&mut self, origin: IVec3, entry: RootEntry) {
+    pub fn set_root_entry(&mut self, origin: IVec3, entry: RootEntry<V>) {
         self.root.insert(root_key(origin), entry);
     }
 
     /// The value and active state of voxel `ijk`.
     #[inline]
-    pub fn probe(&self, ijk: IVec3) -> (f32, bool) {
+    pub fn probe(&self, ijk: IVec3) -> (V, bool) {
         match self.root.get(&root_key(ijk)) {
             None => (self.background, false),
             Some(RootEntry::Tile { value, active }) => (*value, *active),
@@ -80,7 +81,7 @@ impl Tree {
 
     /// The value of voxel `ijk`.
     #[inline]
-    pub fn get(&self, ijk: IVec3) -> f32 {
+    pub fn get(&self, ijk: IVec3) -> V {
         self.probe(ijk).0
     }
 
@@ -91,14 +92,14 @@ impl Tree {
 
     /// The stored leaf holding `ijk`, if any.
     #[inline]
-    pub fn probe_leaf(&self, ijk: IVec3) -> Option<&Leaf> {
+    pub fn probe_leaf(&self, ijk: IVec3) -> Option<&Leaf<V>> {
         match self.root.get(&root_key(ijk))? {
             RootEntry::Child(n5) => n5.probe_leaf(ijk),
             RootEntry::Tile { .. } => None,
         }
     }
 
-    fn n5_mut(&mut self, ijk: IVec3) -> &mut Node5 {
+    fn n5_mut(&mut self, ijk: IVec3) -> &mut Node5<V> {
         let key = root_key(ijk);
         let background = self.background;
         let entry = self.root.entry(key).or_insert(RootEntry::Tile {
@@ -115,24 +116,24 @@ impl Tree {
     }
 
     /// Sets voxel `ijk` to `value`, active.
-    pub fn set(&mut self, ijk: IVec3, value: f32) {
+    pub fn set(&mut self, ijk: IVec3, value: V) {
         self.set_with_state(ijk, value, true);
     }
 
     /// Sets voxel `ijk` to `value` with the given active state.
-    pub fn set_with_state(&mut self, ijk: IVec3, value: f32, active: bool) {
+    pub fn set_with_state(&mut self, ijk: IVec3, value: V, active: bool) {
         self.n5_mut(ijk).set(ijk, value, active);
     }
 
     /// Puts `leaf` in the tree, replacing what was there.
-    pub fn insert_leaf(&mut self, leaf: Box<Leaf>) {
+    pub fn insert_leaf(&mut self, leaf: Box<Leaf<V>>) {
         let origin = leaf.origin();
         self.n5_mut(origin).insert_leaf(leaf);
     }
 
     /// Makes the region of `2^log2_dim` voxels at `origin` a constant tile:
     /// `log2_dim` 3 (an 8³ tile in an N4 node), 7 (a 128³ tile in an N5 node) or 12 (a root tile).
-    pub fn set_tile(&mut self, origin: IVec3, log2_dim: u32, value: f32, active: bool) {
+    pub fn set_tile(&mut self, origin: IVec3, log2_dim: u32, value: V, active: bool) {
         if log2_dim >= ROOT_TILE_LOG2_DIM {
             self.root
                 .insert(root_key(origin), RootEntry::Tile { value, active });
@@ -143,7 +144,7 @@ impl Tree {
     }
 
     /// Calls `f` on every leaf, in file order (root children sorted, then slot order).
-    pub fn visit_leaves<'a>(&'a self, f: &mut dyn FnMut(&'a Leaf)) {
+    pub fn visit_leaves<'a>(&'a self, f: &mut dyn FnMut(&'a Leaf<V>)) {
         for entry in self.root.values() {
             if let RootEntry::Child(n5) = entry {
                 n5.visit_leaves(f);
@@ -152,7 +153,7 @@ impl Tree {
     }
 
     /// Calls `f` on every leaf mutably, in file order.
-    pub fn visit_leaves_mut(&mut self, f: &mut dyn FnMut(&mut Leaf)) {
+    pub fn visit_leaves_mut(&mut self, f: &mut dyn FnMut(&mut Leaf<V>)) {
         for entry in self.root.values_mut() {
             if let RootEntry::Child(n5) = entry {
                 n5.visit_leaves_mut(f);
@@ -161,14 +162,14 @@ impl Tree {
     }
 
     /// The leaves, in file order.
-    pub fn leaves(&self) -> Vec<&Leaf> {
+    pub fn leaves(&self) -> Vec<&Leaf<V>> {
         let mut out = Vec::new();
         self.visit_leaves(&mut |l| out.push(l));
         out
     }
 
     /// Calls `f(origin, log2_dim, value)` for every active tile at every level.
-    pub fn visit_active_tiles(&self, f: &mut dyn FnMut(IVec3, u32, f32)) {
+    pub fn visit_active_tiles(&self, f: &mut dyn FnMut(IVec3, u32, V)) {
         for (&(x, y, z), entry) in &self.root {
             match entry {
                 RootEntry::Tile {
@@ -221,7 +222,9 @@ impl Tree {
         });
         (lo.cmple(hi).all()).then_some((lo, hi))
     }
+}
 
+impl Tree<f32> {
     /// Smallest and largest finite active value (voxels and tiles), `None` when there is
     /// none, and the active voxels holding NaN and ±∞ (a tile counts all its voxels).
     pub fn active_min_max(&self) -> (Option<(f32, f32)>, u64, u64) {
@@ -242,7 +245,9 @@ impl Tree {
         self.visit_active_tiles(&mut |_, log2, v| see(v, 1u64 << (3 * log2)));
         (any.then_some((lo, hi)), nan, inf)
     }
+}
 
+impl<V: Value> Tree<V> {
     /// Bytes of memory the tree uses.
     pub fn memory_bytes(&self) -> usize {
         std::mem::size_of::<Self>()
@@ -250,7 +255,7 @@ impl Tree {
                 .root
                 .values()
                 .map(|e| {
-                    std::mem::size_of::<((i32, i32, i32), RootEntry)>()
+                    std::mem::size_of::<((i32, i32, i32), RootEntry<V>)>()
                         + match e {
                             RootEntry::Child(n5) => n5.memory_bytes(),
                             RootEntry::Tile { .. } => 0,
@@ -269,8 +274,24 @@ impl Tree {
         });
     }
 
+    /// A tree of the same topology (leaves, masks, active tiles) whose active voxels and
+    /// tiles hold `f(value)` and whose inactive ones hold `background`.
+    pub fn map_active<U: Value>(&self, background: U, f: impl Fn(V) -> U) -> Tree<U> {
+        let mut out = Tree::new(background);
+        self.visit_leaves(&mut |leaf| {
+            let mut l = Box::new(Leaf::new(leaf.origin(), background));
+            l.mask = leaf.mask.clone();
+            for i in leaf.mask.iter_ones() {
+                l.values[i] = f(leaf.values[i]);
+            }
+            out.insert_leaf(l);
+        });
+        self.visit_active_tiles(&mut |origin, log2, v| out.set_tile(origin, log2, f(v), true));
+        out
+    }
+
     /// A read accessor that caches the last leaf it visited.
-    pub fn accessor(&self) -> Accessor<'_> {
+    pub fn accessor(&self) -> Accessor<'_, V> {
         Accessor {
             tree: self,
             leaf: None,
@@ -279,15 +300,15 @@ impl Tree {
 }
 
 /// Reads voxels, caching the last leaf found, for coherent access patterns.
-pub struct Accessor<'a> {
-    tree: &'a Tree,
-    leaf: Option<&'a Leaf>,
+pub struct Accessor<'a, V: Value = f32> {
+    tree: &'a Tree<V>,
+    leaf: Option<&'a Leaf<V>>,
 }
 
-impl<'a> Accessor<'a> {
+impl<'a, V: Value> Accessor<'a, V> {
     /// The value and active state of voxel `ijk`.
     #[inline]
-    pub fn probe(&mut self, ijk: IVec3) -> (f32, bool) {
+    pub fn probe(&mut self, ijk: IVec3) -> (V, bool) {
         if let Some(leaf) = self.leaf
             && (ijk & !7) == leaf.origin()
         {
@@ -304,7 +325,7 @@ impl<'a> Accessor<'a> {
 
     /// The value of voxel `ijk`.
     #[inline]
-    pub fn get(&mut self, ijk: IVec3) -> f32 {
+    pub fn get(&mut self, ijk: IVec3) -> V {
         self.probe(ijk).0
     }
 }

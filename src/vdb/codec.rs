@@ -184,6 +184,9 @@ fn zlib_decompress(data: &[u8], n: usize) -> Option<Vec<u8>> {
     (out.len() == n).then_some(out)
 }
 
+/// Compresses with OpenVDB's settings: its `bloscCompress` passes a typesize of
+/// `sizeof(float)` for every value type ("for optimal float and Vec3f compression", half
+/// data included; `io/Compression.cc`).
 fn blosc_compress(raw: &[u8]) -> Option<Vec<u8>> {
     let cap = raw.len() + BLOSC_MAX_OVERHEAD;
     let mut out = vec![0u8; cap];

@@ -41,6 +41,8 @@ pub const NO_MASK_AND_ALL_VALS: u8 = 6;
 
 /// Grid type of a float tree of shape 5-4-3 (§5).
 pub const FLOAT_TREE_TYPE: &str = "Tree_float_5_4_3";
+/// Grid type of a vector tree of OpenVDB's standard shape (§20).
+pub const VEC3S_TREE_TYPE: &str = "Tree_vec3s_5_4_3";
 /// Suffix of a grid type whose floats are stored as halves (§13).
 pub const HALF_FLOAT_SUFFIX: &str = "_HalfFloat";
 

@@ -42,27 +42,52 @@ pub struct Storage {
     pub half: bool,
 }
 
-/// A named float grid with its metadata, as written to or read from a file.
+/// A named grid (floats, or vectors for `VdbGrid<Vec3>`) with its metadata, as written to
+/// or read from a file.
 #[derive(Clone, Debug)]
-pub struct VdbGrid {
+pub struct VdbGrid<V: crate::grid::Value = f32> {
     /// The grid's name (unique in a file).
     pub name: String,
     /// Metadata; on writing, `name`, the `file_*` statistics and `is_saved_as_half_float`
     /// are set by the writer.
     pub metadata: Metadata,
     /// The values and the transform.
-    pub grid: Grid,
+    pub grid: Grid<V>,
     /// How the values are stored.
     pub storage: Storage,
 }
 
-impl VdbGrid {
+impl<V: crate::grid::Value> VdbGrid<V> {
     /// The grid's `class` metadata (`fog volume`, …), if any.
     pub fn class(&self) -> Option<&str> {
         self.metadata
             .get(format::META_CLASS)
             .and_then(MetaValue::as_str)
     }
+}
+
+/// A grid to write: floats or vectors.
+#[derive(Clone, Copy, Debug)]
+pub enum GridRef<'a> {
+    /// A float grid.
+    Float(&'a VdbGrid),
+    /// A vec3s grid.
+    Vector(&'a VdbGrid<glam::Vec3>),
+}
+
+impl GridRef<'_> {
+    /// The grid's name.
+    pub fn name(&self) -> &str {
+        match self {
+            GridRef::Float(g) => &g.name,
+            GridRef::Vector(g) => &g.name,
+        }
+    }
+}
+
+/// Float grids as grids to write.
+pub fn floats(grids: &[VdbGrid]) -> Vec<GridRef<'_>> {
+    grids.iter().map(GridRef::Float).collect()
 }
 
 /// One grid descriptor of a file that was read.
@@ -76,6 +101,8 @@ pub struct FileGrid {
     pub map_name: Option<String>,
     /// The grid, when it is a float grid.
     pub grid: Option<VdbGrid>,
+    /// The grid, when it is a vec3s grid (a velocity).
+    pub vector: Option<VdbGrid<glam::Vec3>>,
     /// Why the grid was not read (another value type, instancing).
     pub skipped: Option<String>,
 }
@@ -107,7 +134,7 @@ impl VdbFile {
 
 /// The bytes of a `.vdb` file holding `grids`.
 pub fn to_bytes(grids: &[VdbGrid], file_metadata: &Metadata) -> Result<Vec<u8>, VdbError> {
-    write::encode(grids, file_metadata)
+    write::encode(&floats(grids), file_metadata)
 }
 
 /// Writes `grids` to `path` atomically (temporary file, fsync, rename), streaming the
@@ -117,13 +144,18 @@ pub fn write_file(
     grids: &[VdbGrid],
     file_metadata: &Metadata,
 ) -> Result<u64, VdbError> {
-    write_file_with(path, grids, file_metadata, &WriteOptions::default())
+    write_file_with(
+        path,
+        &floats(grids),
+        file_metadata,
+        &WriteOptions::default(),
+    )
 }
 
 /// [`write_file`] with a choice about an existing target (replace a read-only one).
 pub fn write_file_with(
     path: &Path,
-    grids: &[VdbGrid],
+    grids: &[GridRef<'_>],
     file_metadata: &Metadata,
     options: &WriteOptions,
 ) -> Result<u64, VdbError> {

@@ -1,7 +1,7 @@
 //! The reader, the writer's mirror: the bytes of a `.vdb` file to grids. Every count and
 //! offset is checked against the bytes that remain before anything is allocated for it.
 
-use glam::IVec3;
+use glam::{IVec3, Vec3};
 
 use super::bytes::ByteReader;
 use super::codec::Codec;
@@ -9,14 +9,16 @@ use super::error::VdbError;
 use super::format::*;
 use super::map::read_transform;
 use super::metadata::{MetaValue, Metadata};
-use super::values::{ArrayFormat, read_value_array};
+use super::values::{ArrayFormat, VdbValue, read_value, read_value_array};
 use super::{FileGrid, Storage, VdbFile, VdbGrid};
 use crate::grid::{
     BitMask, Grid, Internal, Leaf, LeafMask, Node, Node5, ROOT_TILE_LOG2_DIM, RootEntry, Tree,
 };
 
-/// Bytes of a root tile on disk: origin, value, active flag.
-const ROOT_TILE_BYTES: usize = 12 + 4 + 1;
+/// Bytes of a root tile on disk: origin, value (4 bytes a component), active flag.
+const fn root_tile_bytes(components: usize) -> usize {
+    12 + 4 * components + 1
+}
 
 /// Parses a whole file.
 pub fn decode(bytes: &[u8]) -> Result<VdbFile, VdbError> {
@@ -90,8 +92,10 @@ fn read_grid(r: &mut ByteReader<'_>, has_offsets: bool) -> Result<FileGrid, VdbE
         Some(format!(
             "instance of grid `{parent}` (instancing is not supported)"
         ))
-    } else if base_type != FLOAT_TREE_TYPE {
-        Some(format!("grid type {type_name} is not a float tree"))
+    } else if base_type != FLOAT_TREE_TYPE && base_type != VEC3S_TREE_TYPE {
+        Some(format!(
+            "grid type {type_name} is neither a float nor a vec3s tree"
+        ))
     } else {
         None
     };
@@ -107,6 +111,7 @@ fn read_grid(r: &mut ByteReader<'_>, has_offsets: bool) -> Result<FileGrid, VdbE
             type_name,
             map_name: None,
             grid: None,
+            vector: None,
             skipped: Some(reason),
         });
     }
@@ -121,7 +126,11 @@ fn read_grid(r: &mut ByteReader<'_>, has_offsets: bool) -> Result<FileGrid, VdbE
         codec: Codec::from_flags(flags),
         half,
     };
-    let tree = read_tree(r, flags, storage)?;
+    let (tree, vectors) = if base_type == VEC3S_TREE_TYPE {
+        (None, Some(read_tree::<Vec3>(r, flags, storage)?))
+    } else {
+        (Some(read_tree::<f32>(r, flags, storage)?), None)
+    };
     if let Some(end) = end {
         if r.pos() != end {
             return Err(r.invalid(format!(
@@ -139,7 +148,16 @@ fn read_grid(r: &mut ByteReader<'_>, has_offsets: bool) -> Result<FileGrid, VdbE
         name,
         type_name,
         map_name: Some(map_name),
-        grid: Some(VdbGrid {
+        grid: tree.map(|tree| VdbGrid {
+            name: grid_name.clone(),
+            metadata: metadata.clone(),
+            grid: Grid {
+                tree,
+                transform,
+            },
+            storage,
+        }),
+        vector: vectors.map(|tree| VdbGrid {
             name: grid_name,
             metadata,
             grid: Grid { tree, transform },
@@ -149,12 +167,16 @@ fn read_grid(r: &mut ByteReader<'_>, has_offsets: bool) -> Result<FileGrid, VdbE
     })
 }
 
-fn read_tree(r: &mut ByteReader<'_>, flags: u32, storage: Storage) -> Result<Tree, VdbError> {
+fn read_tree<V: VdbValue>(
+    r: &mut ByteReader<'_>,
+    flags: u32,
+    storage: Storage,
+) -> Result<Tree<V>, VdbError> {
     let buffers = r.i32("buffer count")?;
     if buffers != 1 {
         return Err(r.unsupported(format!("{buffers} buffers per node (only 1 is supported)")));
     }
-    let background = r.f32("background")?;
+    let background: V = read_value(r, "background")?;
     let f = ArrayFormat {
         codec: storage.codec,
         half: storage.half,
@@ -165,7 +187,9 @@ fn read_tree(r: &mut ByteReader<'_>, flags: u32, storage: Storage) -> Result<Tre
     let tiles = r.u32("root tile count")? as usize;
     let children = r.u32("root child count")? as usize;
     let n5_min_bytes = 12 + 2 * BitMask::<512>::BYTES + 1;
-    if tiles > r.remaining() / ROOT_TILE_BYTES || children > r.remaining() / n5_min_bytes {
+    if tiles > r.remaining() / root_tile_bytes(V::COMPONENTS)
+        || children > r.remaining() / n5_min_bytes
+    {
         return Err(r.invalid(format!(
             "root has {tiles} tiles and {children} children, more than the file can hold"
         )));
@@ -191,7 +215,7 @@ fn read_tree(r: &mut ByteReader<'_>, flags: u32, storage: Storage) -> Result<Tre
     for _ in 0..tiles {
         let o = r.ivec3("root tile origin")?;
         check_origin(r, o)?;
-        let value = r.f32("root tile value")?;
+        let value: V = read_value(r, "root tile value")?;
         let active = r.u8("root tile state")? != 0;
         tree.set_root_entry(o, RootEntry::Tile { value, active });
     }
@@ -204,7 +228,7 @@ fn read_tree(r: &mut ByteReader<'_>, flags: u32, storage: Storage) -> Result<Tre
             return Err(r.invalid("root children are not sorted by (x, y, z), as OpenVDB requires"));
         }
         last = Some(key);
-        let n5: Node5 =
+        let n5: Node5<V> =
             read_internal(r, o, f, &|r, o| read_internal(r, o, f, &read_leaf_topology))?;
         tree.set_root_entry(o, RootEntry::Child(Box::new(n5)));
     }
@@ -219,10 +243,10 @@ fn read_tree(r: &mut ByteReader<'_>, flags: u32, storage: Storage) -> Result<Tre
 }
 
 /// Reads an internal node's masks and tile values, then its children's topology.
-fn read_internal<C: Node, const W: usize>(
+fn read_internal<C: Node<Value: VdbValue>, const W: usize>(
     r: &mut ByteReader<'_>,
     origin: IVec3,
-    f: ArrayFormat,
+    f: ArrayFormat<C::Value>,
     child: &dyn Fn(&mut ByteReader<'_>, IVec3) -> Result<C, VdbError>,
 ) -> Result<Internal<C, W>, VdbError> {
     let child_mask = BitMask::<W>::from_bytes(r.take(BitMask::<W>::BYTES, "child mask")?);
@@ -245,16 +269,19 @@ fn read_internal<C: Node, const W: usize>(
     Ok(node)
 }
 
-fn read_leaf_topology(r: &mut ByteReader<'_>, origin: IVec3) -> Result<Leaf, VdbError> {
-    let mut leaf = Leaf::new(origin, 0.0);
+fn read_leaf_topology<V: VdbValue>(
+    r: &mut ByteReader<'_>,
+    origin: IVec3,
+) -> Result<Leaf<V>, VdbError> {
+    let mut leaf = Leaf::new(origin, V::default());
     leaf.mask = LeafMask::from_bytes(r.take(LeafMask::BYTES, "leaf value mask")?);
     Ok(leaf)
 }
 
-fn read_leaf_buffer(
+fn read_leaf_buffer<V: VdbValue>(
     r: &mut ByteReader<'_>,
-    leaf: &mut Leaf,
-    f: ArrayFormat,
+    leaf: &mut Leaf<V>,
+    f: ArrayFormat<V>,
 ) -> Result<(), VdbError> {
     leaf.mask = LeafMask::from_bytes(r.take(LeafMask::BYTES, "leaf buffer value mask")?);
     read_value_array(r, &mut leaf.values, leaf.mask.words(), f)

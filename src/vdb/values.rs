@@ -1,12 +1,106 @@
 //! Value arrays of nodes (§12): a selection code, the inactive values and selection mask it
 //! needs, then the framed payload (active values only, or all of them).
 
+use glam::Vec3;
+
 use super::bytes::{ByteReader, ByteWriter};
 use super::codec::{
     Codec, decode_values, encode_values, read_payload, round_to_half, value_size, write_payload,
 };
 use super::error::VdbError;
 use super::format::*;
+use crate::grid::Value;
+
+/// A voxel value as the format stores it: floats (`FloatGrid`) or three floats
+/// (`Vec3SGrid`, §20), each component a little-endian f32, or f16 in a half grid.
+///
+/// Format points for vectors, checked in OpenVDB's sources (`io/Compression.h`
+/// `writeCompressedValues` and `MaskCompress`, `tree/RootNode.h`, `tree/InternalNode.h`,
+/// `math/Vec3.h`): values are interleaved per voxel (x, y, z: 12 bytes, 6 as halves in a
+/// half grid's value arrays); the selection codes are chosen as for floats, equality being
+/// exact per component (`isExactlyEqual`) and "minus the background" the component-wise
+/// negation (`math::negative`); the background (rounded to half in a half grid), root
+/// tile values (unrounded) and the stored inactive values (rounded to half in a half grid)
+/// are full 12-byte vectors; blosc shuffles by 4 bytes for every type.
+pub trait VdbValue: Value {
+    /// The tree type of a grid of these values.
+    const TREE_TYPE: &'static str;
+    /// f32 components of a value.
+    const COMPONENTS: usize;
+    /// Appends the components.
+    fn push_components(self, out: &mut Vec<f32>);
+    /// The value of `COMPONENTS` components.
+    fn from_components(c: &[f32]) -> Self;
+    /// Component-wise negation (the format's "minus background").
+    fn negated(self) -> Self;
+    /// Equal bit for bit.
+    fn same_bits(self, other: Self) -> bool;
+    /// The value rounded through half precision, component by component.
+    fn rounded_to_half(self) -> Self;
+}
+
+impl VdbValue for f32 {
+    const TREE_TYPE: &'static str = FLOAT_TREE_TYPE;
+    const COMPONENTS: usize = 1;
+    fn push_components(self, out: &mut Vec<f32>) {
+        out.push(self);
+    }
+    fn from_components(c: &[f32]) -> Self {
+        c[0]
+    }
+    fn negated(self) -> Self {
+        -self
+    }
+    fn same_bits(self, other: Self) -> bool {
+        self.to_bits() == other.to_bits()
+    }
+    fn rounded_to_half(self) -> Self {
+        round_to_half(self)
+    }
+}
+
+impl VdbValue for Vec3 {
+    const TREE_TYPE: &'static str = VEC3S_TREE_TYPE;
+    const COMPONENTS: usize = 3;
+    fn push_components(self, out: &mut Vec<f32>) {
+        out.extend_from_slice(&self.to_array());
+    }
+    fn from_components(c: &[f32]) -> Self {
+        Vec3::new(c[0], c[1], c[2])
+    }
+    fn negated(self) -> Self {
+        -self
+    }
+    fn same_bits(self, other: Self) -> bool {
+        self.to_array()
+            .iter()
+            .zip(other.to_array())
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+    }
+    fn rounded_to_half(self) -> Self {
+        Vec3::new(
+            round_to_half(self.x),
+            round_to_half(self.y),
+            round_to_half(self.z),
+        )
+    }
+}
+
+/// Appends the components of `values`, encoded.
+fn encode<V: VdbValue>(values: impl Iterator<Item = V>, half: bool, out: &mut Vec<u8>) {
+    let mut flat = Vec::new();
+    values.for_each(|v| v.push_components(&mut flat));
+    encode_values(flat.into_iter(), half, out);
+}
+
+/// Reads one stored value (its components as f32, or as halves in a half grid's arrays).
+pub fn read_value<V: VdbValue>(r: &mut ByteReader<'_>, what: &str) -> Result<V, VdbError> {
+    let mut c = [0.0f32; 3];
+    for slot in c.iter_mut().take(V::COMPONENTS) {
+        *slot = r.f32(what)?;
+    }
+    Ok(V::from_components(&c))
+}
 
 #[inline]
 fn bit(words: &[u64], i: usize) -> bool {
@@ -15,7 +109,7 @@ fn bit(words: &[u64], i: usize) -> bool {
 
 /// How a node's value array is stored.
 #[derive(Clone, Copy, Debug)]
-pub struct ArrayFormat {
+pub struct ArrayFormat<V = f32> {
     /// The grid's codec.
     pub codec: Codec,
     /// Values stored as halves.
@@ -23,7 +117,7 @@ pub struct ArrayFormat {
     /// The grid's ACTIVE_MASK flag: selection codes 0–5 allowed.
     pub mask_compressed: bool,
     /// The tree's background.
-    pub background: f32,
+    pub background: V,
 }
 
 /// Appends the value array of a node with `values.len()` slots.
@@ -33,12 +127,12 @@ pub struct ArrayFormat {
 /// chosen as OpenVDB's writer does, from the distinct inactive values. For half grids with a
 /// codec, a node with nothing to store is written whole (code 6), since vdb-rs misreads
 /// the prefix-less empty payload OpenVDB writes there (reference §13).
-pub fn write_value_array(
+pub fn write_value_array<V: VdbValue>(
     out: &mut Vec<u8>,
-    values: &[f32],
+    values: &[V],
     active: &[u64],
     children: Option<&[u64]>,
-    f: ArrayFormat,
+    f: ArrayFormat<V>,
 ) {
     let n = values.len();
     let is_child = |i: usize| children.is_some_and(|c| bit(c, i));
@@ -48,20 +142,20 @@ pub fn write_value_array(
     let mut selection: Option<Vec<u64>> = None;
     if f.mask_compressed {
         // The distinct inactive values, up to three (three means "store everything").
-        let mut distinct: Vec<f32> = Vec::with_capacity(3);
+        let mut distinct: Vec<V> = Vec::with_capacity(3);
         for (i, &v) in values.iter().enumerate() {
             if bit(active, i) || is_child(i) {
                 continue;
             }
-            if !distinct.iter().any(|d| d.to_bits() == v.to_bits()) {
+            if !distinct.iter().any(|d| d.same_bits(v)) {
                 distinct.push(v);
                 if distinct.len() > 2 {
                     break;
                 }
             }
         }
-        let is_bg = |v: f32| v == bg;
-        let is_minus_bg = |v: f32| v == -bg;
+        let is_bg = |v: V| v == bg;
+        let is_minus_bg = |v: V| v == bg.negated();
         code = match distinct.as_slice() {
             [] => NO_MASK_OR_INACTIVE_VALS,
             [v] if is_bg(*v) => NO_MASK_OR_INACTIVE_VALS,
@@ -94,7 +188,7 @@ pub fn write_value_array(
                     continue;
                 }
                 let on = match code {
-                    MASK_AND_TWO_INACTIVE_VALS => values[i].to_bits() == b.to_bits(),
+                    MASK_AND_TWO_INACTIVE_VALS => values[i].same_bits(b),
                     _ => is_bg(values[i]),
                 };
                 if on {
@@ -110,14 +204,19 @@ pub fn write_value_array(
         }
     }
     out.push(code);
-    let stored = |v: f32| if f.half { round_to_half(v) } else { v };
+    let stored = |v: V| if f.half { v.rounded_to_half() } else { v };
+    let put = |out: &mut Vec<u8>, v: V| {
+        let mut c = Vec::with_capacity(3);
+        v.push_components(&mut c);
+        c.iter().for_each(|x| out.put_f32(*x));
+    };
     if matches!(
         code,
         NO_MASK_AND_ONE_INACTIVE_VAL | MASK_AND_ONE_INACTIVE_VAL | MASK_AND_TWO_INACTIVE_VALS
     ) {
-        out.put_f32(stored(a));
+        put(out, stored(a));
         if code == MASK_AND_TWO_INACTIVE_VALS {
-            out.put_f32(stored(b));
+            put(out, stored(b));
         }
     }
     if let Some(sel) = &selection {
@@ -125,11 +224,11 @@ pub fn write_value_array(
             out.extend_from_slice(&w.to_le_bytes());
         }
     }
-    let mut raw = Vec::with_capacity(n * value_size(f.half));
+    let mut raw = Vec::with_capacity(n * V::COMPONENTS * value_size(f.half));
     if code == NO_MASK_AND_ALL_VALS {
-        encode_values(values.iter().copied(), f.half, &mut raw);
+        encode(values.iter().copied(), f.half, &mut raw);
     } else {
-        encode_values(
+        encode(
             (0..n).filter(|&i| bit(active, i)).map(|i| values[i]),
             f.half,
             &mut raw,
@@ -139,11 +238,11 @@ pub fn write_value_array(
 }
 
 /// Reads the value array of a node into `out` (one entry per slot), given its value mask.
-pub fn read_value_array(
+pub fn read_value_array<V: VdbValue>(
     r: &mut ByteReader<'_>,
-    out: &mut [f32],
+    out: &mut [V],
     active: &[u64],
-    f: ArrayFormat,
+    f: ArrayFormat<V>,
 ) -> Result<(), VdbError> {
     let n = out.len();
     let at = r.pos();
@@ -160,9 +259,9 @@ pub fn read_value_array(
         code,
         NO_MASK_AND_ONE_INACTIVE_VAL | MASK_AND_ONE_INACTIVE_VAL | MASK_AND_TWO_INACTIVE_VALS
     ) {
-        a = r.f32("inactive value")?;
+        a = read_value(r, "inactive value")?;
         if code == MASK_AND_TWO_INACTIVE_VALS {
-            b = r.f32("second inactive value")?;
+            b = read_value(r, "second inactive value")?;
         }
     }
     let selection = if matches!(
@@ -185,13 +284,15 @@ pub fn read_value_array(
     } else {
         n
     };
-    let raw = read_payload(r, count * value_size(f.half), f.codec, f.half)?;
+    let c = V::COMPONENTS;
+    let raw = read_payload(r, count * c * value_size(f.half), f.codec, f.half)?;
+    let mut flat = vec![0.0f32; count * c];
+    decode_values(&raw, f.half, &mut flat);
+    let packed: Vec<V> = flat.chunks_exact(c).map(V::from_components).collect();
     if !partial {
-        decode_values(&raw, f.half, out);
+        out.copy_from_slice(&packed);
         return Ok(());
     }
-    let mut packed = vec![0.0f32; count];
-    decode_values(&raw, f.half, &mut packed);
     let mut next = packed.iter();
     for (i, slot) in out.iter_mut().enumerate() {
         *slot = if bit(active, i) {
@@ -200,13 +301,13 @@ pub fn read_value_array(
             let on = selection.as_ref().is_some_and(|s| bit(s, i));
             match code {
                 NO_MASK_OR_INACTIVE_VALS => bg,
-                NO_MASK_AND_MINUS_BG => -bg,
+                NO_MASK_AND_MINUS_BG => bg.negated(),
                 NO_MASK_AND_ONE_INACTIVE_VAL => a,
                 MASK_AND_NO_INACTIVE_VALS => {
                     if on {
                         bg
                     } else {
-                        -bg
+                        bg.negated()
                     }
                 }
                 MASK_AND_ONE_INACTIVE_VAL => {

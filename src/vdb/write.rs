@@ -6,29 +6,28 @@ use glam::IVec3;
 use rayon::prelude::*;
 
 use super::bytes::ByteWriter;
-use super::codec::round_to_half;
 use super::error::VdbError;
 use super::format::*;
 use super::map::write_transform;
 use super::metadata::{MetaValue, Metadata};
-use super::values::{ArrayFormat, write_value_array};
-use super::{Storage, VdbGrid};
+use super::values::{ArrayFormat, VdbValue, write_value_array};
+use super::{GridRef, Storage, VdbGrid};
 use crate::grid::{Internal, Leaf, Node, RootEntry, Tree};
 
 /// Leaves encoded in parallel per batch before they are written in order.
 const LEAF_BATCH: usize = 2048;
 
 /// Checks that the grids can go into one file: non-empty, unique names.
-pub fn check(grids: &[VdbGrid]) -> Result<(), VdbError> {
+pub fn check(grids: &[GridRef<'_>]) -> Result<(), VdbError> {
     let mut names = std::collections::HashSet::new();
     for g in grids {
-        if g.name.is_empty() {
+        let name = g.name();
+        if name.is_empty() {
             return Err(VdbError::Write("a grid has an empty name".into()));
         }
-        if !names.insert(g.name.as_str()) {
+        if !names.insert(name) {
             return Err(VdbError::Write(format!(
-                "two grids are named `{}`; names must be unique",
-                g.name
+                "two grids are named `{name}`; names must be unique"
             )));
         }
     }
@@ -36,7 +35,7 @@ pub fn check(grids: &[VdbGrid]) -> Result<(), VdbError> {
 }
 
 /// The whole file for `grids`, with `file_metadata` at file level, in memory.
-pub fn encode(grids: &[VdbGrid], file_metadata: &Metadata) -> Result<Vec<u8>, VdbError> {
+pub fn encode(grids: &[GridRef<'_>], file_metadata: &Metadata) -> Result<Vec<u8>, VdbError> {
     check(grids)?;
     let mut out = Cursor::new(Vec::new());
     write_to(&mut out, grids, file_metadata).map_err(|e| VdbError::Write(e.to_string()))?;
@@ -50,7 +49,7 @@ pub fn encode(grids: &[VdbGrid], file_metadata: &Metadata) -> Result<Vec<u8>, Vd
 /// end. The UUID is derived from the bytes written, so the same grids give the same file.
 pub fn write_to<W: Write + Seek>(
     w: &mut W,
-    grids: &[VdbGrid],
+    grids: &[GridRef<'_>],
     file_metadata: &Metadata,
 ) -> io::Result<u64> {
     let start = w.stream_position()?;
@@ -69,39 +68,10 @@ pub fn write_to<W: Write + Seek>(
     meta.put_i32(grids.len() as i32);
     out.write_all(&meta)?;
     for g in grids {
-        let type_name = grid_type(g.storage);
-        let mut descriptor = Vec::new();
-        descriptor.put_str(&g.name);
-        descriptor.put_str(&type_name);
-        descriptor.put_str("");
-        let offsets_at = out.position()? + descriptor.len() as u64;
-        descriptor.extend_from_slice(&[0u8; 24]);
-        out.write_all(&descriptor)?;
-        let grid_pos = out.position()?;
-        let (prefix, f) = body_prefix(g);
-        out.write_all(&prefix)?;
-        let block_pos = out.position()?;
-        let leaves = g.grid.tree.leaves();
-        for batch in leaves.chunks(LEAF_BATCH) {
-            let encoded: Vec<Vec<u8>> = batch
-                .par_iter()
-                .map(|leaf| {
-                    let mut b = Vec::with_capacity(64 + 2048 + 16);
-                    leaf.mask.write_to(&mut b);
-                    write_value_array(&mut b, &leaf.values, leaf.mask.words(), None, f);
-                    b
-                })
-                .collect();
-            for b in &encoded {
-                out.write_all(b)?;
-            }
+        match g {
+            GridRef::Float(g) => write_grid(&mut out, g)?,
+            GridRef::Vector(g) => write_grid(&mut out, g)?,
         }
-        let end_pos = out.position()?;
-        let mut offsets = Vec::with_capacity(24);
-        for v in [grid_pos, block_pos, end_pos] {
-            offsets.put_i64(v as i64);
-        }
-        out.patch(offsets_at, &offsets, end_pos)?;
     }
     let end = out.position()?;
     let uuid = out.uuid();
@@ -110,6 +80,47 @@ pub fn write_to<W: Write + Seek>(
     w.seek(SeekFrom::Start(end))?;
     w.flush()?;
     Ok(end - start)
+}
+
+/// Writes one grid: descriptor, body prefix, then the leaf buffers in parallel batches.
+fn write_grid<V: VdbValue, W: Write + Seek>(
+    out: &mut Hashed<'_, W>,
+    g: &VdbGrid<V>,
+) -> io::Result<()> {
+    let type_name = grid_type::<V>(g.storage);
+    let mut descriptor = Vec::new();
+    descriptor.put_str(&g.name);
+    descriptor.put_str(&type_name);
+    descriptor.put_str("");
+    let offsets_at = out.position()? + descriptor.len() as u64;
+    descriptor.extend_from_slice(&[0u8; 24]);
+    out.write_all(&descriptor)?;
+    let grid_pos = out.position()?;
+    let (prefix, f) = body_prefix(g);
+    out.write_all(&prefix)?;
+    let block_pos = out.position()?;
+    let leaves = g.grid.tree.leaves();
+    for batch in leaves.chunks(LEAF_BATCH) {
+        let encoded: Vec<Vec<u8>> = batch
+            .par_iter()
+            .map(|leaf| {
+                let mut b = Vec::with_capacity(64 + 2048 + 16);
+                leaf.mask.write_to(&mut b);
+                write_value_array(&mut b, &leaf.values, leaf.mask.words(), None, f);
+                b
+            })
+            .collect();
+        for b in &encoded {
+            out.write_all(b)?;
+        }
+    }
+    let end_pos = out.position()?;
+    let mut offsets = Vec::with_capacity(24);
+    for v in [grid_pos, block_pos, end_pos] {
+        offsets.put_i64(v as i64);
+    }
+    out.patch(offsets_at, &offsets, end_pos)?;
+    Ok(())
 }
 
 /// A writer that hashes what goes through it (FNV-1a, two lanes) for the UUID.
@@ -167,17 +178,17 @@ impl<'a, W: Write + Seek> Hashed<'a, W> {
 }
 
 /// The grid type name for the storage.
-pub fn grid_type(storage: Storage) -> String {
+pub fn grid_type<V: VdbValue>(storage: Storage) -> String {
     if storage.half {
-        format!("{FLOAT_TREE_TYPE}{HALF_FLOAT_SUFFIX}")
+        format!("{}{HALF_FLOAT_SUFFIX}", V::TREE_TYPE)
     } else {
-        FLOAT_TREE_TYPE.to_string()
+        V::TREE_TYPE.to_string()
     }
 }
 
 /// The grid's metadata as written: the caller's entries plus the standard ones, sorted.
-pub fn grid_metadata(g: &VdbGrid) -> Metadata {
-    let stats = g.grid.stats();
+pub fn grid_metadata<V: VdbValue>(g: &VdbGrid<V>) -> Metadata {
+    let tree = &g.grid.tree;
     let mut m = g.metadata.clone();
     for key in [
         META_NAME,
@@ -194,14 +205,14 @@ pub fn grid_metadata(g: &VdbGrid) -> Metadata {
     if g.storage.half {
         m.insert(META_IS_HALF, MetaValue::Bool(true));
     }
-    let (lo, hi) = stats.index_bbox.unwrap_or((IVec3::MAX, IVec3::MIN));
+    let (lo, hi) = tree.active_bbox().unwrap_or((IVec3::MAX, IVec3::MIN));
     m.insert(META_BBOX_MIN, MetaValue::Vec3i(lo));
     m.insert(META_BBOX_MAX, MetaValue::Vec3i(hi));
     m.insert(
         META_VOXEL_COUNT,
-        MetaValue::Int64(stats.active_voxels.min(i64::MAX as u64) as i64),
+        MetaValue::Int64(tree.active_voxel_count().min(i64::MAX as u64) as i64),
     );
-    m.insert(META_MEM_BYTES, MetaValue::Int64(stats.memory_bytes as i64));
+    m.insert(META_MEM_BYTES, MetaValue::Int64(tree.memory_bytes() as i64));
     m.insert(
         META_COMPRESSION,
         MetaValue::String(g.storage.codec.description(true).into()),
@@ -212,11 +223,11 @@ pub fn grid_metadata(g: &VdbGrid) -> Metadata {
 
 /// The start of a grid body — flags, metadata, transform, topology — and the format of
 /// its value arrays (the leaf buffers follow).
-fn body_prefix(g: &VdbGrid) -> (Vec<u8>, ArrayFormat) {
+fn body_prefix<V: VdbValue>(g: &VdbGrid<V>) -> (Vec<u8>, ArrayFormat<V>) {
     let tree = &g.grid.tree;
     let storage = g.storage;
     let background = if storage.half {
-        round_to_half(tree.background())
+        tree.background().rounded_to_half()
     } else {
         tree.background()
     };
@@ -234,9 +245,21 @@ fn body_prefix(g: &VdbGrid) -> (Vec<u8>, ArrayFormat) {
     (out, f)
 }
 
-fn write_topology(out: &mut Vec<u8>, tree: &Tree, background: f32, f: ArrayFormat) {
+/// Appends a value's components as f32.
+fn put_value<V: VdbValue>(out: &mut Vec<u8>, v: V) {
+    let mut c = Vec::with_capacity(3);
+    v.push_components(&mut c);
+    c.iter().for_each(|x| out.put_f32(*x));
+}
+
+fn write_topology<V: VdbValue>(
+    out: &mut Vec<u8>,
+    tree: &Tree<V>,
+    background: V,
+    f: ArrayFormat<V>,
+) {
     out.put_i32(1);
-    out.put_f32(background);
+    put_value(out, background);
     let entries: Vec<_> = tree.root_entries().collect();
     let tiles: Vec<_> = entries
         .iter()
@@ -249,24 +272,24 @@ fn write_topology(out: &mut Vec<u8>, tree: &Tree, background: f32, f: ArrayForma
     out.put_u32((entries.len() - tiles.len()) as u32);
     for (o, value, active) in tiles {
         o.to_array().iter().for_each(|c| out.put_i32(*c));
-        out.put_f32(value);
+        put_value(out, value);
         out.push(active as u8);
     }
     for (o, e) in &entries {
         if let RootEntry::Child(n5) = e {
             o.to_array().iter().for_each(|c| out.put_i32(*c));
             write_internal(out, n5, f, &|out, n4| {
-                write_internal(out, n4, f, &|out, leaf: &Leaf| leaf.mask.write_to(out))
+                write_internal(out, n4, f, &|out, leaf: &Leaf<V>| leaf.mask.write_to(out))
             });
         }
     }
 }
 
 /// Masks, tile values, then each child's topology in slot order.
-fn write_internal<C: Node, const W: usize>(
+fn write_internal<C: Node<Value: VdbValue>, const W: usize>(
     out: &mut Vec<u8>,
     node: &Internal<C, W>,
-    f: ArrayFormat,
+    f: ArrayFormat<C::Value>,
     child: &dyn Fn(&mut Vec<u8>, &C),
 ) {
     node.child_mask.write_to(out);
