@@ -311,6 +311,50 @@ fn sequences_are_frame_by_frame_the_frames_alone() {
         std::fs::read(d.join("p.2.png")).unwrap(),
         std::fs::read(d.join("alone.png")).unwrap()
     );
+    // Mitsuba export of a frame: its density, not the still's.
+    ok(&gasvdb(
+        &d,
+        &[
+            "export",
+            "mitsuba",
+            "smoke-column",
+            "--resolution",
+            "48",
+            "--frame",
+            "1",
+            "-o",
+            "m1",
+        ],
+    ));
+    ok(&gasvdb(
+        &d,
+        &[
+            "export",
+            "mitsuba",
+            "smoke-column",
+            "--resolution",
+            "48",
+            "--frame",
+            "9",
+            "-o",
+            "m9",
+        ],
+    ));
+    ok(&gasvdb(
+        &d,
+        &[
+            "export",
+            "mitsuba",
+            "smoke-column",
+            "--resolution",
+            "48",
+            "-o",
+            "m0",
+        ],
+    ));
+    let vol = |dir: &str| std::fs::read(d.join(dir).join("density.vol")).unwrap();
+    assert_eq!(vol("m1"), vol("m0"), "frame 1 exports the still");
+    assert_ne!(vol("m9"), vol("m0"), "frame 9 exports its own density");
     // Frame metadata.
     let info = ok(&gasvdb(&d, &["info", "a.0003.vdb", "--json"]));
     let v: serde_json::Value = serde_json::from_str(&info).unwrap();

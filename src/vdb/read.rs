@@ -151,10 +151,7 @@ fn read_grid(r: &mut ByteReader<'_>, has_offsets: bool) -> Result<FileGrid, VdbE
         grid: tree.map(|tree| VdbGrid {
             name: grid_name.clone(),
             metadata: metadata.clone(),
-            grid: Grid {
-                tree,
-                transform,
-            },
+            grid: Grid { tree, transform },
             storage,
         }),
         vector: vectors.map(|tree| VdbGrid {

@@ -7,6 +7,10 @@
 //! | `exponent` | `parms[2]` | 1.0 | exponent of the power function; higher gives more contrast |
 //! | `shaping` | – | `"power"` | `"power"`, or `"sine"` for `(1 + sin(turb·5π)) / 2` first |
 //! | `power_eval` | – | `"table"` | `"table"` (the chapter's `pow_table`) or `"exact"` (`powf`) |
+//!
+//! In motion (`[animation]`, [`crate::solid_space::Motion`]): the gas rises at 0.5 noise
+//! units a second and its turbulence evolves at 0.05 by default; the model itself has no
+//! state in time.
 
 use glam::Vec3;
 use serde::{Deserialize, Serialize};

@@ -5,6 +5,9 @@
 //! | `max_density` | `parms[1]` | 0.5 | denseness of the fog |
 //! | `exponent` | `parms[2]` | 3.0 | patchiness: lower values give more continuous fog |
 //! | `power_eval` | – | `"table"` | `"table"` or `"exact"` |
+//!
+//! In motion (`[animation]`, [`crate::solid_space::Motion`]): the fog drifts on a wind of
+//! (0.4, 0, 0.15) noise units a second and changes slowly (evolution 0.04) by default.
 
 use serde::{Deserialize, Serialize};
 

@@ -27,6 +27,14 @@
 //!   ramp "exponentially ... to 0", so the factor runs continuously from 1 to 0 here.
 //! - The factor `1 − (e^x − 1)/(e − 1)` goes negative past the ramp's end; it is clamped to 0.
 //! - `vol.shape.inv_rad.y` (never defined in Table 7.1) is read as `1 / radius`.
+//!
+//! In motion (`[animation]`, [`crate::solid_space::Motion`]; the chapter gives no listing):
+//! the solid space rises at `velocity` (default 1.2 noise units a second up, about one world
+//! unit a second at the presets' vertical noise scale) and its turbulence evolves at
+//! `evolution` (0.12), while the falloffs stay over the cup. Their jitter (the offset table,
+//! whose cells are steps) is looked up at the still's noise point ([`Steam::moved`]): read at
+//! the moving point it made the steam flicker — the mean frame-to-frame change stopped
+//! shrinking with the frame step.
 
 use glam::Vec3;
 use serde::{Deserialize, Serialize};

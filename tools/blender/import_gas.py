@@ -17,6 +17,10 @@ Options:
     --bounces N            volume bounces: 0 is single scattering (default 0)
     --seed N               Cycles seed (default 0)
     --frame N              the scene frame to render a sequence at (default: its first)
+    --frame-offset N       the sequence's frame offset (Blender's `frame_offset`: which file
+                           plays at its first frame)
+    --no-motion-blur       leave motion blur off (it is on when the file has a `vel` grid:
+                           gasvdb's frames do; it becomes the volume's velocity grid, per second)
     --gasvdb PATH          the gasvdb command that reads the file's metadata (default:
                            $GASVDB, gasvdb on PATH, or this checkout's target/release/gasvdb)
 
@@ -70,13 +74,17 @@ def yup_to_blender(v):
 
 def args_of(argv):
     argv = argv[argv.index("--") + 1 :] if "--" in argv else argv[1:]
-    opts = {"gasvdb": None, "frame": None, "blend": None, "render": None, "width": None, "height": None, "samples": 64, "bounces": 0, "seed": 0}
+    opts = {"gasvdb": None, "frame": None, "frame_offset": 0, "blend": None, "render": None, "width": None, "height": None, "samples": 64, "bounces": 0, "seed": 0}
     files = []
+    opts["no_motion_blur"] = False
     i = 0
     while i < len(argv):
         a = argv[i]
-        if a.startswith("--") and a[2:] in opts:
-            opts[a[2:]] = argv[i + 1]
+        if a == "--no-motion-blur":
+            opts["no_motion_blur"] = True
+            i += 1
+        elif a.startswith("--") and a[2:].replace("-", "_") in opts:
+            opts[a[2:].replace("-", "_")] = argv[i + 1]
             i += 2
         elif a in ("-h", "--help"):
             sys.exit(__doc__)
@@ -131,6 +139,7 @@ def main(argv):
     if frames:
         first, last = frames[0][0], frames[-1][0]
         obj.data.frame_start = first
+        obj.data.frame_offset = int(opts["frame_offset"])
         scene.frame_start, scene.frame_end = first, last
         scene.render.fps = round(float(meta.get("gasvdb:fps", 24)))
         scene.frame_set(int(opts["frame"] or first))
@@ -238,12 +247,22 @@ def main(argv):
     scene.view_settings.gamma = 1.0
 
     volume.grids.load()
+    names = [g.name for g in volume.grids]
+    if "vel" in names:
+        # gasvdb's frames carry `vel` in world units per second.
+        volume.velocity_grid = "vel"
+        volume.velocity_unit = "SECOND"
+        volume.velocity_scale = 1.0
+        scene.render.use_motion_blur = not opts["no_motion_blur"]
     print("GASVDB_JSON " + json.dumps({
         "is_sequence": bool(volume.is_sequence),
         "frame_start": volume.frame_start,
         "frame_duration": volume.frame_duration,
         "scene_frames": [scene.frame_start, scene.frame_end, scene.frame_current],
-        "grids": [g.name for g in volume.grids],
+        "grids": names,
+        "velocity_grid": volume.velocity_grid,
+        "velocity_unit": volume.velocity_unit,
+        "motion_blur": scene.render.use_motion_blur,
     }))
     blend = opts["blend"] or os.path.splitext(path)[0] + ".blend"
     bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(blend))
