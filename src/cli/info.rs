@@ -61,13 +61,9 @@ fn vector_range(t: &gasvdb::grid::Tree<glam::Vec3>) -> Option<(glam::Vec3, glam:
     any.then_some((lo, hi))
 }
 
-fn describe_vector(
-    args: &InfoArgs,
-    g: &FileGrid,
-    grid: &gasvdb::vdb::VdbGrid<glam::Vec3>,
-) -> Result<(), CliError> {
-    let t = &grid.grid.tree;
-    output::line(format!(
+/// `grid NAME: TYPE, class CLASS, CODEC[, half floats]`.
+fn header<V: gasvdb::grid::Value>(g: &FileGrid, grid: &gasvdb::vdb::VdbGrid<V>) -> String {
+    format!(
         "grid {}: {}, class {}, {}{}",
         grid.name,
         g.type_name,
@@ -78,7 +74,16 @@ fn describe_vector(
         } else {
             ""
         }
-    ))?;
+    )
+}
+
+fn describe_vector(
+    args: &InfoArgs,
+    g: &FileGrid,
+    grid: &gasvdb::vdb::VdbGrid<glam::Vec3>,
+) -> Result<(), CliError> {
+    let t = &grid.grid.tree;
+    output::line(header(g, grid))?;
     let vs = grid.grid.transform.voxel_size();
     output::line(format!(
         "  transform: {}, voxel size ({}, {}, {})",
@@ -118,18 +123,7 @@ fn describe(args: &InfoArgs, g: &FileGrid) -> Result<(), CliError> {
     };
     let s = grid.grid.stats();
     let t = &grid.grid.transform;
-    output::line(format!(
-        "grid {}: {}, class {}, {}{}",
-        grid.name,
-        g.type_name,
-        grid.class().unwrap_or("unknown"),
-        grid.storage.codec.description(true),
-        if grid.storage.half {
-            ", half floats"
-        } else {
-            ""
-        }
-    ))?;
+    output::line(header(g, grid))?;
     let vs = t.voxel_size();
     let tr = t.translation();
     output::line(format!(
