@@ -63,7 +63,8 @@ impl Baked {
         crate::vdb::write_file_with(path, &grids, &Metadata::new(), options)
     }
 
-    /// The float grids to write: the density, then one `shadow.<light>` per table.
+    /// The float grids: the density, then one `shadow.<light>` per table (a frame's `vel`
+    /// is a vector grid: [`write`](Self::write) writes all of them).
     pub fn vdb_grids(&self) -> Vec<VdbGrid> {
         let mut grids = vec![self.density.clone()];
         grids.extend(

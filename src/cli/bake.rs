@@ -146,7 +146,8 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
     .map_err(|e| CliError::bad_input(format!("{}: {e}", loaded.origin)))?;
     bar.finish();
     let write_start = std::time::Instant::now();
-    let size = pipeline::write_vdb_with(&output, &baked.vdb_grids(), &write)
+    let size = baked
+        .write(&output, &write)
         .map_err(|e| CliError::failure(format!("writing {}: {e}", output.display())))?;
     let write_seconds = write_start.elapsed().as_secs_f64();
     let r = &baked.report;
