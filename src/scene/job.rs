@@ -35,7 +35,7 @@ pub enum SceneError {
     #[error(transparent)]
     Preset(#[from] PresetError),
     /// The `.vdb` file could not be read.
-    #[error("{path}: {source}")]
+    #[error("{}", vdb_message(path, source))]
     Vdb {
         /// The file.
         path: String,
@@ -61,6 +61,14 @@ pub enum SceneError {
     /// An override makes the scene invalid.
     #[error("{0}")]
     Invalid(String),
+}
+
+/// `PATH: why`, without a second path when the error already names the file.
+fn vdb_message(path: &str, source: &VdbError) -> String {
+    match source {
+        VdbError::Io { .. } => source.to_string(),
+        _ => format!("{path}: {source}"),
+    }
 }
 
 /// How to assemble a job.
