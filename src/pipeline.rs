@@ -33,6 +33,43 @@ pub struct BakeOptions {
     /// The frame of the preset's `[animation]` to bake (at time `(frame − 1) / fps`);
     /// `None` for the still, which frame 1 equals value for value.
     pub frame: Option<u32>,
+    /// What the density grid's values are: the model's ρ (the library's default), or ρ
+    /// scaled for renderers (the command line's default: the extinction σt = τ·ρ).
+    pub values: DensityValues,
+}
+
+/// What a written density grid holds.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum DensityValues {
+    /// The model's density ρ.
+    #[default]
+    Raw,
+    /// The extinction coefficient σt = τ·ρ per world unit, τ the preset's
+    /// `render.extinction`: Blender's Principled Volume at Density 1, Houdini's volume
+    /// shader and Mitsuba's `gridvolume` at scale 1 show the preset's look.
+    Extinction,
+    /// `K·ρ` for a factor of the user's.
+    Scaled(f32),
+}
+
+impl DensityValues {
+    /// The factor `K` the model's ρ is multiplied by, for a preset of extinction `tau`.
+    pub fn factor(self, tau: f32) -> f32 {
+        match self {
+            DensityValues::Raw => 1.0,
+            DensityValues::Extinction => tau,
+            DensityValues::Scaled(k) => k,
+        }
+    }
+
+    /// The name written to `gasvdb:density_units`.
+    pub fn name(self) -> &'static str {
+        match self {
+            DensityValues::Raw => schema::UNITS_DENSITY,
+            DensityValues::Extinction => schema::UNITS_EXTINCTION,
+            DensityValues::Scaled(_) => schema::UNITS_SCALED,
+        }
+    }
 }
 
 /// A baked preset: the density grid ready to write, and what the bake did.
@@ -131,10 +168,15 @@ pub fn bake_preset(
         }
     };
     let shadow_seconds = start.elapsed().as_secs_f64();
-    let grid = match options.up {
+    let mut grid = match options.up {
         UpAxis::Y => grid,
         UpAxis::Z => grid.to_z_up().ok_or(BakeError::NotUniform)?,
     };
+    // The tables above hold ∫ρ ds; only the written density is scaled.
+    let factor = options.values.factor(p.render.extinction);
+    if factor != 1.0 {
+        grid.tree.map_values_in_place(|v| v * factor);
+    }
     let toml = p
         .to_toml()
         .map_err(|e| BakeError::Metadata(e.to_string()))?;
@@ -143,6 +185,13 @@ pub fn bake_preset(
     if let Some(frame) = options.frame {
         schema::add_frame_metadata(&mut metadata, frame, time, p.animation.fps());
     }
+    schema::add_density_units(
+        &mut metadata,
+        options.values.name(),
+        factor,
+        p.render.extinction,
+        grid.tree.active_min_max().0.map_or(0.0, |m| m.1),
+    );
     let density = VdbGrid {
         name: DENSITY_GRID.into(),
         metadata,

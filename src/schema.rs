@@ -11,6 +11,7 @@
 //! | | `gasvdb:pixel_size` | the turbulence pixel size used, in noise space |
 //! | | `gasvdb:up` | `y` (the chapter's frame) or `z` (Blender's) |
 //! | | `gasvdb:version` | the version of gasvdb that baked it |
+//! | | `gasvdb:density_units`, `gasvdb:density_scale`, `gasvdb:extinction` | what the values are: σt = τ·ρ (the command line's default), ρ (`--raw-density`) or K·ρ; K; τ |
 //! | | `gasvdb:frame`, `gasvdb:time`, `gasvdb:fps` | a frame of a sequence: its number, `(frame − 1) / fps` seconds, the rate |
 //! | `vel` (frames only) | `vector_type` | `contravariant relative` (OpenVDB's and Houdini's velocity type) |
 //! | | `gasvdb:velocity_unit` | `world units per second` |
@@ -47,6 +48,20 @@ pub const META_VERSION: &str = "gasvdb:version";
 pub const META_UP: &str = "gasvdb:up";
 /// Density grid metadata: the turbulence pixel size used, in noise space.
 pub const META_PIXEL_SIZE: &str = "gasvdb:pixel_size";
+
+/// Density grid metadata: what the values are ([`UNITS_EXTINCTION`], [`UNITS_DENSITY`],
+/// [`UNITS_SCALED`]).
+pub const META_DENSITY_UNITS: &str = "gasvdb:density_units";
+/// Density grid metadata: the factor `K` the model's ρ was multiplied by.
+pub const META_DENSITY_SCALE: &str = "gasvdb:density_scale";
+/// Density grid metadata: the preset's extinction τ.
+pub const META_EXTINCTION: &str = "gasvdb:extinction";
+/// The values are σt = τ·ρ per world unit.
+pub const UNITS_EXTINCTION: &str = "extinction per world unit";
+/// The values are the model's ρ.
+pub const UNITS_DENSITY: &str = "model density";
+/// The values are `K·ρ` (`gasvdb:density_scale`).
+pub const UNITS_SCALED: &str = "scaled model density";
 
 /// Density grid metadata of a frame of a sequence: its frame number.
 pub const META_FRAME: &str = "gasvdb:frame";
@@ -131,6 +146,18 @@ pub fn density_metadata(
     m.insert(META_PIXEL_SIZE, MetaValue::Float(pixel_size));
     m.insert(META_UP, MetaValue::String(up.name().into()));
     m
+}
+
+/// Records what a density grid's values are; a grid whose values exceed 1 is no longer
+/// of OpenVDB's `fog volume` class (which promises [0, 1]) but `unknown`, as Houdini and
+/// Blender write such grids.
+pub fn add_density_units(m: &mut Metadata, units: &str, factor: f32, tau: f32, max: f32) {
+    m.insert(META_DENSITY_UNITS, MetaValue::String(units.into()));
+    m.insert(META_DENSITY_SCALE, MetaValue::Float(factor));
+    m.insert(META_EXTINCTION, MetaValue::Float(tau));
+    if max > 1.0 {
+        m.insert(META_CLASS, MetaValue::String(CLASS_UNKNOWN.into()));
+    }
 }
 
 /// Adds a frame's number, time and rate to a density grid's metadata.
@@ -298,6 +325,9 @@ pub struct GasFile {
     pub grid: Grid,
     /// The whole preset as TOML, when the grid was baked by gasvdb.
     pub preset_toml: Option<String>,
+    /// The factor the model's ρ was multiplied by in the file (1 for files of other tools
+    /// and raw ones); `grid` has been divided by it.
+    pub density_scale: f32,
     /// The readable shadow tables.
     pub tables: Vec<ShadowTable>,
     /// One message per `shadow.*` grid that could not be read.
@@ -338,13 +368,20 @@ pub fn read_gas_file(file: &VdbFile, name: &str) -> Result<GasFile, SchemaError>
             },
         });
     };
-    let grid = match g.metadata.get(META_UP).and_then(MetaValue::as_str) {
+    let mut grid = match g.metadata.get(META_UP).and_then(MetaValue::as_str) {
         Some("z") => g
             .grid
             .to_y_up()
             .ok_or_else(|| SchemaError::NotUniform(g.name.clone()))?,
         _ => g.grid.clone(),
     };
+    let density_scale = match g.metadata.get(META_DENSITY_SCALE) {
+        Some(MetaValue::Float(k)) if k.is_finite() && *k > 0.0 => *k,
+        _ => 1.0,
+    };
+    if density_scale != 1.0 {
+        grid.tree.map_values_in_place(|v| v / density_scale);
+    }
     let mut tables = Vec::new();
     let mut table_errors = Vec::new();
     for t in file
@@ -375,6 +412,7 @@ pub fn read_gas_file(file: &VdbFile, name: &str) -> Result<GasFile, SchemaError>
             .get(META_PARAMETERS)
             .and_then(MetaValue::as_str)
             .map(str::to_string),
+        density_scale,
         tables,
         table_errors,
     })

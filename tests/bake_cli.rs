@@ -86,7 +86,8 @@ fn bake_writes_the_default_file_with_a_summary_and_info_reads_it() {
     let info = text(&o.stdout);
     for word in [
         "grid density",
-        "fog volume",
+        // σt = τ·ρ exceeds 1: not a fog volume any more.
+        "class unknown",
         "blosc + active values",
         "UniformScaleMap",
         "active voxels",
@@ -398,5 +399,83 @@ fn compare_and_export_commands() {
         &std::fs::read(dir.join("mi/density.vol")).unwrap()[..4],
         b"VOL\x03"
     );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn default_files_hold_the_extinction_and_render_as_raw_ones() {
+    let dir = std::env::temp_dir().join(format!("gasvdb-render-ready-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bake = |name: &str, extra: &[&str]| {
+        let path = dir.join(name);
+        let o = output(
+            gasvdb()
+                .args(["bake", "steam-teacup", "--resolution", "48", "-q", "-o"])
+                .arg(&path)
+                .args(extra),
+        );
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        gasvdb::vdb::read_file(&path).unwrap()
+    };
+    let ready = bake("ready.vdb", &[]);
+    let raw = bake("raw.vdb", &["--raw-density"]);
+    let scaled = bake("scaled.vdb", &["--density-scale", "3"]);
+    let (r, w, k) = (
+        ready.grid("density").unwrap(),
+        raw.grid("density").unwrap(),
+        scaled.grid("density").unwrap(),
+    );
+    let max = |g: &gasvdb::vdb::VdbGrid| g.grid.stats().min_max.unwrap().1;
+    let tau = 120.0f32; // steam-teacup's render.extinction
+    assert!(
+        (max(r) - tau * max(w)).abs() <= 1e-5 * max(r),
+        "{} vs {}",
+        max(r),
+        max(w)
+    );
+    assert!((max(k) - 3.0 * max(w)).abs() <= 1e-5 * max(k));
+    assert_eq!(r.class(), Some("unknown"));
+    assert_eq!(w.class(), Some("fog volume"));
+    let meta = |g: &gasvdb::vdb::VdbGrid, key: &str| g.metadata.get(key).map(|v| v.to_string());
+    assert_eq!(
+        meta(r, "gasvdb:density_units").as_deref(),
+        Some("extinction per world unit")
+    );
+    assert_eq!(meta(r, "gasvdb:density_scale").as_deref(), Some("120"));
+    assert_eq!(
+        meta(w, "gasvdb:density_units").as_deref(),
+        Some("model density")
+    );
+    // The shadow tables are the same: they hold ∫ρ ds whatever the density's units.
+    assert_eq!(
+        gasvdb::vdb::to_bytes(
+            &[ready.grid("shadow.key").unwrap().clone()],
+            &Default::default()
+        )
+        .unwrap(),
+        gasvdb::vdb::to_bytes(
+            &[raw.grid("shadow.key").unwrap().clone()],
+            &Default::default()
+        )
+        .unwrap()
+    );
+    // Old (raw) and new files render the same.
+    let render = |name: &str| {
+        let out = dir.join(format!("{name}.exr"));
+        let o = output(
+            gasvdb()
+                .arg("render")
+                .arg(dir.join(name))
+                .args(["--width", "80", "--height", "60", "-q", "-o"])
+                .arg(&out),
+        );
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        gasvdb::render::Image::from_exr(&std::fs::read(out).unwrap()).unwrap()
+    };
+    let (a, b, c) = (render("ready.vdb"), render("raw.vdb"), render("scaled.vdb"));
+    for other in [&b, &c] {
+        let d = gasvdb::compare::compare(&a, other).unwrap();
+        assert!(d.psnr > 100.0, "{d:?}");
+    }
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -14,7 +14,7 @@ use super::{
 use gasvdb::atomic_file::WriteOptions;
 use gasvdb::grid::UpAxis;
 use gasvdb::limits::human_bytes;
-use gasvdb::pipeline::{self, BakeOptions};
+use gasvdb::pipeline::{self, BakeOptions, DensityValues};
 use gasvdb::preset::Override;
 use gasvdb::scene::{Estimate, budget};
 use gasvdb::shadow::ShadowSource;
@@ -67,6 +67,14 @@ pub struct BakeArgs {
     /// tables are built, gasvdb rebuilds them when it renders such a file).
     #[arg(long, value_enum, ignore_case = true, default_value = "y")]
     pub up: UpAxis,
+    /// Write the model's density ρ instead of the render-ready extinction σt = τ·ρ (τ the
+    /// preset's `render.extinction`) that Blender's Principled Volume at Density 1,
+    /// Houdini and Mitsuba at scale 1 render as the preset looks.
+    #[arg(long, conflicts_with = "density_scale")]
+    pub raw_density: bool,
+    /// Write K·ρ instead of τ·ρ (for artists who want their own scale).
+    #[arg(long, value_name = "K", value_parser = super::parse_positive)]
+    pub density_scale: Option<f32>,
     /// Replace a read-only output file.
     #[arg(long)]
     pub force: bool,
@@ -118,6 +126,11 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
         shadows,
         up: args.up,
         frame: None,
+        values: match (args.raw_density, args.density_scale) {
+            (true, _) => DensityValues::Raw,
+            (false, Some(k)) => DensityValues::Scaled(k),
+            (false, None) => DensityValues::Extinction,
+        },
     };
     let p = &loaded.preset;
     let mut estimate = Estimate::default();

@@ -247,6 +247,14 @@ fn parse_threads(s: &str) -> Result<usize, String> {
     }
 }
 
+/// Parses a finite number > 0.
+pub(crate) fn parse_positive(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("expected a number > 0, found `{s}`")),
+    }
+}
+
 /// Parses a finite number ≥ 0.
 pub(crate) fn parse_non_negative(s: &str) -> Result<f32, String> {
     match s.trim().parse::<f32>() {

@@ -157,6 +157,13 @@ impl<C: Node, const W: usize> Node for Internal<C, W> {
         }
     }
 
+    fn for_each_value_mut(&mut self, f: &mut dyn FnMut(&mut C::Value)) {
+        self.values.iter_mut().for_each(&mut *f);
+        for child in self.children.iter_mut().flatten() {
+            child.for_each_value_mut(f);
+        }
+    }
+
     fn visit_active_tiles(&self, f: &mut dyn FnMut(IVec3, u32, C::Value)) {
         for slot in self.value_mask.iter_ones() {
             f(self.slot_origin(slot), C::LOG2_TOTAL, self.values[slot]);

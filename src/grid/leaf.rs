@@ -130,6 +130,10 @@ impl<V: Value> Node for Leaf<V> {
         f(self)
     }
 
+    fn for_each_value_mut(&mut self, f: &mut dyn FnMut(&mut V)) {
+        self.values.iter_mut().for_each(f);
+    }
+
     fn visit_active_tiles(&self, _f: &mut dyn FnMut(IVec3, u32, V)) {}
 
     fn memory_bytes(&self) -> usize {

@@ -45,6 +45,10 @@ pub trait Node: Sized {
     /// Calls `f` on every leaf, in slot order, mutably.
     fn visit_leaves_mut(&mut self, f: &mut dyn FnMut(&mut Leaf<Self::Value>));
 
+    /// Calls `f` on every stored value below this node (tile values, child slots' zeros,
+    /// leaf voxels), mutably.
+    fn for_each_value_mut(&mut self, f: &mut dyn FnMut(&mut Self::Value));
+
     /// Calls `f(origin, log2_dim, value)` on every active tile below this node.
     fn visit_active_tiles(&self, f: &mut dyn FnMut(IVec3, u32, Self::Value));
 

@@ -274,6 +274,18 @@ impl<V: Value> Tree<V> {
         });
     }
 
+    /// Applies `f` to every stored value — the background, root tiles, internal tiles,
+    /// voxels — keeping the topology (how a grid is rescaled).
+    pub fn map_values_in_place(&mut self, f: impl Fn(V) -> V) {
+        self.background = f(self.background);
+        for entry in self.root.values_mut() {
+            match entry {
+                RootEntry::Tile { value, .. } => *value = f(*value),
+                RootEntry::Child(n5) => n5.for_each_value_mut(&mut |v| *v = f(*v)),
+            }
+        }
+    }
+
     /// A tree of the same topology (leaves, masks, active tiles) whose active voxels and
     /// tiles hold `f(value)` and whose inactive ones hold `background`.
     pub fn map_active<U: Value>(&self, background: U, f: impl Fn(V) -> U) -> Tree<U> {

@@ -150,7 +150,10 @@ def main(argv):
     volume.render.clipping = 0.0
 
     # The medium: σt = τρ, σs = aτρ, a sum of Henyey-Greenstein lobes.
-    tau = float(render.get("extinction", 10.0))
+    # The file's density is K·ρ (K = gasvdb:density_scale: τ for gasvdb's render-ready
+    # default, 1 for --raw-density); the medium needs σt = τ·ρ, so the attribute is scaled
+    # by τ / K.
+    tau = float(render.get("extinction", 10.0)) / float(meta.get("gasvdb:density_scale", 1.0))
     albedo = float(render.get("albedo", 1.0))
     lobes = render.get("phase", [{"weight": 1.0, "g": 0.0}])
     mat = bpy.data.materials.new("gasvdb")
