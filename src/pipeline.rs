@@ -91,7 +91,7 @@ pub struct Baked {
 }
 
 impl Baked {
-    /// Writes the file: the density, the velocity of a frame, then the shadow tables.
+    /// Writes one file: the density, the velocity of a frame, then the shadow tables.
     pub fn write(&self, path: &Path, options: &WriteOptions) -> Result<u64, VdbError> {
         let floats = self.vdb_grids();
         let mut grids = vec![GridRef::Float(&floats[0])];
@@ -100,15 +100,55 @@ impl Baked {
         crate::vdb::write_file_with(path, &grids, &Metadata::new(), options)
     }
 
+    /// Writes what a renderer or DCC should load — the density and a frame's velocity — to
+    /// `path`, and the shadow tables to its sidecar `NAME.shadows.vdb` (each atomically, the
+    /// sidecar first); without tables an old sidecar of `path` is removed. Returns the two
+    /// sizes.
+    pub fn write_with_sidecar(
+        &self,
+        path: &Path,
+        options: &WriteOptions,
+    ) -> Result<(u64, Option<u64>), VdbError> {
+        let floats = self.vdb_grids();
+        let side = schema::sidecar_path(path);
+        let side_size = if floats.len() > 1 {
+            let grids = crate::vdb::floats(&floats[1..]);
+            Some(crate::vdb::write_file_with(
+                &side,
+                &grids,
+                &Metadata::new(),
+                options,
+            )?)
+        } else {
+            if side.exists() {
+                std::fs::remove_file(&side).map_err(|source| VdbError::Io {
+                    path: side.clone(),
+                    source,
+                })?;
+            }
+            None
+        };
+        let mut grids = vec![GridRef::Float(&floats[0])];
+        grids.extend(self.velocity.iter().map(GridRef::Vector));
+        let size = crate::vdb::write_file_with(path, &grids, &Metadata::new(), options)?;
+        Ok((size, side_size))
+    }
+
     /// The float grids: the density, then one `shadow.<light>` per table (a frame's `vel`
     /// is a vector grid: [`write`](Self::write) writes all of them).
     pub fn vdb_grids(&self) -> Vec<VdbGrid> {
         let mut grids = vec![self.density.clone()];
-        grids.extend(
-            self.shadows
-                .iter()
-                .map(|t| schema::shadow_grid(t, self.density.storage)),
-        );
+        let id = schema::bake_id_of(&self.density).map(str::to_string);
+        grids.extend(self.shadows.iter().map(|t| {
+            let mut g = schema::shadow_grid(t, self.density.storage);
+            if let Some(id) = &id {
+                g.metadata.insert(
+                    schema::META_BAKE_ID,
+                    crate::vdb::MetaValue::String(id.clone()),
+                );
+            }
+            g
+        }));
         grids
     }
 }
@@ -180,11 +220,13 @@ pub fn bake_preset(
     let toml = p
         .to_toml()
         .map_err(|e| BakeError::Metadata(e.to_string()))?;
+    let id = schema::bake_id(&[&toml, &format!("{options:?}")]);
     let mut metadata =
         schema::density_metadata(&loaded.name, p.model.name(), toml, pixel_size, options.up);
     if let Some(frame) = options.frame {
         schema::add_frame_metadata(&mut metadata, frame, time, p.animation.fps());
     }
+    metadata.insert(schema::META_BAKE_ID, crate::vdb::MetaValue::String(id));
     schema::add_density_units(
         &mut metadata,
         options.values.name(),

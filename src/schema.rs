@@ -63,6 +63,71 @@ pub const UNITS_DENSITY: &str = "model density";
 /// The values are `K·ρ` (`gasvdb:density_scale`).
 pub const UNITS_SCALED: &str = "scaled model density";
 
+/// Density and shadow grid metadata: a digest of the preset and bake options, so that a
+/// sidecar's tables are used only with the density they were built from.
+pub const META_BAKE_ID: &str = "gasvdb:bake_id";
+/// What the sidecar of `NAME.vdb` is called: `NAME.shadows.vdb` beside it.
+pub const SIDECAR_SUFFIX: &str = ".shadows.vdb";
+
+/// The shadow-table sidecar of a `.vdb` file: `NAME.shadows.vdb` beside `NAME.vdb`.
+pub fn sidecar_path(path: &std::path::Path) -> std::path::PathBuf {
+    let text = path.to_string_lossy();
+    let stem = if text.len() > 4 && text[text.len() - 4..].eq_ignore_ascii_case(".vdb") {
+        &text[..text.len() - 4]
+    } else {
+        &text[..]
+    };
+    std::path::PathBuf::from(format!("{stem}{SIDECAR_SUFFIX}"))
+}
+
+/// A digest (FNV-1a, 64 bits, hex) of the texts that decide a bake.
+pub fn bake_id(parts: &[&str]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for part in parts {
+        for b in part.bytes().chain([0u8]) {
+            h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    format!("{h:016x}")
+}
+
+/// The bake id a grid records, if any.
+pub fn bake_id_of(g: &VdbGrid) -> Option<&str> {
+    g.metadata.get(META_BAKE_ID).and_then(MetaValue::as_str)
+}
+
+/// The shadow tables of `NAME.vdb`'s sidecar that belong to the bake `id`; messages for
+/// the ones that do not (or could not be read). No sidecar: nothing.
+pub fn read_sidecar(path: &std::path::Path, id: Option<&str>) -> (Vec<ShadowTable>, Vec<String>) {
+    let side = sidecar_path(path);
+    if !side.exists() {
+        return (Vec::new(), Vec::new());
+    }
+    let shown = side.display().to_string();
+    let file = match crate::vdb::read_file(&side) {
+        Ok(f) => f,
+        Err(e) => return (Vec::new(), vec![format!("{shown}: {e}")]),
+    };
+    let (mut tables, mut errors) = (Vec::new(), Vec::new());
+    for g in file.grids.iter().filter_map(|g| g.grid.as_ref()) {
+        if !g.name.starts_with(SHADOW_PREFIX) {
+            continue;
+        }
+        if id.is_none() || bake_id_of(g) != id {
+            errors.push(format!(
+                "{shown}: grid `{}` belongs to another bake of this name",
+                g.name
+            ));
+            continue;
+        }
+        match read_shadow_grid(g) {
+            Ok(t) => tables.push(t),
+            Err(e) => errors.push(format!("{shown}: {e}")),
+        }
+    }
+    (tables, errors)
+}
+
 /// Density grid metadata of a frame of a sequence: its frame number.
 pub const META_FRAME: &str = "gasvdb:frame";
 /// Density grid metadata of a frame: its time in seconds, `(frame − 1) / fps`.
@@ -332,6 +397,8 @@ pub struct GasFile {
     pub tables: Vec<ShadowTable>,
     /// One message per `shadow.*` grid that could not be read.
     pub table_errors: Vec<String>,
+    /// The density grid's bake id, for its sidecar.
+    pub bake_id: Option<String>,
 }
 
 /// The float grids of `file` that are not shadow tables.
@@ -413,6 +480,7 @@ pub fn read_gas_file(file: &VdbFile, name: &str) -> Result<GasFile, SchemaError>
             .and_then(MetaValue::as_str)
             .map(str::to_string),
         density_scale,
+        bake_id: bake_id_of(g).map(str::to_string),
         tables,
         table_errors,
     })

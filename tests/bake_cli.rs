@@ -185,6 +185,8 @@ fn an_interrupted_bake_keeps_the_previous_file() {
             "patchy-fog",
             "--resolution",
             "2000",
+            "--max-memory",
+            "64G",
             "--quiet",
             "-o",
         ])
@@ -194,6 +196,11 @@ fn an_interrupted_bake_keeps_the_previous_file() {
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(400));
+    // Still baking when killed (not refused up front by the memory budget).
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the bake ended before the kill"
+    );
     child.kill().unwrap();
     child.wait().unwrap();
     assert_eq!(std::fs::read(&path).unwrap(), before);
@@ -201,7 +208,9 @@ fn an_interrupted_bake_keeps_the_previous_file() {
         .unwrap()
         .map(|e| e.unwrap().file_name())
         .collect();
-    assert_eq!(names.len(), 1, "{names:?}");
+    // The file and its shadow sidecar, no temporary.
+    assert_eq!(names.len(), 2, "{names:?}");
+    assert!(dir.join("gas.shadows.vdb").exists());
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -446,19 +455,19 @@ fn default_files_hold_the_extinction_and_render_as_raw_ones() {
         meta(w, "gasvdb:density_units").as_deref(),
         Some("model density")
     );
-    // The shadow tables are the same: they hold ∫ρ ds whatever the density's units.
-    assert_eq!(
-        gasvdb::vdb::to_bytes(
-            &[ready.grid("shadow.key").unwrap().clone()],
-            &Default::default()
-        )
-        .unwrap(),
-        gasvdb::vdb::to_bytes(
-            &[raw.grid("shadow.key").unwrap().clone()],
-            &Default::default()
-        )
-        .unwrap()
-    );
+    // The shadow tables are the same: they hold ∫ρ ds whatever the density's units. They
+    // live in the sidecar.
+    let tables = |name: &str| {
+        let f = gasvdb::vdb::read_file(&dir.join(name)).unwrap();
+        let mut g = f.grid("shadow.key").unwrap().clone();
+        g.metadata = Default::default();
+        let mut out = Vec::new();
+        g.grid
+            .tree
+            .visit_leaves(&mut |l| out.extend(l.values.iter().map(|v| v.to_bits())));
+        out
+    };
+    assert_eq!(tables("ready.shadows.vdb"), tables("raw.shadows.vdb"));
     // Old (raw) and new files render the same.
     let render = |name: &str| {
         let out = dir.join(format!("{name}.exr"));
@@ -477,5 +486,61 @@ fn default_files_hold_the_extinction_and_render_as_raw_ones() {
         let d = gasvdb::compare::compare(&a, other).unwrap();
         assert!(d.psnr > 100.0, "{d:?}");
     }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn shadow_tables_live_in_a_sidecar_that_render_uses() {
+    let dir = std::env::temp_dir().join(format!("gasvdb-sidecar-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bake = |name: &str, extra: &[&str]| {
+        let o = output(
+            gasvdb()
+                .args(["bake", "steam-teacup", "--resolution", "40", "-q", "-o"])
+                .arg(dir.join(name))
+                .args(extra),
+        );
+        assert!(o.status.success(), "{}", text(&o.stderr));
+    };
+    let names = |name: &str| -> Vec<String> {
+        gasvdb::vdb::read_file(&dir.join(name))
+            .unwrap()
+            .grids
+            .iter()
+            .map(|g| g.name.clone())
+            .collect()
+    };
+    bake("s.vdb", &[]);
+    assert_eq!(names("s.vdb"), ["density"]);
+    assert_eq!(names("s.shadows.vdb"), ["shadow.key", "shadow.fill"]);
+    bake("one.vdb", &["--shadows-in-file"]);
+    assert_eq!(names("one.vdb"), ["density", "shadow.key", "shadow.fill"]);
+    assert!(!dir.join("one.shadows.vdb").exists());
+    let render = |name: &str| -> serde_json::Value {
+        let o = output(
+            gasvdb()
+                .arg("render")
+                .arg(dir.join(name))
+                .args(["--width", "40", "--height", "30", "--json", "-o"])
+                .arg(dir.join(format!("{name}.png"))),
+        );
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    assert_eq!(render("s.vdb")["shadow_tables_read"], 2);
+    assert_eq!(render("one.vdb")["shadow_tables_read"], 2);
+    assert_eq!(
+        std::fs::read(dir.join("s.vdb.png")).unwrap(),
+        std::fs::read(dir.join("one.vdb.png")).unwrap()
+    );
+    // A sidecar of another bake of that name is not used.
+    bake("other.vdb", &["--set", "model.steam.exponent=3"]);
+    std::fs::copy(dir.join("other.shadows.vdb"), dir.join("s.shadows.vdb")).unwrap();
+    let v = render("s.vdb");
+    assert_eq!(v["shadow_tables_read"], 0);
+    assert!(v["warnings"].to_string().contains("another bake"), "{v}");
+    // A bake without tables removes the old sidecar.
+    bake("s.vdb", &["--no-shadows"]);
+    assert!(!dir.join("s.shadows.vdb").exists());
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -292,3 +292,38 @@ fn blender_imports_a_frame_sequence_and_renders_its_frames() {
     assert!((same.mean_ratio - 1.0).abs() < 0.05, "{same:?}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A plain `volume_import` of a default bake sees exactly one grid, `density` (the shadow
+/// tables are in the sidecar), and the density is render-ready: τ times the raw one.
+#[test]
+fn a_plain_import_of_a_default_bake_loads_only_the_density() {
+    let Some(py) = bpy() else {
+        return;
+    };
+    let bin = env!("CARGO_BIN_EXE_gasvdb");
+    let dir = temp_dir("plain-import");
+    let file = dir.join("steam.vdb");
+    run(Command::new(bin)
+        .args([
+            "bake",
+            "steam-teacup",
+            "--resolution",
+            "48",
+            "--up",
+            "Z",
+            "-q",
+            "-o",
+        ])
+        .arg(&file));
+    let out = run(Command::new(&py)
+        .arg(root().join("tools/blender/inspect_vdb.py"))
+        .arg(&file));
+    let line = out
+        .lines()
+        .find_map(|l| l.strip_prefix("GASVDB_JSON "))
+        .unwrap_or_else(|| panic!("no JSON line: {out}"));
+    let v: serde_json::Value = serde_json::from_str(line).unwrap();
+    assert_eq!(v["grids"], serde_json::json!(["density"]), "{line}");
+    assert_eq!(v["loaded"], true, "{line}");
+    std::fs::remove_dir_all(&dir).ok();
+}

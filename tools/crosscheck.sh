@@ -39,7 +39,8 @@ threads=$(nproc)
 now() { date +%s.%N; }
 elapsed() { echo "$(now) - $1" | bc -l; }
 
-"$bin" bake "$preset" -q -o "$out/$preset.vdb"
+# Raw density: vdb_render below takes the coefficients, τ · voxel size, separately.
+"$bin" bake "$preset" -q --raw-density -o "$out/$preset.vdb"
 "$bin" bake "$preset" -q --up z -o "$out/$preset-zup.vdb"
 
 t=$(now)

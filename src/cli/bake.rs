@@ -63,6 +63,11 @@ pub struct BakeArgs {
     /// Write no shadow tables (by default one `shadow.<light>` grid per light of the preset).
     #[arg(long)]
     pub no_shadows: bool,
+    /// Keep the shadow tables in the .vdb file itself instead of the sidecar
+    /// NAME.shadows.vdb beside it (by default NAME.vdb holds only what a renderer or DCC
+    /// should load: `density`, and `vel` for frames).
+    #[arg(long, conflicts_with = "no_shadows")]
+    pub shadows_in_file: bool,
     /// Which axis is up in the file: y (the chapter, OpenVDB) or z (Blender; no shadow
     /// tables are built, gasvdb rebuilds them when it renders such a file).
     #[arg(long, value_enum, ignore_case = true, default_value = "y")]
@@ -159,8 +164,7 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
     .map_err(|e| CliError::bad_input(format!("{}: {e}", loaded.origin)))?;
     bar.finish();
     let write_start = std::time::Instant::now();
-    let size = baked
-        .write(&output, &write)
+    let size = write_baked(&baked, &output, &write, args.shadows_in_file)
         .map_err(|e| CliError::failure(format!("writing {}: {e}", output.display())))?;
     let write_seconds = write_start.elapsed().as_secs_f64();
     let r = &baked.report;
@@ -256,8 +260,7 @@ fn run_sequence(
         })?
         .map_err(|e| CliError::bad_input(format!("{}: frame {frame}: {e}", loaded.origin)))?;
         make_parent(&path)?;
-        let size = baked
-            .write(&path, &write)
+        let size = write_baked(&baked, &path, &write, args.shadows_in_file)
             .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;
         bytes += size;
         done.push(json!({
@@ -298,4 +301,20 @@ fn run_sequence(
         ))?;
     }
     Ok(())
+}
+
+/// Writes a bake: tables in the sidecar unless `in_file`; returns the bytes written.
+fn write_baked(
+    baked: &pipeline::Baked,
+    path: &std::path::Path,
+    write: &WriteOptions,
+    in_file: bool,
+) -> Result<u64, gasvdb::vdb::VdbError> {
+    if in_file {
+        baked.write(path, write)
+    } else {
+        baked
+            .write_with_sidecar(path, write)
+            .map(|(a, b)| a + b.unwrap_or(0))
+    }
 }

@@ -270,6 +270,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
             "extinction": s.extinction,
             "shadows": shadows,
             "shadow_tables": job.tables.len(),
+            "shadow_tables_read": job.tables_read,
             "seconds": seconds,
             "outputs": outputs,
             "warnings": job.warnings,

@@ -163,6 +163,8 @@ pub struct RenderJob {
     pub warnings: Vec<String>,
     /// Frames per second of the preset's `[animation]` (for movies of its frames).
     pub fps: f32,
+    /// Tables read from the file or its sidecar rather than built.
+    pub tables_read: usize,
 }
 
 impl RenderJob {
@@ -260,6 +262,7 @@ impl RenderJob {
             voxel_size,
             warnings: Vec::new(),
             fps: p.animation.fps(),
+            tables_read: 0,
         })
     }
 
@@ -274,7 +277,7 @@ impl RenderJob {
             path: shown.clone(),
             source,
         })?;
-        let gas = schema::read_gas_file(&file, &options.grid_name).map_err(|source| {
+        let mut gas = schema::read_gas_file(&file, &options.grid_name).map_err(|source| {
             SceneError::Schema {
                 path: shown.clone(),
                 source,
@@ -285,6 +288,15 @@ impl RenderJob {
             .iter()
             .map(|e| format!("{shown}: {e}; the table is rebuilt"))
             .collect();
+        if gas.tables.is_empty() && gas.table_errors.is_empty() {
+            let (tables, errors) = schema::read_sidecar(path, gas.bake_id.as_deref());
+            gas.tables = tables;
+            warnings.extend(
+                errors
+                    .into_iter()
+                    .map(|e| format!("{e}; the table is rebuilt")),
+            );
+        }
         let grid = gas.grid;
         let voxel_size = grid.transform.voxel_size().min_element() as f32;
         let name = path
@@ -350,6 +362,11 @@ impl RenderJob {
             voxel_size,
             options.shadows == ShadowMode::Traced,
         )?;
+        let tables_read = if want_tables {
+            lights.iter().filter(|l| reusable(l).is_some()).count()
+        } else {
+            0
+        };
         let tables = if want_tables {
             lights
                 .iter()
@@ -387,6 +404,7 @@ impl RenderJob {
             voxel_size,
             warnings,
             fps,
+            tables_read,
         })
     }
 

@@ -23,7 +23,7 @@ for preset in smoke-column steam-teacup; do
     for variant in zip blosc none zip-half; do
       codec=${variant%-half}; half=(); [ "$variant" = zip-half ] && half=(--half)
       f="$out/$preset-$res-$variant.vdb"
-      /usr/bin/time -v "$bin" bake "$preset" --resolution "$res" --compression "$codec" "${half[@]}" -o "$f" --json \
+      /usr/bin/time -v "$bin" bake "$preset" --resolution "$res" --raw-density --shadows-in-file --compression "$codec" "${half[@]}" -o "$f" --json \
         > "$out/summary.json" 2> "$out/time.txt"
       read -r secs rate act wsecs < <("$py" -c 'import json, sys; r = json.load(open(sys.argv[1]))
 print(f"{r[\"seconds\"]:.2f} {r[\"voxels_per_second\"] / 1e6:.1f} {r[\"active_voxels\"]} {r[\"write_seconds\"]:.2f}")' "$out/summary.json")

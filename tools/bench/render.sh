@@ -18,7 +18,7 @@ secs() { local s e; s=$(date +%s.%N); "$@" > /dev/null 2>&1; e=$(date +%s.%N); e
 printf '%-13s %-26s %8s %8s\n' preset renderer seconds vs_table
 for preset in smoke-column steam-teacup; do
   vdb="$out/$preset.vdb"
-  "$bin" bake "$preset" -q -o "$vdb"
+  "$bin" bake "$preset" -q --raw-density -o "$vdb"   # vdb_render gets τ · voxel size
   # Camera, light and τ from the preset, for vdb_render.
   read -r cam look fov dir tau < <(python3 - "$preset" <<'PY'
 import sys, tomllib, math, pathlib
