@@ -327,3 +327,72 @@ fn a_plain_import_of_a_default_bake_loads_only_the_density() {
     assert_eq!(v["loaded"], true, "{line}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The Blender extension as an artist gets it: the zip `tools/blender/build_extension.sh`
+/// builds installs offline into a fresh user folder, and its operator bakes a two-frame
+/// smoke column with gasvdb and imports it as one volume sequence (density and vel, the
+/// velocity wired) with a Principled Volume, in a collection of its own with the preset's
+/// lights and camera; a misspelt preset reports gasvdb's own message.
+#[test]
+fn the_blender_extension_installs_and_bakes_a_preset() {
+    let Some(py) = bpy() else {
+        return;
+    };
+    let bin = env!("CARGO_BIN_EXE_gasvdb");
+    let dir = temp_dir("extension");
+    let zip = dir.join("gasvdb_import.zip");
+    run(Command::new("bash")
+        .arg(root().join("tools/blender/build_extension.sh"))
+        .arg(&zip));
+    let home = dir.join("home");
+    std::fs::create_dir_all(&home).unwrap();
+    let files = dir.join("files");
+    let out = run(Command::new(&py)
+        .env("HOME", &home)
+        .arg(root().join("tools/blender/try_extension.py"))
+        .arg(&zip)
+        .arg(bin)
+        .arg(&files)
+        .args(["smoke-column", "64", "1", "2"]));
+    let line = out
+        .lines()
+        .find_map(|l| l.strip_prefix("GASVDB_JSON "))
+        .unwrap_or_else(|| panic!("no JSON line: {out}"));
+    let v: serde_json::Value = serde_json::from_str(line).unwrap();
+    assert_eq!(v["install"], serde_json::json!(["FINISHED"]), "{line}");
+    assert_eq!(v["operator"], serde_json::json!(["FINISHED"]), "{line}");
+    let vol = &v["volumes"][0];
+    assert_eq!(vol["name"], "smoke-column", "{line}");
+    assert_eq!(
+        vol["collection"],
+        serde_json::json!(["gasvdb smoke-column"]),
+        "{line}"
+    );
+    assert_eq!(vol["is_sequence"], true, "{line}");
+    assert_eq!(vol["frame_duration"], 2, "{line}");
+    assert_eq!(
+        vol["grids"],
+        serde_json::json!(["density", "vel"]),
+        "{line}"
+    );
+    assert_eq!(vol["velocity_grid"], "vel", "{line}");
+    assert!(
+        vol["nodes"]
+            .to_string()
+            .contains("ShaderNodeVolumePrincipled"),
+        "{line}"
+    );
+    assert_eq!(v["lights"], serde_json::json!(["key"]), "{line}");
+    assert_eq!(v["camera"], "smoke-column camera", "{line}");
+    assert!(
+        v["error"]
+            .to_string()
+            .contains("did you mean `smoke-column`?"),
+        "{line}"
+    );
+    assert!(
+        files.join("smoke-column.0001.vdb").exists()
+            && files.join("smoke-column.0002.vdb").exists()
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
