@@ -19,6 +19,8 @@ Options:
     --frame N              the scene frame to render a sequence at (default: its first)
     --frame-offset N       the sequence's frame offset (Blender's `frame_offset`: which file
                            plays at its first frame)
+    --principled           an untouched Principled Volume instead of the exact lobes (what a
+                           plain import of a render-ready file renders with)
     --no-motion-blur       leave motion blur off (it is on when the file has a `vel` grid:
                            gasvdb's frames do; it becomes the volume's velocity grid, per second)
     --gasvdb PATH          the gasvdb command that reads the file's metadata (default:
@@ -77,11 +79,15 @@ def args_of(argv):
     opts = {"gasvdb": None, "frame": None, "frame_offset": 0, "blend": None, "render": None, "width": None, "height": None, "samples": 64, "bounces": 0, "seed": 0}
     files = []
     opts["no_motion_blur"] = False
+    opts["principled"] = False
     i = 0
     while i < len(argv):
         a = argv[i]
         if a == "--no-motion-blur":
             opts["no_motion_blur"] = True
+            i += 1
+        elif a == "--principled":
+            opts["principled"] = True
             i += 1
         elif a.startswith("--") and a[2:].replace("-", "_") in opts:
             opts[a[2:].replace("-", "_")] = argv[i + 1]
@@ -156,38 +162,48 @@ def main(argv):
     tau = float(render.get("extinction", 10.0)) / float(meta.get("gasvdb:density_scale", 1.0))
     albedo = float(render.get("albedo", 1.0))
     lobes = render.get("phase", [{"weight": 1.0, "g": 0.0}])
-    mat = bpy.data.materials.new("gasvdb")
-    mat.use_nodes = True
-    nodes, links = mat.node_tree.nodes, mat.node_tree.links
-    nodes.clear()
-    out = nodes.new("ShaderNodeOutputMaterial")
-    attr = nodes.new("ShaderNodeAttribute")
-    attr.attribute_name = "density"
-    shaders = []
-    parts = [(albedo * float(l["weight"]), float(l["g"]), "scatter") for l in lobes]
-    if albedo < 1.0:
-        parts.append((1.0 - albedo, 0.0, "absorb"))
-    for weight, g, kind in parts:
-        mul = nodes.new("ShaderNodeMath")
-        mul.operation = "MULTIPLY"
-        mul.inputs[1].default_value = tau * weight
-        links.new(attr.outputs["Fac"], mul.inputs[0])
-        if kind == "scatter":
-            sh = nodes.new("ShaderNodeVolumeScatter")
-            sh.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-            sh.inputs["Anisotropy"].default_value = g
-        else:
-            sh = nodes.new("ShaderNodeVolumeAbsorption")
-            sh.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
-        links.new(mul.outputs[0], sh.inputs["Density"])
-        shaders.append(sh)
-    total = shaders[0]
-    for sh in shaders[1:]:
-        add = nodes.new("ShaderNodeAddShader")
-        links.new(total.outputs[0], add.inputs[0])
-        links.new(sh.outputs[0], add.inputs[1])
-        total = add
-    links.new(total.outputs[0], out.inputs["Volume"])
+    if opts["principled"]:
+        # A plain import: an untouched Principled Volume (Density 1, Color 0.5, anisotropy 0)
+        # over the file's render-ready density.
+        mat = bpy.data.materials.new("gasvdb")
+        nodes = mat.node_tree.nodes
+        nodes.clear()
+        pv = nodes.new("ShaderNodeVolumePrincipled")
+        out = nodes.new("ShaderNodeOutputMaterial")
+        mat.node_tree.links.new(pv.outputs[0], out.inputs["Volume"])
+    else:
+        mat = bpy.data.materials.new("gasvdb")
+        mat.use_nodes = True
+        nodes, links = mat.node_tree.nodes, mat.node_tree.links
+        nodes.clear()
+        out = nodes.new("ShaderNodeOutputMaterial")
+        attr = nodes.new("ShaderNodeAttribute")
+        attr.attribute_name = "density"
+        shaders = []
+        parts = [(albedo * float(l["weight"]), float(l["g"]), "scatter") for l in lobes]
+        if albedo < 1.0:
+            parts.append((1.0 - albedo, 0.0, "absorb"))
+        for weight, g, kind in parts:
+            mul = nodes.new("ShaderNodeMath")
+            mul.operation = "MULTIPLY"
+            mul.inputs[1].default_value = tau * weight
+            links.new(attr.outputs["Fac"], mul.inputs[0])
+            if kind == "scatter":
+                sh = nodes.new("ShaderNodeVolumeScatter")
+                sh.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+                sh.inputs["Anisotropy"].default_value = g
+            else:
+                sh = nodes.new("ShaderNodeVolumeAbsorption")
+                sh.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+            links.new(mul.outputs[0], sh.inputs["Density"])
+            shaders.append(sh)
+        total = shaders[0]
+        for sh in shaders[1:]:
+            add = nodes.new("ShaderNodeAddShader")
+            links.new(total.outputs[0], add.inputs[0])
+            links.new(sh.outputs[0], add.inputs[1])
+            total = add
+        links.new(total.outputs[0], out.inputs["Volume"])
     volume.materials.append(mat)
 
     # Lights.
