@@ -18,7 +18,7 @@ use crate::vdb::{GridRef, Metadata, Storage, VdbError, VdbGrid};
 /// Options of a bake beyond what the preset says (resolution, voxel size, pixel size and
 /// shadow resolution are preset keys: set them on the preset, or through
 /// [`preset::Override`](crate::preset::Override)s).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct BakeOptions {
     /// Values at or below are inactive.
     pub cutoff: f32,
@@ -36,6 +36,24 @@ pub struct BakeOptions {
     /// What the density grid's values are: the model's ρ (the library's default), or ρ
     /// scaled for renderers (the command line's default: the extinction σt = τ·ρ).
     pub values: DensityValues,
+    /// World units → file units (metres, say): the written grids' transforms are scaled by
+    /// it, an extinction per unit divided by it and velocities multiplied by it; 1 keeps the
+    /// preset's units. Readers of gasvdb's files undo it (`gasvdb:scale`).
+    pub scale: f32,
+}
+
+impl Default for BakeOptions {
+    fn default() -> Self {
+        Self {
+            cutoff: 0.0,
+            storage: Storage::default(),
+            shadows: None,
+            up: UpAxis::Y,
+            frame: None,
+            values: DensityValues::Raw,
+            scale: 1.0,
+        }
+    }
 }
 
 /// What a written density grid holds.
@@ -212,10 +230,18 @@ pub fn bake_preset(
         UpAxis::Y => grid,
         UpAxis::Z => grid.to_z_up().ok_or(BakeError::NotUniform)?,
     };
-    // The tables above hold ∫ρ ds; only the written density is scaled.
-    let factor = options.values.factor(p.render.extinction);
+    // The tables above hold ∫ρ ds in world units; only the written density is scaled, and
+    // an extinction per world unit becomes one per file unit.
+    let scale = options.scale;
+    let factor = match options.values {
+        DensityValues::Extinction => p.render.extinction / scale,
+        other => other.factor(p.render.extinction),
+    };
     if factor != 1.0 {
         grid.tree.map_values_in_place(|v| v * factor);
+    }
+    if scale != 1.0 {
+        grid.transform = grid.transform.scaled(scale as f64);
     }
     let toml = p
         .to_toml()
@@ -231,9 +257,12 @@ pub fn bake_preset(
         &mut metadata,
         options.values.name(),
         factor,
-        p.render.extinction,
+        p.render.extinction / scale,
         grid.tree.active_min_max().0.map_or(0.0, |m| m.1),
     );
+    if scale != 1.0 {
+        metadata.insert(schema::META_SCALE, crate::vdb::MetaValue::Float(scale));
+    }
     let density = VdbGrid {
         name: DENSITY_GRID.into(),
         metadata,
@@ -242,7 +271,7 @@ pub fn bake_preset(
     };
     let velocity = options
         .frame
-        .map(|f| schema::velocity_grid(&density, p.world_velocity(), options.up, f, time));
+        .map(|f| schema::velocity_grid(&density, p.world_velocity() * scale, options.up, f, time));
     Ok(Baked {
         density,
         velocity,

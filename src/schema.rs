@@ -12,6 +12,7 @@
 //! | | `gasvdb:up` | `y` (the chapter's frame) or `z` (Blender's) |
 //! | | `gasvdb:version` | the version of gasvdb that baked it |
 //! | | `gasvdb:density_units`, `gasvdb:density_scale`, `gasvdb:extinction` | what the values are: σt = τ·ρ (the command line's default), ρ (`--raw-density`) or K·ρ; K; τ |
+//! | | `gasvdb:scale` | world units → file units (`bake --scale`; the extinction is per file unit) |
 //! | | `gasvdb:frame`, `gasvdb:time`, `gasvdb:fps` | a frame of a sequence: its number, `(frame − 1) / fps` seconds, the rate |
 //! | `vel` (frames only) | `vector_type` | `contravariant relative` (OpenVDB's and Houdini's velocity type) |
 //! | | `gasvdb:velocity_unit` | `world units per second` |
@@ -56,6 +57,8 @@ pub const META_DENSITY_UNITS: &str = "gasvdb:density_units";
 pub const META_DENSITY_SCALE: &str = "gasvdb:density_scale";
 /// Density grid metadata: the preset's extinction τ.
 pub const META_EXTINCTION: &str = "gasvdb:extinction";
+/// Density grid metadata: world units → file units factor of `bake --scale` (absent: 1).
+pub const META_SCALE: &str = "gasvdb:scale";
 /// The values are σt = τ·ρ per world unit.
 pub const UNITS_EXTINCTION: &str = "extinction per world unit";
 /// The values are the model's ρ.
@@ -448,6 +451,13 @@ pub fn read_gas_file(file: &VdbFile, name: &str) -> Result<GasFile, SchemaError>
     };
     if density_scale != 1.0 {
         grid.tree.map_values_in_place(|v| v / density_scale);
+    }
+    if let Some(MetaValue::Float(s)) = g.metadata.get(META_SCALE)
+        && s.is_finite()
+        && *s > 0.0
+        && *s != 1.0
+    {
+        grid.transform = grid.transform.scaled(1.0 / *s as f64);
     }
     let mut tables = Vec::new();
     let mut table_errors = Vec::new();

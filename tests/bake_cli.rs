@@ -544,3 +544,64 @@ fn shadow_tables_live_in_a_sidecar_that_render_uses() {
     assert!(!dir.join("s.shadows.vdb").exists());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_scaled_bake_is_in_file_units_and_renders_as_the_unscaled() {
+    let dir = std::env::temp_dir().join(format!("gasvdb-scale-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bake = |name: &str, extra: &[&str]| {
+        let o = output(
+            gasvdb()
+                .args(["bake", "smoke-column", "--resolution", "64", "-q", "-o"])
+                .arg(dir.join(name))
+                .args(extra),
+        );
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        gasvdb::vdb::read_file(&dir.join(name.replace('#', "2"))).unwrap()
+    };
+    let one = bake("one.#.vdb", &["--frames", "2"]);
+    let tenth = bake("tenth.#.vdb", &["--frames", "2", "--scale", "0.1"]);
+    let (a, b) = (one.grid("density").unwrap(), tenth.grid("density").unwrap());
+    let vs = |g: &gasvdb::vdb::VdbGrid| g.grid.transform.voxel_size().x;
+    assert!((vs(b) - 0.1 * vs(a)).abs() < 1e-6 * vs(a));
+    let max = |g: &gasvdb::vdb::VdbGrid| g.grid.stats().min_max.unwrap().1;
+    // Extinction per file unit: ten times per world unit.
+    assert!(
+        (max(b) - 10.0 * max(a)).abs() < 1e-4 * max(b),
+        "{} vs {}",
+        max(b),
+        max(a)
+    );
+    assert_eq!(
+        b.metadata
+            .get("gasvdb:scale")
+            .map(|v| v.to_string())
+            .as_deref(),
+        Some("0.1")
+    );
+    let vel = |f: &gasvdb::vdb::VdbFile| {
+        let g = f.grids.iter().find_map(|g| g.vector.as_ref()).unwrap();
+        let mut v = glam::Vec3::ZERO;
+        g.grid
+            .tree
+            .visit_leaves(&mut |l| l.for_each_active(|_, x| v = x));
+        v
+    };
+    assert!((vel(&tenth) - 0.1 * vel(&one)).length() < 1e-6);
+    // gasvdb undoes the scale: both render alike.
+    let render = |name: &str| {
+        let out = dir.join(format!("{name}.exr"));
+        let o = output(
+            gasvdb()
+                .arg("render")
+                .arg(dir.join(name))
+                .args(["--width", "60", "--height", "80", "-q", "-o"])
+                .arg(&out),
+        );
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        gasvdb::render::Image::from_exr(&std::fs::read(out).unwrap()).unwrap()
+    };
+    let d = gasvdb::compare::compare(&render("one.2.vdb"), &render("tenth.2.vdb")).unwrap();
+    assert!(d.psnr > 60.0, "{d:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}

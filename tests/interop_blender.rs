@@ -413,20 +413,41 @@ fn a_plain_principled_volume_renders_a_default_bake_as_gasvdb_does() {
     run(Command::new(bin)
         .args(["bake", "smoke-column", "--up", "z", "-q", "-o"])
         .arg(&zup));
-    run(Command::new(bin).args(["bake", "smoke-column", "-q", "-o"]).arg(&yup));
+    run(Command::new(bin)
+        .args(["bake", "smoke-column", "-q", "-o"])
+        .arg(&yup));
     let cycles = dir.join("cycles.exr");
     run(Command::new(&py)
         .env("GASVDB", bin)
         .arg(root().join("tools/blender/import_gas.py"))
         .arg(&zup)
-        .args(["--principled", "--width", "160", "--height", "120", "--samples", "64", "--render"])
+        .args([
+            "--principled",
+            "--width",
+            "160",
+            "--height",
+            "120",
+            "--samples",
+            "64",
+            "--render",
+        ])
         .arg(&cycles));
     let ours = dir.join("gasvdb.exr");
     run(Command::new(bin)
         .arg("render")
         .arg(&yup)
-        .args(["--width", "160", "--height", "120", "--spp", "16", "--albedo", "0.5", "--g", "0"])
-        .args(["--ambient", "0,0,0", "--background", "0,0,0", "--no-surfaces", "-q", "-o"])
+        .args([
+            "--width", "160", "--height", "120", "--spp", "16", "--albedo", "0.5", "--g", "0",
+        ])
+        .args([
+            "--ambient",
+            "0,0,0",
+            "--background",
+            "0,0,0",
+            "--no-surfaces",
+            "-q",
+            "-o",
+        ])
         .arg(&ours));
     let read = |p: &std::path::Path| Image::from_exr(&std::fs::read(p).unwrap()).unwrap();
     let d = compare(&binned(&read(&ours), 4), &binned(&read(&cycles), 4)).unwrap();
@@ -434,6 +455,9 @@ fn a_plain_principled_volume_renders_a_default_bake_as_gasvdb_does() {
         "plain Principled Volume vs gasvdb: binned PSNR {:.2} dB, mean ratio {:.4}",
         d.psnr, d.mean_ratio
     );
-    assert!(d.psnr >= 35.0 && (d.mean_ratio - 1.0).abs() <= 0.02, "{d:?}");
+    assert!(
+        d.psnr >= 35.0 && (d.mean_ratio - 1.0).abs() <= 0.02,
+        "{d:?}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

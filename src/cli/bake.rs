@@ -80,6 +80,11 @@ pub struct BakeArgs {
     /// Write K·ρ instead of τ·ρ (for artists who want their own scale).
     #[arg(long, value_name = "K", value_parser = super::parse_positive)]
     pub density_scale: Option<f32>,
+    /// World units → file units: `--scale 0.1` makes a preset's unit 10 cm in the file (a cup
+    /// of tea 12 cm across rather than 1.2 m); recorded as `gasvdb:scale` and undone by
+    /// gasvdb's readers.
+    #[arg(long, value_name = "S", default_value = "1", value_parser = parse_scale)]
+    pub scale: f32,
     /// Replace a read-only output file.
     #[arg(long)]
     pub force: bool,
@@ -136,6 +141,7 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
             (false, Some(k)) => DensityValues::Scaled(k),
             (false, None) => DensityValues::Extinction,
         },
+        scale: args.scale,
     };
     let p = &loaded.preset;
     let mut estimate = Estimate::default();
@@ -301,6 +307,14 @@ fn run_sequence(
         ))?;
     }
     Ok(())
+}
+
+/// Parses a scale from 1e-6 to 1e6.
+fn parse_scale(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if (1e-6..=1e6).contains(&v) => Ok(v),
+        _ => Err(format!("expected a scale from 1e-6 to 1e6, found `{s}`")),
+    }
 }
 
 /// Writes a bake: tables in the sidecar unless `in_file`; returns the bytes written.

@@ -47,6 +47,12 @@ impl Transform {
         }
     }
 
+    /// The same map followed by a uniform scale of the world by `s` (world units to other
+    /// units, e.g. metres).
+    pub fn scaled(&self, s: f64) -> Self {
+        Self::affine(self.linear * s, self.translation * s)
+    }
+
     /// The linear part: columns are the world images of the index axes.
     pub fn linear(&self) -> DMat3 {
         self.linear

@@ -159,7 +159,11 @@ def main(argv):
     # The file's density is K·ρ (K = gasvdb:density_scale: τ for gasvdb's render-ready
     # default, 1 for --raw-density); the medium needs σt = τ·ρ, so the attribute is scaled
     # by τ / K.
-    tau = float(render.get("extinction", 10.0)) / float(meta.get("gasvdb:density_scale", 1.0))
+    # A file baked with --scale S is in file units (S per world unit): the extinction per
+    # file unit is τ / S, positions are S times the preset's, and a point light's power S²
+    # times (its irradiance falls with the squared distance).
+    scale = float(meta.get("gasvdb:scale", 1.0))
+    tau = float(render.get("extinction", 10.0)) / scale / float(meta.get("gasvdb:density_scale", 1.0))
     albedo = float(render.get("albedo", 1.0))
     lobes = render.get("phase", [{"weight": 1.0, "g": 0.0}])
     if opts["principled"]:
@@ -219,10 +223,10 @@ def main(argv):
             lamp.rotation_euler = d.to_track_quat("-Z", "Y").to_euler()
         else:
             data = bpy.data.lights.new(spec["name"], "POINT")
-            data.energy = 4.0 * math.pi * peak
+            data.energy = 4.0 * math.pi * peak * scale * scale
             data.shadow_soft_size = 0.0
             lamp = bpy.data.objects.new(spec["name"], data)
-            lamp.location = yup_to_blender(spec["position"])
+            lamp.location = [scale * c for c in yup_to_blender(spec["position"])]
         data.color = tuple(c / peak for c in intensity)
         scene.collection.objects.link(lamp)
 
@@ -231,8 +235,8 @@ def main(argv):
     cam_data.sensor_fit = "VERTICAL"
     cam_data.angle = math.radians(float(camera.get("fov_deg", 40.0)))
     cam = bpy.data.objects.new("camera", cam_data)
-    pos = Vector(yup_to_blender(camera.get("position", [0.0, 0.0, 5.0])))
-    target = Vector(yup_to_blender(camera.get("look_at", [0.0, 0.0, 0.0])))
+    pos = Vector(yup_to_blender(camera.get("position", [0.0, 0.0, 5.0]))) * scale
+    target = Vector(yup_to_blender(camera.get("look_at", [0.0, 0.0, 0.0]))) * scale
     cam.location = pos
     cam.rotation_euler = (target - pos).to_track_quat("-Z", "Y").to_euler()
     scene.collection.objects.link(cam)
