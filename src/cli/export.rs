@@ -44,6 +44,9 @@ pub struct MitsubaArgs {
     /// Mitsuba's max_depth: 2 is exactly single scattering, more adds multiple scattering.
     #[arg(long, value_name = "N", default_value = "2", value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub max_depth: u32,
+    /// Also export the preset's surfaces (the teacup…) as OBJ meshes with diffuse BSDFs.
+    #[arg(long)]
+    pub surfaces: bool,
     /// The frame of the preset's `[animation]` to export (frame 1 is the still).
     #[arg(long, value_name = "N", value_parser = super::frames::parse_range)]
     pub frame: Option<(u32, u32)>,
@@ -68,7 +71,7 @@ pub fn run(target: &ExportTarget) -> Result<(), CliError> {
         overrides,
         grid_name: args.grid.clone(),
         shadows: ShadowMode::Off,
-        no_surfaces: true,
+        no_surfaces: !args.surfaces,
         max_memory: args.scene.max_memory(),
         frame: args.frame.map(|(first, _)| first),
         ..RenderOptions::default()
@@ -82,10 +85,19 @@ pub fn run(target: &ExportTarget) -> Result<(), CliError> {
         .map_err(|e| CliError::bad_input(e.to_string()))?;
     std::fs::create_dir_all(&args.output)
         .map_err(|e| CliError::failure(format!("creating {}: {e}", args.output.display())))?;
-    for (name, bytes) in [
-        ("density.vol", scene.vol.as_slice()),
-        ("scene.xml", scene.xml.as_bytes()),
-    ] {
+    let files = [
+        ("density.vol".to_string(), scene.vol.clone()),
+        ("scene.xml".to_string(), scene.xml.clone().into_bytes()),
+    ]
+    .into_iter()
+    .chain(
+        scene
+            .meshes
+            .iter()
+            .map(|(n, obj)| (n.clone(), obj.clone().into_bytes())),
+    );
+    for (name, bytes) in files {
+        let bytes = bytes.as_slice();
         let path = args.output.join(name);
         gasvdb::atomic_file::write_atomic(&path, bytes)
             .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;

@@ -48,6 +48,8 @@ pub struct MitsubaScene {
     pub vol: Vec<u8>,
     /// `scene.xml`.
     pub xml: String,
+    /// One OBJ file a surface (`surface_N.obj`, world space, Y up), named in the scene.
+    pub meshes: Vec<(String, String)>,
 }
 
 /// The VOL file of a grid with an axis-aligned transform.
@@ -105,11 +107,6 @@ pub fn export(job: &RenderJob, spp: u32, max_depth: u32) -> Result<MitsubaScene,
             "a direct (model) job has no grid; bake it".into(),
         ));
     };
-    if !job.surfaces.is_empty() {
-        return Err(ExportError::Unsupported(
-            "surfaces are not exported; use a preset without [[surface]]".into(),
-        ));
-    }
     let vol = vol_file(grid)?;
     let r = &job.render;
     let c = &job.camera;
@@ -195,8 +192,23 @@ pub fn export(job: &RenderJob, spp: u32, max_depth: u32) -> Result<MitsubaScene,
         v3((hi - lo) * 0.5),
         v3((hi + lo) * 0.5)
     );
+    // Surfaces as meshes with diffuse BSDFs of their colours.
+    let mut meshes = Vec::new();
+    for (i, s) in job.surfaces.list().iter().enumerate() {
+        let file = format!("surface_{i}.obj");
+        let _ = writeln!(
+            x,
+            "  <shape type=\"obj\">\n    <string name=\"filename\" value=\"{file}\"/>\n    <bsdf type=\"diffuse\">\n      <rgb name=\"reflectance\" value=\"{}\"/>\n    </bsdf>\n  </shape>",
+            v3(s.material.color)
+        );
+        meshes.push((file, crate::geometry::mesh::surface_obj(s)));
+    }
     let _ = writeln!(x, "</scene>");
-    Ok(MitsubaScene { vol, xml: x })
+    Ok(MitsubaScene {
+        vol,
+        xml: x,
+        meshes,
+    })
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 //! boxes, cylinders, tori) and the teacup group built from them. Below both the renderer,
 //! which shades them, and the shadow tables, which they occlude.
 
+pub mod mesh;
 pub mod surface;
 pub mod teacup;
 
