@@ -461,3 +461,82 @@ fn a_plain_principled_volume_renders_a_default_bake_as_gasvdb_does() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The teacup imported by `import_gas.py --surfaces` (gasvdb's OBJ meshes) stands where
+/// gasvdb's analytic surfaces do: Cycles' silhouette of cup and saucer (no gas, no table)
+/// matches gasvdb's to within a pixel along the edges.
+#[test]
+fn the_teacup_meshes_render_in_cycles_where_the_surfaces_are() {
+    let Some(py) = bpy() else {
+        return;
+    };
+    use gasvdb::render::Image;
+    let bin = env!("CARGO_BIN_EXE_gasvdb");
+    let dir = temp_dir("cycles-cup");
+    let scene = [
+        "--set",
+        "model.steam.max_density=0",
+        "--set",
+        "surface[0].table=false",
+    ];
+    let zup = dir.join("cup.vdb");
+    run(Command::new(bin)
+        .args(["bake", "steam-teacup", "--up", "z", "-q", "-o"])
+        .arg(&zup)
+        .args(scene));
+    let cycles = dir.join("cycles.exr");
+    run(Command::new(&py)
+        .env("GASVDB", bin)
+        .arg(root().join("tools/blender/import_gas.py"))
+        .arg(&zup)
+        .args([
+            "--surfaces",
+            "--width",
+            "160",
+            "--height",
+            "120",
+            "--samples",
+            "16",
+            "--render",
+        ])
+        .arg(&cycles));
+    let ours = dir.join("gasvdb.exr");
+    run(Command::new(bin)
+        .args([
+            "render",
+            "steam-teacup",
+            "--width",
+            "160",
+            "--height",
+            "120",
+            "-q",
+            "-o",
+        ])
+        .arg(&ours)
+        .args(scene));
+    let read = |p: &std::path::Path| Image::from_exr(&std::fs::read(p).unwrap()).unwrap();
+    let (a, b) = (read(&ours), read(&cycles));
+    let mask = |im: &Image| im.rgba.iter().map(|p| p[3] > 0.5).collect::<Vec<bool>>();
+    let (ma, mb) = (mask(&a), mask(&b));
+    let (w, h) = (a.width as i64, a.height as i64);
+    let at = |m: &[bool], x: i64, y: i64| m[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize];
+    let mut off = 0;
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            if ma[i] != mb[i]
+                && !(-1..=1).any(|dy| (-1..=1).any(|dx| at(&ma, x + dx, y + dy) != ma[i]))
+            {
+                off += 1;
+            }
+        }
+    }
+    let covered = ma.iter().filter(|m| **m).count();
+    eprintln!(
+        "Cycles teacup silhouette: {covered} pixels covered, {} differ, {off} off the edges",
+        ma.iter().zip(&mb).filter(|(x, y)| x != y).count()
+    );
+    assert!(covered > 1000);
+    assert_eq!(off, 0);
+    std::fs::remove_dir_all(&dir).ok();
+}

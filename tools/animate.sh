@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The README's moving pictures: looping animated PNGs of the rising smoke column and of the
 # steam over the cup, rendered with `gasvdb render --frames … --apng`, and a Cycles render
-# of one frame with motion blur from the frame's `vel` grid beside gasvdb's render of it.
+# of one frame with motion blur from the frame's `vel` grid beside gasvdb's render of it, and
+# a Cycles render of what the Blender extension imports by default.
 #
 #   tools/animate.sh [OUT_DIR]        (default docs/images)
 #
@@ -37,4 +38,9 @@ mi.set_variant("scalar_rgb")
 bitmap = mi.Bitmap(sys.argv[1]).convert(mi.Bitmap.PixelFormat.RGB, mi.Struct.Type.UInt8, srgb_gamma=True)
 bitmap.write(sys.argv[2])
 PY
-ls -la "$out"/*.anim.png "$out"/motion-blur/
+# What the Blender extension makes by default: the steam over the cup, in Cycles.
+mkdir -p "$out/blender"
+zip=$(tools/blender/build_extension.sh "$work/gasvdb_import.zip")
+HOME="$work/home" "$py" tools/blender/extension_render.py "$zip" "$bin" "$work/ext" steam-teacup \
+  "$PWD/$out/blender/steam-teacup-cycles.png" 320 240 64 > /dev/null 2>&1
+ls -la "$out"/*.anim.png "$out"/motion-blur/ "$out"/blender/

@@ -1,4 +1,5 @@
-//! `gasvdb export mitsuba`: a preset or `.vdb` file as a Mitsuba 3 scene.
+//! `gasvdb export mitsuba`: a preset or `.vdb` file as a Mitsuba 3 scene; `gasvdb export
+//! obj`: its surfaces as meshes.
 
 use std::path::PathBuf;
 
@@ -16,6 +17,43 @@ use gasvdb::scene::{RenderJob, RenderOptions};
 pub enum ExportTarget {
     /// Mitsuba 3: DIR/density.vol and DIR/scene.xml (render with tools/mitsuba/render.py).
     Mitsuba(MitsubaArgs),
+    /// The preset's surfaces (the teacup…) as Wavefront OBJ meshes, Y up, with an MTL of
+    /// their diffuse colours: FILE.obj and FILE.mtl.
+    Obj(ObjArgs),
+}
+
+/// Options of `gasvdb export obj`.
+#[derive(Debug, Args)]
+pub struct ObjArgs {
+    /// A preset or a .vdb file baked by gasvdb (its stored preset).
+    pub input: String,
+    /// The OBJ file to write (its .mtl is written beside it).
+    #[arg(short, long, value_name = "FILE.obj")]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub scene: SceneArgs,
+}
+
+/// Runs `gasvdb export obj`.
+fn run_obj(args: &ObjArgs) -> Result<(), CliError> {
+    let surfaces = gasvdb::scene::surfaces_of(&args.input, &args.scene.set)
+        .map_err(|e| CliError::bad_input(e.to_string()))?;
+    let mtl_path = args.output.with_extension("mtl");
+    let mtl_name = mtl_path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "surfaces.mtl".into());
+    let (obj, mtl) = gasvdb::geometry::mesh::to_obj(surfaces.list(), &mtl_name);
+    for (path, text) in [(&mtl_path, mtl), (&args.output, obj)] {
+        gasvdb::atomic_file::write_atomic(path, text.as_bytes())
+            .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;
+    }
+    output::line(format!(
+        "exported {} surface{} to {}",
+        surfaces.list().len(),
+        if surfaces.list().len() == 1 { "" } else { "s" },
+        args.output.display()
+    ))
 }
 
 /// Options of `gasvdb export mitsuba`.
@@ -56,7 +94,10 @@ pub struct MitsubaArgs {
 
 /// Runs `gasvdb export`.
 pub fn run(target: &ExportTarget) -> Result<(), CliError> {
-    let ExportTarget::Mitsuba(args) = target;
+    let args = match target {
+        ExportTarget::Mitsuba(args) => args,
+        ExportTarget::Obj(args) => return run_obj(args),
+    };
     let mut overrides: Vec<Override> = super::grid_overrides(None, args.resolution);
     push(&mut overrides, "camera.width", "--width", args.width, whole);
     push(

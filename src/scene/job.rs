@@ -566,6 +566,30 @@ fn light_spec(l: &Light) -> LightSpec {
     }
 }
 
+/// The surfaces of `input` — a preset, or a `.vdb` file's stored preset — with
+/// `overrides` merged in, without baking anything (for exporting them as meshes).
+pub fn surfaces_of(input: &str, overrides: &[Override]) -> Result<Surfaces, SceneError> {
+    let path = Path::new(input);
+    let preset = if is_vdb(path) {
+        let file = vdb::read_file(path).map_err(|source| SceneError::Vdb {
+            path: input.to_string(),
+            source,
+        })?;
+        let gas =
+            schema::read_gas_file(&file, DENSITY_GRID).map_err(|source| SceneError::Schema {
+                path: input.to_string(),
+                source,
+            })?;
+        let Some(text) = gas.preset_toml else {
+            return Ok(Surfaces::default());
+        };
+        preset::parse_with("file", input, &text, overrides)?.preset
+    } else {
+        preset::load_with(input, overrides)?.preset
+    };
+    Ok(build::surfaces(&preset.surfaces))
+}
+
 /// True when `path` names a VDB file (by extension, or by its magic number).
 pub fn is_vdb(path: &Path) -> bool {
     if path

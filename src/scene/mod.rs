@@ -14,4 +14,4 @@ pub mod build;
 pub mod job;
 
 pub use budget::{BudgetError, Estimate};
-pub use job::{Density, RenderJob, RenderOptions, SceneError};
+pub use job::{Density, RenderJob, RenderOptions, SceneError, surfaces_of};

@@ -19,6 +19,8 @@ Options:
     --frame N              the scene frame to render a sequence at (default: its first)
     --frame-offset N       the sequence's frame offset (Blender's `frame_offset`: which file
                            plays at its first frame)
+    --surfaces             also import the preset's surfaces (the teacup…) as meshes, from
+                           `gasvdb export obj`, with their diffuse colours
     --principled           an untouched Principled Volume instead of the exact lobes (what a
                            plain import of a render-ready file renders with)
     --no-motion-blur       leave motion blur off (it is on when the file has a `vel` grid:
@@ -80,6 +82,7 @@ def args_of(argv):
     files = []
     opts["no_motion_blur"] = False
     opts["principled"] = False
+    opts["surfaces"] = False
     i = 0
     while i < len(argv):
         a = argv[i]
@@ -88,6 +91,9 @@ def args_of(argv):
             i += 1
         elif a == "--principled":
             opts["principled"] = True
+            i += 1
+        elif a == "--surfaces":
+            opts["surfaces"] = True
             i += 1
         elif a.startswith("--") and a[2:].replace("-", "_") in opts:
             opts[a[2:].replace("-", "_")] = argv[i + 1]
@@ -209,6 +215,17 @@ def main(argv):
             total = add
         links.new(total.outputs[0], out.inputs["Volume"])
     volume.materials.append(mat)
+
+    # Surfaces: gasvdb's meshes (Y up, world units), turned Z-up by the OBJ importer exactly
+    # as the preset's points are: (x, y, z) -> (x, -z, y).
+    if opts["surfaces"]:
+        obj_path = os.path.splitext(path)[0] + ".surfaces.obj"
+        subprocess.run([gasvdb_binary(opts["gasvdb"]), "export", "obj", path, "-o", obj_path], check=True, capture_output=True)
+        before = set(bpy.data.objects)
+        bpy.ops.wm.obj_import(filepath=obj_path, forward_axis="NEGATIVE_Z", up_axis="Y")
+        for o in set(bpy.data.objects) - before:
+            o.scale = (scale, scale, scale)
+            o.location = [scale * c for c in o.location]
 
     # Lights.
     for spec in lights:

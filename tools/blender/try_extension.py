@@ -47,6 +47,7 @@ def main(argv):
         report["error"] = None
     except RuntimeError as e:
         report["error"] = str(e)
+    report["meshes"] = len([o for o in bpy.data.objects if o.type == "MESH"])
     report["lights"] = sorted(o.name for o in bpy.data.objects if o.type == "LIGHT")
     report["camera"] = bpy.context.scene.camera.name if bpy.context.scene.camera else None
     print("GASVDB_JSON " + json.dumps(report))

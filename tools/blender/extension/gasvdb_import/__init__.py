@@ -139,6 +139,11 @@ class GASVDB_OT_bake_import(bpy.types.Operator):
     )
     lights: BoolProperty(name="Lights", description="Add the preset's lights", default=True)
     camera: BoolProperty(name="Camera", description="Add the preset's camera", default=True)
+    surfaces: BoolProperty(
+        name="Surfaces",
+        description="Add the preset's surfaces (the teacup…) as meshes with their colours",
+        default=True,
+    )
     multi_lobe: BoolProperty(
         name="Exact phase",
         description="The preset's exact sum of Henyey-Greenstein lobes instead of a Principled Volume",
@@ -206,6 +211,19 @@ class GASVDB_OT_bake_import(bpy.types.Operator):
             volume.velocity_grid = "vel"
             volume.velocity_unit = "SECOND"
         volume.materials.append(gas_material(f"gasvdb {name}", preset.get("render", {}), self.multi_lobe))
+        if self.surfaces and preset.get("surface"):
+            obj_path = os.path.join(folder, f"{name}.surfaces.obj")
+            try:
+                run_gasvdb(exe, ["export", "obj", files[0], "-o", obj_path])
+            except (RuntimeError, OSError) as e:
+                self.report({"ERROR"}, f"gasvdb: {e}")
+                return {"CANCELLED"}
+            before_meshes = set(bpy.data.objects)
+            bpy.ops.wm.obj_import(filepath=obj_path, forward_axis="NEGATIVE_Z", up_axis="Y")
+            for o in set(bpy.data.objects) - before_meshes:
+                for c in list(o.users_collection):
+                    c.objects.unlink(o)
+                collection.objects.link(o)
         if self.lights:
             for spec in preset.get("light", []):
                 intensity = spec.get("intensity", [1.0, 1.0, 1.0])
