@@ -6,7 +6,7 @@
 # and 4×4-binned. Images and difference images go into OUT_DIR (default
 # crosscheck/PRESET); --update-docs also copies the PNGs into docs/images/crosscheck/PRESET.
 #
-#   tools/crosscheck.sh PRESET [--size WxH] [--spp N] [--ref-spp N] [--out DIR] [--vdb-render] [--shadows table|traced] [--update-docs]
+#   tools/crosscheck.sh PRESET [--size WxH] [--spp N] [--ref-spp N] [--out DIR] [--vdb-render] [--shadows table|traced] [--surfaces] [--update-docs]
 #
 # gasvdb's shadow tables (the default, the chapter's method) darken dense gas slightly (the
 # optical path is interpolated before the exponential); --shadows traced compares its exact mode.
@@ -16,7 +16,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 preset="${1:?usage: tools/crosscheck.sh PRESET [--size WxH] [--spp N] [--ref-spp N] [--out DIR] [--vdb-render]}"
 shift
-size=320x240; spp=16; ref_spp=256; out=""; with_vdb_render=0; shadows=table; update_docs=0
+size=320x240; spp=16; ref_spp=256; out=""; with_vdb_render=0; shadows=table; update_docs=0; surfaces=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --size) size=$2; shift 2 ;;
@@ -25,11 +25,17 @@ while [ $# -gt 0 ]; do
     --out) out=$2; shift 2 ;;
     --vdb-render) with_vdb_render=1; shift ;;
     --shadows) shadows=$2; shift 2 ;;
+    --surfaces) surfaces=1; shift ;;
     --update-docs) update_docs=1; shift ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
 w=${size%x*}; h=${size#*x}
+# --surfaces: the whole scene, the preset's surfaces as meshes in Mitsuba and Cycles (their
+# surface shading differs from gasvdb's Lambert + Blinn-Phong: compare shapes and gas, not
+# the surfaces' exact brightness).
+ours_surf=(--no-surfaces); mts_surf=(); cyc_surf=()
+if [ "$surfaces" = 1 ]; then ours_surf=(); mts_surf=(--surfaces); cyc_surf=(--surfaces); fi
 out="${out:-crosscheck/$preset}"
 mkdir -p "$out"
 py="${PYTHON:-${GASVDB_BPY_PYTHON:-$HOME/.cache/gasvdb/venv-py311/bin/python}}"
@@ -45,16 +51,16 @@ elapsed() { echo "$(now) - $1" | bc -l; }
 
 t=$(now)
 "$bin" render "$out/$preset.vdb" -q --width "$w" --height "$h" --spp "$spp" --shadows "$shadows" \
-  --ambient 0,0,0 --background 0,0,0 --no-surfaces -o "$out/gasvdb.exr" -o "$out/gasvdb.png"
+  --ambient 0,0,0 --background 0,0,0 "${ours_surf[@]}" -o "$out/gasvdb.exr" -o "$out/gasvdb.png"
 t_gasvdb=$(elapsed "$t")
 
-"$bin" export mitsuba "$out/$preset.vdb" --width "$w" --height "$h" --spp "$ref_spp" -o "$out/mitsuba" > /dev/null
+"$bin" export mitsuba "$out/$preset.vdb" --width "$w" --height "$h" --spp "$ref_spp" "${mts_surf[@]}" -o "$out/mitsuba" > /dev/null
 t=$(now)
 "$py" tools/mitsuba/render.py "$out/mitsuba/scene.xml" -o "$out/mitsuba.exr" > /dev/null
 t_mitsuba=$(elapsed "$t")
 
 t=$(now)
-cycles_line=$("$py" tools/blender/import_gas.py "$out/$preset-zup.vdb" --blend "$out/$preset.blend" \
+cycles_line=$(GASVDB="$bin" "$py" tools/blender/import_gas.py "$out/$preset-zup.vdb" "${cyc_surf[@]}" --blend "$out/$preset.blend" \
   --render "$out/cycles.exr" --width "$w" --height "$h" --samples "$ref_spp" 2>/dev/null | grep 'GASVDB cycles' || true)
 t_cycles=$(elapsed "$t")
 cycles_threads=$(echo "$cycles_line" | sed -n 's/.* \([0-9]*\) threads.*/\1/p')
@@ -100,12 +106,15 @@ set -- $renderers
 for a in "$@"; do
   for b in "$@"; do
     [[ "$a" < "$b" ]] || continue
-    "$bin" compare "$out/$a.exr" "$out/$b.exr" --diff "$out/diff-$a-$b.png" --json | "$py" -c '
+    "$bin" compare "$out/$a.exr" "$out/$b.exr" --diff "$out/diff-$a-$b.png" --json > "$out/compare.json"
+    "$py" - "$out/compare.json" "$a vs $b" <<'PY'
 import json, sys
-r = json.load(sys.stdin); p, q = r["pixels"], r["bins"]
+r = json.load(open(sys.argv[1]))
+p, q = r["pixels"], r["bins"]
 f = lambda v, spec: "inf" if v is None else format(v, spec)
-print(f"{sys.argv[1]:<22} {p[\"rmse\"]:>10.6f} {f(p[\"psnr\"], \">9.2f\")} {f(p[\"mean_ratio\"], \">8.4f\")} {q[\"rmse\"]:>12.6f} {f(q[\"psnr\"], \">11.2f\")} {f(q[\"mean_ratio\"], \">10.4f\")}")
-' "$a vs $b"
+print(f"{sys.argv[2]:<22} {p['rmse']:>10.6f} {f(p['psnr'], '>9.2f')} {f(p['mean_ratio'], '>8.4f')} "
+      f"{q['rmse']:>12.6f} {f(q['psnr'], '>11.2f')} {f(q['mean_ratio'], '>10.4f')}")
+PY
   done
 done
 if [ "$update_docs" = 1 ]; then
