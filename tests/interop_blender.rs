@@ -515,26 +515,9 @@ fn the_teacup_meshes_render_in_cycles_where_the_surfaces_are() {
         .arg(&ours)
         .args(scene));
     let read = |p: &std::path::Path| Image::from_exr(&std::fs::read(p).unwrap()).unwrap();
-    let (a, b) = (read(&ours), read(&cycles));
-    let mask = |im: &Image| im.rgba.iter().map(|p| p[3] > 0.5).collect::<Vec<bool>>();
-    let (ma, mb) = (mask(&a), mask(&b));
-    let (w, h) = (a.width as i64, a.height as i64);
-    let at = |m: &[bool], x: i64, y: i64| m[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize];
-    let mut off = 0;
-    for y in 0..h {
-        for x in 0..w {
-            let i = (y * w + x) as usize;
-            if ma[i] != mb[i]
-                && !(-1..=1).any(|dy| (-1..=1).any(|dx| at(&ma, x + dx, y + dy) != ma[i]))
-            {
-                off += 1;
-            }
-        }
-    }
-    let covered = ma.iter().filter(|m| **m).count();
+    let (covered, differ, off) = silhouettes(&read(&ours), &read(&cycles));
     eprintln!(
-        "Cycles teacup silhouette: {covered} pixels covered, {} differ, {off} off the edges",
-        ma.iter().zip(&mb).filter(|(x, y)| x != y).count()
+        "Cycles teacup silhouette: {covered} pixels covered, {differ} differ, {off} off the edges"
     );
     assert!(covered > 1000);
     assert_eq!(off, 0);

@@ -118,27 +118,6 @@ fn gasvdb_agrees_with_mitsuba_on_smoke_and_steam() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// Pixels where two masks differ that are not within one pixel of an edge of `a`.
-fn off_edge_differences(a: &[bool], b: &[bool], w: usize, h: usize) -> usize {
-    let at = |m: &[bool], x: i64, y: i64| {
-        m[(y.clamp(0, h as i64 - 1) as usize) * w + x.clamp(0, w as i64 - 1) as usize]
-    };
-    let mut n = 0;
-    for y in 0..h as i64 {
-        for x in 0..w as i64 {
-            let i = y as usize * w + x as usize;
-            if a[i] == b[i] {
-                continue;
-            }
-            let edge = (-1..=1).any(|dy| (-1..=1).any(|dx| at(a, x + dx, y + dy) != a[i]));
-            if !edge {
-                n += 1;
-            }
-        }
-    }
-    n
-}
-
 /// The teacup exported as meshes stands where gasvdb's analytic surfaces do: Mitsuba's
 /// silhouette of the cup and saucer (gas made transparent, no table) matches gasvdb's to
 /// within a pixel along the edges.
@@ -182,15 +161,10 @@ fn the_teacup_meshes_render_where_the_surfaces_are() {
         .args(["render", "steam-teacup", "-q", "-o"])
         .arg(&ours)
         .args(scene));
-    let (a, b) = (exr(&ours), exr(&theirs));
-    let mask = |im: &Image| im.rgba.iter().map(|p| p[3] > 0.5).collect::<Vec<bool>>();
-    let (ma, mb) = (mask(&a), mask(&b));
-    let covered = ma.iter().filter(|m| **m).count();
+    let (covered, differ, off) = silhouettes(&exr(&ours), &exr(&theirs));
     assert!(covered > 1000, "the cup covers {covered} pixels");
-    let off = off_edge_differences(&ma, &mb, a.width as usize, a.height as usize);
     eprintln!(
-        "teacup silhouettes: {covered} pixels covered, {} differ, {off} of them off the edges",
-        ma.iter().zip(&mb).filter(|(x, y)| x != y).count()
+        "teacup silhouettes: {covered} pixels covered, {differ} differ, {off} of them off the edges"
     );
     assert_eq!(off, 0);
     std::fs::remove_dir_all(&dir).ok();

@@ -255,3 +255,27 @@ impl gasvdb::vdf::Vdf for UnitBox {
         gasvdb::aabb::Aabb::new(glam::Vec3::ZERO, glam::Vec3::ONE)
     }
 }
+
+/// Silhouettes of two renders (alpha > 0.5): pixels `a` covers, pixels where they differ,
+/// and differing pixels farther than one pixel from an edge of `a`'s mask.
+pub fn silhouettes(a: &gasvdb::render::Image, b: &gasvdb::render::Image) -> (usize, usize, usize) {
+    let mask =
+        |im: &gasvdb::render::Image| im.rgba.iter().map(|p| p[3] > 0.5).collect::<Vec<bool>>();
+    let (ma, mb) = (mask(a), mask(b));
+    let (w, h) = (a.width as i64, a.height as i64);
+    let at = |x: i64, y: i64| ma[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize];
+    let (mut differ, mut off) = (0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            if ma[i] == mb[i] {
+                continue;
+            }
+            differ += 1;
+            if !(-1..=1).any(|dy| (-1..=1).any(|dx| at(x + dx, y + dy) != ma[i])) {
+                off += 1;
+            }
+        }
+    }
+    (ma.iter().filter(|m| **m).count(), differ, off)
+}
