@@ -5,7 +5,9 @@ use std::path::PathBuf;
 use clap::Args;
 use serde_json::json;
 
-use super::frames::{FrameArgs, check_pattern, frame_path, make_parent};
+use super::frames::{
+    FrameArgs, check_pattern, frame_path, frames_phrase, make_parent, skipped_phrase,
+};
 use super::progress::Bar;
 use super::{
     CliError, SceneArgs, float, grid_overrides, load_preset, output, parse_non_negative,
@@ -293,16 +295,11 @@ fn run_sequence(
     }
     if !args.quiet {
         output::line(format!(
-            "baked {} frame{} of {} into {}{}: {seconds:.2} s, {rate:.2} frames/s, {}",
-            done.len(),
-            if done.len() == 1 { "" } else { "s" },
+            "baked {} of {} into {}{}: {seconds:.2} s, {rate:.2} frames/s, {}",
+            frames_phrase(done.len()),
             loaded.name,
             pattern.display(),
-            if skipped > 0 {
-                format!(" ({skipped} existing skipped)")
-            } else {
-                String::new()
-            },
+            skipped_phrase(skipped),
             human_bytes(bytes)
         ))?;
     }

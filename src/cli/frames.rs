@@ -83,6 +83,20 @@ pub fn frame_path(path: &Path, frame: u32) -> PathBuf {
     PathBuf::from(out)
 }
 
+/// `1 frame` / `N frames`.
+pub fn frames_phrase(n: usize) -> String {
+    format!("{n} frame{}", if n == 1 { "" } else { "s" })
+}
+
+/// ` (K existing skipped)`, or nothing.
+pub fn skipped_phrase(skipped: usize) -> String {
+    if skipped > 0 {
+        format!(" ({skipped} existing skipped)")
+    } else {
+        String::new()
+    }
+}
+
 /// Creates the folder a frame's file goes into, as sequence writers do.
 pub fn make_parent(path: &Path) -> Result<(), CliError> {
     match path.parent() {

@@ -7,7 +7,10 @@ use clap::Args;
 use glam::Vec3;
 use serde_json::json;
 
-use super::frames::{FrameArgs, check_pattern, frame_path, has_frame_number, make_parent};
+use super::frames::{
+    FrameArgs, check_pattern, frame_path, frames_phrase, has_frame_number, make_parent,
+    skipped_phrase,
+};
 use super::progress::Bar;
 use super::{
     CliError, SceneArgs, array, float, grid_overrides, output, parse_number, parse_point,
@@ -393,15 +396,10 @@ fn run_sequence(
     }
     if !args.quiet {
         output::line(format!(
-            "rendered {} frame{} of {}{}: {seconds:.2} s, {rate:.2} frames/s",
-            done.len(),
-            if done.len() == 1 { "" } else { "s" },
+            "rendered {} of {}{}: {seconds:.2} s, {rate:.2} frames/s",
+            frames_phrase(done.len()),
             args.input,
-            if skipped > 0 {
-                format!(" ({skipped} existing skipped)")
-            } else {
-                String::new()
-            },
+            skipped_phrase(skipped),
         ))?;
     }
     Ok(())
