@@ -16,8 +16,10 @@
 //! | [`MAX_EXTINCTION`] | 10⁶ | τ per world unit per unit density |
 //! | [`MAX_RADIANCE`] | 10⁹ | light intensities, ambient, background and colours |
 //! | [`MIN_SHADOW_RESOLUTION`]..[`MAX_SHADOW_RESOLUTION`] | 2 to 1024 | shadow-table points per axis |
+//! | [`AUTO_SHADOW_RESOLUTION_START`]..[`AUTO_SHADOW_RESOLUTION_MAX`] | 64 to 256 | points per axis of a table sized by accuracy (`render.shadow_tolerance`, 0 < tolerance < 1) |
 //! | [`MAX_IMAGE_SIDE`], [`MAX_PIXELS`] | 16384, 2²⁶ | image width or height, and pixels |
 //! | [`MAX_SPP`] | 65536 | samples per pixel |
+//! | [`MAX_EXPOSURE_STOPS`] | 64 | PNG exposure either way (`render.exposure`): 2⁶⁴ stays far inside `f32` |
 //! | [`MAX_SAMPLES_PER_RAY`] | 2²⁰ | march steps along the longest ray through the gas (`render.step`, `render.shadow_step`) |
 //! | [`MAX_THREADS`] | 256 | worker threads |
 //! | [`DEFAULT_MAX_MEMORY`] | 4 GiB | estimated memory of a job (grid, tables, image); `--max-memory` raises it |
@@ -47,8 +49,16 @@ pub const MAX_DENSITY: f32 = 1.0e6;
 pub const MAX_EXTINCTION: f32 = 1.0e6;
 /// Largest light intensity, ambient, background or colour component.
 pub const MAX_RADIANCE: f32 = 1.0e9;
-/// Default shadow-table points per axis (the chapter uses 32³ or 64³).
+/// Default shadow-table points per axis (the chapter uses 32³ or 64³) where a size is
+/// needed without a tolerance.
 pub const DEFAULT_SHADOW_RESOLUTION: u32 = 64;
+/// Points per axis a table sized by accuracy starts at.
+pub const AUTO_SHADOW_RESOLUTION_START: u32 = 64;
+/// Most points per axis a table sized by accuracy grows to.
+pub const AUTO_SHADOW_RESOLUTION_MAX: u32 = 256;
+/// Default tolerance of a table sized by accuracy: the relative error of the
+/// density-weighted transmittance toward its light.
+pub const DEFAULT_SHADOW_TOLERANCE: f32 = 0.001;
 /// Smallest shadow-table points per axis.
 pub const MIN_SHADOW_RESOLUTION: u32 = 2;
 /// Largest shadow-table points per axis.
@@ -59,6 +69,8 @@ pub const MAX_IMAGE_SIDE: u32 = 16_384;
 pub const MAX_PIXELS: u64 = 1 << 26;
 /// Most samples per pixel.
 pub const MAX_SPP: u32 = 65_536;
+/// Largest PNG exposure either way, in stops.
+pub const MAX_EXPOSURE_STOPS: f32 = 64.0;
 /// Most march steps along one ray through the gas's box.
 pub const MAX_SAMPLES_PER_RAY: f64 = (1u64 << 20) as f64;
 /// Most worker threads.

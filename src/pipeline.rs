@@ -204,25 +204,26 @@ pub fn bake_preset(
     let shadows = match source {
         None => Vec::new(),
         Some(source) => {
-            let resolution = p.render.shadow_resolution;
+            let size = build::table_size(&p.render);
             let surfaces = build::surfaces(&p.surfaces);
             let lights = build::lights(&p.lights);
-            match source {
-                ShadowSource::Grid => ShadowTable::build_all(
+            let sized = match source {
+                ShadowSource::Grid => ShadowTable::build_all_sized(
                     &GridField::new(&grid),
                     &lights,
-                    resolution,
+                    size,
                     source,
                     &surfaces,
                 ),
-                ShadowSource::Model => ShadowTable::build_all(
+                ShadowSource::Model => ShadowTable::build_all_sized(
                     &ModelField::new(&gas, voxel_size),
                     &lights,
-                    resolution,
+                    size,
                     source,
                     &surfaces,
                 ),
-            }
+            };
+            sized.into_iter().map(|s| s.table).collect()
         }
     };
     let shadow_seconds = start.elapsed().as_secs_f64();

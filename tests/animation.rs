@@ -155,10 +155,11 @@ fn features_move_with_the_solid_space() {
             "{name}: advected error {moved} is not below {need} × the unmoved {still}"
         );
     }
-    // The smoke rises at Table 7.2's parms[7], 2 noise units a second, through a noise
-    // scale of 5: 0.4 world units a second.
+    // The smoke rises at Table 7.2's parms[7], 2 noise units a second, through its noise
+    // scale: 2 / scale world units a second.
     let smoke = preset::load("smoke-column").unwrap().preset;
-    assert!((smoke.world_velocity() - Vec3::new(0.0, 0.4, 0.0)).length() < 1e-6);
+    let up = 2.0 / smoke.object.noise_scale[1];
+    assert!((smoke.world_velocity() - Vec3::new(0.0, up, 0.0)).length() < 1e-6);
 }
 
 #[test]

@@ -435,7 +435,11 @@ fn default_files_hold_the_extinction_and_render_as_raw_ones() {
         scaled.grid("density").unwrap(),
     );
     let max = |g: &gasvdb::vdb::VdbGrid| g.grid.stats().min_max.unwrap().1;
-    let tau = 120.0f32; // steam-teacup's render.extinction
+    let tau = gasvdb::preset::load("steam-teacup")
+        .unwrap()
+        .preset
+        .render
+        .extinction;
     assert!(
         (max(r) - tau * max(w)).abs() <= 1e-5 * max(r),
         "{} vs {}",
@@ -450,7 +454,10 @@ fn default_files_hold_the_extinction_and_render_as_raw_ones() {
         meta(r, "gasvdb:density_units").as_deref(),
         Some("extinction per world unit")
     );
-    assert_eq!(meta(r, "gasvdb:density_scale").as_deref(), Some("120"));
+    assert_eq!(
+        meta(r, "gasvdb:density_scale").as_deref(),
+        Some(tau.to_string().as_str())
+    );
     assert_eq!(
         meta(w, "gasvdb:density_units").as_deref(),
         Some("model density")

@@ -324,6 +324,8 @@ fn a_baked_frame_carries_a_velocity_grid_openvdb_reads() {
             "64",
             "--frames",
             "4",
+            "--set",
+            "object.noise_scale=[5.0, 5.0, 5.0]",
             "-q",
             "-o",
         ])

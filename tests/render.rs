@@ -132,7 +132,10 @@ fn job(preset: &str, direct: bool, resolution: Option<u32>, shadows: ShadowMode)
         Override::new("camera.height", "120", "test"),
     ];
     if let Some(r) = resolution {
+        // Grid against model at several resolutions: the same fixed tables for both (sized
+        // by accuracy, the model's tables would grow with evaluations of the model).
         overrides.push(Override::new("grid.resolution", r.to_string(), "test"));
+        overrides.push(Override::new("render.shadow_resolution", "64", "test"));
     }
     let options = RenderOptions {
         overrides,

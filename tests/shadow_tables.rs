@@ -206,9 +206,10 @@ fn tables_match_brute_force_on_real_presets() {
         let loaded = gasvdb::preset::load(preset).unwrap();
         let key = gasvdb::scene::build::light(&loaded.preset.lights[0]);
         let inside = point(b.center() + Vec3::new(0.0, b.size().y * 0.1, 0.0));
-        // Bounds relative to the largest path: at the default 64³ the mean error within 1 %,
-        // the worst (grazing the thin smoke column's edge) within 30 %; both fall as the
-        // resolution rises.
+        // Bounds relative to the largest path: at 64³ the mean error within 1 %, the worst
+        // (grazing the thin, turbulent smoke column's edges, 2½ cells across) within 50 %;
+        // both fall as the resolution rises (which is why the smoke's default tables,
+        // sized by accuracy, are 216³).
         for light in [key, inside] {
             let mut last_mean = f32::INFINITY;
             for res in [32, 64, 128] {
@@ -227,7 +228,7 @@ fn tables_match_brute_force_on_real_presets() {
                 last_mean = mean;
                 if res == 64 {
                     assert!(
-                        mean <= 0.01 * scale && worst <= 0.3 * scale,
+                        mean <= 0.01 * scale && worst <= 0.5 * scale,
                         "{preset} {}: mean {mean}, max {worst}, scale {scale}",
                         light.kind_name()
                     );

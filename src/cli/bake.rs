@@ -50,7 +50,7 @@ pub struct BakeArgs {
     #[arg(long)]
     pub half: bool,
     /// Shadow-table points per axis, 2 to 1024 (`render.shadow_resolution`) [default: the
-    /// preset's, else 64].
+    /// preset's, else sized by accuracy: 64 to 256 until within `render.shadow_tolerance`].
     #[arg(long, value_name = "N", value_parser = parse_whole, conflicts_with = "no_shadows")]
     pub shadow_resolution: Option<u32>,
     /// Compute shadow tables from the baked grid or straight from the model.

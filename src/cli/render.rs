@@ -47,7 +47,8 @@ pub struct RenderArgs {
     /// Self-shadowing method.
     #[arg(long, value_enum, ignore_case = true, default_value = "table")]
     pub shadows: ShadowMode,
-    /// Shadow-table points per axis, 2 to 1024 (`render.shadow_resolution`).
+    /// Shadow-table points per axis, 2 to 1024 (`render.shadow_resolution`) [default: the
+    /// preset's, else sized by accuracy: 64 to 256 until within `render.shadow_tolerance`].
     #[arg(long, value_name = "N", value_parser = parse_whole)]
     pub shadow_resolution: Option<u32>,
     /// Image width in pixels, 1 to 16384 (`camera.width`).
@@ -96,15 +97,9 @@ pub struct RenderArgs {
     /// (`render.background_attenuation`).
     #[arg(long, value_name = "K", value_parser = parse_number, allow_hyphen_values = true)]
     pub background_attenuation: Option<f32>,
-    /// PNG exposure in stops (the EXR is written unscaled).
-    #[arg(
-        long,
-        value_name = "STOPS",
-        default_value = "0",
-        value_parser = parse_number,
-        allow_hyphen_values = true
-    )]
-    pub exposure: f32,
+    /// PNG exposure in stops, −64 to 64 (`render.exposure`; the EXR is written unscaled).
+    #[arg(long, value_name = "STOPS", value_parser = parse_number, allow_hyphen_values = true)]
+    pub exposure: Option<f32>,
     /// Leave out the preset's surfaces (render the gas alone).
     #[arg(long)]
     pub no_surfaces: bool,
@@ -169,6 +164,7 @@ impl RenderArgs {
             s.min_transmittance,
             float,
         );
+        push(&mut o, "render.exposure", "--exposure", s.exposure, float);
         push(
             &mut o,
             "render.background_attenuation",
@@ -251,7 +247,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         Ok((job, image))
     })??;
     let seconds = start.elapsed().as_secs_f64();
-    write_images(&image, &args.outputs, args.exposure, &write)?;
+    write_images(&image, &args.outputs, job.render.exposure, &write)?;
     let s = job.settings();
     let shadows = match s.shadows {
         ShadowMode::Table => "table",
@@ -337,7 +333,7 @@ fn run_sequence(
     gasvdb::progress::Progress::begin(&bar, frames.len() as u64);
     let start = Instant::now();
     let (mut done, mut skipped) = (Vec::new(), 0usize);
-    let (mut movie, mut fps) = (Vec::new(), gasvdb::preset::DEFAULT_FPS);
+    let (mut movie, mut fps, mut exposure) = (Vec::new(), gasvdb::preset::DEFAULT_FPS, 0.0);
     for &frame in frames {
         let outputs: Vec<PathBuf> = args.outputs.iter().map(|o| frame_path(o, frame)).collect();
         if args.frames.skip_existing && outputs.iter().all(|o| o.exists()) {
@@ -355,16 +351,18 @@ fn run_sequence(
             };
             (args.input.clone(), options)
         };
-        let (image, job_fps) = with_threads(args.scene.threads, || -> Result<_, CliError> {
-            let job = RenderJob::from_input(&input, &options)
-                .map_err(|e| CliError::bad_input(format!("frame {frame}: {e}")))?;
-            output::warnings(&job.warnings);
-            Ok((job.render(&()), job.fps))
-        })??;
+        let (image, job_fps, job_exposure) =
+            with_threads(args.scene.threads, || -> Result<_, CliError> {
+                let job = RenderJob::from_input(&input, &options)
+                    .map_err(|e| CliError::bad_input(format!("frame {frame}: {e}")))?;
+                output::warnings(&job.warnings);
+                Ok((job.render(&()), job.fps, job.render.exposure))
+            })??;
         for o in &outputs {
             make_parent(o)?;
         }
-        write_images(&image, &outputs, args.exposure, write)?;
+        write_images(&image, &outputs, job_exposure, write)?;
+        exposure = job_exposure;
         if args.apng.is_some() {
             fps = job_fps;
             movie.push(image);
@@ -378,7 +376,7 @@ fn run_sequence(
     bar.finish();
     if let Some(path) = &args.apng {
         let rate = fps / args.frames.frame_step as f32;
-        let bytes = gasvdb::render::to_apng(&movie, rate, args.exposure)
+        let bytes = gasvdb::render::to_apng(&movie, rate, exposure)
             .map_err(|e| CliError::failure(format!("encoding {}: {e}", path.display())))?;
         atomic_file::write_atomic_with(path, write, |w| w.write_all(&bytes))
             .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;

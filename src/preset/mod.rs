@@ -41,7 +41,7 @@
 //! albedo = 1.0
 //! phase = [{ weight = 0.7, g = 0.6 }, { weight = 0.3, g = -0.2 }]   # HG lobes
 //! ambient = [0.05, 0.05, 0.05]
-//! shadow_resolution = 64
+//! shadow_tolerance = 0.001   # tables sized until 0.1 % accurate (or shadow_resolution = 64)
 //! ```
 //!
 //! Every key of every section is documented on its struct below ([`Preset`], [`ObjectSpec`],
@@ -61,7 +61,7 @@ pub use document::Override;
 pub use validate::{Invalid, validate_view};
 
 use crate::aabb::Aabb;
-use crate::limits::{DEFAULT_RESOLUTION, DEFAULT_SHADOW_RESOLUTION};
+use crate::limits::{DEFAULT_RESOLUTION, DEFAULT_SHADOW_TOLERANCE};
 use crate::noise::{NoiseLattice, Turbulence};
 use crate::solid_space::{GasObject, Motion, NoiseSpace};
 use crate::vdf::ModelSpec;
@@ -449,8 +449,17 @@ pub struct RenderSpec {
     pub shadow_step: Option<f32>,
     /// Tracing stops below this transmittance (the chapter's 0.01).
     pub min_transmittance: f32,
-    /// Shadow-table points per axis (the chapter uses 32³ or 64³).
-    pub shadow_resolution: u32,
+    /// Shadow-table points per axis (the chapter uses 32³ or 64³). Unset (the default):
+    /// each light's table is sized by accuracy, from 64 to 256 points per axis, until its
+    /// error is under `shadow_tolerance` ([`crate::shadow::sizing`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shadow_resolution: Option<u32>,
+    /// Largest relative error of a table sized by accuracy: of the density-weighted
+    /// transmittance toward its light, against shadow rays (0.001 = 0.1 %).
+    pub shadow_tolerance: f32,
+    /// Exposure of the PNG in stops (the image's scale by `2^exposure` before the sRGB
+    /// encoding; the EXR is written unscaled).
+    pub exposure: f32,
 }
 
 impl Default for RenderSpec {
@@ -469,7 +478,9 @@ impl Default for RenderSpec {
             step: None,
             shadow_step: None,
             min_transmittance: 0.01,
-            shadow_resolution: DEFAULT_SHADOW_RESOLUTION,
+            shadow_resolution: None,
+            shadow_tolerance: DEFAULT_SHADOW_TOLERANCE,
+            exposure: 0.0,
         }
     }
 }

@@ -437,6 +437,15 @@ fn validate_render(r: &RenderSpec) -> Result<(), Invalid> {
             ),
         );
     }
+    if !(-MAX_EXPOSURE_STOPS..=MAX_EXPOSURE_STOPS).contains(&r.exposure) {
+        return fail(
+            "render.exposure",
+            format!(
+                "expected -{MAX_EXPOSURE_STOPS} to {MAX_EXPOSURE_STOPS} stops, found {}",
+                r.exposure
+            ),
+        );
+    }
     if !(1..=MAX_SPP).contains(&r.spp) {
         return fail(
             "render.spp",
@@ -462,12 +471,22 @@ fn validate_render(r: &RenderSpec) -> Result<(), Invalid> {
             ),
         );
     }
-    if !(MIN_SHADOW_RESOLUTION..=MAX_SHADOW_RESOLUTION).contains(&r.shadow_resolution) {
+    if let Some(n) = r.shadow_resolution
+        && !(MIN_SHADOW_RESOLUTION..=MAX_SHADOW_RESOLUTION).contains(&n)
+    {
         return fail(
             "render.shadow_resolution",
             format!(
-                "expected {MIN_SHADOW_RESOLUTION} to {MAX_SHADOW_RESOLUTION} points per axis, found {}",
-                r.shadow_resolution
+                "expected {MIN_SHADOW_RESOLUTION} to {MAX_SHADOW_RESOLUTION} points per axis, found {n}"
+            ),
+        );
+    }
+    if r.shadow_tolerance.is_nan() || r.shadow_tolerance <= 0.0 || r.shadow_tolerance >= 1.0 {
+        return fail(
+            "render.shadow_tolerance",
+            format!(
+                "expected 0 < shadow_tolerance < 1 (a relative error), found {}",
+                r.shadow_tolerance
             ),
         );
     }

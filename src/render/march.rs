@@ -47,7 +47,12 @@ impl Marcher<'_> {
     /// ambient)` weighted by the transmittance so far, then the transmittance is multiplied
     /// by `e^{−σt Δt}`. For small σt Δt this is the chapter's `a·τ·ρ·Δt·I`; taken as the
     /// exact integral over a step of constant density it does not depend on the step size.
-    /// The march stops once the transmittance falls below `min_transmittance`.
+    /// Once the transmittance falls below `min_transmittance` (the chapter's 0.01) the ray
+    /// plays Russian roulette, as Mitsuba and Cycles do: it survives with probability
+    /// `T / min_transmittance` and then carries `min_transmittance`, else it stops with
+    /// transmittance 0. Stopping outright would drop the last 1 % of the light and darken
+    /// what lies behind dense gas; the roulette keeps the estimate unbiased at about the
+    /// same cost.
     pub fn march(
         &self,
         s: &mut impl Sample,
@@ -98,7 +103,15 @@ impl Marcher<'_> {
                 radiance += inscatter * (transmittance * albedo * absorbed);
                 transmittance *= 1.0 - absorbed;
                 if transmittance < set.min_transmittance {
-                    return false;
+                    // Russian roulette: go on with probability T / T_min carrying T_min,
+                    // else stop with nothing left, so that the expected transmittance (and
+                    // the light still to come) is what it was.
+                    let survive = transmittance / set.min_transmittance;
+                    if rng.next_f32() >= survive {
+                        transmittance = 0.0;
+                        return false;
+                    }
+                    transmittance = set.min_transmittance;
                 }
             }
             true

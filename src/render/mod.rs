@@ -22,7 +22,9 @@
 //!   (isotropic = 1/4π), g > 0 forward ([`phase`]).
 //! - **Shadows**: T_i from the light's shadow table (trilinear, the default), by tracing a
 //!   shadow ray through the density (`Traced`), or none (`Off`).
-//! - **Termination**: a ray stops when T < `min_transmittance` (the chapter's 0.01).
+//! - **Termination**: below T = `min_transmittance` (the chapter's 0.01) a ray plays
+//!   Russian roulette: it goes on with probability T / `min_transmittance` carrying
+//!   `min_transmittance`, else stops with T = 0 (unbiased, unlike the chapter's plain stop).
 //! - **Background**: its colour times T, times `e^{−k·d}` for an optional atmospheric
 //!   attenuation k over the distance d to where the ray leaves the density's box.
 //! - **Surfaces** ([`crate::geometry`]): the march along a ray stops at the first surface

@@ -145,7 +145,11 @@ pub fn add_tables(estimate: &mut Estimate, render: &RenderSpec, lights: usize, c
     if lights == 0 {
         return;
     }
-    let n = render.shadow_resolution as u64;
+    let n = u64::from(
+        render
+            .shadow_resolution
+            .unwrap_or(crate::limits::AUTO_SHADOW_RESOLUTION_MAX),
+    );
     let per_light = n.pow(3) * TABLE_POINT_BYTES * copies;
     estimate.add(
         "render.shadow_resolution",

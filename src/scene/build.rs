@@ -6,7 +6,8 @@ use glam::{Vec2, Vec3};
 
 use crate::geometry::{Material, Shape, Surface, Surfaces, teacup};
 use crate::light::{Light, LightShape};
-use crate::preset::{LightKind, LightSpec, SurfaceKind, SurfaceSpec};
+use crate::preset::{LightKind, LightSpec, RenderSpec, SurfaceKind, SurfaceSpec};
+use crate::shadow::TableSize;
 
 /// Colour of the teacup's table when the preset gives none.
 const TABLE_COLOR: [f32; 3] = [0.55, 0.40, 0.28];
@@ -26,6 +27,18 @@ pub fn light(spec: &LightSpec) -> Light {
         name: spec.name.clone(),
         shape,
         intensity: Vec3::from(spec.intensity),
+    }
+}
+
+/// How the shadow tables of a render with `render`'s settings are sized: the given
+/// resolution, else by accuracy at the render's extinction.
+pub fn table_size(render: &RenderSpec) -> TableSize {
+    match render.shadow_resolution {
+        Some(n) => TableSize::Fixed(n),
+        None => TableSize::Accurate {
+            tolerance: render.shadow_tolerance,
+            extinction: render.extinction,
+        },
     }
 }
 

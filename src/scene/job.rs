@@ -210,7 +210,7 @@ impl RenderJob {
         )?;
         let lights = build::lights(&p.lights);
         let surfaces = options.surfaces(&p.surfaces);
-        let resolution = p.render.shadow_resolution;
+        let size = build::table_size(&p.render);
         let (density, tables) = if options.direct {
             let time = match options.frame {
                 Some(f) => {
@@ -224,7 +224,13 @@ impl RenderJob {
             let gas = p.gas_object_at(p.pixel_size(voxel_size), time);
             let tables = if want_tables {
                 let field = ModelField::new(&gas, voxel_size);
-                ShadowTable::build_all(&field, &lights, resolution, ShadowSource::Model, &surfaces)
+                tables_of(ShadowTable::build_all_sized(
+                    &field,
+                    &lights,
+                    size,
+                    ShadowSource::Model,
+                    &surfaces,
+                ))
             } else {
                 Vec::new()
             };
@@ -243,7 +249,13 @@ impl RenderJob {
             let grid = baked.density.grid;
             let tables = if want_tables {
                 let field = GridField::new(&grid);
-                ShadowTable::build_all(&field, &lights, resolution, ShadowSource::Grid, &surfaces)
+                tables_of(ShadowTable::build_all_sized(
+                    &field,
+                    &lights,
+                    size,
+                    ShadowSource::Grid,
+                    &surfaces,
+                ))
             } else {
                 Vec::new()
             };
@@ -334,12 +346,15 @@ impl RenderJob {
         };
         let lights = build::lights(&view.lights);
         let surfaces = options.surfaces(&view.surfaces);
+        // A file's table serves when it is for the same light and, if a resolution is
+        // asked for, has it (tables sized by accuracy were sized when the file was baked).
         let resolution = view.render.shadow_resolution;
+        let size = build::table_size(&view.render);
         let reusable = |l: &Light| {
             gas.tables
                 .iter()
                 .filter(|_| !stale_tables)
-                .find(|t| t.light() == l && t.dims().max_element() == resolution)
+                .find(|t| t.light() == l && resolution.is_none_or(|n| t.dims().max_element() == n))
         };
         let want_tables = options.shadows == ShadowMode::Table;
         let mut estimate = Estimate::default();
@@ -372,13 +387,8 @@ impl RenderJob {
                 .iter()
                 .map(|l| {
                     reusable(l).cloned().unwrap_or_else(|| {
-                        ShadowTable::build_occluded(
-                            &field,
-                            l,
-                            resolution,
-                            ShadowSource::Grid,
-                            &surfaces,
-                        )
+                        ShadowTable::build_sized(&field, l, size, ShadowSource::Grid, &surfaces)
+                            .table
                     })
                 })
                 .collect()
@@ -604,4 +614,9 @@ pub fn is_vdb(path: &Path) -> bool {
             std::io::Read::read_exact(&mut f, &mut magic).map(|_| magic)
         })
         .is_ok_and(|m| i64::from_le_bytes(m) == crate::vdb::format::MAGIC)
+}
+
+/// The tables of sized tables, in order.
+fn tables_of(sized: Vec<crate::shadow::SizedTable>) -> Vec<ShadowTable> {
+    sized.into_iter().map(|s| s.table).collect()
 }

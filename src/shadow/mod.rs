@@ -26,6 +26,13 @@
 //!
 //! Either way the cost is of order N³ for an N³ table (times a few density samples per
 //! segment), and every layer is computed in parallel.
+//!
+//! How many points a table has is chosen by its measured accuracy ([`sizing`]) unless a
+//! resolution is given.
+
+pub mod sizing;
+
+pub use sizing::{SizedTable, TableSize};
 
 use glam::{IVec3, UVec3, Vec3};
 use rayon::prelude::*;
@@ -250,10 +257,9 @@ impl ShadowTable {
         source: ShadowSource,
         occluders: &dyn Occluder,
     ) -> Vec<ShadowTable> {
-        lights
-            .iter()
-            .map(|l| Self::build_occluded(field, l, resolution, source, occluders))
-            .collect()
+        let size = TableSize::Fixed(resolution);
+        let sized = Self::build_all_sized(field, lights, size, source, occluders);
+        sized.into_iter().map(|s| s.table).collect()
     }
 
     /// The light.
@@ -322,6 +328,22 @@ impl ShadowTable {
         let z10 = lerp(v(1, 0, 0), v(1, 0, 1), t.z);
         let z11 = lerp(v(1, 1, 0), v(1, 1, 1), t.z);
         lerp(lerp(z00, z01, t.y), lerp(z10, z11, t.y), t.x)
+    }
+
+    /// True when a table point that the lookup at world point `p` interpolates is one a
+    /// surface hides from the light ([`OPAQUE_PATH`]): `p` lies in a surface's shadow edge.
+    pub fn in_surface_shadow(&self, p: Vec3) -> bool {
+        let x = (p - self.origin) / self.spacing;
+        let top = (self.dims - UVec3::ONE).as_vec3();
+        let x = x.clamp(Vec3::ZERO, top);
+        let i = x
+            .floor()
+            .as_uvec3()
+            .min(self.dims - UVec3::splat(2).min(self.dims));
+        (0..8u32).any(|c| {
+            let (di, dj, dk) = (c & 1, (c >> 1) & 1, (c >> 2) & 1);
+            self.values[self.index(i.x + di, i.y + dj, i.z + dk)] >= OPAQUE_PATH
+        })
     }
 
     /// The optical path `∫ρ ds` from world point `p` to the light.
