@@ -118,6 +118,15 @@ impl<C: Node, const W: usize> Node for Internal<C, W> {
         self.children[Self::offset(ijk)].as_ref()?.probe_leaf(ijk)
     }
 
+    #[inline]
+    fn probe_block(&self, ijk: IVec3) -> Result<&Leaf<C::Value>, (C::Value, bool)> {
+        let slot = Self::offset(ijk);
+        match &self.children[slot] {
+            Some(child) => child.probe_block(ijk),
+            None => Err((self.values[slot], self.value_mask.get(slot))),
+        }
+    }
+
     fn from_leaf(leaf: Box<Leaf<C::Value>>) -> Result<Box<Self>, Box<Leaf<C::Value>>> {
         Err(leaf)
     }

@@ -110,6 +110,11 @@ impl<V: Value> Node for Leaf<V> {
         Some(self)
     }
 
+    #[inline]
+    fn probe_block(&self, _ijk: IVec3) -> Result<&Leaf<V>, (V, bool)> {
+        Ok(self)
+    }
+
     fn from_leaf(leaf: Box<Leaf<V>>) -> Result<Box<Self>, Box<Leaf<V>>> {
         Ok(leaf)
     }

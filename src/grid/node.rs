@@ -29,6 +29,10 @@ pub trait Node: Sized {
     /// The leaf holding `ijk`, if it is stored (not a tile).
     fn probe_leaf(&self, ijk: IVec3) -> Option<&Leaf<Self::Value>>;
 
+    /// The leaf holding `ijk`, or else the value and active state of the tile holding it:
+    /// one walk for both.
+    fn probe_block(&self, ijk: IVec3) -> Result<&Leaf<Self::Value>, (Self::Value, bool)>;
+
     /// `Ok(node)` when a leaf is this node type (the leaf level), else `Err(leaf)` back.
     fn from_leaf(leaf: Box<Leaf<Self::Value>>) -> Result<Box<Self>, Box<Leaf<Self::Value>>>;
 

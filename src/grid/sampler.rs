@@ -4,8 +4,9 @@
 
 use glam::{IVec3, Vec3};
 
+use super::leaf::offset;
 use super::transform::Transform;
-use super::tree::{Accessor, Tree};
+use super::tree::{Accessor, Block, Tree};
 
 /// Samples a tree trilinearly, caching the last leaf it touched.
 pub struct BoxSampler<'a> {
@@ -23,16 +24,39 @@ impl<'a> BoxSampler<'a> {
     }
 
     /// The trilinear value at index-space point `x`.
+    ///
+    /// When the eight voxels lie in one 8³ block (343 of every 512 cells; OpenVDB's
+    /// BoxSampler has the same fast path) they are read from the block directly: from the
+    /// leaf's buffer, or all at once as the tile's value where there is no leaf (empty
+    /// space costs no interpolation). Otherwise each corner goes through the accessor.
     #[inline]
     pub fn sample_index(&mut self, x: Vec3) -> f32 {
-        let f = x.floor();
-        let i = f.as_ivec3();
-        let t = x - f;
-        let mut v = [0.0f32; 8];
-        for (n, slot) in v.iter_mut().enumerate() {
-            let c = IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1);
-            *slot = self.accessor.get(i + c);
-        }
+        let i = floor(x);
+        let t = x - i.as_vec3();
+        let local = i & 7;
+        let v = if local.cmplt(IVec3::splat(7)).all() {
+            match self.accessor.block(i & !7) {
+                Block::Leaf(leaf) => {
+                    let o = offset(i);
+                    let b = &leaf.values;
+                    // Offsets: x·64 + y·8 + z.
+                    [
+                        b[o],
+                        b[o + 1],
+                        b[o + 8],
+                        b[o + 9],
+                        b[o + 64],
+                        b[o + 65],
+                        b[o + 72],
+                        b[o + 73],
+                    ]
+                }
+                Block::Constant(value, _) => return value,
+                Block::Unknown => self.corners(i),
+            }
+        } else {
+            self.corners(i)
+        };
         let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
         let x00 = lerp(v[0], v[4], t.x);
         let x01 = lerp(v[1], v[5], t.x);
@@ -41,12 +65,34 @@ impl<'a> BoxSampler<'a> {
         lerp(lerp(x00, x01, t.z), lerp(x10, x11, t.z), t.y)
     }
 
+    /// The eight voxels of the cell at `i`, in the order `(x, y, z)` bits `(4, 2, 1)`, each
+    /// through the accessor.
+    #[inline]
+    fn corners(&mut self, i: IVec3) -> [f32; 8] {
+        let mut v = [0.0f32; 8];
+        for (n, slot) in v.iter_mut().enumerate() {
+            let c = IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1);
+            *slot = self.accessor.get(i + c);
+        }
+        v
+    }
+
     /// The trilinear value at a world point.
     #[inline]
     pub fn sample_world(&mut self, p: Vec3) -> f32 {
         let x = self.transform.world_to_index(p.as_dvec3());
         self.sample_index(x.as_vec3())
     }
+}
+
+/// `x.floor()` as integers without libm's `floorf` (not inlined without SSE4.1): truncate,
+/// then step down where that rounded up. Exact for |x| < 2³¹; beyond, the cast saturates
+/// and the point is far outside any grid either way.
+#[inline]
+fn floor(x: Vec3) -> IVec3 {
+    let i = x.as_ivec3();
+    let f = i.as_vec3();
+    i - IVec3::new((x.x < f.x) as i32, (x.y < f.y) as i32, (x.z < f.z) as i32)
 }
 
 #[cfg(test)]
@@ -69,5 +115,55 @@ mod tests {
         // Across a leaf boundary: the midpoint of (7,7,7)..(8,8,8) averages the 8 corners.
         assert!((s.sample_index(Vec3::splat(7.5)) - (2.0 + 4.0) / 8.0).abs() < 1e-6);
         assert_eq!(s.sample_index(Vec3::splat(-5.0)), 0.0);
+    }
+
+    #[test]
+    fn floor_is_libm_floor() {
+        for x in [
+            -2.5f32,
+            -2.0,
+            -1.0e-7,
+            -0.0,
+            0.0,
+            0.3,
+            1.0,
+            7.999,
+            8.0,
+            -8.0001,
+            1.0e6 + 0.5,
+        ] {
+            let want = Vec3::splat(x).floor().as_ivec3();
+            assert_eq!(floor(Vec3::splat(x)), want, "{x}");
+        }
+    }
+
+    #[test]
+    fn fast_and_corner_paths_agree() {
+        let mut tree = Tree::new(0.0);
+        for (n, ijk) in (0..24)
+            .flat_map(|x| (0..24).map(move |y| IVec3::new(x, y, (x * 7 + y * 3) % 17)))
+            .enumerate()
+        {
+            tree.set(ijk, (n % 13) as f32 * 0.25);
+        }
+        let t = Transform::uniform(1.0);
+        let mut s = BoxSampler::new(&tree, &t);
+        for k in 0..4000 {
+            let x = Vec3::new(
+                (k % 23) as f32 * 1.03 - 1.5,
+                (k % 19) as f32 * 1.21 - 0.5,
+                (k % 17) as f32 * 1.07 - 0.7,
+            );
+            let i = floor(x);
+            let c = s.corners(i);
+            let tt = x - i.as_vec3();
+            let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+            let want = lerp(
+                lerp(lerp(c[0], c[4], tt.x), lerp(c[1], c[5], tt.x), tt.z),
+                lerp(lerp(c[2], c[6], tt.x), lerp(c[3], c[7], tt.x), tt.z),
+                tt.y,
+            );
+            assert_eq!(s.sample_index(x).to_bits(), want.to_bits(), "{x}");
+        }
     }
 }

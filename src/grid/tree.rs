@@ -90,6 +90,17 @@ impl<V: Value> Tree<V> {
         self.probe(ijk).1
     }
 
+    /// The stored leaf holding `ijk`, or else the value and active state of the tile (or the
+    /// background) covering it: one walk for both.
+    #[inline]
+    pub fn probe_block(&self, ijk: IVec3) -> Result<&Leaf<V>, (V, bool)> {
+        match self.root.get(&root_key(ijk)) {
+            None => Err((self.background, false)),
+            Some(RootEntry::Tile { value, active }) => Err((*value, *active)),
+            Some(RootEntry::Child(n5)) => n5.probe_block(ijk),
+        }
+    }
+
     /// The stored leaf holding `ijk`, if any.
     #[inline]
     pub fn probe_leaf(&self, ijk: IVec3) -> Option<&Leaf<V>> {
@@ -304,34 +315,71 @@ impl<V: Value> Tree<V> {
 
     /// A read accessor that caches the last leaf it visited.
     pub fn accessor(&self) -> Accessor<'_, V> {
-        Accessor {
-            tree: self,
-            leaf: None,
-        }
+        Accessor::new(self)
     }
 }
 
-/// Reads voxels, caching the last leaf found, for coherent access patterns.
+/// Reads voxels, caching the last 8³ block found, for coherent access patterns.
+///
+/// A block is a leaf or, where there is no leaf, the tile that covers its 8³ voxels (in a
+/// 5-4-3 tree the smallest tile is one leaf's size, so every voxel of a missing leaf has
+/// the same value): empty space costs one tree walk a block, not one a voxel.
 pub struct Accessor<'a, V: Value = f32> {
     tree: &'a Tree<V>,
-    leaf: Option<&'a Leaf<V>>,
+    origin: IVec3,
+    block: Block<'a, V>,
+}
+
+/// The voxels of one 8³ block: a leaf's, or one value for all of them.
+#[derive(Clone, Copy, Debug)]
+pub enum Block<'a, V: Value> {
+    /// A leaf.
+    Leaf(&'a Leaf<V>),
+    /// No leaf: every voxel has this value and active state.
+    Constant(V, bool),
+    /// Nothing cached yet.
+    Unknown,
 }
 
 impl<'a, V: Value> Accessor<'a, V> {
+    /// An accessor of `tree` with nothing cached.
+    pub fn new(tree: &'a Tree<V>) -> Self {
+        Self {
+            tree,
+            origin: IVec3::ZERO,
+            block: Block::Unknown,
+        }
+    }
+
+    /// The block of the 8³ voxels whose origin (each coordinate a multiple of 8) is
+    /// `origin`.
+    #[inline]
+    pub fn block(&mut self, origin: IVec3) -> Block<'a, V> {
+        if origin == self.origin && !matches!(self.block, Block::Unknown) {
+            return self.block;
+        }
+        self.fetch(origin)
+    }
+
+    /// Walks the tree for the block at `origin` and caches it (out of line, so that the
+    /// cached case above inlines).
+    #[inline(never)]
+    fn fetch(&mut self, origin: IVec3) -> Block<'a, V> {
+        self.origin = origin;
+        self.block = match self.tree.probe_block(origin) {
+            Ok(leaf) => Block::Leaf(leaf),
+            Err((v, active)) => Block::Constant(v, active),
+        };
+        self.block
+    }
+
     /// The value and active state of voxel `ijk`.
     #[inline]
     pub fn probe(&mut self, ijk: IVec3) -> (V, bool) {
-        if let Some(leaf) = self.leaf
-            && (ijk & !7) == leaf.origin()
-        {
-            return leaf.probe(ijk);
-        }
-        match self.tree.probe_leaf(ijk) {
-            Some(leaf) => {
-                self.leaf = Some(leaf);
-                leaf.probe(ijk)
-            }
-            None => self.tree.probe(ijk),
+        match self.block(ijk & !7) {
+            Block::Leaf(leaf) => leaf.probe(ijk),
+            Block::Constant(v, active) => (v, active),
+            Block::Unknown => self.tree.probe(ijk),
         }
     }
 
