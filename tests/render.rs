@@ -179,7 +179,7 @@ fn grid_and_direct_renders_agree_and_converge() {
 
 #[test]
 fn table_and_traced_shadows_agree() {
-    // steam-plain is the densest gas (τ = 120 over a wide slab): where interpolating the
+    // steam-plain is the densest gas (a wide slab with no falloff): where interpolating the
     // optical path darkens the most.
     for preset in ["steam-teacup", "smoke-column", "steam-plain"] {
         let table = job(preset, false, None, ShadowMode::Table).render(&());
