@@ -6,6 +6,7 @@ use glam::Vec3;
 
 use crate::aabb::Aabb;
 use crate::grid::{BoxSampler, Grid};
+use crate::occupancy::Occupancy;
 use crate::solid_space::GasObject;
 
 /// Something that gives densities at world points, with state (a leaf cache) of its own.
@@ -29,6 +30,12 @@ pub trait DensityField: Sync {
 
     /// The field's natural sampling step in world units (one voxel).
     fn step(&self) -> f32;
+
+    /// Where density may be, if the field knows (segments through empty cells are then
+    /// skipped without sampling).
+    fn occupancy(&self) -> Option<&Occupancy> {
+        None
+    }
 }
 
 /// A baked grid as a field.
@@ -36,6 +43,7 @@ pub struct GridField<'a> {
     grid: &'a Grid,
     bounds: Aabb,
     step: f32,
+    occupancy: Occupancy,
 }
 
 impl<'a> GridField<'a> {
@@ -52,7 +60,12 @@ impl<'a> GridField<'a> {
             }
             None => Aabb::new(Vec3::ONE, Vec3::ZERO),
         };
-        Self { grid, bounds, step }
+        Self {
+            grid,
+            bounds,
+            step,
+            occupancy: Occupancy::from_grid(grid),
+        }
     }
 }
 
@@ -80,18 +93,27 @@ impl DensityField for GridField<'_> {
     fn step(&self) -> f32 {
         self.step
     }
+
+    fn occupancy(&self) -> Option<&Occupancy> {
+        Some(&self.occupancy)
+    }
 }
 
 /// The procedural model as a field, sampled at a given step.
 pub struct ModelField<'a> {
     gas: &'a GasObject,
     step: f32,
+    occupancy: Occupancy,
 }
 
 impl<'a> ModelField<'a> {
     /// The model `gas`, whose natural step is `step` (the bake's voxel size).
     pub fn new(gas: &'a GasObject, step: f32) -> Self {
-        Self { gas, step }
+        Self {
+            gas,
+            step,
+            occupancy: Occupancy::from_model(gas, step),
+        }
     }
 }
 
@@ -121,6 +143,10 @@ impl DensityField for ModelField<'_> {
 
     fn step(&self) -> f32 {
         self.step
+    }
+
+    fn occupancy(&self) -> Option<&Occupancy> {
+        Some(&self.occupancy)
     }
 }
 

@@ -73,6 +73,7 @@ pub mod grid;
 pub mod light;
 pub mod limits;
 pub mod noise;
+pub mod occupancy;
 pub mod pipeline;
 pub mod preset;
 pub mod progress;

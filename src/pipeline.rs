@@ -109,13 +109,19 @@ pub struct Baked {
 }
 
 impl Baked {
-    /// Writes one file: the density, the velocity of a frame, then the shadow tables.
-    pub fn write(&self, path: &Path, options: &WriteOptions) -> Result<u64, VdbError> {
+    /// Writes one file: the density, the velocity of a frame, then the shadow tables,
+    /// reporting the leaves written to `progress` (a phase `writing FILE`).
+    pub fn write(
+        &self,
+        path: &Path,
+        options: &WriteOptions,
+        progress: &dyn Progress,
+    ) -> Result<u64, VdbError> {
         let floats = self.vdb_grids();
         let mut grids = vec![GridRef::Float(&floats[0])];
         grids.extend(self.velocity.iter().map(GridRef::Vector));
         grids.extend(floats[1..].iter().map(GridRef::Float));
-        crate::vdb::write_file_with(path, &grids, &Metadata::new(), options)
+        write_reporting(path, &grids, options, progress)
     }
 
     /// Writes what a renderer or DCC should load — the density and a frame's velocity — to
@@ -126,17 +132,13 @@ impl Baked {
         &self,
         path: &Path,
         options: &WriteOptions,
+        progress: &dyn Progress,
     ) -> Result<(u64, Option<u64>), VdbError> {
         let floats = self.vdb_grids();
         let side = schema::sidecar_path(path);
         let side_size = if floats.len() > 1 {
             let grids = crate::vdb::floats(&floats[1..]);
-            Some(crate::vdb::write_file_with(
-                &side,
-                &grids,
-                &Metadata::new(),
-                options,
-            )?)
+            Some(write_reporting(&side, &grids, options, progress)?)
         } else {
             if side.exists() {
                 std::fs::remove_file(&side).map_err(|source| VdbError::Io {
@@ -148,7 +150,7 @@ impl Baked {
         };
         let mut grids = vec![GridRef::Float(&floats[0])];
         grids.extend(self.velocity.iter().map(GridRef::Vector));
-        let size = crate::vdb::write_file_with(path, &grids, &Metadata::new(), options)?;
+        let size = write_reporting(path, &grids, options, progress)?;
         Ok((size, side_size))
     }
 
@@ -214,6 +216,7 @@ pub fn bake_preset(
                     size,
                     source,
                     &surfaces,
+                    progress,
                 ),
                 ShadowSource::Model => ShadowTable::build_all_sized(
                     &ModelField::new(&gas, voxel_size),
@@ -221,6 +224,7 @@ pub fn bake_preset(
                     size,
                     source,
                     &surfaces,
+                    progress,
                 ),
             };
             sized.into_iter().map(|s| s.table).collect()
@@ -287,6 +291,21 @@ pub fn bake_preset(
 /// Writes grids to `path` atomically; returns the file's size.
 pub fn write_vdb(path: &Path, grids: &[VdbGrid]) -> Result<u64, VdbError> {
     write_vdb_with(path, grids, &WriteOptions::default())
+}
+
+/// Writes `grids` to `path` as a phase `writing FILE` of `progress`.
+fn write_reporting(
+    path: &Path,
+    grids: &[GridRef<'_>],
+    options: &WriteOptions,
+    progress: &dyn Progress,
+) -> Result<u64, VdbError> {
+    let name = path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    progress.phase(&format!("writing {name}"), 0);
+    crate::vdb::write_file_reporting(path, grids, &Metadata::new(), options, progress)
 }
 
 /// [`write_vdb`] with a choice about an existing target.

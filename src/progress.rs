@@ -7,6 +7,11 @@ pub trait Progress: Sync {
     fn begin(&self, _total: u64) {}
     /// `n` more units are done.
     fn advance(&self, _n: u64) {}
+    /// A new phase of the same job begins, called `label`, of `total` units (the count
+    /// starts again from 0): a bake's shadow tables after its voxels, then its writing.
+    fn phase(&self, _label: &str, total: u64) {
+        self.begin(total);
+    }
 }
 
 /// No progress reporting.

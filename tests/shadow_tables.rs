@@ -300,3 +300,62 @@ fn the_largest_and_smallest_resolutions_work() {
         );
     }
 }
+
+/// Records what a bake reports: each phase's label and total, and the units done in it.
+#[derive(Default)]
+struct Recorder(std::sync::Mutex<Vec<(String, u64, u64)>>);
+
+impl gasvdb::progress::Progress for Recorder {
+    fn begin(&self, total: u64) {
+        let mut v = self.0.lock().unwrap();
+        match v.last_mut() {
+            Some(last) => last.1 = total,
+            None => v.push(("bake".into(), total, 0)),
+        }
+    }
+    fn advance(&self, n: u64) {
+        if let Some(last) = self.0.lock().unwrap().last_mut() {
+            last.2 += n;
+        }
+    }
+    fn phase(&self, label: &str, total: u64) {
+        self.0.lock().unwrap().push((label.into(), total, 0));
+    }
+}
+
+#[test]
+fn tables_and_writing_report_their_progress() {
+    let loaded = gasvdb::preset::load_with(
+        "steam-teacup",
+        &[gasvdb::Override::new("grid.resolution", "32", "test")],
+    )
+    .unwrap();
+    let rec = Recorder::default();
+    let options = gasvdb::BakeOptions {
+        shadows: Some(ShadowSource::Grid),
+        ..Default::default()
+    };
+    let baked = gasvdb::bake_preset(&loaded, &options, &rec).unwrap();
+    let dir = std::env::temp_dir().join(format!("gasvdb-progress-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("p.vdb");
+    baked
+        .write_with_sidecar(&path, &Default::default(), &rec)
+        .unwrap();
+    let phases = rec.0.into_inner().unwrap();
+    let labels: Vec<&str> = phases.iter().map(|p| p.0.as_str()).collect();
+    eprintln!("{phases:?}");
+    for want in [
+        "shadow table key (64³)",
+        "shadow table fill (64³)",
+        "writing p.shadows.vdb",
+        "writing p.vdb",
+    ] {
+        assert!(labels.contains(&want), "no phase `{want}` in {labels:?}");
+    }
+    // Every phase after the voxels ends complete: tables at N³ points, files at their leaves.
+    for (label, total, done) in &phases[1..] {
+        assert!(*total > 0 && done == total, "{label}: {done} of {total}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

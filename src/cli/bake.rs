@@ -170,10 +170,10 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
         pipeline::bake_preset(&loaded, &options, &bar)
     })?
     .map_err(|e| CliError::bad_input(format!("{}: {e}", loaded.origin)))?;
-    bar.finish();
     let write_start = std::time::Instant::now();
-    let size = write_baked(&baked, &output, &write, args.shadows_in_file)
+    let size = write_baked(&baked, &output, &write, args.shadows_in_file, &bar)
         .map_err(|e| CliError::failure(format!("writing {}: {e}", output.display())))?;
+    bar.finish();
     let write_seconds = write_start.elapsed().as_secs_f64();
     let r = &baked.report;
     let memory = baked.density.grid.tree.memory_bytes() as u64;
@@ -268,7 +268,7 @@ fn run_sequence(
         })?
         .map_err(|e| CliError::bad_input(format!("{}: frame {frame}: {e}", loaded.origin)))?;
         make_parent(&path)?;
-        let size = write_baked(&baked, &path, &write, args.shadows_in_file)
+        let size = write_baked(&baked, &path, &write, args.shadows_in_file, &())
             .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;
         bytes += size;
         done.push(json!({
@@ -320,12 +320,13 @@ fn write_baked(
     path: &std::path::Path,
     write: &WriteOptions,
     in_file: bool,
+    progress: &dyn gasvdb::progress::Progress,
 ) -> Result<u64, gasvdb::vdb::VdbError> {
     if in_file {
-        baked.write(path, write)
+        baked.write(path, write, progress)
     } else {
         baked
-            .write_with_sidecar(path, write)
+            .write_with_sidecar(path, write, progress)
             .map(|(a, b)| a + b.unwrap_or(0))
     }
 }

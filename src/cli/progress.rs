@@ -47,4 +47,13 @@ impl Progress for Bar {
             bar.inc(n);
         }
     }
+
+    fn phase(&self, label: &str, total: u64) {
+        if let Some(bar) = &self.bar {
+            bar.set_message(label.to_string());
+            bar.set_position(0);
+            bar.set_length(total);
+            bar.reset_eta();
+        }
+    }
 }

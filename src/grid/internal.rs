@@ -34,6 +34,12 @@ impl<C: Node, const W: usize> Internal<C, W> {
         ((c.x << (2 * Self::LOG2_DIM)) | (c.y << Self::LOG2_DIM) | c.z) as usize
     }
 
+    /// The child holding `ijk`, if that slot holds one (not a tile).
+    #[inline]
+    pub fn child_at(&self, ijk: IVec3) -> Option<&C> {
+        self.children[Self::offset(ijk)].as_deref()
+    }
+
     /// The index origin of slot `slot`.
     #[inline]
     pub fn slot_origin(&self, slot: usize) -> IVec3 {

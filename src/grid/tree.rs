@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 
 use glam::IVec3;
 
-use super::internal::Node5;
+use super::internal::{Node4, Node5};
 use super::leaf::{LEAF_LOG2_DIM, Leaf};
 use super::node::Node;
 use super::value::Value;
@@ -98,6 +98,15 @@ impl<V: Value> Tree<V> {
             None => Err((self.background, false)),
             Some(RootEntry::Tile { value, active }) => Err((*value, *active)),
             Some(RootEntry::Child(n5)) => n5.probe_block(ijk),
+        }
+    }
+
+    /// The stored level-1 internal node (16³ leaves, 128³ voxels) holding `ijk`, if any.
+    #[inline]
+    pub fn probe_node4(&self, ijk: IVec3) -> Option<&Node4<V>> {
+        match self.root.get(&root_key(ijk))? {
+            RootEntry::Child(n5) => n5.child_at(ijk),
+            RootEntry::Tile { .. } => None,
         }
     }
 
@@ -319,15 +328,19 @@ impl<V: Value> Tree<V> {
     }
 }
 
-/// Reads voxels, caching the last 8³ block found, for coherent access patterns.
+/// Reads voxels, caching the 8³ blocks found, for coherent access patterns.
 ///
 /// A block is a leaf or, where there is no leaf, the tile that covers its 8³ voxels (in a
 /// 5-4-3 tree the smallest tile is one leaf's size, so every voxel of a missing leaf has
-/// the same value): empty space costs one tree walk a block, not one a voxel.
+/// the same value): empty space costs one tree walk a block, not one a voxel. Eight blocks
+/// are cached, in the slot given by the parities of the block's coordinates: the (up to)
+/// eight blocks a trilinear cell straddles always land in different slots.
 pub struct Accessor<'a, V: Value = f32> {
     tree: &'a Tree<V>,
-    origin: IVec3,
-    block: Block<'a, V>,
+    slots: [(IVec3, Block<'a, V>); 8],
+    /// The last level-1 node walked to and its origin: blocks under it need no walk from the
+    /// root (OpenVDB's ValueAccessor caches every level the same way).
+    node4: Option<(IVec3, &'a Node4<V>)>,
 }
 
 /// The voxels of one 8³ block: a leaf's, or one value for all of them.
@@ -346,8 +359,8 @@ impl<'a, V: Value> Accessor<'a, V> {
     pub fn new(tree: &'a Tree<V>) -> Self {
         Self {
             tree,
-            origin: IVec3::ZERO,
-            block: Block::Unknown,
+            slots: [(IVec3::ZERO, Block::Unknown); 8],
+            node4: None,
         }
     }
 
@@ -355,22 +368,36 @@ impl<'a, V: Value> Accessor<'a, V> {
     /// `origin`.
     #[inline]
     pub fn block(&mut self, origin: IVec3) -> Block<'a, V> {
-        if origin == self.origin && !matches!(self.block, Block::Unknown) {
-            return self.block;
+        let b: IVec3 = origin >> 3;
+        let slot = ((b.x & 1) | (b.y & 1) << 1 | (b.z & 1) << 2) as usize;
+        let (o, block) = self.slots[slot];
+        if o == origin && !matches!(block, Block::Unknown) {
+            return block;
         }
-        self.fetch(origin)
+        self.fetch(origin, slot)
     }
 
     /// Walks the tree for the block at `origin` and caches it (out of line, so that the
     /// cached case above inlines).
     #[inline(never)]
-    fn fetch(&mut self, origin: IVec3) -> Block<'a, V> {
-        self.origin = origin;
-        self.block = match self.tree.probe_block(origin) {
+    fn fetch(&mut self, origin: IVec3, slot: usize) -> Block<'a, V> {
+        let n4_origin = origin & !((1 << Node4::<V>::LOG2_TOTAL) - 1);
+        let found = match self.node4 {
+            Some((o, n4)) if o == n4_origin => n4.probe_block(origin),
+            _ => match self.tree.probe_node4(origin) {
+                Some(n4) => {
+                    self.node4 = Some((n4_origin, n4));
+                    n4.probe_block(origin)
+                }
+                None => self.tree.probe_block(origin),
+            },
+        };
+        let block = match found {
             Ok(leaf) => Block::Leaf(leaf),
             Err((v, active)) => Block::Constant(v, active),
         };
-        self.block
+        self.slots[slot] = (origin, block);
+        block
     }
 
     /// The value and active state of voxel `ijk`.

@@ -2,7 +2,6 @@
 
 use glam::Vec3;
 
-use super::occupancy::Occupancy;
 use super::phase::Phase;
 use super::rng::Rng;
 use super::{RenderSettings, ShadowMode};
@@ -10,6 +9,7 @@ use crate::aabb::Aabb;
 use crate::field::{Sample, ray_box};
 use crate::geometry::{Hit, SURFACE_EPSILON, Surfaces};
 use crate::light::Light;
+use crate::occupancy::Occupancy;
 use crate::shadow::{ShadowTable, march_optical_path};
 
 /// What one ray sees: radiance and the transmittance left.

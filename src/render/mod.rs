@@ -43,7 +43,6 @@
 pub mod camera;
 pub mod image;
 pub mod march;
-pub mod occupancy;
 pub mod phase;
 pub mod rng;
 
@@ -51,10 +50,10 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 pub use crate::geometry::{Hit, Material, Shape, Surface, Surfaces};
+pub use crate::occupancy::Occupancy;
 pub use camera::Camera;
 pub use image::{Image, ImageError, to_apng};
 pub use march::{Marcher, RaySample};
-pub use occupancy::Occupancy;
 pub use phase::{Lobe, Phase};
 
 use crate::aabb::Aabb;

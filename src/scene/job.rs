@@ -230,6 +230,7 @@ impl RenderJob {
                     size,
                     ShadowSource::Model,
                     &surfaces,
+                    &(),
                 ))
             } else {
                 Vec::new()
@@ -255,6 +256,7 @@ impl RenderJob {
                     size,
                     ShadowSource::Grid,
                     &surfaces,
+                    &(),
                 ))
             } else {
                 Vec::new()
@@ -387,8 +389,15 @@ impl RenderJob {
                 .iter()
                 .map(|l| {
                     reusable(l).cloned().unwrap_or_else(|| {
-                        ShadowTable::build_sized(&field, l, size, ShadowSource::Grid, &surfaces)
-                            .table
+                        ShadowTable::build_sized(
+                            &field,
+                            l,
+                            size,
+                            ShadowSource::Grid,
+                            &surfaces,
+                            &(),
+                        )
+                        .table
                     })
                 })
                 .collect()

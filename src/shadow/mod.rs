@@ -44,6 +44,8 @@ use crate::light::{Light, LightShape};
 use crate::limits::{
     MAX_SHADOW_RESOLUTION as MAX_RESOLUTION, MIN_SHADOW_RESOLUTION as MIN_RESOLUTION,
 };
+use crate::occupancy::Occupancy;
+use crate::progress::Progress;
 
 /// Planes (or shells) between a point and the upstream layer its ray is continued from.
 /// Each continuation interpolates, which blurs the path field a little and, through the
@@ -138,11 +140,24 @@ impl ShadowTable {
         source: ShadowSource,
         occluders: &dyn Occluder,
     ) -> ShadowTable {
+        Self::build_reporting(field, light, resolution, source, occluders, &())
+    }
+
+    /// [`build_occluded`](Self::build_occluded), reporting the table points done to
+    /// `progress` (their total is `resolution³`).
+    pub fn build_reporting<F: DensityField>(
+        field: &F,
+        light: &Light,
+        resolution: u32,
+        source: ShadowSource,
+        occluders: &dyn Occluder,
+        progress: &dyn Progress,
+    ) -> ShadowTable {
         let mut table = Self::zeros(field, light, resolution, source);
         let step = table.sample_step(field);
         match light.shape {
-            LightShape::Sun { direction } => table.sweep_sun(field, -direction, step),
-            LightShape::Point { position } => table.sweep_point(field, position, step),
+            LightShape::Sun { direction } => table.sweep_sun(field, -direction, step, progress),
+            LightShape::Point { position } => table.sweep_point(field, position, step, progress),
         }
         table.occlude(occluders);
         table
@@ -258,7 +273,7 @@ impl ShadowTable {
         occluders: &dyn Occluder,
     ) -> Vec<ShadowTable> {
         let size = TableSize::Fixed(resolution);
-        let sized = Self::build_all_sized(field, lights, size, source, occluders);
+        let sized = Self::build_all_sized(field, lights, size, source, occluders, &());
         sized.into_iter().map(|s| s.table).collect()
     }
 
@@ -402,24 +417,37 @@ impl ShadowTable {
     }
 
     /// The plane sweep of a sun; `u` is the unit direction toward the light.
-    fn sweep_sun<F: DensityField>(&mut self, field: &F, u: Vec3, step: f32) {
+    fn sweep_sun<F: DensityField>(
+        &mut self,
+        field: &F,
+        u: Vec3,
+        step: f32,
+        progress: &dyn Progress,
+    ) {
+        let occupancy = field.occupancy();
         let axis = u.abs().max_position();
         let (ab, ac) = other_axes(axis);
         let n = self.dims[axis];
         let toward_high = u[axis] > 0.0;
         let box_ = self.bounds();
         let (nb, nc) = (self.dims[ab], self.dims[ac]);
-        let mut plane = vec![0.0f32; (nb * nc) as usize];
+        // The last SWEEP_STRIDE + 1 planes as dense arrays, plane s at s mod the length: the
+        // upstream lookups read a compact plane rather than the table's strided layout.
+        // Plane 0 (facing the light) is all zeros.
+        let ring_len = SWEEP_STRIDE as usize + 1;
+        let mut ring = vec![vec![0.0f32; (nb * nc) as usize]; ring_len];
+        progress.advance(u64::from(nb * nc));
         for s in 1..n {
             let a = if toward_high { n - 1 - s } else { s };
             // The upstream plane SWEEP_STRIDE planes toward the light (or the first plane),
             // the distance along u to it, and the shift of the other two coordinates.
             let k = s.min(SWEEP_STRIDE);
-            let upstream = if toward_high { a + k } else { a - k };
             let t_step = k as f32 * self.spacing[axis] / u[axis].abs();
             let shift_b = u[ab] * t_step / self.spacing[ab];
             let shift_c = u[ac] * t_step / self.spacing[ac];
             let this = &*self;
+            let mut plane = std::mem::take(&mut ring[s as usize % ring_len]);
+            let up = &ring[(s - k) as usize % ring_len];
             plane.par_chunks_mut(nc as usize).enumerate().for_each_init(
                 || field.sampler(),
                 |sampler, (b, row)| {
@@ -435,29 +463,55 @@ impl ShadowTable {
                             && qc >= 0.0
                             && qc <= (nc - 1) as f32
                         {
-                            this.bilinear_on_plane(axis, upstream, qb, qc)
-                                + integrate_segment(sampler, p, p + u * t_step, step)
+                            bilinear(up, nb, nc, qb, qc)
+                                + segment_integral(occupancy, sampler, p, p + u * t_step, step)
                         } else {
                             exit_integral(sampler, p, u, f32::INFINITY, &box_, step)
                         };
                     }
                 },
             );
-            for b in 0..nb {
-                for c in 0..nc {
-                    let mut ijk = [0u32; 3];
-                    ijk[axis] = a;
-                    ijk[ab] = b;
-                    ijk[ac] = c;
-                    let idx = self.index(ijk[0], ijk[1], ijk[2]);
-                    self.values[idx] = plane[(b * nc + c) as usize];
-                }
-            }
+            self.store_plane(axis, a, &plane);
+            ring[s as usize % ring_len] = plane;
+            progress.advance(u64::from(nb * nc));
+        }
+    }
+
+    /// Writes the dense plane `plane` (rows along the first other axis) into the table at
+    /// `axis = a`: a copy for x planes, else in parallel over the x slabs it crosses.
+    fn store_plane(&mut self, axis: usize, a: u32, plane: &[f32]) {
+        let (ny, nz) = (self.dims.y as usize, self.dims.z as usize);
+        let a = a as usize;
+        match axis {
+            0 => self.values[a * ny * nz..(a + 1) * ny * nz].copy_from_slice(plane),
+            // Plane rows are x, columns z: slab x holds row x at y = a.
+            1 => self
+                .values
+                .par_chunks_mut(ny * nz)
+                .zip(plane.par_chunks(nz))
+                .for_each(|(slab, row)| slab[a * nz..(a + 1) * nz].copy_from_slice(row)),
+            // Plane rows are x, columns y: slab x holds row x at z = a, stride nz.
+            _ => self
+                .values
+                .par_chunks_mut(ny * nz)
+                .zip(plane.par_chunks(ny))
+                .for_each(|(slab, row)| {
+                    for (y, v) in row.iter().enumerate() {
+                        slab[y * nz + a] = *v;
+                    }
+                }),
         }
     }
 
     /// The shell sweep of a point light at `light` (a lattice point of the table).
-    fn sweep_point<F: DensityField>(&mut self, field: &F, light: Vec3, step: f32) {
+    fn sweep_point<F: DensityField>(
+        &mut self,
+        field: &F,
+        light: Vec3,
+        step: f32,
+        progress: &dyn Progress,
+    ) {
+        let occupancy = field.occupancy();
         let l = ((light - self.origin) / self.spacing).round().as_i64vec3();
         let hi = (self.dims - UVec3::ONE).as_i64vec3();
         // Chebyshev distances from the light to the nearest and farthest table points.
@@ -470,6 +524,7 @@ impl ShadowTable {
         let mut values: Vec<f32> = Vec::new();
         for s in s_min..=s_max {
             shell_points(l, s, hi, &mut points);
+            progress.advance(points.len() as u64);
             if points.is_empty() {
                 continue;
             }
@@ -477,7 +532,9 @@ impl ShadowTable {
             values.clear();
             values.par_extend(points.par_iter().map_init(
                 || field.sampler(),
-                |sampler, &ijk| this.point_light_value(sampler, ijk, l, s, light, &box_, step),
+                |sampler, &ijk| {
+                    this.point_light_value(sampler, occupancy, ijk, (l, s), light, &box_, step)
+                },
             ));
             for (ijk, v) in points.iter().zip(&values) {
                 let idx = self.index(ijk.x, ijk.y, ijk.z);
@@ -491,9 +548,9 @@ impl ShadowTable {
     fn point_light_value(
         &self,
         sampler: &mut impl Sample,
+        occupancy: Option<&Occupancy>,
         ijk: UVec3,
-        l: glam::I64Vec3,
-        s: i64,
+        (l, s): (glam::I64Vec3, i64),
         light: Vec3,
         box_: &Aabb,
         step: f32,
@@ -521,7 +578,7 @@ impl ShadowTable {
             let q_idx = q_idx.as_vec3();
             let q = self.origin + self.spacing * q_idx;
             self.bilinear_on_plane(axis, plane as u32, q_idx[ab], q_idx[ac])
-                + integrate_segment(sampler, p, q, step)
+                + segment_integral(occupancy, sampler, p, q, step)
         } else {
             // The segment leaves the (convex) table before the next shell: nothing is beyond.
             let d = light - p;
@@ -592,6 +649,43 @@ impl ShadowTable {
             dims,
             values,
         })
+    }
+}
+
+/// Bilinear value of the dense `nb × nc` plane (row `b`, column `c`, row-major) at
+/// `(b, c)`, clamped to it: the arithmetic of [`ShadowTable::bilinear_on_plane`], value for
+/// value.
+#[inline]
+fn bilinear(plane: &[f32], nb: u32, nc: u32, b: f32, c: f32) -> f32 {
+    let b = b.clamp(0.0, (nb - 1) as f32);
+    let c = c.clamp(0.0, (nc - 1) as f32);
+    let b0 = (b.floor() as u32).min(nb.saturating_sub(2));
+    let c0 = (c.floor() as u32).min(nc.saturating_sub(2));
+    let (tb, tc) = (b - b0 as f32, c - c0 as f32);
+    let at =
+        |db: u32, dc: u32| plane[((b0 + db).min(nb - 1) * nc + (c0 + dc).min(nc - 1)) as usize];
+    let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+    lerp(
+        lerp(at(0, 0), at(0, 1), tc),
+        lerp(at(1, 0), at(1, 1), tc),
+        tb,
+    )
+}
+
+/// `∫ρ ds` along `a → b` ([`integrate_segment`]), or 0 without a sample where `occupancy`
+/// says the segment crosses no cell that may hold density (the same value: every sample
+/// there is 0). Most of a table lies in empty space.
+#[inline]
+fn segment_integral(
+    occupancy: Option<&Occupancy>,
+    s: &mut impl Sample,
+    a: Vec3,
+    b: Vec3,
+    step: f32,
+) -> f32 {
+    match occupancy {
+        Some(o) if !o.segment_may_hold(a, b) => 0.0,
+        _ => integrate_segment(s, a, b, step),
     }
 }
 

@@ -41,6 +41,7 @@ pub use crate::limits::{
     AUTO_SHADOW_RESOLUTION_MAX as MAX_AUTO_RESOLUTION,
     AUTO_SHADOW_RESOLUTION_START as START_RESOLUTION,
 };
+use crate::progress::Progress;
 
 /// Points at which a table's error is measured.
 pub const PROBES: u32 = 8192;
@@ -77,24 +78,34 @@ impl ShadowTable {
         size: TableSize,
         source: ShadowSource,
         occluders: &dyn Occluder,
+        progress: &dyn Progress,
     ) -> Vec<SizedTable> {
         lights
             .iter()
-            .map(|l| Self::build_sized(field, l, size, source, occluders))
+            .map(|l| Self::build_sized(field, l, size, source, occluders, progress))
             .collect()
     }
 
-    /// The table of `light` sized by `size`.
+    /// The table of `light` sized by `size`, each try a phase `shadow table NAME (N³)` of
+    /// `progress`.
     pub fn build_sized<F: DensityField>(
         field: &F,
         light: &Light,
         size: TableSize,
         source: ShadowSource,
         occluders: &dyn Occluder,
+        progress: &dyn Progress,
     ) -> SizedTable {
+        let build = |n: u32| {
+            progress.phase(
+                &format!("shadow table {} ({n}³)", light.name),
+                u64::from(n).pow(3),
+            );
+            Self::build_reporting(field, light, n, source, occluders, progress)
+        };
         match size {
             TableSize::Fixed(n) => SizedTable {
-                table: Self::build_occluded(field, light, n, source, occluders),
+                table: build(n),
                 error: None,
             },
             TableSize::Accurate {
@@ -104,7 +115,7 @@ impl ShadowTable {
                 let cap = finest_useful(field);
                 let mut n = START_RESOLUTION.min(cap);
                 loop {
-                    let table = Self::build_occluded(field, light, n, source, occluders);
+                    let table = build(n);
                     let error = table.error(field, extinction, occluders);
                     if error <= tolerance || n >= cap {
                         return SizedTable {

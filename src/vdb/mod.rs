@@ -159,10 +159,22 @@ pub fn write_file_with(
     file_metadata: &Metadata,
     options: &WriteOptions,
 ) -> Result<u64, VdbError> {
+    write_file_reporting(path, grids, file_metadata, options, &())
+}
+
+/// [`write_file_with`], reporting the leaves written to `progress` (its total is the
+/// grids' leaf count).
+pub fn write_file_reporting(
+    path: &Path,
+    grids: &[GridRef<'_>],
+    file_metadata: &Metadata,
+    options: &WriteOptions,
+    progress: &dyn crate::progress::Progress,
+) -> Result<u64, VdbError> {
     write::check(grids)?;
     let mut size = 0;
     crate::atomic_file::write_atomic_with(path, options, |mut w| {
-        size = write::write_to(&mut w, grids, file_metadata)?;
+        size = write::write_to(&mut w, grids, file_metadata, progress)?;
         Ok(())
     })
     .map_err(|source| VdbError::Io {

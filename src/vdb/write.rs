@@ -13,6 +13,7 @@ use super::metadata::{MetaValue, Metadata};
 use super::values::{ArrayFormat, VdbValue, write_value_array};
 use super::{GridRef, Storage, VdbGrid};
 use crate::grid::{Internal, Leaf, Node, RootEntry, Tree};
+use crate::progress::Progress;
 
 /// Leaves encoded in parallel per batch before they are written in order.
 const LEAF_BATCH: usize = 2048;
@@ -38,7 +39,7 @@ pub fn check(grids: &[GridRef<'_>]) -> Result<(), VdbError> {
 pub fn encode(grids: &[GridRef<'_>], file_metadata: &Metadata) -> Result<Vec<u8>, VdbError> {
     check(grids)?;
     let mut out = Cursor::new(Vec::new());
-    write_to(&mut out, grids, file_metadata).map_err(|e| VdbError::Write(e.to_string()))?;
+    write_to(&mut out, grids, file_metadata, &()).map_err(|e| VdbError::Write(e.to_string()))?;
     Ok(out.into_inner())
 }
 
@@ -51,6 +52,7 @@ pub fn write_to<W: Write + Seek>(
     w: &mut W,
     grids: &[GridRef<'_>],
     file_metadata: &Metadata,
+    progress: &dyn Progress,
 ) -> io::Result<u64> {
     let start = w.stream_position()?;
     let mut head = Vec::with_capacity(HEADER_LEN);
@@ -67,10 +69,18 @@ pub fn write_to<W: Write + Seek>(
     file_metadata.write_to(&mut meta);
     meta.put_i32(grids.len() as i32);
     out.write_all(&meta)?;
+    let leaves: usize = grids
+        .iter()
+        .map(|g| match g {
+            GridRef::Float(g) => g.grid.tree.leaf_count(),
+            GridRef::Vector(g) => g.grid.tree.leaf_count(),
+        })
+        .sum();
+    progress.begin(leaves as u64);
     for g in grids {
         match g {
-            GridRef::Float(g) => write_grid(&mut out, g)?,
-            GridRef::Vector(g) => write_grid(&mut out, g)?,
+            GridRef::Float(g) => write_grid(&mut out, g, progress)?,
+            GridRef::Vector(g) => write_grid(&mut out, g, progress)?,
         }
     }
     let end = out.position()?;
@@ -86,6 +96,7 @@ pub fn write_to<W: Write + Seek>(
 fn write_grid<V: VdbValue, W: Write + Seek>(
     out: &mut Hashed<'_, W>,
     g: &VdbGrid<V>,
+    progress: &dyn Progress,
 ) -> io::Result<()> {
     let type_name = grid_type::<V>(g.storage);
     let mut descriptor = Vec::new();
@@ -113,6 +124,7 @@ fn write_grid<V: VdbValue, W: Write + Seek>(
         for b in &encoded {
             out.write_all(b)?;
         }
+        progress.advance(batch.len() as u64);
     }
     let end_pos = out.position()?;
     let mut offsets = Vec::with_capacity(24);

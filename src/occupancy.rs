@@ -134,6 +134,40 @@ impl Occupancy {
         Some(((r.x * self.dims.y + r.y) * self.dims.z + r.z) as usize)
     }
 
+    /// False when no cell the world segment `a → b` passes through may hold density (its
+    /// index box's cells, so a test of a few cells for a short segment): then every sample
+    /// on it is 0.
+    #[inline]
+    pub fn segment_may_hold(&self, a: Vec3, b: Vec3) -> bool {
+        if self.occupied.is_empty() {
+            return false;
+        }
+        let ia = self.transform.world_to_index(a.as_dvec3());
+        let ib = self.transform.world_to_index(b.as_dvec3());
+        let cell = f64::from(self.cell);
+        let lo = (ia.min(ib) / cell).floor() - self.lo.as_dvec3();
+        let hi = (ia.max(ib) / cell).floor() - self.lo.as_dvec3();
+        let top = (self.dims.as_ivec3() - IVec3::ONE).as_dvec3();
+        if hi.cmplt(DVec3::ZERO).any() || lo.cmpgt(top).any() || !(lo.is_finite() && hi.is_finite())
+        {
+            return false;
+        }
+        let lo = lo.max(DVec3::ZERO).as_uvec3();
+        let hi = hi.min(top).as_uvec3();
+        for x in lo.x..=hi.x {
+            for y in lo.y..=hi.y {
+                let row = ((x * self.dims.y + y) * self.dims.z) as usize;
+                if self.occupied[row + lo.z as usize..=row + hi.z as usize]
+                    .iter()
+                    .any(|&o| o)
+                {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
     /// Fraction of cells occupied (for reports).
     pub fn fill(&self) -> f32 {
         if self.occupied.is_empty() {
@@ -257,6 +291,21 @@ fn ray_box64(o: DVec3, d: DVec3, lo: DVec3, hi: DVec3) -> Option<(f64, f64)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn segments_through_empty_cells_hold_nothing() {
+        let mut grid = Grid::new(Transform::uniform(1.0));
+        grid.tree.set(IVec3::new(40, 3, 3), 1.0);
+        let occ = Occupancy::from_grid(&grid);
+        // Across the leaf at x 40..47, and within one cell of it (the filter's reach).
+        assert!(occ.segment_may_hold(Vec3::new(30.0, 3.0, 3.0), Vec3::new(50.0, 3.0, 3.0)));
+        assert!(occ.segment_may_hold(Vec3::new(34.0, 3.0, 3.0), Vec3::new(35.0, 3.0, 3.0)));
+        // Far from it, outside the occupancy's range, and reversed.
+        assert!(!occ.segment_may_hold(Vec3::new(80.0, 3.0, 3.0), Vec3::new(90.0, 3.0, 3.0)));
+        assert!(!occ.segment_may_hold(Vec3::splat(-500.0), Vec3::splat(-400.0)));
+        assert!(!occ.segment_may_hold(Vec3::new(90.0, 30.0, 3.0), Vec3::new(80.0, 30.0, 3.0)));
+        assert!(occ.segment_may_hold(Vec3::new(50.0, 3.0, 3.0), Vec3::new(30.0, 3.0, 3.0)));
+    }
 
     #[test]
     fn runs_cover_the_leaves_and_skip_the_gaps() {
