@@ -13,6 +13,7 @@ use rayon::prelude::*;
 
 use crate::aabb::Aabb;
 use crate::grid::{Grid, LEAF_DIM, LEAF_LOG2_DIM, LEAF_SIZE, Leaf, LeafMask, Node, Transform};
+use crate::shard::Shard;
 use crate::solid_space::GasObject;
 
 pub use crate::limits::MAX_LEAVES;
@@ -109,6 +110,19 @@ pub fn bake(
     settings: &BakeSettings,
     progress: &dyn Progress,
 ) -> Result<(Grid, BakeReport), BakeError> {
+    bake_part(gas, settings, None, progress)
+}
+
+/// Bakes only shard `shard` of the leaves ([`crate::shard`]): the leaves the model does not
+/// rule out, in index order, split into `count` runs of equal work (voxels to evaluate);
+/// `None` bakes them all. The shards' grids together hold exactly the leaves and tiles of
+/// the whole bake.
+pub fn bake_part(
+    gas: &GasObject,
+    settings: &BakeSettings,
+    shard: Option<Shard>,
+    progress: &dyn Progress,
+) -> Result<(Grid, BakeReport), BakeError> {
     let start = Instant::now();
     let vs = settings.voxel_size;
     if !(vs.is_finite() && vs > 0.0) {
@@ -140,6 +154,22 @@ pub fn bake(
         .map(|c| (leaf_lo + c) << LEAF_LOG2_DIM as i32)
         .collect();
     let vs64 = vs as f64;
+    let origins = match shard {
+        None => origins,
+        Some(shard) => {
+            // The work of each leaf: its voxels inside the range, 0 where the model rules
+            // it out; the shard is its share of the leaves that have work.
+            let work: Vec<(IVec3, u64)> = origins
+                .par_iter()
+                .map(|&o| (o, leaf_work(gas, o, lo, hi, vs64)))
+                .filter(|(_, w)| *w > 0)
+                .collect();
+            let weights: Vec<u64> = work.iter().map(|(_, w)| *w).collect();
+            let range = shard.select(&weights);
+            progress.begin(range.len() as u64);
+            work[range].iter().map(|(o, _)| *o).collect()
+        }
+    };
     let results: Vec<(Option<Box<Leaf>>, u64)> = origins
         .par_chunks(PROGRESS_CHUNK)
         .flat_map_iter(|chunk| {
@@ -188,6 +218,22 @@ fn report(evaluated_leaves: u64, evaluated_voxels: u64, grid: &Grid, start: Inst
 /// One leaf: the density at each voxel centre inside `lo..=hi`, and how many voxels were
 /// evaluated; no leaf when no value is above the cutoff. The values are gathered on the
 /// stack; only a stored leaf is allocated.
+/// The voxels of the leaf at `origin` inside `lo..=hi` that a bake evaluates: 0 when the
+/// model rules the leaf out (the same test [`bake_leaf`] makes).
+fn leaf_work(gas: &GasObject, origin: IVec3, lo: IVec3, hi: IVec3, vs: f64) -> u64 {
+    let from = (lo - origin).max(IVec3::ZERO);
+    let to = (hi - origin).min(IVec3::splat(LEAF_DIM - 1));
+    let region = Aabb::new(
+        voxel_center(origin + from, vs),
+        voxel_center(origin + to, vs),
+    );
+    if gas.may_be_nonzero(&region) {
+        (to - from + IVec3::ONE).as_u64vec3().element_product()
+    } else {
+        0
+    }
+}
+
 fn bake_leaf(
     gas: &GasObject,
     origin: IVec3,

@@ -82,6 +82,7 @@ pub mod scene;
 pub mod schema;
 pub mod shadow;
 pub mod shaping;
+pub mod shard;
 pub mod solid_space;
 pub mod vdb;
 pub mod vdf;

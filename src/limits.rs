@@ -19,6 +19,7 @@
 //! | [`AUTO_SHADOW_RESOLUTION_START`]..[`AUTO_SHADOW_RESOLUTION_MAX`] | 64 to 256 | points per axis of a table sized by accuracy (`render.shadow_tolerance`, 0 < tolerance < 1) |
 //! | [`MAX_IMAGE_SIDE`], [`MAX_PIXELS`] | 16384, 2²⁶ | image width or height, and pixels |
 //! | [`MAX_SPP`] | 65536 | samples per pixel |
+//! | [`MAX_SHARDS`] | 4096 | parts of one frame's sharded bake (`bake --shard K/N`) |
 //! | [`MAX_EXPOSURE_STOPS`] | 64 | PNG exposure either way (`render.exposure`): 2⁶⁴ stays far inside `f32` |
 //! | [`MAX_SAMPLES_PER_RAY`] | 2²⁰ | march steps along the longest ray through the gas (`render.step`, `render.shadow_step`) |
 //! | [`MAX_THREADS`] | 256 | worker threads |
@@ -69,6 +70,8 @@ pub const MAX_IMAGE_SIDE: u32 = 16_384;
 pub const MAX_PIXELS: u64 = 1 << 26;
 /// Most samples per pixel.
 pub const MAX_SPP: u32 = 65_536;
+/// Most shards a frame's bake may be split into.
+pub const MAX_SHARDS: u32 = 4096;
 /// Largest PNG exposure either way, in stops.
 pub const MAX_EXPOSURE_STOPS: f32 = 64.0;
 /// Most march steps along one ray through the gas's box.

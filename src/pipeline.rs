@@ -13,6 +13,7 @@ use crate::preset::LoadedPreset;
 use crate::scene::build;
 use crate::schema::{self, DENSITY_GRID};
 use crate::shadow::{ShadowSource, ShadowTable};
+use crate::shard::{self, Shard};
 use crate::vdb::{GridRef, Metadata, Storage, VdbError, VdbGrid};
 
 /// Options of a bake beyond what the preset says (resolution, voxel size, pixel size and
@@ -180,23 +181,294 @@ pub fn bake_preset(
     options: &BakeOptions,
     progress: &dyn Progress,
 ) -> Result<Baked, BakeError> {
-    let p = &loaded.preset;
-    let voxel_size = p.voxel_size();
-    let pixel_size = p.pixel_size(voxel_size);
-    let time = match options.frame {
-        Some(frame) => {
-            p.validate_frame(frame)
-                .map_err(|(key, message)| BakeError::Frame { key, message })?;
-            p.animation.time_of(frame)
+    let stage = Stage::of(loaded, options)?;
+    let (grid, report) = bake::bake(&stage.gas, &stage.settings(options), progress)?;
+    finish(loaded, options, stage, grid, report, progress)
+}
+
+/// The gas of a bake's frame and its sampling.
+struct Stage {
+    gas: crate::solid_space::GasObject,
+    voxel_size: f32,
+    pixel_size: f32,
+    time: f32,
+}
+
+impl Stage {
+    fn of(loaded: &LoadedPreset, options: &BakeOptions) -> Result<Stage, BakeError> {
+        let p = &loaded.preset;
+        let voxel_size = p.voxel_size();
+        let pixel_size = p.pixel_size(voxel_size);
+        let time = match options.frame {
+            Some(frame) => {
+                p.validate_frame(frame)
+                    .map_err(|(key, message)| BakeError::Frame { key, message })?;
+                p.animation.time_of(frame)
+            }
+            None => 0.0,
+        };
+        Ok(Stage {
+            gas: p.gas_object_at(pixel_size, time),
+            voxel_size,
+            pixel_size,
+            time,
+        })
+    }
+
+    fn settings(&self, options: &BakeOptions) -> BakeSettings {
+        BakeSettings {
+            voxel_size: self.voxel_size,
+            cutoff: options.cutoff,
         }
-        None => 0.0,
+    }
+}
+
+/// The id of a bake: of the preset as baked and the options.
+fn bake_id_of(loaded: &LoadedPreset, options: &BakeOptions) -> Result<(String, String), BakeError> {
+    let toml = loaded
+        .preset
+        .to_toml()
+        .map_err(|e| BakeError::Metadata(e.to_string()))?;
+    let id = schema::bake_id(&[&toml, &format!("{options:?}")]);
+    Ok((toml, id))
+}
+
+/// Bakes shard `shard` of a preset's frame ([`crate::shard`]): a part file's `density`
+/// grid, the model's values in full floats, no tables, with the whole bake's id, its
+/// options (and `in_file`, where its tables go) and `K/N` in its metadata.
+pub fn bake_shard(
+    loaded: &LoadedPreset,
+    options: &BakeOptions,
+    shard: Shard,
+    in_file: bool,
+    progress: &dyn Progress,
+) -> Result<(VdbGrid, BakeReport), BakeError> {
+    let stage = Stage::of(loaded, options)?;
+    let (grid, report) =
+        bake::bake_part(&stage.gas, &stage.settings(options), Some(shard), progress)?;
+    let (toml, id) = bake_id_of(loaded, options)?;
+    let p = &loaded.preset;
+    let mut metadata = schema::density_metadata(
+        &loaded.name,
+        p.model.name(),
+        toml,
+        stage.pixel_size,
+        UpAxis::Y,
+    );
+    metadata.insert(schema::META_BAKE_ID, crate::vdb::MetaValue::String(id));
+    metadata.insert(
+        schema::META_SHARD,
+        crate::vdb::MetaValue::String(shard.to_string()),
+    );
+    metadata.insert(
+        schema::META_SHARD_OPTIONS,
+        crate::vdb::MetaValue::String(shard::encode_options(options, in_file)),
+    );
+    let part = VdbGrid {
+        name: DENSITY_GRID.into(),
+        metadata,
+        grid,
+        storage: shard::part_storage(options.storage),
     };
-    let gas = p.gas_object_at(pixel_size, time);
-    let settings = BakeSettings {
+    Ok((part, report))
+}
+
+/// Why parts could not be merged.
+#[derive(Debug, thiserror::Error)]
+pub enum MergeError {
+    /// A part could not be read.
+    #[error("{}", read_message(path, source))]
+    Read {
+        /// The part.
+        path: String,
+        /// Why.
+        source: VdbError,
+    },
+    /// A part is not one, or does not belong with the others.
+    #[error("{0}")]
+    Mismatch(String),
+    /// The preset stored in the parts is not valid.
+    #[error("{path}: the stored preset: {source}")]
+    Preset {
+        /// The part.
+        path: String,
+        /// Why.
+        source: crate::preset::PresetError,
+    },
+    /// Finishing the bake failed.
+    #[error(transparent)]
+    Bake(#[from] BakeError),
+}
+
+/// `PATH: why`, without the path twice where the error names it already.
+fn read_message(path: &str, source: &VdbError) -> String {
+    match source {
+        VdbError::Io { .. } => source.to_string(),
+        _ => format!("{path}: {source}"),
+    }
+}
+
+/// Joins the parts at `paths` (in any order) of one sharded bake and finishes it as
+/// [`bake_preset`] does: the same [`Baked`] (and so, written the same way, the same bytes).
+/// Returns it and whether its tables go into the density's file (`in_file`).
+///
+/// The parts are read one at a time and their leaves moved into the result, so memory is
+/// the result plus one part.
+pub fn merge_parts(
+    paths: &[std::path::PathBuf],
+    progress: &dyn Progress,
+) -> Result<(Baked, bool), MergeError> {
+    let text = |g: &VdbGrid, key: &str| {
+        g.metadata
+            .get(key)
+            .and_then(|v| v.as_str())
+            .map(str::to_string)
+    };
+    let mut grid: Option<crate::grid::Grid> = None;
+    let mut first: Option<(String, String, String, String, u32)> = None;
+    let mut seen: std::collections::BTreeMap<u32, String> = Default::default();
+    progress.phase("merging", paths.len() as u64);
+    for path in paths {
+        let shown = path.display().to_string();
+        let file = crate::vdb::read_file(path).map_err(|source| MergeError::Read {
+            path: shown.clone(),
+            source,
+        })?;
+        let part = file
+            .grids
+            .into_iter()
+            .filter_map(|g| g.grid)
+            .find(|g| g.name == DENSITY_GRID)
+            .ok_or_else(|| {
+                MergeError::Mismatch(format!(
+                    "{shown}: no `density` grid: not a part of a sharded bake"
+                ))
+            })?;
+        let (Some(tag), Some(id), Some(opts), Some(toml)) = (
+            text(&part, schema::META_SHARD),
+            text(&part, schema::META_BAKE_ID),
+            text(&part, schema::META_SHARD_OPTIONS),
+            text(&part, schema::META_PARAMETERS),
+        ) else {
+            return Err(MergeError::Mismatch(format!(
+                "{shown}: not a part of a sharded bake (no `{}`): bake it with `gasvdb bake PRESET --shard K/N`",
+                schema::META_SHARD
+            )));
+        };
+        let shard: Shard = tag
+            .parse()
+            .map_err(|e| MergeError::Mismatch(format!("{shown}: `{}`: {e}", schema::META_SHARD)))?;
+        let name = text(&part, schema::META_PRESET).unwrap_or_default();
+        match &first {
+            None => first = Some((id.clone(), opts, toml, name, shard.count)),
+            Some((id0, _, _, name0, n0)) => {
+                if shard.count != *n0 {
+                    return Err(MergeError::Mismatch(format!(
+                        "{shown} is shard {shard}, but {} is one of {n0}: the parts come from different splits",
+                        seen.values().next().cloned().unwrap_or_default()
+                    )));
+                }
+                if &id != id0 {
+                    return Err(MergeError::Mismatch(format!(
+                        "{shown} (preset `{name}`) belongs to a different bake than {} (preset `{name0}`): the preset or the options differ",
+                        seen.values().next().cloned().unwrap_or_default()
+                    )));
+                }
+            }
+        }
+        if let Some(other) = seen.insert(shard.index, shown.clone()) {
+            return Err(MergeError::Mismatch(format!(
+                "shard {shard} is given twice: {other} and {shown}"
+            )));
+        }
+        match &mut grid {
+            None => grid = Some(part.grid),
+            Some(g) => join_into(g, part.grid),
+        }
+        progress.advance(1);
+    }
+    let Some((id, opts, toml, name, count)) = first else {
+        return Err(MergeError::Mismatch("no parts to merge".into()));
+    };
+    let missing: Vec<String> = (1..=count)
+        .filter(|k| !seen.contains_key(k))
+        .map(|k| format!("{k}/{count}"))
+        .collect();
+    if !missing.is_empty() {
+        return Err(MergeError::Mismatch(format!(
+            "missing shard{} {} of bake {id}",
+            if missing.len() == 1 { "" } else { "s" },
+            missing.join(", ")
+        )));
+    }
+    let origin = format!("the parts of {}", paths[0].display());
+    let loaded =
+        crate::preset::parse(&name, &origin, &toml).map_err(|source| MergeError::Preset {
+            path: paths[0].display().to_string(),
+            source,
+        })?;
+    let (options, in_file) = shard::decode_options(&opts).map_err(|e| {
+        MergeError::Mismatch(format!(
+            "{}: `{}`: {e}",
+            paths[0].display(),
+            schema::META_SHARD_OPTIONS
+        ))
+    })?;
+    let (_, check) = bake_id_of(&loaded, &options)?;
+    if check != id {
+        return Err(MergeError::Mismatch(format!(
+            "{}: the stored preset and options do not give the parts' bake id {id} (written by another version of gasvdb?)",
+            paths[0].display()
+        )));
+    }
+    let stage = Stage::of(&loaded, &options)?;
+    let mut grid = grid.unwrap_or_else(|| {
+        crate::grid::Grid::new(crate::grid::Transform::uniform(f64::from(stage.voxel_size)))
+    });
+    let report = BakeReport {
+        evaluated_leaves: 0,
+        evaluated_voxels: 0,
+        leaves: grid.tree.leaf_count(),
+        tiles: 0,
+        active_voxels: grid.tree.active_voxel_count(),
+        seconds: 0.0,
+    };
+    grid.tree.prune_inactive();
+    Ok((
+        finish(&loaded, &options, stage, grid, report, progress)?,
+        in_file,
+    ))
+}
+
+/// Copies the leaves and active tiles of `part` into `into` (then `part` is dropped).
+fn join_into(into: &mut crate::grid::Grid, part: crate::grid::Grid) {
+    let mut tiles = Vec::new();
+    part.tree
+        .visit_active_tiles(&mut |o, log2, v| tiles.push((o, log2, v)));
+    part.tree
+        .visit_leaves(&mut |leaf| into.tree.insert_leaf(Box::new(leaf.clone())));
+    for (o, log2, v) in tiles {
+        into.tree.set_tile(o, log2, v, true);
+    }
+}
+
+/// The rest of a bake once its density is sampled: shadow tables, the axis turn, value
+/// scaling and metadata.
+fn finish(
+    loaded: &LoadedPreset,
+    options: &BakeOptions,
+    stage: Stage,
+    mut grid: crate::grid::Grid,
+    report: BakeReport,
+    progress: &dyn Progress,
+) -> Result<Baked, BakeError> {
+    let p = &loaded.preset;
+    let Stage {
+        gas,
         voxel_size,
-        cutoff: options.cutoff,
-    };
-    let (mut grid, report) = bake::bake(&gas, &settings, progress)?;
+        pixel_size,
+        time,
+    } = stage;
     grid.tree.prune_inactive();
     let start = Instant::now();
     let source = match options.up {
@@ -248,10 +520,7 @@ pub fn bake_preset(
     if scale != 1.0 {
         grid.transform = grid.transform.scaled(scale as f64);
     }
-    let toml = p
-        .to_toml()
-        .map_err(|e| BakeError::Metadata(e.to_string()))?;
-    let id = schema::bake_id(&[&toml, &format!("{options:?}")]);
+    let (toml, id) = bake_id_of(loaded, options)?;
     let mut metadata =
         schema::density_metadata(&loaded.name, p.model.name(), toml, pixel_size, options.up);
     if let Some(frame) = options.frame {

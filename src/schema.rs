@@ -14,6 +14,7 @@
 //! | | `gasvdb:density_units`, `gasvdb:density_scale`, `gasvdb:extinction` | what the values are: σt = τ·ρ (the command line's default), ρ (`--raw-density`) or K·ρ; K; τ |
 //! | | `gasvdb:scale` | world units → file units (`bake --scale`; the extinction is per file unit) |
 //! | | `gasvdb:frame`, `gasvdb:time`, `gasvdb:fps` | a frame of a sequence: its number, `(frame − 1) / fps` seconds, the rate |
+//! | | `gasvdb:shard`, `gasvdb:shard_options` | a part of a sharded bake: `K/N`, and the whole bake's options ([`crate::shard`]); its `gasvdb:bake_id` is the whole bake's |
 //! | `vel` (frames only) | `vector_type` | `contravariant relative` (OpenVDB's and Houdini's velocity type) |
 //! | | `gasvdb:velocity_unit` | `world units per second` |
 //! | | `gasvdb:up`, `gasvdb:frame`, `gasvdb:time` | as the density's |
@@ -161,6 +162,10 @@ pub const META_LIGHT_INTENSITY: &str = "gasvdb:light_intensity";
 pub const META_SOURCE: &str = "gasvdb:shadow_source";
 /// Shadow grid metadata: points per axis (the largest).
 pub const META_RESOLUTION: &str = "gasvdb:shadow_resolution";
+/// A part of a sharded bake: `K/N` ([`crate::shard`]).
+pub const META_SHARD: &str = "gasvdb:shard";
+/// A part's bake options ([`crate::shard::encode_options`]).
+pub const META_SHARD_OPTIONS: &str = "gasvdb:shard_options";
 /// Shadow grid metadata: points along each axis.
 pub const META_DIMS: &str = "gasvdb:shadow_dims";
 /// Shadow grid metadata: what the values mean.

@@ -10,8 +10,8 @@ use super::frames::{
 };
 use super::progress::Bar;
 use super::{
-    CliError, SceneArgs, float, grid_overrides, load_preset, output, parse_non_negative,
-    parse_number, parse_whole, push, whole, with_threads,
+    CliError, OutputArgs, SceneArgs, float, grid_overrides, load_preset, output,
+    parse_non_negative, parse_number, parse_whole, push, whole, with_threads,
 };
 use gasvdb::atomic_file::WriteOptions;
 use gasvdb::grid::UpAxis;
@@ -87,19 +87,18 @@ pub struct BakeArgs {
     /// gasvdb's readers.
     #[arg(long, value_name = "S", default_value = "1", value_parser = parse_scale)]
     pub scale: f32,
-    /// Replace a read-only output file.
-    #[arg(long)]
-    pub force: bool,
-    /// Print the summary as JSON.
-    #[arg(long)]
-    pub json: bool,
-    /// No progress bar and no summary line.
-    #[arg(short, long)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub out: OutputArgs,
     #[command(flatten)]
     pub scene: SceneArgs,
     #[command(flatten)]
     pub frames: FrameArgs,
+    /// Bake only part K of N of the frame's leaves (balanced by their work), without shadow
+    /// tables, into a part file for `gasvdb merge` [default output: PRESET.shardKofN.vdb].
+    /// The merged parts are byte for byte this bake without `--shard`. With `--frames`, one
+    /// frame only.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<gasvdb::shard::Shard>,
 }
 
 impl BakeArgs {
@@ -154,6 +153,9 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
     estimate
         .check(args.scene.max_memory())
         .map_err(|e| CliError::bad_input(format!("{}: {e}", loaded.origin)))?;
+    if let Some(shard) = args.shard {
+        return run_shard(args, &loaded, options, shard);
+    }
     if let Some(frames) = args.frames.list() {
         return run_sequence(args, &loaded, options, &frames);
     }
@@ -161,11 +163,8 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{}.vdb", loaded.name)));
-    let write = WriteOptions { force: args.force };
-    write
-        .check(&output)
-        .map_err(|e| CliError::bad_input(format!("{}: {e}", output.display())))?;
-    let bar = Bar::new(&format!("baking {}", loaded.name), args.quiet || args.json);
+    let write = args.out.writer(&output)?;
+    let bar = args.out.bar(&format!("baking {}", loaded.name));
     let baked = with_threads(args.scene.threads, || {
         pipeline::bake_preset(&loaded, &options, &bar)
     })?
@@ -180,7 +179,7 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
     let rate = r.evaluated_voxels as f64 / r.seconds.max(1e-9);
     let tables = baked.shadows.len();
     let table_dims = baked.shadows.first().map(|t| t.dims().x);
-    if args.json {
+    if args.out.json {
         return output::json(&json!({
             "preset": loaded.name,
             "output": output.display().to_string(),
@@ -202,7 +201,7 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
             "pixel_size": baked.pixel_size,
         }));
     }
-    if !args.quiet {
+    if !args.out.quiet {
         output::line(format!(
             "baked {} into {}: {} active voxels, {} leaves, {} tiles, {:.2} s, {:.1} M voxels/s, {} shadow table{}{} in {:.2} s, file {} written in {:.2} s, grid memory {} (voxel {}, pixel size {})",
             loaded.name,
@@ -226,6 +225,73 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// Bakes one shard of a frame (or of the still) into a part file.
+fn run_shard(
+    args: &BakeArgs,
+    loaded: &gasvdb::LoadedPreset,
+    mut options: BakeOptions,
+    shard: gasvdb::shard::Shard,
+) -> Result<(), CliError> {
+    match args.frames.list().as_deref() {
+        None => {}
+        Some([frame]) => options.frame = Some(*frame),
+        Some(_) => {
+            return Err(CliError::bad_input(
+                "--shard bakes part of one frame: give --frames N with one frame, and a job per frame",
+            ));
+        }
+    }
+    let output = args.output.clone().unwrap_or_else(|| {
+        PathBuf::from(format!(
+            "{}.shard{}of{}.vdb",
+            loaded.name, shard.index, shard.count
+        ))
+    });
+    let write = args.out.writer(&output)?;
+    let bar = args
+        .out
+        .bar(&format!("baking {} shard {shard}", loaded.name));
+    let (part, report) = with_threads(args.scene.threads, || {
+        pipeline::bake_shard(loaded, &options, shard, args.shadows_in_file, &bar)
+    })?
+    .map_err(|e| CliError::bad_input(format!("{}: {e}", loaded.origin)))?;
+    make_parent(&output)?;
+    let size = gasvdb::vdb::write_file_reporting(
+        &output,
+        &[gasvdb::vdb::GridRef::Float(&part)],
+        &gasvdb::vdb::Metadata::new(),
+        &write,
+        &bar,
+    )
+    .map_err(|e| CliError::failure(format!("writing {}: {e}", output.display())))?;
+    bar.finish();
+    if args.out.json {
+        return output::json(&json!({
+            "preset": loaded.name,
+            "output": output.display().to_string(),
+            "shard": shard.to_string(),
+            "frame": options.frame,
+            "leaves": part.grid.tree.leaf_count(),
+            "active_voxels": part.grid.tree.active_voxel_count(),
+            "evaluated_voxels": report.evaluated_voxels,
+            "seconds": report.seconds,
+            "file_bytes": size,
+        }));
+    }
+    if !args.out.quiet {
+        output::line(format!(
+            "baked shard {shard} of {} into {}: {} active voxels, {} leaves, {:.2} s, file {} (merge the parts with `gasvdb merge`)",
+            loaded.name,
+            output.display(),
+            part.grid.tree.active_voxel_count(),
+            part.grid.tree.leaf_count(),
+            report.seconds,
+            human_bytes(size),
+        ))?;
+    }
+    Ok(())
+}
+
 /// Bakes frames of the preset's `[animation]`, one file each.
 fn run_sequence(
     args: &BakeArgs,
@@ -244,8 +310,13 @@ fn run_sequence(
             CliError::bad_input(format!("{}: key `{key}`: {message}", loaded.origin))
         })?;
     }
-    let write = WriteOptions { force: args.force };
-    let bar = Bar::new(&format!("baking {}", loaded.name), args.quiet || args.json);
+    let write = WriteOptions {
+        force: args.out.force,
+    };
+    let bar = Bar::new(
+        &format!("baking {}", loaded.name),
+        args.out.quiet || args.out.json,
+    );
     gasvdb::progress::Progress::begin(&bar, frames.len() as u64);
     let start = std::time::Instant::now();
     let (mut done, mut skipped, mut bytes) = (Vec::new(), 0usize, 0u64);
@@ -282,7 +353,7 @@ fn run_sequence(
     bar.finish();
     let seconds = start.elapsed().as_secs_f64();
     let rate = done.len() as f64 / seconds.max(1e-9);
-    if args.json {
+    if args.out.json {
         return output::json(&json!({
             "preset": loaded.name,
             "pattern": pattern.display().to_string(),
@@ -293,7 +364,7 @@ fn run_sequence(
             "bytes": bytes,
         }));
     }
-    if !args.quiet {
+    if !args.out.quiet {
         output::line(format!(
             "baked {} of {} into {}{}: {seconds:.2} s, {rate:.2} frames/s, {}",
             frames_phrase(done.len()),
@@ -315,7 +386,7 @@ fn parse_scale(s: &str) -> Result<f32, String> {
 }
 
 /// Writes a bake: tables in the sidecar unless `in_file`; returns the bytes written.
-fn write_baked(
+pub(super) fn write_baked(
     baked: &pipeline::Baked,
     path: &std::path::Path,
     write: &WriteOptions,

@@ -8,6 +8,7 @@ mod compare;
 mod export;
 mod frames;
 mod info;
+mod merge;
 mod output;
 mod progress;
 mod render;
@@ -47,12 +48,47 @@ pub enum Command {
     Export(export::ExportTarget),
     /// Describe the grids of a .vdb file (ours or any other float VDB).
     Info(info::InfoArgs),
+    /// Join the parts of a sharded bake (`bake --shard K/N`) into the file one bake writes.
+    Merge(merge::MergeArgs),
     /// List the embedded presets, one line each.
     Presets(sample::PresetsArgs),
     /// Render a preset or a .vdb file with the built-in volume marcher, to EXR and PNG.
     Render(render::RenderArgs),
     /// Print the density of a preset's gas at world points (for debugging presets).
     Sample(sample::SampleArgs),
+}
+
+/// Options of every command that writes files and prints a summary.
+#[derive(Debug, Args)]
+pub struct OutputArgs {
+    /// Replace read-only output files (their mode is kept).
+    #[arg(long)]
+    pub force: bool,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// No progress bar and no summary line.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+impl OutputArgs {
+    /// The write options, once `path` is checked writable (exit 2 if not).
+    pub fn writer(
+        &self,
+        path: &std::path::Path,
+    ) -> Result<gasvdb::atomic_file::WriteOptions, CliError> {
+        let write = gasvdb::atomic_file::WriteOptions { force: self.force };
+        write
+            .check(path)
+            .map_err(|e| CliError::bad_input(format!("{}: {e}", path.display())))?;
+        Ok(write)
+    }
+
+    /// A progress bar labelled `what`, silent with `--quiet` or `--json`.
+    pub fn bar(&self, what: &str) -> progress::Bar {
+        progress::Bar::new(what, self.quiet || self.json)
+    }
 }
 
 /// Options every command that loads a scene shares.
@@ -130,6 +166,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Bake(args) => bake::run(&args),
         Command::Compare(args) => compare::run(&args),
+        Command::Merge(args) => merge::run(&args),
         Command::Export(target) => export::run(&target),
         Command::Info(args) => info::run(&args),
         Command::Presets(args) => sample::presets(&args),

@@ -13,8 +13,8 @@ use super::frames::{
 };
 use super::progress::Bar;
 use super::{
-    CliError, SceneArgs, array, float, grid_overrides, output, parse_number, parse_point,
-    parse_whole, push, whole, with_threads,
+    CliError, OutputArgs, SceneArgs, array, float, grid_overrides, output, parse_number,
+    parse_point, parse_whole, push, whole, with_threads,
 };
 use gasvdb::atomic_file::{self, WriteOptions};
 use gasvdb::pipeline::BakeOptions;
@@ -110,15 +110,8 @@ pub struct RenderArgs {
     /// preset's fps.
     #[arg(long, value_name = "FILE.png", requires = "frames")]
     pub apng: Option<PathBuf>,
-    /// Replace read-only output files.
-    #[arg(long)]
-    pub force: bool,
-    /// Print the summary as JSON.
-    #[arg(long)]
-    pub json: bool,
-    /// No progress bar and no summary line.
-    #[arg(short, long)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub out: OutputArgs,
     #[command(flatten)]
     pub scene: SceneArgs,
     #[command(flatten)]
@@ -200,7 +193,9 @@ impl RenderArgs {
 
 /// Runs `gasvdb render`.
 pub fn run(args: &RenderArgs) -> Result<(), CliError> {
-    let write = WriteOptions { force: args.force };
+    let write = WriteOptions {
+        force: args.out.force,
+    };
     for out in &args.outputs {
         match out
             .extension()
@@ -241,7 +236,10 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         let job = RenderJob::from_input(&args.input, &options)
             .map_err(|e| CliError::bad_input(e.to_string()))?;
         output::warnings(&job.warnings);
-        let bar = Bar::new(&format!("rendering {}", job.name), args.quiet || args.json);
+        let bar = Bar::new(
+            &format!("rendering {}", job.name),
+            args.out.quiet || args.out.json,
+        );
         let image = job.render(&bar);
         bar.finish();
         Ok((job, image))
@@ -259,7 +257,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         .iter()
         .map(|p| p.display().to_string())
         .collect();
-    if args.json {
+    if args.out.json {
         return output::json(&json!({
             "name": job.name,
             "width": image.width,
@@ -275,7 +273,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
             "warnings": job.warnings,
         }));
     }
-    if !args.quiet {
+    if !args.out.quiet {
         output::line(format!(
             "rendered {} at {}×{}, {} spp, step {}, τ {}, shadows: {shadows}, in {:.2} s → {}",
             job.name,
@@ -328,7 +326,7 @@ fn run_sequence(
     let from_files = has_frame_number(std::path::Path::new(&args.input));
     let bar = Bar::new(
         &format!("rendering {}", args.input),
-        args.quiet || args.json,
+        args.out.quiet || args.out.json,
     );
     gasvdb::progress::Progress::begin(&bar, frames.len() as u64);
     let start = Instant::now();
@@ -383,7 +381,7 @@ fn run_sequence(
     }
     let seconds = start.elapsed().as_secs_f64();
     let rate = done.len() as f64 / seconds.max(1e-9);
-    if args.json {
+    if args.out.json {
         return output::json(&json!({
             "input": args.input,
             "frames": done,
@@ -392,7 +390,7 @@ fn run_sequence(
             "frames_per_second": rate,
         }));
     }
-    if !args.quiet {
+    if !args.out.quiet {
         output::line(format!(
             "rendered {} of {}{}: {seconds:.2} s, {rate:.2} frames/s",
             frames_phrase(done.len()),

@@ -1,0 +1,120 @@
+#!/usr/bin/env bash
+# Issue 14's ratios in one run, side by side with the peers on this machine:
+#  1. bake rate of a dense cube of basic_gas (7 octaves: pixel size 0.01, 4 lattice cells
+#     across) against Blender 5.0.1's Geometry Nodes Volume Cube + Noise Texture (detail 6)
+#  2. render of the same 129³ cube, 320×240, step and shadow step one voxel: gasvdb with
+#     traced shadows and with tables against OpenVDB's vdb_render (single scattering)
+#  3. writing the 256³ cube: gasvdb against pyopenvdb, blosc and zip, time and size
+#  4. shadow tables against the density for the default steam-teacup bake, and 128³/256³
+#  5. peak memory of steam-teacup at 768 against its grid's memory
+#  6. evaluated / active voxels for every preset
+#
+#   tools/bench/speed.sh [OUT_DIR]   (needs vdb_render, /usr/bin/python3 with pyopenvdb, and
+#                                     PYTHON=the venv's Python with bpy for Blender)
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+out="${1:-/tmp/gasvdb-bench-speed}"
+mkdir -p "$out"
+cargo build --release -q
+bin=$PWD/target/release/gasvdb
+py=/usr/bin/python3
+bpy_py="${PYTHON:-$HOME/.cache/gasvdb/venv-py311/bin/python}"
+json() { python3 -c "import json,sys; d=json.load(sys.stdin); print($1)"; }
+secs() { local s e; s=$(date +%s.%N); "$@" > /dev/null 2>&1; e=$(date +%s.%N); echo "$e - $s" | bc -l; }
+ratio() { echo "$1 / $2" | bc -l | xargs printf '%.2f'; }
+
+cat > "$out/cube.toml" <<'TOML'
+description = "benchmark: a dense cube of basic_gas, 7 octaves"
+[model.basic_gas]
+max_density = 0.57
+exponent = 1.0
+[object]
+bounds_min = [-1.0, -1.0, -1.0]
+bounds_max = [1.0, 1.0, 1.0]
+noise_scale = [2.0, 2.0, 2.0]
+noise_translation = [10.0, 10.0, 10.0]
+pixel_size = 0.01
+[[light]]
+name = "key"
+type = "sun"
+direction = [0.5, -0.6, 0.6]
+intensity = [3.0, 3.0, 3.0]
+[camera]
+position = [0.0, 0.5, 4.5]
+look_at = [0.0, 0.0, 0.0]
+fov_deg = 40.0
+width = 320
+height = 240
+[render]
+extinction = 2.0
+TOML
+
+echo "== 1. bake rate (dense cube, 7 octaves)"
+for res in 128 256; do
+  for t in 1 2; do
+    r=$("$bin" bake "$out/cube.toml" --resolution $res --no-shadows --threads $t --json -o "$out/cube$res.vdb" | json 'd["voxels_per_second"]')
+    printf 'gasvdb %3s³ %d thread%s  %6.1f M voxels/s\n' $res $t "$([ $t = 1 ] && echo ' ' || echo s)" "$(echo "$r / 1e6" | bc -l)"
+    [ $res = 128 ] && [ $t = 2 ] && ours128=$r
+  done
+done
+if "$bpy_py" -c 'import bpy' 2>/dev/null; then
+  b=$("$bpy_py" tools/bench/blender_volume_cube.py -- 128 2>/dev/null | sed -n 's/.*voxels_per_second \([0-9]*\).*/\1/p')
+  printf 'Blender Volume Cube 128³      %6.1f M voxels/s\n' "$(echo "$b / 1e6" | bc -l)"
+  echo "ratio gasvdb / Blender at 128³: $(ratio "$ours128" "$b")×"
+fi
+
+echo "== 2. render, 129³ cube, 320×240, step and shadow step 1 voxel"
+"$bin" bake "$out/cube.toml" --resolution 129 --raw-density -q -o "$out/cube129.vdb"
+vs=$(echo "2 / 128" | bc -l)
+t_table=$(secs "$bin" render "$out/cube129.vdb" -q --shadows table -o "$out/r-table.exr")
+t_traced=$(secs "$bin" render "$out/cube129.vdb" -q --shadows traced --shadow-step "$vs" -o "$out/r-traced.exr")
+sc=$(echo "2 * $vs" | bc -l)
+t_vdb=$(secs vdb_render "$out/cube129.vdb" "$out/r-vdb_render.exr" -name density -res 320x240 -step 1 -shadowstep 1 \
+  -translate 0,0.5,4.5 -lookat 0,0,0 -fov 51.2 -light 0.5,-0.6,0.6,1,1,1 -scatter "$sc,$sc,$sc" -absorb 0,0,0 -gain 0 -cpus 0)
+printf 'gasvdb tables %.3f s, traced %.3f s, vdb_render %.3f s\n' "$t_table" "$t_traced" "$t_vdb"
+echo "ratio vdb_render / gasvdb traced: $(ratio "$t_vdb" "$t_traced")×, vdb_render / gasvdb tables: $(ratio "$t_vdb" "$t_table")×"
+
+echo "== 3. writing the 256³ cube"
+for codec in blosc zip; do
+  w=$("$bin" bake "$out/cube.toml" --resolution 256 --no-shadows --compression $codec --json -o "$out/w-$codec.vdb" | json 'd["write_seconds"]')
+  read -r tw size < <("$py" - "$out/w-$codec.vdb" "$out/ov-$codec.vdb" $codec <<'PY'
+import sys, time, os, pyopenvdb as vdb
+src, dst, codec = sys.argv[1:]
+grids, meta = vdb.readAll(src)
+for g in grids:
+    g.gridClass = vdb.GridClass.UNKNOWN   # OpenVDB writes fog volumes with blosc only
+best = None
+for _ in range(3):
+    t = time.perf_counter(); vdb.write(dst, grids=grids); t = time.perf_counter() - t
+    best = t if best is None else min(best, t)
+print(f"{best:.3f} {os.path.getsize(dst)}")
+PY
+)
+  # pyopenvdb writes blosc by default; for zip, vdb_tool's codec=zip on the same grid.
+  if [ $codec = zip ]; then
+    tw=$(secs vdb_tool -read "$out/ov-blosc.vdb" -write codec=zip "$out/ov-zip.vdb"); size=$(stat -c %s "$out/ov-zip.vdb")
+    peer="vdb_tool (read+write)"
+  else
+    peer=pyopenvdb
+  fi
+  printf '%-5s gasvdb %.3f s %9d B   %s %.3f s %9d B   time ratio %s, size ratio %s\n' $codec "$w" \
+    "$(stat -c %s "$out/w-$codec.vdb")" "$peer" "$tw" "$size" "$(ratio "$w" "$tw")" "$(ratio "$(stat -c %s "$out/w-$codec.vdb")" "$size")"
+done
+
+echo "== 4. shadow tables against the density (steam-teacup)"
+for r in "" "--shadow-resolution 128" "--shadow-resolution 256"; do
+  "$bin" bake steam-teacup $r --json -o "$out/steam.vdb" | json '"%-24s density %.3f s, tables %.3f s (%.1f× the density)" % ("'"${r:-default (sized by accuracy)}"'", d["seconds"], d["shadow_seconds"], d["shadow_seconds"] / d["seconds"])'
+done
+
+echo "== 5. peak memory, steam-teacup --resolution 768"
+/usr/bin/time -v "$bin" bake steam-teacup --resolution 768 --json -o "$out/steam768.vdb" > "$out/s768.json" 2> "$out/s768.time"
+rss=$(sed -n 's/.*Maximum resident set size (kbytes): //p' "$out/s768.time")
+grid=$(json 'd["grid_memory_bytes"]' < "$out/s768.json")
+echo "peak RSS $(echo "$rss / 1024" | bc) MiB, grid $(echo "$grid / 1048576" | bc) MiB: $(ratio "$rss * 1024" "$grid")× the grid"
+rm -f "$out"/steam768*
+
+echo "== 6. evaluated / active voxels"
+for p in $("$bin" presets --json | json '" ".join(x["name"] for x in d)'); do
+  "$bin" bake "$p" --no-shadows --json -o "$out/e.vdb" | json '"%-16s evaluated %10d active %10d ratio %6.1f" % ("'"$p"'", d["evaluated_voxels"], d["active_voxels"], d["evaluated_voxels"] / max(d["active_voxels"], 1))'
+done
+"$bin" bake smoke-column --resolution 512 --no-shadows --json -o "$out/e.vdb" | json '"%-16s evaluated %10d active %10d ratio %6.1f" % ("smoke-column 512", d["evaluated_voxels"], d["active_voxels"], d["evaluated_voxels"] / max(d["active_voxels"], 1))'
