@@ -126,7 +126,7 @@ impl NoiseLattice {
     /// flat indices built with shifts.
     #[inline]
     pub fn fast_noise(&self, p: Vec3) -> f32 {
-        let (fx, fy, fz) = (p.x.floor(), p.y.floor(), p.z.floor());
+        let (fx, fy, fz) = (floor(p.x), floor(p.y), floor(p.z));
         let (ix, iy, iz) = (fx as i32, fy as i32, fz as i32);
         let x0 = ((ix & LATTICE_MASK) as usize) << (2 * LATTICE_SHIFT);
         let x1 = ((ix.wrapping_add(1) & LATTICE_MASK) as usize) << (2 * LATTICE_SHIFT);
@@ -147,6 +147,20 @@ impl NoiseLattice {
         let p_face2 = p_l2 + t1 * (p_r2 - p_l2);
         let t1 = p.z - fz;
         p_face2 + t1 * (p_face1 - p_face2)
+    }
+}
+
+/// `x.floor()` without libm's `floorf` (a call, not inlined, without SSE4.1: 8 % of a
+/// bake): truncate and step down where that rounded up. Beyond 2²³ every `f32` is a whole
+/// number already; NaN stays NaN. Equal to `floor` for every input (a −0 becomes +0, which
+/// the interpolation's `t · (b − a)` terms cannot tell apart).
+#[inline]
+fn floor(x: f32) -> f32 {
+    if x.abs() < 8_388_608.0 {
+        let t = x as i32 as f32;
+        if t > x { t - 1.0 } else { t }
+    } else {
+        x
     }
 }
 
@@ -284,6 +298,22 @@ impl Turbulence {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn floor_is_libm_floor() {
+        let mut rng = crate::drand48::Drand48::seeded(7);
+        for i in 0..200_000 {
+            let u = rng.next_f64();
+            let x = match i % 4 {
+                0 => (u as f32 - 0.5) * 200.0,
+                1 => (u as f32 - 0.5) * 3.0e7,
+                2 => (i as f32 - 100_000.0) * 0.25,
+                _ => f32::from_bits((u * u32::MAX as f64) as u32),
+            };
+            let (a, b) = (floor(x), x.floor());
+            assert!(a == b || (a.is_nan() && b.is_nan()), "{x}: {a} vs {b}");
+        }
+    }
 
     /// A test-only point generator (drand48 seeded), so tests need no extra crate.
     fn points(seed: i64, n: usize, half_extent: f64) -> Vec<Vec3> {

@@ -118,10 +118,10 @@ impl Baked {
         options: &WriteOptions,
         progress: &dyn Progress,
     ) -> Result<u64, VdbError> {
-        let floats = self.vdb_grids();
-        let mut grids = vec![GridRef::Float(&floats[0])];
+        let tables = self.shadow_grids();
+        let mut grids = vec![GridRef::Float(&self.density)];
         grids.extend(self.velocity.iter().map(GridRef::Vector));
-        grids.extend(floats[1..].iter().map(GridRef::Float));
+        grids.extend(tables.iter().map(GridRef::Float));
         write_reporting(path, &grids, options, progress)
     }
 
@@ -135,10 +135,10 @@ impl Baked {
         options: &WriteOptions,
         progress: &dyn Progress,
     ) -> Result<(u64, Option<u64>), VdbError> {
-        let floats = self.vdb_grids();
+        let tables = self.shadow_grids();
         let side = schema::sidecar_path(path);
-        let side_size = if floats.len() > 1 {
-            let grids = crate::vdb::floats(&floats[1..]);
+        let side_size = if !tables.is_empty() {
+            let grids = crate::vdb::floats(&tables);
             Some(write_reporting(&side, &grids, options, progress)?)
         } else {
             if side.exists() {
@@ -149,7 +149,7 @@ impl Baked {
             }
             None
         };
-        let mut grids = vec![GridRef::Float(&floats[0])];
+        let mut grids = vec![GridRef::Float(&self.density)];
         grids.extend(self.velocity.iter().map(GridRef::Vector));
         let size = write_reporting(path, &grids, options, progress)?;
         Ok((size, side_size))
@@ -159,18 +159,27 @@ impl Baked {
     /// is a vector grid: [`write`](Self::write) writes all of them).
     pub fn vdb_grids(&self) -> Vec<VdbGrid> {
         let mut grids = vec![self.density.clone()];
-        let id = schema::bake_id_of(&self.density).map(str::to_string);
-        grids.extend(self.shadows.iter().map(|t| {
-            let mut g = schema::shadow_grid(t, self.density.storage);
-            if let Some(id) = &id {
-                g.metadata.insert(
-                    schema::META_BAKE_ID,
-                    crate::vdb::MetaValue::String(id.clone()),
-                );
-            }
-            g
-        }));
+        grids.extend(self.shadow_grids());
         grids
+    }
+
+    /// One `shadow.<light>` grid per table, carrying the density's bake id (the writers
+    /// use these beside the density itself: no copy of the density is made).
+    pub fn shadow_grids(&self) -> Vec<VdbGrid> {
+        let id = schema::bake_id_of(&self.density).map(str::to_string);
+        self.shadows
+            .iter()
+            .map(|t| {
+                let mut g = schema::shadow_grid(t, self.density.storage);
+                if let Some(id) = &id {
+                    g.metadata.insert(
+                        schema::META_BAKE_ID,
+                        crate::vdb::MetaValue::String(id.clone()),
+                    );
+                }
+                g
+            })
+            .collect()
     }
 }
 

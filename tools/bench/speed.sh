@@ -53,13 +53,13 @@ echo "== 1. bake rate (dense cube, 7 octaves)"
 for res in 128 256; do
   for t in 1 2; do
     r=$("$bin" bake "$out/cube.toml" --resolution $res --no-shadows --threads $t --json -o "$out/cube$res.vdb" | json 'd["voxels_per_second"]')
-    printf 'gasvdb %3s³ %d thread%s  %6.1f M voxels/s\n' $res $t "$([ $t = 1 ] && echo ' ' || echo s)" "$(echo "$r / 1e6" | bc -l)"
+    printf 'gasvdb %3s³ %d thread%s  %6.1f M voxels/s\n' $res $t "$([ $t = 1 ] && echo ' ' || echo s)" "$(echo "$r / 1000000" | bc -l)"
     [ $res = 128 ] && [ $t = 2 ] && ours128=$r
   done
 done
 if "$bpy_py" -c 'import bpy' 2>/dev/null; then
   b=$("$bpy_py" tools/bench/blender_volume_cube.py -- 128 2>/dev/null | sed -n 's/.*voxels_per_second \([0-9]*\).*/\1/p')
-  printf 'Blender Volume Cube 128³      %6.1f M voxels/s\n' "$(echo "$b / 1e6" | bc -l)"
+  printf 'Blender Volume Cube 128³      %6.1f M voxels/s\n' "$(echo "$b / 1000000" | bc -l)"
   echo "ratio gasvdb / Blender at 128³: $(ratio "$ours128" "$b")×"
 fi
 
