@@ -17,6 +17,9 @@ use crate::shard::Shard;
 use crate::solid_space::GasObject;
 
 pub use crate::limits::MAX_LEAVES;
+/// Side of the blocks a leaf is tested in again before its voxels are evaluated.
+const SUB_BLOCK: i32 = 4;
+
 /// Leaves evaluated per progress report.
 const PROGRESS_CHUNK: usize = 64;
 
@@ -34,7 +37,7 @@ pub struct BakeSettings {
 pub struct BakeReport {
     /// Leaves that overlapped the bounds (those the model rules out cost one test each).
     pub evaluated_leaves: u64,
-    /// Voxels evaluated: inside the bounds, in leaves the model does not rule out.
+    /// Voxels evaluated: inside the bounds, in 4³ blocks the model does not rule out.
     pub evaluated_voxels: u64,
     /// Leaves stored.
     pub leaves: usize,
@@ -218,22 +221,50 @@ fn report(evaluated_leaves: u64, evaluated_voxels: u64, grid: &Grid, start: Inst
 /// One leaf: the density at each voxel centre inside `lo..=hi`, and how many voxels were
 /// evaluated; no leaf when no value is above the cutoff. The values are gathered on the
 /// stack; only a stored leaf is allocated.
-/// The voxels of the leaf at `origin` inside `lo..=hi` that a bake evaluates: 0 when the
-/// model rules the leaf out (the same test [`bake_leaf`] makes).
-fn leaf_work(gas: &GasObject, origin: IVec3, lo: IVec3, hi: IVec3, vs: f64) -> u64 {
+/// The blocks of the leaf at `origin` that a bake evaluates: its voxels inside `lo..=hi`,
+/// in 4³ blocks ([`SUB_BLOCK`]) that the model does not rule out (tested on the leaf first,
+/// then on each block: a smaller region gives the bound narrower noise ranges, and the
+/// smoke column's swirl rules out most of a leaf it grazes). Each block is an inclusive
+/// range of leaf-local coordinates; the count of them comes second.
+fn live_blocks(
+    gas: &GasObject,
+    origin: IVec3,
+    lo: IVec3,
+    hi: IVec3,
+    vs: f64,
+) -> ([(IVec3, IVec3); 8], usize) {
+    let mut blocks = [(IVec3::ZERO, IVec3::ZERO); 8];
     let from = (lo - origin).max(IVec3::ZERO);
     let to = (hi - origin).min(IVec3::splat(LEAF_DIM - 1));
-    let region = Aabb::new(
-        voxel_center(origin + from, vs),
-        voxel_center(origin + to, vs),
-    );
-    if gas.may_be_nonzero(&region) {
-        (to - from + IVec3::ONE).as_u64vec3().element_product()
-    } else {
-        0
+    let region =
+        |a: IVec3, b: IVec3| Aabb::new(voxel_center(origin + a, vs), voxel_center(origin + b, vs));
+    if !gas.may_be_nonzero(&region(from, to)) {
+        return (blocks, 0);
     }
+    let mut n = 0;
+    for block in 0..8 {
+        let corner = IVec3::new(block >> 2 & 1, block >> 1 & 1, block & 1) * SUB_BLOCK;
+        let (a, b) = (from.max(corner), to.min(corner + (SUB_BLOCK - 1)));
+        if a.cmple(b).all() && gas.may_be_nonzero(&region(a, b)) {
+            blocks[n] = (a, b);
+            n += 1;
+        }
+    }
+    (blocks, n)
 }
 
+/// The voxels of the leaf at `origin` that a bake evaluates ([`live_blocks`]).
+fn leaf_work(gas: &GasObject, origin: IVec3, lo: IVec3, hi: IVec3, vs: f64) -> u64 {
+    let (blocks, n) = live_blocks(gas, origin, lo, hi, vs);
+    blocks[..n]
+        .iter()
+        .map(|(a, b)| (*b - *a + IVec3::ONE).as_u64vec3().element_product())
+        .sum()
+}
+
+/// The leaf at `origin`: the model at the voxel centres of its live blocks, values above
+/// `cutoff` active; `None` when none is. Skipped voxels are 0 by the model's bound, so the
+/// leaf is what evaluating all of them gives. Returns the voxels evaluated too.
 fn bake_leaf(
     gas: &GasObject,
     origin: IVec3,
@@ -242,28 +273,25 @@ fn bake_leaf(
     vs: f64,
     cutoff: f32,
 ) -> (Option<Box<Leaf>>, u64) {
-    let from = (lo - origin).max(IVec3::ZERO);
-    let to = (hi - origin).min(IVec3::splat(LEAF_DIM - 1));
-    // Skip leaves whose voxel centres all lie where the model says the density is 0.
-    let region = Aabb::new(
-        voxel_center(origin + from, vs),
-        voxel_center(origin + to, vs),
-    );
-    if !gas.may_be_nonzero(&region) {
+    let (blocks, n) = live_blocks(gas, origin, lo, hi, vs);
+    if n == 0 {
         return (None, 0);
     }
-    let evaluated = (to - from + IVec3::ONE).as_u64vec3().element_product();
+    let mut evaluated = 0;
     let mut values = [0.0f32; LEAF_SIZE];
     let mut mask = LeafMask::new();
-    for x in from.x..=to.x {
-        for y in from.y..=to.y {
-            for z in from.z..=to.z {
-                let ijk = origin + IVec3::new(x, y, z);
-                let d = gas.density(voxel_center(ijk, vs));
-                if d > cutoff {
-                    let i = crate::grid::leaf::offset(ijk);
-                    values[i] = d;
-                    mask.set(i, true);
+    for (a, b) in &blocks[..n] {
+        evaluated += (*b - *a + IVec3::ONE).as_u64vec3().element_product();
+        for x in a.x..=b.x {
+            for y in a.y..=b.y {
+                for z in a.z..=b.z {
+                    let ijk = origin + IVec3::new(x, y, z);
+                    let d = gas.density(voxel_center(ijk, vs));
+                    if d > cutoff {
+                        let i = crate::grid::leaf::offset(ijk);
+                        values[i] = d;
+                        mask.set(i, true);
+                    }
                 }
             }
         }
@@ -282,6 +310,48 @@ mod tests {
     use super::*;
     use crate::solid_space::NoiseSpace;
     use crate::vdf::Vdf;
+
+    /// The blocks a bake skips hold no density: every preset's bake at a coarse and a fine
+    /// resolution, and frames of the smoke, against the model at every voxel of the range.
+    #[test]
+    fn skipped_blocks_hold_no_density() {
+        for (name, res, frame) in [
+            ("smoke-column", 96, None),
+            ("smoke-column", 160, Some(13)),
+            ("steam-teacup", 64, None),
+            ("steam-spherical", 48, None),
+            ("patchy-fog", 40, None),
+            ("basic-gas-sine", 40, None),
+        ] {
+            let mut p = crate::preset::load(name).unwrap().preset;
+            p.grid.resolution = Some(res);
+            let vs = p.voxel_size();
+            let t = frame.map_or(0.0, |f| p.animation.time_of(f));
+            let gas = p.gas_object_at(p.pixel_size(vs), t);
+            let settings = BakeSettings {
+                voxel_size: vs,
+                cutoff: 0.0,
+            };
+            let (grid, report) = bake(&gas, &settings, &()).unwrap();
+            let (lo, hi) = index_range(&gas, vs).unwrap();
+            let mut acc = grid.tree.accessor();
+            let mut nonzero = 0u64;
+            for x in lo.x..=hi.x {
+                for y in lo.y..=hi.y {
+                    for z in lo.z..=hi.z {
+                        let ijk = IVec3::new(x, y, z);
+                        let d = gas.density(voxel_center(ijk, vs as f64));
+                        if d > 0.0 {
+                            nonzero += 1;
+                            assert_eq!(acc.probe(ijk), (d, true), "{name} {ijk}");
+                        }
+                    }
+                }
+            }
+            assert_eq!(nonzero, grid.tree.active_voxel_count(), "{name}");
+            assert!(report.evaluated_voxels >= nonzero);
+        }
+    }
 
     /// Density 1 inside a sphere of radius 1, 0 outside, support the unit box.
     struct Ball;

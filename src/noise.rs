@@ -78,10 +78,35 @@ impl NoiseLattice {
     /// The smallest and largest noise over the box `lo..=hi`: trilinear interpolation is a
     /// convex combination of a cell's corners, so the extremes of the lattice points around
     /// the box bound it. Boxes wider than 16 cells get the whole lattice's range.
+    ///
+    /// A box within two cells along every axis gets its exact range instead (widened by
+    /// [`RANGE_MARGIN`] for rounding): inside one cell the noise is multilinear, so over a
+    /// box it is extreme at the box's corners, and the box splits at the cell boundaries
+    /// into at most eight such boxes, whose corners are the 3 × 3 × 3 points of `lo`, the
+    /// boundary and `hi` along each axis. Much narrower than the lattice points' range for
+    /// boxes smaller than a cell (a bake's 4³ blocks at the low octaves).
     pub fn range_over(&self, lo: Vec3, hi: Vec3) -> (f32, f32) {
         let (l, h) = (lo.floor().as_i64vec3(), hi.floor().as_i64vec3() + 1);
         if !(lo.is_finite() && hi.is_finite()) || (h - l).max_element() > RANGE_SCAN_LIMIT {
             return (self.min, self.max);
+        }
+        if (h - l).max_element() <= 2 {
+            let stops = |a: f32, b: f32| {
+                let m = a.floor() + 1.0;
+                if m < b { [a, m, b] } else { [a, b, b] }
+            };
+            let (xs, ys, zs) = (stops(lo.x, hi.x), stops(lo.y, hi.y), stops(lo.z, hi.z));
+            let (mut a, mut b) = (f32::INFINITY, f32::NEG_INFINITY);
+            for x in xs {
+                for y in ys {
+                    for z in zs {
+                        let v = self.fast_noise(Vec3::new(x, y, z));
+                        a = a.min(v);
+                        b = b.max(v);
+                    }
+                }
+            }
+            return (a - RANGE_MARGIN, b + RANGE_MARGIN);
         }
         let (mut a, mut b) = (f32::INFINITY, f32::NEG_INFINITY);
         for x in l.x..=h.x {
@@ -163,6 +188,9 @@ fn floor(x: f32) -> f32 {
         x
     }
 }
+
+/// Slack added to an exact noise range for the rounding of the evaluations it came from.
+pub const RANGE_MARGIN: f32 = 1.0e-5;
 
 /// Perlin turbulence, plain form: `Σ noise(p / scale) · scale` for `scale = 1, ½, ¼, …`
 /// while `scale > pixel_size`.
@@ -298,6 +326,27 @@ impl Turbulence {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Exact ranges (boxes within two cells) and lattice ranges both hold every value
+    /// inside the box, and the exact one is inside the lattice one.
+    #[test]
+    fn noise_ranges_hold_the_noise() {
+        let lattice = NoiseLattice::ebert();
+        let mut rng = crate::drand48::Drand48::seeded(11);
+        let mut u = move || rng.next_f64() as f32;
+        for i in 0..3000 {
+            let size = if i % 2 == 0 { 0.7 * u() } else { 3.0 * u() };
+            let lo = Vec3::new(u(), u(), u()) * 200.0 - 100.0;
+            let hi = lo + Vec3::new(u(), u(), u()) * size;
+            let (a, b) = lattice.range_over(lo, hi);
+            for _ in 0..40 {
+                let p = lo + (hi - lo) * Vec3::new(u(), u(), u());
+                let v = lattice.fast_noise(p);
+                assert!(a <= v && v <= b, "{v} outside {a}..{b} over {lo}..{hi}");
+            }
+            assert!(b - a <= lattice.max_value() - 0.0 + 2.0 * RANGE_MARGIN);
+        }
+    }
 
     #[test]
     fn floor_is_libm_floor() {
