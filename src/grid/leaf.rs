@@ -69,6 +69,18 @@ impl<V: Value> Leaf<V> {
         (self.mask.is_on() && self.values.iter().all(|v| *v == first)).then_some(first)
     }
 
+    /// Calls `f(value)` for every active voxel, in slot order (a full leaf without bit
+    /// tests).
+    pub fn for_each_active_value(&self, mut f: impl FnMut(V)) {
+        if self.mask.is_on() {
+            self.values.iter().for_each(|v| f(*v));
+        } else {
+            for i in self.mask.iter_ones() {
+                f(self.values[i]);
+            }
+        }
+    }
+
     /// Calls `f(ijk, value)` for every active voxel, in slot order.
     pub fn for_each_active(&self, mut f: impl FnMut(IVec3, V)) {
         for i in self.mask.iter_ones() {

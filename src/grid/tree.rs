@@ -3,9 +3,10 @@
 use std::collections::BTreeMap;
 
 use glam::IVec3;
+use rayon::prelude::*;
 
 use super::internal::{Node4, Node5};
-use super::leaf::{LEAF_LOG2_DIM, Leaf};
+use super::leaf::{LEAF_DIM, LEAF_LOG2_DIM, Leaf};
 use super::node::Node;
 use super::value::Value;
 
@@ -226,16 +227,25 @@ impl<V: Value> Tree<V> {
 
     /// Inclusive index bounds of the active voxels and tiles; `None` when nothing is active.
     pub fn active_bbox(&self) -> Option<(IVec3, IVec3)> {
-        let mut lo = IVec3::MAX;
-        let mut hi = IVec3::MIN;
-        self.visit_leaves(&mut |l| {
-            if !l.mask.is_off() {
+        // Leaves in parallel (a full leaf is its own box); min and max are exact in any order.
+        let (mut lo, mut hi) = self
+            .leaves()
+            .par_iter()
+            .map(|l| {
+                if l.mask.is_on() {
+                    return (l.origin(), l.origin() + IVec3::splat(LEAF_DIM - 1));
+                }
+                let (mut lo, mut hi) = (IVec3::MAX, IVec3::MIN);
                 l.for_each_active(|ijk, _| {
                     lo = lo.min(ijk);
                     hi = hi.max(ijk);
                 });
-            }
-        });
+                (lo, hi)
+            })
+            .reduce(
+                || (IVec3::MAX, IVec3::MIN),
+                |a, b| (a.0.min(b.0), a.1.max(b.1)),
+            );
         self.visit_active_tiles(&mut |o, log2, _| {
             lo = lo.min(o);
             hi = hi.max(o + IVec3::splat((1i32 << log2) - 1));
@@ -248,22 +258,67 @@ impl Tree<f32> {
     /// Smallest and largest finite active value (voxels and tiles), `None` when there is
     /// none, and the active voxels holding NaN and ±∞ (a tile counts all its voxels).
     pub fn active_min_max(&self) -> (Option<(f32, f32)>, u64, u64) {
-        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-        let (mut any, mut nan, mut inf) = (false, 0u64, 0u64);
-        let mut see = |v: f32, count: u64| {
-            if v.is_nan() {
-                nan += count;
-            } else if v.is_infinite() {
-                inf += count;
-            } else {
-                lo = lo.min(v);
-                hi = hi.max(v);
-                any = true;
+        // Leaves in parallel, each to a `Range`, joined in any order: ordering by
+        // `total_cmp` (−0 below +0) keeps the result the same for any split.
+        let leaves = self
+            .leaves()
+            .par_iter()
+            .map(|l| {
+                let mut r = Range::EMPTY;
+                l.for_each_active_value(|v| r.see(v, 1));
+                r
+            })
+            .reduce(|| Range::EMPTY, Range::join);
+        let mut r = leaves;
+        self.visit_active_tiles(&mut |_, log2, v| r.see(v, 1u64 << (3 * log2)));
+        (r.any.then_some((r.lo, r.hi)), r.nan, r.inf)
+    }
+}
+
+/// Finite extremes and non-finite counts of some active values.
+#[derive(Clone, Copy)]
+struct Range {
+    lo: f32,
+    hi: f32,
+    any: bool,
+    nan: u64,
+    inf: u64,
+}
+
+impl Range {
+    const EMPTY: Range = Range {
+        lo: f32::INFINITY,
+        hi: f32::NEG_INFINITY,
+        any: false,
+        nan: 0,
+        inf: 0,
+    };
+
+    fn see(&mut self, v: f32, count: u64) {
+        if v.is_nan() {
+            self.nan += count;
+        } else if v.is_infinite() {
+            self.inf += count;
+        } else {
+            if v.total_cmp(&self.lo).is_lt() {
+                self.lo = v;
             }
-        };
-        self.visit_leaves(&mut |l| l.for_each_active(|_, v| see(v, 1)));
-        self.visit_active_tiles(&mut |_, log2, v| see(v, 1u64 << (3 * log2)));
-        (any.then_some((lo, hi)), nan, inf)
+            if v.total_cmp(&self.hi).is_gt() {
+                self.hi = v;
+            }
+            self.any = true;
+        }
+    }
+
+    fn join(a: Range, b: Range) -> Range {
+        let mut r = a;
+        r.nan += b.nan;
+        r.inf += b.inf;
+        if b.any {
+            r.see(b.lo, 0);
+            r.see(b.hi, 0);
+        }
+        r
     }
 }
 

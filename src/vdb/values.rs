@@ -143,7 +143,9 @@ pub fn write_value_array<V: VdbValue>(
     if f.mask_compressed {
         // The distinct inactive values, up to three (three means "store everything").
         let mut distinct: Vec<V> = Vec::with_capacity(3);
-        for (i, &v) in values.iter().enumerate() {
+        // A full mask has no inactive values to look at (most leaves of a dense gas).
+        let full = children.is_none() && n % 64 == 0 && active.iter().all(|w| *w == u64::MAX);
+        for (i, &v) in values.iter().enumerate().take(if full { 0 } else { n }) {
             if bit(active, i) || is_child(i) {
                 continue;
             }

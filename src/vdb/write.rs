@@ -112,17 +112,19 @@ fn write_grid<V: VdbValue, W: Write + Seek>(
     let block_pos = out.position()?;
     let leaves = g.grid.tree.leaves();
     for batch in leaves.chunks(LEAF_BATCH) {
-        let encoded: Vec<Vec<u8>> = batch
+        // Encoded and digested in parallel; written and folded into the file's hash in order.
+        let encoded: Vec<(Vec<u8>, Digest)> = batch
             .par_iter()
             .map(|leaf| {
                 let mut b = Vec::with_capacity(64 + 2048 + 16);
                 leaf.mask.write_to(&mut b);
                 write_value_array(&mut b, &leaf.values, leaf.mask.words(), None, f);
-                b
+                let d = digest(&b);
+                (b, d)
             })
             .collect();
-        for b in &encoded {
-            out.write_all(b)?;
+        for (b, d) in &encoded {
+            out.write_digested(b, *d)?;
         }
         progress.advance(batch.len() as u64);
     }
@@ -135,7 +137,40 @@ fn write_grid<V: VdbValue, W: Write + Seek>(
     Ok(())
 }
 
-/// A writer that hashes what goes through it (FNV-1a, two lanes) for the UUID.
+/// A 128-bit digest of a byte run: two lanes of a multiply-xorshift over its 8-byte words
+/// (the tail zero-padded), then its length.
+type Digest = [u64; 2];
+
+/// The [`Digest`] of `bytes`.
+fn digest(bytes: &[u8]) -> Digest {
+    const SEEDS: [u64; 2] = [0x9E37_79B9_7F4A_7C15, 0xC2B2_AE3D_27D4_EB4F];
+    const M: u64 = 0xFF51_AFD7_ED55_8CCD;
+    let mut h = SEEDS;
+    let mut mix = |w: u64| {
+        for (k, hk) in h.iter_mut().enumerate() {
+            let x = (*hk ^ w ^ (k as u64).wrapping_mul(SEEDS[1])).wrapping_mul(M);
+            *hk = x ^ (x >> 29);
+        }
+    };
+    let mut words = bytes.chunks_exact(8);
+    for w in &mut words {
+        let mut a = [0u8; 8];
+        a.copy_from_slice(w);
+        mix(u64::from_le_bytes(a));
+    }
+    let tail = words.remainder();
+    if !tail.is_empty() {
+        let mut a = [0u8; 8];
+        a[..tail.len()].copy_from_slice(tail);
+        mix(u64::from_le_bytes(a));
+    }
+    mix(bytes.len() as u64);
+    h
+}
+
+/// A writer that hashes what goes through it for the UUID: each run of bytes is
+/// [`digest`]ed and the digests are folded in order (leaf buffers are digested in parallel
+/// as they are encoded).
 struct Hashed<'a, W: Write + Seek> {
     w: &'a mut W,
     h: [u64; 2],
@@ -150,10 +185,14 @@ impl<'a, W: Write + Seek> Hashed<'a, W> {
     }
 
     fn write_all(&mut self, bytes: &[u8]) -> io::Result<()> {
-        for &byte in bytes {
-            for (k, hk) in self.h.iter_mut().enumerate() {
-                *hk = (*hk ^ byte as u64 ^ k as u64).wrapping_mul(0x0000_0100_0000_01b3);
-            }
+        self.write_digested(bytes, digest(bytes))
+    }
+
+    /// Writes `bytes`, whose digest `d` is, folding `d` into the hash.
+    fn write_digested(&mut self, bytes: &[u8], d: Digest) -> io::Result<()> {
+        for (hk, dk) in self.h.iter_mut().zip(d) {
+            let x = (*hk ^ dk).wrapping_mul(0x0000_0100_0000_01b3);
+            *hk = x ^ (x >> 31);
         }
         self.w.write_all(bytes)
     }
