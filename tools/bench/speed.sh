@@ -76,7 +76,8 @@ echo "ratio vdb_render / gasvdb traced: $(ratio "$t_vdb" "$t_traced")×, vdb_ren
 
 echo "== 3. writing the 256³ cube"
 for codec in blosc zip; do
-  w=$("$bin" bake "$out/cube.toml" --resolution 256 --no-shadows --compression $codec --json -o "$out/w-$codec.vdb" | json 'd["write_seconds"]')
+  # Best of three, as for pyopenvdb.
+  w=$(for _ in 1 2 3; do "$bin" bake "$out/cube.toml" --resolution 256 --no-shadows --compression $codec --json -o "$out/w-$codec.vdb" | json 'd["write_seconds"]'; done | sort -g | head -1)
   read -r tw size < <("$py" - "$out/w-$codec.vdb" "$out/ov-$codec.vdb" $codec <<'PY'
 import sys, time, os, pyopenvdb as vdb
 src, dst, codec = sys.argv[1:]
