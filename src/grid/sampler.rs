@@ -66,13 +66,17 @@ impl<'a> BoxSampler<'a> {
     }
 
     /// The eight voxels of the cell at `i`, in the order `(x, y, z)` bits `(4, 2, 1)`, each
-    /// through the accessor.
+    /// read from its block (the accessor caches the up to eight blocks a cell straddles).
     #[inline]
     fn corners(&mut self, i: IVec3) -> [f32; 8] {
         let mut v = [0.0f32; 8];
         for (n, slot) in v.iter_mut().enumerate() {
-            let c = IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1);
-            *slot = self.accessor.get(i + c);
+            let ijk = i + IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1);
+            *slot = match self.accessor.block(ijk & !7) {
+                Block::Leaf(leaf) => leaf.values[offset(ijk)],
+                Block::Constant(value, _) => value,
+                Block::Unknown => self.accessor.get(ijk),
+            };
         }
         v
     }
