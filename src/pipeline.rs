@@ -431,7 +431,7 @@ pub fn merge_parts(
         )));
     }
     let stage = Stage::of(&loaded, &options)?;
-    let mut grid = grid.unwrap_or_else(|| {
+    let grid = grid.unwrap_or_else(|| {
         crate::grid::Grid::new(crate::grid::Transform::uniform(f64::from(stage.voxel_size)))
     });
     let report = BakeReport {
@@ -442,7 +442,6 @@ pub fn merge_parts(
         active_voxels: grid.tree.active_voxel_count(),
         seconds: 0.0,
     };
-    grid.tree.prune_inactive();
     Ok((
         finish(&loaded, &options, stage, grid, report, progress)?,
         in_file,
@@ -490,7 +489,7 @@ fn finish(
             let size = build::table_size(&p.render);
             let surfaces = build::surfaces(&p.surfaces);
             let lights = build::lights(&p.lights);
-            let sized = match source {
+            match source {
                 ShadowSource::Grid => ShadowTable::build_all_sized(
                     &GridField::new(&grid),
                     &lights,
@@ -507,8 +506,7 @@ fn finish(
                     &surfaces,
                     progress,
                 ),
-            };
-            sized.into_iter().map(|s| s.table).collect()
+            }
         }
     };
     let shadow_seconds = start.elapsed().as_secs_f64();

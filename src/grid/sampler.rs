@@ -52,7 +52,6 @@ impl<'a> BoxSampler<'a> {
                     ]
                 }
                 Block::Constant(value, _) => return value,
-                Block::Unknown => self.corners(i),
             }
         } else {
             self.corners(i)
@@ -75,7 +74,6 @@ impl<'a> BoxSampler<'a> {
             *slot = match self.accessor.block(ijk & !7) {
                 Block::Leaf(leaf) => leaf.values[offset(ijk)],
                 Block::Constant(value, _) => value,
-                Block::Unknown => self.accessor.get(ijk),
             };
         }
         v

@@ -392,7 +392,7 @@ impl<V: Value> Tree<V> {
 /// eight blocks a trilinear cell straddles always land in different slots.
 pub struct Accessor<'a, V: Value = f32> {
     tree: &'a Tree<V>,
-    slots: [(IVec3, Block<'a, V>); 8],
+    slots: [Option<(IVec3, Block<'a, V>)>; 8],
     /// The last level-1 node walked to and its origin: blocks under it need no walk from the
     /// root (OpenVDB's ValueAccessor caches every level the same way).
     node4: Option<(IVec3, &'a Node4<V>)>,
@@ -405,8 +405,6 @@ pub enum Block<'a, V: Value> {
     Leaf(&'a Leaf<V>),
     /// No leaf: every voxel has this value and active state.
     Constant(V, bool),
-    /// Nothing cached yet.
-    Unknown,
 }
 
 impl<'a, V: Value> Accessor<'a, V> {
@@ -414,7 +412,7 @@ impl<'a, V: Value> Accessor<'a, V> {
     pub fn new(tree: &'a Tree<V>) -> Self {
         Self {
             tree,
-            slots: [(IVec3::ZERO, Block::Unknown); 8],
+            slots: [None; 8],
             node4: None,
         }
     }
@@ -425,11 +423,10 @@ impl<'a, V: Value> Accessor<'a, V> {
     pub fn block(&mut self, origin: IVec3) -> Block<'a, V> {
         let b: IVec3 = origin >> 3;
         let slot = ((b.x & 1) | (b.y & 1) << 1 | (b.z & 1) << 2) as usize;
-        let (o, block) = self.slots[slot];
-        if o == origin && !matches!(block, Block::Unknown) {
-            return block;
+        match self.slots[slot] {
+            Some((o, block)) if o == origin => block,
+            _ => self.fetch(origin, slot),
         }
-        self.fetch(origin, slot)
     }
 
     /// Walks the tree for the block at `origin` and caches it (out of line, so that the
@@ -451,7 +448,7 @@ impl<'a, V: Value> Accessor<'a, V> {
             Ok(leaf) => Block::Leaf(leaf),
             Err((v, active)) => Block::Constant(v, active),
         };
-        self.slots[slot] = (origin, block);
+        self.slots[slot] = Some((origin, block));
         block
     }
 
@@ -461,7 +458,6 @@ impl<'a, V: Value> Accessor<'a, V> {
         match self.block(ijk & !7) {
             Block::Leaf(leaf) => leaf.probe(ijk),
             Block::Constant(v, active) => (v, active),
-            Block::Unknown => self.tree.probe(ijk),
         }
     }
 

@@ -224,14 +224,14 @@ impl RenderJob {
             let gas = p.gas_object_at(p.pixel_size(voxel_size), time);
             let tables = if want_tables {
                 let field = ModelField::new(&gas, voxel_size);
-                tables_of(ShadowTable::build_all_sized(
+                ShadowTable::build_all_sized(
                     &field,
                     &lights,
                     size,
                     ShadowSource::Model,
                     &surfaces,
                     &(),
-                ))
+                )
             } else {
                 Vec::new()
             };
@@ -250,14 +250,14 @@ impl RenderJob {
             let grid = baked.density.grid;
             let tables = if want_tables {
                 let field = GridField::new(&grid);
-                tables_of(ShadowTable::build_all_sized(
+                ShadowTable::build_all_sized(
                     &field,
                     &lights,
                     size,
                     ShadowSource::Grid,
                     &surfaces,
                     &(),
-                ))
+                )
             } else {
                 Vec::new()
             };
@@ -397,7 +397,6 @@ impl RenderJob {
                             &surfaces,
                             &(),
                         )
-                        .table
                     })
                 })
                 .collect()
@@ -623,9 +622,4 @@ pub fn is_vdb(path: &Path) -> bool {
             std::io::Read::read_exact(&mut f, &mut magic).map(|_| magic)
         })
         .is_ok_and(|m| i64::from_le_bytes(m) == crate::vdb::format::MAGIC)
-}
-
-/// The tables of sized tables, in order.
-fn tables_of(sized: Vec<crate::shadow::SizedTable>) -> Vec<ShadowTable> {
-    sized.into_iter().map(|s| s.table).collect()
 }

@@ -32,7 +32,7 @@
 
 pub mod sizing;
 
-pub use sizing::{SizedTable, TableSize};
+pub use sizing::TableSize;
 
 use glam::{IVec3, UVec3, Vec3};
 use rayon::prelude::*;
@@ -273,8 +273,7 @@ impl ShadowTable {
         occluders: &dyn Occluder,
     ) -> Vec<ShadowTable> {
         let size = TableSize::Fixed(resolution);
-        let sized = Self::build_all_sized(field, lights, size, source, occluders, &());
-        sized.into_iter().map(|s| s.table).collect()
+        Self::build_all_sized(field, lights, size, source, occluders, &())
     }
 
     /// The light.
@@ -326,16 +325,23 @@ impl ShadowTable {
         self.origin + self.spacing * ijk.as_vec3()
     }
 
-    /// Trilinear value at a table-index point inside the table (clamped to it).
+    /// The lattice cell of table-index point `x` (clamped to the table) and the fraction of
+    /// `x` inside it.
     #[inline]
-    fn trilinear(&self, x: Vec3) -> f32 {
+    fn cell(&self, x: Vec3) -> (UVec3, Vec3) {
         let top = (self.dims - UVec3::ONE).as_vec3();
         let x = x.clamp(Vec3::ZERO, top);
         let i = x
             .floor()
             .as_uvec3()
             .min(self.dims - UVec3::splat(2).min(self.dims));
-        let t = x - i.as_vec3();
+        (i, x - i.as_vec3())
+    }
+
+    /// Trilinear value at a table-index point inside the table (clamped to it).
+    #[inline]
+    fn trilinear(&self, x: Vec3) -> f32 {
+        let (i, t) = self.cell(x);
         let v = |di: u32, dj: u32, dk: u32| self.values[self.index(i.x + di, i.y + dj, i.z + dk)];
         let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
         let z00 = lerp(v(0, 0, 0), v(0, 0, 1), t.z);
@@ -348,13 +354,7 @@ impl ShadowTable {
     /// True when a table point that the lookup at world point `p` interpolates is one a
     /// surface hides from the light ([`OPAQUE_PATH`]): `p` lies in a surface's shadow edge.
     pub fn in_surface_shadow(&self, p: Vec3) -> bool {
-        let x = (p - self.origin) / self.spacing;
-        let top = (self.dims - UVec3::ONE).as_vec3();
-        let x = x.clamp(Vec3::ZERO, top);
-        let i = x
-            .floor()
-            .as_uvec3()
-            .min(self.dims - UVec3::splat(2).min(self.dims));
+        let (i, _) = self.cell((p - self.origin) / self.spacing);
         (0..8u32).any(|c| {
             let (di, dj, dk) = (c & 1, (c >> 1) & 1, (c >> 2) & 1);
             self.values[self.index(i.x + di, i.y + dj, i.z + dk)] >= OPAQUE_PATH
@@ -394,26 +394,13 @@ impl ShadowTable {
     #[inline]
     fn bilinear_on_plane(&self, axis: usize, plane: u32, b: f32, c: f32) -> f32 {
         let (ab, ac) = other_axes(axis);
-        let nb = self.dims[ab];
-        let nc = self.dims[ac];
-        let b = b.clamp(0.0, (nb - 1) as f32);
-        let c = c.clamp(0.0, (nc - 1) as f32);
-        let b0 = (b.floor() as u32).min(nb.saturating_sub(2));
-        let c0 = (c.floor() as u32).min(nc.saturating_sub(2));
-        let (tb, tc) = (b - b0 as f32, c - c0 as f32);
-        let at = |db: u32, dc: u32| {
+        bilinear_by(self.dims[ab], self.dims[ac], b, c, |rb, rc| {
             let mut ijk = [0u32; 3];
             ijk[axis] = plane;
-            ijk[ab] = (b0 + db).min(nb - 1);
-            ijk[ac] = (c0 + dc).min(nc - 1);
+            ijk[ab] = rb;
+            ijk[ac] = rc;
             self.values[self.index(ijk[0], ijk[1], ijk[2])]
-        };
-        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-        lerp(
-            lerp(at(0, 0), at(0, 1), tc),
-            lerp(at(1, 0), at(1, 1), tc),
-            tb,
-        )
+        })
     }
 
     /// The plane sweep of a sun; `u` is the unit direction toward the light.
@@ -652,18 +639,22 @@ impl ShadowTable {
     }
 }
 
-/// Bilinear value of the dense `nb × nc` plane (row `b`, column `c`, row-major) at
-/// `(b, c)`, clamped to it: the arithmetic of [`ShadowTable::bilinear_on_plane`], value for
-/// value.
+/// Bilinear value of the dense `nb × nc` plane (row-major) at `(b, c)`, clamped to it.
 #[inline]
 fn bilinear(plane: &[f32], nb: u32, nc: u32, b: f32, c: f32) -> f32 {
+    bilinear_by(nb, nc, b, c, |rb, rc| plane[(rb * nc + rc) as usize])
+}
+
+/// Bilinear value at `(b, c)` of an `nb × nc` lattice whose point `(row, column)` is
+/// `at(row, column)`, clamped to the lattice.
+#[inline]
+fn bilinear_by(nb: u32, nc: u32, b: f32, c: f32, at: impl Fn(u32, u32) -> f32) -> f32 {
     let b = b.clamp(0.0, (nb - 1) as f32);
     let c = c.clamp(0.0, (nc - 1) as f32);
     let b0 = (b.floor() as u32).min(nb.saturating_sub(2));
     let c0 = (c.floor() as u32).min(nc.saturating_sub(2));
     let (tb, tc) = (b - b0 as f32, c - c0 as f32);
-    let at =
-        |db: u32, dc: u32| plane[((b0 + db).min(nb - 1) * nc + (c0 + dc).min(nc - 1)) as usize];
+    let at = |db: u32, dc: u32| at((b0 + db).min(nb - 1), (c0 + dc).min(nc - 1));
     let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
     lerp(
         lerp(at(0, 0), at(0, 1), tc),

@@ -61,15 +61,6 @@ pub enum TableSize {
     },
 }
 
-/// A table and the error measured for it (`None` when its size was fixed).
-#[derive(Clone, Debug)]
-pub struct SizedTable {
-    /// The table.
-    pub table: ShadowTable,
-    /// Its measured error.
-    pub error: Option<f32>,
-}
-
 impl ShadowTable {
     /// One table per light, in order, each sized by `size`.
     pub fn build_all_sized<F: DensityField>(
@@ -79,7 +70,7 @@ impl ShadowTable {
         source: ShadowSource,
         occluders: &dyn Occluder,
         progress: &dyn Progress,
-    ) -> Vec<SizedTable> {
+    ) -> Vec<ShadowTable> {
         lights
             .iter()
             .map(|l| Self::build_sized(field, l, size, source, occluders, progress))
@@ -95,7 +86,7 @@ impl ShadowTable {
         source: ShadowSource,
         occluders: &dyn Occluder,
         progress: &dyn Progress,
-    ) -> SizedTable {
+    ) -> ShadowTable {
         let build = |n: u32| {
             progress.phase(
                 &format!("shadow table {} ({n}³)", light.name),
@@ -104,10 +95,7 @@ impl ShadowTable {
             Self::build_reporting(field, light, n, source, occluders, progress)
         };
         match size {
-            TableSize::Fixed(n) => SizedTable {
-                table: build(n),
-                error: None,
-            },
+            TableSize::Fixed(n) => build(n),
             TableSize::Accurate {
                 tolerance,
                 extinction,
@@ -118,10 +106,7 @@ impl ShadowTable {
                     let table = build(n);
                     let error = table.error(field, extinction, occluders);
                     if error <= tolerance || n >= cap {
-                        return SizedTable {
-                            table,
-                            error: Some(error),
-                        };
+                        return table;
                     }
                     n = (n + n.div_ceil(2)).min(cap);
                 }
