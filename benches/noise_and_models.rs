@@ -4,7 +4,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use gasvdb::drand48::Drand48;
+use gasvdb::Drand48;
 use gasvdb::noise::{NoiseLattice, Turbulence, turbulence};
 use gasvdb::preset;
 use glam::Vec3;
@@ -74,7 +74,14 @@ fn model_benches(c: &mut Criterion) {
         };
         let p = &loaded.preset;
         // Pixel size 0.01 in noise space, the turbulence of the noise benchmark.
-        let gas = p.gas_object(0.01);
+        let Ok(sampling) = p.sampling(None) else {
+            continue;
+        };
+        let sampling = gasvdb::preset::Sampling {
+            pixel_size: 0.01,
+            ..sampling
+        };
+        let gas = gasvdb::scene::gas_object(p, &sampling);
         let b = gas.bounds();
         let pts = points(b.min, b.max);
         g.bench_function(name, |bench| {

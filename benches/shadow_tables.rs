@@ -9,12 +9,12 @@
 
 use std::time::Instant;
 
-use gasvdb::drand48::Drand48;
-use gasvdb::field::{DensityField, GridField};
-use gasvdb::light::{Light, LightShape};
+use gasvdb::Drand48;
 use gasvdb::pipeline::{self, BakeOptions};
 use gasvdb::preset;
-use gasvdb::shadow::{ShadowSource, ShadowTable, march_optical_path};
+use gasvdb::shadow::{ShadowSource, ShadowTable, TableBuild, march_optical_path};
+use gasvdb::{DensityField, GridField};
+use gasvdb::{Light, LightShape};
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -46,7 +46,7 @@ fn main() {
         let grid = &baked.density.grid;
         let field = GridField::new(grid);
         let b = field.bounds();
-        let sun = gasvdb::scene::build::light(&loaded.preset.lights[0]);
+        let sun = gasvdb::scene::light(&loaded.preset.lights[0]);
         let bulb = Light {
             name: "bulb".into(),
             shape: LightShape::Point {
@@ -78,7 +78,8 @@ fn main() {
             std::hint::black_box(sum);
             for res in [32u32, 64, 128, 256] {
                 let t0 = Instant::now();
-                let table = ShadowTable::build(&field, &light, res, ShadowSource::Grid);
+                let table =
+                    ShadowTable::build(&field, &light, &TableBuild::fixed(res, ShadowSource::Grid));
                 let table_s = t0.elapsed().as_secs_f64();
                 let marches_s = per_march * (res as f64).powi(3);
                 let (mut sum, mut worst) = (0.0f32, 0.0f32);

@@ -19,13 +19,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Override::new("render.shadow_resolution", "48", "example"),
         ],
     )?;
+    // The command line's defaults: render-ready values (σt = τ·ρ) and the shadow tables
+    // in a sidecar, so this is the file `gasvdb bake steam-teacup` would write.
     let baked = bake_preset(&steam, &BakeOptions::default(), &())?;
     let vdb = dir.join("steam.vdb");
-    let bytes = write_vdb(&vdb, &baked.vdb_grids())?;
+    let written = baked.write(&vdb, &Default::default(), &())?;
     println!(
-        "baked {} active voxels into {} ({bytes} bytes)",
+        "baked {} active voxels into {} ({} bytes, sidecar {:?} bytes)",
         baked.report.active_voxels,
-        vdb.display()
+        vdb.display(),
+        written.bytes,
+        written.sidecar_bytes
     );
 
     // Render the file back: its stored preset gives the camera and lights, its tables the

@@ -11,6 +11,8 @@
 //!   unless [`WriteOptions::force`] is set.
 //! - A target that exists and is not a regular file (a device such as `/dev/null` or
 //!   `/dev/full`, a pipe) is written directly: renaming over it would replace the device.
+//! - Outputs that belong together are [`stage`]d one by one and then committed, so a
+//!   failure in any leaves all of them as they were.
 
 use std::fs::{self, File};
 use std::io::{self, Write};
@@ -49,6 +51,18 @@ impl WriteOptions {
             }
             _ => Ok(()),
         }
+    }
+}
+
+/// Readies `path` for a write before any work: [`WriteOptions::check`]s it and makes its
+/// folder (and the folders above) if missing, as every command does for every output, so
+/// that a missing folder is not found only once the work is done.
+pub fn prepare(path: &Path, options: &WriteOptions) -> io::Result<()> {
+    options.check(path)?;
+    match resolve(path).parent() {
+        Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => fs::create_dir_all(dir)
+            .map_err(|e| io::Error::new(e.kind(), format!("creating {}: {e}", dir.display()))),
+        _ => Ok(()),
     }
 }
 
@@ -103,65 +117,152 @@ pub fn remove_stale(dir: &Path, name: &str) -> usize {
 }
 
 /// Streams a file to `path` atomically: `write` fills a buffered, seekable temporary file
-/// beside the target, which is then fsynced and renamed. A device target is filled in
-/// memory first and written in one go (it cannot seek).
+/// beside the target, which is then fsynced and renamed. A target that is not a regular
+/// file (a device, a pipe) is written in place: its bytes are gathered in memory first and
+/// written in one go (it cannot seek).
 pub fn write_atomic_with(
     path: &Path,
     options: &WriteOptions,
     write: impl FnOnce(&mut dyn WriteSeek) -> io::Result<()>,
 ) -> io::Result<()> {
     options.check(path)?;
-    let target = resolve(path);
-    let existing = fs::metadata(&target).ok();
-    if let Some(meta) = &existing
-        && !meta.is_file()
-    {
+    if is_special(path) {
         let mut buffer = io::Cursor::new(Vec::new());
         write(&mut buffer)?;
-        let mut f = fs::OpenOptions::new().write(true).open(&target)?;
+        let mut f = fs::OpenOptions::new().write(true).open(resolve(path))?;
         f.write_all(buffer.get_ref())?;
         return f.flush();
     }
-    let dir = match target.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = target
-        .file_name()
-        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "the path has no file name"))?
-        .to_string_lossy()
-        .into_owned();
-    remove_stale(&dir, &name);
-    let prefix = format!(".{name}.{}.", std::process::id());
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(&prefix).suffix(TEMP_SUFFIX);
-    // A new file gets the usual 0666 less the umask (tempfile's own default is 0600).
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        builder.permissions(fs::Permissions::from_mode(0o666));
+    stage(path, options, write)?.commit()
+}
+
+/// True when `path` (its symlinks followed) exists and is not a regular file: a device
+/// such as `/dev/null` or `/dev/full`, a pipe, a socket. Such a target is written in place
+/// and gets no companion file beside it (a sidecar next to `/dev/full` would land in the
+/// system's device folder).
+pub fn is_special(path: &Path) -> bool {
+    fs::metadata(resolve(path)).is_ok_and(|m| !m.is_file() && !m.is_dir())
+}
+
+/// A file written in full beside its target and fsynced, not yet renamed over it: several
+/// outputs that belong together (a density file and its sidecar) are staged first and
+/// committed together, so that a failure while writing any of them leaves every target as
+/// it was. Dropping a `Staged` removes its temporary file.
+#[derive(Debug)]
+pub struct Staged {
+    tmp: tempfile::TempPath,
+    target: PathBuf,
+    dir: PathBuf,
+}
+
+impl Staged {
+    /// Renames the temporary file over the target and makes the rename durable.
+    pub fn commit(self) -> io::Result<()> {
+        self.tmp.persist(&self.target).map_err(|e| e.error)?;
+        if let Ok(d) = File::open(&self.dir) {
+            let _ = d.sync_all();
+        }
+        Ok(())
     }
-    let tmp = builder.tempfile_in(&dir)?;
-    let (file, tmp_path) = tmp.into_parts();
-    let result = (|| {
-        let mut w = io::BufWriter::with_capacity(1 << 20, file);
-        write(&mut w)?;
-        let f = w.into_inner().map_err(|e| e.into_error())?;
-        if let Some(meta) = &existing {
+
+    /// The file the commit will replace.
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+}
+
+/// Writes the file for `path` into a temporary file beside it and fsyncs it, leaving the
+/// target untouched until [`Staged::commit`]. Regular files only: a target that is not
+/// one ([`is_special`]) is refused (use [`write_atomic_with`], which writes it in place).
+pub fn stage(
+    path: &Path,
+    options: &WriteOptions,
+    write: impl FnOnce(&mut dyn WriteSeek) -> io::Result<()>,
+) -> io::Result<Staged> {
+    let mut w = StagedWriter::create(path, options)?;
+    write(&mut w.file)?;
+    w.finish()
+}
+
+/// A staged file being written a piece at a time (the frames of a movie as they are
+/// rendered): [`finish`](Self::finish) fsyncs it into a [`Staged`] file to commit. Dropped
+/// unfinished, it removes its temporary file.
+#[derive(Debug)]
+pub struct StagedWriter {
+    file: io::BufWriter<File>,
+    tmp: tempfile::TempPath,
+    target: PathBuf,
+    dir: PathBuf,
+    existing: Option<fs::Metadata>,
+}
+
+impl StagedWriter {
+    /// Starts the temporary file of `path` (a regular file or a new one).
+    pub fn create(path: &Path, options: &WriteOptions) -> io::Result<StagedWriter> {
+        options.check(path)?;
+        let target = resolve(path);
+        let existing = fs::metadata(&target).ok();
+        if existing.as_ref().is_some_and(|m| !m.is_file()) {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                "the target is not a regular file",
+            ));
+        }
+        let dir = match target.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let name = target
+            .file_name()
+            .ok_or_else(|| {
+                io::Error::new(io::ErrorKind::InvalidInput, "the path has no file name")
+            })?
+            .to_string_lossy()
+            .into_owned();
+        remove_stale(&dir, &name);
+        let prefix = format!(".{name}.{}.", std::process::id());
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(&prefix).suffix(TEMP_SUFFIX);
+        // A new file gets the usual 0666 less the umask (tempfile's own default is 0600).
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(fs::Permissions::from_mode(0o666));
+        }
+        let (file, tmp) = builder.tempfile_in(&dir)?.into_parts();
+        Ok(StagedWriter {
+            file: io::BufWriter::with_capacity(1 << 20, file),
+            tmp,
+            target,
+            dir,
+            existing,
+        })
+    }
+
+    /// Flushes and fsyncs the file (with the old target's mode and owner): ready to commit.
+    pub fn finish(self) -> io::Result<Staged> {
+        let f = self.file.into_inner().map_err(|e| e.into_error())?;
+        if let Some(meta) = &self.existing {
             keep_mode_and_owner(&f, meta)?;
         }
         f.sync_all()?;
         drop(f);
-        tmp_path.persist(&target).map_err(|e| e.error)?;
-        // Make the rename itself durable.
-        if let Ok(d) = File::open(&dir) {
-            let _ = d.sync_all();
-        }
-        Ok(())
-    })();
-    // On error the TempPath (moved into the closure's persist or dropped there) has
-    // removed the temporary file.
-    result
+        Ok(Staged {
+            tmp: self.tmp,
+            target: self.target,
+            dir: self.dir,
+        })
+    }
+}
+
+impl Write for StagedWriter {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.file.write(buf)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.file.flush()
+    }
 }
 
 /// Gives the new file the old one's permissions and, where allowed, its owner.

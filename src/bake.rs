@@ -16,7 +16,7 @@ use crate::grid::{Grid, LEAF_DIM, LEAF_LOG2_DIM, LEAF_SIZE, Leaf, LeafMask, Node
 use crate::shard::Shard;
 use crate::solid_space::GasObject;
 
-pub use crate::limits::MAX_LEAVES;
+use crate::limits::MAX_LEAVES;
 /// Side of the blocks a leaf is tested in again before its voxels are evaluated.
 const SUB_BLOCK: i32 = 4;
 
@@ -55,20 +55,6 @@ pub enum BakeError {
     /// The voxel size is not a positive finite number.
     #[error("voxel size must be a finite number > 0, found {0}")]
     VoxelSize(f32),
-    /// A grid without a uniform, untranslated transform cannot be turned Z-up.
-    #[error("the grid's transform is not a uniform scale, so it cannot be turned Z-up")]
-    NotUniform,
-    /// The frame asked for cannot be evaluated.
-    #[error("key `{key}`: {message}")]
-    Frame {
-        /// The preset key to change.
-        key: String,
-        /// Why.
-        message: String,
-    },
-    /// The grid's metadata could not be written.
-    #[error("{0}")]
-    Metadata(String),
     /// The grid would be too large.
     #[error(
         "{leaves} leaves of 8³ voxels at voxel size {voxel_size} is more than the {MAX_LEAVES} a bake may cover; use a larger voxel size"
@@ -105,7 +91,7 @@ pub fn voxel_center(ijk: IVec3, voxel_size: f64) -> Vec3 {
     (ijk.as_dvec3() * voxel_size).as_vec3()
 }
 
-pub use crate::progress::Progress;
+use crate::progress::Progress;
 
 /// Bakes `gas` on the current rayon pool, reporting leaves done to `progress`.
 pub fn bake(
@@ -137,7 +123,7 @@ pub fn bake_part(
         let r = report(0, 0, &grid, start);
         return Ok((grid, r));
     };
-    let leaves = leaf_count_of(lo, hi);
+    let leaves = crate::grid::leaves_covering(lo, hi);
     if leaves > MAX_LEAVES {
         return Err(BakeError::TooLarge {
             leaves,
@@ -176,6 +162,9 @@ pub fn bake_part(
     let results: Vec<(Option<Box<Leaf>>, u64)> = origins
         .par_chunks(PROGRESS_CHUNK)
         .flat_map_iter(|chunk| {
+            if progress.cancelled() {
+                return Vec::new();
+            }
             let out: Vec<_> = chunk
                 .iter()
                 .map(|&o| bake_leaf(gas, o, lo, hi, vs64, settings.cutoff))
@@ -198,13 +187,6 @@ pub fn bake_part(
     let mut r = report(leaves, evaluated_voxels, &grid, start);
     r.tiles = tiles;
     Ok((grid, r))
-}
-
-/// Leaves covering an inclusive index range.
-fn leaf_count_of(lo: IVec3, hi: IVec3) -> u64 {
-    let l = lo >> LEAF_LOG2_DIM as i32;
-    let h = hi >> LEAF_LOG2_DIM as i32;
-    (h - l + IVec3::ONE).as_u64vec3().element_product()
 }
 
 fn report(evaluated_leaves: u64, evaluated_voxels: u64, grid: &Grid, start: Instant) -> BakeReport {
@@ -311,23 +293,21 @@ mod tests {
     use crate::solid_space::NoiseSpace;
     use crate::vdf::Vdf;
 
-    /// The blocks a bake skips hold no density: every preset's bake at a coarse and a fine
-    /// resolution, and frames of the smoke, against the model at every voxel of the range.
+    /// The blocks a bake skips hold no density: every embedded preset's bake at a coarse
+    /// resolution, the still and a frame, and the smoke finer, against the model at every
+    /// voxel of the range.
     #[test]
     fn skipped_blocks_hold_no_density() {
-        for (name, res, frame) in [
-            ("smoke-column", 96, None),
-            ("smoke-column", 160, Some(13)),
-            ("steam-teacup", 64, None),
-            ("steam-spherical", 48, None),
-            ("patchy-fog", 40, None),
-            ("basic-gas-sine", 40, None),
-        ] {
+        let cases = crate::preset::EMBEDDED
+            .iter()
+            .flat_map(|(name, _)| [(*name, 40, None), (*name, 40, Some(13))])
+            .chain([("smoke-column", 96, None), ("smoke-column", 160, Some(13))]);
+        for (name, res, frame) in cases {
             let mut p = crate::preset::load(name).unwrap().preset;
             p.grid.resolution = Some(res);
-            let vs = p.voxel_size();
-            let t = frame.map_or(0.0, |f| p.animation.time_of(f));
-            let gas = p.gas_object_at(p.pixel_size(vs), t);
+            let sampling = p.sampling(frame).unwrap();
+            let vs = sampling.voxel_size;
+            let gas = crate::scene::build::gas_object(&p, &sampling);
             let settings = BakeSettings {
                 voxel_size: vs,
                 cutoff: 0.0,
@@ -413,8 +393,25 @@ mod tests {
             cutoff: 0.9,
         };
         let (grid, _) = bake(&gas, &s, &()).unwrap();
-        grid.tree
-            .visit_leaves(&mut |l| l.for_each_active(|_, v| assert!(v > 0.9)));
+        let mut above = 0;
+        grid.tree.visit_leaves(&mut |l| {
+            l.for_each_active(|_, v| {
+                assert!(v > 0.9);
+                above += 1;
+            })
+        });
+        // The ball's density 1 − |w|/2 exceeds 0.9 only near the centre: count those voxels.
+        let want = (-3..=3i32)
+            .flat_map(|i| (-3..=3i32).flat_map(move |j| (-3..=3i32).map(move |k| (i, j, k))))
+            .filter(|&(i, j, k)| {
+                Ball.density(Vec3::ZERO, voxel_center(IVec3::new(i, j, k), 0.1)) > 0.9
+            })
+            .count();
+        assert!(want > 0);
+        assert_eq!(
+            above, want,
+            "the voxels above the cutoff, and only they, are active"
+        );
 
         let block = GasObject::new(
             Box::new(Block),

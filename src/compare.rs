@@ -103,9 +103,9 @@ pub fn difference_image(test: &Image, reference: &Image, scale: f32) -> Image {
         let d = (luminance(a) - luminance(b)) as f32 / scale.max(1e-12);
         // Red where the test is brighter, blue where it is darker.
         *o = if d >= 0.0 {
-            [d, d * 0.25, 0.0, 1.0]
+            [d, 0.0, 0.0, 1.0]
         } else {
-            [0.0, -d * 0.25, -d, 1.0]
+            [0.0, 0.0, -d, 1.0]
         };
     }
     out

@@ -7,16 +7,16 @@
 //! output is `X / 2^48` as a double in `[0, 1)`.
 
 /// The multiplier `a` of the drand48 recurrence.
-pub const MULTIPLIER: u64 = 0x5_DEEC_E66D;
+pub(crate) const MULTIPLIER: u64 = 0x5_DEEC_E66D;
 /// The increment `c` of the drand48 recurrence.
-pub const INCREMENT: u64 = 0xB;
+pub(crate) const INCREMENT: u64 = 0xB;
 /// The state that the System V / POSIX specification gives the generator before any
 /// `srand48` call (`X0 = 0x1234ABCD330E`), as on the SGI and BSD systems of the chapter's
 /// time. glibc departs from it and starts from state 0; we follow the specification, so
 /// that the lattice is the one the book's machines produced.
-pub const UNSEEDED_STATE: u64 = 0x1234_ABCD_330E;
+pub(crate) const UNSEEDED_STATE: u64 = 0x1234_ABCD_330E;
 /// The low 16 bits that `srand48(s)` puts below the seed: the state becomes `(s << 16) | 0x330E`.
-pub const SEED_LOW_BITS: u64 = 0x330E;
+pub(crate) const SEED_LOW_BITS: u64 = 0x330E;
 const MASK_48: u64 = (1 << 48) - 1;
 
 /// The drand48 generator: 48 bits of state, one double per call.

@@ -31,11 +31,9 @@ pub trait DensityField: Sync {
     /// The field's natural sampling step in world units (one voxel).
     fn step(&self) -> f32;
 
-    /// Where density may be, if the field knows (segments through empty cells are then
-    /// skipped without sampling).
-    fn occupancy(&self) -> Option<&Occupancy> {
-        None
-    }
+    /// Where density may be: segments and rays through empty cells are skipped without
+    /// sampling.
+    fn occupancy(&self) -> &Occupancy;
 }
 
 /// A baked grid as a field.
@@ -43,13 +41,23 @@ pub struct GridField<'a> {
     grid: &'a Grid,
     bounds: Aabb,
     step: f32,
-    occupancy: Occupancy,
+    occupancy: std::borrow::Cow<'a, Occupancy>,
 }
 
 impl<'a> GridField<'a> {
     /// The field of `grid`: its active voxels' box, widened by one voxel for the
     /// interpolation's reach.
     pub fn new(grid: &'a Grid) -> Self {
+        Self::with(grid, std::borrow::Cow::Owned(Occupancy::from_grid(grid)))
+    }
+
+    /// The field of `grid` with its occupancy made once already (a render job builds its
+    /// tables and renders through the same one).
+    pub fn with_occupancy(grid: &'a Grid, occupancy: &'a Occupancy) -> Self {
+        Self::with(grid, std::borrow::Cow::Borrowed(occupancy))
+    }
+
+    fn with(grid: &'a Grid, occupancy: std::borrow::Cow<'a, Occupancy>) -> Self {
         let step = grid.transform.voxel_size().min_element() as f32;
         let bounds = match grid.tree.active_bbox() {
             Some((lo, hi)) => {
@@ -64,7 +72,7 @@ impl<'a> GridField<'a> {
             grid,
             bounds,
             step,
-            occupancy: Occupancy::from_grid(grid),
+            occupancy,
         }
     }
 }
@@ -94,8 +102,8 @@ impl DensityField for GridField<'_> {
         self.step
     }
 
-    fn occupancy(&self) -> Option<&Occupancy> {
-        Some(&self.occupancy)
+    fn occupancy(&self) -> &Occupancy {
+        &self.occupancy
     }
 }
 
@@ -103,16 +111,26 @@ impl DensityField for GridField<'_> {
 pub struct ModelField<'a> {
     gas: &'a GasObject,
     step: f32,
-    occupancy: Occupancy,
+    occupancy: std::borrow::Cow<'a, Occupancy>,
 }
 
 impl<'a> ModelField<'a> {
     /// The model `gas`, whose natural step is `step` (the bake's voxel size).
     pub fn new(gas: &'a GasObject, step: f32) -> Self {
+        let occupancy = std::borrow::Cow::Owned(Occupancy::from_model(gas, step));
         Self {
             gas,
             step,
-            occupancy: Occupancy::from_model(gas, step),
+            occupancy,
+        }
+    }
+
+    /// The field of `gas` with its occupancy made once already.
+    pub fn with_occupancy(gas: &'a GasObject, step: f32, occupancy: &'a Occupancy) -> Self {
+        Self {
+            gas,
+            step,
+            occupancy: std::borrow::Cow::Borrowed(occupancy),
         }
     }
 }
@@ -145,8 +163,8 @@ impl DensityField for ModelField<'_> {
         self.step
     }
 
-    fn occupancy(&self) -> Option<&Occupancy> {
-        Some(&self.occupancy)
+    fn occupancy(&self) -> &Occupancy {
+        &self.occupancy
     }
 }
 

@@ -2,105 +2,103 @@
 //! Modeling: A Procedural Approach*) baked into OpenVDB files, rendered with the chapter's
 //! volume marcher.
 //!
-//! Data flows one way: [`preset`] → model ([`vdf`], placed by [`solid_space`]) → [`bake`] →
-//! sparse [`grid`] → VDB file ([`vdb`], gasvdb's own keys in [`schema`]) / [`shadow`]
-//! tables → [`render`]. The [`scene`] layer translates descriptions into runtime objects
-//! and checks a job's budget before work starts.
+//! Data flows one way: [`preset`] (descriptions) → [`scene`] (the one translator into
+//! runtime objects) → model ([`vdf`], placed by a [`GasObject`]) → [`bake()`] → sparse
+//! [`grid`] → VDB file ([`vdb`], gasvdb's own keys in [`schema`]) / [`shadow`] tables →
+//! [`render`]. The [`pipeline`] runs whole jobs (bakes, parts and merges, renders,
+//! sequences) and enforces every rule of them; the command line and the Python package
+//! are thin layers over it. The README's "What is where" table lists every module and the
+//! file it lives in.
+//!
+//! Modules are private and their items re-exported from their parent (as vdb-rs and the
+//! `exr` crate do): this crate root for the small ones (bounding boxes, the baker, fields,
+//! lights, occupancy, progress, shaping, shards, solid spaces), a public module for each
+//! layer.
 //!
 //! ## Entry points
 //!
-//! The few calls most programs need are re-exported here and in [`prelude`]:
-//!
 //! | to | call |
 //! |---|---|
-//! | load a preset (embedded name or file, with command-line values) | [`load_preset`], [`preset::load_with`] |
-//! | bake it | [`bake_preset`] → [`Baked`] |
-//! | write the `.vdb` file (atomically) | [`write_vdb`] |
+//! | load a preset (embedded name or file, with command-line values) | [`load_preset`], [`load_preset_with`] |
+//! | bake it (options checked, memory budgeted) | [`bake_preset`] → [`Baked`], or [`pipeline::bake_file`] |
+//! | write the `.vdb` file and its sidecar (atomically) | [`Baked::write`] |
+//! | bake or render frames | [`pipeline::bake_sequence`], [`pipeline::render_sequence`] |
 //! | read any float `.vdb` file | [`read_vdb`] |
 //! | render a preset or a file | [`RenderJob::from_input`], [`RenderJob::render`] |
-//! | compare two images | [`compare::compare`] |
+//! | compare two images | [`compare()`] |
 //!
 //! ```
 //! use gasvdb::prelude::*;
 //!
 //! // The steam of Figure 7.3 at a coarse resolution, with no shadow tables.
 //! let steam = load_preset_with("steam-teacup", &[Override::new("grid.resolution", "24", "example")])?;
-//! let baked = bake_preset(&steam, &BakeOptions::default(), &())?;
+//! let options = BakeOptions { shadows: None, ..BakeOptions::default() };
+//! let baked = bake_preset(&steam, &options, &())?;
 //! assert!(baked.report.active_voxels > 0);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
-//!
-//! ## Where each concept lives
-//!
-//! | concept | module |
-//! |---|---|
-//! | drand48, the chapter's random numbers | [`drand48`] |
-//! | noise lattice, `calc_noise`, `turbulence` | [`noise`] |
-//! | power table, sine veins, ramp and offset tables, `ease` | [`shaping`] |
-//! | solid spaces: noise space and gas objects | [`solid_space`] |
-//! | volume density functions (`basic_gas`, fog, steam, smoke) | [`vdf`] |
-//! | presets: scene files, validation, command-line values | [`preset`] |
-//! | every limit, named once | [`limits`] |
-//! | descriptions → runtime objects, budgets, render jobs | [`scene`] |
-//! | sparse 5-4-3 grids, transforms, trilinear sampling | [`grid`] |
-//! | baking a gas into a grid | [`bake`] |
-//! | the `.vdb` format (knows nothing of gases) | [`vdb`] |
-//! | gasvdb's grids and metadata keys, read and written | [`schema`] |
-//! | preset → bake → file | [`pipeline`] |
-//! | lights | [`light`] |
-//! | surfaces and the teacup | [`geometry`] |
-//! | density fields (grid or model) and line integrals | [`field`] |
-//! | shadow tables ("Volumetric Shadowing") | [`shadow`] |
-//! | the volume marcher, camera, phase functions, images | [`render`] |
-//! | image comparison | [`compare`] |
-//! | Mitsuba export | [`export`] |
-//! | atomic output files, progress | [`atomic_file`], [`progress`] |
-//!
-//! The command-line tool (`src/main.rs`, `src/cli/`) is a thin layer over this library,
-//! built with the default `cli` feature; it is not part of the library.
 
 #![warn(missing_docs)]
+#![warn(unreachable_pub)]
+#![deny(dead_code)]
 
-pub mod aabb;
+mod aabb;
 pub mod atomic_file;
-pub mod bake;
-pub mod compare;
-pub mod drand48;
+mod bake;
+mod compare;
+mod drand48;
 pub mod export;
-pub mod field;
+mod field;
 pub mod geometry;
 pub mod grid;
-pub mod light;
+mod light;
 pub mod limits;
 pub mod noise;
-pub mod occupancy;
+mod occupancy;
 pub mod pipeline;
 pub mod preset;
-pub mod progress;
+mod progress;
 pub mod render;
 pub mod scene;
 pub mod schema;
 pub mod shadow;
-pub mod shaping;
-pub mod shard;
-pub mod solid_space;
+mod shaping;
+mod shard;
+mod solid_space;
 pub mod vdb;
 pub mod vdf;
 
-pub use pipeline::{BakeOptions, Baked, bake_preset, write_vdb};
+pub use aabb::Aabb;
+pub use bake::{BakeError, BakeReport, BakeSettings, bake, bake_part, index_range, voxel_center};
+pub use compare::{BIN, Difference, SizeMismatch, binned, compare, difference_image};
+pub use drand48::Drand48;
+pub use field::{
+    DensityField, GridField, ModelField, ModelSampler, Sample, integrate_segment, ray_box,
+};
+pub use light::{Light, LightShape};
+pub use occupancy::Occupancy;
+pub use pipeline::{BakeOptions, Baked, DensityValues, JobError, bake_preset, write_vdb};
+pub use pipeline::{RenderJob, RenderOptions};
 pub use preset::{LoadedPreset, Override, load as load_preset, load_with as load_preset_with};
+pub use progress::Progress;
 pub use render::{Image, ShadowMode};
-pub use scene::{RenderJob, RenderOptions};
+pub use shaping::{
+    OFFSET_SIZE, OFFSET_TABLE_SEED, OffsetTable, POW_TABLE_SIZE, PowerEval, PowerFunction,
+    RAMP_SIZE, RampTable, ease, sine_veins,
+};
+pub use shard::Shard;
+pub use solid_space::{GasObject, Motion, NoiseSpace};
 pub use vdb::read_file as read_vdb;
 
 /// The entry points in one `use gasvdb::prelude::*;`.
 pub mod prelude {
     pub use crate::compare::compare;
-    pub use crate::pipeline::{BakeOptions, Baked, bake_preset, write_vdb};
+    pub use crate::pipeline::{
+        BakeOptions, Baked, JobError, RenderJob, RenderOptions, bake_preset,
+    };
     pub use crate::preset::{
         LoadedPreset, Override, load as load_preset, load_with as load_preset_with,
     };
     pub use crate::render::{Image, ShadowMode};
-    pub use crate::scene::{RenderJob, RenderOptions};
     pub use crate::vdb::{Codec, Storage, read_file as read_vdb};
 }

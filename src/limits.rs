@@ -25,6 +25,8 @@
 //! | [`MAX_THREADS`] | 256 | worker threads |
 //! | [`DEFAULT_MAX_MEMORY`] | 4 GiB | estimated memory of a job (grid, tables, image); `--max-memory` raises it |
 //! | [`MAX_FOV_DEG`] | 180 (exclusive) | vertical field of view |
+//! | [`MIN_SCALE`]..[`MAX_SCALE`] | 10⁻⁶ to 10⁶ | world units → file units of a bake (`bake --scale`) |
+//! | [`MAX_DENSITY_SCALE`] | 10⁶ | the factor `K` of `K·ρ` values (`bake --density-scale`) |
 //! | [`MAX_FPS`], [`MAX_FRAME`] | 1000, 99999 | frames per second, last frame of a sequence |
 //! | [`MAX_NOISE_SPEED`] | 100 | noise units a second of a solid space's flow and evolution (each frame's noise coordinates must still lie within ±10⁵) |
 
@@ -50,9 +52,6 @@ pub const MAX_DENSITY: f32 = 1.0e6;
 pub const MAX_EXTINCTION: f32 = 1.0e6;
 /// Largest light intensity, ambient, background or colour component.
 pub const MAX_RADIANCE: f32 = 1.0e9;
-/// Default shadow-table points per axis (the chapter uses 32³ or 64³) where a size is
-/// needed without a tolerance.
-pub const DEFAULT_SHADOW_RESOLUTION: u32 = 64;
 /// Points per axis a table sized by accuracy starts at.
 pub const AUTO_SHADOW_RESOLUTION_START: u32 = 64;
 /// Most points per axis a table sized by accuracy grows to.
@@ -86,6 +85,13 @@ pub const MAX_FPS: f32 = 1000.0;
 pub const MAX_FRAME: u32 = 99_999;
 /// Largest speed of a solid space (and of its turbulence's evolution), noise units a second.
 pub const MAX_NOISE_SPEED: f32 = 100.0;
+/// Smallest world-to-file scale of a bake (`bake --scale`): a world unit of a micrometre.
+pub const MIN_SCALE: f32 = 1.0e-6;
+/// Largest world-to-file scale of a bake.
+pub const MAX_SCALE: f32 = 1.0e6;
+/// Largest factor `K` of a bake's `K·ρ` values (`bake --density-scale`): with the largest
+/// density a model may give it stays far inside `f32`.
+pub const MAX_DENSITY_SCALE: f32 = 1.0e6;
 /// The field of view must stay below this many degrees.
 pub const MAX_FOV_DEG: f32 = 180.0;
 

@@ -12,6 +12,12 @@ pub trait Progress: Sync {
     fn phase(&self, _label: &str, total: u64) {
         self.begin(total);
     }
+    /// True once the receiver wants the work stopped (a user's cancel): long loops ask
+    /// between chunks, skip what is left and the job ends in
+    /// [`JobError::Cancelled`](crate::pipeline::JobError::Cancelled).
+    fn cancelled(&self) -> bool {
+        false
+    }
 }
 
 /// No progress reporting.

@@ -14,7 +14,7 @@
 //! | | `gasvdb:density_units`, `gasvdb:density_scale`, `gasvdb:extinction` | what the values are: σt = τ·ρ (the command line's default), ρ (`--raw-density`) or K·ρ; K; τ |
 //! | | `gasvdb:scale` | world units → file units (`bake --scale`; the extinction is per file unit) |
 //! | | `gasvdb:frame`, `gasvdb:time`, `gasvdb:fps` | a frame of a sequence: its number, `(frame − 1) / fps` seconds, the rate |
-//! | | `gasvdb:shard`, `gasvdb:shard_options` | a part of a sharded bake: `K/N`, and the whole bake's options ([`crate::shard`]); its `gasvdb:bake_id` is the whole bake's |
+//! | | `gasvdb:shard`, `gasvdb:shard_options` | a part of a sharded bake: `K/N`, and the whole bake's options; its `gasvdb:bake_id` is the whole bake's |
 //! | `vel` (frames only) | `vector_type` | `contravariant relative` (OpenVDB's and Houdini's velocity type) |
 //! | | `gasvdb:velocity_unit` | `world units per second` |
 //! | | `gasvdb:up`, `gasvdb:frame`, `gasvdb:time` | as the density's |
@@ -24,14 +24,21 @@
 //! | | `gasvdb:shadow_source` | `grid` or `model` |
 //! | | `gasvdb:shadow_resolution`, `gasvdb:shadow_dims` | points per axis |
 //! | | `gasvdb:value` | what the values mean ([`VALUE_MEANING`]) |
+//! | | `gasvdb:bake_id` | the bake of the density the table was built from |
+//! | | `gasvdb:table_digest` | a digest of the table as stored (light, placement, dims, values), checked on reading |
+//! | `density` of a part | `gasvdb:part_digest` | a digest of the part's leaves and tiles, checked by the merge |
+//!
+//! Reading checks what it reads: a shadow grid is used only when its light, dims,
+//! placement and values are what its digest says, its dims match the grid stored, and it
+//! fits the job's memory; any other is reported once and rebuilt. Density values that
+//! are not finite are read as 0, with one warning.
 
 use glam::{IVec3, UVec3};
 
-use crate::grid::{Grid, UpAxis};
+use crate::grid::{Grid, Node, UpAxis};
 use crate::light::{Light, LightShape};
 use crate::shadow::{ShadowSource, ShadowTable};
-use crate::vdb::format::{CLASS_FOG_VOLUME, META_CLASS};
-use crate::vdb::{MetaValue, Metadata, Storage, VdbFile, VdbGrid};
+use crate::vdb::{CLASS_FOG_VOLUME, META_CLASS, MetaValue, Metadata, Storage, VdbFile, VdbGrid};
 
 /// The name of the density grid in the files gasvdb writes.
 pub const DENSITY_GRID: &str = "density";
@@ -95,38 +102,173 @@ pub fn bake_id(parts: &[&str]) -> String {
     format!("{h:016x}")
 }
 
+/// A 64-bit digest over words: FNV-1a's multiply on whole 64-bit words (fast enough for
+/// tables of 16 M values), as hex.
+struct Digest(u64);
+
+impl Digest {
+    fn new() -> Self {
+        Digest(0xcbf2_9ce4_8422_2325)
+    }
+    fn word(&mut self, w: u64) {
+        self.0 = (self.0 ^ w).wrapping_mul(0x0000_0100_0000_01b3);
+        self.0 ^= self.0 >> 29;
+    }
+    fn f32s(&mut self, v: &[f32]) {
+        for pair in v.chunks(2) {
+            let lo = pair[0].to_bits() as u64;
+            let hi = pair.get(1).map_or(0, |x| x.to_bits() as u64);
+            self.word(lo | hi << 32);
+        }
+        self.word(v.len() as u64);
+    }
+    fn text(&mut self, t: &str) {
+        for chunk in t.as_bytes().chunks(8) {
+            let mut b = [0u8; 8];
+            b[..chunk.len()].copy_from_slice(chunk);
+            self.word(u64::from_le_bytes(b));
+        }
+        self.word(t.len() as u64);
+    }
+    fn hex(&self) -> String {
+        format!("{:016x}", self.0)
+    }
+}
+
+/// The digest of a table as it is stored (its values rounded to half floats when stored
+/// so): its light, source, placement, dims and values. Written with the table and checked
+/// when it is read back, so that a table changed in the file is never used.
+pub fn table_digest(t: &ShadowTable, half: bool) -> String {
+    let mut d = Digest::new();
+    let l = t.light();
+    d.text(&l.name);
+    d.text(l.kind_name());
+    match l.shape {
+        LightShape::Sun { direction: v } | LightShape::Point { position: v } => {
+            d.f32s(&v.to_array())
+        }
+    }
+    d.f32s(&l.intensity.to_array());
+    d.text(t.source().name());
+    d.f32s(&t.origin().to_array());
+    d.f32s(&t.spacing().to_array());
+    let dims = t.dims();
+    d.word(u64::from(dims.x) << 42 | u64::from(dims.y) << 21 | u64::from(dims.z));
+    if half {
+        let rounded: Vec<f32> = t
+            .values()
+            .iter()
+            .map(|&v| crate::vdb::round_to_half(v))
+            .collect();
+        d.f32s(&rounded);
+    } else {
+        d.f32s(t.values());
+    }
+    d.hex()
+}
+
+/// The digest of a grid's active content: each leaf (origin, mask, values) and each
+/// active tile (origin, size, value) in the tree's order. A part file carries its own,
+/// which the merge checks.
+pub fn tree_digest(g: &Grid) -> String {
+    let mut d = Digest::new();
+    g.tree.visit_leaves(&mut |leaf| {
+        let o = leaf.origin();
+        d.f32s(&[
+            f32::from_bits(o.x as u32),
+            f32::from_bits(o.y as u32),
+            f32::from_bits(o.z as u32),
+        ]);
+        for w in leaf.mask.words() {
+            d.word(*w);
+        }
+        d.f32s(&leaf.values);
+    });
+    g.tree.visit_active_tiles(&mut |o, log2, v| {
+        d.f32s(&[
+            f32::from_bits(o.x as u32),
+            f32::from_bits(o.y as u32),
+            f32::from_bits(o.z as u32),
+            f32::from_bits(log2),
+            v,
+        ]);
+    });
+    d.hex()
+}
+
 /// The bake id a grid records, if any.
 pub fn bake_id_of(g: &VdbGrid) -> Option<&str> {
     g.metadata.get(META_BAKE_ID).and_then(MetaValue::as_str)
 }
 
-/// The shadow tables of `NAME.vdb`'s sidecar that belong to the bake `id`; messages for
-/// the ones that do not (or could not be read). No sidecar: nothing.
-pub fn read_sidecar(path: &std::path::Path, id: Option<&str>) -> (Vec<ShadowTable>, Vec<String>) {
+/// The shadow tables of `NAME.vdb`'s sidecar that belong to the bake `id`, each checked
+/// ([`read_shadow_grids`]); one message for each that is not used. No sidecar: nothing. A
+/// sidecar that is not a regular file (a pipe would block the read) is not opened.
+pub fn read_sidecar(
+    path: &std::path::Path,
+    id: Option<&str>,
+    max_points: u64,
+) -> (Vec<ShadowTable>, Vec<String>) {
     let side = sidecar_path(path);
-    if !side.exists() {
-        return (Vec::new(), Vec::new());
-    }
     let shown = side.display().to_string();
+    match std::fs::metadata(&side) {
+        Err(_) => return (Vec::new(), Vec::new()),
+        Ok(m) if !m.is_file() => {
+            return (
+                Vec::new(),
+                vec![format!("{shown}: not a regular file: not read")],
+            );
+        }
+        Ok(_) => {}
+    }
     let file = match crate::vdb::read_file(&side) {
         Ok(f) => f,
         Err(e) => return (Vec::new(), vec![format!("{shown}: {e}")]),
     };
     let (mut tables, mut errors) = (Vec::new(), Vec::new());
-    for g in file.grids.iter().filter_map(|g| g.grid.as_ref()) {
-        if !g.name.starts_with(SHADOW_PREFIX) {
+    let ours: Vec<&VdbGrid> = file
+        .grids
+        .iter()
+        .filter_map(|g| g.grid.as_ref())
+        .filter(|g| g.name.starts_with(SHADOW_PREFIX))
+        .filter(|g| {
+            let same = id.is_some() && bake_id_of(g) == id;
+            if !same {
+                errors.push(format!(
+                    "{shown}: grid `{}` belongs to another bake of this name",
+                    g.name
+                ));
+            }
+            same
+        })
+        .collect();
+    let (read, bad) = read_shadow_grids(&ours, max_points);
+    tables.extend(read);
+    errors.extend(bad.into_iter().map(|e| format!("{shown}: {e}")));
+    (tables, errors)
+}
+
+/// Reads shadow grids, each checked ([`read_shadow_grid`]); a name that comes twice is
+/// refused for both copies (which one is right cannot be told). The tables read, and one
+/// message per grid not used.
+pub fn read_shadow_grids(grids: &[&VdbGrid], max_points: u64) -> (Vec<ShadowTable>, Vec<String>) {
+    let (mut tables, mut errors) = (Vec::new(), Vec::new());
+    for g in grids {
+        if grids.iter().filter(|o| o.name == g.name).count() > 1 {
+            if !errors
+                .iter()
+                .any(|e: &String| e.contains(&format!("`{}` comes", g.name)))
+            {
+                errors.push(format!(
+                    "grid `{}` comes more than once: none of its copies is used",
+                    g.name
+                ));
+            }
             continue;
         }
-        if id.is_none() || bake_id_of(g) != id {
-            errors.push(format!(
-                "{shown}: grid `{}` belongs to another bake of this name",
-                g.name
-            ));
-            continue;
-        }
-        match read_shadow_grid(g) {
+        match read_shadow_grid(g, max_points) {
             Ok(t) => tables.push(t),
-            Err(e) => errors.push(format!("{shown}: {e}")),
+            Err(e) => errors.push(e.to_string()),
         }
     }
     (tables, errors)
@@ -164,8 +306,12 @@ pub const META_SOURCE: &str = "gasvdb:shadow_source";
 pub const META_RESOLUTION: &str = "gasvdb:shadow_resolution";
 /// A part of a sharded bake: `K/N` ([`crate::shard`]).
 pub const META_SHARD: &str = "gasvdb:shard";
-/// A part's bake options ([`crate::shard::encode_options`]).
+/// A part's bake options (the pipeline's part-file codec).
 pub const META_SHARD_OPTIONS: &str = "gasvdb:shard_options";
+/// A part's digest of its leaves and tiles ([`tree_digest`]).
+pub const META_PART_DIGEST: &str = "gasvdb:part_digest";
+/// A shadow grid's digest of the table it stores ([`table_digest`]).
+pub const META_TABLE_DIGEST: &str = "gasvdb:table_digest";
 /// Shadow grid metadata: points along each axis.
 pub const META_DIMS: &str = "gasvdb:shadow_dims";
 /// Shadow grid metadata: what the values mean.
@@ -280,8 +426,9 @@ pub fn velocity_grid(
 }
 
 /// A shadow table as the named grid `shadow.<light>`, with the metadata that records the
-/// light, the source, the resolution and what the values mean.
-pub fn shadow_grid(table: &ShadowTable, storage: Storage) -> VdbGrid {
+/// light, the source, the resolution, what the values mean, the bake `bake_id` of the
+/// density it belongs to, and the digest of the table as stored ([`table_digest`]).
+pub fn shadow_grid(table: &ShadowTable, storage: Storage, bake_id: Option<&str>) -> VdbGrid {
     let light = table.light();
     let mut m = Metadata::new();
     m.insert(META_CLASS, MetaValue::String(CLASS_UNKNOWN.into()));
@@ -305,6 +452,13 @@ pub fn shadow_grid(table: &ShadowTable, storage: Storage) -> VdbGrid {
     );
     m.insert(META_DIMS, MetaValue::Vec3i(table.dims().as_ivec3()));
     m.insert(META_VALUE, MetaValue::String(VALUE_MEANING.into()));
+    if let Some(id) = bake_id {
+        m.insert(META_BAKE_ID, MetaValue::String(id.into()));
+    }
+    m.insert(
+        META_TABLE_DIGEST,
+        MetaValue::String(table_digest(table, storage.half)),
+    );
     VdbGrid {
         name: format!("{SHADOW_PREFIX}{}", light.name),
         metadata: m,
@@ -313,8 +467,11 @@ pub fn shadow_grid(table: &ShadowTable, storage: Storage) -> VdbGrid {
     }
 }
 
-/// Reads back a table written by [`shadow_grid`].
-pub fn read_shadow_grid(g: &VdbGrid) -> Result<ShadowTable, SchemaError> {
+/// Reads back a table written by [`shadow_grid`], checked before it is used: its declared
+/// dims must be those of the grid stored (every point from (0, 0, 0) to dims − 1 active),
+/// hold at most `max_points` points (the job's memory, checked before anything is
+/// allocated), and the table read must have the digest written with it.
+pub fn read_shadow_grid(g: &VdbGrid, max_points: u64) -> Result<ShadowTable, SchemaError> {
     let bad = |what: &str| SchemaError::NotATable {
         grid: g.name.clone(),
         what: what.to_string(),
@@ -363,9 +520,35 @@ pub fn read_shadow_grid(g: &VdbGrid) -> Result<ShadowTable, SchemaError> {
         intensity,
     };
     let count = dims.as_u64vec3().element_product();
-    if count > (crate::limits::MAX_SHADOW_RESOLUTION as u64).pow(3) {
-        return Err(bad("more table points than a table may hold"));
+    if dims.max_element() > crate::limits::MAX_SHADOW_RESOLUTION {
+        return Err(bad(&format!(
+            "dims {dims} exceed the largest table ({} per axis)",
+            crate::limits::MAX_SHADOW_RESOLUTION
+        )));
     }
+    if count > max_points {
+        return Err(bad(&format!(
+            "{count} points ({}) are more than the job's memory allows",
+            crate::limits::human_bytes(count * 4)
+        )));
+    }
+    let stored = g.grid.tree.active_bbox();
+    let want = (IVec3::ZERO, dims.as_ivec3() - IVec3::ONE);
+    if stored != Some(want) || g.grid.tree.active_voxel_count() != count {
+        return Err(bad(&format!(
+            "its declared dims {dims} are not those of the grid stored (active {})",
+            stored.map_or("nowhere".to_string(), |(a, b)| format!("{a} .. {b}"))
+        )));
+    }
+    let Some(digest) = g
+        .metadata
+        .get(META_TABLE_DIGEST)
+        .and_then(MetaValue::as_str)
+    else {
+        return Err(bad(&format!(
+            "no `{META_TABLE_DIGEST}` to check it by (written by an older gasvdb?)"
+        )));
+    };
     let mut values = Vec::with_capacity(count as usize);
     let mut acc = g.grid.tree.accessor();
     for i in 0..dims.x {
@@ -378,7 +561,7 @@ pub fn read_shadow_grid(g: &VdbGrid) -> Result<ShadowTable, SchemaError> {
     if values.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
         return Err(bad("values that are not finite optical paths >= 0"));
     }
-    ShadowTable::from_parts(
+    let table = ShadowTable::from_parts(
         light,
         source,
         g.grid.transform.translation().as_vec3(),
@@ -386,7 +569,13 @@ pub fn read_shadow_grid(g: &VdbGrid) -> Result<ShadowTable, SchemaError> {
         dims,
         values,
     )
-    .ok_or_else(|| bad("dimensions or placement out of range"))
+    .ok_or_else(|| bad("dimensions or placement out of range"))?;
+    if table_digest(&table, g.storage.half) != digest {
+        return Err(bad(&format!(
+            "its light, placement or values are not those its `{META_TABLE_DIGEST}` records (the file was changed or damaged)"
+        )));
+    }
+    Ok(table)
 }
 
 /// What gasvdb reads back from a `.vdb` file: the density grid (turned Y-up), the stored
@@ -405,6 +594,8 @@ pub struct GasFile {
     pub tables: Vec<ShadowTable>,
     /// One message per `shadow.*` grid that could not be read.
     pub table_errors: Vec<String>,
+    /// What else the user should know (values read as 0).
+    pub warnings: Vec<String>,
     /// The density grid's bake id, for its sidecar.
     pub bake_id: Option<String>,
 }
@@ -418,8 +609,10 @@ fn density_grids(file: &VdbFile) -> impl Iterator<Item = &VdbGrid> {
 }
 
 /// Reads our view of `file`: the float grid `name`, or else, when `name` is
-/// [`DENSITY_GRID`] and the file has no such grid, its only float grid.
-pub fn read_gas_file(file: &VdbFile, name: &str) -> Result<GasFile, SchemaError> {
+/// [`DENSITY_GRID`] and the file has no such grid, its only float grid; its shadow grids
+/// checked ([`read_shadow_grids`], at most `max_points` points each). Values that are not
+/// finite (NaN, ±∞) are read as 0 with one warning: a renderer cannot integrate them.
+pub fn read_gas_file(file: &VdbFile, name: &str, max_points: u64) -> Result<GasFile, SchemaError> {
     let chosen = file.grid(name).or_else(|| {
         let mut candidates = density_grids(file);
         match (name == DENSITY_GRID, candidates.next(), candidates.next()) {
@@ -454,6 +647,16 @@ pub fn read_gas_file(file: &VdbFile, name: &str) -> Result<GasFile, SchemaError>
         Some(MetaValue::Float(k)) if k.is_finite() && *k > 0.0 => *k,
         _ => 1.0,
     };
+    let mut warnings = Vec::new();
+    let (_, nan, infinite) = grid.tree.active_min_max();
+    if nan + infinite > 0 {
+        grid.tree
+            .map_values_in_place(|v| if v.is_finite() { v } else { 0.0 });
+        warnings.push(format!(
+            "grid `{}` holds {nan} NaN and {infinite} infinite voxels: read as 0",
+            g.name
+        ));
+    }
     if density_scale != 1.0 {
         grid.tree.map_values_in_place(|v| v / density_scale);
     }
@@ -464,19 +667,13 @@ pub fn read_gas_file(file: &VdbFile, name: &str) -> Result<GasFile, SchemaError>
     {
         grid.transform = grid.transform.scaled(1.0 / *s as f64);
     }
-    let mut tables = Vec::new();
-    let mut table_errors = Vec::new();
-    for t in file
+    let shadow_grids: Vec<&VdbGrid> = file
         .grids
         .iter()
         .filter_map(|fg| fg.grid.as_ref())
         .filter(|vg| vg.name.starts_with(SHADOW_PREFIX))
-    {
-        match read_shadow_grid(t) {
-            Ok(table) => tables.push(table),
-            Err(e) => table_errors.push(e.to_string()),
-        }
-    }
+        .collect();
+    let (tables, mut table_errors) = read_shadow_grids(&shadow_grids, max_points);
     for fg in &file.grids {
         if fg.grid.is_none() && fg.name.starts_with(SHADOW_PREFIX) {
             table_errors.push(format!(
@@ -498,5 +695,6 @@ pub fn read_gas_file(file: &VdbFile, name: &str) -> Result<GasFile, SchemaError>
         bake_id: bake_id_of(g).map(str::to_string),
         tables,
         table_errors,
+        warnings,
     })
 }

@@ -1,31 +1,19 @@
-//! Sharded bakes: one frame's leaves split into `N` balanced parts that are baked apart
-//! (by `N` tasks of a cluster, say), and the merge that joins the parts into exactly the
-//! file one bake writes.
+//! Sharded bakes: which leaves of one frame each of `N` balanced parts bakes, so that the
+//! parts can be baked apart (by `N` tasks of a cluster, say).
 //!
-//! - **Which leaves**: the leaves of the frame's index range that the model does not rule
-//!   out, in index order (x, then y, then z), each weighted by the voxels it evaluates.
-//!   Shard `K` of `N` is the run of them whose work starts in the `K`-th `N`-th of the
-//!   total: the runs are contiguous, cover every leaf once and have equal work to within
-//!   one leaf, however the gas is spread over its box. Leaves the model rules out cost
-//!   nothing and are in no shard.
-//! - **A part file** holds the shard's `density` grid as the model's values (before the
-//!   bake's value scaling, axis turn and transform scaling, which the merge applies), in
-//!   full 32-bit floats, no shadow tables, and in its metadata the preset, the bake's
-//!   options ([`encode_options`]), `K/N` and the id of the whole bake.
-//! - **The merge** ([`crate::pipeline::merge_parts`]) checks that the parts belong
-//!   together (the same bake id, the same `N`, each `K` once), joins their leaves and tiles
-//!   one part at a time, and finishes the bake as `bake` does: shadow tables from the
-//!   joined density, value scaling, metadata. The result and its sidecar are byte for byte
-//!   what one `gasvdb bake` with the same options writes.
+//! The leaves of the frame's index range that the model does not rule out, in index order
+//! (x, then y, then z), each weighted by the voxels it evaluates. Shard `K` of `N` is the
+//! run of them whose work starts in the `K`-th `N`-th of the total: the runs are
+//! contiguous, cover every leaf once and have equal work to within one leaf, however the
+//! gas is spread over its box. Leaves the model rules out cost nothing and are in no shard.
+//!
+//! The part files and the merge that joins them into exactly the file one bake writes are
+//! the pipeline's ([`crate::pipeline::bake_shard`], [`crate::pipeline::merge_parts`]).
 
 use std::ops::Range;
 use std::str::FromStr;
 
-use crate::grid::UpAxis;
 use crate::limits::MAX_SHARDS;
-use crate::pipeline::{BakeOptions, DensityValues};
-use crate::shadow::ShadowSource;
-use crate::vdb::{Codec, Storage};
 
 /// Shard `index` (1-based) of `count`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -85,108 +73,6 @@ impl FromStr for Shard {
     }
 }
 
-/// The bake options of a part, as text: `key=value` pairs separated by `;`, floats as the
-/// hex of their bits (so they come back exactly), with `in_file` (tables written into the
-/// density's file rather than a sidecar).
-pub fn encode_options(o: &BakeOptions, in_file: bool) -> String {
-    let bits = |x: f32| format!("{:08x}", x.to_bits());
-    let codec = match o.storage.codec {
-        Codec::None => "none",
-        Codec::Zip => "zip",
-        Codec::Blosc => "blosc",
-    };
-    let values = match o.values {
-        DensityValues::Raw => "raw".to_string(),
-        DensityValues::Extinction => "extinction".to_string(),
-        DensityValues::Scaled(k) => format!("scaled:{}", bits(k)),
-    };
-    format!(
-        "cutoff={};codec={codec};half={};shadows={};up={};frame={};values={values};scale={};in_file={in_file}",
-        bits(o.cutoff),
-        o.storage.half,
-        o.shadows.map_or("none", ShadowSource::name),
-        o.up.name(),
-        o.frame.map_or("none".to_string(), |f| f.to_string()),
-        bits(o.scale),
-    )
-}
-
-/// The options [`encode_options`] wrote, or what is wrong with the text.
-pub fn decode_options(s: &str) -> Result<(BakeOptions, bool), String> {
-    let mut o = BakeOptions::default();
-    let mut in_file = false;
-    let float = |v: &str| {
-        u32::from_str_radix(v, 16)
-            .map(f32::from_bits)
-            .map_err(|_| format!("`{v}` is not a float's bits"))
-    };
-    let mut seen = 0;
-    for pair in s.split(';') {
-        let (key, v) = pair
-            .split_once('=')
-            .ok_or_else(|| format!("`{pair}` is not key=value"))?;
-        let wrong = || format!("`{key}` = `{v}` is not understood");
-        match key {
-            "cutoff" => o.cutoff = float(v)?,
-            "codec" => {
-                o.storage.codec = match v {
-                    "none" => Codec::None,
-                    "zip" => Codec::Zip,
-                    "blosc" => Codec::Blosc,
-                    _ => return Err(wrong()),
-                }
-            }
-            "half" => o.storage.half = v.parse().map_err(|_| wrong())?,
-            "shadows" => {
-                o.shadows = match v {
-                    "none" => None,
-                    "grid" => Some(ShadowSource::Grid),
-                    "model" => Some(ShadowSource::Model),
-                    _ => return Err(wrong()),
-                }
-            }
-            "up" => {
-                o.up = match v {
-                    "y" => UpAxis::Y,
-                    "z" => UpAxis::Z,
-                    _ => return Err(wrong()),
-                }
-            }
-            "frame" => {
-                o.frame = match v {
-                    "none" => None,
-                    f => Some(f.parse().map_err(|_| wrong())?),
-                }
-            }
-            "values" => {
-                o.values = match v.split_once(':') {
-                    None if v == "raw" => DensityValues::Raw,
-                    None if v == "extinction" => DensityValues::Extinction,
-                    Some(("scaled", k)) => DensityValues::Scaled(float(k)?),
-                    _ => return Err(wrong()),
-                }
-            }
-            "scale" => o.scale = float(v)?,
-            "in_file" => in_file = v.parse().map_err(|_| wrong())?,
-            _ => return Err(format!("unknown option `{key}`")),
-        }
-        seen += 1;
-    }
-    if seen != 9 {
-        return Err(format!("expected 9 options, found {seen}"));
-    }
-    Ok((o, in_file))
-}
-
-/// How a part stores its density: the bake's codec, always full floats (the merge must see
-/// the exact values; half floats are applied when the merged grid is written).
-pub fn part_storage(storage: Storage) -> Storage {
-    Storage {
-        codec: storage.codec,
-        half: false,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -219,27 +105,5 @@ mod tests {
         for bad in ["0/4", "5/4", "4", "a/b", "1/0", "-1/2", "1/999999"] {
             assert!(bad.parse::<Shard>().is_err(), "{bad}");
         }
-    }
-
-    #[test]
-    fn options_round_trip() {
-        let o = BakeOptions {
-            cutoff: 0.125,
-            storage: Storage {
-                codec: Codec::Blosc,
-                half: true,
-            },
-            shadows: Some(ShadowSource::Model),
-            up: UpAxis::Z,
-            frame: Some(17),
-            values: DensityValues::Scaled(3.3),
-            scale: 0.01,
-        };
-        let s = encode_options(&o, true);
-        assert_eq!(decode_options(&s), Ok((o, true)));
-        let d = BakeOptions::default();
-        assert_eq!(decode_options(&encode_options(&d, false)), Ok((d, false)));
-        assert!(decode_options("cutoff=00000000").is_err());
-        assert!(decode_options(&s.replace("codec=blosc", "codec=lz4")).is_err());
     }
 }

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use gasvdb::drand48::Drand48;
+use gasvdb::Drand48;
 use gasvdb::grid::Grid;
 use gasvdb::pipeline::{self, BakeOptions};
 use gasvdb::preset::{self, Override};
@@ -76,11 +76,15 @@ fn frame_one_is_the_still_and_later_frames_differ() {
     }
 }
 
+/// The preset's gas `t` seconds after frame 1.
+fn gas_at(p: &gasvdb::preset::Preset, t: f32) -> gasvdb::GasObject {
+    gasvdb::scene::gas_object(p, &p.sampling_at(t).unwrap())
+}
+
 /// Mean |ρ(x, t + dt) − ρ(x, t)| over `points`.
 fn mean_change(name: &str, points: &[Vec3], t: f32, dt: f32) -> f64 {
     let p = preset::load(name).unwrap().preset;
-    let pixel = p.pixel_size(p.voxel_size());
-    let (a, b) = (p.gas_object_at(pixel, t), p.gas_object_at(pixel, t + dt));
+    let (a, b) = (gas_at(&p, t), gas_at(&p, t + dt));
     points
         .iter()
         .map(|&x| (b.density(x) - a.density(x)).abs() as f64)
@@ -131,9 +135,8 @@ fn features_move_with_the_solid_space() {
         let p = preset::load(name).unwrap().preset;
         let v = p.world_velocity();
         assert!(v.y > 0.0, "{name} rises: {v}");
-        let pixel = p.pixel_size(p.voxel_size());
         let (t, dt) = (0.5, 1.0 / 24.0);
-        let (a, b) = (p.gas_object_at(pixel, t), p.gas_object_at(pixel, t + dt));
+        let (a, b) = (gas_at(&p, t), gas_at(&p, t + dt));
         let (mut moved, mut still, mut n) = (0.0f64, 0.0f64, 0);
         for x in points_in(name, 200_000, 5) {
             // Inside the gas now and where it came from (the box and the envelope do not move).

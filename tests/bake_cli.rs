@@ -117,47 +117,95 @@ fn bake_writes_the_default_file_with_a_summary_and_info_reads_it() {
 
 #[test]
 fn write_failures_are_clear_and_leave_nothing_behind() {
-    let o = output(gasvdb().args([
-        "bake",
-        "steam-teacup",
-        "--resolution",
-        "16",
-        "--quiet",
-        "-o",
-        "/dev/full",
-    ]));
+    let bake = |extra: &[&str]| {
+        output(
+            gasvdb()
+                .args([
+                    "bake",
+                    "steam-teacup",
+                    "--resolution",
+                    "16",
+                    "--quiet",
+                    "-o",
+                    "/dev/full",
+                ])
+                .args(extra),
+        )
+    };
+    // A device gets no sidecar beside it: refused before any work, saying what to do.
+    let o = bake(&[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("not a regular file")
+            && text(&o.stderr).contains("--shadows-in-file"),
+        "{}",
+        text(&o.stderr)
+    );
+    // With the tables in the stream, the device's own error comes through.
+    let o = bake(&["--shadows-in-file"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
         text(&o.stderr).contains("/dev/full") && text(&o.stderr).contains("No space left"),
         "{}",
         text(&o.stderr)
     );
+    assert!(
+        !std::path::Path::new("/dev/full.shadows.vdb").exists(),
+        "no sidecar is written into the system's device folder"
+    );
+}
 
+#[test]
+fn every_output_folder_is_made_before_the_work() {
     let dir = temp_dir("nodir");
-    let target = dir.join("missing/out.vdb");
-    let o = output(
-        gasvdb()
-            .args([
+    for (args, made) in [
+        (
+            vec![
                 "bake",
                 "steam-teacup",
                 "--resolution",
                 "16",
-                "--quiet",
                 "-o",
-            ])
-            .arg(&target),
-    );
-    assert_eq!(o.status.code(), Some(1));
-    assert!(
-        text(&o.stderr).contains("missing/out.vdb"),
-        "{}",
-        text(&o.stderr)
-    );
-    assert_eq!(
-        std::fs::read_dir(&dir).unwrap().count(),
-        0,
-        "nothing may be created"
-    );
+                "a/b/s.vdb",
+            ],
+            "a/b/s.vdb",
+        ),
+        (
+            vec![
+                "render",
+                "steam-teacup",
+                "--resolution",
+                "16",
+                "--width",
+                "8",
+                "--height",
+                "6",
+                "-o",
+                "c/s.png",
+            ],
+            "c/s.png",
+        ),
+        (
+            vec!["export", "obj", "steam-teacup", "-o", "d/cup.obj"],
+            "d/cup.mtl",
+        ),
+        (
+            vec![
+                "export",
+                "mitsuba",
+                "steam-teacup",
+                "--resolution",
+                "16",
+                "-o",
+                "e/m",
+            ],
+            "e/m/scene.xml",
+        ),
+    ] {
+        let o = output(gasvdb().current_dir(&dir).args(&args));
+        assert!(o.status.success(), "{args:?}: {}", text(&o.stderr));
+        assert!(dir.join(made).exists(), "{args:?} made {made}");
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -490,7 +538,7 @@ fn default_files_hold_the_extinction_and_render_as_raw_ones() {
     };
     let (a, b, c) = (render("ready.vdb"), render("raw.vdb"), render("scaled.vdb"));
     for other in [&b, &c] {
-        let d = gasvdb::compare::compare(&a, other).unwrap();
+        let d = gasvdb::compare(&a, other).unwrap();
         assert!(d.psnr > 100.0, "{d:?}");
     }
     std::fs::remove_dir_all(&dir).ok();
@@ -608,7 +656,55 @@ fn a_scaled_bake_is_in_file_units_and_renders_as_the_unscaled() {
         assert!(o.status.success(), "{}", text(&o.stderr));
         gasvdb::render::Image::from_exr(&std::fs::read(out).unwrap()).unwrap()
     };
-    let d = gasvdb::compare::compare(&render("one.2.vdb"), &render("tenth.2.vdb")).unwrap();
+    let d = gasvdb::compare(&render("one.2.vdb"), &render("tenth.2.vdb")).unwrap();
     assert!(d.psnr > 60.0, "{d:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `info --json` gives importers the facts they need in the file's own units and axes, so
+/// that no tool repeats gasvdb's defaults: τ per file unit, the factor from values to σt,
+/// lights and camera scaled and turned as the grid was.
+#[test]
+fn info_reports_the_facts_importers_need() {
+    let dir = temp_dir("facts");
+    let facts = |args: &[&str]| -> serde_json::Value {
+        let path = dir.join("f.vdb");
+        let o = output(
+            gasvdb()
+                .args(["bake", "smoke-column", "--resolution", "16", "-q", "-o"])
+                .arg(&path)
+                .args(args),
+        );
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let o = output(gasvdb().args(["info", "--json"]).arg(&path));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v["grids"][0]["gasvdb"].clone()
+    };
+    let plain = facts(&[]);
+    let tau = plain["extinction"].as_f64().unwrap();
+    assert!(
+        tau > 0.0 && plain["value_to_extinction"].as_f64().unwrap() == 1.0,
+        "{plain}"
+    );
+    assert_eq!(plain["up"], "y");
+    let raw = facts(&["--raw-density"]);
+    assert!(
+        (raw["value_to_extinction"].as_f64().unwrap() - tau).abs() < 1e-4 * tau,
+        "{raw}"
+    );
+    let z = facts(&["--up", "z", "--scale", "0.1"]);
+    assert_eq!(z["up"], "z");
+    assert!(
+        (z["extinction"].as_f64().unwrap() - tau * 10.0).abs() < 1e-3 * tau,
+        "{z}"
+    );
+    let p = plain["camera"]["position"].as_array().unwrap();
+    let q = z["camera"]["position"].as_array().unwrap();
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    // (x, y, z) → 0.1 · (x, −z, y)
+    assert!((f(&q[0]) - 0.1 * f(&p[0])).abs() < 1e-6);
+    assert!((f(&q[1]) + 0.1 * f(&p[2])).abs() < 1e-6);
+    assert!((f(&q[2]) - 0.1 * f(&p[1])).abs() < 1e-6);
+    assert_eq!(plain["lights"].as_array().map(Vec::len), Some(1), "{plain}");
     std::fs::remove_dir_all(&dir).ok();
 }

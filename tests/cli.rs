@@ -87,17 +87,62 @@ fn bad_presets_exit_2_with_file_line_and_key() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `--help` of every command (and of `export`'s targets) lists every option with words
+/// of explanation after it: the commands are found from `gasvdb --help` itself, the
+/// options from each command's usage.
 #[test]
 fn help_explains_every_option() {
-    for cmd in [
-        &["--help"][..],
-        &["sample", "--help"],
-        &["presets", "--help"],
-    ] {
-        let o = gasvdb(cmd);
-        assert!(o.status.success());
-        let out = String::from_utf8_lossy(&o.stdout);
-        assert!(out.contains("Usage"), "{out}");
+    fn commands(prefix: &[String]) -> Vec<Vec<String>> {
+        let mut args = prefix.to_vec();
+        args.push("--help".into());
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = gasvdb(&args);
+        assert!(o.status.success(), "{args:?}");
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
+        let mut found = vec![prefix.to_vec()];
+        if let Some(list) = out.split("Commands:").nth(1) {
+            for line in list.lines().skip(1).take_while(|l| !l.trim().is_empty()) {
+                let name = line.split_whitespace().next().unwrap_or("");
+                if !name.is_empty() && name != "help" {
+                    let mut sub = prefix.to_vec();
+                    sub.push(name.to_string());
+                    found.extend(commands(&sub));
+                }
+            }
+        }
+        found
+    }
+    let all = commands(&[]);
+    assert!(all.len() >= 10, "{all:?}");
+    for cmd in &all {
+        let mut args: Vec<&str> = cmd.iter().map(String::as_str).collect();
+        args.push("--help");
+        let out = String::from_utf8_lossy(&gasvdb(&args).stdout).into_owned();
+        assert!(out.contains("Usage"), "{cmd:?}: {out}");
+        let Some(options) = out.split("Options:").nth(1) else {
+            continue;
+        };
+        let is_option = |l: &&str| {
+            let indent = l.len() - l.trim_start().len();
+            l.trim_start().starts_with('-') && indent <= 6
+        };
+        for line in options.lines().filter(is_option) {
+            // `  -o, --output <FILE>  Where to write …`: a flag, then its words.
+            let words = line
+                .trim_start()
+                .split_once("  ")
+                .map_or("", |(_, w)| w.trim());
+            let next_is_text = options
+                .lines()
+                .skip_while(|l| *l != line)
+                .nth(1)
+                .is_some_and(|n| n.starts_with("          ") && !n.trim().is_empty());
+            assert!(
+                words.len() > 3 || next_is_text,
+                "{cmd:?}: the option `{}` has no explanation",
+                line.trim()
+            );
+        }
     }
     let out = String::from_utf8_lossy(&gasvdb(&["sample", "--help"]).stdout).into_owned();
     assert!(out.contains("--at") && out.contains("--pixel-size") && out.contains("world point"));

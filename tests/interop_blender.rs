@@ -39,11 +39,8 @@ fn blender_bounds(g: &VdbGrid) -> (DVec3, DVec3) {
     g.grid.transform.world_bounds(lo, hi)
 }
 
-#[test]
 fn blender_imports_gasvdb_files() {
-    let Some(py) = bpy() else {
-        return;
-    };
+    let py = bpy();
     let dir = temp_dir("blender");
     let cases = [
         (
@@ -118,13 +115,10 @@ fn blender_imports_gasvdb_files() {
 
 /// Cycles (single scattering) against gasvdb on the smoke column and the steam: the file
 /// baked Z-up for Blender, the scene built by tools/blender/import_gas.py.
-#[test]
 fn cycles_agrees_with_gasvdb() {
-    let Some(py) = bpy() else {
-        return;
-    };
-    use gasvdb::compare::{binned, compare};
+    let py = bpy();
     use gasvdb::render::Image;
+    use gasvdb::{binned, compare};
     let bin = env!("CARGO_BIN_EXE_gasvdb");
     let dir = temp_dir("cycles");
     for preset in ["smoke-column", "steam-teacup"] {
@@ -204,13 +198,10 @@ fn cycles_agrees_with_gasvdb() {
 /// A frame sequence baked Z-up imports into Blender as one volume sequence (Blender's
 /// sequence detection), and Cycles renders the frame asked for: frame 2 of three frames
 /// half a second apart agrees with gasvdb's frame 2 far better than with its frame 3.
-#[test]
 fn blender_imports_a_frame_sequence_and_renders_its_frames() {
-    let Some(py) = bpy() else {
-        return;
-    };
-    use gasvdb::compare::{binned, compare};
+    let py = bpy();
     use gasvdb::render::Image;
+    use gasvdb::{binned, compare};
     let bin = env!("CARGO_BIN_EXE_gasvdb");
     let dir = temp_dir("sequence");
     let bake = |up: &str, pattern: &str| {
@@ -295,11 +286,8 @@ fn blender_imports_a_frame_sequence_and_renders_its_frames() {
 
 /// A plain `volume_import` of a default bake sees exactly one grid, `density` (the shadow
 /// tables are in the sidecar), and the density is render-ready: τ times the raw one.
-#[test]
 fn a_plain_import_of_a_default_bake_loads_only_the_density() {
-    let Some(py) = bpy() else {
-        return;
-    };
+    let py = bpy();
     let bin = env!("CARGO_BIN_EXE_gasvdb");
     let dir = temp_dir("plain-import");
     let file = dir.join("steam.vdb");
@@ -333,11 +321,8 @@ fn a_plain_import_of_a_default_bake_loads_only_the_density() {
 /// smoke column with gasvdb and imports it as one volume sequence (density and vel, the
 /// velocity wired) with a Principled Volume, in a collection of its own with the preset's
 /// lights and camera; a misspelt preset reports gasvdb's own message.
-#[test]
 fn the_blender_extension_installs_and_bakes_a_preset() {
-    let Some(py) = bpy() else {
-        return;
-    };
+    let py = bpy();
     let bin = env!("CARGO_BIN_EXE_gasvdb");
     let dir = temp_dir("extension");
     let zip = dir.join("gasvdb_import.zip");
@@ -400,13 +385,10 @@ fn the_blender_extension_installs_and_bakes_a_preset() {
 /// A render-ready file renders right with Blender's untouched Principled Volume (Density
 /// 1, Color 0.5, anisotropy 0): Cycles agrees with gasvdb rendering the same scene with
 /// albedo 0.5 and an isotropic phase, at the README's tolerance.
-#[test]
 fn a_plain_principled_volume_renders_a_default_bake_as_gasvdb_does() {
-    let Some(py) = bpy() else {
-        return;
-    };
-    use gasvdb::compare::{binned, compare};
+    let py = bpy();
     use gasvdb::render::Image;
+    use gasvdb::{binned, compare};
     let bin = env!("CARGO_BIN_EXE_gasvdb");
     let dir = temp_dir("principled");
     let (zup, yup) = (dir.join("smoke-z.vdb"), dir.join("smoke.vdb"));
@@ -465,11 +447,8 @@ fn a_plain_principled_volume_renders_a_default_bake_as_gasvdb_does() {
 /// The teacup imported by `import_gas.py --surfaces` (gasvdb's OBJ meshes) stands where
 /// gasvdb's analytic surfaces do: Cycles' silhouette of cup and saucer (no gas, no table)
 /// matches gasvdb's to within a pixel along the edges.
-#[test]
 fn the_teacup_meshes_render_in_cycles_where_the_surfaces_are() {
-    let Some(py) = bpy() else {
-        return;
-    };
+    let py = bpy();
     use gasvdb::render::Image;
     let bin = env!("CARGO_BIN_EXE_gasvdb");
     let dir = temp_dir("cycles-cup");
@@ -522,4 +501,44 @@ fn the_teacup_meshes_render_in_cycles_where_the_surfaces_are() {
     assert!(covered > 1000);
     assert_eq!(off, 0);
     std::fs::remove_dir_all(&dir).ok();
+}
+
+fn main() -> std::process::ExitCode {
+    interop_main(&[
+        (
+            "blender_imports_gasvdb_files",
+            &[Tool::Bpy],
+            blender_imports_gasvdb_files,
+        ),
+        (
+            "cycles_agrees_with_gasvdb",
+            &[Tool::Bpy],
+            cycles_agrees_with_gasvdb,
+        ),
+        (
+            "blender_imports_a_frame_sequence_and_renders_its_frames",
+            &[Tool::Bpy],
+            blender_imports_a_frame_sequence_and_renders_its_frames,
+        ),
+        (
+            "a_plain_import_of_a_default_bake_loads_only_the_density",
+            &[Tool::Bpy],
+            a_plain_import_of_a_default_bake_loads_only_the_density,
+        ),
+        (
+            "the_blender_extension_installs_and_bakes_a_preset",
+            &[Tool::Bpy],
+            the_blender_extension_installs_and_bakes_a_preset,
+        ),
+        (
+            "a_plain_principled_volume_renders_a_default_bake_as_gasvdb_does",
+            &[Tool::Bpy],
+            a_plain_principled_volume_renders_a_default_bake_as_gasvdb_does,
+        ),
+        (
+            "the_teacup_meshes_render_in_cycles_where_the_surfaces_are",
+            &[Tool::Bpy],
+            the_teacup_meshes_render_in_cycles_where_the_surfaces_are,
+        ),
+    ])
 }

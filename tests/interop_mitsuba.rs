@@ -4,23 +4,15 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 use common::*;
-use gasvdb::compare::{binned, compare};
 use gasvdb::render::Image;
+use gasvdb::{binned, compare};
 
 fn gasvdb() -> Command {
     Command::new(env!("CARGO_BIN_EXE_gasvdb"))
-}
-
-/// Python with Mitsuba 3.9.1 (the bpy venv of .ci/run also holds it).
-fn mitsuba() -> Option<PathBuf> {
-    let fallback = std::env::var("HOME")
-        .map(|h| format!("{h}/.cache/gasvdb/venv-py311/bin/python"))
-        .unwrap_or_default();
-    python_with("mitsuba", "GASVDB_MITSUBA_PYTHON", &fallback)
 }
 
 fn exr(path: &Path) -> Image {
@@ -41,11 +33,8 @@ const SHARED: [&str; 9] = [
     "--no-surfaces",
 ];
 
-#[test]
 fn gasvdb_agrees_with_mitsuba_on_smoke_and_steam() {
-    let Some(py) = mitsuba() else {
-        return;
-    };
+    let py = Tool::Mitsuba.path();
     let dir = temp_dir("mitsuba");
     for (preset, spp) in [("smoke-column", "256"), ("steam-teacup", "256")] {
         let scene_dir = dir.join(preset);
@@ -121,11 +110,8 @@ fn gasvdb_agrees_with_mitsuba_on_smoke_and_steam() {
 /// The teacup exported as meshes stands where gasvdb's analytic surfaces do: Mitsuba's
 /// silhouette of the cup and saucer (gas made transparent, no table) matches gasvdb's to
 /// within a pixel along the edges.
-#[test]
 fn the_teacup_meshes_render_where_the_surfaces_are() {
-    let Some(py) = mitsuba() else {
-        return;
-    };
+    let py = Tool::Mitsuba.path();
     let dir = temp_dir("mitsuba-cup");
     let scene = [
         "--set",
@@ -168,4 +154,19 @@ fn the_teacup_meshes_render_where_the_surfaces_are() {
     );
     assert_eq!(off, 0);
     std::fs::remove_dir_all(&dir).ok();
+}
+
+fn main() -> std::process::ExitCode {
+    interop_main(&[
+        (
+            "gasvdb_agrees_with_mitsuba_on_smoke_and_steam",
+            &[Tool::Mitsuba],
+            gasvdb_agrees_with_mitsuba_on_smoke_and_steam,
+        ),
+        (
+            "the_teacup_meshes_render_where_the_surfaces_are",
+            &[Tool::Mitsuba],
+            the_teacup_meshes_render_where_the_surfaces_are,
+        ),
+    ])
 }

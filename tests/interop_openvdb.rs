@@ -11,14 +11,8 @@ use gasvdb::vdb::{self, Codec, Metadata, Storage};
 
 const CODECS: [Codec; 3] = [Codec::Zip, Codec::Blosc, Codec::None];
 
-#[test]
 fn openvdb_reads_every_variant_gasvdb_writes() {
-    let (Some(py), Some(vdb_print)) = (
-        pyopenvdb(),
-        on_path("vdb_print").or_else(|| missing("vdb_print")),
-    ) else {
-        return;
-    };
+    let (py, vdb_print) = (pyopenvdb(), Tool::VdbPrint.path());
     let dir = temp_dir("ov-write");
     for codec in CODECS {
         for half in [false, true] {
@@ -61,12 +55,12 @@ fn openvdb_reads_every_variant_gasvdb_writes() {
                 let mut want = records(&g.grid);
                 if half {
                     for r in want.iter_mut().filter(|r| r.0 == r.1) {
-                        r.2 = gasvdb::vdb::codec::round_to_half(r.2);
+                        r.2 = gasvdb::vdb::round_to_half(r.2);
                     }
                     for r in want.iter_mut().filter(|r| r.0 != r.1) {
                         // Tile values of internal nodes are halves too; root tiles stay f32.
                         if (r.1 - r.0).x < 4095 {
-                            r.2 = gasvdb::vdb::codec::round_to_half(r.2);
+                            r.2 = gasvdb::vdb::round_to_half(r.2);
                         }
                     }
                 }
@@ -81,14 +75,8 @@ fn openvdb_reads_every_variant_gasvdb_writes() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-#[test]
 fn gasvdb_reads_what_openvdb_writes() {
-    let (Some(py), Some(vdb_tool)) = (
-        pyopenvdb(),
-        on_path("vdb_tool").or_else(|| missing("vdb_tool")),
-    ) else {
-        return;
-    };
+    let (py, vdb_tool) = (pyopenvdb(), Tool::VdbToolCommand.path());
     let dir = temp_dir("ov-read");
     run(Command::new(&py)
         .arg(root().join("tools/openvdb/pyvdb.py"))
@@ -195,7 +183,7 @@ fn vec_records(t: &gasvdb::grid::Tree<glam::Vec3>, half_leaves: bool) -> Vec<Vec
     let bits = |v: glam::Vec3, half: bool| {
         v.to_array().map(|c| {
             if half {
-                gasvdb::vdb::codec::round_to_half(c).to_bits()
+                gasvdb::vdb::round_to_half(c).to_bits()
             } else {
                 c.to_bits()
             }
@@ -244,14 +232,8 @@ fn read_vec_dump(path: &std::path::Path) -> Vec<(String, Vec<VecRecord>)> {
     out
 }
 
-#[test]
 fn openvdb_reads_gasvdb_vector_grids_and_gasvdb_reads_openvdbs() {
-    let (Some(py), Some(vdb_print)) = (
-        pyopenvdb(),
-        on_path("vdb_print").or_else(|| missing("vdb_print")),
-    ) else {
-        return;
-    };
+    let (py, vdb_print) = (pyopenvdb(), Tool::VdbPrint.path());
     let dir = temp_dir("ov-vec");
     let pyvdb = root().join("tools/openvdb/pyvdb.py");
     for codec in CODECS {
@@ -309,11 +291,8 @@ fn openvdb_reads_gasvdb_vector_grids_and_gasvdb_reads_openvdbs() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-#[test]
 fn a_baked_frame_carries_a_velocity_grid_openvdb_reads() {
-    let Some(py) = pyopenvdb() else {
-        return;
-    };
+    let py = pyopenvdb();
     let dir = temp_dir("ov-frame");
     let bin = env!("CARGO_BIN_EXE_gasvdb");
     run(Command::new(bin)
@@ -359,4 +338,73 @@ fn a_baked_frame_carries_a_velocity_grid_openvdb_reads() {
     active.sort_by_key(|p| (p.x, p.y, p.z));
     assert_eq!(positions, active);
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `gasvdb render` of files OpenVDB wrote.
+fn vdb_files_written_by_openvdb_render() {
+    let gasvdb = || Command::new(env!("CARGO_BIN_EXE_gasvdb"));
+    let py = pyopenvdb();
+    let dir = temp_dir("render-openvdb");
+    run(Command::new(&py)
+        .arg(root().join("tools/openvdb/pyvdb.py"))
+        .arg("make")
+        .arg(&dir));
+    let out = dir.join("ov.exr");
+    let o = gasvdb()
+        .arg("render")
+        .arg(dir.join("leaves_blosc.vdb"))
+        .args(["--width", "80", "--height", "60", "-q", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = gasvdb::Image::from_exr(&std::fs::read(&out).unwrap()).unwrap();
+    let covered = img.rgba.iter().filter(|p| p[3] > 0.05).count();
+    assert!(covered > 100, "only {covered} pixels show the OpenVDB grid");
+    assert!(
+        img.rgba.iter().any(|p| p[0] > 0.0),
+        "the OpenVDB grid is unlit"
+    );
+    // The grid with an affine transform renders too.
+    let o = gasvdb()
+        .arg("render")
+        .arg(dir.join("tiles_and_affine.vdb"))
+        .args([
+            "--grid", "rotated", "--width", "32", "--height", "24", "-q", "-o",
+        ])
+        .arg(dir.join("r.png"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+fn main() -> std::process::ExitCode {
+    interop_main(&[
+        (
+            "openvdb_reads_every_variant_gasvdb_writes",
+            &[Tool::PyOpenVdb, Tool::VdbPrint],
+            openvdb_reads_every_variant_gasvdb_writes,
+        ),
+        (
+            "gasvdb_reads_what_openvdb_writes",
+            &[Tool::PyOpenVdb, Tool::VdbToolCommand],
+            gasvdb_reads_what_openvdb_writes,
+        ),
+        (
+            "openvdb_reads_gasvdb_vector_grids_and_gasvdb_reads_openvdbs",
+            &[Tool::PyOpenVdb, Tool::VdbPrint],
+            openvdb_reads_gasvdb_vector_grids_and_gasvdb_reads_openvdbs,
+        ),
+        (
+            "a_baked_frame_carries_a_velocity_grid_openvdb_reads",
+            &[Tool::PyOpenVdb],
+            a_baked_frame_carries_a_velocity_grid_openvdb_reads,
+        ),
+        (
+            "vdb_files_written_by_openvdb_render",
+            &[Tool::PyOpenVdb],
+            vdb_files_written_by_openvdb_render,
+        ),
+    ])
 }

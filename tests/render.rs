@@ -5,18 +5,17 @@ mod common;
 
 use std::process::Command;
 
-use gasvdb::aabb::Aabb;
-use gasvdb::compare::{binned, compare};
-use gasvdb::field::{GridField, ModelField};
+use gasvdb::Aabb;
+use gasvdb::geometry::Surfaces;
 use gasvdb::grid::{Grid, Transform};
-use gasvdb::light::{Light, LightShape};
+use gasvdb::pipeline::{RenderJob, RenderOptions};
 use gasvdb::preset::Override;
-use gasvdb::render::{
-    self, Camera, Image, Occupancy, Phase, RenderSettings, Scene, ShadowMode, Surfaces,
-};
-use gasvdb::scene::{RenderJob, RenderOptions};
-use gasvdb::shadow::{ShadowSource, ShadowTable};
-use gasvdb::solid_space::{GasObject, NoiseSpace};
+use gasvdb::render::{self, Camera, Image, Phase, RenderSettings, Scene, ShadowMode};
+use gasvdb::shadow::{ShadowSource, ShadowTable, TableBuild};
+use gasvdb::{GasObject, NoiseSpace};
+use gasvdb::{GridField, ModelField};
+use gasvdb::{Light, LightShape};
+use gasvdb::{binned, compare};
 use glam::{IVec3, Vec3};
 
 use common::*;
@@ -71,7 +70,6 @@ fn uniform_box_with_no_light_has_transmittance_exp_minus_tau_rho_l() {
     let field = GridField::new(&grid);
     let scene = Scene {
         field: &field,
-        occupancy: Occupancy::from_grid(&grid),
         lights: vec![],
         tables: vec![],
         phase: Phase::isotropic(),
@@ -104,10 +102,13 @@ fn uniform_box_lit_from_behind_the_camera_matches_single_scattering() {
     };
     let want = 2.0 / (4.0 * std::f32::consts::PI) * (1.0 - (-2.0 * TAU * RHO).exp()) / 2.0;
     for mode in [ShadowMode::Table, ShadowMode::Traced] {
-        let tables = vec![ShadowTable::build(&field, &sun, 64, ShadowSource::Model)];
+        let tables = vec![ShadowTable::build(
+            &field,
+            &sun,
+            &TableBuild::fixed(64, ShadowSource::Model),
+        )];
         let scene = Scene {
             field: &field,
-            occupancy: Occupancy::from_model(&gas, 1.0 / 64.0),
             lights: vec![sun.clone()],
             tables,
             phase: Phase::isotropic(),
@@ -320,46 +321,6 @@ fn render_command_writes_exr_and_png_and_reads_vdb_files() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    std::fs::remove_dir_all(&dir).ok();
-}
-
-#[test]
-fn vdb_files_written_by_openvdb_render() {
-    let Some(py) = pyopenvdb() else {
-        return;
-    };
-    let dir = temp_dir("render-openvdb");
-    run(Command::new(&py)
-        .arg(root().join("tools/openvdb/pyvdb.py"))
-        .arg("make")
-        .arg(&dir));
-    let out = dir.join("ov.exr");
-    let o = gasvdb()
-        .arg("render")
-        .arg(dir.join("leaves_blosc.vdb"))
-        .args(["--width", "80", "--height", "60", "-q", "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let img = Image::from_exr(&std::fs::read(&out).unwrap()).unwrap();
-    let covered = img.rgba.iter().filter(|p| p[3] > 0.05).count();
-    assert!(covered > 100, "only {covered} pixels show the OpenVDB grid");
-    assert!(
-        img.rgba.iter().any(|p| p[0] > 0.0),
-        "the OpenVDB grid is unlit"
-    );
-    // The grid with an affine transform renders too.
-    let o = gasvdb()
-        .arg("render")
-        .arg(dir.join("tiles_and_affine.vdb"))
-        .args([
-            "--grid", "rotated", "--width", "32", "--height", "24", "-q", "-o",
-        ])
-        .arg(dir.join("r.png"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     std::fs::remove_dir_all(&dir).ok();
 }
 

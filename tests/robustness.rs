@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use gasvdb::drand48::Drand48;
+use gasvdb::Drand48;
 use gasvdb::preset::{self, EMBEDDED, Override};
 
 const WATCHDOG: Duration = Duration::from_secs(60);
@@ -455,7 +455,7 @@ fn messages_name_keys_and_allowed_values_not_rust_types() {
         ),
         &["light[5]"],
     );
-    refused(&run_in(&d, &["info", "/dev/zero"]), &["magic"]);
+    refused(&run_in(&d, &["info", "/dev/zero"]), &["not a regular file"]);
 }
 
 #[test]
@@ -494,10 +494,7 @@ fn friction_a_user_hits() {
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["shadow_tables"], 0);
-    assert_eq!(
-        v["shadow_seconds"].as_f64(),
-        Some(0.0).map(|_| v["shadow_seconds"].as_f64().unwrap())
-    );
+    assert!(v["shadow_resolution"].is_null(), "no table was sized: {v}");
     assert!(
         v["shadow_seconds"].as_f64().unwrap() < 1e-3,
         "no table work: {v}"
@@ -709,9 +706,9 @@ fn seeded_mutations_of_every_preset_end_in_a_result_or_an_error() {
                         None
                     }
                     Ok(loaded) => {
-                        let job = gasvdb::scene::RenderJob::from_preset(
+                        let job = gasvdb::pipeline::RenderJob::from_preset(
                             &loaded,
-                            &gasvdb::scene::RenderOptions::default(),
+                            &gasvdb::pipeline::RenderOptions::default(),
                         );
                         Some(job.map(|j| j.render(&())))
                     }

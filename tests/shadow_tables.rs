@@ -4,14 +4,14 @@ mod common;
 
 use common::UnitBox;
 
-use gasvdb::aabb::Aabb;
-use gasvdb::drand48::Drand48;
-use gasvdb::field::{DensityField, GridField, ModelField};
-use gasvdb::light::{Light, LightShape};
-use gasvdb::shadow::{ShadowSource, ShadowTable, march_optical_path};
-use gasvdb::solid_space::{GasObject, NoiseSpace};
+use gasvdb::Aabb;
+use gasvdb::Drand48;
+use gasvdb::shadow::{ShadowSource, ShadowTable, TableBuild, march_optical_path};
 use gasvdb::vdb::{self, Metadata, Storage};
 use gasvdb::vdf::Vdf;
+use gasvdb::{DensityField, GridField, ModelField};
+use gasvdb::{GasObject, NoiseSpace};
+use gasvdb::{Light, LightShape};
 use glam::{UVec3, Vec3};
 
 const RHO: f32 = 0.8;
@@ -70,7 +70,11 @@ fn uniform_box_lit_along_an_axis_and_a_diagonal() {
     let field = ModelField::new(&gas, 0.005);
     let inner = Aabb::new(Vec3::splat(0.05), Vec3::splat(0.95));
     // Light from above: the path runs up to the face y = 1.
-    let t = ShadowTable::build(&field, &sun(Vec3::NEG_Y), 64, ShadowSource::Model);
+    let t = ShadowTable::build(
+        &field,
+        &sun(Vec3::NEG_Y),
+        &TableBuild::fixed(64, ShadowSource::Model),
+    );
     for p in random_points(1, 500, inner) {
         let want = RHO * (1.0 - p.y);
         assert!(
@@ -80,7 +84,11 @@ fn uniform_box_lit_along_an_axis_and_a_diagonal() {
         );
     }
     // Light from the (+x, +y, +z) diagonal: the path runs to the nearest of three faces.
-    let t = ShadowTable::build(&field, &sun(-Vec3::ONE), 64, ShadowSource::Model);
+    let t = ShadowTable::build(
+        &field,
+        &sun(-Vec3::ONE),
+        &TableBuild::fixed(64, ShadowSource::Model),
+    );
     let mut worst = 0.0f32;
     for p in random_points(2, 500, inner) {
         let want = RHO * (Vec3::ONE - p).min_element() * 3f32.sqrt();
@@ -88,7 +96,11 @@ fn uniform_box_lit_along_an_axis_and_a_diagonal() {
     }
     assert!(worst < 0.03, "diagonal: worst error {worst}");
     // Outside the table: below the box the ray crosses the whole box; beside it, nothing.
-    let t = ShadowTable::build(&field, &sun(Vec3::NEG_Y), 32, ShadowSource::Model);
+    let t = ShadowTable::build(
+        &field,
+        &sun(Vec3::NEG_Y),
+        &TableBuild::fixed(32, ShadowSource::Model),
+    );
     assert!((t.optical_path(Vec3::new(0.5, -3.0, 0.5)) - RHO).abs() < 0.02);
     assert_eq!(t.optical_path(Vec3::new(5.0, -3.0, 0.5)), 0.0);
     assert_eq!(t.optical_path(Vec3::new(0.5, 5.0, 0.5)), 0.0);
@@ -115,7 +127,11 @@ fn uniform_sphere_with_a_point_light_inside_and_outside() {
     let field = ModelField::new(&gas, 0.005);
     let around = Aabb::centered(Vec3::ZERO, Vec3::splat(0.5));
     // At the centre: the path is the distance to the centre, and 0 at the light.
-    let t = ShadowTable::build(&field, &point(Vec3::ZERO), 64, ShadowSource::Model);
+    let t = ShadowTable::build(
+        &field,
+        &point(Vec3::ZERO),
+        &TableBuild::fixed(64, ShadowSource::Model),
+    );
     assert!(t.optical_path(Vec3::ZERO).abs() < 1e-6);
     let mut worst = 0.0f32;
     for p in random_points(3, 1000, around) {
@@ -125,7 +141,11 @@ fn uniform_sphere_with_a_point_light_inside_and_outside() {
     assert!(worst < 0.03, "light at the centre: worst error {worst}");
     // Outside: the chord length inside the sphere.
     let l = Vec3::new(2.0, 0.3, 0.1);
-    let t = ShadowTable::build(&field, &point(l), 64, ShadowSource::Model);
+    let t = ShadowTable::build(
+        &field,
+        &point(l),
+        &TableBuild::fixed(64, ShadowSource::Model),
+    );
     let mut worst = 0.0f32;
     let mut sum = 0.0f32;
     let pts = random_points(4, 1000, around);
@@ -150,8 +170,7 @@ fn lights_inside_and_on_table_points_give_finite_values() {
     let first = ShadowTable::build(
         &field,
         &point(Vec3::new(0.1, 0.0, -0.05)),
-        16,
-        ShadowSource::Model,
+        &TableBuild::fixed(16, ShadowSource::Model),
     );
     // A light exactly on a table point of that layout, and one on the table's corner.
     for l in [
@@ -159,7 +178,11 @@ fn lights_inside_and_on_table_points_give_finite_values() {
         first.bounds().min,
         Vec3::new(0.1, 0.0, -0.05),
     ] {
-        let t = ShadowTable::build(&field, &point(l), 16, ShadowSource::Model);
+        let t = ShadowTable::build(
+            &field,
+            &point(l),
+            &TableBuild::fixed(16, ShadowSource::Model),
+        );
         let d = t.dims();
         for i in 0..d.x {
             for j in 0..d.y {
@@ -204,7 +227,7 @@ fn tables_match_brute_force_on_real_presets() {
         let field = GridField::new(&density.grid);
         let b = field.bounds();
         let loaded = gasvdb::preset::load(preset).unwrap();
-        let key = gasvdb::scene::build::light(&loaded.preset.lights[0]);
+        let key = gasvdb::scene::light(&loaded.preset.lights[0]);
         let inside = point(b.center() + Vec3::new(0.0, b.size().y * 0.1, 0.0));
         // Bounds relative to the largest path: at 64³ the mean error within 1 %, the worst
         // (grazing the thin, turbulent smoke column's edges, 2½ cells across) within 50 %;
@@ -213,7 +236,8 @@ fn tables_match_brute_force_on_real_presets() {
         for light in [key, inside] {
             let mut last_mean = f32::INFINITY;
             for res in [32, 64, 128] {
-                let t = ShadowTable::build(&field, &light, res, ShadowSource::Grid);
+                let t =
+                    ShadowTable::build(&field, &light, &TableBuild::fixed(res, ShadowSource::Grid));
                 let (mean, worst, scale) = error_against_march(&field, &t, 2000, 7);
                 eprintln!(
                     "{preset} {} {res}³: mean error {mean:.6}, max {worst:.6} (largest path {scale:.4})",
@@ -245,25 +269,23 @@ fn tables_round_trip_through_vdb_files() {
     let sun_t = ShadowTable::build(
         &field,
         &sun(Vec3::new(0.3, -1.0, 0.2)),
-        24,
-        ShadowSource::Grid,
+        &TableBuild::fixed(24, ShadowSource::Grid),
     );
     let pt = ShadowTable::build(
         &field,
         &point(Vec3::new(0.0, 0.4, 0.0)),
-        20,
-        ShadowSource::Grid,
+        &TableBuild::fixed(20, ShadowSource::Grid),
     );
     let grids = [
         density.clone(),
-        gasvdb::schema::shadow_grid(&sun_t, Storage::default()),
-        gasvdb::schema::shadow_grid(&pt, Storage::default()),
+        gasvdb::schema::shadow_grid(&sun_t, Storage::default(), None),
+        gasvdb::schema::shadow_grid(&pt, Storage::default(), None),
     ];
     let bytes = vdb::to_bytes(&grids, &Metadata::new()).unwrap();
     let file = vdb::from_bytes(&bytes).unwrap();
     for t in [&sun_t, &pt] {
         let g = file.grid(&format!("shadow.{}", t.light().name)).unwrap();
-        let back = gasvdb::schema::read_shadow_grid(g).unwrap();
+        let back = gasvdb::schema::read_shadow_grid(g, u64::MAX).unwrap();
         assert_eq!(back.dims(), t.dims());
         assert_eq!(back.light(), t.light());
         let d = t.dims();
@@ -278,7 +300,7 @@ fn tables_round_trip_through_vdb_files() {
             assert!((back.optical_path(p) - t.optical_path(p)).abs() < 1e-5);
         }
     }
-    assert!(gasvdb::schema::read_shadow_grid(&density).is_err());
+    assert!(gasvdb::schema::read_shadow_grid(&density, u64::MAX).is_err());
 }
 
 #[test]
@@ -290,7 +312,11 @@ fn the_largest_and_smallest_resolutions_work() {
     );
     let field = ModelField::new(&gas, 0.02);
     for res in [8, 512] {
-        let t = ShadowTable::build(&field, &sun(Vec3::NEG_Y), res, ShadowSource::Model);
+        let t = ShadowTable::build(
+            &field,
+            &sun(Vec3::NEG_Y),
+            &TableBuild::fixed(res, ShadowSource::Model),
+        );
         assert_eq!(t.dims(), UVec3::splat(res));
         let p = Vec3::new(0.5, 0.25, 0.5);
         assert!(
@@ -305,7 +331,7 @@ fn the_largest_and_smallest_resolutions_work() {
 #[derive(Default)]
 struct Recorder(std::sync::Mutex<Vec<(String, u64, u64)>>);
 
-impl gasvdb::progress::Progress for Recorder {
+impl gasvdb::Progress for Recorder {
     fn begin(&self, total: u64) {
         let mut v = self.0.lock().unwrap();
         match v.last_mut() {
@@ -339,9 +365,7 @@ fn tables_and_writing_report_their_progress() {
     let dir = std::env::temp_dir().join(format!("gasvdb-progress-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("p.vdb");
-    baked
-        .write_with_sidecar(&path, &Default::default(), &rec)
-        .unwrap();
+    baked.write(&path, &Default::default(), &rec).unwrap();
     let phases = rec.0.into_inner().unwrap();
     let labels: Vec<&str> = phases.iter().map(|p| p.0.as_str()).collect();
     eprintln!("{phases:?}");

@@ -4,31 +4,20 @@
 //! `submit.sh`, and their outputs byte for byte the local bakes. The daemons are stopped by
 //! pid and the folder removed, pass or fail.
 //!
-//! Skipped, with the reason printed, when Slurm or munge is not installed or the test does
-//! not run as root; failing instead with `GASVDB_REQUIRE_INTEROP=1` (as `.ci/run` sets).
+//! Listed as ignored, with the reason printed, when Slurm or munge is not installed or the
+//! test does not run as root; failing instead with `GASVDB_REQUIRE_INTEROP=1` (as `.ci/run`
+//! sets).
+
+mod common;
 
 use std::path::{Path, PathBuf};
+
+use common::{Tool, interop_main};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn required() -> bool {
-    std::env::var("GASVDB_REQUIRE_INTEROP").is_ok_and(|v| v == "1")
-}
-
-fn skip(reason: &str) {
-    assert!(!required(), "Slurm test required but {reason}");
-    eprintln!("skipping the Slurm test: {reason}");
-}
-
-fn found(tool: &str) -> bool {
-    Command::new("sh")
-        .args(["-c", &format!("command -v {tool}")])
-        .output()
-        .is_ok_and(|o| o.status.success())
 }
 
 /// The local cluster; stops its daemons when dropped.
@@ -106,35 +95,13 @@ fn same_bytes(a: &Path, b: &Path) -> bool {
     }
 }
 
-#[test]
 fn shards_and_frame_ranges_run_on_a_real_slurm_cluster() {
-    for tool in [
-        "munged",
-        "slurmctld",
-        "slurmd",
-        "sbatch",
-        "squeue",
-        "scontrol",
-    ] {
-        if !found(tool) {
-            return skip(&format!(
-                "{tool} is not installed (apt-get install slurm-wlm munge)"
-            ));
-        }
-    }
-    let uid = Command::new("id")
-        .arg("-u")
-        .output()
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .unwrap_or_default();
-    if uid != "0" {
-        return skip("it runs the cluster as root (SlurmUser=root) and this is not root");
-    }
+    // The harness ran this only with Slurm, munge and root (`Tool::Slurm`).
     let base = std::env::temp_dir().join(format!("gasvdb-slurm-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&base);
     let cluster = match Cluster::start(&base.join("cluster")) {
         Ok(c) => c,
-        Err(e) => return skip(&e),
+        Err(e) => panic!("the single-node cluster did not start: {e}"),
     };
     let bin = env!("CARGO_BIN_EXE_gasvdb");
     let out = base.join("out");
@@ -263,4 +230,12 @@ fn shards_and_frame_ranges_run_on_a_real_slurm_cluster() {
         );
     }
     std::fs::remove_dir_all(&base).ok();
+}
+
+fn main() -> std::process::ExitCode {
+    interop_main(&[(
+        "shards_and_frame_ranges_run_on_a_real_slurm_cluster",
+        &[Tool::Slurm],
+        shards_and_frame_ranges_run_on_a_real_slurm_cluster,
+    )])
 }

@@ -5,15 +5,13 @@ mod common;
 use std::f32::consts::PI;
 
 use common::UnitBox;
-use gasvdb::aabb::Aabb;
-use gasvdb::field::ModelField;
-use gasvdb::light::{Light, LightShape};
-use gasvdb::render::{
-    self, Camera, Material, Occupancy, Phase, RenderSettings, Scene, ShadowMode, Shape, Surface,
-    Surfaces,
-};
-use gasvdb::shadow::{OPAQUE_PATH, ShadowSource, ShadowTable};
-use gasvdb::solid_space::{GasObject, NoiseSpace};
+use gasvdb::Aabb;
+use gasvdb::ModelField;
+use gasvdb::geometry::{Material, Shape, Surface, Surfaces};
+use gasvdb::render::{self, Camera, Phase, RenderSettings, Scene, ShadowMode};
+use gasvdb::shadow::{OPAQUE_PATH, ShadowSource, ShadowTable, TableBuild};
+use gasvdb::{GasObject, NoiseSpace};
+use gasvdb::{Light, LightShape};
 use glam::{Vec2, Vec3};
 
 const RHO: f32 = 0.5;
@@ -61,10 +59,16 @@ fn render_box(surfaces: Vec<Surface>, light: Light, size: u32, fov: f32) -> rend
     );
     let field = ModelField::new(&gas, 1.0 / 64.0);
     let surfaces = Surfaces::new(surfaces);
-    let table = ShadowTable::build_occluded(&field, &light, 64, ShadowSource::Model, &surfaces);
+    let table = ShadowTable::build(
+        &field,
+        &light,
+        &TableBuild {
+            occluders: &surfaces,
+            ..TableBuild::fixed(64, ShadowSource::Model)
+        },
+    );
     let scene = Scene {
         field: &field,
-        occupancy: Occupancy::from_model(&gas, 1.0 / 64.0),
         lights: vec![light],
         tables: vec![table],
         phase: Phase::isotropic(),
@@ -162,8 +166,15 @@ fn a_surface_between_a_point_light_and_the_gas_shadows_it() {
     );
     let field = ModelField::new(&gas, 1.0 / 64.0);
     let occluders = Surfaces::new(vec![board.clone()]);
-    let table = ShadowTable::build_occluded(&field, &light, 64, ShadowSource::Model, &occluders);
-    let open = ShadowTable::build(&field, &light, 64, ShadowSource::Model);
+    let table = ShadowTable::build(
+        &field,
+        &light,
+        &TableBuild {
+            occluders: &occluders,
+            ..TableBuild::fixed(64, ShadowSource::Model)
+        },
+    );
+    let open = ShadowTable::build(&field, &light, &TableBuild::fixed(64, ShadowSource::Model));
     let shadowed = table.optical_path(Vec3::new(0.2, 0.6, 0.5));
     let lit = table.optical_path(Vec3::new(0.8, 0.6, 0.5));
     assert!(shadowed > 0.5 * OPAQUE_PATH, "under the board: {shadowed}");

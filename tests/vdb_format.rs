@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use gasvdb::drand48::Drand48;
+use gasvdb::Drand48;
 use gasvdb::grid::{Grid, Transform};
 use gasvdb::vdb::{self, Codec, Metadata, Storage, VdbError, VdbGrid};
 use glam::IVec3;
@@ -54,7 +54,7 @@ fn small_files_round_trip() {
         let mut want = records(&g.grid);
         if g.storage.half {
             want.iter_mut()
-                .for_each(|r| r.2 = gasvdb::vdb::codec::round_to_half(r.2));
+                .for_each(|r| r.2 = gasvdb::vdb::round_to_half(r.2));
         }
         assert_same(&label, &records(back), &want);
         // The inactive non-background value survives (selection code 2).

@@ -1,24 +1,18 @@
-//! `gasvdb bake`: a preset's gas into a `.vdb` file.
+//! `gasvdb bake`: a preset's gas into a `.vdb` file (or a sequence of them, or one shard).
 
 use std::path::PathBuf;
 
 use clap::Args;
-use serde_json::json;
 
-use super::frames::{
-    FrameArgs, check_pattern, frame_path, frames_phrase, make_parent, skipped_phrase,
-};
-use super::progress::Bar;
+use super::frames::{FrameArgs, frames_phrase, skipped_phrase};
 use super::{
-    CliError, OutputArgs, SceneArgs, float, grid_overrides, load_preset, output,
-    parse_non_negative, parse_number, parse_whole, push, whole, with_threads,
+    CliError, OutputArgs, SceneArgs, float, grid_overrides, load_preset, output, parse_number,
+    parse_resolution, parse_shadow_resolution, push, whole, with_threads,
 };
-use gasvdb::atomic_file::WriteOptions;
 use gasvdb::grid::UpAxis;
 use gasvdb::limits::human_bytes;
-use gasvdb::pipeline::{self, BakeOptions, DensityValues};
+use gasvdb::pipeline::{self, BakeOptions, BakeSummary, DensityValues, FramePattern};
 use gasvdb::preset::Override;
-use gasvdb::scene::{Estimate, budget};
 use gasvdb::shadow::ShadowSource;
 use gasvdb::vdb::{Codec, Storage};
 
@@ -27,21 +21,22 @@ use gasvdb::vdb::{Codec, Storage};
 pub struct BakeArgs {
     /// An embedded preset's name (see `gasvdb presets`) or the path of a preset file.
     pub preset: String,
-    /// Where to write the .vdb file [default: PRESET_NAME.vdb in the current directory].
+    /// Where to write the .vdb file [default: PRESET_NAME.vdb in the current directory;
+    /// PRESET_NAME.####.vdb for frames]. Its folder is made if missing.
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
     /// World size of a voxel (the preset key `grid.voxel_size`).
     #[arg(long, value_name = "SIZE", value_parser = parse_number, allow_hyphen_values = true, conflicts_with = "resolution")]
     pub voxel_size: Option<f32>,
     /// Voxels along the longest axis of the gas's bounds, 1 to 16384 (`grid.resolution`).
-    #[arg(long, value_name = "N", value_parser = parse_whole)]
+    #[arg(long, value_name = "N", value_parser = parse_resolution, allow_hyphen_values = true)]
     pub resolution: Option<u32>,
     /// Turbulence pixel size in noise space (`object.pixel_size`) [default: one voxel in
     /// noise space].
     #[arg(long, value_name = "SIZE", value_parser = parse_number, allow_hyphen_values = true)]
     pub pixel_size: Option<f32>,
-    /// Densities at or below this value are inactive (0 drops exact zeros only).
-    #[arg(long, value_name = "VALUE", default_value = "0", value_parser = parse_non_negative)]
+    /// Densities at or below this value are inactive, >= 0 (0 drops exact zeros only).
+    #[arg(long, value_name = "VALUE", default_value = "0", value_parser = parse_number, allow_hyphen_values = true)]
     pub cutoff: f32,
     /// How to compress the values.
     #[arg(long, value_enum, ignore_case = true, default_value = "zip")]
@@ -51,7 +46,7 @@ pub struct BakeArgs {
     pub half: bool,
     /// Shadow-table points per axis, 2 to 1024 (`render.shadow_resolution`) [default: the
     /// preset's, else sized by accuracy: 64 to 256 until within `render.shadow_tolerance`].
-    #[arg(long, value_name = "N", value_parser = parse_whole, conflicts_with = "no_shadows")]
+    #[arg(long, value_name = "N", value_parser = parse_shadow_resolution, allow_hyphen_values = true, conflicts_with = "no_shadows")]
     pub shadow_resolution: Option<u32>,
     /// Compute shadow tables from the baked grid or straight from the model.
     #[arg(
@@ -67,7 +62,8 @@ pub struct BakeArgs {
     pub no_shadows: bool,
     /// Keep the shadow tables in the .vdb file itself instead of the sidecar
     /// NAME.shadows.vdb beside it (by default NAME.vdb holds only what a renderer or DCC
-    /// should load: `density`, and `vel` for frames).
+    /// should load: `density`, and `vel` for frames). An output that is not a regular file
+    /// (a device, a pipe) needs this or --no-shadows: no sidecar can go beside it.
     #[arg(long, conflicts_with = "no_shadows")]
     pub shadows_in_file: bool,
     /// Which axis is up in the file: y (the chapter, OpenVDB) or z (Blender; no shadow
@@ -79,13 +75,13 @@ pub struct BakeArgs {
     /// Houdini and Mitsuba at scale 1 render as the preset looks.
     #[arg(long, conflicts_with = "density_scale")]
     pub raw_density: bool,
-    /// Write K·ρ instead of τ·ρ (for artists who want their own scale).
-    #[arg(long, value_name = "K", value_parser = super::parse_positive)]
+    /// Write K·ρ instead of τ·ρ (for artists who want their own scale), 0 < K <= 1e6.
+    #[arg(long, value_name = "K", value_parser = parse_number, allow_hyphen_values = true)]
     pub density_scale: Option<f32>,
-    /// World units → file units: `--scale 0.1` makes a preset's unit 10 cm in the file (a cup
-    /// of tea 12 cm across rather than 1.2 m); recorded as `gasvdb:scale` and undone by
-    /// gasvdb's readers.
-    #[arg(long, value_name = "S", default_value = "1", value_parser = parse_scale)]
+    /// World units → file units, 1e-6 to 1e6: `--scale 0.1` makes a preset's unit 10 cm in
+    /// the file (a cup of tea 12 cm across rather than 1.2 m); recorded as `gasvdb:scale`
+    /// and undone by gasvdb's readers.
+    #[arg(long, value_name = "S", default_value = "1", value_parser = parse_number, allow_hyphen_values = true)]
     pub scale: f32,
     #[command(flatten)]
     pub out: OutputArgs,
@@ -98,7 +94,7 @@ pub struct BakeArgs {
     /// The merged parts are byte for byte this bake without `--shard`. With `--frames`, one
     /// frame only.
     #[arg(long, value_name = "K/N")]
-    pub shard: Option<gasvdb::shard::Shard>,
+    pub shard: Option<gasvdb::Shard>,
 }
 
 impl BakeArgs {
@@ -122,107 +118,95 @@ impl BakeArgs {
         o.extend(self.scene.set.iter().cloned());
         o
     }
+
+    /// The bake's options; the library checks their ranges.
+    fn options(&self) -> BakeOptions {
+        BakeOptions {
+            cutoff: self.cutoff,
+            storage: Storage {
+                codec: self.compression,
+                half: self.half,
+            },
+            shadows: (!self.no_shadows).then_some(self.shadow_source),
+            shadows_in_file: self.shadows_in_file,
+            up: self.up,
+            frame: None,
+            values: match (self.raw_density, self.density_scale) {
+                (true, _) => DensityValues::Raw,
+                (false, Some(k)) => DensityValues::Scaled(k),
+                (false, None) => DensityValues::Extinction,
+            },
+            scale: self.scale,
+            max_memory: self.scene.max_memory(),
+        }
+    }
 }
 
 /// Runs `gasvdb bake`.
 pub fn run(args: &BakeArgs) -> Result<(), CliError> {
     let loaded = load_preset(&args.preset, &args.overrides())?;
-    let shadows = (!args.no_shadows && args.up == UpAxis::Y).then_some(args.shadow_source);
-    let options = BakeOptions {
-        cutoff: args.cutoff,
-        storage: Storage {
-            codec: args.compression,
-            half: args.half,
-        },
-        shadows,
-        up: args.up,
-        frame: None,
-        values: match (args.raw_density, args.density_scale) {
-            (true, _) => DensityValues::Raw,
-            (false, Some(k)) => DensityValues::Scaled(k),
-            (false, None) => DensityValues::Extinction,
-        },
-        scale: args.scale,
-    };
-    let p = &loaded.preset;
-    let mut estimate = Estimate::default();
-    budget::add_grid(&mut estimate, p);
-    if shadows.is_some() {
-        budget::add_tables(&mut estimate, &p.render, p.lights.len(), 2);
-    }
-    estimate
-        .check(args.scene.max_memory())
-        .map_err(|e| CliError::bad_input(format!("{}: {e}", loaded.origin)))?;
+    let options = args.options();
+    options.validate()?;
     if let Some(shard) = args.shard {
         return run_shard(args, &loaded, options, shard);
     }
-    if let Some(frames) = args.frames.list() {
-        return run_sequence(args, &loaded, options, &frames);
+    if let Some(frames) = args.frames.range()? {
+        return run_sequence(args, &loaded, &options, &frames);
     }
     let output = args
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{}.vdb", loaded.name)));
-    let write = args.out.writer(&output)?;
+    let write = args.out.write_options();
     let bar = args.out.bar(&format!("baking {}", loaded.name));
-    let baked = with_threads(args.scene.threads, || {
-        pipeline::bake_preset(&loaded, &options, &bar)
-    })?
-    .map_err(|e| CliError::bad_input(format!("{}: {e}", loaded.origin)))?;
-    let write_start = std::time::Instant::now();
-    let size = write_baked(&baked, &output, &write, args.shadows_in_file, &bar)
-        .map_err(|e| CliError::failure(format!("writing {}: {e}", output.display())))?;
+    let (baked, written) = with_threads(args.scene.threads, || {
+        pipeline::bake_file(&loaded, &options, &output, &write, &bar)
+    })??;
     bar.finish();
-    let write_seconds = write_start.elapsed().as_secs_f64();
-    let r = &baked.report;
-    let memory = baked.density.grid.tree.memory_bytes() as u64;
-    let rate = r.evaluated_voxels as f64 / r.seconds.max(1e-9);
-    let tables = baked.shadows.len();
-    let table_dims = baked.shadows.first().map(|t| t.dims().x);
+    let summary = baked.summary(&loaded.name, &output, &written);
     if args.out.json {
-        return output::json(&json!({
-            "preset": loaded.name,
-            "output": output.display().to_string(),
-            "active_voxels": r.active_voxels,
-            "leaves": r.leaves,
-            "tiles": r.tiles,
-            "evaluated_leaves": r.evaluated_leaves,
-            "evaluated_voxels": r.evaluated_voxels,
-            "seconds": r.seconds,
-            "voxels_per_second": rate,
-            "shadow_tables": tables,
-            "shadow_resolution": table_dims,
-            "shadow_seconds": baked.shadow_seconds,
-            "file_bytes": size,
-            "write_seconds": write_seconds,
-            "grid_memory_bytes": memory,
-            "estimated_memory_bytes": estimate.total(),
-            "voxel_size": baked.voxel_size,
-            "pixel_size": baked.pixel_size,
-        }));
+        return output::json(&serde_json::to_value(&summary).map_err(json_error)?);
     }
     if !args.out.quiet {
-        output::line(format!(
-            "baked {} into {}: {} active voxels, {} leaves, {} tiles, {:.2} s, {:.1} M voxels/s, {} shadow table{}{} in {:.2} s, file {} written in {:.2} s, grid memory {} (voxel {}, pixel size {})",
-            loaded.name,
-            output.display(),
-            r.active_voxels,
-            r.leaves,
-            r.tiles,
-            r.seconds,
-            rate / 1e6,
-            tables,
-            if tables == 1 { "" } else { "s" },
-            table_dims.map_or(String::new(), |n| format!(" ({n}³)")),
-            baked.shadow_seconds,
-            human_bytes(size),
-            write_seconds,
-            human_bytes(memory),
-            baked.voxel_size,
-            baked.pixel_size,
-        ))?;
+        output::line(summary_line(&summary))?;
     }
     Ok(())
+}
+
+fn json_error(e: serde_json::Error) -> CliError {
+    CliError::failure(format!("writing JSON: {e}"))
+}
+
+/// The one line a bake prints.
+fn summary_line(s: &BakeSummary) -> String {
+    let tables = s.shadow_tables;
+    let file = match s.sidecar_bytes {
+        Some(side) => format!(
+            "file {} (+ sidecar {})",
+            human_bytes(s.file_bytes),
+            human_bytes(side)
+        ),
+        None => format!("file {}", human_bytes(s.file_bytes)),
+    };
+    format!(
+        "baked {} into {}: {} active voxels, {} leaves, {} tiles, {:.2} s, {:.1} M voxels/s, {} shadow table{}{} in {:.2} s, {file} written in {:.2} s, grid memory {} (voxel {}, pixel size {})",
+        s.preset,
+        s.output,
+        s.active_voxels,
+        s.leaves,
+        s.tiles,
+        s.seconds,
+        s.voxels_per_second / 1e6,
+        tables,
+        if tables == 1 { "" } else { "s" },
+        s.shadow_resolution
+            .map_or(String::new(), |n| format!(" ({n}³)")),
+        s.shadow_seconds,
+        s.write_seconds,
+        human_bytes(s.grid_memory_bytes),
+        s.voxel_size,
+        s.pixel_size,
+    )
 }
 
 /// Bakes one shard of a frame (or of the still) into a part file.
@@ -230,15 +214,16 @@ fn run_shard(
     args: &BakeArgs,
     loaded: &gasvdb::LoadedPreset,
     mut options: BakeOptions,
-    shard: gasvdb::shard::Shard,
+    shard: gasvdb::Shard,
 ) -> Result<(), CliError> {
-    match args.frames.list().as_deref() {
-        None => {}
-        Some([frame]) => options.frame = Some(*frame),
-        Some(_) => {
-            return Err(CliError::bad_input(
-                "--shard bakes part of one frame: give --frames N with one frame, and a job per frame",
-            ));
+    if let Some(frames) = args.frames.range()? {
+        match frames.frames().as_slice() {
+            [frame] => options.frame = Some(*frame),
+            _ => {
+                return Err(CliError::bad_input(
+                    "--shard bakes part of one frame: give --frames N with one frame, and a job per frame",
+                ));
+            }
         }
     }
     let output = args.output.clone().unwrap_or_else(|| {
@@ -247,15 +232,14 @@ fn run_shard(
             loaded.name, shard.index, shard.count
         ))
     });
-    let write = args.out.writer(&output)?;
+    let write = args.out.write_options();
+    pipeline::check_output(&output, &write, false)?;
     let bar = args
         .out
         .bar(&format!("baking {} shard {shard}", loaded.name));
     let (part, report) = with_threads(args.scene.threads, || {
-        pipeline::bake_shard(loaded, &options, shard, args.shadows_in_file, &bar)
-    })?
-    .map_err(|e| CliError::bad_input(format!("{}: {e}", loaded.origin)))?;
-    make_parent(&output)?;
+        pipeline::bake_shard(loaded, &options, shard, &bar)
+    })??;
     let size = gasvdb::vdb::write_file_reporting(
         &output,
         &[gasvdb::vdb::GridRef::Float(&part)],
@@ -266,7 +250,7 @@ fn run_shard(
     .map_err(|e| CliError::failure(format!("writing {}: {e}", output.display())))?;
     bar.finish();
     if args.out.json {
-        return output::json(&json!({
+        return output::json(&serde_json::json!({
             "preset": loaded.name,
             "output": output.display().to_string(),
             "shard": shard.to_string(),
@@ -296,108 +280,41 @@ fn run_shard(
 fn run_sequence(
     args: &BakeArgs,
     loaded: &gasvdb::LoadedPreset,
-    options: BakeOptions,
-    frames: &[u32],
+    options: &BakeOptions,
+    frames: &pipeline::FrameRange,
 ) -> Result<(), CliError> {
-    let pattern = args
-        .output
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("{}.####.vdb", loaded.name)));
-    check_pattern(&pattern, frames.len())?;
-    let p = &loaded.preset;
-    for f in [frames.first(), frames.last()].into_iter().flatten() {
-        p.validate_frame(*f).map_err(|(key, message)| {
-            CliError::bad_input(format!("{}: key `{key}`: {message}", loaded.origin))
-        })?;
-    }
-    let write = WriteOptions {
-        force: args.out.force,
-    };
-    let bar = Bar::new(
-        &format!("baking {}", loaded.name),
-        args.out.quiet || args.out.json,
+    let pattern = FramePattern::new(
+        args.output
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(format!("{}.####.vdb", loaded.name))),
     );
-    gasvdb::progress::Progress::begin(&bar, frames.len() as u64);
-    let start = std::time::Instant::now();
-    let (mut done, mut skipped, mut bytes) = (Vec::new(), 0usize, 0u64);
-    for &frame in frames {
-        let path = frame_path(&pattern, frame);
-        if args.frames.skip_existing && path.exists() {
-            skipped += 1;
-            gasvdb::progress::Progress::advance(&bar, 1);
-            continue;
-        }
-        write
-            .check(&path)
-            .map_err(|e| CliError::bad_input(format!("{}: {e}", path.display())))?;
-        let options = BakeOptions {
-            frame: Some(frame),
-            ..options.clone()
-        };
-        let baked = with_threads(args.scene.threads, || {
-            pipeline::bake_preset(loaded, &options, &())
-        })?
-        .map_err(|e| CliError::bad_input(format!("{}: frame {frame}: {e}", loaded.origin)))?;
-        make_parent(&path)?;
-        let size = write_baked(&baked, &path, &write, args.shadows_in_file, &())
-            .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;
-        bytes += size;
-        done.push(json!({
-            "frame": frame,
-            "file": path.display().to_string(),
-            "active_voxels": baked.report.active_voxels,
-            "file_bytes": size,
-        }));
-        gasvdb::progress::Progress::advance(&bar, 1);
-    }
+    let bar = args.out.bar(&format!("baking {}", loaded.name));
+    let report = with_threads(args.scene.threads, || {
+        pipeline::bake_sequence(
+            loaded,
+            options,
+            &pattern,
+            frames,
+            &args.frames.sequence(&args.out),
+            &bar,
+            &mut |_| {},
+        )
+    })??;
     bar.finish();
-    let seconds = start.elapsed().as_secs_f64();
-    let rate = done.len() as f64 / seconds.max(1e-9);
     if args.out.json {
-        return output::json(&json!({
-            "preset": loaded.name,
-            "pattern": pattern.display().to_string(),
-            "frames": done,
-            "skipped": skipped,
-            "seconds": seconds,
-            "frames_per_second": rate,
-            "bytes": bytes,
-        }));
+        return output::json(&serde_json::to_value(&report).map_err(json_error)?);
     }
     if !args.out.quiet {
         output::line(format!(
-            "baked {} of {} into {}{}: {seconds:.2} s, {rate:.2} frames/s, {}",
-            frames_phrase(done.len()),
+            "baked {} of {} into {}{}: {:.2} s, {:.2} frames/s, {}",
+            frames_phrase(report.frames.len()),
             loaded.name,
-            pattern.display(),
-            skipped_phrase(skipped),
-            human_bytes(bytes)
+            pattern.as_path().display(),
+            skipped_phrase(report.skipped),
+            report.seconds,
+            report.frames_per_second,
+            human_bytes(report.bytes)
         ))?;
     }
     Ok(())
-}
-
-/// Parses a scale from 1e-6 to 1e6.
-fn parse_scale(s: &str) -> Result<f32, String> {
-    match s.trim().parse::<f32>() {
-        Ok(v) if (1e-6..=1e6).contains(&v) => Ok(v),
-        _ => Err(format!("expected a scale from 1e-6 to 1e6, found `{s}`")),
-    }
-}
-
-/// Writes a bake: tables in the sidecar unless `in_file`; returns the bytes written.
-pub(super) fn write_baked(
-    baked: &pipeline::Baked,
-    path: &std::path::Path,
-    write: &WriteOptions,
-    in_file: bool,
-    progress: &dyn gasvdb::progress::Progress,
-) -> Result<u64, gasvdb::vdb::VdbError> {
-    if in_file {
-        baked.write(path, write, progress)
-    } else {
-        baked
-            .write_with_sidecar(path, write, progress)
-            .map(|(a, b)| a + b.unwrap_or(0))
-    }
 }

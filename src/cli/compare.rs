@@ -7,8 +7,8 @@ use clap::Args;
 use serde_json::json;
 
 use super::{CliError, output, parse_non_negative};
-use gasvdb::compare::{BIN, binned, compare, difference_image};
 use gasvdb::render::Image;
+use gasvdb::{BIN, binned, compare, difference_image};
 
 /// Options of `gasvdb compare`.
 #[derive(Debug, Args)]
@@ -44,7 +44,7 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
     let bin = compare(&binned(&a, BIN), &binned(&b, BIN))
         .map_err(|e| CliError::bad_input(e.to_string()))?;
     if args.json {
-        let figures = |m: &gasvdb::compare::Difference| json!({ "rmse": m.rmse, "psnr": finite(m.psnr), "mean_ratio": finite(m.mean_ratio) });
+        let figures = |m: &gasvdb::Difference| json!({ "rmse": m.rmse, "psnr": finite(m.psnr), "mean_ratio": finite(m.mean_ratio) });
         output::json(&json!({
             "test": args.test.display().to_string(),
             "reference": args.reference.display().to_string(),
@@ -68,6 +68,10 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
             bin.psnr,
             bin.mean_ratio
         ))?;
+    }
+    if let Some(path) = &args.diff {
+        gasvdb::atomic_file::prepare(path, &Default::default())
+            .map_err(|e| CliError::bad_input(format!("{}: {e}", path.display())))?;
     }
     if let Some(path) = &args.diff {
         let peak = b

@@ -5,12 +5,13 @@ use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 
-use super::{CliError, SceneArgs, output, parse_whole, push, whole};
-use gasvdb::export::mitsuba;
+use super::{
+    CliError, SceneArgs, output, parse_height, parse_resolution, parse_width, push, whole,
+};
 use gasvdb::limits::MAX_SPP;
+use gasvdb::pipeline::{RenderJob, RenderOptions, surfaces_of};
 use gasvdb::preset::Override;
 use gasvdb::render::ShadowMode;
-use gasvdb::scene::{RenderJob, RenderOptions};
 
 /// The export targets.
 #[derive(Debug, Subcommand)]
@@ -36,14 +37,17 @@ pub struct ObjArgs {
 
 /// Runs `gasvdb export obj`.
 fn run_obj(args: &ObjArgs) -> Result<(), CliError> {
-    let surfaces = gasvdb::scene::surfaces_of(&args.input, &args.scene.set)
-        .map_err(|e| CliError::bad_input(e.to_string()))?;
     let mtl_path = args.output.with_extension("mtl");
+    for path in [&args.output, &mtl_path] {
+        gasvdb::atomic_file::prepare(path, &Default::default())
+            .map_err(|e| CliError::bad_input(format!("{}: {e}", path.display())))?;
+    }
+    let surfaces = surfaces_of(&args.input, &args.scene.set)?;
     let mtl_name = mtl_path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "surfaces.mtl".into());
-    let (obj, mtl) = gasvdb::geometry::mesh::to_obj(surfaces.list(), &mtl_name);
+    let (obj, mtl) = gasvdb::geometry::to_obj(surfaces.list(), &mtl_name);
     for (path, text) in [(&mtl_path, mtl), (&args.output, obj)] {
         gasvdb::atomic_file::write_atomic(path, text.as_bytes())
             .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;
@@ -68,13 +72,13 @@ pub struct MitsubaArgs {
     #[arg(long, value_name = "NAME", default_value = "density")]
     pub grid: String,
     /// Bake resolution for a preset, 1 to 16384 (`grid.resolution`).
-    #[arg(long, value_name = "N", value_parser = parse_whole)]
+    #[arg(long, value_name = "N", value_parser = parse_resolution, allow_hyphen_values = true)]
     pub resolution: Option<u32>,
     /// Image width, 1 to 16384 (`camera.width`) [default: the preset's].
-    #[arg(long, value_name = "PIXELS", value_parser = parse_whole)]
+    #[arg(long, value_name = "PIXELS", value_parser = parse_width, allow_hyphen_values = true)]
     pub width: Option<u32>,
     /// Image height, 1 to 16384 (`camera.height`) [default: the preset's].
-    #[arg(long, value_name = "PIXELS", value_parser = parse_whole)]
+    #[arg(long, value_name = "PIXELS", value_parser = parse_height, allow_hyphen_values = true)]
     pub height: Option<u32>,
     /// Samples per pixel written into the scene, 1 to 65536.
     #[arg(long, value_name = "N", default_value = "64", value_parser = clap::value_parser!(u32).range(1..=MAX_SPP as i64))]
@@ -86,7 +90,7 @@ pub struct MitsubaArgs {
     #[arg(long)]
     pub surfaces: bool,
     /// The frame of the preset's `[animation]` to export (frame 1 is the still).
-    #[arg(long, value_name = "N", value_parser = super::frames::parse_range)]
+    #[arg(long, value_name = "N", value_parser = gasvdb::pipeline::FrameRange::parse_span)]
     pub frame: Option<(u32, u32)>,
     #[command(flatten)]
     pub scene: SceneArgs,
@@ -117,15 +121,14 @@ pub fn run(target: &ExportTarget) -> Result<(), CliError> {
         frame: args.frame.map(|(first, _)| first),
         ..RenderOptions::default()
     };
+    std::fs::create_dir_all(&args.output)
+        .map_err(|e| CliError::bad_input(format!("creating {}: {e}", args.output.display())))?;
     let job = super::with_threads(args.scene.threads, || {
         RenderJob::from_input(&args.input, &options)
-    })?
-    .map_err(|e| CliError::bad_input(e.to_string()))?;
+    })??;
     output::warnings(&job.warnings);
-    let scene = mitsuba::export(&job, args.spp, args.max_depth)
+    let scene = gasvdb::export::mitsuba(&job, args.spp, args.max_depth)
         .map_err(|e| CliError::bad_input(e.to_string()))?;
-    std::fs::create_dir_all(&args.output)
-        .map_err(|e| CliError::failure(format!("creating {}: {e}", args.output.display())))?;
     let files = [
         ("density.vol".to_string(), scene.vol.clone()),
         ("scene.xml".to_string(), scene.xml.clone().into_bytes()),
@@ -144,8 +147,9 @@ pub fn run(target: &ExportTarget) -> Result<(), CliError> {
             .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;
     }
     output::line(format!(
-        "exported {} to {}/scene.xml and density.vol",
+        "exported {} to {} and {}",
         job.name,
-        args.output.display()
+        args.output.join("scene.xml").display(),
+        args.output.join("density.vol").display()
     ))
 }

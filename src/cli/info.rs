@@ -234,7 +234,11 @@ fn to_json(args: &InfoArgs, file: &VdbFile) -> Value {
                 .iter()
                 .map(|(k, v)| (k.to_string(), Value::String(v.to_string())))
                 .collect();
+            let facts = gasvdb::pipeline::gas_facts(grid)
+                .and_then(|f| serde_json::to_value(f).ok())
+                .unwrap_or(Value::Null);
             json!({
+                "gasvdb": facts,
                 "name": grid.name,
                 "type": g.type_name,
                 "read": true,

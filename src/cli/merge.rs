@@ -7,7 +7,7 @@ use serde_json::json;
 
 use super::{CliError, OutputArgs, output, with_threads};
 use gasvdb::limits::human_bytes;
-use gasvdb::pipeline::{self, MergeError};
+use gasvdb::pipeline;
 
 /// Options of `gasvdb merge`.
 #[derive(Debug, Args)]
@@ -16,7 +16,8 @@ pub struct MergeArgs {
     #[arg(required = true, value_name = "PART")]
     pub parts: Vec<PathBuf>,
     /// Where to write the merged .vdb file (its shadow tables go into NAME.shadows.vdb, or
-    /// into the file when the parts were baked with `--shadows-in-file`).
+    /// into the file when the parts were baked with `--shadows-in-file`). Its folder is
+    /// made if missing.
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
     #[command(flatten)]
@@ -30,20 +31,17 @@ pub struct MergeArgs {
 /// Runs `gasvdb merge`.
 pub fn run(args: &MergeArgs) -> Result<(), CliError> {
     let start = std::time::Instant::now();
-    let write = args.out.writer(&args.output)?;
+    let write = args.out.write_options();
+    pipeline::check_output(&args.output, &write, false)?;
     let bar = args.out.bar("merging");
-    let (baked, in_file) = with_threads(args.threads, || pipeline::merge_parts(&args.parts, &bar))?
-        .map_err(|e| match e {
-            MergeError::Bake(_) => CliError::failure(e.to_string()),
-            _ => CliError::bad_input(e.to_string()),
-        })?;
-    super::frames::make_parent(&args.output)?;
-    let size = with_threads(args.threads, || {
-        super::bake::write_baked(&baked, &args.output, &write, in_file, &bar)
-    })?
-    .map_err(|e| CliError::failure(format!("writing {}: {e}", args.output.display())))?;
+    let (baked, written) = with_threads(args.threads, || {
+        let baked = pipeline::merge_parts(&args.parts, &bar)?;
+        let written = baked.write(&args.output, &write, &bar)?;
+        Ok::<_, gasvdb::JobError>((baked, written))
+    })??;
     bar.finish();
     let seconds = start.elapsed().as_secs_f64();
+    let bytes = written.bytes + written.sidecar_bytes.unwrap_or(0);
     if args.out.json {
         return output::json(&json!({
             "parts": args.parts.len(),
@@ -52,7 +50,8 @@ pub fn run(args: &MergeArgs) -> Result<(), CliError> {
             "leaves": baked.density.grid.tree.leaf_count(),
             "shadow_tables": baked.shadows.len(),
             "shadow_seconds": baked.shadow_seconds,
-            "file_bytes": size,
+            "file_bytes": written.bytes,
+            "sidecar_bytes": written.sidecar_bytes,
             "seconds": seconds,
         }));
     }
@@ -65,7 +64,7 @@ pub fn run(args: &MergeArgs) -> Result<(), CliError> {
             baked.shadows.len(),
             if baked.shadows.len() == 1 { "" } else { "s" },
             baked.shadow_seconds,
-            human_bytes(size),
+            human_bytes(bytes),
             seconds,
         ))?;
     }

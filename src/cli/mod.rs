@@ -19,7 +19,10 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand};
 use glam::Vec3;
 
-use gasvdb::limits::{DEFAULT_MAX_MEMORY, MAX_THREADS, parse_bytes};
+use gasvdb::limits::{
+    DEFAULT_MAX_MEMORY, MAX_IMAGE_SIDE, MAX_RESOLUTION, MAX_SHADOW_RESOLUTION, MAX_SPP,
+    MAX_THREADS, MIN_RESOLUTION, MIN_SHADOW_RESOLUTION, parse_bytes,
+};
 use gasvdb::preset::{self, LoadedPreset, Override, PresetError};
 
 /// Exit status for bad input: unknown preset, invalid preset or file, bad option values.
@@ -29,7 +32,7 @@ pub const EXIT_FAILURE: u8 = 1;
 
 /// gasvdb bakes David Ebert's procedural gases (fog, steam, smoke) into OpenVDB files.
 #[derive(Debug, Parser)]
-#[command(name = "gasvdb", version, about, long_about = None, propagate_version = true)]
+#[command(name = "gasvdb", version, about, long_about = None, propagate_version = true, infer_long_args = true)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]
@@ -73,16 +76,9 @@ pub struct OutputArgs {
 }
 
 impl OutputArgs {
-    /// The write options, once `path` is checked writable (exit 2 if not).
-    pub fn writer(
-        &self,
-        path: &std::path::Path,
-    ) -> Result<gasvdb::atomic_file::WriteOptions, CliError> {
-        let write = gasvdb::atomic_file::WriteOptions { force: self.force };
-        write
-            .check(path)
-            .map_err(|e| CliError::bad_input(format!("{}: {e}", path.display())))?;
-        Ok(write)
+    /// How outputs treat existing files (the library checks each output before work).
+    pub fn write_options(&self) -> gasvdb::atomic_file::WriteOptions {
+        gasvdb::atomic_file::WriteOptions { force: self.force }
     }
 
     /// A progress bar labelled `what`, silent with `--quiet` or `--json`.
@@ -145,6 +141,17 @@ impl CliError {
 impl From<PresetError> for CliError {
     fn from(e: PresetError) -> Self {
         CliError::bad_input(e.to_string())
+    }
+}
+
+impl From<gasvdb::JobError> for CliError {
+    /// The library's message as it is; its kind decides the exit status.
+    fn from(e: gasvdb::JobError) -> Self {
+        if e.is_bad_input() {
+            CliError::bad_input(e.to_string())
+        } else {
+            CliError::failure(e.to_string())
+        }
     }
 }
 
@@ -266,29 +273,52 @@ pub(crate) fn parse_number(s: &str) -> Result<f32, String> {
     }
 }
 
-/// Parses a whole number; its range is the preset key's, checked with the preset.
-pub(crate) fn parse_whole(s: &str) -> Result<u32, String> {
-    s.trim().parse::<u32>().map_err(|_| {
-        format!(
-            "expected a whole number from 0 to {}, found `{s}`",
-            u32::MAX
-        )
-    })
-}
-
-/// Parses a thread count, 1 to [`MAX_THREADS`].
-fn parse_threads(s: &str) -> Result<usize, String> {
-    match s.trim().parse::<usize>() {
-        Ok(v) if (1..=MAX_THREADS).contains(&v) => Ok(v),
-        _ => Err(format!("expected 1 to {MAX_THREADS} threads, found `{s}`")),
+/// Parses a whole number in `lo..=hi`, the range of the preset key `key` it sets (checked
+/// again with the preset).
+fn whole_in(s: &str, key: &str, lo: u32, hi: u32) -> Result<u32, String> {
+    match s.trim().parse::<i64>() {
+        Ok(v) if (i64::from(lo)..=i64::from(hi)).contains(&v) => Ok(v as u32),
+        _ => Err(format!(
+            "key `{key}`: expected a whole number from {lo} to {hi}, found `{s}`"
+        )),
     }
 }
 
-/// Parses a finite number > 0.
-pub(crate) fn parse_positive(s: &str) -> Result<f32, String> {
-    match s.trim().parse::<f32>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("expected a number > 0, found `{s}`")),
+/// `grid.resolution`: 1 to 16384.
+pub(crate) fn parse_resolution(s: &str) -> Result<u32, String> {
+    whole_in(s, "grid.resolution", MIN_RESOLUTION, MAX_RESOLUTION)
+}
+
+/// `render.shadow_resolution`: 2 to 1024.
+pub(crate) fn parse_shadow_resolution(s: &str) -> Result<u32, String> {
+    whole_in(
+        s,
+        "render.shadow_resolution",
+        MIN_SHADOW_RESOLUTION,
+        MAX_SHADOW_RESOLUTION,
+    )
+}
+
+/// `camera.width`: 1 to 16384.
+pub(crate) fn parse_width(s: &str) -> Result<u32, String> {
+    whole_in(s, "camera.width", 1, MAX_IMAGE_SIDE)
+}
+
+/// `camera.height`: 1 to 16384.
+pub(crate) fn parse_height(s: &str) -> Result<u32, String> {
+    whole_in(s, "camera.height", 1, MAX_IMAGE_SIDE)
+}
+
+/// `render.spp`: 1 to 65536.
+pub(crate) fn parse_spp(s: &str) -> Result<u32, String> {
+    whole_in(s, "render.spp", 1, MAX_SPP)
+}
+
+/// Parses a thread count, 1 to [`MAX_THREADS`].
+pub(crate) fn parse_threads(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(v) if (1..=MAX_THREADS).contains(&v) => Ok(v),
+        _ => Err(format!("expected 1 to {MAX_THREADS} threads, found `{s}`")),
     }
 }
 

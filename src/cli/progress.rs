@@ -4,7 +4,7 @@ use std::io::IsTerminal;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use gasvdb::progress::Progress;
+use gasvdb::Progress;
 
 /// A progress bar on stderr, or nothing.
 pub struct Bar {

@@ -5,22 +5,17 @@ use std::time::Instant;
 
 use clap::Args;
 use glam::Vec3;
-use serde_json::json;
 
-use super::frames::{
-    FrameArgs, check_pattern, frame_path, frames_phrase, has_frame_number, make_parent,
-    skipped_phrase,
-};
+use super::frames::{FrameArgs, frames_phrase, skipped_phrase};
 use super::progress::Bar;
 use super::{
-    CliError, OutputArgs, SceneArgs, array, float, grid_overrides, output, parse_number,
-    parse_point, parse_whole, push, whole, with_threads,
+    CliError, OutputArgs, SceneArgs, array, float, grid_overrides, output, parse_height,
+    parse_number, parse_point, parse_resolution, parse_shadow_resolution, parse_spp, parse_width,
+    push, whole, with_threads,
 };
-use gasvdb::atomic_file::{self, WriteOptions};
-use gasvdb::pipeline::BakeOptions;
+use gasvdb::pipeline::{self, FramePattern, RenderJob, RenderOptions};
 use gasvdb::preset::Override;
 use gasvdb::render::ShadowMode;
-use gasvdb::scene::{RenderJob, RenderOptions};
 
 /// Options of `gasvdb render`. Options named after a preset key set that key (checked as
 /// in a file, e.g. `--fov` is `camera.fov_deg`, 0 < fov < 180); `--set` sets any other.
@@ -39,7 +34,7 @@ pub struct RenderArgs {
     #[arg(long)]
     pub direct: bool,
     /// Bake resolution for a preset, 1 to 16384 (`grid.resolution`).
-    #[arg(long, value_name = "N", value_parser = parse_whole)]
+    #[arg(long, value_name = "N", value_parser = parse_resolution, allow_hyphen_values = true)]
     pub resolution: Option<u32>,
     /// Bake voxel size for a preset (`grid.voxel_size`).
     #[arg(long, value_name = "SIZE", value_parser = parse_number, allow_hyphen_values = true, conflicts_with = "resolution")]
@@ -49,16 +44,16 @@ pub struct RenderArgs {
     pub shadows: ShadowMode,
     /// Shadow-table points per axis, 2 to 1024 (`render.shadow_resolution`) [default: the
     /// preset's, else sized by accuracy: 64 to 256 until within `render.shadow_tolerance`].
-    #[arg(long, value_name = "N", value_parser = parse_whole)]
+    #[arg(long, value_name = "N", value_parser = parse_shadow_resolution, allow_hyphen_values = true)]
     pub shadow_resolution: Option<u32>,
     /// Image width in pixels, 1 to 16384 (`camera.width`).
-    #[arg(long, value_name = "PIXELS", value_parser = parse_whole)]
+    #[arg(long, value_name = "PIXELS", value_parser = parse_width, allow_hyphen_values = true)]
     pub width: Option<u32>,
     /// Image height in pixels, 1 to 16384 (`camera.height`).
-    #[arg(long, value_name = "PIXELS", value_parser = parse_whole)]
+    #[arg(long, value_name = "PIXELS", value_parser = parse_height, allow_hyphen_values = true)]
     pub height: Option<u32>,
     /// Samples per pixel, stratified, 1 to 65536 (`render.spp`).
-    #[arg(long, value_name = "N", value_parser = parse_whole)]
+    #[arg(long, value_name = "N", value_parser = parse_spp, allow_hyphen_values = true)]
     pub spp: Option<u32>,
     /// March step in world units, > 0 (`render.step`) [default: one voxel].
     #[arg(long, value_name = "LENGTH", value_parser = parse_number, allow_hyphen_values = true)]
@@ -107,7 +102,8 @@ pub struct RenderArgs {
     #[arg(long, value_name = "N", default_value = "0")]
     pub seed: u64,
     /// With --frames: also write the frames as one looping animated PNG (APNG) at the
-    /// preset's fps.
+    /// preset's fps, frame by frame as they are rendered (not with --skip-existing: the
+    /// movie needs every frame).
     #[arg(long, value_name = "FILE.png", requires = "frames")]
     pub apng: Option<PathBuf>,
     #[command(flatten)]
@@ -193,48 +189,32 @@ impl RenderArgs {
 
 /// Runs `gasvdb render`.
 pub fn run(args: &RenderArgs) -> Result<(), CliError> {
-    let write = WriteOptions {
-        force: args.out.force,
-    };
-    for out in &args.outputs {
-        match out
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase)
-            .as_deref()
-        {
-            Some("exr") | Some("png") => {}
-            _ => {
-                return Err(CliError::bad_input(format!(
-                    "{}: the output must end in .exr or .png",
-                    out.display()
-                )));
-            }
-        }
-        if !has_frame_number(out) {
-            write
-                .check(out)
-                .map_err(|e| CliError::bad_input(format!("{}: {e}", out.display())))?;
-        }
-    }
+    let write = args.out.write_options();
     let options = RenderOptions {
         overrides: args.overrides(),
         direct: args.direct,
         grid_name: args.grid.clone(),
-        bake: BakeOptions::default(),
         shadows: args.shadows,
         seed: args.seed,
         no_surfaces: args.no_surfaces,
         max_memory: args.scene.max_memory(),
         frame: None,
     };
-    if let Some(frames) = args.frames.list() {
-        return run_sequence(args, options, &frames, &write);
+    if let Some(frames) = args.frames.range()? {
+        return run_sequence(args, &options, &frames);
+    }
+    if FramePattern::new(&args.input).has_frame_number() {
+        return Err(CliError::bad_input(format!(
+            "`{}` names a sequence (a run of #): give --frames A-B to render its frames",
+            args.input
+        )));
+    }
+    for out in &args.outputs {
+        pipeline::check_image_output(out, &write)?;
     }
     let start = Instant::now();
     let (job, image) = with_threads(args.scene.threads, || -> Result<_, CliError> {
-        let job = RenderJob::from_input(&args.input, &options)
-            .map_err(|e| CliError::bad_input(e.to_string()))?;
+        let job = RenderJob::from_input(&args.input, &options)?;
         output::warnings(&job.warnings);
         let bar = Bar::new(
             &format!("rendering {}", job.name),
@@ -245,157 +225,73 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         Ok((job, image))
     })??;
     let seconds = start.elapsed().as_secs_f64();
-    write_images(&image, &args.outputs, job.render.exposure, &write)?;
-    let s = job.settings();
-    let shadows = match s.shadows {
-        ShadowMode::Table => "table",
-        ShadowMode::Traced => "traced",
-        ShadowMode::Off => "off",
-    };
-    let outputs: Vec<String> = args
-        .outputs
-        .iter()
-        .map(|p| p.display().to_string())
-        .collect();
+    pipeline::write_images(&image, &args.outputs, job.render.exposure, &write)?;
+    let summary = job.summary(&image, seconds, &args.outputs);
     if args.out.json {
-        return output::json(&json!({
-            "name": job.name,
-            "width": image.width,
-            "height": image.height,
-            "spp": s.spp,
-            "step": s.step,
-            "extinction": s.extinction,
-            "shadows": shadows,
-            "shadow_tables": job.tables.len(),
-            "shadow_tables_read": job.tables_read,
-            "seconds": seconds,
-            "outputs": outputs,
-            "warnings": job.warnings,
-        }));
+        return output::json(
+            &serde_json::to_value(&summary)
+                .map_err(|e| CliError::failure(format!("writing JSON: {e}")))?,
+        );
     }
     if !args.out.quiet {
         output::line(format!(
-            "rendered {} at {}×{}, {} spp, step {}, τ {}, shadows: {shadows}, in {:.2} s → {}",
-            job.name,
-            image.width,
-            image.height,
-            s.spp,
-            s.step,
-            s.extinction,
+            "rendered {} at {}×{}, {} spp, step {}, τ {}, shadows: {}, in {:.2} s → {}",
+            summary.name,
+            summary.width,
+            summary.height,
+            summary.spp,
+            summary.step,
+            summary.extinction,
+            summary.shadows,
             seconds,
-            outputs.join(", ")
+            summary.outputs.join(", ")
         ))?;
     }
     Ok(())
 }
 
-/// Encodes `image` into each output (EXR or PNG by extension), atomically.
-fn write_images(
-    image: &gasvdb::Image,
-    outputs: &[PathBuf],
-    exposure: f32,
-    write: &WriteOptions,
-) -> Result<(), CliError> {
-    for out in outputs {
-        let bytes = if out
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
-        {
-            image.to_exr()
-        } else {
-            image.to_png(exposure)
-        }
-        .map_err(|e| CliError::failure(format!("encoding {}: {e}", out.display())))?;
-        atomic_file::write_atomic_with(out, write, |w| w.write_all(&bytes))
-            .map_err(|e| CliError::failure(format!("writing {}: {e}", out.display())))?;
-    }
-    Ok(())
-}
-
 /// Renders frames: of a `.vdb` sequence when the input holds `#`, else of a preset's
-/// `[animation]`; each frame exactly as its file (or frame) alone.
+/// `[animation]` ([`pipeline::render_sequence`]).
 fn run_sequence(
     args: &RenderArgs,
-    options: RenderOptions,
-    frames: &[u32],
-    write: &WriteOptions,
+    options: &RenderOptions,
+    frames: &pipeline::FrameRange,
 ) -> Result<(), CliError> {
-    for out in &args.outputs {
-        check_pattern(out, frames.len())?;
-    }
-    let from_files = has_frame_number(std::path::Path::new(&args.input));
+    let outputs: Vec<FramePattern> = args.outputs.iter().map(FramePattern::new).collect();
     let bar = Bar::new(
         &format!("rendering {}", args.input),
         args.out.quiet || args.out.json,
     );
-    gasvdb::progress::Progress::begin(&bar, frames.len() as u64);
-    let start = Instant::now();
-    let (mut done, mut skipped) = (Vec::new(), 0usize);
-    let (mut movie, mut fps, mut exposure) = (Vec::new(), gasvdb::preset::DEFAULT_FPS, 0.0);
-    for &frame in frames {
-        let outputs: Vec<PathBuf> = args.outputs.iter().map(|o| frame_path(o, frame)).collect();
-        if args.frames.skip_existing && outputs.iter().all(|o| o.exists()) {
-            skipped += 1;
-            gasvdb::progress::Progress::advance(&bar, 1);
-            continue;
-        }
-        let (input, options) = if from_files {
-            let path = frame_path(std::path::Path::new(&args.input), frame);
-            (path.display().to_string(), options.clone())
-        } else {
-            let options = RenderOptions {
-                frame: Some(frame),
-                ..options.clone()
-            };
-            (args.input.clone(), options)
-        };
-        let (image, job_fps, job_exposure) =
-            with_threads(args.scene.threads, || -> Result<_, CliError> {
-                let job = RenderJob::from_input(&input, &options)
-                    .map_err(|e| CliError::bad_input(format!("frame {frame}: {e}")))?;
-                output::warnings(&job.warnings);
-                Ok((job.render(&()), job.fps, job.render.exposure))
-            })??;
-        for o in &outputs {
-            make_parent(o)?;
-        }
-        write_images(&image, &outputs, job_exposure, write)?;
-        exposure = job_exposure;
-        if args.apng.is_some() {
-            fps = job_fps;
-            movie.push(image);
-        }
-        done.push(json!({
-            "frame": frame,
-            "outputs": outputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-        }));
-        gasvdb::progress::Progress::advance(&bar, 1);
-    }
+    let report = with_threads(args.scene.threads, || {
+        pipeline::render_sequence(
+            &args.input,
+            options,
+            &outputs,
+            frames,
+            &args.frames.sequence(&args.out),
+            args.apng.as_deref(),
+            &bar,
+            &mut |_| {},
+        )
+    })??;
     bar.finish();
-    if let Some(path) = &args.apng {
-        let rate = fps / args.frames.frame_step as f32;
-        let bytes = gasvdb::render::to_apng(&movie, rate, exposure)
-            .map_err(|e| CliError::failure(format!("encoding {}: {e}", path.display())))?;
-        atomic_file::write_atomic_with(path, write, |w| w.write_all(&bytes))
-            .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;
+    for f in &report.frames {
+        output::warnings(&f.warnings);
     }
-    let seconds = start.elapsed().as_secs_f64();
-    let rate = done.len() as f64 / seconds.max(1e-9);
     if args.out.json {
-        return output::json(&json!({
-            "input": args.input,
-            "frames": done,
-            "skipped": skipped,
-            "seconds": seconds,
-            "frames_per_second": rate,
-        }));
+        return output::json(
+            &serde_json::to_value(&report)
+                .map_err(|e| CliError::failure(format!("writing JSON: {e}")))?,
+        );
     }
     if !args.out.quiet {
         output::line(format!(
-            "rendered {} of {}{}: {seconds:.2} s, {rate:.2} frames/s",
-            frames_phrase(done.len()),
+            "rendered {} of {}{}: {:.2} s, {:.2} frames/s",
+            frames_phrase(report.frames.len()),
             args.input,
-            skipped_phrase(skipped),
+            skipped_phrase(report.skipped),
+            report.seconds,
+            report.frames_per_second,
         ))?;
     }
     Ok(())

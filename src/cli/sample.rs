@@ -74,7 +74,10 @@ pub fn sample(args: &SampleArgs) -> Result<(), CliError> {
     overrides.extend(args.scene.set.iter().cloned());
     let loaded = load_preset(&args.preset, &overrides)?;
     let p = &loaded.preset;
-    let gas = p.gas_object_at(p.pixel_size(p.voxel_size()), args.time);
+    let sampling = p.sampling_at(args.time).map_err(|(key, message)| {
+        CliError::bad_input(format!("{}: key `{key}`: {message}", loaded.origin))
+    })?;
+    let gas = gasvdb::scene::gas_object(p, &sampling);
     let samples: Vec<(Vec3, f32)> = args.at.iter().map(|&q| (q, gas.density(q))).collect();
     if args.json {
         let list: Vec<_> = samples

@@ -23,7 +23,7 @@ use glam::{IVec3, Vec3};
 
 use crate::grid::Grid;
 use crate::light::LightShape;
-use crate::scene::{Density, RenderJob};
+use crate::pipeline::{Density, RenderJob};
 
 /// Magic bytes of a VOL file, then its version.
 pub const VOL_MAGIC: &[u8; 3] = b"VOL";
@@ -102,7 +102,7 @@ fn v3(v: Vec3) -> String {
 /// The scene of `job` (whose density must be a grid), rendered with `spp` samples and
 /// `max_depth` (2 = single scattering).
 pub fn export(job: &RenderJob, spp: u32, max_depth: u32) -> Result<MitsubaScene, ExportError> {
-    let Density::Grid(grid) = &job.density else {
+    let Density::Grid { grid, .. } = &job.density else {
         return Err(ExportError::Unsupported(
             "a direct (model) job has no grid; bake it".into(),
         ));
@@ -201,7 +201,7 @@ pub fn export(job: &RenderJob, spp: u32, max_depth: u32) -> Result<MitsubaScene,
             "  <shape type=\"obj\">\n    <string name=\"filename\" value=\"{file}\"/>\n    <bsdf type=\"diffuse\">\n      <rgb name=\"reflectance\" value=\"{}\"/>\n    </bsdf>\n  </shape>",
             v3(s.material.color)
         );
-        meshes.push((file, crate::geometry::mesh::surface_obj(s)));
+        meshes.push((file, crate::geometry::surface_obj(s)));
     }
     let _ = writeln!(x, "</scene>");
     Ok(MitsubaScene {

@@ -2,8 +2,11 @@
 //! boxes, cylinders, tori) and the teacup group built from them. Below both the renderer,
 //! which shades them, and the shadow tables, which they occlude.
 
-pub mod mesh;
-pub mod surface;
-pub mod teacup;
+mod mesh;
+mod surface;
+pub(crate) mod teacup;
 
-pub use surface::{Hit, Material, SURFACE_EPSILON, Shape, Surface, Surfaces};
+pub use mesh::{FAR_PLANE, Mesh, SEGMENTS, surface_obj, tessellate, to_obj};
+pub use surface::{
+    Hit, Material, NoOccluders, Occluder, SURFACE_EPSILON, Shape, Surface, Surfaces,
+};

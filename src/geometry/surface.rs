@@ -12,7 +12,7 @@
 use glam::{Mat3, Quat, Vec2, Vec3};
 
 /// Tolerance of the torus's sphere tracing, as a fraction of its tube radius.
-pub const TORUS_TOLERANCE: f32 = 1e-5;
+pub(super) const TORUS_TOLERANCE: f32 = 1e-5;
 /// Most sphere-tracing steps per torus ray.
 const TORUS_MAX_STEPS: usize = 4096;
 /// Offset (world units) that keeps shadow rays from finding the surface they start on.
@@ -225,18 +225,6 @@ impl Shape {
             Shape::Torus { major, minor } => torus_intersect(major, minor, o, d, t_min, t_max),
         }
     }
-
-    /// A radius about the local origin holding the whole shape (∞ for an infinite plane).
-    pub fn bounding_radius(&self) -> f32 {
-        match *self {
-            Shape::Plane { half_size } => half_size.map_or(f32::INFINITY, |h| h.length()),
-            Shape::Disk { radius, .. } => radius,
-            Shape::Sphere { radius } => radius,
-            Shape::Box { half } => half.length(),
-            Shape::Cylinder { radius, height, .. } => (radius * radius + height * height).sqrt(),
-            Shape::Torus { major, minor } => major + minor,
-        }
-    }
 }
 
 /// Signed distance to the torus.
@@ -375,7 +363,31 @@ impl Surfaces {
     }
 }
 
-impl crate::shadow::Occluder for Surfaces {
+/// Something solid between points and lights (the scene's surfaces, for shadow tables).
+pub trait Occluder: Sync {
+    /// The distance from `a` to the first solid hit on the segment `a → b`, if any.
+    fn blocks(&self, a: Vec3, b: Vec3) -> Option<f32>;
+
+    /// True when nothing is there at all (the occlusion pass is skipped).
+    fn is_empty(&self) -> bool {
+        false
+    }
+}
+
+/// No surfaces at all.
+pub struct NoOccluders;
+
+impl Occluder for NoOccluders {
+    fn blocks(&self, _a: Vec3, _b: Vec3) -> Option<f32> {
+        None
+    }
+
+    fn is_empty(&self) -> bool {
+        true
+    }
+}
+
+impl Occluder for Surfaces {
     fn blocks(&self, a: Vec3, b: Vec3) -> Option<f32> {
         let d = b - a;
         let len = d.length();

@@ -22,7 +22,7 @@ use super::surface::{Material, Shape, Surface};
 
 /// The teacup's parts in world space.
 #[allow(clippy::too_many_arguments)]
-pub fn teacup(
+pub(crate) fn teacup(
     radius: f32,
     height: f32,
     wall: Option<f32>,

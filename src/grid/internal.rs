@@ -54,11 +54,6 @@ impl<C: Node, const W: usize> Internal<C, W> {
         self.children[slot].as_deref()
     }
 
-    /// The child in `slot`, mutably, if any.
-    pub fn child_mut(&mut self, slot: usize) -> Option<&mut C> {
-        self.children[slot].as_deref_mut()
-    }
-
     /// Puts `child` in `slot` (its tile value becomes 0 and inactive).
     pub fn set_child(&mut self, slot: usize, child: Box<C>) {
         self.children[slot] = Some(child);

@@ -20,8 +20,6 @@ impl<const W: usize> Default for BitMask<W> {
 }
 
 impl<const W: usize> BitMask<W> {
-    /// Number of bits.
-    pub const BITS: usize = W * 64;
     /// Bytes on disk.
     pub const BYTES: usize = W * 8;
 

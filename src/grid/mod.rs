@@ -4,14 +4,14 @@
 //! This module knows nothing of gases or of the file format: it is the in-memory data
 //! structure that baking fills, the VDB writer and reader serialise, and the renderer samples.
 
-pub mod internal;
-pub mod leaf;
-pub mod mask;
-pub mod node;
-pub mod sampler;
-pub mod transform;
-pub mod tree;
-pub mod value;
+mod internal;
+pub(crate) mod leaf;
+mod mask;
+mod node;
+mod sampler;
+mod transform;
+mod tree;
+mod value;
 
 use glam::{DVec3, IVec3};
 
@@ -23,6 +23,19 @@ pub use sampler::BoxSampler;
 pub use transform::{MapKind, Transform};
 pub use tree::{Accessor, ROOT_TILE_LOG2_DIM, RootEntry, Tree};
 pub use value::Value;
+
+/// The 8³ leaves that cover the inclusive index range `lo..=hi`: the one count of a
+/// bake's leaves (validation refuses a preset whose range needs more than
+/// [`MAX_LEAVES`](crate::limits::MAX_LEAVES), the baker refuses such a gas object, the
+/// budget estimates memory from it).
+pub fn leaves_covering(lo: IVec3, hi: IVec3) -> u64 {
+    let l = lo >> LEAF_LOG2_DIM as i32;
+    let h = hi >> LEAF_LOG2_DIM as i32;
+    let n = (h.as_i64vec3() - l.as_i64vec3() + glam::I64Vec3::ONE).max(glam::I64Vec3::ZERO);
+    (n.x as u64)
+        .saturating_mul(n.y as u64)
+        .saturating_mul(n.z as u64)
+}
 
 /// A grid: values in a sparse tree (floats by default, or vectors), placed in the world
 /// by a transform.

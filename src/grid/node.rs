@@ -2,7 +2,7 @@
 
 use glam::IVec3;
 
-use super::leaf::Leaf;
+use super::leaf::{LEAF_LOG2_DIM, Leaf, LeafMask};
 use super::value::Value;
 
 /// A node of the 5-4-3 tree: a leaf (8³ voxels) or an internal node (16³ or 32³ slots,
@@ -63,4 +63,79 @@ pub trait Node: Sized {
     /// turning them into inactive background tiles; returns true when the node itself is
     /// such a node.
     fn prune_inactive(&mut self, background: Self::Value) -> bool;
+}
+
+/// A leaf is the tree's bottom node (here, beside the trait, so the leaf's file needs
+/// nothing of it).
+impl<V: Value> Node for Leaf<V> {
+    type Value = V;
+
+    const LOG2_TOTAL: u32 = LEAF_LOG2_DIM;
+
+    fn origin(&self) -> IVec3 {
+        self.origin
+    }
+
+    fn filled(origin: IVec3, value: V, active: bool) -> Self {
+        let mut leaf = Leaf::new(origin, value);
+        if active {
+            leaf.mask = LeafMask::all_on();
+        }
+        leaf
+    }
+
+    #[inline]
+    fn probe(&self, ijk: IVec3) -> (V, bool) {
+        let i = Self::offset(ijk);
+        (self.values[i], self.mask.get(i))
+    }
+
+    fn set(&mut self, ijk: IVec3, value: V, active: bool) {
+        let i = Self::offset(ijk);
+        self.values[i] = value;
+        self.mask.set(i, active);
+    }
+
+    fn probe_leaf(&self, _ijk: IVec3) -> Option<&Leaf<V>> {
+        Some(self)
+    }
+
+    #[inline]
+    fn probe_block(&self, _ijk: IVec3) -> Result<&Leaf<V>, (V, bool)> {
+        Ok(self)
+    }
+
+    fn from_leaf(leaf: Box<Leaf<V>>) -> Result<Box<Self>, Box<Leaf<V>>> {
+        Ok(leaf)
+    }
+
+    fn insert_leaf(&mut self, leaf: Box<Leaf<V>>) {
+        *self = *leaf;
+    }
+
+    fn set_tile(&mut self, _origin: IVec3, _log2_dim: u32, value: V, active: bool) {
+        *self = Leaf::filled(self.origin, value, active);
+    }
+
+    fn visit_leaves<'a>(&'a self, f: &mut dyn FnMut(&'a Leaf<V>)) {
+        f(self)
+    }
+
+    fn visit_leaves_mut(&mut self, f: &mut dyn FnMut(&mut Leaf<V>)) {
+        f(self)
+    }
+
+    fn for_each_value_mut(&mut self, f: &mut dyn FnMut(&mut V)) {
+        self.values.iter_mut().for_each(f);
+    }
+
+    fn visit_active_tiles(&self, _f: &mut dyn FnMut(IVec3, u32, V)) {}
+
+    fn memory_bytes(&self) -> usize {
+        std::mem::size_of::<Self>()
+    }
+
+    fn prune_inactive(&mut self, background: V) -> bool {
+        self.mask.is_off() && self.values.iter().all(|v| *v == background)
+    }
 }

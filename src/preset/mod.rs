@@ -62,8 +62,6 @@ pub use validate::{Invalid, validate_view};
 
 use crate::aabb::Aabb;
 use crate::limits::{DEFAULT_RESOLUTION, DEFAULT_SHADOW_TOLERANCE};
-use crate::noise::{NoiseLattice, Turbulence};
-use crate::solid_space::{GasObject, Motion, NoiseSpace};
 use crate::vdf::ModelSpec;
 
 /// The embedded presets: name and TOML text. Each file in `presets/` is one of these.
@@ -616,11 +614,6 @@ pub fn load_with(name_or_path: &str, overrides: &[Override]) -> Result<LoadedPre
     load_file_with(path, overrides)
 }
 
-/// Loads and validates a preset file.
-pub fn load_file(path: &Path) -> Result<LoadedPreset, PresetError> {
-    load_file_with(path, &[])
-}
-
 /// Loads a preset file with command-line values merged in before validation.
 pub fn load_file_with(path: &Path, overrides: &[Override]) -> Result<LoadedPreset, PresetError> {
     let origin = path.display().to_string();
@@ -795,6 +788,21 @@ fn parse_document<T: serde::de::DeserializeOwned>(
     Ok(value)
 }
 
+/// How one frame of a preset is sampled: the grid's voxel, the turbulence's pixel and the
+/// time on `[animation]`'s time line. Every bake, render and preview of a frame derives its
+/// numbers here ([`Preset::sampling`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sampling {
+    /// The frame (`None`: the still, which frame 1 equals value for value).
+    pub frame: Option<u32>,
+    /// World size of a (cubic) voxel.
+    pub voxel_size: f32,
+    /// The turbulence pixel size in noise space.
+    pub pixel_size: f32,
+    /// Seconds since frame 1: `(frame − 1) / fps`.
+    pub time: f32,
+}
+
 impl Preset {
     /// The object's world bounds.
     pub fn bounds(&self) -> Aabb {
@@ -802,14 +810,6 @@ impl Preset {
             Vec3::from(self.object.bounds_min),
             Vec3::from(self.object.bounds_max),
         )
-    }
-
-    /// The object's noise space.
-    pub fn noise_space(&self) -> NoiseSpace {
-        NoiseSpace {
-            scale: Vec3::from(self.object.noise_scale),
-            translation: Vec3::from(self.object.noise_translation),
-        }
     }
 
     /// World size of a voxel: `grid.voxel_size`, or the longest axis of the bounds over
@@ -823,56 +823,77 @@ impl Preset {
         }
     }
 
-    /// The turbulence pixel size: `object.pixel_size`, or one voxel of `voxel_size` measured
-    /// in noise space, so that the noise holds no detail finer than the grid.
-    pub fn pixel_size(&self, voxel_size: f32) -> f32 {
-        self.object
-            .pixel_size
-            .unwrap_or_else(|| self.noise_space().noise_size_of(Vec3::splat(voxel_size)))
+    /// The turbulence pixel size for voxels of `voxel_size`: `object.pixel_size`, or one
+    /// voxel measured in noise space (its largest scaled extent), so that the noise holds no
+    /// detail finer than the grid.
+    fn pixel_size_for(&self, voxel_size: f32) -> f32 {
+        self.object.pixel_size.unwrap_or_else(|| {
+            (Vec3::splat(voxel_size) * Vec3::from(self.object.noise_scale))
+                .abs()
+                .max_element()
+        })
     }
 
-    /// The noise lattice: the book's, or one from `object.noise_seed`.
-    pub fn lattice(&self) -> std::sync::Arc<NoiseLattice> {
-        match self.object.noise_seed {
-            None => NoiseLattice::ebert(),
-            Some(seed) => std::sync::Arc::new(NoiseLattice::seeded(seed)),
-        }
+    /// How `frame` (`None`: the still) is sampled, or why it cannot be (a frame outside
+    /// 1..=[`MAX_FRAME`](crate::limits::MAX_FRAME), or one whose moving solid space would
+    /// leave the noise lattice's range): the dotted key and what was expected.
+    pub fn sampling(&self, frame: Option<u32>) -> Result<Sampling, validate::Invalid> {
+        let voxel_size = self.voxel_size();
+        let time = match frame {
+            Some(f) => {
+                self.validate_frame(f)?;
+                self.animation.time_of(f)
+            }
+            None => 0.0,
+        };
+        Ok(Sampling {
+            frame,
+            voxel_size,
+            pixel_size: self.pixel_size_for(voxel_size),
+            time,
+        })
     }
 
-    /// Builds the gas object with turbulence down to `pixel_size` (noise space).
-    pub fn gas_object(&self, pixel_size: f32) -> GasObject {
-        self.gas_object_at(pixel_size, 0.0)
+    /// How the gas is sampled `time` seconds after frame 1 (at no frame: for probing the
+    /// model between frames), or why it cannot be.
+    pub fn sampling_at(&self, time: f32) -> Result<Sampling, validate::Invalid> {
+        self.validate_time(time, "that time")?;
+        let voxel_size = self.voxel_size();
+        Ok(Sampling {
+            frame: None,
+            voxel_size,
+            pixel_size: self.pixel_size_for(voxel_size),
+            time,
+        })
     }
 
-    /// The gas's motion: `[animation]`'s, else the model's defaults.
-    pub fn motion(&self) -> Motion {
-        let (velocity, evolution) = self.model.default_motion();
-        Motion {
-            velocity: self.animation.velocity.map_or(velocity, Vec3::from),
-            evolution: self.animation.evolution.unwrap_or(evolution),
-        }
+    /// Noise-space units per second the gas's features move: `animation.velocity`, else
+    /// the model's default ([`ModelSpec::default_motion`]).
+    pub fn velocity(&self) -> Vec3 {
+        self.animation
+            .velocity
+            .map_or(self.model.default_motion().0, Vec3::from)
+    }
+
+    /// Noise-space units per second of the coarsest octave's drift: `animation.evolution`,
+    /// else the model's default.
+    pub fn evolution(&self) -> f32 {
+        self.animation
+            .evolution
+            .unwrap_or(self.model.default_motion().1)
     }
 
     /// World units per second at which the gas's features move (the flow of its solid
-    /// space; the velocity a `vel` grid records).
+    /// space divided by the noise scale; the velocity a `vel` grid records).
     pub fn world_velocity(&self) -> Vec3 {
-        self.noise_space().world_velocity(self.motion().velocity)
+        self.velocity() / Vec3::from(self.object.noise_scale)
     }
 
-    /// The gas object at time `t` seconds: its solid space moved and its turbulence evolved
-    /// by [`motion`](Self::motion) (see [`Motion`]); `t = 0` is the still, value for value.
-    pub fn gas_object_at(&self, pixel_size: f32, t: f32) -> GasObject {
-        let motion = self.motion();
-        let mut turbulence = Turbulence::new(self.lattice(), pixel_size);
-        if t != 0.0 {
-            turbulence = turbulence.with_offsets(|k, f| motion.octave_offset(k, f, t));
-        }
-        let rise = self.world_velocity().y * t;
-        GasObject::new(
-            self.model.build_at(turbulence, motion.velocity * t, rise),
-            self.noise_space().at(motion.velocity, t),
-            self.bounds(),
-        )
+    /// The noise-space point of a world point at `time` seconds (the object's noise space
+    /// moved by the flow): `world · noise_scale + noise_translation − velocity · time`.
+    pub fn to_noise(&self, world: Vec3, time: f32) -> Vec3 {
+        world * Vec3::from(self.object.noise_scale) + Vec3::from(self.object.noise_translation)
+            - self.velocity() * time
     }
 
     /// The preset as TOML text (for metadata and for `--print-preset`).
@@ -934,7 +955,12 @@ bounds_max = [1.0, 1.0, 1.0]
         assert_eq!(p.camera.width, 640);
         assert_eq!(p.camera.height, 480);
         assert_eq!(p.voxel_size(), 2.0 / 128.0);
-        assert_eq!(p.pixel_size(0.25), 0.25);
+        assert_eq!(p.pixel_size_for(0.25), 0.25);
+        let s = p.sampling(Some(25)).unwrap();
+        assert_eq!(
+            (s.voxel_size, s.pixel_size, s.time),
+            (2.0 / 128.0, 2.0 / 128.0, 1.0)
+        );
         // Round trip through TOML.
         let again = parse("t", "t.toml", &p.to_toml().unwrap()).unwrap().preset;
         assert_eq!(again, p);

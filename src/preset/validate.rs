@@ -111,8 +111,10 @@ impl Preset {
                 ),
             );
         }
-        let space = self.noise_space();
-        let (a, b) = (space.to_noise(bounds.min), space.to_noise(bounds.max));
+        let (a, b) = (
+            self.to_noise(bounds.min, 0.0),
+            self.to_noise(bounds.max, 0.0),
+        );
         let reach = a.abs().max(b.abs());
         if let Some(i) = (0..3).find(|&i| reach[i].is_nan() || reach[i] > MAX_NOISE_COORDINATE) {
             return fail(
@@ -169,8 +171,17 @@ impl Preset {
             None => "grid.resolution",
         };
         let size = self.bounds().size();
-        let leaves = (size / voxel / 8.0 + Vec3::splat(2.0)).floor();
-        let leaves = leaves.x as f64 * leaves.y as f64 * leaves.z as f64;
+        // The bake's index range of voxel centres inside the bounds, and its leaves.
+        let b = self.bounds();
+        let range = |x: Vec3, round: fn(glam::DVec3) -> glam::DVec3| {
+            round(x.as_dvec3() / voxel as f64)
+                .clamp(glam::DVec3::splat(-1e9), glam::DVec3::splat(1e9))
+                .as_ivec3()
+        };
+        let leaves = crate::grid::leaves_covering(
+            range(b.min, glam::DVec3::ceil),
+            range(b.max, glam::DVec3::floor),
+        ) as f64;
         if leaves > MAX_LEAVES as f64 {
             return fail(
                 key,
@@ -194,7 +205,7 @@ impl Preset {
             );
         }
         if self.object.pixel_size.is_none() {
-            let pixel = self.pixel_size(voxel);
+            let pixel = self.pixel_size_for(voxel);
             if pixel.is_nan() || pixel < MIN_PIXEL_SIZE {
                 return fail(
                     "object.noise_scale",
@@ -240,15 +251,15 @@ impl Preset {
                 ),
             );
         }
-        let motion = self.motion();
-        if let Some(i) = (0..3)
-            .find(|&i| motion.velocity[i].is_nan() || motion.velocity[i].abs() > MAX_NOISE_SPEED)
+        let velocity = self.velocity();
+        if let Some(i) =
+            (0..3).find(|&i| velocity[i].is_nan() || velocity[i].abs() > MAX_NOISE_SPEED)
         {
             return fail(
                 format!("animation.velocity[{i}]"),
                 format!(
                     "expected a speed within ±{MAX_NOISE_SPEED} noise units per second, found {}",
-                    show(motion.velocity[i])
+                    show(velocity[i])
                 ),
             );
         }
@@ -260,26 +271,32 @@ impl Preset {
     /// Checks that the gas can be evaluated at `frame` (of `[animation]`'s time line): its
     /// moved solid space must keep the bounds' noise coordinates within
     /// ±[`MAX_NOISE_COORDINATE`].
-    pub fn validate_frame(&self, frame: u32) -> Result<(), Invalid> {
+    pub(super) fn validate_frame(&self, frame: u32) -> Result<(), Invalid> {
         if !(1..=MAX_FRAME).contains(&frame) {
             return fail(
                 "animation.frames",
                 format!("expected frames 1 to {MAX_FRAME}, found {frame}"),
             );
         }
-        let t = self.animation.time_of(frame);
-        let space = self.noise_space().at(self.motion().velocity, t);
+        self.validate_time(self.animation.time_of(frame), &format!("frame {frame}"))
+    }
+
+    /// Checks that the gas can be evaluated at `t` seconds (`when` names it in the message).
+    pub(super) fn validate_time(&self, t: f32, when: &str) -> Result<(), Invalid> {
+        if !(t.is_finite() && t >= 0.0) {
+            return fail("animation", format!("expected a time >= 0 s, found {t}"));
+        }
         let b = self.bounds();
-        let reach = space
-            .to_noise(b.min)
+        let reach = self
+            .to_noise(b.min, t)
             .abs()
-            .max(space.to_noise(b.max).abs())
+            .max(self.to_noise(b.max, t).abs())
             .max_element();
         if reach.is_nan() || reach > MAX_NOISE_COORDINATE {
             return fail(
                 "animation.velocity",
                 format!(
-                    "at frame {frame} ({t} s) the moving solid space reaches noise coordinate {}, beyond ±{MAX_NOISE_COORDINATE:e}",
+                    "at {when} ({t} s) the moving solid space reaches noise coordinate {}, beyond ±{MAX_NOISE_COORDINATE:e}",
                     show(reach)
                 ),
             );

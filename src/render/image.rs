@@ -143,42 +143,111 @@ impl Image {
     }
 }
 
-/// Frames of one size as an animated PNG (APNG) that loops forever, at `fps` frames per
-/// second; browsers and GitHub show it as a movie, other viewers its first frame.
+/// Encodes `frames` as one looping animated PNG at `fps` ([`ApngWriter`]).
 pub fn to_apng(frames: &[Image], fps: f32, exposure: f32) -> Result<Vec<u8>, ImageError> {
-    let Some(first) = frames.first() else {
-        return Err(ImageError::Png(
-            "an animation needs at least one frame".into(),
-        ));
-    };
-    if frames
-        .iter()
-        .any(|f| (f.width, f.height) != (first.width, first.height))
-    {
-        return Err(ImageError::Png("the frames differ in size".into()));
-    }
-    let png = |e: png::EncodingError| ImageError::Png(e.to_string());
     let mut out = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut out, first.width, first.height);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-        enc.set_animated(frames.len() as u32, 0).map_err(png)?;
-        // The delay as a fraction: 1000 / (1000 · fps) seconds.
-        let ms = (1000.0 / fps.max(1e-3)).round().clamp(1.0, 65_535.0) as u16;
-        enc.set_frame_delay(ms, 1000).map_err(png)?;
-        let mut w = enc.write_header().map_err(png)?;
-        for f in frames {
-            w.write_image_data(&f.srgb8(exposure)).map_err(png)?;
-        }
-        w.finish().map_err(png)?;
+    let mut w = ApngWriter::new(&mut out, frames.len() as u32, fps, exposure);
+    for f in frames {
+        w.push(f)?;
     }
+    w.finish()?;
     Ok(out)
 }
 
+/// An animated PNG (APNG) written frame by frame as the frames are made, so a sequence's
+/// movie holds one frame in memory, not all of them: sRGB 8-bit frames at `fps`, looping.
+/// The number of frames is fixed up front (the format's header states it); the first
+/// frame fixes the size.
+pub struct ApngWriter<W: std::io::Write> {
+    sink: Option<W>,
+    writer: Option<png::Writer<W>>,
+    frames: u32,
+    written: u32,
+    fps: f32,
+    exposure: f32,
+    size: (u32, u32),
+}
+
+impl<W: std::io::Write> ApngWriter<W> {
+    /// A movie of `frames` frames into `sink`.
+    pub fn new(sink: W, frames: u32, fps: f32, exposure: f32) -> Self {
+        ApngWriter {
+            sink: Some(sink),
+            writer: None,
+            frames,
+            written: 0,
+            fps,
+            exposure,
+            size: (0, 0),
+        }
+    }
+
+    /// Frames pushed so far.
+    pub fn frames_written(&self) -> u32 {
+        self.written
+    }
+
+    /// Sets the frame rate and the exposure; only before the first frame.
+    pub fn set_rate(&mut self, fps: f32, exposure: f32) {
+        if self.written == 0 {
+            self.fps = fps;
+            self.exposure = exposure;
+        }
+    }
+
+    /// Appends a frame.
+    pub fn push(&mut self, frame: &Image) -> Result<(), ImageError> {
+        let png = |e: png::EncodingError| ImageError::Png(e.to_string());
+        if self.written >= self.frames {
+            return Err(ImageError::Png(format!(
+                "the animation was declared with {} frames",
+                self.frames
+            )));
+        }
+        if let Some(sink) = self.sink.take() {
+            self.size = (frame.width, frame.height);
+            let mut enc = png::Encoder::new(sink, frame.width, frame.height);
+            enc.set_color(png::ColorType::Rgb);
+            enc.set_depth(png::BitDepth::Eight);
+            enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+            enc.set_animated(self.frames, 0).map_err(png)?;
+            // The delay as a fraction: 1000 / (1000 · fps) seconds.
+            let ms = (1000.0 / self.fps.max(1e-3)).round().clamp(1.0, 65_535.0) as u16;
+            enc.set_frame_delay(ms, 1000).map_err(png)?;
+            self.writer = Some(enc.write_header().map_err(png)?);
+        }
+        if (frame.width, frame.height) != self.size {
+            return Err(ImageError::Png("the frames differ in size".into()));
+        }
+        let w = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| ImageError::Png("the animation's header failed".into()))?;
+        w.write_image_data(&frame.srgb8(self.exposure))
+            .map_err(png)?;
+        self.written += 1;
+        Ok(())
+    }
+
+    /// Ends the movie; every declared frame must have been pushed.
+    pub fn finish(self) -> Result<(), ImageError> {
+        if self.written != self.frames || self.frames == 0 {
+            return Err(ImageError::Png(format!(
+                "an animation of {} frames received {}",
+                self.frames, self.written
+            )));
+        }
+        match self.writer {
+            Some(w) => w
+                .finish()
+                .map_err(|e: png::EncodingError| ImageError::Png(e.to_string())),
+            None => Err(ImageError::Png("no frames".into())),
+        }
+    }
+}
+
 /// Linear to 8-bit sRGB.
-pub fn to_srgb8(c: f32) -> u8 {
+pub(super) fn to_srgb8(c: f32) -> u8 {
     let c = if c.is_finite() {
         c.clamp(0.0, 1.0)
     } else {

@@ -40,19 +40,18 @@
 //! Rows are rendered in parallel; every sample's random numbers come from its pixel and
 //! index, so an image is the same for any number of threads.
 
-pub mod camera;
-pub mod image;
-pub mod march;
-pub mod phase;
-pub mod rng;
+mod camera;
+mod image;
+mod march;
+mod phase;
+mod rng;
 
 use glam::Vec3;
 use rayon::prelude::*;
 
-pub use crate::geometry::{Hit, Material, Shape, Surface, Surfaces};
-pub use crate::occupancy::Occupancy;
+use crate::geometry::Surfaces;
 pub use camera::Camera;
-pub use image::{Image, ImageError, to_apng};
+pub use image::{ApngWriter, Image, ImageError, to_apng};
 pub use march::{Marcher, RaySample};
 pub use phase::{Lobe, Phase};
 
@@ -104,10 +103,8 @@ pub struct RenderSettings {
 
 /// What is rendered: a density field, where it may be, lights with their tables, a camera.
 pub struct Scene<'a, F: DensityField> {
-    /// The density.
+    /// The density (and the cells that may hold it).
     pub field: &'a F,
-    /// Cells that may hold density.
-    pub occupancy: Occupancy,
     /// The lights.
     pub lights: Vec<Light>,
     /// One table per light, in the same order (may be empty when shadows are not tables).
@@ -134,7 +131,7 @@ pub fn render<F: DensityField>(
         phase: &scene.phase,
         lights: &scene.lights,
         tables: &scene.tables,
-        occupancy: &scene.occupancy,
+        occupancy: scene.field.occupancy(),
         bounds,
         surfaces: &scene.surfaces,
     };

@@ -16,7 +16,7 @@ pub struct Lobe {
 /// the direction light travels before and after scattering:
 /// `(1 − g²) / (4π (1 + g² − 2g cos θ)^{3/2})`.
 #[inline]
-pub fn henyey_greenstein(cos_theta: f32, g: f32) -> f32 {
+pub(super) fn henyey_greenstein(cos_theta: f32, g: f32) -> f32 {
     let denom = 1.0 + g * g - 2.0 * g * cos_theta;
     (1.0 - g * g) / (4.0 * PI * denom * denom.sqrt())
 }

@@ -7,9 +7,10 @@
 //! twice that while a bake writes them). A grid read from a file is already in memory and
 //! is budgeted by what it holds.
 
-use crate::grid::{LEAF_DIM, Leaf};
+use crate::grid::Leaf;
 use crate::limits::{MAX_SAMPLES_PER_RAY, human_bytes};
 use crate::preset::{CameraSpec, Preset, RenderSpec};
+use crate::solid_space::GasObject;
 
 /// Memory of one stored leaf, with its share of the tree's nodes.
 const LEAF_BYTES: u64 = std::mem::size_of::<Leaf>() as u64 + 16;
@@ -21,12 +22,24 @@ const PIXEL_BYTES: u64 = 48;
 /// A job that would need more than it may have: the key whose value costs the most, and
 /// the estimate against the limit.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("key `{key}` {message}")]
+#[error("{}key `{key}` {message}", origin.as_deref().map(|o| format!("{o}: ")).unwrap_or_default())]
 pub struct BudgetError {
+    /// Where the key is set (a preset file, `preset NAME`, a `.vdb` file), when known.
+    pub origin: Option<String>,
     /// The preset key to change.
     pub key: String,
     /// Its value, what it needs, and the limit.
     pub message: String,
+}
+
+impl BudgetError {
+    /// The error with the origin of its key.
+    pub fn in_origin(self, origin: &str) -> BudgetError {
+        BudgetError {
+            origin: Some(origin.to_string()),
+            ..self
+        }
+    }
 }
 
 /// One part of an estimate: the key that sets it, its value, bytes, and how it is made up.
@@ -88,6 +101,7 @@ impl Estimate {
             format!(" ({})", worst.detail)
         };
         Err(BudgetError {
+            origin: None,
             key: worst.key,
             message: format!(
                 "= {} needs {}{detail}: the job would need {} in all, more than the memory limit of {} (the `max_memory` option, `--max-memory` on the command line)",
@@ -112,20 +126,19 @@ fn grid_key(p: &Preset) -> (&'static str, String) {
     }
 }
 
-/// Adds the baked grid's upper bound: leaves over the bounds that the model's support
-/// box does not rule out.
-pub fn add_grid(estimate: &mut Estimate, p: &Preset) {
-    let voxel = p.voxel_size();
-    let gas = p.gas_object(p.pixel_size(voxel));
-    let support = p.bounds().intersect(&gas.vdf().support());
+/// Adds the baked grid's upper bound: the leaves of `gas`'s bounds (the preset's box
+/// clipped to the model's support) at `voxel_size`, all stored, and the tree's nodes over
+/// the preset's whole box.
+pub fn add_grid(estimate: &mut Estimate, p: &Preset, gas: &GasObject, voxel_size: f32) {
     let leaves = |b: &crate::aabb::Aabb| -> u64 {
         if b.is_empty() {
             return 0;
         }
-        let n = (b.size() / (voxel * LEAF_DIM as f32)).floor() + glam::Vec3::splat(2.0);
-        n.x as u64 * n.y as u64 * n.z as u64
+        let lo = (b.min / voxel_size).floor().as_ivec3();
+        let hi = (b.max / voxel_size).ceil().as_ivec3();
+        crate::grid::leaves_covering(lo, hi)
     };
-    let stored = leaves(&support);
+    let stored = leaves(&gas.bounds());
     let visited = leaves(&p.bounds());
     let (key, value) = grid_key(p);
     estimate.add(
@@ -133,7 +146,7 @@ pub fn add_grid(estimate: &mut Estimate, p: &Preset) {
         value,
         stored * LEAF_BYTES + visited * 16,
         format!(
-            "at most {stored} leaves of 8³ voxels of {voxel}, {} each",
+            "at most {stored} leaves of 8³ voxels of {voxel_size}, {} each",
             human_bytes(LEAF_BYTES)
         ),
     );
@@ -199,6 +212,7 @@ pub fn check_steps(
         if samples.is_nan() || samples > MAX_SAMPLES_PER_RAY {
             let least = (length as f64 / MAX_SAMPLES_PER_RAY) as f32;
             return Err(BudgetError {
+                origin: None,
                 key: key.to_string(),
                 message: format!(
                     "= {step} gives {samples:.3e} steps along the longest ray through the gas ({length}), more than the limit of {MAX_SAMPLES_PER_RAY:e}: use a step of at least {least:e}"

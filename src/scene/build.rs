@@ -1,16 +1,67 @@
-//! Descriptions become runtime objects: a preset's `[[light]]` entries become [`Light`]s,
-//! its `[[surface]]` entries [`Surfaces`] (the teacup group expanded into its parts). The
+//! Descriptions become runtime objects: a preset's model, object and `[animation]` become
+//! a [`GasObject`] for a frame's [`Sampling`] (its noise lattice, noise space, motion and
+//! turbulence), its `[[light]]` entries [`Light`]s, its `[[surface]]` entries [`Surfaces`]
+//! (the teacup group expanded into its parts), its render settings a [`TableSize`]. The
 //! descriptions have been validated; nothing here fails.
+
+use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
 use crate::geometry::{Material, Shape, Surface, Surfaces, teacup};
 use crate::light::{Light, LightShape};
-use crate::preset::{LightKind, LightSpec, RenderSpec, SurfaceKind, SurfaceSpec};
+use crate::noise::{NoiseLattice, Turbulence};
+use crate::preset::{
+    LightKind, LightSpec, ObjectSpec, Preset, RenderSpec, Sampling, SurfaceKind, SurfaceSpec,
+};
 use crate::shadow::TableSize;
+use crate::solid_space::{GasObject, Motion, NoiseSpace};
 
 /// Colour of the teacup's table when the preset gives none.
 const TABLE_COLOR: [f32; 3] = [0.55, 0.40, 0.28];
+
+/// The object's noise space (the chapter's per-object scale and translation).
+pub fn noise_space(object: &ObjectSpec) -> NoiseSpace {
+    NoiseSpace {
+        scale: Vec3::from(object.noise_scale),
+        translation: Vec3::from(object.noise_translation),
+    }
+}
+
+/// The noise lattice: the book's, or one from `object.noise_seed`.
+pub fn lattice(object: &ObjectSpec) -> Arc<NoiseLattice> {
+    match object.noise_seed {
+        None => NoiseLattice::ebert(),
+        Some(seed) => Arc::new(NoiseLattice::seeded(seed)),
+    }
+}
+
+/// The gas's motion: `[animation]`'s velocity and evolution, else the model's.
+pub fn motion(p: &Preset) -> Motion {
+    Motion {
+        velocity: p.velocity(),
+        evolution: p.evolution(),
+    }
+}
+
+/// The gas object of a frame: turbulence down to the sampling's pixel size over the
+/// preset's lattice, the solid space moved and the turbulence evolved to its time by the
+/// motion ([`Motion`]); time 0 is the still, value for value.
+pub fn gas_object(p: &Preset, sampling: &Sampling) -> GasObject {
+    let motion = motion(p);
+    let t = sampling.time;
+    let mut turbulence = Turbulence::new(lattice(&p.object), sampling.pixel_size);
+    if t != 0.0 {
+        turbulence = turbulence.with_offsets(|k, f| motion.octave_offset(k, f, t));
+    }
+    let space = noise_space(&p.object);
+    let rise = space.world_velocity(motion.velocity).y * t;
+    GasObject::new(
+        p.model.build_at(turbulence, motion.velocity * t, rise),
+        space.at(motion.velocity, t),
+        p.bounds(),
+    )
+}
 
 /// The light a `[[light]]` entry describes.
 pub fn light(spec: &LightSpec) -> Light {

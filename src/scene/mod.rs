@@ -3,15 +3,17 @@
 //! shadow tables and the renderer use.
 //!
 //! - [`crate::preset`] parses and validates descriptions (command-line values are merged in
-//!   as a partial preset first, [`crate::preset::Override`]);
-//! - [`build`] turns lights and surfaces into runtime objects;
+//!   as a partial preset first, [`crate::preset::Override`]); it builds nothing;
+//! - [`build`] turns them into runtime objects: the gas object of a frame (lattice, noise
+//!   space, motion, turbulence, model), lights, surfaces, table sizes;
 //! - [`budget`] estimates memory and work from the validated scene and refuses a job up
-//!   front;
-//! - [`job`] assembles a render job from a preset or a `.vdb` file.
+//!   front.
+//!
+//! The jobs that use these objects are the pipeline's ([`crate::pipeline`]); nothing here
+//! imports it.
 
-pub mod budget;
-pub mod build;
-pub mod job;
+pub(crate) mod budget;
+pub(crate) mod build;
 
-pub use budget::{BudgetError, Estimate};
-pub use job::{Density, RenderJob, RenderOptions, SceneError, surfaces_of};
+pub use budget::{BudgetError, Estimate, Part, add_grid, add_image, add_tables, check_steps};
+pub use build::{gas_object, lattice, light, lights, motion, noise_space, surfaces, table_size};

@@ -30,15 +30,16 @@
 //! How many points a table has is chosen by its measured accuracy ([`sizing`]) unless a
 //! resolution is given.
 
-pub mod sizing;
+mod sizing;
 
-pub use sizing::TableSize;
+pub use sizing::{MAX_AUTO_RESOLUTION, PROBES, START_RESOLUTION, TableSize};
 
 use glam::{IVec3, UVec3, Vec3};
 use rayon::prelude::*;
 
 use crate::aabb::Aabb;
 use crate::field::{DensityField, Sample, integrate_segment, ray_box};
+use crate::geometry::{NoOccluders, Occluder};
 use crate::grid::{Grid, LEAF_DIM, Leaf, Node, Transform};
 use crate::light::{Light, LightShape};
 use crate::limits::{
@@ -61,27 +62,29 @@ pub const SAMPLES_PER_CELL: f32 = 8.0;
 /// any gas's, so that `exp(−τ·value)` is 0 for every τ a render uses.
 pub const OPAQUE_PATH: f32 = 1.0e3;
 
-/// Something solid between points and lights (the scene's surfaces).
-pub trait Occluder: Sync {
-    /// The distance from `a` to the first solid hit on the segment `a → b`, if any.
-    fn blocks(&self, a: Vec3, b: Vec3) -> Option<f32>;
-
-    /// True when nothing is there at all (the occlusion pass is skipped).
-    fn is_empty(&self) -> bool {
-        false
-    }
+/// How to build a table ([`ShadowTable::build`]): its size, where its densities come from,
+/// what surfaces shadow it and who hears of its progress.
+#[derive(Clone, Copy)]
+pub struct TableBuild<'a> {
+    /// Points per axis, or the accuracy to size by.
+    pub size: TableSize,
+    /// The grid or the model.
+    pub source: ShadowSource,
+    /// Surfaces between the table's points and the light.
+    pub occluders: &'a dyn Occluder,
+    /// Progress of the sweeps.
+    pub progress: &'a dyn Progress,
 }
 
-/// No surfaces at all.
-pub struct NoOccluders;
-
-impl Occluder for NoOccluders {
-    fn blocks(&self, _a: Vec3, _b: Vec3) -> Option<f32> {
-        None
-    }
-
-    fn is_empty(&self) -> bool {
-        true
+impl TableBuild<'static> {
+    /// `n` points per axis from `source`, no surfaces, no progress.
+    pub fn fixed(n: u32, source: ShadowSource) -> Self {
+        TableBuild {
+            size: TableSize::Fixed(n),
+            source,
+            occluders: &NoOccluders,
+            progress: &(),
+        }
     }
 }
 
@@ -117,49 +120,54 @@ pub struct ShadowTable {
 }
 
 impl ShadowTable {
-    /// Builds the table of `light` over `field` with `resolution` points per axis, covering
-    /// the field's bounds plus one cell, in parallel on the current rayon pool.
-    pub fn build<F: DensityField>(
-        field: &F,
-        light: &Light,
-        resolution: u32,
-        source: ShadowSource,
-    ) -> ShadowTable {
-        Self::build_occluded(field, light, resolution, source, &NoOccluders)
+    /// The table of `light` over `field` for `how`: its size fixed or chosen by accuracy
+    /// ([`sizing`]), its densities from `how.source`, shadowed by `how.occluders`, each try
+    /// a phase `shadow table NAME (N³)` of `how.progress`. This is the one way to build a
+    /// table; in parallel on the current rayon pool.
+    pub fn build<F: DensityField>(field: &F, light: &Light, how: &TableBuild<'_>) -> ShadowTable {
+        match how.size {
+            TableSize::Fixed(n) => Self::build_at(field, light, n, how),
+            TableSize::Accurate {
+                tolerance,
+                extinction,
+            } => Self::build_accurate(field, light, tolerance, extinction, how),
+        }
     }
 
-    /// Like [`build`](Self::build), with surfaces that cast shadows into the gas: a table
-    /// point whose straight path to the light meets a surface more than one table cell
-    /// away gets [`OPAQUE_PATH`], so the lookup stays one trilinear fetch. (Within one cell
-    /// the point counts as lit, so that gas lying on a surface is not darkened by the table
-    /// points just under it; the cost is a leak of light one cell deep behind a wall.)
-    pub fn build_occluded<F: DensityField>(
+    /// One table per light, in order ([`build`](Self::build)).
+    pub fn build_each<F: DensityField>(
         field: &F,
-        light: &Light,
-        resolution: u32,
-        source: ShadowSource,
-        occluders: &dyn Occluder,
-    ) -> ShadowTable {
-        Self::build_reporting(field, light, resolution, source, occluders, &())
+        lights: &[Light],
+        how: &TableBuild<'_>,
+    ) -> Vec<ShadowTable> {
+        lights.iter().map(|l| Self::build(field, l, how)).collect()
     }
 
-    /// [`build_occluded`](Self::build_occluded), reporting the table points done to
-    /// `progress` (their total is `resolution³`).
-    pub fn build_reporting<F: DensityField>(
+    /// The table with `resolution` points per axis, covering the field's bounds plus one
+    /// cell. A table point whose straight path to the light meets a surface more than one
+    /// table cell away gets [`OPAQUE_PATH`], so the lookup stays one trilinear fetch.
+    /// (Within one cell the point counts as lit, so that gas lying on a surface is not
+    /// darkened by the table points just under it; the cost is a leak of light one cell
+    /// deep behind a wall.)
+    fn build_at<F: DensityField>(
         field: &F,
         light: &Light,
         resolution: u32,
-        source: ShadowSource,
-        occluders: &dyn Occluder,
-        progress: &dyn Progress,
+        how: &TableBuild<'_>,
     ) -> ShadowTable {
-        let mut table = Self::zeros(field, light, resolution, source);
+        let mut table = Self::zeros(field, light, resolution, how.source);
+        how.progress.phase(
+            &format!("shadow table {} ({}³)", light.name, table.dims.x),
+            u64::from(table.dims.x).pow(3),
+        );
         let step = table.sample_step(field);
         match light.shape {
-            LightShape::Sun { direction } => table.sweep_sun(field, -direction, step, progress),
-            LightShape::Point { position } => table.sweep_point(field, position, step, progress),
+            LightShape::Sun { direction } => table.sweep_sun(field, -direction, step, how.progress),
+            LightShape::Point { position } => {
+                table.sweep_point(field, position, step, how.progress)
+            }
         }
-        table.occlude(occluders);
+        table.occlude(how.occluders);
         table
     }
 
@@ -182,32 +190,6 @@ impl ShadowTable {
         });
     }
 
-    /// The table of [`build_occluded`](Self::build_occluded)'s layout with every value from
-    /// its own march toward the light (cost N³ marches): the reference the sweeps are
-    /// measured against.
-    pub fn build_marched<F: DensityField>(
-        field: &F,
-        light: &Light,
-        resolution: u32,
-        source: ShadowSource,
-        occluders: &dyn Occluder,
-    ) -> ShadowTable {
-        let mut table = Self::zeros(field, light, resolution, source);
-        let bounds = field.bounds();
-        let step = table.sample_step(field);
-        let this = &table;
-        let values: Vec<f32> = (0..table.values.len())
-            .into_par_iter()
-            .map_init(
-                || field.sampler(),
-                |s, idx| march_optical_path(s, this.point(this.coord(idx)), light, &bounds, step),
-            )
-            .collect();
-        table.values = values;
-        table.occlude(occluders);
-        table
-    }
-
     /// A table of zeros in the layout of `light` over `field`.
     fn zeros<F: DensityField>(
         field: &F,
@@ -225,12 +207,6 @@ impl ShadowTable {
             dims: UVec3::splat(n),
             values: vec![0.0; (n as usize).pow(3)],
         }
-    }
-
-    /// The table coordinate of flat index `idx` (the inverse of `index`).
-    #[inline]
-    fn coord(&self, idx: usize) -> UVec3 {
-        coord_of(self.dims, idx)
     }
 
     /// The step of the density samples along the sweeps' segments: half a density voxel,
@@ -262,18 +238,6 @@ impl ShadowTable {
                 (position - k * spacing, spacing)
             }
         }
-    }
-
-    /// One table per light, in order, each built with [`build_occluded`](Self::build_occluded).
-    pub fn build_all<F: DensityField>(
-        field: &F,
-        lights: &[Light],
-        resolution: u32,
-        source: ShadowSource,
-        occluders: &dyn Occluder,
-    ) -> Vec<ShadowTable> {
-        let size = TableSize::Fixed(resolution);
-        Self::build_all_sized(field, lights, size, source, occluders, &())
     }
 
     /// The light.
@@ -312,6 +276,11 @@ impl ShadowTable {
     #[inline]
     fn index(&self, i: u32, j: u32, k: u32) -> usize {
         ((i as usize * self.dims.y as usize) + j as usize) * self.dims.z as usize + k as usize
+    }
+
+    /// Every value, x slowest and z fastest.
+    pub fn values(&self) -> &[f32] {
+        &self.values
     }
 
     /// The value at table point `(i, j, k)`.
@@ -535,7 +504,7 @@ impl ShadowTable {
     fn point_light_value(
         &self,
         sampler: &mut impl Sample,
-        occupancy: Option<&Occupancy>,
+        occupancy: &Occupancy,
         ijk: UVec3,
         (l, s): (glam::I64Vec3, i64),
         light: Vec3,
@@ -668,15 +637,16 @@ fn bilinear_by(nb: u32, nc: u32, b: f32, c: f32, at: impl Fn(u32, u32) -> f32) -
 /// there is 0). Most of a table lies in empty space.
 #[inline]
 fn segment_integral(
-    occupancy: Option<&Occupancy>,
+    occupancy: &Occupancy,
     s: &mut impl Sample,
     a: Vec3,
     b: Vec3,
     step: f32,
 ) -> f32 {
-    match occupancy {
-        Some(o) if !o.segment_may_hold(a, b) => 0.0,
-        _ => integrate_segment(s, a, b, step),
+    if occupancy.segment_may_hold(a, b) {
+        integrate_segment(s, a, b, step)
+    } else {
+        0.0
     }
 }
 

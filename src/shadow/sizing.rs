@@ -20,7 +20,7 @@
 //!
 //! Points in a surface's shadow, or next to one (a table point the lookup interpolates is
 //! hidden), are left out: the table's surface shadows are exact to one cell by design
-//! ([`ShadowTable::build_occluded`]) and shadow rays ignore surfaces, so there the two
+//! ([`ShadowTable::build`]) and shadow rays ignore surfaces, so there the two
 //! differ by what they model, not by the table's resolution.
 //!
 //! which is the relative error of the light the gas scatters from that light in a
@@ -34,14 +34,14 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use super::{Occluder, ShadowSource, ShadowTable, march_optical_path};
+use super::{ShadowTable, TableBuild, march_optical_path};
 use crate::field::{DensityField, Sample};
+use crate::geometry::Occluder;
 use crate::light::Light;
 pub use crate::limits::{
     AUTO_SHADOW_RESOLUTION_MAX as MAX_AUTO_RESOLUTION,
     AUTO_SHADOW_RESOLUTION_START as START_RESOLUTION,
 };
-use crate::progress::Progress;
 
 /// Points at which a table's error is measured.
 pub const PROBES: u32 = 8192;
@@ -62,55 +62,24 @@ pub enum TableSize {
 }
 
 impl ShadowTable {
-    /// One table per light, in order, each sized by `size`.
-    pub fn build_all_sized<F: DensityField>(
-        field: &F,
-        lights: &[Light],
-        size: TableSize,
-        source: ShadowSource,
-        occluders: &dyn Occluder,
-        progress: &dyn Progress,
-    ) -> Vec<ShadowTable> {
-        lights
-            .iter()
-            .map(|l| Self::build_sized(field, l, size, source, occluders, progress))
-            .collect()
-    }
-
-    /// The table of `light` sized by `size`, each try a phase `shadow table NAME (N³)` of
-    /// `progress`.
-    pub fn build_sized<F: DensityField>(
+    /// The smallest table of the module's rule: from [`START_RESOLUTION`] growing by half
+    /// until its error is under `tolerance` at extinction `extinction`.
+    pub(super) fn build_accurate<F: DensityField>(
         field: &F,
         light: &Light,
-        size: TableSize,
-        source: ShadowSource,
-        occluders: &dyn Occluder,
-        progress: &dyn Progress,
+        tolerance: f32,
+        extinction: f32,
+        how: &TableBuild<'_>,
     ) -> ShadowTable {
-        let build = |n: u32| {
-            progress.phase(
-                &format!("shadow table {} ({n}³)", light.name),
-                u64::from(n).pow(3),
-            );
-            Self::build_reporting(field, light, n, source, occluders, progress)
-        };
-        match size {
-            TableSize::Fixed(n) => build(n),
-            TableSize::Accurate {
-                tolerance,
-                extinction,
-            } => {
-                let cap = finest_useful(field);
-                let mut n = START_RESOLUTION.min(cap);
-                loop {
-                    let table = build(n);
-                    let error = table.error(field, extinction, occluders);
-                    if error <= tolerance || n >= cap {
-                        return table;
-                    }
-                    n = (n + n.div_ceil(2)).min(cap);
-                }
+        let cap = finest_useful(field);
+        let mut n = START_RESOLUTION.min(cap);
+        loop {
+            let table = Self::build_at(field, light, n, how);
+            let error = table.error(field, extinction, how.occluders);
+            if error <= tolerance || n >= cap {
+                return table;
             }
+            n = (n + n.div_ceil(2)).min(cap);
         }
     }
 

@@ -143,7 +143,7 @@ impl<'a> ByteReader<'a> {
 }
 
 /// Appends little-endian values to a byte vector.
-pub trait ByteWriter {
+pub(super) trait ByteWriter {
     /// A u32.
     fn put_u32(&mut self, v: u32);
     /// An i32.

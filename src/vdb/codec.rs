@@ -57,12 +57,12 @@ impl Codec {
 }
 
 /// Bytes per stored value.
-pub fn value_size(half: bool) -> usize {
+pub(super) fn value_size(half: bool) -> usize {
     if half { 2 } else { 4 }
 }
 
 /// Appends `values` as little-endian f32, or f16 rounded to nearest even.
-pub fn encode_values(values: impl Iterator<Item = f32>, half: bool, out: &mut Vec<u8>) {
+pub(super) fn encode_values(values: impl Iterator<Item = f32>, half: bool, out: &mut Vec<u8>) {
     if half {
         values.for_each(|v| out.extend_from_slice(&f16::from_f32(v).to_le_bytes()));
     } else {
@@ -71,7 +71,7 @@ pub fn encode_values(values: impl Iterator<Item = f32>, half: bool, out: &mut Ve
 }
 
 /// Decodes stored values into `out` (whose length says how many).
-pub fn decode_values(bytes: &[u8], half: bool, out: &mut [f32]) {
+pub(super) fn decode_values(bytes: &[u8], half: bool, out: &mut [f32]) {
     if half {
         for (o, c) in out.iter_mut().zip(bytes.chunks_exact(2)) {
             *o = f16::from_le_bytes([c[0], c[1]]).to_f32();
@@ -91,7 +91,7 @@ pub fn round_to_half(v: f32) -> f32 {
 /// Appends a framed payload. `raw` is the encoded values; with a codec the frame is an i64
 /// size prefix and compressed bytes, or the negated length and `raw` when compression does
 /// not help. A half grid with nothing to store writes nothing, as OpenVDB reads it.
-pub fn write_payload(out: &mut Vec<u8>, raw: &[u8], codec: Codec, half: bool) {
+pub(super) fn write_payload(out: &mut Vec<u8>, raw: &[u8], codec: Codec, half: bool) {
     if codec == Codec::None || (half && raw.is_empty()) {
         out.extend_from_slice(raw);
         return;
@@ -118,7 +118,7 @@ pub fn write_payload(out: &mut Vec<u8>, raw: &[u8], codec: Codec, half: bool) {
 }
 
 /// Reads a framed payload of exactly `n` decoded bytes.
-pub fn read_payload(
+pub(super) fn read_payload(
     r: &mut ByteReader<'_>,
     n: usize,
     codec: Codec,

@@ -17,7 +17,7 @@ fn put_scale_fields(out: &mut Vec<u8>, s: DVec3) {
 
 /// Appends the transform, as the simplest map type that holds it exactly
 /// (ScaleTranslateMap rather than ScaleMap, which vdb-rs cannot read).
-pub fn write_transform(out: &mut Vec<u8>, t: &Transform) {
+pub(super) fn write_transform(out: &mut Vec<u8>, t: &Transform) {
     match (t.kind(), t.axis_scale()) {
         (MapKind::UniformScale, Some(s)) => {
             out.put_str(UNIFORM_SCALE_MAP);
@@ -64,7 +64,7 @@ fn scale_fields(r: &mut ByteReader<'_>) -> Result<DVec3, VdbError> {
 }
 
 /// Reads a transform; returns it with the map type name.
-pub fn read_transform(r: &mut ByteReader<'_>) -> Result<(Transform, String), VdbError> {
+pub(super) fn read_transform(r: &mut ByteReader<'_>) -> Result<(Transform, String), VdbError> {
     let at = r.pos();
     let name = r.string("map type")?;
     let t = match name.as_str() {

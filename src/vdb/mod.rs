@@ -1,34 +1,37 @@
 //! The OpenVDB `.vdb` file format (format 224) for float grids: a writer and its mirror, a
 //! reader. It knows nothing of gases: it turns [`Grid`]s with names and metadata into bytes
-//! and back. The format is described in `shared/reference/openvdb-format.md`; section
+//! and back. The format is described in `docs/reference/openvdb-format.md`; section
 //! numbers in comments (§n) refer to it.
 //!
 //! | layer | module |
 //! |---|---|
-//! | constants, named once | [`format`](mod@format) |
-//! | little-endian bytes with offsets | [`bytes`] |
-//! | metadata blocks | [`metadata`] |
-//! | transforms (maps) | [`map`] |
-//! | payload framing, zlib, blosc, half floats | [`codec`] |
-//! | node value arrays and selection codes | [`values`] |
-//! | whole files | [`write`](mod@write), [`read`] |
+//! | constants, named once | `format.rs` |
+//! | little-endian bytes with offsets | `bytes.rs` |
+//! | metadata blocks | `metadata.rs` |
+//! | transforms (maps) | `map.rs` |
+//! | payload framing, zlib, blosc, half floats | `codec.rs` |
+//! | node value arrays and selection codes | `values.rs` |
+//! | whole files | `write.rs`, `read.rs` |
+//!
+//! The layers are private; what callers need is re-exported here.
 
-pub mod bytes;
-pub mod codec;
-pub mod error;
-pub mod format;
-pub mod map;
-pub mod metadata;
-pub mod read;
-pub mod values;
-pub mod write;
+mod bytes;
+mod codec;
+mod error;
+mod format;
+mod map;
+mod metadata;
+mod read;
+mod values;
+mod write;
 
 use std::path::Path;
 
 use crate::atomic_file::WriteOptions;
 
-pub use codec::Codec;
+pub use codec::{Codec, round_to_half};
 pub use error::VdbError;
+pub use format::{CLASS_FOG_VOLUME, FILE_VERSION, MAGIC, META_CLASS};
 pub use metadata::{MetaValue, Metadata};
 
 use crate::grid::Grid;
@@ -173,15 +176,55 @@ pub fn write_file_reporting(
 ) -> Result<u64, VdbError> {
     write::check(grids)?;
     let mut size = 0;
-    crate::atomic_file::write_atomic_with(path, options, |mut w| {
-        size = write::write_to(&mut w, grids, file_metadata, progress)?;
+    crate::atomic_file::write_atomic_with(
+        path,
+        options,
+        encoder(grids, file_metadata, progress, &mut size),
+    )
+    .map_err(io_error(path))?;
+    Ok(size)
+}
+
+/// The file's bytes streamed into a writer, its size left in `size`.
+fn encoder<'a>(
+    grids: &'a [GridRef<'_>],
+    file_metadata: &'a Metadata,
+    progress: &'a dyn crate::progress::Progress,
+    size: &'a mut u64,
+) -> impl FnOnce(&mut dyn crate::atomic_file::WriteSeek) -> std::io::Result<()> + 'a {
+    move |mut w| {
+        *size = write::write_to(&mut w, grids, file_metadata, progress)?;
         Ok(())
-    })
-    .map_err(|source| VdbError::Io {
+    }
+}
+
+/// An I/O error of writing `path`.
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> VdbError + '_ {
+    move |source| VdbError::Io {
         path: path.to_path_buf(),
         source,
-    })?;
-    Ok(size)
+    }
+}
+
+/// Writes `grids` for `path` into a staged temporary file ([`crate::atomic_file::stage`]),
+/// renamed over `path` only by [`Staged::commit`](crate::atomic_file::Staged::commit):
+/// for outputs that must appear together or not at all. Returns the stage and the size.
+pub fn stage_file(
+    path: &Path,
+    grids: &[GridRef<'_>],
+    file_metadata: &Metadata,
+    options: &WriteOptions,
+    progress: &dyn crate::progress::Progress,
+) -> Result<(crate::atomic_file::Staged, u64), VdbError> {
+    write::check(grids)?;
+    let mut size = 0;
+    let staged = crate::atomic_file::stage(
+        path,
+        options,
+        encoder(grids, file_metadata, progress, &mut size),
+    )
+    .map_err(io_error(path))?;
+    Ok((staged, size))
 }
 
 /// Parses the bytes of a `.vdb` file.
@@ -189,14 +232,22 @@ pub fn from_bytes(bytes: &[u8]) -> Result<VdbFile, VdbError> {
     read::decode(bytes)
 }
 
-/// Reads a `.vdb` file. Anything that does not start with the VDB magic number is refused
-/// after its first 8 bytes (so `/dev/zero` is not read to the end of memory).
+/// Reads a `.vdb` file. Only regular files are read (a pipe would block the open, a device
+/// such as `/dev/zero` never ends), and anything that does not start with the VDB magic
+/// number is refused after its first 8 bytes.
 pub fn read_file(path: &Path) -> Result<VdbFile, VdbError> {
     use std::io::Read;
     let io = |source| VdbError::Io {
         path: path.to_path_buf(),
         source,
     };
+    // A pipe would block the open until a writer comes, a device could be endless.
+    if !std::fs::metadata(path).map_err(io)?.file_type().is_file() {
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file (a device, pipe or directory)",
+        )));
+    }
     let mut f = std::fs::File::open(path).map_err(io)?;
     let mut bytes = Vec::new();
     (&mut f).take(8).read_to_end(&mut bytes).map_err(io)?;

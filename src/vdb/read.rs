@@ -21,7 +21,7 @@ const fn root_tile_bytes(components: usize) -> usize {
 }
 
 /// Parses a whole file.
-pub fn decode(bytes: &[u8]) -> Result<VdbFile, VdbError> {
+pub(super) fn decode(bytes: &[u8]) -> Result<VdbFile, VdbError> {
     let mut r = ByteReader::new(bytes);
     let magic = r.i64("magic number")?;
     if magic != MAGIC {

@@ -22,7 +22,7 @@ use crate::grid::Value;
 /// negation (`math::negative`); the background (rounded to half in a half grid), root
 /// tile values (unrounded) and the stored inactive values (rounded to half in a half grid)
 /// are full 12-byte vectors; blosc shuffles by 4 bytes for every type.
-pub trait VdbValue: Value {
+pub(super) trait VdbValue: Value {
     /// The tree type of a grid of these values.
     const TREE_TYPE: &'static str;
     /// f32 components of a value.
@@ -94,7 +94,7 @@ fn encode<V: VdbValue>(values: impl Iterator<Item = V>, half: bool, out: &mut Ve
 }
 
 /// Reads one stored value (its components as f32, or as halves in a half grid's arrays).
-pub fn read_value<V: VdbValue>(r: &mut ByteReader<'_>, what: &str) -> Result<V, VdbError> {
+pub(super) fn read_value<V: VdbValue>(r: &mut ByteReader<'_>, what: &str) -> Result<V, VdbError> {
     let mut c = [0.0f32; 3];
     for slot in c.iter_mut().take(V::COMPONENTS) {
         *slot = r.f32(what)?;
@@ -109,7 +109,7 @@ fn bit(words: &[u64], i: usize) -> bool {
 
 /// How a node's value array is stored.
 #[derive(Clone, Copy, Debug)]
-pub struct ArrayFormat<V = f32> {
+pub(super) struct ArrayFormat<V = f32> {
     /// The grid's codec.
     pub codec: Codec,
     /// Values stored as halves.
@@ -127,7 +127,7 @@ pub struct ArrayFormat<V = f32> {
 /// chosen as OpenVDB's writer does, from the distinct inactive values. For half grids with a
 /// codec, a node with nothing to store is written whole (code 6), since vdb-rs misreads
 /// the prefix-less empty payload OpenVDB writes there (reference §13).
-pub fn write_value_array<V: VdbValue>(
+pub(super) fn write_value_array<V: VdbValue>(
     out: &mut Vec<u8>,
     values: &[V],
     active: &[u64],
@@ -240,7 +240,7 @@ pub fn write_value_array<V: VdbValue>(
 }
 
 /// Reads the value array of a node into `out` (one entry per slot), given its value mask.
-pub fn read_value_array<V: VdbValue>(
+pub(super) fn read_value_array<V: VdbValue>(
     r: &mut ByteReader<'_>,
     out: &mut [V],
     active: &[u64],

@@ -19,7 +19,7 @@ use crate::progress::Progress;
 const LEAF_BATCH: usize = 2048;
 
 /// Checks that the grids can go into one file: non-empty, unique names.
-pub fn check(grids: &[GridRef<'_>]) -> Result<(), VdbError> {
+pub(super) fn check(grids: &[GridRef<'_>]) -> Result<(), VdbError> {
     let mut names = std::collections::HashSet::new();
     for g in grids {
         let name = g.name();
@@ -36,7 +36,7 @@ pub fn check(grids: &[GridRef<'_>]) -> Result<(), VdbError> {
 }
 
 /// The whole file for `grids`, with `file_metadata` at file level, in memory.
-pub fn encode(grids: &[GridRef<'_>], file_metadata: &Metadata) -> Result<Vec<u8>, VdbError> {
+pub(super) fn encode(grids: &[GridRef<'_>], file_metadata: &Metadata) -> Result<Vec<u8>, VdbError> {
     check(grids)?;
     let mut out = Cursor::new(Vec::new());
     write_to(&mut out, grids, file_metadata, &()).map_err(|e| VdbError::Write(e.to_string()))?;
@@ -48,7 +48,7 @@ pub fn encode(grids: &[GridRef<'_>], file_metadata: &Metadata) -> Result<Vec<u8>
 /// Leaf buffers are encoded in parallel batches and written in order, so memory stays at
 /// the grids plus one batch; the descriptors' offsets and the UUID are patched in at the
 /// end. The UUID is derived from the bytes written, so the same grids give the same file.
-pub fn write_to<W: Write + Seek>(
+pub(super) fn write_to<W: Write + Seek>(
     w: &mut W,
     grids: &[GridRef<'_>],
     file_metadata: &Metadata,
@@ -229,7 +229,7 @@ impl<'a, W: Write + Seek> Hashed<'a, W> {
 }
 
 /// The grid type name for the storage.
-pub fn grid_type<V: VdbValue>(storage: Storage) -> String {
+pub(super) fn grid_type<V: VdbValue>(storage: Storage) -> String {
     if storage.half {
         format!("{}{HALF_FLOAT_SUFFIX}", V::TREE_TYPE)
     } else {
@@ -238,7 +238,7 @@ pub fn grid_type<V: VdbValue>(storage: Storage) -> String {
 }
 
 /// The grid's metadata as written: the caller's entries plus the standard ones, sorted.
-pub fn grid_metadata<V: VdbValue>(g: &VdbGrid<V>) -> Metadata {
+pub(super) fn grid_metadata<V: VdbValue>(g: &VdbGrid<V>) -> Metadata {
     let tree = &g.grid.tree;
     let mut m = g.metadata.clone();
     for key in [

@@ -13,10 +13,10 @@
 //! | `steam` | [`steam`] | `steam_slab1` and its height falloff, Figures 7.2 and 7.3 |
 //! | `smoke_column` | [`smoke_column`] | `smoke_stream`, Table 7.2, Figure 7.4 |
 
-pub mod basic_gas;
-pub mod patchy_fog;
-pub mod smoke_column;
-pub mod steam;
+mod basic_gas;
+mod patchy_fog;
+mod smoke_column;
+mod steam;
 
 use glam::Vec3;
 use serde::{Deserialize, Serialize};

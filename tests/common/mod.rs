@@ -13,15 +13,107 @@ pub fn interop_required() -> bool {
     std::env::var("GASVDB_REQUIRE_INTEROP").is_ok_and(|v| v == "1")
 }
 
-/// Skips (returns `None` after printing why) or fails, when a tool is missing.
-pub fn missing<T>(what: &str) -> Option<T> {
-    if interop_required() {
-        panic!("{what} is missing and GASVDB_REQUIRE_INTEROP=1 (run .ci/run to install it)");
+/// A real tool an interop test runs against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tool {
+    /// Python 3.11 with `bpy` 5.0.1 (Blender).
+    Bpy,
+    /// Python with `mitsuba` 3.9.1.
+    Mitsuba,
+    /// Debian's Python with `pyopenvdb` (OpenVDB 10).
+    PyOpenVdb,
+    /// OpenVDB's `vdb_print`.
+    VdbPrint,
+    /// OpenVDB's `vdb_tool`.
+    VdbToolCommand,
+    /// Slurm 22.05 and munge, run as root.
+    Slurm,
+}
+
+impl Tool {
+    /// Where the tool is, or why it cannot be used.
+    pub fn find(self) -> Result<PathBuf, String> {
+        let venv = std::env::var("HOME")
+            .map(|h| format!("{h}/.cache/gasvdb/venv-py311/bin/python"))
+            .unwrap_or_default();
+        match self {
+            Tool::Bpy => python_with("bpy", "GASVDB_BPY_PYTHON", &venv),
+            Tool::Mitsuba => python_with("mitsuba", "GASVDB_MITSUBA_PYTHON", &venv),
+            Tool::PyOpenVdb => {
+                python_with("pyopenvdb", "GASVDB_PYOPENVDB_PYTHON", "/usr/bin/python3")
+            }
+            Tool::VdbPrint => on_path("vdb_print").ok_or_else(|| "vdb_print is not on PATH".into()),
+            Tool::VdbToolCommand => {
+                on_path("vdb_tool").ok_or_else(|| "vdb_tool is not on PATH".into())
+            }
+            Tool::Slurm => {
+                for t in [
+                    "slurmctld",
+                    "slurmd",
+                    "munged",
+                    "sbatch",
+                    "squeue",
+                    "scontrol",
+                ] {
+                    on_path(t).ok_or_else(|| format!("{t} is not on PATH"))?;
+                }
+                let uid = Command::new("id")
+                    .arg("-u")
+                    .output()
+                    .map_err(|e| e.to_string())?;
+                if String::from_utf8_lossy(&uid.stdout).trim() != "0" {
+                    return Err("the single-node cluster runs as root, and this is not root".into());
+                }
+                on_path("slurmctld").ok_or_else(|| "slurmctld is not on PATH".into())
+            }
+        }
     }
-    eprintln!(
-        "SKIPPED: {what} is missing; install it with .ci/run or set GASVDB_REQUIRE_INTEROP=1 to fail"
-    );
-    None
+
+    /// The tool, for a test the harness started because the tool was found.
+    pub fn path(self) -> PathBuf {
+        self.find().unwrap_or_else(|why| {
+            panic!("{self:?} was found when the tests started, not now: {why}")
+        })
+    }
+}
+
+/// An interop test: its name, the tools it needs and its body.
+pub type Interop = (&'static str, &'static [Tool], fn());
+
+/// Runs interop tests with libtest-mimic, so that the summary tells the truth: a test whose
+/// tools are missing is listed as *ignored* (its reason printed), not passed; with
+/// GASVDB_REQUIRE_INTEROP=1 (as `.ci/run` sets) it fails instead, and so it does when run
+/// with `--ignored` or `--include-ignored`.
+pub fn interop_main(tests: &[Interop]) -> std::process::ExitCode {
+    use libtest_mimic::{Arguments, Failed, Trial};
+    let args = Arguments::from_args();
+    let required = interop_required();
+    let trials = tests
+        .iter()
+        .map(|&(name, needs, body)| {
+            let missing: Vec<String> = needs
+                .iter()
+                .filter_map(|t| t.find().err().map(|why| format!("{t:?}: {why}")))
+                .collect();
+            if missing.is_empty() {
+                return Trial::test(name, move || {
+                    body();
+                    Ok(())
+                });
+            }
+            let why = missing.join("; ");
+            if !required {
+                eprintln!("ignored {name}: {why} (install with .ci/run)");
+            }
+            Trial::test(name, move || {
+                Err(Failed::from(format!(
+                    "{why}: the tool is missing (GASVDB_REQUIRE_INTEROP=1 or --ignored asks for it; run .ci/run to install it)"
+                )))
+            })
+            .with_ignored_flag(!required)
+        })
+        .collect();
+    libtest_mimic::run(&args, trials).exit_code()
 }
 
 /// A command on PATH.
@@ -34,7 +126,7 @@ pub fn on_path(name: &str) -> Option<PathBuf> {
 }
 
 /// A Python interpreter that imports `module`: `env_var` if set, else `fallback`.
-pub fn python_with(module: &str, env_var: &str, fallback: &str) -> Option<PathBuf> {
+pub fn python_with(module: &str, env_var: &str, fallback: &str) -> Result<PathBuf, String> {
     let py = std::env::var_os(env_var)
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(fallback));
@@ -43,23 +135,23 @@ pub fn python_with(module: &str, env_var: &str, fallback: &str) -> Option<PathBu
         .output()
         .is_ok_and(|o| o.status.success());
     if ok {
-        Some(py)
+        Ok(py)
     } else {
-        missing(&format!("Python with {module} ({})", py.display()))
+        Err(format!(
+            "no Python with {module} ({}; set {env_var})",
+            py.display()
+        ))
     }
 }
 
 /// Debian's Python with pyopenvdb (OpenVDB 10).
-pub fn pyopenvdb() -> Option<PathBuf> {
-    python_with("pyopenvdb", "GASVDB_PYOPENVDB_PYTHON", "/usr/bin/python3")
+pub fn pyopenvdb() -> PathBuf {
+    Tool::PyOpenVdb.path()
 }
 
 /// Python 3.11 with bpy 5.0.1 (Blender).
-pub fn bpy() -> Option<PathBuf> {
-    let fallback = std::env::var("HOME")
-        .map(|h| format!("{h}/.cache/gasvdb/venv-py311/bin/python"))
-        .unwrap_or_default();
-    python_with("bpy", "GASVDB_BPY_PYTHON", &fallback)
+pub fn bpy() -> PathBuf {
+    Tool::Bpy.path()
 }
 
 /// The repository's root.
@@ -183,17 +275,16 @@ pub fn baked(preset_name: &str, resolution: u32, storage: Storage) -> VdbGrid {
 
 /// A real shadow table of `density` for the preset's first light, as a grid.
 pub fn shadow_of(preset_name: &str, density: &VdbGrid, resolution: u32) -> VdbGrid {
-    use gasvdb::field::GridField;
-    use gasvdb::shadow::{ShadowSource, ShadowTable};
+    use gasvdb::GridField;
+    use gasvdb::shadow::{ShadowSource, ShadowTable, TableBuild};
     let loaded = preset::load(preset_name).expect("embedded preset");
-    let light = gasvdb::scene::build::light(&loaded.preset.lights[0]);
+    let light = gasvdb::scene::light(&loaded.preset.lights[0]);
     let table = ShadowTable::build(
         &GridField::new(&density.grid),
         &light,
-        resolution,
-        ShadowSource::Grid,
+        &TableBuild::fixed(resolution, ShadowSource::Grid),
     );
-    gasvdb::schema::shadow_grid(&table, density.storage)
+    gasvdb::schema::shadow_grid(&table, density.storage, None)
 }
 
 /// A grid with every structure the format has: leaves at negative coordinates, inactive
@@ -251,8 +342,8 @@ impl gasvdb::vdf::Vdf for UnitBox {
             0.0
         }
     }
-    fn support(&self) -> gasvdb::aabb::Aabb {
-        gasvdb::aabb::Aabb::new(glam::Vec3::ZERO, glam::Vec3::ONE)
+    fn support(&self) -> gasvdb::Aabb {
+        gasvdb::Aabb::new(glam::Vec3::ZERO, glam::Vec3::ONE)
     }
 }
 

@@ -7,15 +7,15 @@ and tests: `bpy.ops.gasvdb.bake_import(preset=…, resolution=…, frame_start=�
 executable=…, directory=…)`.
 """
 import json
-import math
 import os
 import shutil
-import subprocess
 import tempfile
-import tomllib
 
 import bpy
 from bpy.props import BoolProperty, IntProperty, StringProperty
+
+from . import gas_scene
+from .gas_scene import run_gasvdb
 
 
 def addon_prefs(context):
@@ -27,18 +27,10 @@ def find_executable(context, given=""):
     """The gasvdb program: the operator's, the preferences', then PATH."""
     prefs = addon_prefs(context)
     for candidate in (given, prefs.executable if prefs else "", shutil.which("gasvdb") or ""):
-        if candidate and os.path.exists(bpy.path.abspath(candidate)):
-            return bpy.path.abspath(candidate)
+        path = bpy.path.abspath(candidate) if candidate else ""
+        if path and os.path.isfile(path) and os.access(path, os.X_OK):
+            return path
     return None
-
-
-def run_gasvdb(exe, args):
-    """Runs gasvdb; returns stdout, or raises RuntimeError with gasvdb's own message."""
-    out = subprocess.run([exe, *args], capture_output=True, text=True)
-    if out.returncode != 0:
-        message = out.stderr.strip().removeprefix("gasvdb: error: ")
-        raise RuntimeError(message or f"gasvdb exited with status {out.returncode}")
-    return out.stdout
 
 
 _PRESETS = []
@@ -52,53 +44,6 @@ def preset_names(exe):
         except (RuntimeError, OSError, ValueError):
             _PRESETS = []
     return _PRESETS
-
-
-def yup_to_blender(v):
-    return (v[0], -v[2], v[1])
-
-
-def gas_material(name, render, multi_lobe):
-    """A Principled Volume (Density 1: the file holds σt; Color the albedo; anisotropy of the
-    dominant lobe), or the exact sum of Henyey-Greenstein lobes."""
-    albedo = float(render.get("albedo", 1.0))
-    lobes = render.get("phase", [{"weight": 1.0, "g": 0.0}])
-    mat = bpy.data.materials.new(name)
-    nodes, links = mat.node_tree.nodes, mat.node_tree.links
-    nodes.clear()
-    out = nodes.new("ShaderNodeOutputMaterial")
-    if not multi_lobe:
-        pv = nodes.new("ShaderNodeVolumePrincipled")
-        pv.inputs["Color"].default_value = (albedo, albedo, albedo, 1.0)
-        pv.inputs["Density"].default_value = 1.0
-        pv.inputs["Anisotropy"].default_value = float(max(lobes, key=lambda l: l["weight"])["g"])
-        pv.inputs["Absorption Color"].default_value = (0.0, 0.0, 0.0, 1.0)
-        links.new(pv.outputs[0], out.inputs["Volume"])
-        return mat
-    attr = nodes.new("ShaderNodeAttribute")
-    attr.attribute_name = "density"
-    parts = [(albedo * float(l["weight"]), float(l["g"]), True) for l in lobes]
-    if albedo < 1.0:
-        parts.append((1.0 - albedo, 0.0, False))
-    total = None
-    for weight, g, scatter in parts:
-        mul = nodes.new("ShaderNodeMath")
-        mul.operation = "MULTIPLY"
-        mul.inputs[1].default_value = weight
-        links.new(attr.outputs["Fac"], mul.inputs[0])
-        sh = nodes.new("ShaderNodeVolumeScatter" if scatter else "ShaderNodeVolumeAbsorption")
-        if scatter:
-            sh.inputs["Anisotropy"].default_value = g
-        links.new(mul.outputs[0], sh.inputs["Density"])
-        if total is None:
-            total = sh
-        else:
-            add = nodes.new("ShaderNodeAddShader")
-            links.new(total.outputs[0], add.inputs[0])
-            links.new(sh.outputs[0], add.inputs[1])
-            total = add
-    links.new(total.outputs[0], out.inputs["Volume"])
-    return mat
 
 
 class GASVDB_Preferences(bpy.types.AddonPreferences):
@@ -127,7 +72,13 @@ class GASVDB_OT_bake_import(bpy.types.Operator):
         description="An embedded preset's name (see `gasvdb presets`) or a preset file",
         default="steam-teacup",
     )
-    resolution: IntProperty(name="Resolution", description="Voxels along the longest axis", default=128, min=1, max=16384)
+    resolution: IntProperty(
+        name="Resolution",
+        description="Voxels along the longest axis (0: the preset's own)",
+        default=0,
+        min=0,
+        max=16384,
+    )
     frame_start: IntProperty(name="First frame", default=1, min=1, max=99999)
     frame_end: IntProperty(name="Last frame", default=1, min=1, max=99999)
     executable: StringProperty(name="gasvdb program", description="Overrides the preferences", default="", subtype="FILE_PATH")
@@ -172,19 +123,23 @@ class GASVDB_OT_bake_import(bpy.types.Operator):
         folder = self.folder()
         os.makedirs(folder, exist_ok=True)
         frames = self.frame_end - self.frame_start + 1
-        pattern = os.path.join(folder, f"{name}.####.vdb" if frames > 1 else f"{name}.vdb")
-        args = ["bake", self.preset, "--resolution", str(self.resolution), "--up", "z", "-q", "-o", pattern]
-        if frames > 1:
+        sequence = frames > 1 or self.frame_start != 1
+        pattern = os.path.join(folder, f"{name}.####.vdb" if sequence else f"{name}.vdb")
+        args = ["bake", self.preset, "--up", "z", "-q", "-o", pattern]
+        if self.resolution > 0:
+            args += ["--resolution", str(self.resolution)]
+        if sequence:
             args += ["--frames", f"{self.frame_start}-{self.frame_end}"]
+        files = [gas_scene.frame_path(pattern, self.frame_start + i) for i in range(frames)]
         try:
             run_gasvdb(exe, args)
-            info = json.loads(run_gasvdb(exe, ["info", "--json", first_file(pattern, self.frame_start, frames)]))
+            facts, _ = gas_scene.file_facts(exe, files[0])
         except (RuntimeError, OSError, ValueError) as e:
             self.report({"ERROR"}, f"gasvdb: {e}")
             return {"CANCELLED"}
-        density = next(g for g in info["grids"] if g["name"] == "density")
-        preset = tomllib.loads(density["metadata"].get("gasvdb:parameters", ""))
-        files = [first_file(pattern, self.frame_start + i, frames) for i in range(frames)]
+        if facts is None:
+            self.report({"ERROR"}, f"gasvdb: {files[0]} holds no gas baked by gasvdb")
+            return {"CANCELLED"}
         before = set(bpy.data.objects)
         bpy.ops.object.volume_import(
             filepath=files[0],
@@ -204,14 +159,17 @@ class GASVDB_OT_bake_import(bpy.types.Operator):
             c.objects.unlink(obj)
         collection.objects.link(obj)
         volume = obj.data
+        scene = context.scene
         if frames > 1:
             volume.frame_start = self.frame_start
+            volume.sequence_mode = "EXTEND"
+            scene.frame_start, scene.frame_end = self.frame_start, self.frame_end
+            scene.render.fps = max(1, round(float(facts["fps"])))
         volume.grids.load()
-        if "vel" in [g.name for g in volume.grids]:
-            volume.velocity_grid = "vel"
-            volume.velocity_unit = "SECOND"
-        volume.materials.append(gas_material(f"gasvdb {name}", preset.get("render", {}), self.multi_lobe))
-        if self.surfaces and preset.get("surface"):
+        gas_scene.use_velocity(volume, scene)
+        mode = "lobes" if self.multi_lobe else "principled"
+        volume.materials.append(gas_scene.gas_material(f"gasvdb {name}", facts, mode))
+        if self.surfaces and facts["surfaces"]:
             obj_path = os.path.join(folder, f"{name}.surfaces.obj")
             try:
                 run_gasvdb(exe, ["export", "obj", files[0], "-o", obj_path])
@@ -225,48 +183,12 @@ class GASVDB_OT_bake_import(bpy.types.Operator):
                     c.objects.unlink(o)
                 collection.objects.link(o)
         if self.lights:
-            for spec in preset.get("light", []):
-                intensity = spec.get("intensity", [1.0, 1.0, 1.0])
-                peak = max(max(intensity), 1e-12)
-                if spec["type"] == "sun":
-                    data = bpy.data.lights.new(spec["name"], "SUN")
-                    data.energy = peak
-                    data.angle = 0.0
-                    lamp = bpy.data.objects.new(spec["name"], data)
-                    from mathutils import Vector
-
-                    d = Vector(yup_to_blender(spec["direction"])).normalized()
-                    lamp.rotation_euler = d.to_track_quat("-Z", "Y").to_euler()
-                else:
-                    data = bpy.data.lights.new(spec["name"], "POINT")
-                    data.energy = 4.0 * math.pi * peak
-                    data.shadow_soft_size = 0.0
-                    lamp = bpy.data.objects.new(spec["name"], data)
-                    lamp.location = yup_to_blender(spec["position"])
-                data.color = tuple(c / peak for c in intensity)
-                collection.objects.link(lamp)
-        if self.camera and "camera" in preset:
-            from mathutils import Vector
-
-            c = preset["camera"]
-            cam_data = bpy.data.cameras.new(f"{name} camera")
-            cam_data.sensor_fit = "VERTICAL"
-            cam_data.angle = math.radians(float(c.get("fov_deg", 40.0)))
-            cam = bpy.data.objects.new(f"{name} camera", cam_data)
-            pos = Vector(yup_to_blender(c.get("position", [0.0, 0.0, 5.0])))
-            target = Vector(yup_to_blender(c.get("look_at", [0.0, 0.0, 0.0])))
-            cam.location = pos
-            cam.rotation_euler = (target - pos).to_track_quat("-Z", "Y").to_euler()
-            collection.objects.link(cam)
-            context.scene.camera = cam
+            gas_scene.add_lights(facts, collection)
+        if self.camera:
+            gas_scene.add_camera(facts, collection, scene, name=f"{name} camera")
+        gas_scene.ensure_world(scene)
         self.report({"INFO"}, f"gasvdb: imported {name} ({frames} frame{'s' if frames > 1 else ''}) from {folder}")
         return {"FINISHED"}
-
-
-def first_file(pattern, frame, frames):
-    if frames == 1:
-        return pattern
-    return pattern.replace("####", f"{frame:04d}")
 
 
 class GASVDB_PT_panel(bpy.types.Panel):
@@ -299,7 +221,7 @@ class GASVDB_PT_panel(bpy.types.Panel):
 
 class GASVDB_Settings(bpy.types.PropertyGroup):
     preset: StringProperty(name="Preset", default="steam-teacup")
-    resolution: IntProperty(name="Resolution", default=128, min=1, max=16384)
+    resolution: IntProperty(name="Resolution", description="Voxels along the longest axis (0: the preset's own)", default=0, min=0, max=16384)
     frame_start: IntProperty(name="First frame", default=1, min=1, max=99999)
     frame_end: IntProperty(name="Last frame", default=1, min=1, max=99999)
 

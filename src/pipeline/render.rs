@@ -1,77 +1,34 @@
 //! Render jobs: a scene assembled from a preset (baked in memory, or the model itself) or
-//! from a `.vdb` file (ours, with its shadow grids and the preset in its metadata, or any
-//! VDB with a float grid), with command-line overrides applied, ready to render.
+//! from a `.vdb` file (ours, with its shadow grids or sidecar and the preset in its
+//! metadata, or any VDB with a float grid), with command-line values applied, ready to
+//! render; and the images it writes.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use glam::Vec3;
+use glam::{DMat3, Vec3};
+use serde::Serialize;
 
-use super::budget::{self, BudgetError, Estimate};
-use super::build;
+use super::{BakeOptions, DensityValues, JobError, bake_preset};
 use crate::aabb::Aabb;
-use crate::bake::BakeError;
-use crate::field::{DensityField, GridField, ModelField};
+use crate::atomic_file::{self, WriteOptions};
+use crate::field::{GridField, ModelField};
 use crate::geometry::Surfaces;
-use crate::grid::Grid;
+use crate::grid::{Grid, Transform};
 use crate::light::{Light, LightShape};
-use crate::limits::DEFAULT_MAX_MEMORY;
-use crate::pipeline::{self, BakeOptions};
+use crate::limits::{DEFAULT_MAX_MEMORY, MAX_EXTINCTION};
+use crate::occupancy::Occupancy;
 use crate::preset::{
-    self, CameraSpec, LightKind, LightSpec, LoadedPreset, Override, PresetError, RenderSpec, View,
+    self, CameraSpec, LightKind, LightSpec, LoadedPreset, Override, RenderSpec, View,
 };
 use crate::progress::Progress;
-use crate::render::{
-    self, Camera, Image, Lobe, Occupancy, Phase, RenderSettings, Scene, ShadowMode,
-};
-use crate::schema::{self, DENSITY_GRID, SchemaError};
-use crate::shadow::{ShadowSource, ShadowTable};
+use crate::render::{self, Camera, Image, Lobe, Phase, RenderSettings, Scene, ShadowMode};
+use crate::scene::{Estimate, budget, build};
+use crate::schema::{self, DENSITY_GRID};
+use crate::shadow::{ShadowSource, ShadowTable, TableBuild};
 use crate::solid_space::GasObject;
 use crate::vdb::{self, VdbError};
 
-/// Why a render job could not be assembled.
-#[derive(Debug, thiserror::Error)]
-pub enum SceneError {
-    /// The preset (or the preset stored in a file's metadata) is invalid.
-    #[error(transparent)]
-    Preset(#[from] PresetError),
-    /// The `.vdb` file could not be read.
-    #[error("{}", vdb_message(path, source))]
-    Vdb {
-        /// The file.
-        path: String,
-        /// Why.
-        #[source]
-        source: VdbError,
-    },
-    /// The bake failed.
-    #[error(transparent)]
-    Bake(#[from] BakeError),
-    /// The file is not one of ours in the way asked (no such grid, a bad Z-up grid).
-    #[error("{path}: {source}")]
-    Schema {
-        /// The file.
-        path: String,
-        /// Why.
-        #[source]
-        source: SchemaError,
-    },
-    /// The job would need more memory or work than allowed.
-    #[error(transparent)]
-    Budget(#[from] BudgetError),
-    /// An override makes the scene invalid.
-    #[error("{0}")]
-    Invalid(String),
-}
-
-/// `PATH: why`, without a second path when the error already names the file.
-fn vdb_message(path: &str, source: &VdbError) -> String {
-    match source {
-        VdbError::Io { .. } => source.to_string(),
-        _ => format!("{path}: {source}"),
-    }
-}
-
-/// How to assemble a job.
+/// How to assemble a render job: only what a render needs.
 #[derive(Clone, Debug)]
 pub struct RenderOptions {
     /// Values for preset keys (`camera.fov_deg`, `render.step`, …) merged into the preset,
@@ -82,8 +39,6 @@ pub struct RenderOptions {
     pub direct: bool,
     /// The float grid to render from a `.vdb` file.
     pub grid_name: String,
-    /// Bake settings when the input is a preset.
-    pub bake: BakeOptions,
     /// Shadow method.
     pub shadows: ShadowMode,
     /// Seed of the jitter.
@@ -102,7 +57,6 @@ impl Default for RenderOptions {
             overrides: Vec::new(),
             direct: false,
             grid_name: DENSITY_GRID.into(),
-            bake: BakeOptions::default(),
             shadows: ShadowMode::Table,
             seed: 0,
             no_surfaces: false,
@@ -121,12 +75,23 @@ impl RenderOptions {
             build::surfaces(specs)
         }
     }
+
+    /// Table points a job may read or build per table: its memory limit at 4 bytes a point.
+    fn max_table_points(&self) -> u64 {
+        self.max_memory / 4
+    }
 }
 
-/// The density a job renders.
+/// The density a job renders, with the cells that may hold it (made once, used by the
+/// tables and the marcher alike).
 pub enum Density {
     /// A grid (baked, or read from a file).
-    Grid(Grid),
+    Grid {
+        /// The values.
+        grid: Grid,
+        /// Where they may be non-zero.
+        occupancy: Occupancy,
+    },
     /// The procedural model, sampled directly; `voxel_size` sets the default step and the
     /// resolution of its empty-space cells.
     Model {
@@ -134,7 +99,16 @@ pub enum Density {
         gas: Box<GasObject>,
         /// The bake voxel size it stands for.
         voxel_size: f32,
+        /// Where the model may be non-zero.
+        occupancy: Occupancy,
     },
+}
+
+impl Density {
+    fn grid(grid: Grid) -> Density {
+        let occupancy = Occupancy::from_grid(&grid);
+        Density::Grid { grid, occupancy }
+    }
 }
 
 /// A scene ready to render.
@@ -167,13 +141,44 @@ pub struct RenderJob {
     pub tables_read: usize,
 }
 
+/// What a render did: the summary `gasvdb render --json` prints.
+#[derive(Clone, Debug, Serialize)]
+pub struct RenderSummary {
+    /// What was rendered.
+    pub name: String,
+    /// The frame, for a frame of a sequence.
+    pub frame: Option<u32>,
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// March step.
+    pub step: f32,
+    /// τ.
+    pub extinction: f32,
+    /// `table`, `table (model)`, `traced` or `off`.
+    pub shadows: String,
+    /// Tables used.
+    pub shadow_tables: usize,
+    /// Of them, read from the file or its sidecar.
+    pub shadow_tables_read: usize,
+    /// Seconds.
+    pub seconds: f64,
+    /// The images written.
+    pub outputs: Vec<String>,
+    /// The job's warnings.
+    pub warnings: Vec<String>,
+}
+
 impl RenderJob {
     /// A job from `input`: a `.vdb` file (by extension or magic number) or a preset (an
     /// embedded name or a file), with `options.overrides` merged in either way.
-    pub fn from_input(input: &str, options: &RenderOptions) -> Result<RenderJob, SceneError> {
+    pub fn from_input(input: &str, options: &RenderOptions) -> Result<RenderJob, JobError> {
         if is_vdb(Path::new(input)) {
             if options.direct {
-                return Err(SceneError::Invalid(
+                return Err(JobError::Invalid(
                     "direct rendering needs a preset: a .vdb file holds no model".into(),
                 ));
             }
@@ -184,24 +189,30 @@ impl RenderJob {
         }
     }
 
-    /// A job from a loaded preset (its overrides already merged): baked in memory, or the
-    /// model itself with `direct`.
+    /// A job from a loaded preset (its overrides already merged): baked in memory (the
+    /// model's ρ, no tables: the job builds its own), or the model itself with `direct`.
     pub fn from_preset(
         loaded: &LoadedPreset,
         options: &RenderOptions,
-    ) -> Result<RenderJob, SceneError> {
+    ) -> Result<RenderJob, JobError> {
         let p = &loaded.preset;
+        let sampling = p
+            .sampling(options.frame)
+            .map_err(|(key, message)| JobError::Frame { key, message })?;
         let want_tables = options.shadows == ShadowMode::Table;
+        let gas = build::gas_object(p, &sampling);
         let mut estimate = Estimate::default();
         if !options.direct {
-            budget::add_grid(&mut estimate, p);
+            budget::add_grid(&mut estimate, p, &gas, sampling.voxel_size);
         }
         if want_tables {
             budget::add_tables(&mut estimate, &p.render, p.lights.len(), 1);
         }
         budget::add_image(&mut estimate, &p.camera);
-        estimate.check(options.max_memory)?;
-        let voxel_size = p.voxel_size();
+        estimate
+            .check(options.max_memory)
+            .map_err(|e| e.in_origin(&loaded.origin))?;
+        let voxel_size = sampling.voxel_size;
         budget::check_steps(
             &p.render,
             p.bounds().size().length(),
@@ -210,58 +221,48 @@ impl RenderJob {
         )?;
         let lights = build::lights(&p.lights);
         let surfaces = options.surfaces(&p.surfaces);
-        let size = build::table_size(&p.render);
+        let how = TableBuild {
+            size: build::table_size(&p.render),
+            source: ShadowSource::Grid,
+            occluders: &surfaces,
+            progress: &(),
+        };
         let (density, tables) = if options.direct {
-            let time = match options.frame {
-                Some(f) => {
-                    p.validate_frame(f).map_err(|(key, message)| {
-                        SceneError::Bake(BakeError::Frame { key, message })
-                    })?;
-                    p.animation.time_of(f)
-                }
-                None => 0.0,
-            };
-            let gas = p.gas_object_at(p.pixel_size(voxel_size), time);
+            let occupancy = Occupancy::from_model(&gas, voxel_size);
             let tables = if want_tables {
-                let field = ModelField::new(&gas, voxel_size);
-                ShadowTable::build_all_sized(
-                    &field,
-                    &lights,
-                    size,
-                    ShadowSource::Model,
-                    &surfaces,
-                    &(),
-                )
+                let field = ModelField::with_occupancy(&gas, voxel_size, &occupancy);
+                let how = TableBuild {
+                    source: ShadowSource::Model,
+                    ..how
+                };
+                ShadowTable::build_each(&field, &lights, &how)
             } else {
                 Vec::new()
             };
             let density = Density::Model {
                 gas: Box::new(gas),
                 voxel_size,
+                occupancy,
             };
             (density, tables)
         } else {
             let bake = BakeOptions {
                 shadows: None,
                 frame: options.frame,
-                ..options.bake.clone()
+                values: DensityValues::Raw,
+                max_memory: options.max_memory,
+                ..BakeOptions::default()
             };
-            let baked = pipeline::bake_preset(loaded, &bake, &())?;
-            let grid = baked.density.grid;
-            let tables = if want_tables {
-                let field = GridField::new(&grid);
-                ShadowTable::build_all_sized(
-                    &field,
+            let density = Density::grid(bake_preset(loaded, &bake, &())?.density.grid);
+            let tables = match (&density, want_tables) {
+                (Density::Grid { grid, occupancy }, true) => ShadowTable::build_each(
+                    &GridField::with_occupancy(grid, occupancy),
                     &lights,
-                    size,
-                    ShadowSource::Grid,
-                    &surfaces,
-                    &(),
-                )
-            } else {
-                Vec::new()
+                    &how,
+                ),
+                _ => Vec::new(),
             };
-            (Density::Grid(grid), tables)
+            (density, tables)
         };
         Ok(RenderJob {
             name: loaded.name.clone(),
@@ -283,27 +284,38 @@ impl RenderJob {
     /// A job from a `.vdb` file: its float grid `options.grid_name` (or its only float grid
     /// when it has no `density`); camera, lights and settings from the preset stored in the
     /// grid's metadata, else framing the active bounds with one sun; shadow tables from the
-    /// file's `shadow.<light>` grids, else built. `options.overrides` are merged into the
-    /// stored preset or the framing scene.
-    pub fn from_vdb(path: &Path, options: &RenderOptions) -> Result<RenderJob, SceneError> {
+    /// file's `shadow.<light>` grids or its sidecar, each checked before it is used, else
+    /// built. `options.overrides` are merged into the stored preset or the framing scene.
+    ///
+    /// A file without a preset whose grid cannot be framed in its world coordinates (too
+    /// far from the origin, too large or too small for the limits) is rendered in its own
+    /// frame, centred at the origin and scaled to a span of 2, with a warning saying so.
+    pub fn from_vdb(path: &Path, options: &RenderOptions) -> Result<RenderJob, JobError> {
         let shown = path.display().to_string();
-        let file = vdb::read_file(path).map_err(|source| SceneError::Vdb {
-            path: shown.clone(),
+        let file = vdb::read_file(path).map_err(|source| JobError::Read {
+            path: path.to_path_buf(),
             source,
         })?;
-        let mut gas = schema::read_gas_file(&file, &options.grid_name).map_err(|source| {
-            SceneError::Schema {
-                path: shown.clone(),
-                source,
-            }
-        })?;
+        let max_points = options.max_table_points();
+        let mut gas =
+            schema::read_gas_file(&file, &options.grid_name, max_points).map_err(|source| {
+                JobError::Schema {
+                    path: path.to_path_buf(),
+                    source,
+                }
+            })?;
         let mut warnings: Vec<String> = gas
-            .table_errors
+            .warnings
             .iter()
-            .map(|e| format!("{shown}: {e}; the table is rebuilt"))
+            .map(|w| format!("{shown}: {w}"))
             .collect();
+        warnings.extend(
+            gas.table_errors
+                .iter()
+                .map(|e| format!("{shown}: {e}; the table is rebuilt")),
+        );
         if gas.tables.is_empty() && gas.table_errors.is_empty() {
-            let (tables, errors) = schema::read_sidecar(path, gas.bake_id.as_deref());
+            let (tables, errors) = schema::read_sidecar(path, gas.bake_id.as_deref(), max_points);
             gas.tables = tables;
             warnings.extend(
                 errors
@@ -311,8 +323,7 @@ impl RenderJob {
                     .map(|e| format!("{e}; the table is rebuilt")),
             );
         }
-        let grid = gas.grid;
-        let voxel_size = grid.transform.voxel_size().min_element() as f32;
+        let mut grid = gas.grid;
         let name = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -338,20 +349,29 @@ impl RenderJob {
                 };
                 (view, stale)
             }
-            None => (
-                default_view(&grid, &gas.tables).with_overrides(
-                    &format!("{shown} (the scene made for a file without a preset)"),
-                    &options.overrides,
-                )?,
-                false,
-            ),
+            None => {
+                let origin = format!("{shown} (the scene made for a file without a preset)");
+                if let Some(before) = active_world_box(&grid)
+                    && !framable(&before)
+                {
+                    own_frame(&mut grid);
+                    warnings.push(format!(
+                        "{shown}: its grid spans {} in world units, which no camera within the limits frames: rendered in its own frame, centred at the origin and 2 across (give --camera and the like in that frame)",
+                        show_box(&before)
+                    ));
+                    gas.tables.clear();
+                }
+                let view = default_view(&grid, &gas.tables, &mut warnings)
+                    .with_overrides(&origin, &options.overrides)?;
+                (view, false)
+            }
         };
+        let voxel_size = grid.transform.voxel_size().min_element() as f32;
         let lights = build::lights(&view.lights);
         let surfaces = options.surfaces(&view.surfaces);
         // A file's table serves when it is for the same light and, if a resolution is
         // asked for, has it (tables sized by accuracy were sized when the file was baked).
         let resolution = view.render.shadow_resolution;
-        let size = build::table_size(&view.render);
         let reusable = |l: &Light| {
             gas.tables
                 .iter()
@@ -371,37 +391,39 @@ impl RenderJob {
             budget::add_tables(&mut estimate, &view.render, missing, 1);
         }
         budget::add_image(&mut estimate, &view.camera);
-        estimate.check(options.max_memory)?;
-        let field = GridField::new(&grid);
+        estimate
+            .check(options.max_memory)
+            .map_err(|e| e.in_origin(&shown))?;
+        let density = Density::grid(grid);
+        let Density::Grid { grid, occupancy } = &density else {
+            return Err(JobError::Invalid("a file's density is a grid".into()));
+        };
+        let field = GridField::with_occupancy(grid, occupancy);
         budget::check_steps(
             &view.render,
-            field.bounds().size().length(),
+            crate::field::DensityField::bounds(&field).size().length(),
             voxel_size,
             options.shadows == ShadowMode::Traced,
         )?;
-        let tables_read = if want_tables {
-            lights.iter().filter(|l| reusable(l).is_some()).count()
-        } else {
-            0
+        let how = TableBuild {
+            size: build::table_size(&view.render),
+            source: ShadowSource::Grid,
+            occluders: &surfaces,
+            progress: &(),
         };
-        let tables = if want_tables {
-            lights
+        let (tables, tables_read) = if want_tables {
+            let read = lights.iter().filter(|l| reusable(l).is_some()).count();
+            let tables = lights
                 .iter()
                 .map(|l| {
-                    reusable(l).cloned().unwrap_or_else(|| {
-                        ShadowTable::build_sized(
-                            &field,
-                            l,
-                            size,
-                            ShadowSource::Grid,
-                            &surfaces,
-                            &(),
-                        )
-                    })
+                    reusable(l)
+                        .cloned()
+                        .unwrap_or_else(|| ShadowTable::build(&field, l, &how))
                 })
-                .collect()
+                .collect();
+            (tables, read)
         } else {
-            Vec::new()
+            (Vec::new(), 0)
         };
         if gas.grid_name != options.grid_name {
             warnings.push(format!(
@@ -411,7 +433,7 @@ impl RenderJob {
         }
         Ok(RenderJob {
             name,
-            density: Density::Grid(grid),
+            density,
             lights,
             tables,
             camera: view.camera,
@@ -474,12 +496,15 @@ impl RenderJob {
     /// Renders on the current rayon pool.
     pub fn render(&self, progress: &dyn Progress) -> Image {
         match &self.density {
-            Density::Grid(grid) => {
-                self.render_field(&GridField::new(grid), Occupancy::from_grid(grid), progress)
+            Density::Grid { grid, occupancy } => {
+                self.render_field(&GridField::with_occupancy(grid, occupancy), progress)
             }
-            Density::Model { gas, voxel_size } => self.render_field(
-                &ModelField::new(gas, *voxel_size),
-                Occupancy::from_model(gas, *voxel_size),
+            Density::Model {
+                gas,
+                voxel_size,
+                occupancy,
+            } => self.render_field(
+                &ModelField::with_occupancy(gas, *voxel_size, occupancy),
                 progress,
             ),
         }
@@ -488,12 +513,10 @@ impl RenderJob {
     fn render_field<F: crate::field::DensityField>(
         &self,
         field: &F,
-        occupancy: Occupancy,
         progress: &dyn Progress,
     ) -> Image {
         let scene = Scene {
             field,
-            occupancy,
             lights: self.lights.clone(),
             tables: self.tables.clone(),
             phase: self.phase(),
@@ -502,17 +525,86 @@ impl RenderJob {
         };
         render::render(&scene, &self.settings(), progress)
     }
+
+    /// The summary of this job's render `image`, made in `seconds`, written to `outputs`.
+    pub fn summary(&self, image: &Image, seconds: f64, outputs: &[PathBuf]) -> RenderSummary {
+        let s = self.settings();
+        let shadows = match (s.shadows, &self.density) {
+            (ShadowMode::Table, Density::Model { .. }) => "table (model)",
+            (ShadowMode::Table, _) => "table",
+            (ShadowMode::Traced, _) => "traced",
+            (ShadowMode::Off, _) => "off",
+        };
+        RenderSummary {
+            name: self.name.clone(),
+            frame: None,
+            width: image.width,
+            height: image.height,
+            spp: s.spp,
+            step: s.step,
+            extinction: s.extinction,
+            shadows: shadows.into(),
+            shadow_tables: self.tables.len(),
+            shadow_tables_read: self.tables_read,
+            seconds,
+            outputs: outputs.iter().map(|p| p.display().to_string()).collect(),
+            warnings: self.warnings.clone(),
+        }
+    }
+}
+
+/// The world box of a grid's active values, if it has any.
+fn active_world_box(grid: &Grid) -> Option<Aabb> {
+    grid.stats()
+        .world_bbox
+        .map(|(a, b)| Aabb::new(a.as_vec3(), b.as_vec3()))
+}
+
+/// True when a camera within the limits frames `b` and τ for an optical depth of 2 across
+/// it stays in range: a span from 10⁻⁴ to 10⁵ world units, and the camera (about 3 spans
+/// away) within ±10⁶.
+fn framable(b: &Aabb) -> bool {
+    let span = b.size().max_element();
+    let far = b.min.abs().max(b.max.abs()).max_element();
+    span.is_finite()
+        && (1e-4..=1e5).contains(&span)
+        && far + 3.0 * span <= crate::limits::MAX_WORLD_COORDINATE
+}
+
+/// Moves a grid into its own frame (centred at the origin, its longest side 2): where a
+/// grid far from the origin, or of voxels too large or too small, is rendered.
+fn own_frame(grid: &mut Grid) {
+    let Some((a, b)) = grid.stats().world_bbox else {
+        return;
+    };
+    let center = (a + b) * 0.5;
+    let span = (b - a).max_element();
+    let k = if span > 0.0 && span.is_finite() {
+        2.0 / span
+    } else {
+        1.0
+    };
+    let t = &grid.transform;
+    grid.transform = Transform::affine(
+        DMat3::from_diagonal(glam::DVec3::splat(k)) * t.linear(),
+        (t.translation() - center) * k,
+    );
+}
+
+/// A box as `(x, y, z) .. (x, y, z)`.
+fn show_box(b: &Aabb) -> String {
+    format!(
+        "({:e}, {:e}, {:e}) .. ({:e}, {:e}, {:e})",
+        b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z
+    )
 }
 
 /// The scene for a VDB without a gasvdb preset: a camera framing the active bounds from the
 /// front, the lights of any shadow grids (else one sun from the upper front left), and τ
-/// chosen so that the mean optical depth across the bounds is about 2.
-fn default_view(grid: &Grid, tables: &[ShadowTable]) -> View {
-    let stats = grid.stats();
-    let bounds = stats
-        .world_bbox
-        .map(|(a, b)| Aabb::new(a.as_vec3(), b.as_vec3()))
-        .unwrap_or(Aabb::centered(Vec3::ZERO, Vec3::ONE));
+/// chosen so that the mean optical depth across the bounds is about 2 (within the limits
+/// of τ, with a warning where it had to be held to them).
+fn default_view(grid: &Grid, tables: &[ShadowTable], warnings: &mut Vec<String>) -> View {
+    let bounds = active_world_box(grid).unwrap_or(Aabb::centered(Vec3::ZERO, Vec3::ONE));
     let center = bounds.center();
     let radius = (bounds.size().length() * 0.5).max(1e-6);
     let fov = 40.0f32;
@@ -546,18 +638,22 @@ fn default_view(grid: &Grid, tables: &[ShadowTable]) -> View {
         });
         (s, n)
     };
-    let mean = if count > 0 {
-        (sum / count as f64) as f32
+    let mean = if count > 0 { sum / count as f64 } else { 1.0 };
+    let extent = f64::from(bounds.size().element_sum()) / 3.0;
+    let wanted = if mean > 0.0 && extent > 0.0 {
+        2.0 / (mean * extent)
     } else {
         1.0
     };
-    let extent = bounds.size().element_sum() / 3.0;
+    let (lowest, highest) = (1e-6, f64::from(MAX_EXTINCTION));
+    let extinction = wanted.clamp(lowest, highest) as f32;
+    if !(lowest..=highest).contains(&wanted) {
+        warnings.push(format!(
+            "the grid's values (mean {mean:.3e}) would want τ = {wanted:.3e} for an optical depth of 2 across it: rendered at τ = {extinction:e}, the nearest the limits allow"
+        ));
+    }
     let render = RenderSpec {
-        extinction: if mean > 0.0 && extent > 0.0 {
-            2.0 / (mean * extent)
-        } else {
-            1.0
-        },
+        extinction,
         ambient: [0.05; 3],
         ..RenderSpec::default()
     };
@@ -586,16 +682,16 @@ fn light_spec(l: &Light) -> LightSpec {
 
 /// The surfaces of `input` — a preset, or a `.vdb` file's stored preset — with
 /// `overrides` merged in, without baking anything (for exporting them as meshes).
-pub fn surfaces_of(input: &str, overrides: &[Override]) -> Result<Surfaces, SceneError> {
+pub fn surfaces_of(input: &str, overrides: &[Override]) -> Result<Surfaces, JobError> {
     let path = Path::new(input);
     let preset = if is_vdb(path) {
-        let file = vdb::read_file(path).map_err(|source| SceneError::Vdb {
-            path: input.to_string(),
+        let file = vdb::read_file(path).map_err(|source| JobError::Read {
+            path: path.to_path_buf(),
             source,
         })?;
         let gas =
-            schema::read_gas_file(&file, DENSITY_GRID).map_err(|source| SceneError::Schema {
-                path: input.to_string(),
+            schema::read_gas_file(&file, DENSITY_GRID, 0).map_err(|source| JobError::Schema {
+                path: path.to_path_buf(),
                 source,
             })?;
         let Some(text) = gas.preset_toml else {
@@ -608,7 +704,8 @@ pub fn surfaces_of(input: &str, overrides: &[Override]) -> Result<Surfaces, Scen
     Ok(build::surfaces(&preset.surfaces))
 }
 
-/// True when `path` names a VDB file (by extension, or by its magic number).
+/// True when `path` names a VDB file: by extension, or a regular file starting with the
+/// VDB magic number (a pipe or a device is not opened).
 pub fn is_vdb(path: &Path) -> bool {
     if path
         .extension()
@@ -616,10 +713,61 @@ pub fn is_vdb(path: &Path) -> bool {
     {
         return true;
     }
+    if !std::fs::metadata(path).is_ok_and(|m| m.is_file()) {
+        return false;
+    }
     std::fs::File::open(path)
         .and_then(|mut f| {
             let mut magic = [0u8; 8];
             std::io::Read::read_exact(&mut f, &mut magic).map(|_| magic)
         })
-        .is_ok_and(|m| i64::from_le_bytes(m) == crate::vdb::format::MAGIC)
+        .is_ok_and(|m| i64::from_le_bytes(m) == crate::vdb::MAGIC)
+}
+
+/// Checks an image output before any work: `.exr` or `.png`, writable, its folder made.
+pub fn check_image_output(path: &Path, write: &WriteOptions) -> Result<(), JobError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("exr" | "png")) {
+        return Err(JobError::Output {
+            path: path.to_path_buf(),
+            message: "the output must end in .exr or .png".into(),
+        });
+    }
+    atomic_file::prepare(path, write).map_err(|e| JobError::Output {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+/// Encodes `image` into each output (EXR: linear float; PNG: sRGB at `exposure` stops),
+/// each atomically.
+pub fn write_images(
+    image: &Image,
+    outputs: &[PathBuf],
+    exposure: f32,
+    write: &WriteOptions,
+) -> Result<(), JobError> {
+    for out in outputs {
+        let failed = |source: std::io::Error| JobError::Write {
+            path: out.clone(),
+            source: VdbError::Io {
+                path: out.clone(),
+                source,
+            },
+        };
+        let bytes = if out
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+        {
+            image.to_exr()
+        } else {
+            image.to_png(exposure)
+        }
+        .map_err(|e| failed(std::io::Error::other(e.to_string())))?;
+        atomic_file::write_atomic_with(out, write, |w| w.write_all(&bytes)).map_err(failed)?;
+    }
+    Ok(())
 }

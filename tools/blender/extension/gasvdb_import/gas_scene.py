@@ -1,0 +1,228 @@
+"""The Blender side of a gasvdb file, shared by tools/blender/import_gas.py and the
+extension: its material, lights, camera and world, built from the facts `gasvdb info --json`
+derives for the file (the density grid's `gasvdb` object: τ per file unit and the factor
+from the grid's values to σt, the albedo and lobes, the lights and camera in file units and
+axes). No gasvdb default and no unit arithmetic is repeated here.
+
+Blender is Z-up. A Z-up file (`bake --up z`) is placed as it is; a Y-up file's volume object
+is turned +90° about X, and the facts' points (x, y, z) become (x, −z, y) the same way.
+"""
+import json
+import math
+import os
+import re
+import subprocess
+
+# bpy and mathutils are imported where they are used, so the file-reading half of this
+# module works in any Python (import_gas.py checks its input before Blender starts).
+
+
+def run_gasvdb(exe, args):
+    """Runs gasvdb; returns stdout, or raises RuntimeError with gasvdb's own message."""
+    try:
+        out = subprocess.run([exe, *args], capture_output=True, text=True)
+    except OSError as e:
+        raise RuntimeError(f"cannot run {exe}: {e.strerror or e}") from None
+    if out.returncode != 0:
+        message = out.stderr.strip().removeprefix("gasvdb: error: ")
+        raise RuntimeError(message or f"gasvdb exited with status {out.returncode}")
+    return out.stdout
+
+
+def frame_path(pattern, frame):
+    """The file of `frame` in `pattern`: each run of # is the frame number, zero-padded to
+    the run's length (gasvdb's own rule, `FramePattern`)."""
+    return re.sub(r"#+", lambda m: f"{frame:0{len(m.group(0))}d}", pattern)
+
+
+def sequence_files(pattern):
+    """The frames of NAME.####.vdb that exist, as (frame number, path), in order."""
+    directory, name = os.path.split(os.path.abspath(pattern))
+    parts = re.split(r"(#+)", name)
+    regex = "".join(f"(\\d{{{len(p)},}})" if p.startswith("#") else re.escape(p) for p in parts)
+    found = []
+    for entry in sorted(os.listdir(directory or ".")):
+        m = re.fullmatch(regex, entry)
+        if m:
+            found.append((int(m.group(1)), os.path.join(directory, entry)))
+    return found
+
+
+def facts_of(info, grid="density"):
+    """The facts of `grid` in the parsed output of `gasvdb info --json` (None for a file
+    gasvdb did not bake), and the grid's entry."""
+    for g in info.get("grids", []):
+        if g.get("name") == grid:
+            return g.get("gasvdb"), g
+    return None, None
+
+
+def file_facts(exe, path, grid="density"):
+    """`facts_of` for the file at `path`, read by gasvdb."""
+    return facts_of(json.loads(run_gasvdb(exe, ["info", "--json", path])), grid)
+
+
+def to_blender(v, facts):
+    """A point or direction of the file (its units and axes) in Blender's frame."""
+    from mathutils import Vector
+
+    if facts and facts.get("up") == "z":
+        return Vector(v)
+    return Vector((v[0], -v[2], v[1]))
+
+
+def place_volume(obj, facts):
+    """Turns a Y-up file's volume object +90° about X (a Z-up file stays as it is)."""
+    if not (facts and facts.get("up") == "z"):
+        obj.rotation_euler = (math.pi / 2, 0.0, 0.0)
+
+
+def new_material(name):
+    """A material with an empty node tree and its output (Blender 4.2's `materials.new`
+    makes none: `use_nodes` does)."""
+    import bpy
+
+    mat = bpy.data.materials.new(name)
+    if mat.node_tree is None:
+        mat.use_nodes = True
+    nodes = mat.node_tree.nodes
+    nodes.clear()
+    out = nodes.new("ShaderNodeOutputMaterial")
+    return mat, nodes, mat.node_tree.links, out
+
+
+def gas_material(name, facts, mode="principled"):
+    """The gas's material.
+
+    - `principled`: a Principled Volume of Density value_to_extinction (1 for a render-ready
+      file), Color the albedo, anisotropy of the dominant lobe, no absorption colour;
+    - `lobes`: the exact medium, one Volume Scatter (Colour 1) per lobe of density
+      a·wᵢ·σt and a Volume Absorption of density (1 − a)·σt, σt the grid's values times
+      value_to_extinction: σt = τρ, σs = aτρ;
+    - `untouched`: a Principled Volume as Blender makes it (what a plain import renders).
+    """
+    mat, nodes, links, out = new_material(name)
+    if mode == "untouched" or not facts:
+        pv = nodes.new("ShaderNodeVolumePrincipled")
+        links.new(pv.outputs[0], out.inputs["Volume"])
+        return mat
+    albedo = float(facts["albedo"])
+    lobes = facts["phase"]
+    to_sigma = float(facts["value_to_extinction"])
+    if mode == "principled":
+        pv = nodes.new("ShaderNodeVolumePrincipled")
+        pv.inputs["Color"].default_value = (albedo, albedo, albedo, 1.0)
+        pv.inputs["Density"].default_value = to_sigma
+        pv.inputs["Anisotropy"].default_value = float(max(lobes, key=lambda l: l["weight"])["g"])
+        pv.inputs["Absorption Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+        links.new(pv.outputs[0], out.inputs["Volume"])
+        return mat
+    attr = nodes.new("ShaderNodeAttribute")
+    attr.attribute_name = "density"
+    parts = [(albedo * float(l["weight"]), float(l["g"]), True) for l in lobes]
+    if albedo < 1.0:
+        parts.append((1.0 - albedo, 0.0, False))
+    total = None
+    for weight, g, scatter in parts:
+        mul = nodes.new("ShaderNodeMath")
+        mul.operation = "MULTIPLY"
+        mul.inputs[1].default_value = to_sigma * weight
+        links.new(attr.outputs["Fac"], mul.inputs[0])
+        if scatter:
+            sh = nodes.new("ShaderNodeVolumeScatter")
+            sh.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+            sh.inputs["Anisotropy"].default_value = g
+        else:
+            sh = nodes.new("ShaderNodeVolumeAbsorption")
+            sh.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+        links.new(mul.outputs[0], sh.inputs["Density"])
+        if total is None:
+            total = sh
+        else:
+            add = nodes.new("ShaderNodeAddShader")
+            links.new(total.outputs[0], add.inputs[0])
+            links.new(sh.outputs[0], add.inputs[1])
+            total = add
+    links.new(total.outputs[0], out.inputs["Volume"])
+    return mat
+
+
+def add_lights(facts, collection, prefix=""):
+    """The preset's lights: a sun of strength max(E), colour E / max(E), angle 0; a point
+    light of power 4π·max(I) W, radius 0 (I already in file units). Returns the objects."""
+    import bpy
+
+    made = []
+    for spec in facts["lights"]:
+        intensity = spec["intensity"]
+        peak = max(max(intensity), 1e-12)
+        name = prefix + spec["name"]
+        if spec["type"] == "sun":
+            data = bpy.data.lights.new(name, "SUN")
+            data.energy = peak
+            data.angle = 0.0
+            lamp = bpy.data.objects.new(name, data)
+            d = to_blender(spec["direction"], facts).normalized()
+            lamp.rotation_euler = d.to_track_quat("-Z", "Y").to_euler()
+        else:
+            data = bpy.data.lights.new(name, "POINT")
+            data.energy = 4.0 * math.pi * peak
+            data.shadow_soft_size = 0.0
+            lamp = bpy.data.objects.new(name, data)
+            lamp.location = to_blender(spec["position"], facts)
+        data.color = tuple(c / peak for c in intensity)
+        collection.objects.link(lamp)
+        made.append(lamp)
+    return made
+
+
+def add_camera(facts, collection, scene, name="camera"):
+    """The preset's pinhole camera (vertical field of view) as the scene's camera, and its
+    image size as the render's."""
+    import bpy
+
+    c = facts["camera"]
+    data = bpy.data.cameras.new(name)
+    data.sensor_fit = "VERTICAL"
+    data.angle = math.radians(float(c["fov_deg"]))
+    cam = bpy.data.objects.new(name, data)
+    pos = to_blender(c["position"], facts)
+    target = to_blender(c["look_at"], facts)
+    cam.location = pos
+    cam.rotation_euler = (target - pos).to_track_quat("-Z", "Y").to_euler()
+    collection.objects.link(cam)
+    scene.camera = cam
+    scene.render.resolution_x = int(c["width"])
+    scene.render.resolution_y = int(c["height"])
+    scene.render.resolution_percentage = 100
+    return cam
+
+
+def ensure_world(scene, color=(0.0, 0.0, 0.0), replace=False):
+    """A world for the scene when it has none, or always with `replace` (Cycles renders no
+    volume without one): a background of `color`, strength 1 (0 for black)."""
+    import bpy
+
+    if scene.world is not None and not replace:
+        return scene.world
+    world = bpy.data.worlds.new("gasvdb world")
+    if world.node_tree is None:
+        world.use_nodes = True
+    bg = world.node_tree.nodes.get("Background")
+    if bg is not None:
+        bg.inputs["Color"].default_value = (*color, 1.0)
+        bg.inputs["Strength"].default_value = 1.0 if any(color) else 0.0
+    scene.world = world
+    return world
+
+
+def use_velocity(volume, scene, motion_blur=True):
+    """A loaded volume's `vel` grid (world units per second) as its velocity, with motion
+    blur on. False when there is none."""
+    if "vel" not in [g.name for g in volume.grids]:
+        return False
+    volume.velocity_grid = "vel"
+    volume.velocity_unit = "SECOND"
+    volume.velocity_scale = 1.0
+    scene.render.use_motion_blur = motion_blur
+    return True
