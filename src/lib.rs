@@ -55,6 +55,7 @@ mod light;
 pub mod limits;
 pub mod noise;
 mod occupancy;
+mod params;
 pub mod pipeline;
 pub mod preset;
 mod progress;
@@ -77,6 +78,7 @@ pub use field::{
 };
 pub use light::{Light, LightShape};
 pub use occupancy::Occupancy;
+pub use params::{Key, KeyInfo, Range, Type as KeyType, tidy_floats};
 pub use pipeline::{BakeOptions, Baked, DensityValues, JobError, bake_preset, write_vdb};
 pub use pipeline::{RenderJob, RenderOptions};
 pub use preset::{LoadedPreset, Override, load as load_preset, load_with as load_preset_with};

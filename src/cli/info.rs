@@ -3,11 +3,10 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use serde_json::{Value, json};
 
 use super::{CliError, output};
 use gasvdb::schema::META_PARAMETERS;
-use gasvdb::vdb::{self, FileGrid, VdbError, VdbFile};
+use gasvdb::vdb::{self, FileGrid, VdbError};
 
 /// Options of `gasvdb info`.
 #[derive(Debug, Args)]
@@ -29,7 +28,11 @@ pub fn run(args: &InfoArgs) -> Result<(), CliError> {
         other => CliError::bad_input(format!("{}: {other}", args.file.display())),
     })?;
     if args.json {
-        return output::json(&to_json(args, &file));
+        let info = gasvdb::pipeline::describe_file(&args.file.display().to_string(), &file);
+        return output::json(
+            &serde_json::to_value(&info)
+                .map_err(|e| CliError::failure(format!("writing JSON: {e}")))?,
+        );
     }
     output::line(format!(
         "{}: format {}, library {}.{}, {} grid{}, uuid {}",
@@ -45,20 +48,6 @@ pub fn run(args: &InfoArgs) -> Result<(), CliError> {
         describe(args, g)?;
     }
     Ok(())
-}
-
-/// Component-wise smallest and largest active vector.
-fn vector_range(t: &gasvdb::grid::Tree<glam::Vec3>) -> Option<(glam::Vec3, glam::Vec3)> {
-    let (mut lo, mut hi) = (glam::Vec3::INFINITY, glam::Vec3::NEG_INFINITY);
-    let mut any = false;
-    let mut see = |v: glam::Vec3| {
-        lo = lo.min(v);
-        hi = hi.max(v);
-        any = true;
-    };
-    t.visit_leaves(&mut |l| l.for_each_active(|_, v| see(v)));
-    t.visit_active_tiles(&mut |_, _, v| see(v));
-    any.then_some((lo, hi))
 }
 
 /// `grid NAME: TYPE, class CLASS, CODEC[, half floats]`.
@@ -98,7 +87,7 @@ fn describe_vector(
         t.leaf_count(),
         t.active_tile_count()
     ))?;
-    if let Some((lo, hi)) = vector_range(t) {
+    if let Some((lo, hi)) = gasvdb::pipeline::vector_range(t) {
         output::line(format!("  vectors: min {lo}, max {hi} (component-wise)"))?;
     }
     for (key, value) in grid.metadata.iter() {
@@ -183,91 +172,4 @@ fn describe(args: &InfoArgs, g: &FileGrid) -> Result<(), CliError> {
         }
     }
     Ok(())
-}
-
-/// A finite number as JSON, or `null`.
-fn number(v: f64) -> Value {
-    serde_json::Number::from_f64(v).map_or(Value::Null, Value::Number)
-}
-
-fn to_json(args: &InfoArgs, file: &VdbFile) -> Value {
-    let grids: Vec<Value> = file
-        .grids
-        .iter()
-        .map(|g| {
-            if let Some(v) = &g.vector {
-                let t = &v.grid.tree;
-                let range = vector_range(t);
-                let metadata: serde_json::Map<String, Value> = v
-                    .metadata
-                    .iter()
-                    .map(|(k, m)| (k.to_string(), Value::String(m.to_string())))
-                    .collect();
-                return json!({
-                    "name": v.name,
-                    "type": g.type_name,
-                    "read": true,
-                    "class": v.class().unwrap_or("unknown"),
-                    "codec": v.storage.codec.description(false),
-                    "half": v.storage.half,
-                    "active_voxels": t.active_voxel_count(),
-                    "leaves": t.leaf_count(),
-                    "active_tiles": t.active_tile_count(),
-                    "min": range.map(|r| r.0.to_array()),
-                    "max": range.map(|r| r.1.to_array()),
-                    "metadata": metadata,
-                });
-            }
-            let Some(grid) = &g.grid else {
-                return json!({
-                    "name": g.name,
-                    "type": g.type_name,
-                    "read": false,
-                    "skipped": g.skipped,
-                });
-            };
-            let s = grid.grid.stats();
-            let t = &grid.grid.transform;
-            let v3 = |v: glam::DVec3| json!([number(v.x), number(v.y), number(v.z)]);
-            let metadata: serde_json::Map<String, Value> = grid
-                .metadata
-                .iter()
-                .map(|(k, v)| (k.to_string(), Value::String(v.to_string())))
-                .collect();
-            let facts = gasvdb::pipeline::gas_facts(grid)
-                .and_then(|f| serde_json::to_value(f).ok())
-                .unwrap_or(Value::Null);
-            json!({
-                "gasvdb": facts,
-                "name": grid.name,
-                "type": g.type_name,
-                "read": true,
-                "class": grid.class().unwrap_or("unknown"),
-                "codec": grid.storage.codec.description(false),
-                "half": grid.storage.half,
-                "map": g.map_name,
-                "voxel_size": v3(t.voxel_size()),
-                "translation": v3(t.translation()),
-                "active_voxels": s.active_voxels,
-                "leaves": s.leaves,
-                "active_tiles": s.active_tiles,
-                "index_bbox": s.index_bbox.map(|(lo, hi)| json!([lo.to_array(), hi.to_array()])),
-                "world_bbox": s.world_bbox.map(|(lo, hi)| json!([v3(lo), v3(hi)])),
-                "min": s.min_max.map(|m| number(m.0 as f64)),
-                "max": s.min_max.map(|m| number(m.1 as f64)),
-                "nan_voxels": s.nan_voxels,
-                "infinite_voxels": s.infinite_voxels,
-                "background": number(grid.grid.tree.background() as f64),
-                "memory_bytes": s.memory_bytes,
-                "metadata": metadata,
-            })
-        })
-        .collect();
-    json!({
-        "file": args.file.display().to_string(),
-        "format": file.version,
-        "library": [file.library.0, file.library.1],
-        "uuid": file.uuid,
-        "grids": grids,
-    })
 }

@@ -16,11 +16,13 @@
 //! imports this module.
 
 mod facts;
+mod info;
 mod part;
 mod render;
 mod sequence;
 
 pub use facts::{GasFacts, gas_facts};
+pub use info::{FileInfo, GridInfo, Number, describe as describe_file, file_info, vector_range};
 pub use part::{bake_shard, merge_parts};
 pub use render::{
     Density, RenderJob, RenderOptions, RenderSummary, check_image_output, is_vdb, surfaces_of,

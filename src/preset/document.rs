@@ -18,6 +18,9 @@ pub struct Override {
     pub value: String,
     /// What the user typed, for messages: `--fov 40`.
     pub flag: String,
+    /// Where it was typed, for messages: `command line`, or a caller such as the Python
+    /// package's `set`.
+    pub source: String,
     /// Keys this one replaces: `grid.resolution` removes `grid.voxel_size`.
     pub removes: Vec<String>,
 }
@@ -29,7 +32,19 @@ impl Override {
             key: key.to_string(),
             value: value.into(),
             flag: flag.into(),
+            source: "command line".into(),
             removes: Vec::new(),
+        }
+    }
+
+    /// The same value given by a program rather than the command line: `source` names
+    /// where (`gasvdb.bake(set=…)`), and the message shows `key = value`.
+    pub fn from_caller(key: &str, value: impl Into<String>, source: &str) -> Self {
+        let value = value.into();
+        Self {
+            flag: format!("{key} = {value}"),
+            source: source.to_string(),
+            ..Self::new(key, value, "")
         }
     }
 
@@ -103,21 +118,26 @@ fn parse_path(key: &str) -> Result<Vec<Segment<'_>>, String> {
 }
 
 /// The document `source` with `overrides` applied in order; on failure the override and why.
-pub(super) fn merge(source: &str, overrides: &[Override]) -> Result<String, (Override, String)> {
-    let mut doc: DocumentMut = source
-        .parse()
-        .map_err(|e: toml_edit::TomlError| (overrides[0].clone(), e.message().to_string()))?;
+pub(super) fn merge(
+    source: &str,
+    overrides: &[Override],
+) -> Result<String, (Box<Override>, String)> {
+    let mut doc: DocumentMut = source.parse().map_err(|e: toml_edit::TomlError| {
+        (Box::new(overrides[0].clone()), e.message().to_string())
+    })?;
     for o in overrides {
-        let value: Value = o
-            .value
-            .parse()
-            .map_err(|_| (o.clone(), format!("`{}` is not a TOML value", o.value)))?;
+        let value: Value = o.value.parse().map_err(|_| {
+            (
+                Box::new(o.clone()),
+                format!("`{}` is not a TOML value", o.value),
+            )
+        })?;
         for r in &o.removes {
-            let path = parse_path(r).map_err(|e| (o.clone(), e))?;
+            let path = parse_path(r).map_err(|e| (Box::new(o.clone()), e))?;
             remove(doc.as_table_mut(), &path);
         }
-        let path = parse_path(&o.key).map_err(|e| (o.clone(), e))?;
-        set(doc.as_table_mut(), &path, value).map_err(|e| (o.clone(), e))?;
+        let path = parse_path(&o.key).map_err(|e| (Box::new(o.clone()), e))?;
+        set(doc.as_table_mut(), &path, value).map_err(|e| (Box::new(o.clone()), e))?;
     }
     Ok(doc.to_string())
 }

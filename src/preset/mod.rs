@@ -49,6 +49,7 @@
 //! parameters are the table in its file under `src/vdf/`.
 
 mod document;
+mod keys;
 mod validate;
 
 use std::fmt;
@@ -58,6 +59,7 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 pub use document::Override;
+pub use keys::schema;
 pub use validate::{Invalid, validate_view};
 
 use crate::aabb::Aabb;
@@ -700,7 +702,7 @@ fn parse_merged<T: serde::de::DeserializeOwned>(
     }
     let from_command_line = |o: &Override, key: Option<String>, message: String| {
         PresetError::Invalid(Box::new(InvalidPreset {
-            origin: format!("command line `{}`", o.flag),
+            origin: format!("{} `{}`", o.source, o.flag),
             position: None,
             key: key.or_else(|| Some(o.key.clone())),
             message,
@@ -708,7 +710,7 @@ fn parse_merged<T: serde::de::DeserializeOwned>(
     };
     let merged = document::merge(source, overrides)
         .map_err(|(o, message)| from_command_line(&o, None, message))?;
-    let merged_origin = format!("{origin} with the command line's values");
+    let merged_origin = format!("{origin} with the values given");
     match parse_document(&merged_origin, &merged, validate) {
         Ok(t) => Ok((t, merged)),
         Err(PresetError::Invalid(e)) => {

@@ -1,12 +1,17 @@
-//! The one validation of a scene description: every key's range, and the quantities the
-//! keys imply (voxels, leaves, noise-space coordinates, the largest density), checked
-//! against [`crate::limits`]. A failure is the dotted key and what was expected; the parser
-//! adds the file, line and column, or the command-line option that set the key.
+//! The one validation of a scene description: every key's own range from its section's
+//! table (`keys.rs`, and each model's under `src/vdf/`), then what the keys imply together
+//! (a box with its max above its min, voxels, leaves, noise-space coordinates, the largest
+//! density), checked against [`crate::limits`]. A failure is the dotted key and what was
+//! expected; the parser adds the file, line and column, or the command-line option that
+//! set the key.
 
 use glam::Vec3;
+use serde::Serialize;
 
+use super::keys;
 use super::{CameraSpec, LightKind, LightSpec, Preset, RenderSpec, SurfaceKind, SurfaceSpec, View};
 use crate::limits::*;
+use crate::params::Key;
 
 /// A failed check: the dotted key and what was expected.
 pub type Invalid = (String, String);
@@ -25,29 +30,11 @@ fn fail<T>(key: impl Into<String>, message: impl Into<String>) -> Result<T, Inva
     Err((key.into(), message.into()))
 }
 
-/// Checks that every component of a world position lies within [`MAX_WORLD_COORDINATE`].
-fn world_point(key: &str, p: [f32; 3]) -> Result<(), Invalid> {
-    match p.iter().position(|c| c.abs() > MAX_WORLD_COORDINATE) {
-        Some(i) => fail(
-            format!("{key}[{i}]"),
-            format!(
-                "expected world coordinates within ±{MAX_WORLD_COORDINATE:e}, found {}",
-                show(p[i])
-            ),
-        ),
-        None => Ok(()),
-    }
-}
-
-/// Checks colour or intensity components: `0 ≤ c ≤` [`MAX_RADIANCE`].
-fn radiance(key: &str, c: [f32; 3]) -> Result<(), Invalid> {
-    match c.iter().position(|v| !(0.0..=MAX_RADIANCE).contains(v)) {
-        Some(i) => fail(
-            format!("{key}[{i}]"),
-            format!("expected 0 to {MAX_RADIANCE:e}, found {}", show(c[i])),
-        ),
-        None => Ok(()),
-    }
+/// Checks a section's keys against its table: `value` serialised, each key's range.
+fn table<T: Serialize>(prefix: &str, value: &T, keys: &[Key]) -> Result<(), Invalid> {
+    let v = toml::Value::try_from(value)
+        .map_err(|e| (prefix.to_string(), format!("cannot read the section: {e}")))?;
+    crate::params::check(prefix, &v, keys)
 }
 
 impl Preset {
@@ -80,8 +67,7 @@ impl Preset {
 
     fn validate_object(&self) -> Result<(), Invalid> {
         let o = &self.object;
-        world_point("object.bounds_min", o.bounds_min)?;
-        world_point("object.bounds_max", o.bounds_max)?;
+        table("object", o, keys::OBJECT)?;
         let bounds = self.bounds();
         if bounds.is_empty() || bounds.size().min_element() <= 0.0 {
             return fail(
@@ -89,25 +75,6 @@ impl Preset {
                 format!(
                     "expected bounds_max above bounds_min on every axis (a non-empty box), found {:?} .. {:?}",
                     o.bounds_min, o.bounds_max
-                ),
-            );
-        }
-        if let Some(i) = o.noise_scale.iter().position(|s| *s == 0.0) {
-            return fail(
-                format!("object.noise_scale[{i}]"),
-                "expected a non-zero scale",
-            );
-        }
-        if let Some(i) = o
-            .noise_translation
-            .iter()
-            .position(|t| t.abs() > MAX_NOISE_COORDINATE)
-        {
-            return fail(
-                format!("object.noise_translation[{i}]"),
-                format!(
-                    "expected noise-space coordinates within ±{MAX_NOISE_COORDINATE:e}, found {}",
-                    show(o.noise_translation[i])
                 ),
             );
         }
@@ -125,30 +92,17 @@ impl Preset {
                 ),
             );
         }
-        if let Some(p) = o.pixel_size
-            && !(p.is_finite() && p >= MIN_PIXEL_SIZE)
-        {
-            return fail(
-                "object.pixel_size",
-                format!("expected a pixel size >= {MIN_PIXEL_SIZE:e} (noise units), found {p}"),
-            );
-        }
         Ok(())
     }
 
     fn validate_grid(&self) -> Result<(), Invalid> {
+        table("grid", &self.grid, keys::GRID)?;
         let longest = self.bounds().size().max_element();
         let voxel = match (self.grid.resolution, self.grid.voxel_size) {
             (Some(_), Some(_)) => {
                 return fail(
                     "grid.voxel_size",
                     "give either grid.resolution or grid.voxel_size, not both",
-                );
-            }
-            (Some(r), None) if !(MIN_RESOLUTION..=MAX_RESOLUTION).contains(&r) => {
-                return fail(
-                    "grid.resolution",
-                    format!("expected {MIN_RESOLUTION} to {MAX_RESOLUTION}, found {r}"),
                 );
             }
             (None, Some(v)) => {
@@ -222,44 +176,14 @@ impl Preset {
 impl Preset {
     fn validate_animation(&self) -> Result<(), Invalid> {
         let a = &self.animation;
-        if let Some(fps) = a.fps
-            && !(fps > 0.0 && fps <= MAX_FPS)
-        {
-            return fail(
-                "animation.fps",
-                format!("expected 0 < fps <= {MAX_FPS}, found {}", show(fps)),
-            );
-        }
+        table("animation", a, keys::ANIMATION)?;
         if let Some([first, last]) = a.frames
-            && !(first >= 1 && first <= last && last <= MAX_FRAME)
+            && first > last
         {
             return fail(
                 "animation.frames",
                 format!(
                     "expected [first, last] with 1 <= first <= last <= {MAX_FRAME}, found [{first}, {last}]"
-                ),
-            );
-        }
-        if let Some(e) = a.evolution
-            && !(0.0..=MAX_NOISE_SPEED).contains(&e)
-        {
-            return fail(
-                "animation.evolution",
-                format!(
-                    "expected 0 to {MAX_NOISE_SPEED} noise units per second, found {}",
-                    show(e)
-                ),
-            );
-        }
-        let velocity = self.velocity();
-        if let Some(i) =
-            (0..3).find(|&i| velocity[i].is_nan() || velocity[i].abs() > MAX_NOISE_SPEED)
-        {
-            return fail(
-                format!("animation.velocity[{i}]"),
-                format!(
-                    "expected a speed within ±{MAX_NOISE_SPEED} noise units per second, found {}",
-                    show(velocity[i])
                 ),
             );
         }
@@ -322,6 +246,7 @@ pub fn validate_view(
     let mut names = std::collections::HashSet::new();
     for (i, light) in lights.iter().enumerate() {
         let key = |k: &str| format!("light[{i}].{k}");
+        table(&format!("light[{i}]"), light, keys::LIGHT)?;
         if light.name.is_empty() || !names.insert(light.name.as_str()) {
             return fail(
                 key("name"),
@@ -345,13 +270,11 @@ pub fn validate_view(
                         "a point light has no direction (it shines every way)",
                     );
                 }
-                match light.position {
-                    Some(p) => world_point(&key("position"), p)?,
-                    None => return fail(key("position"), "a point light needs a position"),
+                if light.position.is_none() {
+                    return fail(key("position"), "a point light needs a position");
                 }
             }
         }
-        radiance(&key("intensity"), light.intensity)?;
     }
     for (i, surface) in surfaces.iter().enumerate() {
         surface.validate(&|k: &str| format!("surface[{i}].{k}"))?;
@@ -361,14 +284,7 @@ pub fn validate_view(
 }
 
 fn validate_camera(c: &CameraSpec) -> Result<(), Invalid> {
-    for (key, side) in [("camera.width", c.width), ("camera.height", c.height)] {
-        if !(1..=MAX_IMAGE_SIDE).contains(&side) {
-            return fail(
-                key,
-                format!("expected 1 to {MAX_IMAGE_SIDE} pixels, found {side}"),
-            );
-        }
-    }
+    table("camera", c, keys::CAMERA)?;
     let pixels = c.width as u64 * c.height as u64;
     if pixels > MAX_PIXELS {
         return fail(
@@ -379,17 +295,6 @@ fn validate_camera(c: &CameraSpec) -> Result<(), Invalid> {
             ),
         );
     }
-    if !(c.fov_deg > 0.0 && c.fov_deg < MAX_FOV_DEG) {
-        return fail(
-            "camera.fov_deg",
-            format!(
-                "expected 0 < fov_deg < {MAX_FOV_DEG} degrees, found {}",
-                c.fov_deg
-            ),
-        );
-    }
-    world_point("camera.position", c.position)?;
-    world_point("camera.look_at", c.look_at)?;
     let forward = Vec3::from(c.look_at) - Vec3::from(c.position);
     if forward.length() == 0.0 {
         return fail(
@@ -407,18 +312,7 @@ fn validate_camera(c: &CameraSpec) -> Result<(), Invalid> {
 }
 
 fn validate_render(r: &RenderSpec) -> Result<(), Invalid> {
-    if !(0.0..=MAX_EXTINCTION).contains(&r.extinction) {
-        return fail(
-            "render.extinction",
-            format!("expected 0 to {MAX_EXTINCTION:e}, found {}", r.extinction),
-        );
-    }
-    if !(0.0..=1.0).contains(&r.albedo) {
-        return fail(
-            "render.albedo",
-            format!("expected 0 to 1, found {}", r.albedo),
-        );
-    }
+    table("render", r, keys::RENDER)?;
     if r.phase.is_empty() {
         return fail("render.phase", "expected at least one lobe");
     }
@@ -441,70 +335,6 @@ fn validate_render(r: &RenderSpec) -> Result<(), Invalid> {
         return fail(
             "render.phase",
             format!("expected lobe weights summing to 1, found {total}"),
-        );
-    }
-    radiance("render.ambient", r.ambient)?;
-    radiance("render.background", r.background)?;
-    if !(0.0..=MAX_EXTINCTION).contains(&r.background_attenuation) {
-        return fail(
-            "render.background_attenuation",
-            format!(
-                "expected 0 to {MAX_EXTINCTION:e} per world unit, found {}",
-                r.background_attenuation
-            ),
-        );
-    }
-    if !(-MAX_EXPOSURE_STOPS..=MAX_EXPOSURE_STOPS).contains(&r.exposure) {
-        return fail(
-            "render.exposure",
-            format!(
-                "expected -{MAX_EXPOSURE_STOPS} to {MAX_EXPOSURE_STOPS} stops, found {}",
-                r.exposure
-            ),
-        );
-    }
-    if !(1..=MAX_SPP).contains(&r.spp) {
-        return fail(
-            "render.spp",
-            format!("expected 1 to {MAX_SPP} samples per pixel, found {}", r.spp),
-        );
-    }
-    for (key, step) in [
-        ("render.step", r.step),
-        ("render.shadow_step", r.shadow_step),
-    ] {
-        if let Some(s) = step
-            && !(s.is_finite() && s > 0.0)
-        {
-            return fail(key, format!("expected a step > 0, found {s}"));
-        }
-    }
-    if !(0.0..1.0).contains(&r.min_transmittance) {
-        return fail(
-            "render.min_transmittance",
-            format!(
-                "expected 0 <= min_transmittance < 1, found {}",
-                r.min_transmittance
-            ),
-        );
-    }
-    if let Some(n) = r.shadow_resolution
-        && !(MIN_SHADOW_RESOLUTION..=MAX_SHADOW_RESOLUTION).contains(&n)
-    {
-        return fail(
-            "render.shadow_resolution",
-            format!(
-                "expected {MIN_SHADOW_RESOLUTION} to {MAX_SHADOW_RESOLUTION} points per axis, found {n}"
-            ),
-        );
-    }
-    if r.shadow_tolerance.is_nan() || r.shadow_tolerance <= 0.0 || r.shadow_tolerance >= 1.0 {
-        return fail(
-            "render.shadow_tolerance",
-            format!(
-                "expected 0 < shadow_tolerance < 1 (a relative error), found {}",
-                r.shadow_tolerance
-            ),
         );
     }
     Ok(())
@@ -580,38 +410,7 @@ impl SurfaceSpec {
                 );
             }
         }
-        world_point(&key("position"), self.position)?;
-        if let Some(i) = self.rotation_deg.iter().position(|a| a.abs() > 1.0e4) {
-            return fail(
-                key(&format!("rotation_deg[{i}]")),
-                format!(
-                    "expected an angle within ±10000 degrees, found {}",
-                    self.rotation_deg[i]
-                ),
-            );
-        }
-        let length = |name: &str, v: Option<f32>| match v {
-            Some(x) if !(x > 0.0 && x <= MAX_WORLD_COORDINATE) => fail(
-                key(name),
-                format!("expected a length > 0 and <= {MAX_WORLD_COORDINATE:e}, found {x}"),
-            ),
-            _ => Ok(()),
-        };
-        length("scale", Some(self.scale))?;
-        length("radius", self.radius)?;
-        length("height", self.height)?;
-        length("major_radius", self.major_radius)?;
-        length("minor_radius", self.minor_radius)?;
-        length("wall", self.wall)?;
-        length("saucer_radius", self.saucer_radius)?;
-        for (name, v) in [("half_extents", self.half_extents.map(|h| h.to_vec()))]
-            .into_iter()
-            .chain([("size", self.size.map(|s| s.to_vec()))])
-        {
-            for x in v.into_iter().flatten() {
-                length(name, Some(x))?;
-            }
-        }
+        table(key("").trim_end_matches('.'), self, keys::SURFACE)?;
         if let (Some(i), Some(r)) = (self.inner_radius, self.radius)
             && !(0.0..r).contains(&i)
         {
@@ -654,23 +453,6 @@ impl SurfaceSpec {
                     ),
                 );
             }
-        }
-        let colours = [("color", Some(self.color)), ("tea_color", self.tea_color)]
-            .into_iter()
-            .chain([("table_color", self.table_color)]);
-        for (name, c) in colours {
-            if let Some(c) = c {
-                radiance(&key(name), c)?;
-            }
-        }
-        if !(0.0..=MAX_RADIANCE).contains(&self.specular)
-            || self.shininess.is_nan()
-            || self.shininess < 0.0
-        {
-            return fail(
-                key("specular"),
-                "expected specular from 0 and shininess >= 0",
-            );
         }
         Ok(())
     }

@@ -15,8 +15,9 @@
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use super::{ParamError, Vdf, non_negative, positive};
+use super::{POWER_EVAL_KEY, ParamError, Vdf, check_keys, exponent_key, max_density_key};
 use crate::noise::Turbulence;
+use crate::params::{Key, Range, Type, key};
 use crate::shaping::{PowerEval, PowerFunction, sine_veins};
 
 /// How the turbulence is shaped before the power function.
@@ -56,10 +57,23 @@ impl Default for BasicGasParams {
 }
 
 impl BasicGasParams {
+    /// The parameter table (the module's table, for the validation and the schema).
+    pub const KEYS: &'static [Key] = &[
+        max_density_key("maximum density of the gas (parms[1]; Figure 7.1 uses 0.57)"),
+        exponent_key("exponent of the power function (parms[2]): higher gives more contrast"),
+        key(
+            "shaping",
+            Type::Choice(&["power", "sine"]),
+            Range::Finite,
+            "",
+            "power, or sine veins (1 + sin(turb·5π)) / 2 first",
+        ),
+        POWER_EVAL_KEY,
+    ];
+
     /// Checks the ranges: `max_density >= 0`, `exponent > 0`, both finite.
     pub fn validate(&self) -> Result<(), ParamError> {
-        non_negative("max_density", self.max_density)?;
-        positive("exponent", self.exponent)
+        check_keys(self, Self::KEYS)
     }
 }
 

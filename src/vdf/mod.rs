@@ -23,6 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::aabb::Aabb;
 use crate::noise::Turbulence;
+use crate::params::{Key, Type};
 
 pub use basic_gas::{BasicGas, BasicGasParams, Shaping};
 pub use patchy_fog::PatchyFogParams;
@@ -57,55 +58,57 @@ pub trait Vdf: Send + Sync {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("{key}: {message}")]
 pub struct ParamError {
-    /// The parameter's key, e.g. `exponent`.
-    pub key: &'static str,
+    /// The parameter's key, e.g. `exponent` or `center[1]`.
+    pub key: String,
     /// What was expected.
     pub message: String,
 }
 
 impl ParamError {
-    pub(crate) fn new(key: &'static str, message: impl Into<String>) -> Self {
+    pub(crate) fn new(key: &str, message: impl Into<String>) -> Self {
         Self {
-            key,
+            key: key.to_string(),
             message: message.into(),
         }
     }
 }
 
-/// Checks that `value` is finite and `>= 0`.
-pub(crate) fn non_negative(key: &'static str, value: f32) -> Result<(), ParamError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(ParamError::new(
-            key,
-            format!("expected a finite number >= 0, found {value}"),
-        ))
-    }
+/// Checks every key of `params` against its table `keys` ([`crate::params::check`]).
+pub(crate) fn check_keys<T: Serialize>(params: &T, keys: &[Key]) -> Result<(), ParamError> {
+    let value = toml::Value::try_from(params)
+        .map_err(|e| ParamError::new("", format!("cannot read the parameters: {e}")))?;
+    crate::params::check("", &value, keys).map_err(|(key, message)| ParamError { key, message })
 }
 
-/// Checks that `value` is finite and `> 0`.
-pub(crate) fn positive(key: &'static str, value: f32) -> Result<(), ParamError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(ParamError::new(
-            key,
-            format!("expected a finite number > 0, found {value}"),
-        ))
-    }
+/// The `power_eval` key of the powered models: [`PowerEval`](crate::shaping::PowerEval).
+pub(crate) const POWER_EVAL_KEY: Key = crate::params::key(
+    "power_eval",
+    Type::Choice(&["table", "exact"]),
+    crate::params::Range::Finite,
+    "",
+    "the chapter's pow_table, or exact powf",
+);
+
+/// The `max_density` key of the powered models (`parms[1]`), described by `doc`.
+pub(crate) const fn max_density_key(doc: &'static str) -> Key {
+    crate::params::key(
+        "max_density",
+        Type::Float,
+        crate::params::Range::AtLeast(0.0),
+        "",
+        doc,
+    )
 }
 
-/// Checks that `value` is finite.
-pub(crate) fn finite(key: &'static str, value: f32) -> Result<(), ParamError> {
-    if value.is_finite() {
-        Ok(())
-    } else {
-        Err(ParamError::new(
-            key,
-            format!("expected a finite number, found {value}"),
-        ))
-    }
+/// The `exponent` key of the powered models (`parms[2]`), described by `doc`.
+pub(crate) const fn exponent_key(doc: &'static str) -> Key {
+    crate::params::key(
+        "exponent",
+        Type::Float,
+        crate::params::Range::Above(0.0),
+        "",
+        doc,
+    )
 }
 
 /// Which model, with its parameters: the `[model.NAME]` table of a preset.
@@ -131,6 +134,36 @@ impl ModelSpec {
             ModelSpec::Steam(_) => "steam",
             ModelSpec::SmokeColumn(_) => "smoke_column",
         }
+    }
+
+    /// Each model's name, parameter table and defaults (its `Default`, as TOML): the
+    /// `model.NAME` sections of the schema.
+    pub fn sections() -> Vec<(&'static str, &'static [Key], toml::Value)> {
+        let toml = |v: Result<toml::Value, toml::ser::Error>| {
+            v.unwrap_or(toml::Value::Table(Default::default()))
+        };
+        vec![
+            (
+                "basic_gas",
+                BasicGasParams::KEYS,
+                toml(toml::Value::try_from(BasicGasParams::default())),
+            ),
+            (
+                "patchy_fog",
+                PatchyFogParams::KEYS,
+                toml(toml::Value::try_from(PatchyFogParams::default())),
+            ),
+            (
+                "steam",
+                SteamParams::KEYS,
+                toml(toml::Value::try_from(SteamParams::default())),
+            ),
+            (
+                "smoke_column",
+                SmokeColumnParams::KEYS,
+                toml(toml::Value::try_from(SmokeColumnParams::default())),
+            ),
+        ]
     }
 
     /// Checks every parameter's range.

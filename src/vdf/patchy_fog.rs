@@ -11,7 +11,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{BasicGasParams, ParamError, Shaping};
+use super::{
+    BasicGasParams, POWER_EVAL_KEY, ParamError, Shaping, check_keys, exponent_key, max_density_key,
+};
+use crate::params::Key;
 use crate::shaping::PowerEval;
 
 /// Parameters of patchy fog; see the module's table.
@@ -47,9 +50,16 @@ impl PatchyFogParams {
         }
     }
 
+    /// The parameter table.
+    pub const KEYS: &'static [Key] = &[
+        max_density_key("denseness of the fog (parms[1])"),
+        exponent_key("patchiness (parms[2]): lower values give more continuous fog"),
+        POWER_EVAL_KEY,
+    ];
+
     /// Checks the ranges, as for `basic_gas`.
     pub fn validate(&self) -> Result<(), ParamError> {
-        self.as_basic_gas().validate()
+        check_keys(self, Self::KEYS)
     }
 }
 

@@ -26,9 +26,10 @@
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use super::{ParamError, Vdf, finite, non_negative, positive};
+use super::{ParamError, Vdf, check_keys};
 use crate::aabb::Aabb;
 use crate::noise::Turbulence;
+use crate::params::{Key, Range, Type, key};
 use crate::shaping::ease;
 
 /// Turbulence above which the turbulence added to the height is positive.
@@ -103,11 +104,7 @@ impl Default for SmokeColumnParams {
 impl SmokeColumnParams {
     /// Checks the ranges: the ramp must end above where it starts, radii are positive.
     pub fn validate(&self) -> Result<(), ParamError> {
-        non_negative("density_scale", self.density_scale)?;
-        positive("zero_density_height", self.zero_density_height)?;
-        non_negative("turbulence_start_height", self.turbulence_start_height)?;
-        positive("max_turbulence_height", self.max_turbulence_height)?;
-        non_negative("ramp_start_height", self.ramp_start_height)?;
+        check_keys(self, Self::KEYS)?;
         if self.ramp_start_height >= self.zero_density_height {
             return Err(ParamError::new(
                 "ramp_start_height",
@@ -117,13 +114,89 @@ impl SmokeColumnParams {
                 ),
             ));
         }
-        finite("bottom_y", self.bottom_y)?;
-        positive("radius", self.radius)?;
-        non_negative("swirl_radius", self.swirl_radius)?;
-        finite("swirl_angle_deg", self.swirl_angle_deg)?;
-        finite("bottom_x", self.bottom_x)?;
-        finite("bottom_z", self.bottom_z)
+        Ok(())
     }
+
+    /// The parameter table (Table 7.2).
+    pub const KEYS: &'static [Key] = &[
+        key(
+            "density_scale",
+            Type::Float,
+            Range::AtLeast(0.0),
+            "",
+            "density scaling factor (parms[1])",
+        ),
+        key(
+            "zero_density_height",
+            Type::Float,
+            Range::Above(0.0),
+            "world units",
+            "height for 0 density, the end of the ramp (parms[2])",
+        ),
+        key(
+            "turbulence_start_height",
+            Type::Float,
+            Range::AtLeast(0.0),
+            "world units",
+            "height to start adding turbulence (parms[3])",
+        ),
+        key(
+            "max_turbulence_height",
+            Type::Float,
+            Range::Above(0.0),
+            "world units",
+            "height (length) for maximum turbulence (parms[4])",
+        ),
+        key(
+            "ramp_start_height",
+            Type::Float,
+            Range::AtLeast(0.0),
+            "world units",
+            "height to start ramping the density off (parms[5])",
+        ),
+        key(
+            "bottom_y",
+            Type::Float,
+            Range::Finite,
+            "world units",
+            "world y of the column's bottom (parms[6])",
+        ),
+        key(
+            "radius",
+            Type::Float,
+            Range::Above(0.0),
+            "world units",
+            "radius of the column (parms[8])",
+        ),
+        key(
+            "swirl_radius",
+            Type::Float,
+            Range::AtLeast(0.0),
+            "world units",
+            "maximum radius of swirling (parms[9])",
+        ),
+        key(
+            "swirl_angle_deg",
+            Type::Float,
+            Range::Finite,
+            "degrees",
+            "angle of the helical swirl (theta_swirl)",
+        ),
+        key(
+            "bottom_x",
+            Type::Float,
+            Range::Finite,
+            "world units",
+            "world x of the column's axis",
+        ),
+        key(
+            "bottom_z",
+            Type::Float,
+            Range::Finite,
+            "world units",
+            "world z of the column's axis",
+        ),
+    ];
 }
 
 /// The smoke column model.

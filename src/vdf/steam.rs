@@ -39,9 +39,10 @@
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use super::{ParamError, Vdf, finite, non_negative, positive};
+use super::{POWER_EVAL_KEY, ParamError, Vdf, check_keys, exponent_key, max_density_key};
 use crate::aabb::Aabb;
 use crate::noise::Turbulence;
+use crate::params::{Key, Range, Type, key};
 use crate::shaping::{OffsetTable, PowerEval, PowerFunction, RAMP_SIZE, RampTable};
 
 /// The fraction of the squared radius beyond which the spherical falloff starts.
@@ -97,11 +98,7 @@ impl Default for SteamParams {
 impl SteamParams {
     /// Checks the ranges; the height falloff must end above where it starts.
     pub fn validate(&self) -> Result<(), ParamError> {
-        non_negative("max_density", self.max_density)?;
-        positive("exponent", self.exponent)?;
-        non_negative("falloff_jitter", self.falloff_jitter)?;
-        non_negative("height_falloff_start", self.height_falloff_start)?;
-        positive("height_falloff_end", self.height_falloff_end)?;
+        check_keys(self, Self::KEYS)?;
         if self.height_falloff_end <= self.height_falloff_start {
             return Err(ParamError::new(
                 "height_falloff_end",
@@ -111,12 +108,71 @@ impl SteamParams {
                 ),
             ));
         }
-        non_negative("height_jitter", self.height_jitter)?;
-        for c in self.center {
-            finite("center", c)?;
-        }
-        positive("radius", self.radius)
+        Ok(())
     }
+
+    /// The parameter table (Table 7.1).
+    pub const KEYS: &'static [Key] = &[
+        max_density_key("maximum density of the steam (parms[1])"),
+        exponent_key("exponent of the power function (parms[2])"),
+        key(
+            "falloff_jitter",
+            Type::Float,
+            Range::AtLeast(0.0),
+            "radii²",
+            "randomness added to the squared distance of the spherical falloff (parms[3])",
+        ),
+        key(
+            "height_falloff_start",
+            Type::Float,
+            Range::AtLeast(0.0),
+            "radii",
+            "height above the centre where the height falloff starts (parms[4])",
+        ),
+        key(
+            "height_falloff_end",
+            Type::Float,
+            Range::Above(0.0),
+            "radii",
+            "height above the centre where it reaches 0",
+        ),
+        key(
+            "height_jitter",
+            Type::Float,
+            Range::AtLeast(0.0),
+            "world units",
+            "randomness added to the height before the falloff",
+        ),
+        key(
+            "center",
+            Type::Vec3,
+            Range::Finite,
+            "world units",
+            "centre of both falloffs: the top of the tea",
+        ),
+        key(
+            "radius",
+            Type::Float,
+            Range::Above(0.0),
+            "world units",
+            "radius of both falloffs",
+        ),
+        key(
+            "spherical_falloff",
+            Type::Bool,
+            Range::Finite,
+            "",
+            "apply the cosine falloff beyond 25 % of the squared radius",
+        ),
+        key(
+            "height_falloff",
+            Type::Bool,
+            Range::Finite,
+            "",
+            "apply the exponential falloff with height",
+        ),
+        POWER_EVAL_KEY,
+    ];
 }
 
 /// The steam model.

@@ -28,6 +28,8 @@ pub enum Tool {
     VdbToolCommand,
     /// Slurm 22.05 and munge, run as root.
     Slurm,
+    /// Python 3.11 with maturin, ziglang and pytest (builds and tests the Python package).
+    Wheel,
 }
 
 impl Tool {
@@ -38,6 +40,16 @@ impl Tool {
             .unwrap_or_default();
         match self {
             Tool::Bpy => python_with("bpy", "GASVDB_BPY_PYTHON", &venv),
+            Tool::Wheel => {
+                let wheel_venv = std::env::var("HOME")
+                    .map(|h| format!("{h}/.cache/gasvdb/venv-wheel/bin/python"))
+                    .unwrap_or_default();
+                python_with(
+                    "maturin, ziglang, pytest",
+                    "GASVDB_WHEEL_PYTHON",
+                    &wheel_venv,
+                )
+            }
             Tool::Mitsuba => python_with("mitsuba", "GASVDB_MITSUBA_PYTHON", &venv),
             Tool::PyOpenVdb => {
                 python_with("pyopenvdb", "GASVDB_PYOPENVDB_PYTHON", "/usr/bin/python3")

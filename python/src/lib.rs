@@ -1,0 +1,446 @@
+//! The native part of the Python package `gasvdb`: a thin layer over the gasvdb library,
+//! as the command line is. Every rule (ranges, budgets, outputs, frames) is the library's;
+//! this file turns Python values into the library's and its results and errors back:
+//!
+//! | Python | library |
+//! |---|---|
+//! | `presets()` | `preset::EMBEDDED`, each loaded |
+//! | `schema()` | `preset::schema()`: every key's type, default, range, unit and doc |
+//! | `preset(name, set=…)` | `preset::load_with`: the resolved preset as a dict |
+//! | `bake(preset, output, …)` | `pipeline::bake_file` / `pipeline::bake_sequence` → the summary `bake --json` prints |
+//! | `info(path)` | `pipeline::file_info`: what `info --json` prints |
+//! | `frame_path(pattern, frame)` | `pipeline::FramePattern` |
+//! | `GasvdbError` | `JobError`, `PresetError`: the command line's message |
+//!
+//! The work runs with the GIL released; a `progress(fraction)` callback is called from the
+//! worker threads from time to time (its `False` cancels the job).
+
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+use gasvdb::pipeline::{self, FramePattern, FrameRange, SequenceOptions};
+use gasvdb::preset::{self, Override};
+use gasvdb::{BakeOptions, Progress};
+use pyo3::exceptions::{PyException, PyTypeError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+
+pyo3::create_exception!(
+    gasvdb,
+    GasvdbError,
+    PyException,
+    "A gasvdb job failed: the message is the command line's for the same input."
+);
+
+/// The library's error as a `GasvdbError`.
+fn error(e: impl std::fmt::Display) -> PyErr {
+    GasvdbError::new_err(e.to_string())
+}
+
+/// Any Python value of a preset key as TOML: bool, int, float, str, or a list of them.
+fn toml_of(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    if v.is_instance_of::<PyBool>() {
+        Ok(toml::Value::Boolean(v.extract()?))
+    } else if v.is_instance_of::<PyInt>() {
+        Ok(toml::Value::Integer(v.extract()?))
+    } else if v.is_instance_of::<PyFloat>() {
+        Ok(toml::Value::Float(v.extract()?))
+    } else if v.is_instance_of::<PyString>() {
+        Ok(toml::Value::String(v.extract()?))
+    } else if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        v.try_iter()?
+            .map(|i| toml_of(&i?))
+            .collect::<PyResult<Vec<_>>>()
+            .map(toml::Value::Array)
+    } else if let Ok(seq) = v.try_iter() {
+        // Blender's vectors and colours iterate like sequences.
+        seq.map(|i| toml_of(&i?))
+            .collect::<PyResult<Vec<_>>>()
+            .map(toml::Value::Array)
+    } else {
+        Err(PyTypeError::new_err(format!(
+            "a preset value must be a bool, number, string or list of them, found {}",
+            v.get_type().name()?
+        )))
+    }
+}
+
+/// The `set` dict as overrides, checked by the library as `--set` is.
+fn overrides(set: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<Override>> {
+    let mut out = Vec::new();
+    for (k, v) in set.into_iter().flat_map(|d| d.iter()) {
+        let key: String = k
+            .extract()
+            .map_err(|_| PyTypeError::new_err("the keys of `set` are dotted preset keys (str)"))?;
+        let value = toml_of(&v)?;
+        out.push(Override::from_caller(&key, value.to_string(), "set"));
+    }
+    Ok(out)
+}
+
+/// A progress callback `progress(fraction) -> bool | None`, called at most every 50 ms (and
+/// at the end); `False` cancels. A bake's voxels are its first 60 %, its shadow tables the
+/// next 30 %, its writing the rest; a sequence's frames are its whole.
+struct Callback {
+    callback: Option<Py<PyAny>>,
+    sequence: bool,
+    total: AtomicU64,
+    done: AtomicU64,
+    stage: AtomicU32,
+    shown: Mutex<(Instant, f64)>,
+    cancelled: AtomicBool,
+    error: Mutex<Option<PyErr>>,
+}
+
+impl Callback {
+    fn new(callback: Option<Py<PyAny>>, sequence: bool) -> Self {
+        Callback {
+            callback,
+            sequence,
+            total: AtomicU64::new(0),
+            done: AtomicU64::new(0),
+            stage: AtomicU32::new(0),
+            shown: Mutex::new((Instant::now() - Duration::from_secs(1), 0.0)),
+            cancelled: AtomicBool::new(false),
+            error: Mutex::new(None),
+        }
+    }
+
+    /// The fraction of the whole job done.
+    fn fraction(&self) -> f64 {
+        let total = self.total.load(Ordering::Relaxed).max(1) as f64;
+        let part = (self.done.load(Ordering::Relaxed) as f64 / total).min(1.0);
+        if self.sequence {
+            return part;
+        }
+        let (start, width) = match self.stage.load(Ordering::Relaxed) {
+            0 => (0.0, 0.6),
+            1 => (0.6, 0.3),
+            _ => (0.9, 0.1),
+        };
+        start + width * part
+    }
+
+    /// Calls the callback with `fraction` unless it was called less than 50 ms ago (or
+    /// `force`); never with a smaller fraction than before.
+    fn report(&self, force: bool) {
+        let Some(cb) = &self.callback else {
+            return;
+        };
+        if self.cancelled.load(Ordering::Relaxed) {
+            return;
+        }
+        let fraction = {
+            let Ok(mut shown) = self.shown.lock() else {
+                return;
+            };
+            let f = self.fraction().max(shown.1);
+            if !force && shown.0.elapsed() < Duration::from_millis(50) {
+                return;
+            }
+            *shown = (Instant::now(), f);
+            f
+        };
+        let keep_going = Python::try_attach(|py| match cb.bind(py).call1((fraction,)) {
+            Ok(r) => !matches!(r.extract::<bool>(), Ok(false)),
+            Err(e) => {
+                if let Ok(mut slot) = self.error.lock() {
+                    slot.get_or_insert(e);
+                }
+                false
+            }
+        })
+        .unwrap_or(false);
+        if !keep_going {
+            self.cancelled.store(true, Ordering::Relaxed);
+        }
+    }
+
+    /// The callback's own exception, if it raised one.
+    fn take_error(&self) -> Option<PyErr> {
+        self.error.lock().ok().and_then(|mut e| e.take())
+    }
+}
+
+impl Progress for Callback {
+    fn begin(&self, total: u64) {
+        self.total.store(total, Ordering::Relaxed);
+        self.done.store(0, Ordering::Relaxed);
+        self.report(false);
+    }
+
+    fn advance(&self, n: u64) {
+        self.done.fetch_add(n, Ordering::Relaxed);
+        self.report(false);
+    }
+
+    fn phase(&self, label: &str, total: u64) {
+        let stage = if label.starts_with("shadow table") {
+            1
+        } else if label.starts_with("writing") {
+            2
+        } else {
+            0
+        };
+        self.stage.fetch_max(stage, Ordering::Relaxed);
+        self.begin(total);
+    }
+
+    fn cancelled(&self) -> bool {
+        self.cancelled.load(Ordering::Relaxed)
+    }
+}
+
+/// Runs `work` with the GIL released, on a pool of `threads` (all cores when `None`).
+fn detached<T: Send>(
+    py: Python<'_>,
+    threads: Option<usize>,
+    work: impl FnOnce() -> T + Send,
+) -> PyResult<T> {
+    py.detach(|| match threads {
+        None => Ok(work()),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map(|pool| pool.install(work))
+            .map_err(|e| e.to_string()),
+    })
+    .map_err(error)
+}
+
+/// The embedded presets: a dict each with `name`, `model` and `description`.
+#[pyfunction]
+fn presets(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    #[derive(serde::Serialize)]
+    struct Entry {
+        name: &'static str,
+        model: &'static str,
+        description: String,
+    }
+    let mut list = Vec::new();
+    for (name, _) in preset::EMBEDDED {
+        let p = preset::load(name).map_err(error)?.preset;
+        list.push(Entry {
+            name,
+            model: p.model.name(),
+            description: p.description,
+        });
+    }
+    Ok(pythonize::pythonize(py, &list)?)
+}
+
+/// Every preset key: a dict each with `key`, `section`, `name`, `type`, `choices`,
+/// `default`, `min`, `max`, `min_exclusive`, `max_exclusive`, `range`, `unit`, `doc` and
+/// `optional`, from the tables the validation checks against.
+#[pyfunction]
+fn schema(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    Ok(pythonize::pythonize(py, &preset::schema())?)
+}
+
+/// A preset (an embedded name or a file), with `set` merged in and validated, as a dict
+/// of its TOML; `animation` holds the effective `velocity` and `evolution` (the model's
+/// when the preset sets none), and `sampling` the voxel size and pixel size of its grid.
+#[pyfunction]
+#[pyo3(signature = (preset, *, set=None))]
+fn load<'py>(
+    py: Python<'py>,
+    preset: &str,
+    set: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let loaded = preset::load_with(preset, &overrides(set)?).map_err(error)?;
+    let p = &loaded.preset;
+    let mut value = toml::Value::try_from(p).map_err(error)?;
+    let sampling = p
+        .sampling(None)
+        .map_err(|(k, m)| error(format!("key `{k}`: {m}")))?;
+    if let Some(t) = value.as_table_mut() {
+        let mut animation = t
+            .get("animation")
+            .and_then(|a| a.as_table())
+            .cloned()
+            .unwrap_or_default();
+        let v = p.velocity();
+        let f = |x: f32| toml::Value::Float(f64::from(x));
+        animation.insert(
+            "velocity".into(),
+            toml::Value::Array(vec![f(v.x), f(v.y), f(v.z)]),
+        );
+        animation.insert("evolution".into(), f(p.evolution()));
+        animation.insert("fps".into(), f(p.animation.fps()));
+        let [a, b] = p.animation.frames();
+        animation.insert(
+            "frames".into(),
+            toml::Value::Array(vec![
+                toml::Value::Integer(a.into()),
+                toml::Value::Integer(b.into()),
+            ]),
+        );
+        t.insert("animation".into(), toml::Value::Table(animation));
+        let mut s = toml::Table::new();
+        s.insert("voxel_size".into(), f(sampling.voxel_size));
+        s.insert("pixel_size".into(), f(sampling.pixel_size));
+        t.insert("sampling".into(), toml::Value::Table(s));
+        t.insert("name".into(), toml::Value::String(loaded.name.clone()));
+    }
+    gasvdb::tidy_floats(&mut value);
+    Ok(pythonize::pythonize(py, &value)?)
+}
+
+/// Frames from `None` (a still), an int (one frame) or `(first, last[, step])`.
+fn frames_of(frames: Option<&Bound<'_, PyAny>>) -> PyResult<Option<FrameRange>> {
+    let Some(f) = frames else {
+        return Ok(None);
+    };
+    if f.is_none() {
+        return Ok(None);
+    }
+    let range = if let Ok(n) = f.extract::<u32>() {
+        FrameRange::single(n)
+    } else if let Ok((a, b)) = f.extract::<(u32, u32)>() {
+        FrameRange::new(a, b, 1)
+    } else if let Ok((a, b, s)) = f.extract::<(u32, u32, u32)>() {
+        FrameRange::new(a, b, s)
+    } else {
+        return Err(PyTypeError::new_err(
+            "frames is None, a frame number or (first, last[, step])",
+        ));
+    };
+    range.map(Some).map_err(error)
+}
+
+/// Bakes `preset` (an embedded name or a file) into `output` (`NAME.####.vdb` for
+/// frames), as `gasvdb bake` does, and returns the summary `bake --json` prints (for
+/// `frames`, the sequence's, with one summary per frame).
+///
+/// - `set`: preset keys and values (`{"model.smoke_column.density_scale": 0.5}`), merged
+///   in and validated as `--set` is;
+/// - `resolution`: `grid.resolution` (voxels along the longest axis);
+/// - `frames`: `None` (the still), a frame, or `(first, last[, step])`;
+/// - `up`: `"y"` or `"z"` (Blender); `shadows`: build shadow tables (a sidecar);
+/// - `progress(fraction)`: called from time to time; `False` cancels (`GasvdbError`);
+/// - `threads`: worker threads (default all cores); the file is the same for any number.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (preset, output, *, set=None, resolution=None, frames=None, up="y", shadows=true, progress=None, threads=None))]
+fn bake<'py>(
+    py: Python<'py>,
+    preset: &str,
+    output: PathBuf,
+    set: Option<&Bound<'py, PyDict>>,
+    resolution: Option<u32>,
+    frames: Option<&Bound<'py, PyAny>>,
+    up: &str,
+    shadows: bool,
+    progress: Option<Py<PyAny>>,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let mut keys = Vec::new();
+    if let Some(r) = resolution {
+        keys.push(
+            Override::from_caller("grid.resolution", r.to_string(), "resolution")
+                .removing("grid.voxel_size"),
+        );
+    }
+    keys.extend(overrides(set)?);
+    let loaded = preset::load_with(preset, &keys).map_err(error)?;
+    let up = match up {
+        "y" | "Y" => gasvdb::grid::UpAxis::Y,
+        "z" | "Z" => gasvdb::grid::UpAxis::Z,
+        other => return Err(error(format!("up is \"y\" or \"z\", found `{other}`"))),
+    };
+    let options = BakeOptions {
+        shadows: shadows.then_some(gasvdb::shadow::ShadowSource::Grid),
+        up,
+        ..BakeOptions::default()
+    };
+    let frames = frames_of(frames)?;
+    let callback = Callback::new(progress, frames.is_some());
+    let summary = detached(
+        py,
+        threads,
+        || -> Result<serde_json_free::Summary, gasvdb::JobError> {
+            let write = Default::default();
+            match frames {
+                None => {
+                    let (baked, written) =
+                        pipeline::bake_file(&loaded, &options, &output, &write, &callback)?;
+                    Ok(serde_json_free::Summary::Still(Box::new(baked.summary(
+                        &loaded.name,
+                        &output,
+                        &written,
+                    ))))
+                }
+                Some(range) => pipeline::bake_sequence(
+                    &loaded,
+                    &options,
+                    &FramePattern::new(&output),
+                    &range,
+                    &SequenceOptions {
+                        skip_existing: false,
+                        write,
+                    },
+                    &callback,
+                    &mut |_| {},
+                )
+                .map(serde_json_free::Summary::Sequence),
+            }
+        },
+    )?;
+    if let Some(e) = callback.take_error() {
+        return Err(e);
+    }
+    let summary = summary.map_err(error)?;
+    callback
+        .done
+        .store(callback.total.load(Ordering::Relaxed), Ordering::Relaxed);
+    callback.stage.store(2, Ordering::Relaxed);
+    callback.report(true);
+    if let Some(e) = callback.take_error() {
+        return Err(e);
+    }
+    Ok(pythonize::pythonize(py, &summary)?)
+}
+
+/// The summaries `bake` returns.
+mod serde_json_free {
+    use gasvdb::pipeline::{BakeSummary, SequenceReport};
+
+    /// A still's summary, or a sequence's.
+    #[derive(serde::Serialize)]
+    #[serde(untagged)]
+    pub(crate) enum Summary {
+        /// One file.
+        Still(Box<BakeSummary>),
+        /// Frames.
+        Sequence(SequenceReport<BakeSummary>),
+    }
+}
+
+/// What is in a `.vdb` file: the dict `gasvdb info --json` prints (grids, their counts,
+/// bounds, values, metadata, and for gasvdb's density grids the `gasvdb` facts an
+/// importer needs).
+#[pyfunction]
+fn info(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyAny>> {
+    let info = py.detach(|| pipeline::file_info(&path)).map_err(error)?;
+    Ok(pythonize::pythonize(py, &info)?)
+}
+
+/// The file of `frame` in `pattern`: each run of `#` is the frame number, zero-padded.
+#[pyfunction]
+fn frame_path(pattern: PathBuf, frame: u32) -> String {
+    FramePattern::new(pattern).path(frame).display().to_string()
+}
+
+#[pymodule]
+mod _native {
+    #[pymodule_export]
+    use super::{GasvdbError, bake, frame_path, info, load, presets, schema};
+
+    #[pymodule_init]
+    fn init(m: &pyo3::Bound<'_, pyo3::types::PyModule>) -> pyo3::PyResult<()> {
+        use pyo3::types::PyModuleMethods;
+        m.add("__version__", env!("CARGO_PKG_VERSION"))
+    }
+}

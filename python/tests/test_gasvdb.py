@@ -1,0 +1,133 @@
+"""The Python package against the command line: the same presets, schema, files, summaries,
+refusals and file descriptions. Run with `python -m pytest python/tests` in a Python that has
+the wheel installed, with GASVDB set to the gasvdb binary (tests/python.rs does both)."""
+import json
+import os
+import subprocess
+import threading
+import time
+
+import pytest
+
+import gasvdb
+
+GASVDB = os.environ.get("GASVDB", "gasvdb")
+
+
+def cli(*args, check=True):
+    out = subprocess.run([GASVDB, *args], capture_output=True, text=True)
+    if check:
+        assert out.returncode == 0, out.stderr
+    return out
+
+
+def test_presets_are_the_command_lines():
+    ours = gasvdb.presets()
+    theirs = json.loads(cli("presets", "--json").stdout)
+    assert [(p["name"], p["model"], p["description"]) for p in ours] == [
+        (p["name"], p["model"], p["description"]) for p in theirs
+    ]
+
+
+def test_schema_describes_every_key_of_every_preset():
+    schema = gasvdb.schema()
+    keys = {k["key"] for k in schema}
+    assert {"model.smoke_column.density_scale", "object.noise_scale", "animation.evolution", "grid.resolution"} <= keys
+    smoke = next(k for k in schema if k["key"] == "model.smoke_column.density_scale")
+    assert smoke["type"] == "float" and smoke["min"] == 0.0 and smoke["default"] == 0.93
+    fov = next(k for k in schema if k["key"] == "camera.fov_deg")
+    assert (fov["min"], fov["max"], fov["min_exclusive"], fov["max_exclusive"]) == (0.0, 180.0, True, True)
+    assert fov["unit"] == "degrees" and fov["doc"]
+    for p in gasvdb.presets():
+        preset = gasvdb.load(p["name"])
+        model = next(iter(preset["model"]))
+        for k in preset["model"][model]:
+            assert f"model.{model}.{k}" in keys, (p["name"], k)
+        for section in ("object", "camera", "render"):
+            for k in preset[section]:
+                assert f"{section}.{k}" in keys, (p["name"], section, k)
+
+
+def test_a_bake_is_the_command_lines_file_and_summary(tmp_path):
+    a, b = tmp_path / "py.vdb", tmp_path / "cli.vdb"
+    ours = gasvdb.bake("steam-teacup", a, resolution=24, set={"model.steam.exponent": 4.0})
+    theirs = json.loads(cli("bake", "steam-teacup", "--resolution", "24", "--set", "model.steam.exponent=4.0", "--json", "-o", str(b)).stdout)
+    assert a.read_bytes() == b.read_bytes()
+    assert (tmp_path / "py.shadows.vdb").read_bytes() == (tmp_path / "cli.shadows.vdb").read_bytes()
+    assert set(ours) == set(theirs)
+    for k in ("active_voxels", "leaves", "tiles", "evaluated_voxels", "shadow_tables", "shadow_resolution", "file_bytes", "sidecar_bytes", "voxel_size", "pixel_size"):
+        assert ours[k] == theirs[k], k
+
+
+def test_bad_values_are_refused_with_the_command_lines_words(tmp_path):
+    with pytest.raises(gasvdb.GasvdbError) as e:
+        gasvdb.bake("smoke-column", tmp_path / "x.vdb", set={"model.smoke_column.density_scale": -1.0})
+    theirs = cli("bake", "smoke-column", "--set", "model.smoke_column.density_scale=-1.0", "-o", str(tmp_path / "y.vdb"), check=False)
+    assert theirs.returncode == 2
+    core = str(e.value).split("key `", 1)[1]
+    assert core == theirs.stderr.strip().split("key `", 1)[1]
+    assert not (tmp_path / "x.vdb").exists()
+    with pytest.raises(gasvdb.GasvdbError, match="unknown preset"):
+        gasvdb.bake("no-such-gas", tmp_path / "x.vdb")
+    with pytest.raises(gasvdb.GasvdbError, match="grid.resolution"):
+        gasvdb.bake("smoke-column", tmp_path / "x.vdb", resolution=0)
+    with pytest.raises(TypeError):
+        gasvdb.bake("smoke-column", tmp_path / "x.vdb", set={"model.smoke_column.density_scale": object()})
+
+
+def test_frames_up_and_shadows(tmp_path):
+    r = gasvdb.bake("smoke-column", tmp_path / "s.####.vdb", resolution=24, frames=(1, 3), up="z", shadows=False)
+    assert [f["frame"] for f in r["frames"]] == [1, 2, 3] and r["skipped"] == 0
+    for f in (1, 2, 3):
+        assert (tmp_path / f"s.{f:04d}.vdb").exists()
+    assert not list(tmp_path.glob("*.shadows.vdb"))
+    info = gasvdb.info(tmp_path / "s.0002.vdb")
+    assert [g["name"] for g in info["grids"]] == ["density", "vel"]
+    assert info["grids"][0]["gasvdb"]["up"] == "z" and info["grids"][0]["gasvdb"]["frame"] == 2
+    one = gasvdb.bake("smoke-column", tmp_path / "one.####.vdb", resolution=24, frames=6)
+    assert [f["frame"] for f in one["frames"]] == [6]
+    with pytest.raises(gasvdb.GasvdbError, match="#"):
+        gasvdb.bake("smoke-column", tmp_path / "plain.vdb", resolution=24, frames=(1, 2))
+    assert gasvdb.frame_path("a/s.####.vdb", 7) == "a/s.0007.vdb"
+
+
+def test_info_is_the_command_lines(tmp_path):
+    p = tmp_path / "i.vdb"
+    gasvdb.bake("patchy-fog", p, resolution=16)
+    ours = gasvdb.info(p)
+    theirs = json.loads(cli("info", "--json", str(p)).stdout)
+    assert json.loads(json.dumps(ours)) == theirs
+
+
+def test_progress_is_reported_and_false_cancels(tmp_path):
+    seen = []
+    gasvdb.bake("smoke-column", tmp_path / "p.vdb", resolution=96, progress=lambda f: seen.append(f))
+    assert seen and seen[-1] == 1.0 and seen == sorted(seen)
+    with pytest.raises(gasvdb.GasvdbError, match="cancelled"):
+        gasvdb.bake("smoke-column", tmp_path / "c.vdb", resolution=96, progress=lambda f: False)
+    assert not (tmp_path / "c.vdb").exists()
+
+    def boom(f):
+        raise ValueError("from the callback")
+
+    with pytest.raises(ValueError, match="from the callback"):
+        gasvdb.bake("smoke-column", tmp_path / "e.vdb", resolution=48, progress=boom)
+
+
+def test_the_work_releases_the_gil(tmp_path):
+    ticks = 0
+    stop = False
+
+    def spin():
+        nonlocal ticks
+        while not stop:
+            ticks += 1
+
+    t = threading.Thread(target=spin)
+    t.start()
+    start = time.perf_counter()
+    gasvdb.bake("smoke-column", tmp_path / "g.vdb", resolution=128, shadows=False)
+    seconds = time.perf_counter() - start
+    stop = True
+    t.join()
+    assert ticks > 1000, f"the Python thread ran {ticks} times in {seconds:.2f} s"
