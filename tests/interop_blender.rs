@@ -325,18 +325,16 @@ fn the_blender_extension_installs_and_bakes_a_preset() {
     let py = bpy();
     let bin = env!("CARGO_BIN_EXE_gasvdb");
     let dir = temp_dir("extension");
-    let zip = dir.join("gasvdb_import.zip");
-    run(Command::new("bash")
-        .arg(root().join("tools/blender/build_extension.sh"))
-        .arg(&zip));
+    let _ = bin;
+    let zip = extension_zip(&dir);
     let home = dir.join("home");
     std::fs::create_dir_all(&home).unwrap();
     let files = dir.join("files");
     let out = run(Command::new(&py)
         .env("HOME", &home)
+        .env("PATH", "/usr/bin:/bin")
         .arg(root().join("tools/blender/try_extension.py"))
         .arg(&zip)
-        .arg(bin)
         .arg(&files)
         .args(["smoke-column", "64", "1", "2"]));
     let line = out
@@ -369,6 +367,11 @@ fn the_blender_extension_installs_and_bakes_a_preset() {
     );
     assert_eq!(v["lights"], serde_json::json!(["key"]), "{line}");
     assert_eq!(v["camera"], "smoke-column camera", "{line}");
+    assert_eq!(
+        v["scene"],
+        serde_json::json!({"frames": [1, 2], "fps": 24, "motion_blur": true, "world": true}),
+        "a sequence sets the scene to play it: {line}"
+    );
     assert!(
         v["error"]
             .to_string()
@@ -503,6 +506,160 @@ fn the_teacup_meshes_render_in_cycles_where_the_surfaces_are() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// The extension zip with the Python package bundled (`tools/blender/build_extension.sh`),
+/// built once for all the tests of this run; its staged folder beside it.
+fn extension_zip(dir: &std::path::Path) -> std::path::PathBuf {
+    static BUILT: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    let built = BUILT.get_or_init(|| {
+        let zip = root().join("target/test-extension/gasvdb-extension.zip");
+        let out = run(Command::new("bash")
+            .arg(root().join("tools/blender/build_extension.sh"))
+            .arg(&zip)
+            .env("GASVDB_WHEEL_PYTHON", Tool::Wheel.path()));
+        assert!(out.trim().ends_with("gasvdb-extension.zip"), "{out}");
+        zip
+    });
+    let copy = dir.join("gasvdb-extension.zip");
+    std::fs::copy(built, &copy).unwrap();
+    copy
+}
+
+/// The gas object as an artist uses it: installed offline with no gasvdb program anywhere,
+/// Blender's validator accepting its manifest; a property change re-bakes the preview into
+/// the same object, material and collection; the transform moves and sizes the gas; the
+/// final bake writes its frames beside the saved .blend and sets the scene to play them
+/// with motion blur; Cycles renders frame 2 as gasvdb renders it.
+fn the_gas_object_previews_live_and_bakes_its_frames() {
+    use gasvdb::render::Image;
+    use gasvdb::{binned, compare};
+    let py = bpy();
+    let dir = temp_dir("gas-object");
+    let zip = extension_zip(&dir);
+    // Blender's own check of the manifest (bl_pkg's blender_ext.py, strict).
+    let site = run(Command::new(&py).args([
+        "-c",
+        "import sysconfig; print(sysconfig.get_paths()['purelib'])",
+    ]));
+    let validator = std::path::Path::new(site.trim())
+        .join("bpy/5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py");
+    let checked = run(Command::new(&py).arg(&validator).arg("validate").arg(&zip));
+    assert!(checked.contains("Success"), "{checked}");
+    let home = dir.join("home");
+    std::fs::create_dir_all(&home).unwrap();
+    let cycles = dir.join("cycles.exr");
+    let out = run(Command::new(&py)
+        .env("HOME", &home)
+        .env("PATH", "/usr/bin:/bin")
+        .arg(root().join("tools/blender/try_gas_object.py"))
+        .arg(&zip)
+        .arg(dir.join("files"))
+        .arg("--render")
+        .arg("2")
+        .arg(&cycles)
+        .args(["160", "120", "64"]));
+    let line = out
+        .lines()
+        .find_map(|l| l.strip_prefix("GASVDB_JSON "))
+        .unwrap_or_else(|| panic!("no JSON line: {out}"));
+    eprintln!("{line}");
+    let v: serde_json::Value = serde_json::from_str(line).unwrap();
+    assert_eq!(v["online"], false, "{line}");
+    assert_eq!(v["enabled"], true, "{line}");
+    assert!(
+        v["package"].as_str().unwrap().contains("extensions/.local"),
+        "the bundled wheel's package is the one imported: {line}"
+    );
+    assert_eq!(v["objects"], serde_json::json!(["smoke-column"]), "{line}");
+    assert_eq!(v["volumes"], 1, "{line}");
+    assert_eq!(
+        v["materials"],
+        serde_json::json!(["gasvdb smoke-column"]),
+        "{line}"
+    );
+    assert_eq!(
+        v["collections"],
+        serde_json::json!(["gasvdb smoke-column"]),
+        "{line}"
+    );
+    let f = |x: &serde_json::Value| x.as_f64().unwrap();
+    let ratio = f(&v["max_after"]) / f(&v["max_before"]);
+    let want = 0.3 / f(&v["default_density_scale"]);
+    assert!(
+        (ratio - want).abs() < 1e-4,
+        "the reloaded grid's maximum scales with density_scale: {ratio} vs {want}"
+    );
+    // Moving by (1, 2, 3) moves the world bounds by it; doubling the scale doubles them.
+    let b = |key: &str, i: usize, k: usize| f(&v[key][i][k]);
+    for k in 0..3 {
+        let shift = [1.0, 2.0, 3.0][k];
+        for i in 0..2 {
+            assert!(
+                (b("bounds_moved", i, k) - b("bounds", i, k) - shift).abs() < 1e-4,
+                "{line}"
+            );
+            assert!(
+                (b("bounds_scaled", i, k) - 2.0 * b("bounds", i, k)).abs() < 1e-4,
+                "{line}"
+            );
+        }
+    }
+    assert!(
+        v["unsaved"]
+            .as_str()
+            .unwrap_or("")
+            .contains("save the .blend first"),
+        "{line}"
+    );
+    assert_eq!(v["bake_final"], serde_json::json!(["FINISHED"]), "{line}");
+    assert_eq!(
+        v["files"],
+        serde_json::json!([
+            "smoke-column.0001.vdb",
+            "smoke-column.0002.vdb",
+            "smoke-column.0003.vdb"
+        ]),
+        "{line}"
+    );
+    assert_eq!(v["scene_frames"], serde_json::json!([1, 3]), "{line}");
+    assert_eq!(v["motion_blur"], true, "{line}");
+    assert_eq!(v["frame_2_file"], "smoke-column.0002.vdb", "{line}");
+    assert_eq!(v["velocity_grid"], "vel", "{line}");
+    // Cycles' frame 2 against gasvdb's frame 2 of the same gas (the object's parameters).
+    let ours = dir.join("ours.exr");
+    run(Command::new(env!("CARGO_BIN_EXE_gasvdb"))
+        .args([
+            "render",
+            "smoke-column",
+            "--resolution",
+            "96",
+            "--frames",
+            "2",
+        ])
+        .args(["--set", "model.smoke_column.density_scale=0.3"])
+        .args(["--width", "160", "--height", "120", "--spp", "16"])
+        .args([
+            "--ambient",
+            "0,0,0",
+            "--background",
+            "0,0,0",
+            "--no-surfaces",
+            "-q",
+            "-o",
+        ])
+        .arg(&ours));
+    let read = |p: &std::path::Path| Image::from_exr(&std::fs::read(p).unwrap()).unwrap();
+    let d = compare(&binned(&read(&ours), 4), &binned(&read(&cycles), 4)).unwrap();
+    eprintln!(
+        "gas object frame 2: gasvdb vs Cycles binned PSNR {:.2} dB, mean ratio {:.4}",
+        d.psnr, d.mean_ratio
+    );
+    assert!(
+        d.psnr >= 35.0 && (d.mean_ratio - 1.0).abs() <= 0.02,
+        "{d:?}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 fn main() -> std::process::ExitCode {
     interop_main(&[
         (
@@ -527,8 +684,13 @@ fn main() -> std::process::ExitCode {
         ),
         (
             "the_blender_extension_installs_and_bakes_a_preset",
-            &[Tool::Bpy],
+            &[Tool::Bpy, Tool::Wheel],
             the_blender_extension_installs_and_bakes_a_preset,
+        ),
+        (
+            "the_gas_object_previews_live_and_bakes_its_frames",
+            &[Tool::Bpy, Tool::Wheel],
+            the_gas_object_previews_live_and_bakes_its_frames,
         ),
         (
             "a_plain_principled_volume_renders_a_default_bake_as_gasvdb_does",

@@ -40,7 +40,7 @@ bitmap.write(sys.argv[2])
 PY
 # What the Blender extension makes by default: the steam over the cup, in Cycles.
 mkdir -p "$out/blender"
-zip=$(tools/blender/build_extension.sh "$work/gasvdb_import.zip")
-HOME="$work/home" "$py" tools/blender/extension_render.py "$zip" "$bin" "$work/ext" steam-teacup \
+zip=$(tools/blender/build_extension.sh "$work/gasvdb-extension.zip")
+HOME="$work/home" "$py" tools/blender/extension_render.py "$zip" "$work/ext" steam-teacup \
   "$PWD/$out/blender/steam-teacup-cycles.png" 320 240 64 > /dev/null 2>&1
 ls -la "$out"/*.anim.png "$out"/motion-blur/ "$out"/blender/

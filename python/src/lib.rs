@@ -9,6 +9,7 @@
 //! | `preset(name, set=…)` | `preset::load_with`: the resolved preset as a dict |
 //! | `bake(preset, output, …)` | `pipeline::bake_file` / `pipeline::bake_sequence` → the summary `bake --json` prints |
 //! | `info(path)` | `pipeline::file_info`: what `info --json` prints |
+//! | `export_obj(input, output, …)` | `pipeline::export_obj`: the surfaces as OBJ and MTL |
 //! | `frame_path(pattern, frame)` | `pipeline::FramePattern` |
 //! | `GasvdbError` | `JobError`, `PresetError`: the command line's message |
 //!
@@ -427,6 +428,21 @@ fn info(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyAny>> {
     Ok(pythonize::pythonize(py, &info)?)
 }
 
+/// Writes the surfaces of `input` (a preset or one of our `.vdb` files, with `set` merged
+/// in) as the OBJ `output` and its MTL, as `gasvdb export obj` does; an infinite plane (the
+/// teacup's table) becomes a square of half side `plane_size` world units. Returns how many
+/// surfaces were written.
+#[pyfunction]
+#[pyo3(signature = (input, output, *, set=None, plane_size=None))]
+fn export_obj(
+    input: &str,
+    output: PathBuf,
+    set: Option<&Bound<'_, PyDict>>,
+    plane_size: Option<f32>,
+) -> PyResult<usize> {
+    pipeline::export_obj(input, &overrides(set)?, &output, plane_size).map_err(error)
+}
+
 /// The file of `frame` in `pattern`: each run of `#` is the frame number, zero-padded.
 #[pyfunction]
 fn frame_path(pattern: PathBuf, frame: u32) -> String {
@@ -436,7 +452,7 @@ fn frame_path(pattern: PathBuf, frame: u32) -> String {
 #[pymodule]
 mod _native {
     #[pymodule_export]
-    use super::{GasvdbError, bake, frame_path, info, load, presets, schema};
+    use super::{GasvdbError, bake, export_obj, frame_path, info, load, presets, schema};
 
     #[pymodule_init]
     fn init(m: &pyo3::Bound<'_, pyo3::types::PyModule>) -> pyo3::PyResult<()> {

@@ -9,7 +9,7 @@ use super::{
     CliError, SceneArgs, output, parse_height, parse_resolution, parse_width, push, whole,
 };
 use gasvdb::limits::MAX_SPP;
-use gasvdb::pipeline::{RenderJob, RenderOptions, surfaces_of};
+use gasvdb::pipeline::{RenderJob, RenderOptions};
 use gasvdb::preset::Override;
 use gasvdb::render::ShadowMode;
 
@@ -31,31 +31,21 @@ pub struct ObjArgs {
     /// The OBJ file to write (its .mtl is written beside it).
     #[arg(short, long, value_name = "FILE.obj")]
     pub output: PathBuf,
+    /// Half the side of the square an infinite plane (the teacup's table) becomes, in world
+    /// units, > 0 [default: 10000, the horizon].
+    #[arg(long, value_name = "HALF", value_parser = super::parse_number, allow_hyphen_values = true)]
+    pub plane_size: Option<f32>,
     #[command(flatten)]
     pub scene: SceneArgs,
 }
 
 /// Runs `gasvdb export obj`.
 fn run_obj(args: &ObjArgs) -> Result<(), CliError> {
-    let mtl_path = args.output.with_extension("mtl");
-    for path in [&args.output, &mtl_path] {
-        gasvdb::atomic_file::prepare(path, &Default::default())
-            .map_err(|e| CliError::bad_input(format!("{}: {e}", path.display())))?;
-    }
-    let surfaces = surfaces_of(&args.input, &args.scene.set)?;
-    let mtl_name = mtl_path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "surfaces.mtl".into());
-    let (obj, mtl) = gasvdb::geometry::to_obj(surfaces.list(), &mtl_name);
-    for (path, text) in [(&mtl_path, mtl), (&args.output, obj)] {
-        gasvdb::atomic_file::write_atomic(path, text.as_bytes())
-            .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;
-    }
+    let n =
+        gasvdb::pipeline::export_obj(&args.input, &args.scene.set, &args.output, args.plane_size)?;
     output::line(format!(
-        "exported {} surface{} to {}",
-        surfaces.list().len(),
-        if surfaces.list().len() == 1 { "" } else { "s" },
+        "exported {n} surface{} to {}",
+        if n == 1 { "" } else { "s" },
         args.output.display()
     ))
 }

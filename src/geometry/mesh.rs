@@ -59,12 +59,17 @@ impl Mesh {
     }
 }
 
-/// The surface as a mesh in world space.
+/// The surface as a mesh in world space (an infinite plane [`FAR_PLANE`] units across).
 pub fn tessellate(surface: &Surface) -> Mesh {
+    tessellate_with(surface, FAR_PLANE)
+}
+
+/// The surface as a mesh in world space, an infinite plane a square of half side `far`.
+pub(crate) fn tessellate_with(surface: &Surface, far: f32) -> Mesh {
     let mut m = Mesh::default();
     match surface.shape {
         Shape::Plane { half_size } => {
-            let h = half_size.unwrap_or(Vec2::splat(FAR_PLANE));
+            let h = half_size.unwrap_or(Vec2::splat(far));
             m.grid(1, 1, |u, v| {
                 (
                     Vec3::new((2.0 * u - 1.0) * h.x, 0.0, (1.0 - 2.0 * v) * h.y),
@@ -142,13 +147,14 @@ pub fn tessellate(surface: &Surface) -> Mesh {
 }
 
 /// The surfaces as one OBJ text (an object and a material per surface) and its MTL, the
-/// OBJ naming `mtl_name` as its library.
-pub fn to_obj(surfaces: &[Surface], mtl_name: &str) -> (String, String) {
+/// OBJ naming `mtl_name` as its library; an infinite plane becomes a square of half side
+/// `far` (a scene for a DCC wants a finite table, [`FAR_PLANE`] stands for the horizon).
+pub fn to_obj(surfaces: &[Surface], mtl_name: &str, far: f32) -> (String, String) {
     let (mut obj, mut mtl) = (String::new(), String::new());
     let _ = writeln!(obj, "# gasvdb surfaces, Y up\nmtllib {mtl_name}");
     let mut offset = 1u32;
     for (i, s) in surfaces.iter().enumerate() {
-        let m = tessellate(s);
+        let m = tessellate_with(s, far);
         let name = format!("surface_{i}");
         write_material(&mut mtl, &name, &s.material);
         let _ = writeln!(obj, "o {name}\nusemtl {name}");

@@ -25,8 +25,8 @@ pub use facts::{GasFacts, gas_facts};
 pub use info::{FileInfo, GridInfo, Number, describe as describe_file, file_info, vector_range};
 pub use part::{bake_shard, merge_parts};
 pub use render::{
-    Density, RenderJob, RenderOptions, RenderSummary, check_image_output, is_vdb, surfaces_of,
-    write_images,
+    Density, RenderJob, RenderOptions, RenderSummary, check_image_output, export_obj, is_vdb,
+    surfaces_of, write_images,
 };
 pub use sequence::{
     FrameEvent, FramePattern, FrameRange, SequenceOptions, SequenceReport, bake_sequence,

@@ -704,6 +704,52 @@ pub fn surfaces_of(input: &str, overrides: &[Override]) -> Result<Surfaces, JobE
     Ok(build::surfaces(&preset.surfaces))
 }
 
+/// Writes the surfaces of `input` (a preset or one of our `.vdb` files) as the OBJ `path`
+/// and its MTL beside it, each atomically, both checked before any work; an infinite plane
+/// is a square of half side `far` ([`crate::geometry::FAR_PLANE`] by default). Returns
+/// the surfaces written.
+pub fn export_obj(
+    input: &str,
+    overrides: &[Override],
+    path: &Path,
+    far: Option<f32>,
+) -> Result<usize, JobError> {
+    let mtl = path.with_extension("mtl");
+    let write = WriteOptions::default();
+    for p in [path, mtl.as_path()] {
+        atomic_file::prepare(p, &write).map_err(|e| JobError::Output {
+            path: p.to_path_buf(),
+            message: e.to_string(),
+        })?;
+    }
+    let far = far.unwrap_or(crate::geometry::FAR_PLANE);
+    if !(far > 0.0 && far <= crate::geometry::FAR_PLANE) {
+        return Err(JobError::Option {
+            option: "plane_size",
+            message: format!(
+                "expected a half size > 0 and <= {:e}, found {far}",
+                crate::geometry::FAR_PLANE
+            ),
+        });
+    }
+    let surfaces = surfaces_of(input, overrides)?;
+    let mtl_name = mtl
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "surfaces.mtl".into());
+    let (obj, mtl_text) = crate::geometry::to_obj(surfaces.list(), &mtl_name, far);
+    for (p, text) in [(mtl.as_path(), mtl_text), (path, obj)] {
+        atomic_file::write_atomic(p, text.as_bytes()).map_err(|source| JobError::Write {
+            path: p.to_path_buf(),
+            source: VdbError::Io {
+                path: p.to_path_buf(),
+                source,
+            },
+        })?;
+    }
+    Ok(surfaces.list().len())
+}
+
 /// True when `path` names a VDB file: by extension, or a regular file starting with the
 /// VDB magic number (a pipe or a device is not opened).
 pub fn is_vdb(path: &Path) -> bool {

@@ -45,8 +45,8 @@ def gasvdb_binary(given=None):
 
 
 def gas_scene():
-    """The extension's shared module (tools/blender/extension/gasvdb_import/gas_scene.py)."""
-    path = os.path.join(HERE, "extension", "gasvdb_import", "gas_scene.py")
+    """The extension's shared module (tools/blender/extension/gasvdb/gas_scene.py)."""
+    path = os.path.join(HERE, "extension", "gasvdb", "gas_scene.py")
     spec = importlib.util.spec_from_file_location("gas_scene", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

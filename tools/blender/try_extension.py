@@ -1,8 +1,9 @@
 """Installs the gasvdb extension zip into a fresh Blender user folder and bakes a preset
-through its operator, then prints what was imported as a JSON line (the interop tests'
-check that the extension works as an artist would use it).
+through its import operator (the bundled Python package, no gasvdb program), then prints
+what was imported as a JSON line (the interop tests' check that the extension works as an
+artist would use it).
 
-    HOME=$(mktemp -d) python try_extension.py ZIP GASVDB DIR PRESET RES FIRST LAST
+    HOME=$(mktemp -d) python try_extension.py ZIP DIR PRESET RES FIRST LAST
 """
 import json
 import sys
@@ -11,7 +12,7 @@ import bpy
 
 
 def main(argv):
-    zip_path, exe, directory, preset, res, first, last = argv[1:8]
+    zip_path, directory, preset, res, first, last = argv[1:7]
     bpy.ops.wm.read_factory_settings(use_empty=True)
     result = bpy.ops.extensions.package_install_files(
         filepath=zip_path, repo="user_default", enable_on_install=True
@@ -21,7 +22,6 @@ def main(argv):
         resolution=int(res),
         frame_start=int(first),
         frame_end=int(last),
-        executable=exe,
         directory=directory,
     )
     vols = [o for o in bpy.data.objects if o.type == "VOLUME"]
@@ -43,13 +43,20 @@ def main(argv):
         )
     # A misspelt preset: gasvdb's own message reaches Blender's report.
     try:
-        bpy.ops.gasvdb.bake_import(preset=preset[:2] + preset[3:], executable=exe, directory=directory)
+        bpy.ops.gasvdb.bake_import(preset=preset[:2] + preset[3:], directory=directory)
         report["error"] = None
     except RuntimeError as e:
         report["error"] = str(e)
     report["meshes"] = len([o for o in bpy.data.objects if o.type == "MESH"])
     report["lights"] = sorted(o.name for o in bpy.data.objects if o.type == "LIGHT")
     report["camera"] = bpy.context.scene.camera.name if bpy.context.scene.camera else None
+    scene = bpy.context.scene
+    report["scene"] = {
+        "frames": [scene.frame_start, scene.frame_end],
+        "fps": scene.render.fps,
+        "motion_blur": scene.render.use_motion_blur,
+        "world": scene.world is not None,
+    }
     print("GASVDB_JSON " + json.dumps(report))
 
 

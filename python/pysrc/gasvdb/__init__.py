@@ -11,10 +11,11 @@ files, the same messages.
     gasvdb.bake("smoke-column", "s/smoke.####.vdb", frames=(1, 48), up="z",
                 progress=lambda f: print(f"{f:.0%}"))
     gasvdb.info("smoke.vdb")                # what `gasvdb info --json` prints
+    gasvdb.export_obj("steam-teacup", "cup.obj", plane_size=6.0)   # the surfaces as meshes
 
 Errors raise `gasvdb.GasvdbError` with the command line's message. The work runs with the GIL
 released; `progress(fraction)` is called from worker threads, and returning False cancels.
 """
-from gasvdb._native import GasvdbError, __version__, bake, frame_path, info, load, presets, schema
+from gasvdb._native import GasvdbError, __version__, bake, export_obj, frame_path, info, load, presets, schema
 
-__all__ = ["GasvdbError", "__version__", "bake", "frame_path", "info", "load", "presets", "schema"]
+__all__ = ["GasvdbError", "__version__", "bake", "export_obj", "frame_path", "info", "load", "presets", "schema"]

@@ -1,0 +1,415 @@
+"""The operators: add a gas object (`gasvdb.add_gas`), wait for its preview
+(`gasvdb.refresh`), bake its frames for the render (`gasvdb.bake_final`), and bake a preset and
+import it as it is (`gasvdb.bake_import`).
+
+A gas object's local space is its preset's world, Z up: the preset's bounds are its box,
+and its transform places and sizes the gas. `add_gas` sets a real-world scale for the
+preset's scene (table below), and, with lights, camera and surfaces on, puts the preset's
+scene around it at that scale (a finite table, a World when the scene has none):
+
+    model            metres per preset unit   so that
+    steam            0.08 / 1.2               the teacup (1.2 units across) is 8 cm
+    smoke_column     0.5                      the column (1.6 units) is 80 cm tall
+    basic_gas, fog   2.0                      the slab (2 units) is 4 m across
+"""
+import os
+import time
+import uuid
+
+import bpy
+import gasvdb
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
+
+from . import gas_scene, preview, properties
+
+# Metres per preset unit of each model's scene (the table above).
+REAL_SCALE = {"steam": 0.08 / 1.2, "smoke_column": 0.5, "basic_gas": 2.0, "patchy_fog": 2.0}
+# An infinite plane (the teacup's table) becomes a square of this many times the largest
+# other surface's half extent.
+TABLE_SIZE = 6.0
+
+
+def preset_items(self, context):
+    global _PRESET_ITEMS
+    if not _PRESET_ITEMS:
+        _PRESET_ITEMS = [(p["name"], p["name"], p["description"]) for p in gasvdb.presets()]
+    return _PRESET_ITEMS
+
+
+_PRESET_ITEMS = []
+
+
+def gas_objects(context):
+    return [o for o in context.scene.objects if o.gasvdb.is_gas]
+
+
+def target(context, name=""):
+    """The gas object named `name`, else the active one, else the only one."""
+    if name:
+        obj = bpy.data.objects.get(name)
+        return obj if obj is not None and obj.gasvdb.is_gas else None
+    obj = context.active_object
+    if obj is not None and obj.gasvdb.is_gas:
+        return obj
+    gases = gas_objects(context)
+    return gases[0] if len(gases) == 1 else None
+
+
+def gas_material(obj, facts, exact):
+    """The gas's one material: a Principled Volume (Colour the albedo: 1 for the presets), or
+    the exact lobes (Volume Scatter Colour 1). Cycles takes a volume's density in its
+    object's space, so scaling the gas object keeps its look: nothing to compensate."""
+    obj.gasvdb.exact_phase = exact
+    return gas_scene.gas_material(f"gasvdb {obj.name}", facts, "lobes" if exact else "principled")
+
+
+class GASVDB_OT_add_gas(bpy.types.Operator):
+    """Add a procedural gas: a volume object whose properties are the preset's, previewed live"""
+
+    bl_idname = "gasvdb.add_gas"
+    bl_label = "Procedural Gas"
+    bl_options = {"REGISTER", "UNDO"}
+
+    preset: EnumProperty(name="Preset", description="The gas to start from", items=preset_items)
+    lights: BoolProperty(name="Lights", description="Add the preset's lights", default=False)
+    camera: BoolProperty(name="Camera", description="Add the preset's camera and image size", default=False)
+    surfaces: BoolProperty(name="Surfaces", description="Add the preset's surfaces (the teacup…) as meshes", default=False)
+    world: BoolProperty(name="World", description="Add a black World when the scene has none (Cycles shows no volume without one)", default=True)
+    scale: FloatProperty(
+        name="Scale",
+        description="Metres per preset unit (0: the real-world scale of the preset's scene)",
+        default=0.0, min=0.0,
+    )
+    exact_phase: BoolProperty(name="Exact phase", description="The preset's exact lobes instead of a Principled Volume", default=False)
+
+    def execute(self, context):
+        try:
+            return self.add(context)
+        except gasvdb.GasvdbError as e:
+            self.report({"ERROR"}, f"gasvdb: {e}")
+            return {"CANCELLED"}
+
+    def add(self, context):
+        scene = context.scene
+        name = self.preset
+        volume = bpy.data.volumes.new(name)
+        obj = bpy.data.objects.new(name, volume)
+        collection = bpy.data.collections.new(f"gasvdb {name}")
+        scene.collection.children.link(collection)
+        collection.objects.link(obj)
+        with preview.held():
+            g = obj.gasvdb
+            g.is_gas = True
+            g.uid = uuid.uuid4().hex[:12]
+            values = properties.load_preset(obj, self.preset)
+        model = g.model
+        s = self.scale or REAL_SCALE.get(model, 1.0)
+        obj.scale = (s, s, s)
+        obj.location = scene.cursor.location
+        volume.render.precision = "FULL"
+        volume.render.clipping = 0.0
+        # The facts (σt factor, lights, camera) of this preset: from a small bake of it.
+        facts = preset_facts(self.preset)
+        volume.materials.append(gas_material(obj, facts, self.exact_phase))
+        if self.world:
+            gas_scene.ensure_world(scene)
+        if self.surfaces and facts["surfaces"]:
+            add_surfaces(obj, collection, facts)
+        # The preset's lights and camera stand where the gas object puts the preset's world
+        # (a point light's power scaled by s², its light falling with the squared distance).
+        world = obj.matrix_basis.copy()
+        placed = []
+        if self.lights:
+            for lamp in gas_scene.add_lights(facts, collection, prefix=f"{name} "):
+                if lamp.data.type == "POINT":
+                    lamp.data.energy *= s * s
+                placed.append(lamp)
+        if self.camera:
+            placed.append(gas_scene.add_camera(facts, collection, scene, name=f"{name} camera"))
+        for o in placed:
+            o.matrix_world = world @ o.matrix_basis
+            o.scale = (1.0, 1.0, 1.0)
+        scene.render.fps = max(1, round(float(values["animation"]["fps"])))
+        for o in context.view_layer.objects:
+            o.select_set(False)
+        obj.select_set(True)
+        context.view_layer.objects.active = obj
+        preview.request(obj, force=True)
+        self.report({"INFO"}, f"gasvdb: added {name}")
+        return {"FINISHED"}
+
+
+def preset_facts(preset):
+    """The importer facts of a preset (τ factor, lights, camera …): a 1-voxel Z-up bake's."""
+    folder = os.path.join(preview.preview_root(), "facts")
+    os.makedirs(folder, exist_ok=True)
+    path = os.path.join(folder, f"{abs(hash(preset))}.vdb")
+    gasvdb.bake(preset, path, resolution=1, up="z", shadows=False)
+    facts, _ = gas_scene.facts_of(gasvdb.info(path))
+    return facts
+
+
+def import_surfaces(source, preset, path, collection, parent=None):
+    """The surfaces of `source` (a preset or one of our files) as meshes (`gasvdb.export_obj`
+    to `path`, the table a square TABLE_SIZE times the cup's size), turned Z-up by the OBJ
+    importer, in `collection`, children of `parent` when given."""
+    gasvdb.export_obj(source, path, plane_size=TABLE_SIZE * surface_extent(preset))
+    before = set(bpy.data.objects)
+    bpy.ops.wm.obj_import(filepath=path, forward_axis="NEGATIVE_Z", up_axis="Y")
+    for o in set(bpy.data.objects) - before:
+        for c in list(o.users_collection):
+            c.objects.unlink(o)
+        collection.objects.link(o)
+        o.parent = parent
+
+
+def add_surfaces(obj, collection, facts):
+    """The preset's surfaces, parented to the gas object so that they stand with it in its
+    (preset) space."""
+    folder = os.path.join(preview.preview_root(), obj.gasvdb.uid)
+    os.makedirs(folder, exist_ok=True)
+    import_surfaces(obj.gasvdb.preset, obj.gasvdb.preset, os.path.join(folder, "surfaces.obj"), collection, obj)
+
+
+def surface_extent(preset):
+    """The largest half extent of the preset's finite surfaces (the cup's radius)."""
+    surfaces = gasvdb.load(preset).get("surface", [])
+    sizes = [max(s.get("radius", 0.0), s.get("saucer_radius", 0.0)) * s.get("scale", 1.0) for s in surfaces]
+    return max(sizes + [0.0]) or 1.0
+
+
+class GASVDB_OT_refresh(bpy.types.Operator):
+    """Bake the selected gas's preview again now (or wait for the one being baked)"""
+
+    bl_idname = "gasvdb.refresh"
+    bl_label = "Refresh Gas Preview"
+
+    wait: BoolProperty(name="Wait", description="Wait for the preview and load it (scripts, tests)", default=False)
+    object: StringProperty(name="Object", description="The gas object (default: the active one)", default="")
+
+    def execute(self, context):
+        obj = target(context, self.object)
+        if obj is not None and not preview.busy():
+            preview.request(obj, force=True)
+        if self.wait:
+            preview.wait()
+        return {"FINISHED"}
+
+
+class GASVDB_OT_bake_final(bpy.types.Operator):
+    """Bake the gas's frames at its final resolution into //gasvdb/<object>/ beside the .blend"""
+
+    bl_idname = "gasvdb.bake_final"
+    bl_label = "Bake Gas"
+
+    frame_start: IntProperty(name="First frame", description="First frame (default: the gas's animation frames)", default=0, min=0, max=99999)
+    frame_end: IntProperty(name="Last frame", description="Last frame (default: the gas's animation frames)", default=0, min=0, max=99999)
+    object: StringProperty(name="Object", description="The gas object (default: the active one)", default="")
+
+    _thread = None
+    _timer = None
+
+    def frames(self, obj):
+        a, b = obj.gasvdb.animation.frames
+        first = self.frame_start or a
+        last = self.frame_end or (first if self.frame_start and not self.frame_end else b)
+        return first, max(first, last)
+
+    def prepare(self, context):
+        obj = target(context, self.object)
+        if obj is None:
+            return None, "select a procedural gas object"
+        if not bpy.data.filepath:
+            return None, "save the .blend first: the bake goes into a gasvdb folder beside it"
+        first, last = self.frames(obj)
+        folder = os.path.join(os.path.dirname(bpy.data.filepath), "gasvdb", obj.name)
+        os.makedirs(folder, exist_ok=True)
+        # A re-bake replaces this object's own files, nothing else.
+        for f in os.listdir(folder):
+            if f.startswith(obj.name + ".") and f.endswith(".vdb"):
+                os.remove(os.path.join(folder, f))
+        set_ = properties.params(obj, final=True)
+        resolution = obj.gasvdb.resolution or None
+        if resolution:
+            set_.pop("grid.resolution", None)
+        job = {
+            "preset": obj.gasvdb.preset, "pattern": os.path.join(folder, obj.name + ".####.vdb"),
+            "set": set_, "resolution": resolution, "frames": (first, last),
+            "progress": 0.0, "cancel": False, "error": None, "summary": None, "object": obj.name,
+        }
+        return job, None
+
+    @staticmethod
+    def run(job):
+        def progress(fraction):
+            job["progress"] = fraction
+            return not job["cancel"]
+
+        try:
+            job["summary"] = gasvdb.bake(
+                job["preset"], job["pattern"], set=job["set"], resolution=job["resolution"],
+                frames=job["frames"], up="z", shadows=False, progress=progress,
+            )
+        except gasvdb.GasvdbError as e:
+            job["error"] = str(e)
+
+    def execute(self, context):
+        job, problem = self.prepare(context)
+        if problem:
+            self.report({"ERROR"}, problem)
+            return {"CANCELLED"}
+        self.run(job)
+        return self.finish(context, job)
+
+    def invoke(self, context, event):
+        job, problem = self.prepare(context)
+        if problem:
+            self.report({"ERROR"}, problem)
+            return {"CANCELLED"}
+        import threading
+
+        self._job = job
+        self._thread = threading.Thread(target=self.run, args=(job,), daemon=True)
+        self._thread.start()
+        wm = context.window_manager
+        wm.progress_begin(0, 100)
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        wm = context.window_manager
+        if event.type == "ESC":
+            self._job["cancel"] = True
+        if event.type == "TIMER":
+            wm.progress_update(int(100 * self._job["progress"]))
+            if not self._thread.is_alive():
+                wm.event_timer_remove(self._timer)
+                wm.progress_end()
+                return self.finish(context, self._job)
+        return {"PASS_THROUGH"}
+
+    def finish(self, context, job):
+        if job["error"]:
+            self.report({"ERROR"}, f"gasvdb: {job['error']}")
+            return {"CANCELLED"}
+        obj = bpy.data.objects[job["object"]]
+        first, last = job["frames"]
+        scene = context.scene
+        volume = obj.data
+        volume.filepath = bpy.path.relpath(gasvdb.frame_path(job["pattern"], first))
+        volume.is_sequence = last > first
+        volume.frame_start = first
+        volume.frame_duration = last - first + 1
+        # The file of scene frame f is numbered f − frame_start + 1 + frame_offset.
+        volume.frame_offset = first - 1
+        volume.sequence_mode = "EXTEND"
+        scene.frame_start, scene.frame_end = first, last
+        # The sequence's current file is chosen when the scene evaluates its frame.
+        scene.frame_set(min(max(scene.frame_current, first), last))
+        volume.grids.load()
+        scene.render.fps = max(1, round(float(obj.gasvdb.animation.fps)))
+        gas_scene.use_velocity(volume, scene, motion_blur=True)
+        obj.gasvdb.baked_frames = (first, last)
+        obj.gasvdb.status = f"baked frames {first}–{last}"
+        self.report({"INFO"}, f"gasvdb: baked {obj.name}, frames {first}–{last}")
+        return {"FINISHED"}
+
+
+class GASVDB_OT_bake_import(bpy.types.Operator):
+    """Bake a preset with gasvdb and import it as a volume (no live properties)"""
+
+    bl_idname = "gasvdb.bake_import"
+    bl_label = "Procedural gas (gasvdb)"
+    bl_options = {"REGISTER", "UNDO"}
+
+    preset: StringProperty(name="Preset", description="An embedded preset's name or a preset file", default="steam-teacup")
+    resolution: IntProperty(name="Resolution", description="Voxels along the longest axis (0: the preset's own)", default=0, min=0, max=16384)
+    frame_start: IntProperty(name="First frame", default=1, min=1, max=99999)
+    frame_end: IntProperty(name="Last frame", default=1, min=1, max=99999)
+    directory: StringProperty(
+        name="Folder", description="Where the .vdb files go (empty: a gasvdb folder beside the saved .blend)",
+        default="", subtype="DIR_PATH",
+    )
+    lights: BoolProperty(name="Lights", description="Add the preset's lights", default=True)
+    camera: BoolProperty(name="Camera", description="Add the preset's camera", default=True)
+    surfaces: BoolProperty(name="Surfaces", description="Add the preset's surfaces (the teacup…) as meshes", default=True)
+    multi_lobe: BoolProperty(name="Exact phase", description="The preset's exact lobes instead of a Principled Volume", default=False)
+
+    def invoke(self, context, event):
+        return context.window_manager.invoke_props_dialog(self)
+
+    def execute(self, context):
+        if self.frame_end < self.frame_start:
+            self.report({"ERROR"}, "the last frame comes before the first")
+            return {"CANCELLED"}
+        if self.directory:
+            folder = bpy.path.abspath(self.directory)
+        elif bpy.data.filepath:
+            folder = os.path.join(os.path.dirname(bpy.data.filepath), "gasvdb")
+        else:
+            self.report({"ERROR"}, "save the .blend first, or give a folder: the bake goes beside the .blend")
+            return {"CANCELLED"}
+        name = os.path.splitext(os.path.basename(self.preset))[0]
+        frames = self.frame_end - self.frame_start + 1
+        sequence = frames > 1 or self.frame_start != 1
+        pattern = os.path.join(folder, f"{name}.####.vdb" if sequence else f"{name}.vdb")
+        files = [gasvdb.frame_path(pattern, self.frame_start + i) for i in range(frames)]
+        try:
+            gasvdb.bake(
+                self.preset, pattern, resolution=self.resolution or None, up="z",
+                frames=(self.frame_start, self.frame_end) if sequence else None,
+            )
+            facts, _ = gas_scene.facts_of(gasvdb.info(files[0]))
+        except gasvdb.GasvdbError as e:
+            self.report({"ERROR"}, f"gasvdb: {e}")
+            return {"CANCELLED"}
+        before = set(bpy.data.objects)
+        bpy.ops.object.volume_import(
+            filepath=files[0], directory=folder,
+            files=[{"name": os.path.basename(f)} for f in files],
+            use_sequence_detection=sequence,
+        )
+        new = [o for o in bpy.data.objects if o not in before]
+        if not new:
+            self.report({"ERROR"}, "Blender did not import the volume")
+            return {"CANCELLED"}
+        obj = new[0]
+        obj.name = name
+        collection = bpy.data.collections.new(f"gasvdb {name}")
+        context.scene.collection.children.link(collection)
+        for c in list(obj.users_collection):
+            c.objects.unlink(obj)
+        collection.objects.link(obj)
+        volume, scene = obj.data, context.scene
+        if sequence:
+            volume.frame_start = self.frame_start
+            volume.sequence_mode = "EXTEND"
+            scene.frame_start, scene.frame_end = self.frame_start, self.frame_end
+            scene.render.fps = max(1, round(float(facts["fps"])))
+        volume.grids.load()
+        gas_scene.use_velocity(volume, scene)
+        mode = "lobes" if self.multi_lobe else "principled"
+        volume.materials.append(gas_scene.gas_material(f"gasvdb {name}", facts, mode))
+        if self.surfaces and facts["surfaces"]:
+            import_surfaces(files[0], self.preset, os.path.join(folder, f"{name}.surfaces.obj"), collection)
+        if self.lights:
+            gas_scene.add_lights(facts, collection)
+        if self.camera:
+            gas_scene.add_camera(facts, collection, scene, name=f"{name} camera")
+        gas_scene.ensure_world(scene)
+        self.report({"INFO"}, f"gasvdb: imported {name} ({frames} frame{'s' if frames > 1 else ''}) from {folder}")
+        return {"FINISHED"}
+
+
+CLASSES = (GASVDB_OT_add_gas, GASVDB_OT_refresh, GASVDB_OT_bake_final, GASVDB_OT_bake_import)
+
+
+def register():
+    for c in CLASSES:
+        bpy.utils.register_class(c)
+
+
+def unregister():
+    for c in reversed(CLASSES):
+        bpy.utils.unregister_class(c)

@@ -1,0 +1,76 @@
+"""The sidebar's "gasvdb" tab: the active gas object's properties, grouped as its preset is
+(model, object and noise space, animation, render, grid), its preview and its final bake;
+and Add › Volume › Procedural Gas."""
+import bpy
+
+from . import properties
+
+
+def draw_section(layout, obj, section, title):
+    group = getattr(obj.gasvdb, properties.group_attribute(section))
+    box = layout.box()
+    box.label(text=title)
+    for k in properties.keys_of(section):
+        if k["optional"]:
+            row = box.row(align=True)
+            row.prop(group, "use_" + k["name"], text="")
+            sub = row.row()
+            sub.enabled = getattr(group, "use_" + k["name"])
+            sub.prop(group, k["name"])
+        else:
+            box.prop(group, k["name"])
+
+
+class GASVDB_PT_gas(bpy.types.Panel):
+    bl_label = "Procedural Gas"
+    bl_idname = "GASVDB_PT_gas"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "gasvdb"
+
+    def draw(self, context):
+        layout = self.layout
+        obj = context.active_object
+        if obj is None or not obj.gasvdb.is_gas:
+            layout.operator_menu_enum("gasvdb.add_gas", "preset", text="Add Procedural Gas", icon="OUTLINER_OB_VOLUME")
+            layout.operator("gasvdb.bake_import", text="Bake and Import a Preset…")
+            return
+        g = obj.gasvdb
+        layout.label(text=f"{g.preset} ({g.model})", icon="OUTLINER_OB_VOLUME")
+        row = layout.row()
+        row.prop(g, "live")
+        row.prop(g, "follow_frame")
+        layout.prop(g, "preview_resolution")
+        layout.operator("gasvdb.refresh", text="Refresh Preview", icon="FILE_REFRESH")
+        if g.status:
+            layout.label(text=g.status)
+        draw_section(layout, obj, f"model.{g.model}", "Model")
+        draw_section(layout, obj, "object", "Object and noise space")
+        draw_section(layout, obj, "animation", "Animation")
+        draw_section(layout, obj, "render", "Render")
+        draw_section(layout, obj, "grid", "Grid")
+        box = layout.box()
+        box.label(text="Final bake")
+        box.prop(g, "resolution")
+        box.operator("gasvdb.bake_final", text="Bake Frames", icon="RENDER_ANIMATION")
+
+
+def menu_add(self, context):
+    self.layout.separator()
+    self.layout.operator_menu_enum("gasvdb.add_gas", "preset", text="Procedural Gas", icon="OUTLINER_OB_VOLUME")
+
+
+def menu_import(self, context):
+    self.layout.operator("gasvdb.bake_import", text="Procedural gas (gasvdb)")
+
+
+def register():
+    bpy.utils.register_class(GASVDB_PT_gas)
+    bpy.types.VIEW3D_MT_volume_add.append(menu_add)
+    bpy.types.TOPBAR_MT_file_import.append(menu_import)
+
+
+def unregister():
+    bpy.types.TOPBAR_MT_file_import.remove(menu_import)
+    bpy.types.VIEW3D_MT_volume_add.remove(menu_add)
+    bpy.utils.unregister_class(GASVDB_PT_gas)

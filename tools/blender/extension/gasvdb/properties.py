@@ -1,0 +1,257 @@
+"""The gas object's properties, `obj.gasvdb`, built from `gasvdb.schema()`: one property group
+per section of a preset, named as the preset's TOML names it, with the schema's defaults,
+ranges, units and docs (the tables gasvdb's own validation checks against):
+
+    obj.gasvdb.smoke_column.density_scale      model.smoke_column.density_scale
+    obj.gasvdb.object.noise_scale              object.noise_scale
+    obj.gasvdb.animation.evolution             animation.evolution
+    obj.gasvdb.render.extinction               render.extinction
+    obj.gasvdb.grid.resolution                 grid.resolution (the final bake's)
+
+A key the preset may leave out (`object.pixel_size`, `animation.velocity` …) has a switch
+`use_<key>` beside it: off, gasvdb derives the value (one voxel, the model's own motion).
+Changing any of them re-bakes the preview (`preview.request`).
+"""
+import bpy
+import gasvdb
+from bpy.props import (
+    BoolProperty,
+    EnumProperty,
+    FloatProperty,
+    FloatVectorProperty,
+    IntProperty,
+    IntVectorProperty,
+    PointerProperty,
+    StringProperty,
+)
+
+# The sections of a preset the gas object holds, beside its model's.
+SECTIONS = ("object", "animation", "grid", "render")
+# Render keys that change the baked file (the rest are gasvdb's own renderer's settings).
+RENDER_KEYS = ("extinction", "albedo")
+# Property names Blender keeps for itself.
+RESERVED = {"name", "rna_type", "bl_rna"}
+
+_schema = None
+_classes = []
+
+
+def schema():
+    """`gasvdb.schema()`, once."""
+    global _schema
+    if _schema is None:
+        _schema = gasvdb.schema()
+    return _schema
+
+
+def models():
+    """The model sections (`basic_gas`, `steam`, …)."""
+    return [s.split(".", 1)[1] for s in dict.fromkeys(k["section"] for k in schema()) if s.startswith("model.")]
+
+
+def keys_of(section):
+    """The schema's keys of `section` (`model.steam`, `object`, …) that become properties."""
+    out = []
+    for k in schema():
+        if k["section"] != section or k["name"] in RESERVED:
+            continue
+        if k["type"] in ("lobes", "points", "text"):
+            continue
+        if section == "render" and k["name"] not in RENDER_KEYS:
+            continue
+        if section == "grid" and k["name"] != "resolution":
+            continue
+        out.append(k)
+    return out
+
+
+def changed(self, context):
+    """Every property's update: the preview of the object that owns it is baked again."""
+    from . import preview
+
+    obj = self.id_data
+    if isinstance(obj, bpy.types.Object) and obj.gasvdb.is_gas:
+        preview.request(obj)
+
+
+def _bounds(k):
+    """Hard min and max of a number (an excluded bound nudged inside)."""
+    lo, hi = k["min"], k["max"]
+    eps = lambda x: 1e-6 * max(1.0, abs(x))
+    if lo is not None and k["min_exclusive"]:
+        lo += eps(lo)
+    if hi is not None and k["max_exclusive"]:
+        hi -= eps(hi)
+    return lo, hi
+
+
+def make_property(k):
+    """The bpy property of one schema key."""
+    doc = k["doc"] + (f" ({k['unit']})" if k["unit"] else "") + (f"; {k['range']}" if k["range"] else "")
+    label = k["name"].replace("_", " ").capitalize()
+    common = {"name": label, "description": doc, "update": changed}
+    lo, hi = _bounds(k)
+    limits = {}
+    if lo is not None:
+        limits["min"] = lo
+    if hi is not None:
+        limits["max"] = hi
+    default = k["default"]
+    t = k["type"]
+    if t == "float":
+        return FloatProperty(default=float(default if default is not None else max(lo or 0.0, 0.0)), precision=4, **limits, **common)
+    if t == "int":
+        ilimits = {key: int(round(v)) for key, v in limits.items()}
+        return IntProperty(default=int(default if default is not None else (lo or 0)), **ilimits, **common)
+    if t == "bool":
+        return BoolProperty(default=bool(default), **common)
+    if t == "choice":
+        items = [(c, c.replace("_", " ").capitalize(), c) for c in k["choices"]]
+        return EnumProperty(items=items, default=default if default in k["choices"] else k["choices"][0], **common)
+    if t in ("vec3", "color", "vec2"):
+        size = 2 if t == "vec2" else 3
+        value = tuple(float(x) for x in default) if default is not None else (0.0,) * size
+        subtype = "COLOR" if t == "color" else "XYZ"
+        return FloatVectorProperty(size=size, default=value, subtype=subtype, **limits, **common)
+    if t == "frames":
+        value = tuple(int(x) for x in default) if default is not None else (1, 48)
+        return IntVectorProperty(size=2, default=value, min=1, **common)
+    raise ValueError(f"no Blender property for {k['key']} of type {t}")
+
+
+def section_class(section):
+    """A PropertyGroup class with one property per key of `section`."""
+    annotations = {}
+    for k in keys_of(section):
+        annotations[k["name"]] = make_property(k)
+        if k["optional"]:
+            annotations["use_" + k["name"]] = BoolProperty(
+                name=f"Set {k['name'].replace('_', ' ')}",
+                description=f"Give {k['key']} (off: gasvdb derives it)",
+                default=False,
+                update=changed,
+            )
+    name = "GASVDB_PG_" + section.replace(".", "_")
+    return type(name, (bpy.types.PropertyGroup,), {"__annotations__": annotations, "__doc__": f"gasvdb: {section}"})
+
+
+def group_attribute(section):
+    """The attribute of `obj.gasvdb` that holds `section`: the model's name for a model."""
+    return section.split(".", 1)[1] if section.startswith("model.") else section
+
+
+def root_class(children):
+    """`obj.gasvdb`: what the gas is and one group per section."""
+    annotations = {
+        "is_gas": BoolProperty(name="Procedural gas", default=False, options=set()),
+        "preset": StringProperty(name="Preset", description="The preset the gas started from (an embedded name or a file)", options=set()),
+        "model": StringProperty(name="Model", description="The gas's model (basic_gas, patchy_fog, steam, smoke_column)", options=set()),
+        "uid": StringProperty(name="Id", description="The gas's own id (names its preview files)", options=set()),
+        "preview_resolution": IntProperty(
+            name="Preview resolution",
+            description="Voxels along the longest axis of the live preview",
+            default=64, min=8, max=512, update=changed, options=set(),
+        ),
+        "resolution": IntProperty(
+            name="Final resolution",
+            description="Voxels along the longest axis of the final bake (0: the preset's)",
+            default=0, min=0, max=16384, options=set(),
+        ),
+        "live": BoolProperty(
+            name="Live preview",
+            description="Bake a preview whenever a property or the frame changes",
+            default=True, update=changed, options=set(),
+        ),
+        "follow_frame": BoolProperty(
+            name="Follow the frame",
+            description="Preview the scene's current frame (the gas in motion)",
+            default=True, update=changed, options=set(),
+        ),
+        "exact_phase": BoolProperty(
+            name="Exact phase",
+            description="The preset's exact sum of Henyey-Greenstein lobes instead of a Principled Volume",
+            default=False, options=set(),
+        ),
+        "status": StringProperty(name="Status", options=set()),
+        "preview_seconds": FloatProperty(name="Preview latency", description="Seconds from the last change to the reloaded grid", options=set()),
+        "baked_frames": IntVectorProperty(name="Baked frames", size=2, default=(0, 0), options=set()),
+    }
+    for section, cls in children.items():
+        annotations[group_attribute(section)] = PointerProperty(type=cls)
+    return type("GASVDB_PG_gas", (bpy.types.PropertyGroup,), {"__annotations__": annotations, "__doc__": "gasvdb: a procedural gas"})
+
+
+def register():
+    children = {}
+    for section in [f"model.{m}" for m in models()] + list(SECTIONS):
+        cls = section_class(section)
+        bpy.utils.register_class(cls)
+        _classes.append(cls)
+        children[section] = cls
+    root = root_class(children)
+    bpy.utils.register_class(root)
+    _classes.append(root)
+    bpy.types.Object.gasvdb = PointerProperty(type=root)
+
+
+def unregister():
+    del bpy.types.Object.gasvdb
+    for cls in reversed(_classes):
+        bpy.utils.unregister_class(cls)
+    _classes.clear()
+
+
+# Reading and writing the values.
+
+def python_value(v, t):
+    """A property's value as `gasvdb.bake`'s `set` takes it."""
+    if t in ("vec3", "color", "vec2"):
+        return [float(x) for x in v]
+    if t == "frames":
+        return [int(x) for x in v]
+    if t == "float":
+        return float(v)
+    if t == "int":
+        return int(v)
+    return v
+
+
+def sections_of(obj):
+    """The sections the gas object holds: its model's, then the others."""
+    return [f"model.{obj.gasvdb.model}"] + list(SECTIONS)
+
+
+def params(obj, final=False):
+    """The object's properties as `gasvdb.bake(set=…)` (the grid's resolution only for the
+    final bake: the preview has its own)."""
+    g = obj.gasvdb
+    out = {}
+    for section in sections_of(obj):
+        if section == "grid" and not final:
+            continue
+        group = getattr(g, group_attribute(section))
+        for k in keys_of(section):
+            if k["optional"] and not getattr(group, "use_" + k["name"]):
+                continue
+            out[k["key"]] = python_value(getattr(group, k["name"]), k["type"])
+    return out
+
+
+def load_preset(obj, preset):
+    """Sets the object's properties to `preset`'s values (`gasvdb.load`): every key the preset
+    gives, and the model's own motion for the animation."""
+    values = gasvdb.load(preset)
+    model = next(iter(values["model"]))
+    g = obj.gasvdb
+    g.preset, g.model = preset, model
+    tables = {f"model.{model}": values["model"][model], **{s: values.get(s, {}) for s in SECTIONS}}
+    for section, table in tables.items():
+        group = getattr(g, group_attribute(section))
+        for k in keys_of(section):
+            if k["name"] not in table:
+                continue
+            v = table[k["name"]]
+            setattr(group, k["name"], tuple(v) if isinstance(v, list) else v)
+            if k["optional"]:
+                setattr(group, "use_" + k["name"], True)
+    return values
