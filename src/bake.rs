@@ -189,6 +189,14 @@ pub fn bake_part(
     Ok((grid, r))
 }
 
+/// The voxel indices of `block`, in its order.
+fn block_indices<'a>(block: &'a crate::vdf::VoxelBlock) -> impl Iterator<Item = IVec3> + 'a {
+    (block.lo.x..=block.hi.x).flat_map(move |x| {
+        (block.lo.y..=block.hi.y)
+            .flat_map(move |y| (block.lo.z..=block.hi.z).map(move |z| IVec3::new(x, y, z)))
+    })
+}
+
 fn report(evaluated_leaves: u64, evaluated_voxels: u64, grid: &Grid, start: Instant) -> BakeReport {
     BakeReport {
         evaluated_leaves,
@@ -208,39 +216,46 @@ fn report(evaluated_leaves: u64, evaluated_voxels: u64, grid: &Grid, start: Inst
 /// then on each block: a smaller region gives the bound narrower noise ranges, and the
 /// smoke column's swirl rules out most of a leaf it grazes). Each block is an inclusive
 /// range of leaf-local coordinates; the count of them comes second.
-fn live_blocks(
-    gas: &GasObject,
+fn live_blocks<'g>(
+    gas: &'g GasObject,
     origin: IVec3,
     lo: IVec3,
     hi: IVec3,
     vs: f64,
-) -> ([(IVec3, IVec3); 8], usize) {
-    let mut blocks = [(IVec3::ZERO, IVec3::ZERO); 8];
+) -> ([Option<LiveBlock<'g>>; 8], usize) {
+    let mut blocks: [Option<LiveBlock<'g>>; 8] = [None; 8];
     let from = (lo - origin).max(IVec3::ZERO);
     let to = (hi - origin).min(IVec3::splat(LEAF_DIM - 1));
     let region =
         |a: IVec3, b: IVec3| Aabb::new(voxel_center(origin + a, vs), voxel_center(origin + b, vs));
-    if !gas.may_be_nonzero(&region(from, to)) {
+    if gas.restrict(&region(from, to)).is_none() {
         return (blocks, 0);
     }
     let mut n = 0;
     for block in 0..8 {
         let corner = IVec3::new(block >> 2 & 1, block >> 1 & 1, block & 1) * SUB_BLOCK;
         let (a, b) = (from.max(corner), to.min(corner + (SUB_BLOCK - 1)));
-        if a.cmple(b).all() && gas.may_be_nonzero(&region(a, b)) {
-            blocks[n] = (a, b);
+        if a.cmple(b).all()
+            && let Some(model) = gas.restrict(&region(a, b))
+        {
+            blocks[n] = Some((a, b, model));
             n += 1;
         }
     }
     (blocks, n)
 }
 
+/// A block of a leaf to evaluate: its first and last leaf-local voxel, and the model to
+/// evaluate there ([`GasObject::restrict`]).
+type LiveBlock<'g> = (IVec3, IVec3, &'g dyn crate::vdf::Vdf);
+
 /// The voxels of the leaf at `origin` that a bake evaluates ([`live_blocks`]).
 fn leaf_work(gas: &GasObject, origin: IVec3, lo: IVec3, hi: IVec3, vs: f64) -> u64 {
     let (blocks, n) = live_blocks(gas, origin, lo, hi, vs);
     blocks[..n]
         .iter()
-        .map(|(a, b)| (*b - *a + IVec3::ONE).as_u64vec3().element_product())
+        .flatten()
+        .map(|(a, b, _)| (*b - *a + IVec3::ONE).as_u64vec3().element_product())
         .sum()
 }
 
@@ -262,19 +277,17 @@ fn bake_leaf(
     let mut evaluated = 0;
     let mut values = [0.0f32; LEAF_SIZE];
     let mut mask = LeafMask::new();
-    for (a, b) in &blocks[..n] {
+    let mut block_values = [0.0f32; (SUB_BLOCK * SUB_BLOCK * SUB_BLOCK) as usize];
+    for (a, b, model) in blocks[..n].iter().flatten() {
         evaluated += (*b - *a + IVec3::ONE).as_u64vec3().element_product();
-        for x in a.x..=b.x {
-            for y in a.y..=b.y {
-                for z in a.z..=b.z {
-                    let ijk = origin + IVec3::new(x, y, z);
-                    let d = gas.density(voxel_center(ijk, vs));
-                    if d > cutoff {
-                        let i = crate::grid::leaf::offset(ijk);
-                        values[i] = d;
-                        mask.set(i, true);
-                    }
-                }
+        let block = gas.block(origin + *a, origin + *b, vs);
+        let out = &mut block_values[..block.len()];
+        model.densities(&block, out);
+        for (ijk, &d) in block_indices(&block).zip(out.iter()) {
+            if d > cutoff {
+                let i = crate::grid::leaf::offset(ijk);
+                values[i] = d;
+                mask.set(i, true);
             }
         }
     }

@@ -6,10 +6,10 @@
 //! [`GasObject`] holds a model, its [`NoiseSpace`] and its world bounds, and hands each model
 //! both points the chapter's procedures take, `pnt` (noise space) and `pnt_world`.
 
-use glam::Vec3;
+use glam::{IVec3, Vec3};
 
 use crate::aabb::Aabb;
-use crate::vdf::Vdf;
+use crate::vdf::{Restriction, Vdf, VoxelBlock};
 
 /// The per-object map from world space to noise (turbulence) space:
 /// `pnt = pnt_world · scale + translation`, per axis.
@@ -126,6 +126,33 @@ impl GasObject {
             return 0.0;
         }
         self.vdf.density(self.space.to_noise(world), world)
+    }
+
+    /// The block of the voxels `lo..=hi` of cubic voxels of `voxel_size`, in this object.
+    pub fn block(&self, lo: IVec3, hi: IVec3, voxel_size: f64) -> VoxelBlock<'_> {
+        VoxelBlock {
+            lo,
+            hi,
+            voxel_size,
+            space: &self.space,
+            bounds: &self.bounds,
+        }
+    }
+
+    /// The model to evaluate over the world box `region` ([`Vdf::restrict`]): `None` when
+    /// the density is exactly 0 throughout, else the model or one that gives exactly its
+    /// values there at less cost.
+    pub fn restrict(&self, region: &Aabb) -> Option<&dyn Vdf> {
+        let r = region.intersect(&self.bounds);
+        if r.is_empty() {
+            return None;
+        }
+        let (a, b) = (self.space.to_noise(r.min), self.space.to_noise(r.max));
+        match self.vdf.restrict(&Aabb::new(a.min(b), a.max(b)), &r) {
+            Restriction::Empty => None,
+            Restriction::Whole => Some(self.vdf.as_ref()),
+            Restriction::Model(m) => Some(m),
+        }
     }
 
     /// False only when the density is exactly 0 everywhere in the world box `region`.

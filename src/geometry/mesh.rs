@@ -136,6 +136,21 @@ pub(crate) fn tessellate_with(surface: &Surface, far: f32) -> Mesh {
             let n = ring * b.cos() + Vec3::Y * b.sin();
             (ring * major + n * minor, n)
         }),
+        Shape::Mesh(ref mesh) => {
+            // Vertex normals: the area-weighted sum of the faces' normals.
+            let mut normals = vec![Vec3::ZERO; mesh.positions().len()];
+            for t in mesh.triangles() {
+                let [a, b, c] = t.map(|i| mesh.positions()[i as usize]);
+                let n = (b - a).cross(c - a);
+                for &i in t {
+                    normals[i as usize] += n;
+                }
+            }
+            for (p, n) in mesh.positions().iter().zip(normals) {
+                m.vertex(*p, n);
+            }
+            m.triangles.extend_from_slice(mesh.triangles());
+        }
     }
     for p in &mut m.positions {
         *p = surface.rotation * (*p * surface.scale) + surface.translation;

@@ -1,12 +1,40 @@
 //! Solid geometry of a scene: the surfaces composited with the gas (planes, disks, spheres,
-//! boxes, cylinders, tori) and the teacup group built from them. Below both the renderer,
-//! which shades them, and the shadow tables, which they occlude.
+//! boxes, cylinders, tori, triangle meshes) and the teacup group built from them; the solids
+//! whose signed distances shape the gas (`[shape]`), the opening of a vessel and the curve
+//! of a smoke's path. Below the models, the renderer, which shades the surfaces, and the
+//! shadow tables, which they occlude.
+//!
+//! | concept | file |
+//! |---|---|
+//! | surfaces and their ray intersections | `surface.rs` |
+//! | surfaces as triangle meshes (OBJ export) | `mesh.rs` |
+//! | the teacup group | `teacup.rs` |
+//! | placement (translation, Euler rotation, scale) | `placement.rs` |
+//! | triangle meshes and their queries | `triangles.rs` |
+//! | Wavefront OBJ reading | `obj.rs` |
+//! | generalised winding numbers | `winding_number.rs` |
+//! | signed distances of solids | `solid.rs` |
+//! | a vessel's opening | `opening.rs` |
+//! | a smooth path with frames | `curve.rs` |
 
+mod curve;
 mod mesh;
+mod obj;
+mod opening;
+mod placement;
+mod solid;
 mod surface;
 pub(crate) mod teacup;
+mod triangles;
+mod winding_number;
 
+pub use curve::{Curve, CurveCoordinates, CurveError, SAMPLES_PER_SPAN};
 pub use mesh::{FAR_PLANE, Mesh, SEGMENTS, surface_obj, tessellate, to_obj};
+pub use obj::{parse_obj, read_obj};
+pub use opening::{Opening, SLICE_DEPTH, opening};
+pub use placement::{Placement, rotation_from_degrees};
+pub use solid::{Solid, SolidShape};
 pub use surface::{
     Hit, Material, NoOccluders, Occluder, SURFACE_EPSILON, Shape, Surface, Surfaces,
 };
+pub use triangles::{MeshError, TriangleMesh, check_mesh_size, mesh_memory};

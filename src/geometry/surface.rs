@@ -1,15 +1,21 @@
-//! Surfaces in the scene: planes, disks, spheres, boxes, cylinders and tori, each placed by
-//! a transform and shaded with a diffuse colour and an optional specular highlight.
+//! Surfaces in the scene: planes, disks, spheres, boxes, cylinders, tori and triangle
+//! meshes, each placed by a transform and shaded with a diffuse colour and an optional
+//! specular highlight.
 //!
-//! Intersections are exact (closed form) for every shape but the torus, which is sphere
-//! traced on its signed distance function to [`TORUS_TOLERANCE`] of its tube radius.
+//! Intersections are exact (closed form) for every primitive but the torus, which is sphere
+//! traced on its signed distance function to [`TORUS_TOLERANCE`] of its tube radius; a
+//! mesh's are parry3d's ray casts through its hierarchy.
 //! Every shape is two-sided; rays that start inside a shape find its inner side.
 //!
 //! Local frames (before the transform): the plane and the disk lie in y = 0 with normal +y;
 //! the cylinder's axis is y, from y = 0 to its height; the torus rings the y axis in the
 //! xz-plane; the sphere and the box are centred on the origin.
 
-use glam::{Mat3, Quat, Vec2, Vec3};
+use std::sync::Arc;
+
+use glam::{Quat, Vec2, Vec3};
+
+use super::triangles::TriangleMesh;
 
 /// Tolerance of the torus's sphere tracing, as a fraction of its tube radius.
 pub(super) const TORUS_TOLERANCE: f32 = 1e-5;
@@ -59,6 +65,8 @@ pub enum Shape {
         /// Tube radius.
         minor: f32,
     },
+    /// A triangle mesh in its own coordinates.
+    Mesh(Arc<TriangleMesh>),
 }
 
 /// How a surface reflects light.
@@ -128,6 +136,9 @@ impl Shape {
     /// The first hit of the local ray `o + t·d` with `t_min < t < t_max`: `t` and the
     /// local outward normal.
     pub fn intersect(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<(f32, Vec3)> {
+        if let Shape::Mesh(mesh) = self {
+            return mesh.intersect(o, d, t_min, t_max);
+        }
         match *self {
             Shape::Plane { half_size } => {
                 if d.y == 0.0 {
@@ -223,6 +234,7 @@ impl Shape {
                 best
             }
             Shape::Torus { major, minor } => torus_intersect(major, minor, o, d, t_min, t_max),
+            Shape::Mesh(_) => None,
         }
     }
 }
@@ -305,13 +317,9 @@ impl Surface {
         scale: f32,
         material: Material,
     ) -> Self {
-        let r = rotation_deg * (std::f32::consts::PI / 180.0);
-        let rotation = Quat::from_mat3(
-            &(Mat3::from_rotation_z(r.z) * Mat3::from_rotation_y(r.y) * Mat3::from_rotation_x(r.x)),
-        );
         Self {
             shape,
-            rotation,
+            rotation: super::placement::rotation_from_degrees(rotation_deg),
             translation,
             scale,
             material,

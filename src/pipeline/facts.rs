@@ -65,7 +65,9 @@ pub fn gas_facts(grid: &VdbGrid) -> Option<GasFacts> {
         .get(schema::META_PRESET)
         .and_then(MetaValue::as_str)
         .unwrap_or("preset");
-    let p = preset::parse(name, "the stored preset", text).ok()?.preset;
+    let p = preset::parse_stored(name, "the stored preset", text, &[])
+        .ok()?
+        .preset;
     let float = |key: &str| match grid.metadata.get(key) {
         Some(MetaValue::Float(v)) if v.is_finite() && *v > 0.0 => Some(*v),
         Some(MetaValue::Double(v)) if v.is_finite() && *v > 0.0 => Some(*v as f32),

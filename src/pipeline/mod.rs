@@ -590,14 +590,21 @@ impl Stage {
     }
 }
 
-/// The id of a bake: a digest of the preset as baked and of the options as a part file
-/// encodes them ([`part::encode_options`]), so that a new option changes it.
+/// The id of a bake: a digest of the preset as baked, of the options as a part file
+/// encodes them ([`part::encode_options`]), so that a new option changes it, and of the
+/// meshes it loaded ([`crate::preset::Preset::mesh_digests`]; none: the id of a preset
+/// without meshes is what it always was).
 fn bake_id_of(loaded: &LoadedPreset, options: &BakeOptions) -> Result<(String, String), JobError> {
     let toml = loaded
         .preset
         .to_toml()
         .map_err(|e| JobError::Metadata(e.to_string()))?;
-    let id = schema::bake_id(&[&toml, &part::encode_options(options)]);
+    let meshes = loaded.preset.mesh_digests();
+    let id = if meshes.is_empty() {
+        schema::bake_id(&[&toml, &part::encode_options(options)])
+    } else {
+        schema::bake_id(&[&toml, &part::encode_options(options), &meshes])
+    };
     Ok((toml, id))
 }
 

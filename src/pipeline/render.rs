@@ -332,7 +332,7 @@ impl RenderJob {
         let (view, stale_tables) = match &gas.preset_toml {
             Some(text) => {
                 let origin = format!("{shown} (gasvdb:parameters of grid {})", gas.grid_name);
-                let p = preset::parse_with(&name, &origin, text, &options.overrides)?.preset;
+                let p = preset::parse_stored(&name, &origin, text, &options.overrides)?.preset;
                 fps = p.animation.fps();
                 // Stored tables hold the preset's surfaces' shadows: not valid without them,
                 // nor once the command line changed the lights or the surfaces.
@@ -697,7 +697,7 @@ pub fn surfaces_of(input: &str, overrides: &[Override]) -> Result<Surfaces, JobE
         let Some(text) = gas.preset_toml else {
             return Ok(Surfaces::default());
         };
-        preset::parse_with("file", input, &text, overrides)?.preset
+        preset::parse_stored("file", input, &text, overrides)?.preset
     } else {
         preset::load_with(input, overrides)?.preset
     };

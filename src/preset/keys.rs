@@ -14,6 +14,120 @@ const WORLD: &str = "world units";
 const NOISE: &str = "noise units";
 const UNIT_NONE: &str = "";
 
+/// The placement keys of surfaces, shapes and vessels.
+const POSITION: Key = key(
+    "position",
+    Type::Vec3,
+    Range::Within(MAX_WORLD_COORDINATE as f64),
+    WORLD,
+    "world position of the local origin",
+);
+const ROTATION: Key = key(
+    "rotation_deg",
+    Type::Vec3,
+    Range::Within(1.0e4),
+    "degrees",
+    "rotation about x, then y, then z",
+);
+const SCALE: Key = key(
+    "scale",
+    Type::Float,
+    Range::AboveTo(0.0, MAX_WORLD_COORDINATE as f64),
+    UNIT_NONE,
+    "uniform scale",
+);
+/// A size of a shape or a surface (a radius, a height).
+const fn size(name: &'static str, doc: &'static str) -> Key {
+    optional(
+        name,
+        Type::Float,
+        Range::AboveTo(0.0, MAX_WORLD_COORDINATE as f64),
+        WORLD,
+        doc,
+    )
+}
+/// The `mesh` key: an OBJ file.
+const fn mesh_key(doc: &'static str) -> Key {
+    optional("mesh", Type::Text, Range::Finite, UNIT_NONE, doc)
+}
+
+/// The `[shape]` section: the envelope of the gas (`crate::vdf::Envelope`).
+pub(super) const SHAPE: &[Key] = &[
+    key(
+        "kind",
+        Type::Choice(&["mesh", "sphere", "box", "cylinder", "torus"]),
+        Range::Finite,
+        UNIT_NONE,
+        "the solid the gas fills",
+    ),
+    mesh_key("mesh: the Wavefront OBJ file, in world units (relative to the preset's file)"),
+    POSITION,
+    ROTATION,
+    SCALE,
+    size("radius", "sphere, cylinder: radius"),
+    optional(
+        "half_extents",
+        Type::Vec3,
+        Range::AboveTo(0.0, MAX_WORLD_COORDINATE as f64),
+        WORLD,
+        "box: half extents",
+    ),
+    size(
+        "height",
+        "cylinder: height (from its base at the local origin)",
+    ),
+    size("major_radius", "torus: ring radius"),
+    size("minor_radius", "torus: tube radius"),
+    key(
+        "mode",
+        Type::Choice(&["inside", "shell"]),
+        Range::Finite,
+        UNIT_NONE,
+        "inside: the gas fills the solid; shell: a layer of `thickness` about its surface",
+    ),
+    key(
+        "falloff",
+        Type::Float,
+        Range::Between(0.0, MAX_WORLD_COORDINATE as f64),
+        WORLD,
+        "depth over which the density ramps from 0 at the edge to full (the chapter's ease)",
+    ),
+    size(
+        "thickness",
+        "shell: half width of the layer on either side of the surface",
+    ),
+    key(
+        "turbulence",
+        Type::Float,
+        Range::Between(0.0, MAX_WORLD_COORDINATE as f64),
+        WORLD,
+        "how far the turbulence moves the edge either way (a hypertexture's edge)",
+    ),
+];
+
+/// The `[vessel]` section: what the steam rises from.
+pub(super) const VESSEL: &[Key] = &[
+    key(
+        "kind",
+        Type::Choice(&["mesh", "disk"]),
+        Range::Finite,
+        UNIT_NONE,
+        "a mesh whose opening is found below its top, or the disk of the opening itself",
+    ),
+    mesh_key("mesh: the Wavefront OBJ file, Y up (relative to the preset's file)"),
+    POSITION,
+    ROTATION,
+    SCALE,
+    size("radius", "disk: radius of the opening"),
+    key(
+        "spread",
+        Type::Float,
+        Range::Above(0.0),
+        UNIT_NONE,
+        "the steam's radius over the opening's",
+    ),
+];
+
 /// The `[object]` section.
 pub(super) const OBJECT: &[Key] = &[
     key(
@@ -295,33 +409,15 @@ pub(super) const SURFACE: &[Key] = &[
     key(
         "type",
         Type::Choice(&[
-            "plane", "disk", "sphere", "box", "cylinder", "torus", "teacup",
+            "plane", "disk", "sphere", "box", "cylinder", "torus", "teacup", "mesh",
         ]),
         Range::Finite,
         UNIT_NONE,
         "the shape",
     ),
-    key(
-        "position",
-        Type::Vec3,
-        Range::Within(MAX_WORLD_COORDINATE as f64),
-        WORLD,
-        "world position of the local origin",
-    ),
-    key(
-        "rotation_deg",
-        Type::Vec3,
-        Range::Within(1.0e4),
-        "degrees",
-        "rotation about x, then y, then z",
-    ),
-    key(
-        "scale",
-        Type::Float,
-        Range::AboveTo(0.0, MAX_WORLD_COORDINATE as f64),
-        UNIT_NONE,
-        "uniform scale",
-    ),
+    POSITION,
+    ROTATION,
+    SCALE,
     key(
         "color",
         Type::Color,
@@ -441,6 +537,7 @@ pub(super) const SURFACE: &[Key] = &[
         UNIT_NONE,
         "teacup: whether a table carries the saucer",
     ),
+    mesh_key("mesh: the Wavefront OBJ file, in world units (relative to the preset's file)"),
 ];
 
 /// The defaults serde gives a section: `minimal` (the section with only its required keys)
@@ -508,6 +605,10 @@ pub fn schema() -> Vec<KeyInfo> {
     out.extend(describe("light[]", LIGHT, Some(&light)));
     let surface = defaults_of::<SurfaceSpec>("type = \"plane\"", &["type"]);
     out.extend(describe("surface[]", SURFACE, Some(&surface)));
+    let shape = defaults_of::<super::ShapeSpec>("kind = \"sphere\"", &["kind"]);
+    out.extend(describe("shape", SHAPE, Some(&shape)));
+    let vessel = defaults_of::<super::VesselSpec>("kind = \"disk\"", &["kind"]);
+    out.extend(describe("vessel", VESSEL, Some(&vessel)));
     out
 }
 
@@ -588,8 +689,45 @@ mod tests {
                 saucer_radius: Some(1.0),
                 table_color: v3,
                 table: Some(true),
+                mesh: Some("m.obj".into()),
+                loaded: None,
             },
             SURFACE,
+        );
+        same(
+            "shape",
+            &ShapeSpec {
+                kind: ShapeKind::Box,
+                mesh: Some("m.obj".into()),
+                position: [0.0; 3],
+                rotation_deg: [0.0; 3],
+                scale: 1.0,
+                radius: Some(1.0),
+                half_extents: v3,
+                height: Some(1.0),
+                major_radius: Some(1.0),
+                minor_radius: Some(0.5),
+                mode: ShapeMode::Shell,
+                falloff: 0.1,
+                thickness: Some(0.1),
+                turbulence: 0.1,
+                loaded: None,
+            },
+            SHAPE,
+        );
+        same(
+            "vessel",
+            &VesselSpec {
+                kind: VesselKind::Mesh,
+                mesh: Some("m.obj".into()),
+                position: [0.0; 3],
+                rotation_deg: [0.0; 3],
+                scale: 1.0,
+                radius: Some(1.0),
+                spread: 1.5,
+                loaded: None,
+            },
+            VESSEL,
         );
         same(
             "light",
@@ -676,7 +814,10 @@ mod tests {
         same("steam", &SteamParams::default(), SteamParams::KEYS);
         same(
             "smoke_column",
-            &SmokeColumnParams::default(),
+            &SmokeColumnParams {
+                path: vec![[0.0; 3], [0.0, 1.0, 0.0]],
+                ..SmokeColumnParams::default()
+            },
             SmokeColumnParams::KEYS,
         );
     }

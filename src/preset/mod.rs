@@ -48,8 +48,10 @@
 //! [`GridSpec`], [`LightSpec`], [`CameraSpec`], [`RenderSpec`], [`SurfaceSpec`]); each model's
 //! parameters are the table in its file under `src/vdf/`.
 
+mod assets;
 mod document;
 mod keys;
+mod shape;
 mod validate;
 
 use std::fmt;
@@ -58,8 +60,10 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
+pub use assets::{Base, EMBEDDED_MESHES, InlineMeshes, Need};
 pub use document::Override;
 pub use keys::schema;
+pub use shape::{DEFAULT_SPREAD, ShapeKind, ShapeMode, ShapeSpec, VesselKind, VesselSpec};
 pub use validate::{Invalid, validate_view};
 
 use crate::aabb::Aabb;
@@ -101,6 +105,9 @@ pub const EMBEDDED: &[(&str, &str)] = &[
         "smoke-column",
         include_str!("../../presets/smoke-column.toml"),
     ),
+    ("fog-knot", include_str!("../../presets/fog-knot.toml")),
+    ("smoke-path", include_str!("../../presets/smoke-path.toml")),
+    ("steam-mug", include_str!("../../presets/steam-mug.toml")),
 ];
 
 /// The preset that commands use when none is named.
@@ -135,6 +142,12 @@ pub struct Preset {
     /// How the gas moves in time (`[animation]`); a still needs none.
     #[serde(default, skip_serializing_if = "AnimationSpec::is_default")]
     pub animation: AnimationSpec,
+    /// The envelope the model's density is multiplied by (`[shape]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shape: Option<ShapeSpec>,
+    /// What the steam rises from (`[vessel]`, steam only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vessel: Option<VesselSpec>,
 }
 
 /// Gas in motion (`[animation]`): frame `f` is at time `(f − 1) / fps`, so frame 1 is the
@@ -229,6 +242,8 @@ pub enum SurfaceKind {
     Torus,
     /// A teacup on a saucer (and by default a table): cup `radius`, `height`, `wall`.
     Teacup,
+    /// A triangle mesh from a Wavefront OBJ file (`mesh`).
+    Mesh,
 }
 
 /// A surface (`[[surface]]`): a primitive or the teacup group, placed and shaded. Keys a
@@ -299,6 +314,12 @@ pub struct SurfaceSpec {
     /// Teacup: whether a table plane carries the saucer (default true).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub table: Option<bool>,
+    /// Mesh: the OBJ file (relative to the preset's file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<String>,
+    /// Mesh: the mesh, once loaded.
+    #[serde(skip)]
+    pub loaded: Option<std::sync::Arc<crate::geometry::TriangleMesh>>,
 }
 
 fn one() -> f32 {
@@ -595,9 +616,24 @@ pub fn load(name_or_path: &str) -> Result<LoadedPreset, PresetError> {
 /// Loads a preset by embedded name, or else by path, with command-line values merged in
 /// before validation.
 pub fn load_with(name_or_path: &str, overrides: &[Override]) -> Result<LoadedPreset, PresetError> {
+    load_with_meshes(name_or_path, overrides, &InlineMeshes::default())
+}
+
+/// [`load_with`], with meshes given as arrays for the `[shape]` or the `[vessel]` (the
+/// Python package's and Blender's way of passing an object's mesh).
+pub fn load_with_meshes(
+    name_or_path: &str,
+    overrides: &[Override],
+    inline: &InlineMeshes,
+) -> Result<LoadedPreset, PresetError> {
     if let Some(source) = embedded(name_or_path) {
         let origin = format!("preset {name_or_path}");
-        return parse_with(name_or_path, &origin, source, overrides);
+        let how = Loading {
+            base: Base::None,
+            need: Need::All,
+            inline,
+        };
+        return parse_full(name_or_path, &origin, source, overrides, &how);
     }
     let path = Path::new(name_or_path);
     if !path.exists() && !name_or_path.contains(['/', '\\']) && !name_or_path.ends_with(".toml") {
@@ -613,11 +649,20 @@ pub fn load_with(name_or_path: &str, overrides: &[Override]) -> Result<LoadedPre
                 .join(", "),
         });
     }
-    load_file_with(path, overrides)
+    load_file_inline(path, overrides, inline)
 }
 
-/// Loads a preset file with command-line values merged in before validation.
+/// Loads a preset file with command-line values merged in before validation; its meshes'
+/// relative paths are relative to its folder.
 pub fn load_file_with(path: &Path, overrides: &[Override]) -> Result<LoadedPreset, PresetError> {
+    load_file_inline(path, overrides, &InlineMeshes::default())
+}
+
+fn load_file_inline(
+    path: &Path,
+    overrides: &[Override],
+    inline: &InlineMeshes,
+) -> Result<LoadedPreset, PresetError> {
     let origin = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|source| PresetError::Io {
         path: path.to_path_buf(),
@@ -638,7 +683,29 @@ pub fn load_file_with(path: &Path, overrides: &[Override]) -> Result<LoadedPrese
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "preset".to_string());
-    parse_with(&name, &origin, &source, overrides)
+    let folder = path
+        .parent()
+        .map(|p| {
+            if p.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                p
+            }
+        })
+        .unwrap_or(Path::new("."));
+    let how = Loading {
+        base: Base::Folder(std::path::absolute(folder).unwrap_or(folder.to_path_buf())),
+        need: Need::All,
+        inline,
+    };
+    parse_full(&name, &origin, &source, overrides, &how)
+}
+
+/// How a parse loads the preset's meshes.
+struct Loading<'a> {
+    base: Base,
+    need: Need,
+    inline: &'a InlineMeshes,
 }
 
 /// Parses and validates preset text; `origin` names it in errors.
@@ -655,7 +722,48 @@ pub fn parse_with(
     source: &str,
     overrides: &[Override],
 ) -> Result<LoadedPreset, PresetError> {
-    let (preset, source) = parse_merged(origin, source, overrides, Preset::validate)?;
+    parse_text(name, origin, source, overrides, Need::All)
+}
+
+/// [`parse_with`] for a preset stored in a `.vdb` file, read for what surrounds its baked
+/// density: the surfaces' meshes must load, the `[shape]`'s and `[vessel]`'s may be gone.
+pub fn parse_stored(
+    name: &str,
+    origin: &str,
+    source: &str,
+    overrides: &[Override],
+) -> Result<LoadedPreset, PresetError> {
+    parse_text(name, origin, source, overrides, Need::Surfaces)
+}
+
+/// Preset text (no folder of its own) loading the meshes `need` says.
+fn parse_text(
+    name: &str,
+    origin: &str,
+    source: &str,
+    overrides: &[Override],
+    need: Need,
+) -> Result<LoadedPreset, PresetError> {
+    let how = Loading {
+        base: Base::None,
+        need,
+        inline: &InlineMeshes::default(),
+    };
+    parse_full(name, origin, source, overrides, &how)
+}
+
+fn parse_full(
+    name: &str,
+    origin: &str,
+    source: &str,
+    overrides: &[Override],
+    how: &Loading,
+) -> Result<LoadedPreset, PresetError> {
+    let check = |p: &mut Preset| {
+        p.validate()?;
+        p.load_meshes(&how.base, how.need, how.inline)
+    };
+    let (preset, source) = parse_merged(origin, source, overrides, &check)?;
     Ok(LoadedPreset {
         name: name.to_string(),
         origin: origin.to_string(),
@@ -673,7 +781,11 @@ impl View {
         overrides: &[Override],
     ) -> Result<View, PresetError> {
         let text = toml::to_string(self).map_err(|e| PresetError::Serialize(e.to_string()))?;
-        Ok(parse_merged(origin, &text, overrides, View::validate)?.0)
+        let check = |v: &mut View| {
+            v.validate()?;
+            v.load_meshes(&Base::None)
+        };
+        Ok(parse_merged(origin, &text, overrides, &check)?.0)
     }
 }
 
@@ -683,7 +795,7 @@ fn parse_merged<T: serde::de::DeserializeOwned>(
     origin: &str,
     source: &str,
     overrides: &[Override],
-    validate: fn(&T) -> Result<(), validate::Invalid>,
+    validate: &dyn Fn(&mut T) -> Result<(), validate::Invalid>,
 ) -> Result<(T, String), PresetError> {
     // The text alone first: its errors carry its own lines and columns, except in keys
     // that the command line replaces.
@@ -734,7 +846,7 @@ fn parse_merged<T: serde::de::DeserializeOwned>(
 fn parse_document<T: serde::de::DeserializeOwned>(
     origin: &str,
     source: &str,
-    validate: fn(&T) -> Result<(), validate::Invalid>,
+    validate: &dyn Fn(&mut T) -> Result<(), validate::Invalid>,
 ) -> Result<T, PresetError> {
     use document::{entries, key_at, line_column, plain};
     let invalid = |position, key, message: String| {
@@ -751,7 +863,7 @@ fn parse_document<T: serde::de::DeserializeOwned>(
         invalid(position, None, e.message().trim().to_string())
     })?;
     let entries = entries(&document);
-    let value: T = toml::from_str(source).map_err(|e| {
+    let mut value: T = toml::from_str(source).map_err(|e| {
         let span = e.span();
         let position = span.as_ref().map(|s| line_column(source, s.start));
         let key = span.and_then(|s| key_at(&entries, s.start));
@@ -773,7 +885,7 @@ fn parse_document<T: serde::de::DeserializeOwned>(
             ),
         ));
     }
-    validate(&value).map_err(|(key, message)| {
+    validate(&mut value).map_err(|(key, message)| {
         let position = entries
             .iter()
             .find(|e| e.path == key)
@@ -941,6 +1053,20 @@ bounds_max = [1.0, 1.0, 1.0]
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("presets");
         for entry in std::fs::read_dir(dir).unwrap() {
             let path = entry.unwrap().path();
+            if path.is_dir() {
+                // The meshes the presets use: each is embedded too.
+                for mesh in std::fs::read_dir(&path).unwrap() {
+                    let mesh = mesh.unwrap().path();
+                    let name = format!("meshes/{}", mesh.file_name().unwrap().to_string_lossy());
+                    let embedded = EMBEDDED_MESHES.iter().find(|(n, _)| *n == name);
+                    assert_eq!(
+                        embedded.map(|(_, b)| b.to_vec()),
+                        Some(std::fs::read(&mesh).unwrap()),
+                        "{name}"
+                    );
+                }
+                continue;
+            }
             let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
             assert!(
                 embedded(&stem).is_some(),

@@ -9,7 +9,10 @@ use glam::Vec3;
 use serde::Serialize;
 
 use super::keys;
-use super::{CameraSpec, LightKind, LightSpec, Preset, RenderSpec, SurfaceKind, SurfaceSpec, View};
+use super::{
+    CameraSpec, LightKind, LightSpec, Preset, RenderSpec, ShapeKind, ShapeMode, SurfaceKind,
+    SurfaceSpec, VesselKind, View,
+};
 use crate::limits::*;
 use crate::params::Key;
 
@@ -45,7 +48,80 @@ impl Preset {
         self.validate_object()?;
         self.validate_grid()?;
         self.validate_animation()?;
+        self.validate_shape()?;
+        self.validate_vessel()?;
         validate_view(&self.lights, &self.camera, &self.render, &self.surfaces)
+    }
+
+    fn validate_shape(&self) -> Result<(), Invalid> {
+        let Some(s) = &self.shape else {
+            return Ok(());
+        };
+        let key = |k: &str| format!("shape.{k}");
+        let kind = format!("{:?}", s.kind).to_lowercase();
+        let (required, set) = s.kind_keys();
+        kind_keys(&format!("a {kind} shape"), required, &[], &set, &key)?;
+        if s.mesh.is_some() && s.kind != ShapeKind::Mesh {
+            return fail(key("mesh"), format!("`mesh` is not used by a {kind} shape"));
+        }
+        table("shape", s, keys::SHAPE)?;
+        match (s.mode, s.thickness) {
+            (ShapeMode::Shell, None) => fail(key("thickness"), "a shell needs `thickness`"),
+            (ShapeMode::Inside, Some(_)) => fail(
+                key("thickness"),
+                "`thickness` is used by a shell only (mode = \"shell\")",
+            ),
+            _ => Ok(()),
+        }
+    }
+
+    fn validate_vessel(&self) -> Result<(), Invalid> {
+        let Some(v) = &self.vessel else {
+            return Ok(());
+        };
+        let key = |k: &str| format!("vessel.{k}");
+        let crate::vdf::ModelSpec::Steam(steam) = &self.model else {
+            return fail(
+                "vessel",
+                format!(
+                    "only the steam rises from a vessel; this preset's model is {}",
+                    self.model.name()
+                ),
+            );
+        };
+        let set: Vec<&str> = [
+            (v.mesh.is_some(), "mesh"),
+            (v.radius.is_some(), "radius"),
+            (v.rotation_deg != [0.0; 3], "rotation_deg"),
+            (v.scale != 1.0, "scale"),
+        ]
+        .into_iter()
+        .filter_map(|(s, n)| s.then_some(n))
+        .collect();
+        match v.kind {
+            VesselKind::Disk => kind_keys("a disk vessel", &["radius"], &[], &set, &key)?,
+            VesselKind::Mesh => kind_keys(
+                "a mesh vessel",
+                &[],
+                &["mesh", "rotation_deg", "scale"],
+                &set,
+                &key,
+            )?,
+        }
+        table("vessel", v, keys::VESSEL)?;
+        let d = crate::vdf::SteamParams::default();
+        if steam.center != d.center || steam.radius != d.radius {
+            let which = if steam.center != d.center {
+                "center"
+            } else {
+                "radius"
+            };
+            return fail(
+                format!("model.steam.{which}"),
+                "the steam's centre and radius come from the [vessel] (its opening, and `spread` times its radius): leave them out",
+            );
+        }
+        Ok(())
     }
 
     fn validate_model(&self) -> Result<(), Invalid> {
@@ -340,6 +416,40 @@ fn validate_render(r: &RenderSpec) -> Result<(), Invalid> {
     Ok(())
 }
 
+/// Checks that the keys `required` of a kind (`what`, e.g. `a disk surface`) are among
+/// those `set`, and that every key set is required or `optional`.
+fn kind_keys(
+    what: &str,
+    required: &[&str],
+    optional: &[&str],
+    set: &[&str],
+    key: &dyn Fn(&str) -> String,
+) -> Result<(), Invalid> {
+    for r in required {
+        if !set.contains(r) {
+            return fail(key(r), format!("{what} needs `{r}`"));
+        }
+    }
+    for s in set {
+        if !required.contains(s) && !optional.contains(s) {
+            let mut allowed: Vec<&str> = required.iter().chain(optional).copied().collect();
+            allowed.sort_unstable();
+            return fail(
+                key(s),
+                format!(
+                    "`{s}` is not used by {what} (its keys: {})",
+                    if allowed.is_empty() {
+                        "none".to_string()
+                    } else {
+                        allowed.join(", ")
+                    }
+                ),
+            );
+        }
+    }
+    Ok(())
+}
+
 impl SurfaceSpec {
     /// The keys this kind needs and the optional keys it may take, beside the common ones.
     fn keys(&self) -> (&'static [&'static str], &'static [&'static str]) {
@@ -350,6 +460,7 @@ impl SurfaceSpec {
             SurfaceKind::Box => (&["half_extents"], &[]),
             SurfaceKind::Cylinder => (&["radius", "height"], &["capped"]),
             SurfaceKind::Torus => (&["major_radius", "minor_radius"], &[]),
+            SurfaceKind::Mesh => (&[], &["mesh"]),
             SurfaceKind::Teacup => (
                 &["radius", "height"],
                 &[
@@ -381,6 +492,7 @@ impl SurfaceSpec {
             (self.saucer_radius.is_some(), "saucer_radius"),
             (self.table_color.is_some(), "table_color"),
             (self.table.is_some(), "table"),
+            (self.mesh.is_some(), "mesh"),
         ]
         .into_iter()
         .filter_map(|(set, name)| set.then_some(name))
@@ -391,25 +503,13 @@ impl SurfaceSpec {
     fn validate(&self, key: &dyn Fn(&str) -> String) -> Result<(), Invalid> {
         let kind = format!("{:?}", self.kind).to_lowercase();
         let (required, optional) = self.keys();
-        let set = self.set_keys();
-        for r in required {
-            if !set.contains(r) {
-                return fail(key(r), format!("a {kind} surface needs `{r}`"));
-            }
-        }
-        for s in &set {
-            if !required.contains(s) && !optional.contains(s) {
-                let mut allowed: Vec<&str> = required.iter().chain(optional).copied().collect();
-                allowed.sort_unstable();
-                return fail(
-                    key(s),
-                    format!(
-                        "`{s}` is not used by a {kind} surface (its keys: {})",
-                        allowed.join(", ")
-                    ),
-                );
-            }
-        }
+        kind_keys(
+            &format!("a {kind} surface"),
+            required,
+            optional,
+            &self.set_keys(),
+            key,
+        )?;
         table(key("").trim_end_matches('.'), self, keys::SURFACE)?;
         if let (Some(i), Some(r)) = (self.inner_radius, self.radius)
             && !(0.0..r).contains(&i)

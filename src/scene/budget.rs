@@ -150,6 +150,39 @@ pub fn add_grid(estimate: &mut Estimate, p: &Preset, gas: &GasObject, voxel_size
             human_bytes(LEAF_BYTES)
         ),
     );
+    add_meshes(estimate, p);
+}
+
+/// A mesh of a preset: its key, the mesh if loaded, and its file.
+type MeshRef<'a> = (
+    String,
+    &'a Option<std::sync::Arc<crate::geometry::TriangleMesh>>,
+    &'a Option<String>,
+);
+
+/// Adds the meshes the preset loaded (`[shape]`, `[vessel]`, mesh surfaces) with their
+/// acceleration structures.
+fn add_meshes(estimate: &mut Estimate, p: &Preset) {
+    let mut meshes: Vec<MeshRef> = Vec::new();
+    if let Some(s) = &p.shape {
+        meshes.push(("shape.mesh".into(), &s.loaded, &s.mesh));
+    }
+    if let Some(v) = &p.vessel {
+        meshes.push(("vessel.mesh".into(), &v.loaded, &v.mesh));
+    }
+    for (i, s) in p.surfaces.iter().enumerate() {
+        meshes.push((format!("surface[{i}].mesh"), &s.loaded, &s.mesh));
+    }
+    for (key, loaded, reference) in meshes {
+        if let Some(m) = loaded {
+            estimate.add(
+                &key,
+                reference.clone().unwrap_or_else(|| "(arrays)".into()),
+                m.memory(),
+                format!("{} triangles", m.triangles().len()),
+            );
+        }
+    }
 }
 
 /// Adds the shadow tables: one per light, `copies` arrays of `N³` points each (2 while a

@@ -8,14 +8,18 @@ use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
-use crate::geometry::{Material, Shape, Surface, Surfaces, teacup};
+use crate::geometry::{
+    Material, Opening, Placement, Shape, Solid, SolidShape, Surface, Surfaces, opening, teacup,
+};
 use crate::light::{Light, LightShape};
 use crate::noise::{NoiseLattice, Turbulence};
 use crate::preset::{
-    LightKind, LightSpec, ObjectSpec, Preset, RenderSpec, Sampling, SurfaceKind, SurfaceSpec,
+    LightKind, LightSpec, ObjectSpec, Preset, RenderSpec, Sampling, ShapeKind, ShapeMode,
+    ShapeSpec, SurfaceKind, SurfaceSpec, VesselKind, VesselSpec,
 };
 use crate::shadow::TableSize;
 use crate::solid_space::{GasObject, Motion, NoiseSpace};
+use crate::vdf::{Envelope, EnvelopeMode, Enveloped, ModelSpec, Vdf};
 
 /// Colour of the teacup's table when the preset gives none.
 const TABLE_COLOR: [f32; 3] = [0.55, 0.40, 0.28];
@@ -46,7 +50,9 @@ pub fn motion(p: &Preset) -> Motion {
 
 /// The gas object of a frame: turbulence down to the sampling's pixel size over the
 /// preset's lattice, the solid space moved and the turbulence evolved to its time by the
-/// motion ([`Motion`]); time 0 is the still, value for value.
+/// motion ([`Motion`]); time 0 is the still, value for value. The steam's centre and radius
+/// come from its `[vessel]`'s opening ([`model`]); the model is wrapped in the `[shape]`'s
+/// envelope ([`envelope`]).
 pub fn gas_object(p: &Preset, sampling: &Sampling) -> GasObject {
     let motion = motion(p);
     let t = sampling.time;
@@ -56,11 +62,94 @@ pub fn gas_object(p: &Preset, sampling: &Sampling) -> GasObject {
     }
     let space = noise_space(&p.object);
     let rise = space.world_velocity(motion.velocity).y * t;
-    GasObject::new(
-        p.model.build_at(turbulence, motion.velocity * t, rise),
-        space.at(motion.velocity, t),
-        p.bounds(),
-    )
+    let mut vdf = model(p).build_at(turbulence.clone(), space.scale, motion.velocity * t, rise);
+    if let Some(shape) = &p.shape {
+        vdf = match envelope(shape) {
+            Some(e) => Box::new(Enveloped::new(vdf, e, turbulence)),
+            None => Box::new(Nothing),
+        };
+    }
+    GasObject::new(vdf, space.at(motion.velocity, t), p.bounds())
+}
+
+/// A model with no gas: what a `[shape]` whose mesh did not load holds (never after a
+/// successful parse of a preset for baking, which loads every mesh).
+struct Nothing;
+
+impl Vdf for Nothing {
+    fn density(&self, _: Vec3, _: Vec3) -> f32 {
+        0.0
+    }
+
+    fn support(&self) -> crate::aabb::Aabb {
+        crate::aabb::Aabb::new(Vec3::ONE, Vec3::ZERO)
+    }
+}
+
+/// The preset's model with the steam's `center` and `radius` taken from its `[vessel]`: a
+/// disk's centre and radius, or the opening of a mesh ([`opening`]), the radius times
+/// `spread`.
+pub fn model(p: &Preset) -> ModelSpec {
+    let mut model = p.model.clone();
+    if let (ModelSpec::Steam(steam), Some(v)) = (&mut model, &p.vessel)
+        && let Some(o) = vessel_opening(v)
+    {
+        steam.center = o.center.to_array();
+        steam.radius = o.radius * v.spread;
+    }
+    model
+}
+
+/// The opening of a `[vessel]`: the disk itself, or the cut of its mesh (none when the mesh
+/// is not loaded or the cut finds no loop).
+pub fn vessel_opening(v: &VesselSpec) -> Option<Opening> {
+    match v.kind {
+        VesselKind::Disk => Some(Opening {
+            center: Vec3::from(v.position),
+            radius: v.radius.unwrap_or(1.0),
+        }),
+        VesselKind::Mesh => {
+            let placement =
+                Placement::new(Vec3::from(v.position), Vec3::from(v.rotation_deg), v.scale);
+            opening(v.loaded.as_deref()?, &placement)
+        }
+    }
+}
+
+/// The envelope a `[shape]` describes (none when its mesh is not loaded).
+pub fn envelope(s: &ShapeSpec) -> Option<Envelope> {
+    let shape = match s.kind {
+        ShapeKind::Mesh => SolidShape::Mesh(s.loaded.clone()?),
+        ShapeKind::Sphere => SolidShape::Sphere {
+            radius: s.radius.unwrap_or(1.0),
+        },
+        ShapeKind::Box => SolidShape::Box {
+            half: Vec3::from(s.half_extents.unwrap_or([0.5; 3])),
+        },
+        ShapeKind::Cylinder => SolidShape::Cylinder {
+            radius: s.radius.unwrap_or(1.0),
+            height: s.height.unwrap_or(1.0),
+        },
+        ShapeKind::Torus => SolidShape::Torus {
+            major: s.major_radius.unwrap_or(1.0),
+            minor: s.minor_radius.unwrap_or(0.25),
+        },
+    };
+    let mode = match s.mode {
+        ShapeMode::Inside => EnvelopeMode::Inside,
+        ShapeMode::Shell => EnvelopeMode::Shell {
+            thickness: s.thickness.unwrap_or(0.0),
+        },
+    };
+    Some(Envelope {
+        solid: Solid {
+            shape,
+            placement: Placement::new(Vec3::from(s.position), Vec3::from(s.rotation_deg), s.scale),
+        },
+        mode,
+        falloff: s.falloff,
+        turbulence: s.turbulence,
+    })
 }
 
 /// The light a `[[light]]` entry describes.
@@ -131,6 +220,11 @@ pub fn surfaces(specs: &[SurfaceSpec]) -> Surfaces {
                 minor: s.minor_radius.unwrap_or(0.25),
             },
             SurfaceKind::Teacup => Shape::Sphere { radius: 0.0 },
+            // A mesh that did not load (never after a successful parse) draws nothing.
+            SurfaceKind::Mesh => match &s.loaded {
+                Some(mesh) => Shape::Mesh(mesh.clone()),
+                None => continue,
+            },
         };
         let placed = Surface::placed(
             shape,

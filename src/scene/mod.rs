@@ -16,4 +16,7 @@ pub(crate) mod budget;
 pub(crate) mod build;
 
 pub use budget::{BudgetError, Estimate, Part, add_grid, add_image, add_tables, check_steps};
-pub use build::{gas_object, lattice, light, lights, motion, noise_space, surfaces, table_size};
+pub use build::{
+    envelope, gas_object, lattice, light, lights, model, motion, noise_space, surfaces, table_size,
+    vessel_opening,
+};

@@ -12,23 +12,78 @@
 //! | `patchy_fog` | [`patchy_fog`] | "Patchy Fog" |
 //! | `steam` | [`steam`] | `steam_slab1` and its height falloff, Figures 7.2 and 7.3 |
 //! | `smoke_column` | [`smoke_column`] | `smoke_stream`, Table 7.2, Figure 7.4 |
+//! | `[shape]` around any of them | [`envelope`] | solid spaces' shaping by distance; Perlin's hypertextures |
 
 mod basic_gas;
+mod envelope;
 mod patchy_fog;
 mod smoke_column;
 mod steam;
 
-use glam::Vec3;
+use glam::{IVec3, Vec3};
 use serde::{Deserialize, Serialize};
 
 use crate::aabb::Aabb;
 use crate::noise::Turbulence;
 use crate::params::{Key, Type};
+use crate::solid_space::NoiseSpace;
 
 pub use basic_gas::{BasicGas, BasicGasParams, Shaping};
+pub use envelope::{Envelope, EnvelopeMode, Enveloped};
 pub use patchy_fog::PatchyFogParams;
 pub use smoke_column::{SmokeColumn, SmokeColumnParams};
 pub use steam::{Steam, SteamParams};
+
+/// How a model is evaluated over a region ([`Vdf::restrict`]).
+#[derive(Clone, Copy)]
+pub enum Restriction<'a> {
+    /// The density is exactly 0 throughout.
+    Empty,
+    /// The model as it is.
+    Whole,
+    /// This model, which gives the same values there.
+    Model(&'a dyn Vdf),
+}
+
+/// A block of voxel centres a bake evaluates at once: the voxels `lo..=hi` (inclusive index
+/// ranges) of cubic voxels of `voxel_size`, whose world points are
+/// [`voxel_center`](crate::voxel_center) and noise points `space` maps them to; the
+/// density is 0 outside the object's `bounds`. Voxels are ordered x slowest, z fastest.
+pub struct VoxelBlock<'a> {
+    /// The first voxel's index.
+    pub lo: IVec3,
+    /// The last voxel's index (inclusive).
+    pub hi: IVec3,
+    /// World size of a voxel.
+    pub voxel_size: f64,
+    /// The object's noise space.
+    pub space: &'a NoiseSpace,
+    /// The object's world bounds.
+    pub bounds: &'a Aabb,
+}
+
+impl VoxelBlock<'_> {
+    /// Voxels in the block.
+    pub fn len(&self) -> usize {
+        let n = (self.hi - self.lo + IVec3::ONE).max(IVec3::ZERO);
+        (n.x * n.y * n.z) as usize
+    }
+
+    /// True when the block holds no voxel.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The world points of the voxels, in order.
+    pub fn points(&self) -> impl Iterator<Item = Vec3> + '_ {
+        (self.lo.x..=self.hi.x).flat_map(move |x| {
+            (self.lo.y..=self.hi.y).flat_map(move |y| {
+                (self.lo.z..=self.hi.z)
+                    .map(move |z| crate::bake::voxel_center(IVec3::new(x, y, z), self.voxel_size))
+            })
+        })
+    }
+}
 
 /// Turbulence (a sum of octaves of noise in [0, 1) weighted 1, ½, ¼, …) stays below this.
 pub const TURBULENCE_BOUND: f64 = 2.0;
@@ -51,6 +106,32 @@ pub trait Vdf: Send + Sync {
     fn may_be_nonzero(&self, noise_region: &Aabb, world_region: &Aabb) -> bool {
         let _ = noise_region;
         !world_region.intersect(&self.support()).is_empty()
+    }
+
+    /// How to evaluate the model over the world box `world_region` (noise box
+    /// `noise_region`): not at all ([`Restriction::Empty`], the density is 0 there), as it
+    /// is, or by a model that gives exactly its values there at less cost (an envelope that
+    /// is 1 throughout the region gives its inner model). The bake asks once per leaf and
+    /// per block of voxels. The default asks [`may_be_nonzero`](Self::may_be_nonzero).
+    fn restrict(&self, noise_region: &Aabb, world_region: &Aabb) -> Restriction<'_> {
+        if self.may_be_nonzero(noise_region, world_region) {
+            Restriction::Whole
+        } else {
+            Restriction::Empty
+        }
+    }
+
+    /// The densities at the voxels of `block` into `out` (`block.len()` values), each
+    /// exactly what [`density`](Self::density) gives there (0 outside `block.bounds`): a
+    /// model may share work across the block. The default evaluates voxel by voxel.
+    fn densities(&self, block: &VoxelBlock, out: &mut [f32]) {
+        for (o, w) in out.iter_mut().zip(block.points()) {
+            *o = if block.bounds.contains(w) {
+                self.density(block.space.to_noise(w), w)
+            } else {
+                0.0
+            };
+        }
     }
 }
 
@@ -202,22 +283,31 @@ impl ModelSpec {
         }
     }
 
-    /// Builds the model over `turbulence` (which fixes the lattice and the pixel size).
-    /// The parameters must have passed [`validate`](Self::validate).
-    pub fn build(&self, turbulence: Turbulence) -> Box<dyn Vdf> {
-        self.build_at(turbulence, Vec3::ZERO, 0.0)
+    /// Builds the model over `turbulence` (which fixes the lattice and the pixel size) in a
+    /// noise space of `noise_scale` noise units per world unit. The parameters must have
+    /// passed [`validate`](Self::validate).
+    pub fn build(&self, turbulence: Turbulence, noise_scale: Vec3) -> Box<dyn Vdf> {
+        self.build_at(turbulence, noise_scale, Vec3::ZERO, 0.0)
     }
 
     /// Builds the model at a time when its solid space has moved `shift` noise units and
     /// its flow risen `rise` world units since the still: the steam keeps its falloffs'
     /// jitter with the envelope ([`Steam::moved`]), the smoke's helix climbs with the
     /// stream ([`SmokeColumn::risen`]); the others need nothing beyond their turbulence.
-    pub fn build_at(&self, turbulence: Turbulence, shift: Vec3, rise: f32) -> Box<dyn Vdf> {
+    pub fn build_at(
+        &self,
+        turbulence: Turbulence,
+        noise_scale: Vec3,
+        shift: Vec3,
+        rise: f32,
+    ) -> Box<dyn Vdf> {
         match self {
             ModelSpec::BasicGas(p) => Box::new(BasicGas::new(p, turbulence)),
             ModelSpec::PatchyFog(p) => Box::new(BasicGas::new(&p.as_basic_gas(), turbulence)),
             ModelSpec::Steam(p) => Box::new(Steam::new(p, turbulence).moved(shift)),
-            ModelSpec::SmokeColumn(p) => Box::new(SmokeColumn::new(p, turbulence).risen(rise)),
+            ModelSpec::SmokeColumn(p) => {
+                Box::new(SmokeColumn::new(p, turbulence, noise_scale).risen(rise))
+            }
         }
     }
 

@@ -13,11 +13,26 @@
 //! | `swirl_angle_deg` | `theta_swirl` | 45 | angle of the helical swirl |
 //! | `bottom_x`, `bottom_z` | `bottom.x/z` | 0, 0 | world x and z of the column's axis |
 //!
+//! | `path` | – | `[]` | points of a path the smoke follows (world units), smoothed as a Catmull-Rom curve |
+//!
 //! Heights are measured from the bottom. `parms[7]` (speed for rising) is never read by the
 //! still-image procedure; animation (`[animation]`, [`crate::solid_space::Motion`]) moves
 //! the solid space up at that speed (`velocity = [0, 2, 0]`, its default) and advances the
 //! helix with the stream: the helix's phase is taken at `y − rise` (`rise` the world
 //! height the flow has risen since the still), so the swirl climbs instead of standing.
+//!
+//! **Along a path** (`path = [[x, y, z], …]`, beyond the chapter): the path replaces the
+//! vertical axis. Each point's coordinates along the curve ([`Curve::coordinates`]: arc
+//! length `s` and the offsets `(u, v)` in the normal plane of its rotation-minimising frame)
+//! make the point `bottom + (u, s, v)` of a virtual, straight column standing on the path's
+//! first point (so a straight path up the y axis is the chapter's column there), whose
+//! density the chapter's procedure gives: heights are arc lengths, the radial
+//! distance is measured in the normal plane, and the turbulence, the swirl and the ramps
+//! follow the curve. The noise is looked up at the virtual point too (`pnt + (virtual −
+//! world) · noise_scale`), so the whole column, its turbulence included, bends with the
+//! path and its features flow along it in motion. The path's first point is the bottom:
+//! `bottom_x`, `bottom_y` and `bottom_z` are not used with a path (and an error when set to
+//! other values). Without a path the column is the chapter's, value for value.
 //!
 //! Readings of the listing: `fast_turbulence(pnt)` is called without a pixel size, and uses
 //! the object's; `ease` is the sine ease-in/ease-out of [`crate::shaping::ease`]; the
@@ -26,8 +41,12 @@
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
+use std::sync::Arc;
+
 use super::{ParamError, Vdf, check_keys};
 use crate::aabb::Aabb;
+use crate::geometry::Curve;
+use crate::limits::{MAX_PATH_POINTS, MAX_WORLD_COORDINATE};
 use crate::noise::Turbulence;
 use crate::params::{Key, Range, Type, key};
 use crate::shaping::ease;
@@ -81,6 +100,9 @@ pub struct SmokeColumnParams {
     pub bottom_x: f32,
     /// World z of the column's axis.
     pub bottom_z: f32,
+    /// Points of the path the smoke follows instead of the vertical axis (none: the axis).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub path: Vec<[f32; 3]>,
 }
 
 impl Default for SmokeColumnParams {
@@ -97,6 +119,7 @@ impl Default for SmokeColumnParams {
             swirl_angle_deg: 45.0,
             bottom_x: 0.0,
             bottom_z: 0.0,
+            path: Vec::new(),
         }
     }
 }
@@ -113,6 +136,32 @@ impl SmokeColumnParams {
                     self.zero_density_height, self.ramp_start_height
                 ),
             ));
+        }
+        if self.path.len() > MAX_PATH_POINTS {
+            return Err(ParamError::new(
+                "path",
+                format!(
+                    "expected at most {MAX_PATH_POINTS} points, found {}",
+                    self.path.len()
+                ),
+            ));
+        }
+        if !self.path.is_empty() {
+            let points: Vec<Vec3> = self.path.iter().map(|p| Vec3::from(*p)).collect();
+            Curve::new(&points).map_err(|e| ParamError::new("path", e.to_string()))?;
+            let d = Self::default();
+            for (name, value, default) in [
+                ("bottom_x", self.bottom_x, d.bottom_x),
+                ("bottom_y", self.bottom_y, d.bottom_y),
+                ("bottom_z", self.bottom_z, d.bottom_z),
+            ] {
+                if value != default {
+                    return Err(ParamError::new(
+                        name,
+                        "not used with a path: the path's first point is the column's bottom",
+                    ));
+                }
+            }
         }
         Ok(())
     }
@@ -196,6 +245,13 @@ impl SmokeColumnParams {
             "world units",
             "world z of the column's axis",
         ),
+        key(
+            "path",
+            Type::Points,
+            Range::Within(MAX_WORLD_COORDINATE as f64),
+            "world units",
+            "points of a path the smoke follows instead of the vertical axis, smoothed as a Catmull-Rom curve (its first point is the bottom)",
+        ),
     ];
 }
 
@@ -218,7 +274,47 @@ pub struct SmokeColumn {
     support: Aabb,
     /// World height the flow has risen since the still (0 for a still).
     rise: f32,
+    /// The path the column follows, if any.
+    along: Option<Arc<Along>>,
 }
+
+/// A column bent along a path: the curve, the noise scale that maps the virtual column's
+/// offsets to noise space, and where along it smoke can be.
+#[derive(Debug)]
+struct Along {
+    curve: Curve,
+    scale: Vec3,
+    /// The curve in stretches of [`STRETCH_RADII`] radii of arc length. Smoke at `p` has its foot on the
+    /// curve in some stretch and lies within that stretch's reach of it, whatever the
+    /// curve's bends.
+    stretches: Vec<Stretch>,
+    /// The support: the box of the stretches' balls.
+    support: Aabb,
+}
+
+/// A piece of the path: arc lengths `a..b` (past the ends, of the straight continuations).
+#[derive(Debug)]
+struct Stretch {
+    a: f32,
+    b: f32,
+    /// The point at the middle of the piece and its frame.
+    centre: Vec3,
+    tangent: Vec3,
+    normal: Vec3,
+    binormal: Vec3,
+    /// Every point of the piece is within `rho` of `centre`.
+    rho: f32,
+    /// The frame turns by at most this angle (radians) over the piece.
+    turn: f32,
+    /// How far from the curve the straight column's smoke reaches at these heights, over
+    /// the whole ranges of noise and turbulence ([`SmokeColumn::reach`]).
+    reach: f32,
+}
+
+/// Arc length of a path's stretches ([`Along::stretches`]), in radii of the column: an
+/// eighth of the stem's width, so a stretch's box is about a block of voxels at the
+/// presets' resolutions.
+const STRETCH_RADII: f32 = 0.125;
 
 impl SmokeColumn {
     /// The model at a time when the flow has risen `rise` world units: the helix's phase
@@ -228,11 +324,20 @@ impl SmokeColumn {
         self
     }
 
-    /// The model for validated `params` over `turbulence`.
-    pub fn new(params: &SmokeColumnParams, turbulence: Turbulence) -> Self {
+    /// The model for validated `params` over `turbulence`, in a noise space of
+    /// `noise_scale` noise units per world unit (which a path's virtual column needs).
+    pub fn new(params: &SmokeColumnParams, turbulence: Turbulence, noise_scale: Vec3) -> Self {
         let theta = params.swirl_angle_deg.to_radians();
+        let points: Vec<Vec3> = params.path.iter().map(|p| Vec3::from(*p)).collect();
+        let curve = (!points.is_empty())
+            .then(|| Curve::new(&points).ok())
+            .flatten();
+        let bottom = match points.first() {
+            Some(first) if curve.is_some() => *first,
+            _ => Vec3::new(params.bottom_x, params.bottom_y, params.bottom_z),
+        };
         let mut column = Self {
-            bottom: Vec3::new(params.bottom_x, params.bottom_y, params.bottom_z),
+            bottom,
             density_scale: params.density_scale,
             turb_start: params.turbulence_start_height,
             radius: params.radius,
@@ -247,9 +352,92 @@ impl SmokeColumn {
             support: Aabb::EVERYWHERE,
             turbulence,
             rise: 0.0,
+            along: None,
         };
         column.support = column.compute_support();
+        if let Some(curve) = curve {
+            column.along = column.along_path(curve, noise_scale).map(Arc::new);
+        }
         column
+    }
+
+    /// The column of `self` (its bottom at the path's first point) bent along `curve`: the
+    /// stretches' balls from the reach of the straight column's smoke at their heights, over
+    /// the whole ranges of noise and turbulence. `None` when no smoke can be anywhere.
+    fn along_path(&self, curve: Curve, scale: Vec3) -> Option<Along> {
+        if self.support.is_empty() {
+            return None;
+        }
+        // The straight column's support in heights above its bottom.
+        let (s_lo, s_hi) = (
+            self.support.min.y - self.bottom.y,
+            self.support.max.y - self.bottom.y,
+        );
+        let noise = Interval::new(0.0, self.turbulence.noise_upper_bound());
+        let turb = Interval::new(0.0, self.turbulence.upper_bound());
+        let (start, end) = (curve.frame_at(0.0), curve.frame_at(curve.length()));
+        // The point at arc length `a`, on the straight continuations past the ends.
+        let point = |a: f32| {
+            if a < 0.0 {
+                start.0 + start.1 * a
+            } else if a > curve.length() {
+                end.0 + end.1 * (a - curve.length())
+            } else {
+                curve.frame_at(a).0
+            }
+        };
+        let mut stretches = Vec::new();
+        let mut a = s_lo.min(0.0);
+        while a < s_hi {
+            let b = (a + STRETCH_RADII * self.radius).min(s_hi);
+            let (y0, y1) = (self.bottom.y + a, self.bottom.y + b);
+            if let Some((x, z, _, _)) = self.reach(y0, y1, noise, turb) {
+                let (x, z) = (x + -self.bottom.x, z + -self.bottom.z);
+                let reach =
+                    Vec3::new(x.lo.abs().max(x.hi.abs()), 0.0, z.lo.abs().max(z.hi.abs())).length();
+                let mid = 0.5 * (a + b);
+                let (centre, tangent, normal, binormal) = if mid < 0.0 {
+                    (point(mid), start.1, start.2, start.3)
+                } else if mid > curve.length() {
+                    (point(mid), end.1, end.2, end.3)
+                } else {
+                    curve.frame_at(mid)
+                };
+                // The piece's samples at sixteenths, with what lies between them and how far
+                // the arcs stray from the chords.
+                let rho = (0..=16)
+                    .map(|i| point(a + (b - a) * i as f32 / 16.0).distance(centre))
+                    .fold(0.0f32, f32::max)
+                    + (b - a) / 32.0
+                    + curve.max_deviation();
+                let turn = curve.max_curvature_between(a, b) * (b - a) * 1.01;
+                stretches.push(Stretch {
+                    a,
+                    b,
+                    centre,
+                    tangent,
+                    normal,
+                    binormal,
+                    rho,
+                    turn,
+                    reach,
+                });
+            }
+            a = b;
+        }
+        let support =
+            stretches
+                .iter()
+                .fold(Aabb::new(Vec3::INFINITY, Vec3::NEG_INFINITY), |acc, t| {
+                    let r = Vec3::splat(t.rho + t.reach);
+                    Aabb::new(acc.min.min(t.centre - r), acc.max.max(t.centre + r))
+                });
+        Some(Along {
+            curve,
+            scale,
+            stretches,
+            support,
+        })
     }
 
     /// The eased turbulence amount for a height above the turbulence start (the listing's
@@ -353,8 +541,10 @@ impl SmokeColumn {
     }
 }
 
-impl Vdf for SmokeColumn {
-    fn density(&self, pnt: Vec3, pnt_world: Vec3) -> f32 {
+impl SmokeColumn {
+    /// The density of the (virtual) straight column: the chapter's `smoke_stream`.
+    #[inline]
+    fn column_density(&self, pnt: Vec3, pnt_world: Vec3) -> f32 {
         let lattice = self.turbulence.lattice();
         let mut height = pnt_world.y - self.bottom.y + lattice.fast_noise(pnt) * self.radius;
         // No smoke below the bottom of the column.
@@ -410,13 +600,8 @@ impl Vdf for SmokeColumn {
         density * self.height_ramp(height)
     }
 
-    fn support(&self) -> Aabb {
-        self.support
-    }
-
-    /// Heights bound the column's swirl and width: the region may hold smoke only where
-    /// `reach` over its heights overlaps it.
-    fn may_be_nonzero(&self, noise_region: &Aabb, region: &Aabb) -> bool {
+    /// The virtual column's culling ([`Vdf::may_be_nonzero`] of the straight column).
+    fn column_may_be_nonzero(&self, noise_region: &Aabb, region: &Aabb) -> bool {
         let (nl, nh) = self
             .turbulence
             .lattice()
@@ -439,6 +624,70 @@ impl Vdf for SmokeColumn {
                     && region.max.z >= z.lo
                     && region.min.z <= z.hi
             }
+        }
+    }
+
+    /// Culling along the path: for each stretch whose ball the region meets and that can be
+    /// the foot of its points (their offset from the foot is perpendicular to the curve),
+    /// the box of the virtual column the region's points can map to through that stretch
+    /// (its arc lengths, and offsets in its frame give or take the region's and the piece's
+    /// sizes and the frame's turn), tested as the straight column tests a region.
+    fn along_may_be_nonzero(&self, along: &Along, noise_region: &Aabb, region: &Aabb) -> bool {
+        let c = region.center();
+        let h = 0.5 * region.size().length();
+        // pnt = world · scale + T, and T is the same for the virtual point.
+        let t = noise_region.center() - c * along.scale;
+        along.stretches.iter().any(|st| {
+            let to_c = c - st.centre;
+            let dist = to_c.length();
+            if dist > st.rho + st.reach + h {
+                return false;
+            }
+            let slack = (h + st.rho + (dist + h + st.rho) * st.turn) * 1.01 + 1e-6;
+            // The offset from the foot is perpendicular to the curve there.
+            if to_c.dot(st.tangent).abs() > slack {
+                return false;
+            }
+            let (u, v) = (to_c.dot(st.normal), to_c.dot(st.binormal));
+            let virtual_region = Aabb::new(
+                self.bottom + Vec3::new(u - slack, st.a, v - slack),
+                self.bottom + Vec3::new(u + slack, st.b, v + slack),
+            );
+            let (lo, hi) = (
+                virtual_region.min * along.scale + t,
+                virtual_region.max * along.scale + t,
+            );
+            self.column_may_be_nonzero(&Aabb::new(lo.min(hi), lo.max(hi)), &virtual_region)
+        })
+    }
+}
+
+impl Vdf for SmokeColumn {
+    #[inline]
+    fn density(&self, pnt: Vec3, pnt_world: Vec3) -> f32 {
+        match &self.along {
+            None => self.column_density(pnt, pnt_world),
+            Some(along) => {
+                let k = along.curve.coordinates(pnt_world);
+                let v = self.bottom + Vec3::new(k.u, k.s, k.v);
+                self.column_density(pnt + (v - pnt_world) * along.scale, v)
+            }
+        }
+    }
+
+    fn support(&self) -> Aabb {
+        match &self.along {
+            None => self.support,
+            Some(along) => along.support,
+        }
+    }
+
+    /// Heights bound the column's swirl and width: the region may hold smoke only where
+    /// `reach` over its heights overlaps it (in the virtual column's frame along a path).
+    fn may_be_nonzero(&self, noise_region: &Aabb, region: &Aabb) -> bool {
+        match &self.along {
+            None => self.column_may_be_nonzero(noise_region, region),
+            Some(along) => self.along_may_be_nonzero(along, noise_region, region),
         }
     }
 }
@@ -513,7 +762,11 @@ mod tests {
     const PIXEL: f32 = 1.0 / 128.0;
 
     fn column(params: &SmokeColumnParams) -> SmokeColumn {
-        SmokeColumn::new(params, Turbulence::new(NoiseLattice::ebert(), PIXEL))
+        SmokeColumn::new(
+            params,
+            Turbulence::new(NoiseLattice::ebert(), PIXEL),
+            Vec3::splat(4.0),
+        )
     }
 
     /// Parent's ease, written out again in f64 from its definition.

@@ -1,0 +1,379 @@
+//! Triangle meshes given as vertices and triangles (read from Wavefront OBJ by
+//! [`read_obj`](super::read_obj), or arrays from Python and Blender), checked once when made
+//! and ready for the queries the envelopes, the vessels and the mesh surfaces ask: the
+//! distance to the surface (parry3d's BVH), which side of it a point is on (the generalised
+//! winding number, [`super::winding_number`]) and the first hit of a ray (parry3d).
+//!
+//! A mesh is *closed* when every edge is shared by exactly two triangles that traverse it in
+//! opposite directions: then the winding number is a whole number off the surface, and
+//! inside and outside change only across it. An open mesh (a cup without a bottom, a
+//! single-sheet bowl) is still classified by its winding number, which reads its holes as
+//! closed by the smoothest surface spanning them.
+
+use std::collections::HashMap;
+
+use glam::Vec3;
+use parry3d::query::{PointQuery, Ray, RayCast};
+use parry3d::shape::TriMesh;
+
+use super::winding_number::WindingNumbers;
+use crate::aabb::Aabb;
+use crate::limits::{MAX_MESH_TRIANGLES, MAX_MESH_VERTICES, MAX_WORLD_COORDINATE};
+
+/// Why a mesh cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum MeshError {
+    /// The file could not be read.
+    #[error("cannot read the mesh: {0}")]
+    Io(#[from] std::io::Error),
+    /// The file is not a Wavefront OBJ that can be read.
+    #[error("not a readable Wavefront OBJ: {0}")]
+    Invalid(String),
+    /// The file or the arrays are larger than a mesh may be.
+    #[error("{what} is more than the {limit} a mesh may have")]
+    TooLarge {
+        /// What was counted, e.g. `100000000 triangles`.
+        what: String,
+        /// The limit, e.g. `16777216 triangles`.
+        limit: String,
+    },
+    /// No triangle at all (points and lines do not enclose anything).
+    #[error("the mesh has no triangles (only {vertices} vertices); an envelope needs faces")]
+    NoTriangles {
+        /// Vertices it has.
+        vertices: usize,
+    },
+    /// A vertex coordinate is not a finite number within the world's limits.
+    #[error(
+        "vertex {index}{line} is {value:?}: expected finite coordinates within ±{MAX_WORLD_COORDINATE:e}"
+    )]
+    BadVertex {
+        /// 0-based vertex index.
+        index: usize,
+        /// ` (line N)` of an OBJ file (filled in by its reader), else empty.
+        line: String,
+        /// The coordinates.
+        value: [f32; 3],
+    },
+    /// A triangle refers to a vertex that does not exist.
+    #[error("triangle {index} refers to vertex {vertex}, but there are {vertices} vertices")]
+    BadIndex {
+        /// 0-based triangle index.
+        index: usize,
+        /// The vertex index it holds.
+        vertex: u32,
+        /// Vertices there are.
+        vertices: usize,
+    },
+    /// Every triangle has zero area.
+    #[error("all {0} triangles have zero area")]
+    Degenerate(usize),
+}
+
+/// A checked triangle mesh with its acceleration structures.
+pub struct TriangleMesh {
+    positions: Vec<Vec3>,
+    triangles: Vec<[u32; 3]>,
+    digest: u64,
+    closed: bool,
+    bounds: Aabb,
+    parry: TriMesh,
+    winding: WindingNumbers,
+}
+
+impl std::fmt::Debug for TriangleMesh {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TriangleMesh")
+            .field("vertices", &self.positions.len())
+            .field("triangles", &self.triangles.len())
+            .field("closed", &self.closed)
+            .field("digest", &format_args!("{:016x}", self.digest))
+            .finish()
+    }
+}
+
+impl PartialEq for TriangleMesh {
+    /// Meshes are equal when their vertices and triangles are (by digest and counts).
+    fn eq(&self, other: &Self) -> bool {
+        self.digest == other.digest
+            && self.positions.len() == other.positions.len()
+            && self.triangles.len() == other.triangles.len()
+    }
+}
+
+/// Checks the sizes of a mesh of `vertices` and `triangles` against the limits, before
+/// anything of that size is read or allocated.
+pub fn check_mesh_size(vertices: u64, triangles: u64) -> Result<(), MeshError> {
+    if triangles > MAX_MESH_TRIANGLES {
+        return Err(MeshError::TooLarge {
+            what: format!("{triangles} triangles"),
+            limit: format!("{MAX_MESH_TRIANGLES} triangles"),
+        });
+    }
+    if vertices > MAX_MESH_VERTICES {
+        return Err(MeshError::TooLarge {
+            what: format!("{vertices} vertices"),
+            limit: format!("{MAX_MESH_VERTICES} vertices"),
+        });
+    }
+    Ok(())
+}
+
+impl TriangleMesh {
+    /// The mesh of `positions` and `triangles` (counter-clockwise seen from outside, for
+    /// closed meshes), checked: sizes within the limits, at least one triangle of non-zero
+    /// area, finite coordinates, indices in range.
+    pub fn new(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Result<Self, MeshError> {
+        check_mesh_size(positions.len() as u64, triangles.len() as u64)?;
+        if let Some((index, p)) = positions
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !(p.is_finite() && p.abs().max_element() <= MAX_WORLD_COORDINATE))
+        {
+            return Err(MeshError::BadVertex {
+                index,
+                line: String::new(),
+                value: p.to_array(),
+            });
+        }
+        if triangles.is_empty() {
+            return Err(MeshError::NoTriangles {
+                vertices: positions.len(),
+            });
+        }
+        for (index, t) in triangles.iter().enumerate() {
+            if let Some(&vertex) = t.iter().find(|&&v| v as usize >= positions.len()) {
+                return Err(MeshError::BadIndex {
+                    index,
+                    vertex,
+                    vertices: positions.len(),
+                });
+            }
+        }
+        let area = |t: &[u32; 3]| {
+            let [a, b, c] = t.map(|i| positions[i as usize]);
+            (b - a).cross(c - a).length()
+        };
+        if triangles.iter().all(|t| area(t) == 0.0) {
+            return Err(MeshError::Degenerate(triangles.len()));
+        }
+        let to_parry = |p: &Vec3| parry3d::math::Vector::new(p.x, p.y, p.z);
+        let parry = TriMesh::new(positions.iter().map(to_parry).collect(), triangles.clone())
+            .map_err(|e| MeshError::Invalid(format!("{e:?}")))?;
+        let winding = WindingNumbers::new(&positions, &triangles);
+        let bounds = positions
+            .iter()
+            .fold(Aabb::new(Vec3::INFINITY, Vec3::NEG_INFINITY), |b, p| {
+                Aabb::new(b.min.min(*p), b.max.max(*p))
+            });
+        let closed = is_closed(&triangles);
+        let digest = digest(&positions, &triangles);
+        Ok(Self {
+            positions,
+            triangles,
+            digest,
+            closed,
+            bounds,
+            parry,
+            winding,
+        })
+    }
+
+    /// The vertices.
+    pub fn positions(&self) -> &[Vec3] {
+        &self.positions
+    }
+
+    /// The triangles, as indices into [`positions`](Self::positions).
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// True when every edge is shared by two oppositely oriented triangles.
+    pub fn is_closed(&self) -> bool {
+        self.closed
+    }
+
+    /// The box of the vertices.
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+
+    /// A 64-bit digest of the vertices and triangles, as 16 hex digits: what identifies
+    /// the mesh in a bake's id.
+    pub fn digest(&self) -> String {
+        format!("{:016x}", self.digest)
+    }
+
+    /// Memory the mesh and its acceleration structures take, in bytes (an estimate for the
+    /// job's budget: [`crate::limits::MESH_BYTES_PER_TRIANGLE`] a triangle).
+    pub fn memory(&self) -> u64 {
+        mesh_memory(self.triangles.len() as u64)
+    }
+
+    /// The distance from `p` to the surface, or `None` when it is more than `max`.
+    #[inline]
+    pub fn distance_within(&self, p: Vec3, max: f32) -> Option<f32> {
+        let q = parry3d::math::Vector::new(p.x, p.y, p.z);
+        self.parry
+            .project_local_point_with_max_dist(q, false, max)
+            .map(|proj| {
+                let c = proj.point;
+                Vec3::new(c.x, c.y, c.z).distance(p)
+            })
+    }
+
+    /// The distance from `p` to the surface.
+    #[inline]
+    pub fn distance(&self, p: Vec3) -> f32 {
+        let q = parry3d::math::Vector::new(p.x, p.y, p.z);
+        let c = self.parry.project_local_point(q, false).point;
+        Vec3::new(c.x, c.y, c.z).distance(p)
+    }
+
+    /// The generalised winding number at `p`: 1 inside a closed mesh, 0 outside.
+    #[inline]
+    pub fn winding_number(&self, p: Vec3) -> f32 {
+        self.winding.at(p)
+    }
+
+    /// True when `p` is inside (winding number at least ½).
+    #[inline]
+    pub fn contains(&self, p: Vec3) -> bool {
+        self.winding_number(p) >= 0.5
+    }
+
+    /// The signed distance at `p`: negative inside.
+    #[inline]
+    pub fn signed_distance(&self, p: Vec3) -> f32 {
+        let d = self.distance(p);
+        if self.contains(p) { -d } else { d }
+    }
+
+    /// The first hit of the ray `o + t·d` with `t_min < t < t_max`: `t` and the unit
+    /// normal of the triangle hit.
+    pub fn intersect(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<(f32, Vec3)> {
+        if t_max <= t_min {
+            return None;
+        }
+        let start = o + d * t_min;
+        let ray = Ray::new(
+            parry3d::math::Vector::new(start.x, start.y, start.z),
+            parry3d::math::Vector::new(d.x, d.y, d.z),
+        );
+        let hit = self
+            .parry
+            .cast_local_ray_and_get_normal(&ray, t_max - t_min, false)?;
+        let n = hit.normal;
+        let t = t_min + hit.time_of_impact;
+        (t > t_min && t < t_max).then(|| (t, Vec3::new(n.x, n.y, n.z).normalize_or(Vec3::Y)))
+    }
+}
+
+/// Estimated bytes of a mesh of `triangles` triangles with its acceleration structures.
+pub fn mesh_memory(triangles: u64) -> u64 {
+    triangles.saturating_mul(crate::limits::MESH_BYTES_PER_TRIANGLE)
+}
+
+/// True when every directed edge appears once and its reverse once (each edge shared by
+/// two oppositely oriented triangles).
+fn is_closed(triangles: &[[u32; 3]]) -> bool {
+    let mut directed: HashMap<(u32, u32), u32> = HashMap::with_capacity(triangles.len() * 3);
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            if a != b {
+                *directed.entry((a, b)).or_insert(0) += 1;
+            }
+        }
+    }
+    directed
+        .iter()
+        .all(|(&(a, b), &n)| n == 1 && directed.get(&(b, a)) == Some(&1))
+}
+
+/// FNV-1a over the coordinates' and indices' bytes.
+fn digest(positions: &[Vec3], triangles: &[[u32; 3]]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: [u8; 4]| {
+        for b in bytes {
+            h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    for p in positions {
+        for c in p.to_array() {
+            eat(c.to_le_bytes());
+        }
+    }
+    for t in triangles {
+        for i in t {
+            eat(i.to_le_bytes());
+        }
+    }
+    h
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// A closed octahedron of "radius" 1.
+    pub(crate) fn octahedron() -> TriangleMesh {
+        let p = vec![
+            Vec3::X,
+            Vec3::NEG_X,
+            Vec3::Y,
+            Vec3::NEG_Y,
+            Vec3::Z,
+            Vec3::NEG_Z,
+        ];
+        let t = vec![
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ];
+        TriangleMesh::new(p, t).unwrap()
+    }
+
+    #[test]
+    fn checks_and_queries() {
+        let m = octahedron();
+        assert!(m.is_closed());
+        assert!(m.contains(Vec3::ZERO));
+        assert!(!m.contains(Vec3::splat(2.0)));
+        // The face x + y + z = 1 is 1/√3 from the origin.
+        assert!((m.signed_distance(Vec3::ZERO) + 1.0 / 3f32.sqrt()).abs() < 1e-6);
+        assert!((m.distance(Vec3::new(2.0, 0.0, 0.0)) - 1.0).abs() < 1e-6);
+        assert_eq!(m.distance_within(Vec3::new(5.0, 0.0, 0.0), 1.0), None);
+        let (t, n) = m
+            .intersect(Vec3::new(3.0, 0.0, 0.0), Vec3::NEG_X, 0.0, 10.0)
+            .unwrap();
+        assert!((t - 2.0).abs() < 1e-5 && n.x.abs() > 0.5, "{t} {n}");
+        // Bad inputs.
+        let e = TriangleMesh::new(vec![Vec3::ZERO; 3], vec![]).unwrap_err();
+        assert!(matches!(e, MeshError::NoTriangles { vertices: 3 }), "{e}");
+        let e = TriangleMesh::new(
+            vec![Vec3::ZERO, Vec3::X, Vec3::new(f32::NAN, 0.0, 0.0)],
+            vec![[0, 1, 2]],
+        )
+        .unwrap_err();
+        assert!(e.to_string().starts_with("vertex 2 is"), "{e}");
+        let e = TriangleMesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 3]]).unwrap_err();
+        assert!(matches!(e, MeshError::BadIndex { vertex: 3, .. }), "{e}");
+        let e = TriangleMesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 1]]).unwrap_err();
+        assert!(matches!(e, MeshError::Degenerate(1)), "{e}");
+        let e = check_mesh_size(10, 100_000_000).unwrap_err();
+        assert!(e.to_string().contains("100000000 triangles"), "{e}");
+        // An open mesh: the octahedron without one face.
+        let mut open = m.triangles().to_vec();
+        open.pop();
+        let open = TriangleMesh::new(m.positions().to_vec(), open).unwrap();
+        assert!(!open.is_closed());
+        assert!(open.contains(Vec3::ZERO));
+    }
+}

@@ -1,0 +1,221 @@
+//! The meshes a preset refers to — `[shape]`'s, `[vessel]`'s and mesh surfaces' `mesh` —
+//! resolved and loaded once, when the preset is.
+//!
+//! A reference is a path: an absolute one as it is; a relative one relative to the folder
+//! of the preset's file, else one of the embedded meshes ([`EMBEDDED_MESHES`], which the
+//! embedded presets use, so their text works as a file in `presets/` too). A file's path is
+//! written back absolute, so the preset stored in a `.vdb` finds it again from anywhere.
+//! Each mesh is checked before anything is baked ([`crate::geometry::read_obj`]); its digest
+//! enters the bake's id ([`super::Preset::mesh_digests`]).
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use super::{Preset, SurfaceKind, View};
+use crate::geometry::{TriangleMesh, parse_obj, read_obj};
+
+/// The embedded meshes: the name embedded presets use, and the OBJ text. Each is a file
+/// under `presets/`; `tools/meshes/make_meshes.py` writes them.
+pub const EMBEDDED_MESHES: &[(&str, &[u8])] = &[
+    (
+        "meshes/torus-knot.obj",
+        include_bytes!("../../presets/meshes/torus-knot.obj"),
+    ),
+    (
+        "meshes/mug.obj",
+        include_bytes!("../../presets/meshes/mug.obj"),
+    ),
+];
+
+/// Where relative mesh paths are looked up.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Base {
+    /// The folder of the preset's file.
+    Folder(PathBuf),
+    /// No folder: an embedded preset, or preset text (a stored preset, Python's).
+    None,
+}
+
+/// Which meshes a parse must load.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Need {
+    /// All: the preset will be baked.
+    All,
+    /// Only the surfaces': a stored preset read for its view (its density is baked
+    /// already); a missing `[shape]` or `[vessel]` mesh is left unloaded.
+    Surfaces,
+}
+
+/// Meshes given as arrays instead of files (the Python package, Blender's gas object).
+#[derive(Clone, Debug, Default)]
+pub struct InlineMeshes {
+    /// The `[shape]`'s mesh.
+    pub shape: Option<Arc<TriangleMesh>>,
+    /// The `[vessel]`'s mesh.
+    pub vessel: Option<Arc<TriangleMesh>>,
+}
+
+/// A failed load: the dotted key and why.
+type Failure = (String, String);
+
+/// The mesh `reference` names, loaded, and the reference to store (absolute for a file).
+fn load(reference: &str, base: &Base) -> Result<(Arc<TriangleMesh>, String), String> {
+    let path = Path::new(reference);
+    let file = if path.is_absolute() {
+        Some(path.to_path_buf())
+    } else {
+        match base {
+            Base::Folder(dir) if dir.join(path).exists() => Some(dir.join(path)),
+            _ if EMBEDDED_MESHES.iter().any(|(n, _)| *n == reference) => None,
+            Base::Folder(dir) => Some(dir.join(path)),
+            Base::None => Some(path.to_path_buf()),
+        }
+    };
+    match file {
+        None => {
+            let bytes = EMBEDDED_MESHES
+                .iter()
+                .find(|(n, _)| *n == reference)
+                .map(|(_, b)| *b)
+                .unwrap_or_default();
+            let mesh = parse_obj(bytes).map_err(|e| format!("embedded mesh {reference}: {e}"))?;
+            Ok((Arc::new(mesh), reference.to_string()))
+        }
+        Some(file) => {
+            let file = std::path::absolute(&file).unwrap_or(file);
+            let mesh = read_obj(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+            Ok((Arc::new(mesh), file.to_string_lossy().into_owned()))
+        }
+    }
+}
+
+/// Loads one reference into `slot`, rewriting `reference`.
+fn load_into(
+    key: &str,
+    reference: &mut Option<String>,
+    slot: &mut Option<Arc<TriangleMesh>>,
+    inline: Option<&Arc<TriangleMesh>>,
+    base: &Base,
+    required: bool,
+) -> Result<(), Failure> {
+    if let Some(mesh) = inline {
+        if reference.is_some() {
+            return Err((
+                key.to_string(),
+                "the mesh is given as arrays, so `mesh` must not name a file too".into(),
+            ));
+        }
+        *slot = Some(mesh.clone());
+        return Ok(());
+    }
+    if slot.is_some() {
+        return Ok(());
+    }
+    let Some(r) = reference.as_deref() else {
+        return Err((
+            key.to_string(),
+            "a mesh needs `mesh`, the path of a Wavefront OBJ file".into(),
+        ));
+    };
+    match load(r, base) {
+        Ok((mesh, stored)) => {
+            *slot = Some(mesh);
+            *reference = Some(stored);
+            Ok(())
+        }
+        Err(message) if required => Err((key.to_string(), message)),
+        Err(_) => Ok(()),
+    }
+}
+
+impl Preset {
+    /// Loads the meshes the preset refers to ([`Need`] says which must load).
+    pub fn load_meshes(
+        &mut self,
+        base: &Base,
+        need: Need,
+        inline: &InlineMeshes,
+    ) -> Result<(), Failure> {
+        let model = need == Need::All;
+        if let Some(s) = &mut self.shape {
+            if s.kind == super::ShapeKind::Mesh {
+                load_into(
+                    "shape.mesh",
+                    &mut s.mesh,
+                    &mut s.loaded,
+                    inline.shape.as_ref(),
+                    base,
+                    model,
+                )?;
+            } else if inline.shape.is_some() {
+                return Err((
+                    "shape.kind".into(),
+                    "a mesh is given as arrays, so the shape's kind must be \"mesh\"".into(),
+                ));
+            }
+        } else if inline.shape.is_some() {
+            return Err((
+                "shape".into(),
+                "a mesh is given as arrays but there is no [shape]".into(),
+            ));
+        }
+        if let Some(v) = &mut self.vessel {
+            if v.kind == super::VesselKind::Mesh {
+                load_into(
+                    "vessel.mesh",
+                    &mut v.mesh,
+                    &mut v.loaded,
+                    inline.vessel.as_ref(),
+                    base,
+                    model,
+                )?;
+            }
+        }
+        load_surfaces(&mut self.surfaces, base)
+    }
+
+    /// The digests of the loaded meshes, one line each: what a bake's id adds to the
+    /// preset's text, so that a changed mesh makes a different bake.
+    pub fn mesh_digests(&self) -> String {
+        let mut out = String::new();
+        let mut add = |what: &str, m: &Option<Arc<TriangleMesh>>| {
+            if let Some(m) = m {
+                out.push_str(&format!("{what} {}\n", m.digest()));
+            }
+        };
+        if let Some(s) = &self.shape {
+            add("shape", &s.loaded);
+        }
+        if let Some(v) = &self.vessel {
+            add("vessel", &v.loaded);
+        }
+        for (i, s) in self.surfaces.iter().enumerate() {
+            add(&format!("surface[{i}]"), &s.loaded);
+        }
+        out
+    }
+}
+
+impl View {
+    /// Loads the mesh surfaces' meshes.
+    pub fn load_meshes(&mut self, base: &Base) -> Result<(), Failure> {
+        load_surfaces(&mut self.surfaces, base)
+    }
+}
+
+/// Loads every mesh surface's mesh (always required: they are drawn).
+fn load_surfaces(surfaces: &mut [super::SurfaceSpec], base: &Base) -> Result<(), Failure> {
+    for (i, s) in surfaces.iter_mut().enumerate() {
+        if s.kind == SurfaceKind::Mesh {
+            load_into(
+                &format!("surface[{i}].mesh"),
+                &mut s.mesh,
+                &mut s.loaded,
+                None,
+                base,
+                true,
+            )?;
+        }
+    }
+    Ok(())
+}
