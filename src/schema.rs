@@ -387,20 +387,20 @@ pub fn add_frame_metadata(m: &mut Metadata, frame: u32, time: f32, fps: f32) {
 }
 
 /// The `vel` grid of a frame: on the density's active voxels and tiles (same transform),
-/// the velocity `world_velocity` in world units per second at which the gas's features
-/// move there, in the stored grid's frame (`up`: a Z-up grid stores (x, −z, y)).
+/// `velocity(point)`, the velocity in file units per second at which the gas's features
+/// move at that point of the stored grid's frame (`up` is recorded: a Z-up grid's frame has
+/// (x, −z, y) for the scene's (x, y, z)).
 pub fn velocity_grid(
     density: &VdbGrid,
-    world_velocity: glam::Vec3,
+    velocity: &dyn Fn(glam::Vec3) -> glam::Vec3,
     up: UpAxis,
     frame: u32,
     time: f32,
 ) -> VdbGrid<glam::Vec3> {
-    let v = match up {
-        UpAxis::Y => world_velocity,
-        UpAxis::Z => glam::Vec3::new(world_velocity.x, -world_velocity.z, world_velocity.y),
-    };
-    let tree = density.grid.tree.map_active(glam::Vec3::ZERO, |_| v);
+    let transform = density.grid.transform;
+    let tree = density.grid.tree.map_active_at(glam::Vec3::ZERO, |ijk, _| {
+        velocity(transform.index_to_world(ijk).as_vec3())
+    });
     let mut m = Metadata::new();
     m.insert(META_CLASS, MetaValue::String(CLASS_UNKNOWN.into()));
     m.insert(

@@ -165,6 +165,12 @@ impl GasObject {
         self.vdf.may_be_nonzero(&Aabb::new(a.min(b), a.max(b)), &r)
     }
 
+    /// The velocity (world units per second) of the gas's features at `world` when its
+    /// solid space flows at `flow` world units per second ([`Vdf::velocity`]).
+    pub fn velocity(&self, world: Vec3, flow: Vec3) -> Vec3 {
+        self.vdf.velocity(world, flow)
+    }
+
     /// A conservative world box outside which the density is exactly 0 (may be empty).
     pub fn bounds(&self) -> Aabb {
         self.bounds

@@ -121,7 +121,14 @@ fn cycles_agrees_with_gasvdb() {
     use gasvdb::{binned, compare};
     let bin = env!("CARGO_BIN_EXE_gasvdb");
     let dir = temp_dir("cycles");
-    for preset in ["smoke-column", "steam-teacup"] {
+    // The chapter's column and steam, and the envelope, path and vessel presets.
+    for preset in [
+        "smoke-column",
+        "steam-teacup",
+        "fog-knot",
+        "smoke-path",
+        "steam-mug",
+    ] {
         let zup = dir.join(format!("{preset}-z.vdb"));
         run(Command::new(bin)
             .args(["bake", preset, "--up", "z", "-q", "-o"])
@@ -508,6 +515,96 @@ fn the_teacup_meshes_render_in_cycles_where_the_surfaces_are() {
 
 /// The extension zip with the Python package bundled (`tools/blender/build_extension.sh`),
 /// built once for all the tests of this run; its staged folder beside it.
+/// The gas object shaped by other objects (`tools/blender/try_gas_shapes.py`): a torus mesh
+/// object as a fog's envelope gives the preview gasvdb's analytic torus gives (within 2 % of
+/// its active voxels) and follows the torus when it moves and grows; a curve object bends
+/// the smoke, and bending the curve the other way moves it; the embedded mug imported from
+/// its OBJ is the teacup steam's vessel, its steam sitting on the mug's rim.
+fn the_gas_object_takes_its_shape_path_and_vessel_from_objects() {
+    let py = bpy();
+    let dir = temp_dir("gas-shapes");
+    let zip = extension_zip(&dir);
+    let mug = root().join("presets/meshes/mug.obj");
+    let (v, line) = in_fresh_blender(
+        &py,
+        &dir,
+        "try_gas_shapes.py",
+        &[
+            zip.as_os_str(),
+            dir.join("files").as_os_str(),
+            mug.as_os_str(),
+        ],
+    );
+    let f = |x: &serde_json::Value| x.as_f64().unwrap();
+    let corner = |key: &str, end: &str, i: usize| f(&v[key][end][i]);
+    for status in ["shape_status", "path_status", "vessel_status"] {
+        assert!(
+            v[status].as_str().unwrap().starts_with("preview"),
+            "{status}: {line}"
+        );
+    }
+    // The torus object's envelope is the analytic torus's, to the tessellation.
+    let (mesh, analytic) = (
+        f(&v["shape_preview"]["active"]),
+        f(&v["shape_analytic_active"]),
+    );
+    assert!(
+        mesh > 500.0 && (mesh / analytic - 1.0).abs() < 0.02,
+        "{mesh} vs {analytic}"
+    );
+    // In the fog's frame (Z up in the file): ring 1.0 + tube 0.3 + turbulence, 0.5 up.
+    assert!(corner("shape_preview", "max", 0) < 1.4 && corner("shape_preview", "min", 0) > -1.4);
+    assert!(corner("shape_preview", "min", 2) > 0.1 && corner("shape_preview", "max", 2) < 0.9);
+    // Moved half a unit along x, the gas followed; grown by a fifth, it grew.
+    let shift = corner("shape_moved", "min", 0) - corner("shape_preview", "min", 0);
+    assert!((shift - 0.5).abs() < 0.05, "moved by {shift}: {line}");
+    assert!(f(&v["shape_grown"]["active"]) > 1.3 * mesh, "{line}");
+    assert!(f(&v["shape_off_active"]) > 10.0 * mesh, "{line}");
+    // The path bends the smoke toward +x, its mirror toward −x.
+    let straight_max = corner("path_straight", "max", 0);
+    let straight_min = corner("path_straight", "min", 0);
+    assert!(
+        corner("path_bent", "max", 0) > straight_max + 0.15,
+        "{line}"
+    );
+    assert!(
+        corner("path_mirrored", "min", 0) < straight_min - 0.2,
+        "{line}"
+    );
+    // The steam stands on the mug's opening (rim at 0.95, opening radius 0.40 × spread 1.5).
+    let (lo, hi) = (
+        corner("vessel_preview", "min", 0),
+        corner("vessel_preview", "max", 0),
+    );
+    assert!(lo > -0.65 && hi < 0.65 && hi > 0.5, "{line}");
+    assert!(corner("vessel_preview", "min", 2) > 0.3, "{line}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Runs `tools/blender/SCRIPT ARGS` in `py` with a fresh user folder (`DIR/home`) and no
+/// gasvdb on PATH; the JSON line it prints, parsed, and as text.
+fn in_fresh_blender(
+    py: &std::path::Path,
+    dir: &std::path::Path,
+    script: &str,
+    args: &[&std::ffi::OsStr],
+) -> (serde_json::Value, String) {
+    let home = dir.join("home");
+    std::fs::create_dir_all(&home).unwrap();
+    let out = run(Command::new(py)
+        .env("HOME", &home)
+        .env("PATH", "/usr/bin:/bin")
+        .arg(root().join("tools/blender").join(script))
+        .args(args));
+    let line = out
+        .lines()
+        .find_map(|l| l.strip_prefix("GASVDB_JSON "))
+        .unwrap_or_else(|| panic!("no JSON line: {out}"))
+        .to_string();
+    eprintln!("{line}");
+    (serde_json::from_str(&line).unwrap(), line)
+}
+
 fn extension_zip(dir: &std::path::Path) -> std::path::PathBuf {
     static BUILT: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
     let built = BUILT.get_or_init(|| {
@@ -544,25 +641,23 @@ fn the_gas_object_previews_live_and_bakes_its_frames() {
         .join("bpy/5.0/scripts/addons_core/bl_pkg/cli/blender_ext.py");
     let checked = run(Command::new(&py).arg(&validator).arg("validate").arg(&zip));
     assert!(checked.contains("Success"), "{checked}");
-    let home = dir.join("home");
-    std::fs::create_dir_all(&home).unwrap();
     let cycles = dir.join("cycles.exr");
-    let out = run(Command::new(&py)
-        .env("HOME", &home)
-        .env("PATH", "/usr/bin:/bin")
-        .arg(root().join("tools/blender/try_gas_object.py"))
-        .arg(&zip)
-        .arg(dir.join("files"))
-        .arg("--render")
-        .arg("2")
-        .arg(&cycles)
-        .args(["160", "120", "64"]));
-    let line = out
-        .lines()
-        .find_map(|l| l.strip_prefix("GASVDB_JSON "))
-        .unwrap_or_else(|| panic!("no JSON line: {out}"));
-    eprintln!("{line}");
-    let v: serde_json::Value = serde_json::from_str(line).unwrap();
+    let files = dir.join("files");
+    let (v, line) = in_fresh_blender(
+        &py,
+        &dir,
+        "try_gas_object.py",
+        &[
+            zip.as_os_str(),
+            files.as_os_str(),
+            "--render".as_ref(),
+            "2".as_ref(),
+            cycles.as_os_str(),
+            "160".as_ref(),
+            "120".as_ref(),
+            "64".as_ref(),
+        ],
+    );
     assert_eq!(v["online"], false, "{line}");
     assert_eq!(v["enabled"], true, "{line}");
     assert!(
@@ -691,6 +786,11 @@ fn main() -> std::process::ExitCode {
             "the_gas_object_previews_live_and_bakes_its_frames",
             &[Tool::Bpy, Tool::Wheel],
             the_gas_object_previews_live_and_bakes_its_frames,
+        ),
+        (
+            "the_gas_object_takes_its_shape_path_and_vessel_from_objects",
+            &[Tool::Bpy, Tool::Wheel],
+            the_gas_object_takes_its_shape_path_and_vessel_from_objects,
         ),
         (
             "a_plain_principled_volume_renders_a_default_bake_as_gasvdb_does",

@@ -601,3 +601,41 @@ fn bad_meshes_are_refused_before_any_work() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_path_smokes_velocity_runs_along_its_curve() {
+    let mut loaded = gasvdb::load_preset("smoke-path").unwrap();
+    loaded.preset.grid.resolution = Some(128);
+    let options = gasvdb::BakeOptions {
+        frame: Some(3),
+        shadows: None,
+        ..gasvdb::BakeOptions::default()
+    };
+    let baked = gasvdb::bake_preset(&loaded, &options, &()).unwrap();
+    let vel = baked.velocity.expect("a frame has a vel grid");
+    let gasvdb::vdf::ModelSpec::SmokeColumn(params) = &loaded.preset.model else {
+        panic!("smoke");
+    };
+    let points: Vec<Vec3> = params.path.iter().map(|p| Vec3::from(*p)).collect();
+    let curve = Curve::new(&points).unwrap();
+    let speed = loaded.preset.world_velocity().length();
+    let (mut n, mut worst) = (0, 1.0f32);
+    let (mut right, mut left) = (0, 0);
+    for leaf in vel.grid.tree.leaves() {
+        leaf.for_each_active(|ijk, v| {
+            let p = vel.grid.transform.index_to_world(ijk.as_dvec3()).as_vec3();
+            let (_, t, _, _) = curve.frame_at(curve.coordinates(p).s);
+            assert!((v.length() - speed).abs() < 1e-3 * speed, "{p}: {v}");
+            worst = worst.min(v.normalize().dot(t));
+            right += (v.x > 0.3 * speed) as u32;
+            left += (v.x < -0.3 * speed) as u32;
+            n += 1;
+        });
+    }
+    println!(
+        "{n} voxels: vel along the path's tangent (cosine at least {worst:.4}), {right} leaning right and {left} left with the S"
+    );
+    assert!(n > 500 && worst > 0.999);
+    // Not the straight column's upward flow: it turns with the S.
+    assert!(right > 50 && left > 50, "{right} {left}");
+}

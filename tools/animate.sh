@@ -2,7 +2,7 @@
 # The README's moving pictures: looping animated PNGs of the rising smoke column and of the
 # steam over the cup, rendered with `gasvdb render --frames … --apng`, and a Cycles render
 # of one frame with motion blur from the frame's `vel` grid beside gasvdb's render of it, and
-# a Cycles render of what the Blender extension imports by default.
+# Cycles renders of what the Blender extension makes of a preset.
 #
 #   tools/animate.sh [OUT_DIR]        (default docs/images)
 #
@@ -38,9 +38,12 @@ mi.set_variant("scalar_rgb")
 bitmap = mi.Bitmap(sys.argv[1]).convert(mi.Bitmap.PixelFormat.RGB, mi.Struct.Type.UInt8, srgb_gamma=True)
 bitmap.write(sys.argv[2])
 PY
-# What the Blender extension makes by default: the steam over the cup, in Cycles.
+# What the Blender extension makes by default: the steam over the cup, and the envelope, path
+# and vessel presets (fog in a torus knot, smoke along an S, steam from a mug), in Cycles.
 mkdir -p "$out/blender"
 zip=$(tools/blender/build_extension.sh "$work/gasvdb-extension.zip")
-HOME="$work/home" "$py" tools/blender/extension_render.py "$zip" "$work/ext" steam-teacup \
-  "$PWD/$out/blender/steam-teacup-cycles.png" 320 240 64 > /dev/null 2>&1
+for preset in steam-teacup fog-knot smoke-path steam-mug; do
+  HOME="$work/home-$preset" "$py" tools/blender/extension_render.py "$zip" "$work/ext-$preset" \
+    "$preset" "$PWD/$out/blender/$preset-cycles.png" 320 240 64 > /dev/null 2>&1
+done
 ls -la "$out"/*.anim.png "$out"/motion-blur/ "$out"/blender/

@@ -6,8 +6,8 @@
 //! |---|---|
 //! | `presets()` | `preset::EMBEDDED`, each loaded |
 //! | `schema()` | `preset::schema()`: every key's type, default, range, unit and doc |
-//! | `preset(name, set=…)` | `preset::load_with`: the resolved preset as a dict |
-//! | `bake(preset, output, …)` | `pipeline::bake_file` / `pipeline::bake_sequence` → the summary `bake --json` prints |
+//! | `preset(name, set=…, shape_mesh=…, vessel_mesh=…, path=…)` | `preset::load_with_meshes`: the resolved preset as a dict |
+//! | `bake(preset, output, …, shape_mesh=…, vessel_mesh=…, path=…)` | `pipeline::bake_file` / `pipeline::bake_sequence` → the summary `bake --json` prints |
 //! | `info(path)` | `pipeline::file_info`: what `info --json` prints |
 //! | `export_obj(input, output, …)` | `pipeline::export_obj`: the surfaces as OBJ and MTL |
 //! | `frame_path(pattern, frame)` | `pipeline::FramePattern` |
@@ -68,17 +68,106 @@ fn toml_of(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     }
 }
 
-/// The `set` dict as overrides, checked by the library as `--set` is.
+/// The `set` dict as overrides, checked by the library as `--set` is; a key set to `None`
+/// (`{"shape": None}`) is taken out of the preset.
 fn overrides(set: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<Override>> {
     let mut out = Vec::new();
     for (k, v) in set.into_iter().flat_map(|d| d.iter()) {
         let key: String = k
             .extract()
             .map_err(|_| PyTypeError::new_err("the keys of `set` are dotted preset keys (str)"))?;
+        if v.is_none() {
+            out.push(Override::removal(&key, "set"));
+            continue;
+        }
         let value = toml_of(&v)?;
         out.push(Override::from_caller(&key, value.to_string(), "set"));
     }
     Ok(out)
+}
+
+/// A mesh given as `(vertices, triangles)`: vertices `(x, y, z)` (or a flat sequence of
+/// 3·N numbers), triangles of three 0-based vertex indices (or a flat 3·M), in the preset's
+/// world units (Y up). The sizes are checked against the library's limits before a value
+/// is read, so an array of 10⁸ triangles is refused without being copied.
+fn mesh_of(
+    what: &str,
+    m: &Bound<'_, PyAny>,
+) -> PyResult<std::sync::Arc<gasvdb::geometry::TriangleMesh>> {
+    use glam::Vec3;
+    let (vertices, triangles): (Bound<'_, PyAny>, Bound<'_, PyAny>) = m
+        .extract()
+        .map_err(|_| PyTypeError::new_err(format!("{what} is (vertices, triangles)")))?;
+    let flat = |v: &Bound<'_, PyAny>| -> PyResult<bool> {
+        Ok(v.len()? > 0 && v.get_item(0)?.extract::<f64>().is_ok())
+    };
+    let (nv, nt) = (vertices.len()?, triangles.len()?);
+    let (nv, nt) = (
+        if flat(&vertices)? { nv / 3 } else { nv },
+        if flat(&triangles)? { nt / 3 } else { nt },
+    );
+    gasvdb::geometry::check_mesh_size(nv as u64, nt as u64)
+        .map_err(|e| error(format!("{what}: {e}")))?;
+    let positions: Vec<Vec3> = if flat(&vertices)? {
+        let v: Vec<f32> = vertices.extract()?;
+        v.chunks_exact(3)
+            .map(|c| Vec3::new(c[0], c[1], c[2]))
+            .collect()
+    } else {
+        let v: Vec<[f32; 3]> = vertices
+            .extract()
+            .map_err(|_| PyTypeError::new_err(format!("{what}: vertices are (x, y, z) numbers")))?;
+        v.into_iter().map(Vec3::from).collect()
+    };
+    let triangles: Vec<[u32; 3]> = if flat(&triangles)? {
+        let t: Vec<u32> = triangles.extract()?;
+        t.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+    } else {
+        triangles.extract().map_err(|_| {
+            PyTypeError::new_err(format!("{what}: triangles are three vertex indices ≥ 0"))
+        })?
+    };
+    gasvdb::geometry::TriangleMesh::new(positions, triangles)
+        .map(std::sync::Arc::new)
+        .map_err(|e| error(format!("{what}: {e}")))
+}
+
+/// Loads `preset` with `keys` and the meshes and path given as arrays: `shape_mesh` makes
+/// (or turns) the `[shape]` a mesh, `vessel_mesh` the `[vessel]`, `path` sets the smoke's
+/// `model.smoke_column.path`; the library checks them all as it checks a file's.
+fn load_preset(
+    preset: &str,
+    mut keys: Vec<Override>,
+    shape_mesh: Option<&Bound<'_, PyAny>>,
+    vessel_mesh: Option<&Bound<'_, PyAny>>,
+    path: Option<&Bound<'_, PyAny>>,
+) -> PyResult<preset::LoadedPreset> {
+    let mut inline = preset::InlineMeshes::default();
+    if let Some(m) = shape_mesh.filter(|m| !m.is_none()) {
+        inline.shape = Some(mesh_of("shape_mesh", m)?);
+        keys.push(Override::from_caller(
+            "shape.kind",
+            "\"mesh\"",
+            "shape_mesh",
+        ));
+    }
+    if let Some(m) = vessel_mesh.filter(|m| !m.is_none()) {
+        inline.vessel = Some(mesh_of("vessel_mesh", m)?);
+        keys.push(Override::from_caller(
+            "vessel.kind",
+            "\"mesh\"",
+            "vessel_mesh",
+        ));
+    }
+    if let Some(p) = path.filter(|p| !p.is_none()) {
+        let value = toml_of(p)?;
+        keys.push(Override::from_caller(
+            "model.smoke_column.path",
+            value.to_string(),
+            "path",
+        ));
+    }
+    preset::load_with_meshes(preset, &keys, &inline).map_err(error)
 }
 
 /// A progress callback `progress(fraction) -> bool | None`, called at most every 50 ms (and
@@ -244,13 +333,16 @@ fn schema(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
 /// of its TOML; `animation` holds the effective `velocity` and `evolution` (the model's
 /// when the preset sets none), and `sampling` the voxel size and pixel size of its grid.
 #[pyfunction]
-#[pyo3(signature = (preset, *, set=None))]
+#[pyo3(signature = (preset, *, set=None, shape_mesh=None, vessel_mesh=None, path=None))]
 fn load<'py>(
     py: Python<'py>,
     preset: &str,
     set: Option<&Bound<'py, PyDict>>,
+    shape_mesh: Option<&Bound<'py, PyAny>>,
+    vessel_mesh: Option<&Bound<'py, PyAny>>,
+    path: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let loaded = preset::load_with(preset, &overrides(set)?).map_err(error)?;
+    let loaded = load_preset(preset, overrides(set)?, shape_mesh, vessel_mesh, path)?;
     let p = &loaded.preset;
     let mut value = toml::Value::try_from(p).map_err(error)?;
     let sampling = p
@@ -321,10 +413,13 @@ fn frames_of(frames: Option<&Bound<'_, PyAny>>) -> PyResult<Option<FrameRange>> 
 /// - `frames`: `None` (the still), a frame, or `(first, last[, step])`;
 /// - `up`: `"y"` or `"z"` (Blender); `shadows`: build shadow tables (a sidecar);
 /// - `progress(fraction)`: called from time to time; `False` cancels (`GasvdbError`);
-/// - `threads`: worker threads (default all cores); the file is the same for any number.
+/// - `threads`: worker threads (default all cores); the file is the same for any number;
+/// - `shape_mesh=(vertices, triangles)`: the `[shape]`'s mesh as arrays (the preset's
+///   `[shape]` becomes a mesh one, its other keys kept); `vessel_mesh` likewise for the
+///   steam's `[vessel]`; `path=[(x, y, z), …]`: the smoke's `model.smoke_column.path`.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (preset, output, *, set=None, resolution=None, frames=None, up="y", shadows=true, progress=None, threads=None))]
+#[pyo3(signature = (preset, output, *, set=None, resolution=None, frames=None, up="y", shadows=true, progress=None, threads=None, shape_mesh=None, vessel_mesh=None, path=None))]
 fn bake<'py>(
     py: Python<'py>,
     preset: &str,
@@ -336,6 +431,9 @@ fn bake<'py>(
     shadows: bool,
     progress: Option<Py<PyAny>>,
     threads: Option<usize>,
+    shape_mesh: Option<&Bound<'py, PyAny>>,
+    vessel_mesh: Option<&Bound<'py, PyAny>>,
+    path: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let mut keys = Vec::new();
     if let Some(r) = resolution {
@@ -345,7 +443,7 @@ fn bake<'py>(
         );
     }
     keys.extend(overrides(set)?);
-    let loaded = preset::load_with(preset, &keys).map_err(error)?;
+    let loaded = load_preset(preset, keys, shape_mesh, vessel_mesh, path)?;
     let up = match up {
         "y" | "Y" => gasvdb::grid::UpAxis::Y,
         "z" | "Z" => gasvdb::grid::UpAxis::Z,

@@ -131,3 +131,76 @@ def test_the_work_releases_the_gil(tmp_path):
     stop = True
     t.join()
     assert ticks > 1000, f"the Python thread ran {ticks} times in {seconds:.2f} s"
+
+
+def read_obj(path):
+    """The vertices and 0-based triangles of a triangulated OBJ file."""
+    vertices, triangles = [], []
+    for line in open(path):
+        words = line.split()
+        if words and words[0] == "v":
+            vertices.append(tuple(float(w) for w in words[1:4]))
+        elif words and words[0] == "f":
+            triangles.append(tuple(int(w.split("/")[0]) - 1 for w in words[1:4]))
+    return vertices, triangles
+
+
+MUG = os.path.join(os.path.dirname(__file__), "..", "..", "presets", "meshes", "mug.obj")
+
+
+def test_a_mesh_given_as_arrays_bakes_as_the_file_does(tmp_path):
+    # The same envelope, once as the preset's own file, once as arrays.
+    preset = tmp_path / "in-mug.toml"
+    preset.write_text(
+        '[model.basic_gas]\n[shape]\nkind = "mesh"\nmesh = "%s"\nfalloff = 0.03\nturbulence = 0.02\n'
+        "[object]\nbounds_min = [-0.6, -0.1, -0.6]\nbounds_max = [0.6, 1.1, 0.6]\n[grid]\nresolution = 32\n"
+        % os.path.abspath(MUG)
+    )
+    bare = tmp_path / "bare.toml"
+    bare.write_text(
+        "[model.basic_gas]\n[shape]\nkind = \"mesh\"\nfalloff = 0.03\nturbulence = 0.02\n"
+        "[object]\nbounds_min = [-0.6, -0.1, -0.6]\nbounds_max = [0.6, 1.1, 0.6]\n[grid]\nresolution = 32\n"
+    )
+    vertices, triangles = read_obj(MUG)
+    a, b = tmp_path / "file.vdb", tmp_path / "arrays.vdb"
+    ours = gasvdb.bake(str(preset), a, shadows=False)
+    theirs = gasvdb.bake(str(bare), b, shadows=False, shape_mesh=(vertices, triangles))
+    assert ours["active_voxels"] == theirs["active_voxels"] > 1000
+    # Flat arrays (what Blender's foreach_get gives) are the same mesh.
+    flat = ([c for v in vertices for c in v], [i for t in triangles for i in t])
+    again = gasvdb.bake(str(bare), tmp_path / "flat.vdb", shadows=False, shape_mesh=flat)
+    assert again["active_voxels"] == theirs["active_voxels"]
+    assert (tmp_path / "flat.vdb").read_bytes() == b.read_bytes()
+
+
+def test_a_path_given_as_points_bends_the_smoke(tmp_path):
+    points = [(0.0, -0.88, 0.0), (0.0, -0.5, 0.0), (0.2, 0.0, 0.0), (0.0, 0.5, 0.0)]
+    preset = gasvdb.load("smoke-column", path=points)
+    assert preset["model"]["smoke_column"]["path"] == [list(p) for p in points]
+    ours = gasvdb.bake("smoke-column", tmp_path / "py.vdb", resolution=96, shadows=False, path=points)
+    text = "[" + ", ".join("[%s, %s, %s]" % p for p in points) + "]"
+    theirs = json.loads(cli("bake", "smoke-column", "--resolution", "96", "--no-shadows", "--json",
+                            "--set", "model.smoke_column.path=" + text, "-o", str(tmp_path / "cli.vdb")).stdout)
+    assert (tmp_path / "py.vdb").read_bytes() == (tmp_path / "cli.vdb").read_bytes()
+    assert ours["active_voxels"] == theirs["active_voxels"] > 100
+    with pytest.raises(gasvdb.GasvdbError, match="path"):
+        gasvdb.load("smoke-column", path=[(0.0, 0.0, 0.0)])
+
+
+def test_bad_meshes_are_refused_before_they_are_read():
+    # 10⁸ triangles: refused by their count, before a value is copied.
+    class Huge:
+        def __len__(self):
+            return 100_000_000
+
+        def __getitem__(self, i):
+            if i >= 100_000_000:
+                raise IndexError(i)
+            return (0, 1, 2)
+
+    with pytest.raises(gasvdb.GasvdbError, match="100000000 triangles"):
+        gasvdb.load("fog-knot", shape_mesh=([(0, 0, 0), (1, 0, 0), (0, 1, 0)], Huge()))
+    with pytest.raises(gasvdb.GasvdbError, match="no triangles"):
+        gasvdb.load("fog-knot", shape_mesh=([(0, 0, 0)], []))
+    with pytest.raises(gasvdb.GasvdbError, match="vertex 1"):
+        gasvdb.load("fog-knot", shape_mesh=([(0, 0, 0), (float("nan"), 0, 0), (0, 1, 0)], [(0, 1, 2)]))

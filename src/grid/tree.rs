@@ -377,6 +377,31 @@ impl<V: Value> Tree<V> {
         out
     }
 
+    /// [`map_active`](Self::map_active) with each voxel's index point: `f(ijk, value)`; an
+    /// active tile, one value, gets `f` at the index point of its centre.
+    pub fn map_active_at<U: Value>(
+        &self,
+        background: U,
+        f: impl Fn(glam::DVec3, V) -> U,
+    ) -> Tree<U> {
+        let mut out = Tree::new(background);
+        self.visit_leaves(&mut |leaf| {
+            let mut l = Box::new(Leaf::new(leaf.origin(), background));
+            l.mask = leaf.mask.clone();
+            for i in leaf.mask.iter_ones() {
+                l.values[i] = f(leaf.coord(i).as_dvec3(), leaf.values[i]);
+            }
+            out.insert_leaf(l);
+        });
+        self.visit_active_tiles(&mut |origin, log2, v| {
+            // A tile is one value: the one at its centre.
+            let centre =
+                origin.as_dvec3() + glam::DVec3::splat(((1i64 << log2) as f64 - 1.0) / 2.0);
+            out.set_tile(origin, log2, f(centre, v), true)
+        });
+        out
+    }
+
     /// A read accessor that caches the last leaf it visited.
     pub fn accessor(&self) -> Accessor<'_, V> {
         Accessor::new(self)

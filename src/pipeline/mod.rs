@@ -700,13 +700,23 @@ fn finish(
         storage: options.storage,
     };
     let velocity = options.frame.map(|f| {
-        schema::velocity_grid(
-            &density,
-            p.world_velocity() * scale,
-            options.up,
-            f,
-            sampling.time,
-        )
+        // The file's frame is the scene's turned (Z up) and scaled: the scene's point of a
+        // file point, and the file's velocity of the scene's.
+        let flow = p.world_velocity();
+        let up = options.up;
+        let field = |q: glam::Vec3| {
+            let q = q / scale;
+            let world = match up {
+                UpAxis::Y => q,
+                UpAxis::Z => glam::Vec3::new(q.x, q.z, -q.y),
+            };
+            let v = gas.velocity(world, flow) * scale;
+            match up {
+                UpAxis::Y => v,
+                UpAxis::Z => glam::Vec3::new(v.x, -v.z, v.y),
+            }
+        };
+        schema::velocity_grid(&density, &field, options.up, f, sampling.time)
     });
     Ok(Baked {
         density,

@@ -48,6 +48,17 @@ impl Override {
         }
     }
 
+    /// Takes `key` (a value or a whole table, such as `shape`) out of the preset, setting
+    /// nothing: a program's way of saying a section is not there.
+    pub fn removal(key: &str, source: &str) -> Self {
+        Self {
+            flag: format!("{key} removed"),
+            source: source.to_string(),
+            ..Self::new(key, "", "")
+        }
+        .removing(key)
+    }
+
     /// The same, also removing `key` from the preset.
     pub fn removing(mut self, key: &str) -> Self {
         self.removes.push(key.to_string());
@@ -126,16 +137,20 @@ pub(super) fn merge(
         (Box::new(overrides[0].clone()), e.message().to_string())
     })?;
     for o in overrides {
+        for r in &o.removes {
+            let path = parse_path(r).map_err(|e| (Box::new(o.clone()), e))?;
+            remove(doc.as_table_mut(), &path);
+        }
+        if o.value.is_empty() {
+            // A removal sets nothing.
+            continue;
+        }
         let value: Value = o.value.parse().map_err(|_| {
             (
                 Box::new(o.clone()),
                 format!("`{}` is not a TOML value", o.value),
             )
         })?;
-        for r in &o.removes {
-            let path = parse_path(r).map_err(|e| (Box::new(o.clone()), e))?;
-            remove(doc.as_table_mut(), &path);
-        }
         let path = parse_path(&o.key).map_err(|e| (Box::new(o.clone()), e))?;
         set(doc.as_table_mut(), &path, value).map_err(|e| (Box::new(o.clone()), e))?;
     }

@@ -367,6 +367,10 @@ impl Vdf for Enveloped {
         self.support
     }
 
+    fn velocity(&self, pnt_world: Vec3, flow: Vec3) -> Vec3 {
+        self.model.velocity(pnt_world, flow)
+    }
+
     fn may_be_nonzero(&self, noise_region: &Aabb, world_region: &Aabb) -> bool {
         !matches!(
             self.restrict(noise_region, world_region),

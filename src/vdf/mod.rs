@@ -108,6 +108,14 @@ pub trait Vdf: Send + Sync {
         !world_region.intersect(&self.support()).is_empty()
     }
 
+    /// The velocity of the gas's features at `pnt_world` when the solid space flows at
+    /// `flow` (world units per second): the flow itself, unless the model carries its
+    /// space along a path (the smoke's column bent along its curve).
+    fn velocity(&self, pnt_world: Vec3, flow: Vec3) -> Vec3 {
+        let _ = pnt_world;
+        flow
+    }
+
     /// How to evaluate the model over the world box `world_region` (noise box
     /// `noise_region`): not at all ([`Restriction::Empty`], the density is 0 there), as it
     /// is, or by a model that gives exactly its values there at less cost (an envelope that

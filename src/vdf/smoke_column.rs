@@ -675,6 +675,19 @@ impl Vdf for SmokeColumn {
         }
     }
 
+    /// Along a path the virtual column's flow is turned into the frame at the point's foot:
+    /// its rise runs along the curve.
+    fn velocity(&self, pnt_world: Vec3, flow: Vec3) -> Vec3 {
+        match &self.along {
+            None => flow,
+            Some(along) => {
+                let k = along.curve.coordinates(pnt_world);
+                let (_, t, n, b) = along.curve.frame_at(k.s);
+                n * flow.x + t * flow.y + b * flow.z
+            }
+        }
+    }
+
     fn support(&self) -> Aabb {
         match &self.along {
             None => self.support,

@@ -20,7 +20,7 @@ import bpy
 import gasvdb
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
-from . import gas_scene, preview, properties
+from . import gas_scene, preview, properties, sources
 
 # Metres per preset unit of each model's scene (the table above).
 REAL_SCALE = {"steam": 0.08 / 1.2, "smoke_column": 0.5, "basic_gas": 2.0, "patchy_fog": 2.0}
@@ -235,6 +235,7 @@ class GASVDB_OT_bake_final(bpy.types.Operator):
         job = {
             "preset": obj.gasvdb.preset, "pattern": os.path.join(folder, obj.name + ".####.vdb"),
             "set": set_, "resolution": resolution, "frames": (first, last),
+            "arrays": sources.arrays(obj),
             "progress": 0.0, "cancel": False, "error": None, "summary": None, "object": obj.name,
         }
         return job, None
@@ -248,7 +249,7 @@ class GASVDB_OT_bake_final(bpy.types.Operator):
         try:
             job["summary"] = gasvdb.bake(
                 job["preset"], job["pattern"], set=job["set"], resolution=job["resolution"],
-                frames=job["frames"], up="z", shadows=False, progress=progress,
+                frames=job["frames"], up="z", shadows=False, progress=progress, **job["arrays"],
             )
         except gasvdb.GasvdbError as e:
             job["error"] = str(e)

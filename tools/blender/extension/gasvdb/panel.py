@@ -1,5 +1,6 @@
 """The sidebar's "gasvdb" tab: the active gas object's properties, grouped as its preset is
-(model, object and noise space, animation, render, grid), its preview and its final bake;
+(model, object and noise space, animation, envelope, vessel or path, render, grid), its
+preview and its final bake;
 and Add › Volume › Procedural Gas."""
 import bpy
 
@@ -10,7 +11,10 @@ def draw_section(layout, obj, section, title):
     group = getattr(obj.gasvdb, properties.group_attribute(section))
     box = layout.box()
     box.label(text=title)
+    placed = properties.placed_keys(obj, section)
     for k in properties.keys_of(section):
+        if k["name"] in placed:
+            continue
         if k["optional"]:
             row = box.row(align=True)
             row.prop(group, "use_" + k["name"], text="")
@@ -47,6 +51,19 @@ class GASVDB_PT_gas(bpy.types.Panel):
         draw_section(layout, obj, f"model.{g.model}", "Model")
         draw_section(layout, obj, "object", "Object and noise space")
         draw_section(layout, obj, "animation", "Animation")
+        box = layout.box()
+        box.prop(g, "use_shape")
+        if g.use_shape:
+            box.prop(g, "shape_object")
+            draw_section(box, obj, "shape", "Envelope")
+        if g.model == "steam":
+            box = layout.box()
+            box.prop(g, "use_vessel")
+            if g.use_vessel:
+                box.prop(g, "vessel_object")
+                draw_section(box, obj, "vessel", "Vessel")
+        if g.model == "smoke_column":
+            layout.prop(g, "path_object")
         draw_section(layout, obj, "render", "Render")
         draw_section(layout, obj, "grid", "Grid")
         box = layout.box()

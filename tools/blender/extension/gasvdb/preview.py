@@ -20,7 +20,7 @@ import time
 import bpy
 import gasvdb
 
-from . import gas_scene, properties
+from . import gas_scene, properties, sources
 
 _lock = threading.Condition()
 _pending = {}  # uid -> the newest job not started
@@ -60,11 +60,17 @@ def request(obj, force=False):
     if _held or not g.is_gas or not (g.live or force):
         return
     frame = _frame(obj)
+    try:
+        arrays = sources.arrays(obj)
+    except Exception as e:  # an object that cannot be evaluated: say so, bake nothing
+        g.status = f"cannot read the linked objects: {e}"
+        return
     job = {
         "uid": g.uid,
         "object": obj.name,
         "preset": g.preset,
         "set": properties.params(obj),
+        "arrays": arrays,
         "resolution": g.preview_resolution,
         "frame": frame,
         "asked": time.perf_counter(),
@@ -102,7 +108,7 @@ def _work():
         try:
             summary = gasvdb.bake(
                 job["preset"], out, set=job["set"], resolution=job["resolution"],
-                frames=frame, up="z", shadows=False, progress=keep_going,
+                frames=frame, up="z", shadows=False, progress=keep_going, **job["arrays"],
             )
             path = summary["frames"][0]["output"] if frame is not None else summary["output"]
             job.update(path=path, error=None, summary=summary)

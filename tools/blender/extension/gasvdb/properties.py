@@ -11,6 +11,11 @@ ranges, units and docs (the tables gasvdb's own validation checks against):
 A key the preset may leave out (`object.pixel_size`, `animation.velocity` …) has a switch
 `use_<key>` beside it: off, gasvdb derives the value (one voxel, the model's own motion).
 Changing any of them re-bakes the preview (`preview.request`).
+
+The envelope (`obj.gasvdb.shape`, on with `use_shape`) and the steam's vessel
+(`obj.gasvdb.vessel`, `use_vessel`) are sections too; their mesh may be another object
+(`shape_object`, `vessel_object`), and the smoke's path a curve object (`path_object`), whose
+geometry `sources.py` hands to the bake.
 """
 import bpy
 import gasvdb
@@ -26,7 +31,15 @@ from bpy.props import (
 )
 
 # The sections of a preset the gas object holds, beside its model's.
-SECTIONS = ("object", "animation", "grid", "render")
+SECTIONS = ("object", "animation", "grid", "render", "shape", "vessel")
+# Sections a preset may not have: each has a switch `use_<section>` on the gas object.
+OPTIONAL_SECTIONS = ("shape", "vessel")
+# The keys of a section an object's mesh replaces (its placement and sizes are the object's).
+# They are taken out of the preset (`None`): the object's mesh is already in the gas's frame.
+PLACED = {
+    "shape": ("kind", "mesh", "position", "rotation_deg", "scale", "radius", "half_extents", "height", "major_radius", "minor_radius"),
+    "vessel": ("kind", "mesh", "position", "rotation_deg", "scale", "radius"),
+}
 # Render keys that change the baked file (the rest are gasvdb's own renderer's settings).
 RENDER_KEYS = ("extinction", "albedo")
 # Property names Blender keeps for itself.
@@ -172,6 +185,31 @@ def root_class(children):
             description="The preset's exact sum of Henyey-Greenstein lobes instead of a Principled Volume",
             default=False, options=set(),
         ),
+        "use_shape": BoolProperty(
+            name="Envelope",
+            description="Multiply the gas by an envelope ([shape]): a mesh object, a primitive, or the preset's own mesh",
+            default=False, update=changed, options=set(),
+        ),
+        "shape_object": PointerProperty(
+            name="Shape object",
+            description="A mesh object whose evaluated mesh is the envelope (in the gas object's space)",
+            type=bpy.types.Object, poll=lambda self, o: o.type == "MESH", update=changed, options=set(),
+        ),
+        "use_vessel": BoolProperty(
+            name="Vessel",
+            description="The steam rises from a vessel's opening ([vessel]) instead of its own centre and radius",
+            default=False, update=changed, options=set(),
+        ),
+        "vessel_object": PointerProperty(
+            name="Vessel object",
+            description="A mesh object (Z up) whose opening the steam rises from",
+            type=bpy.types.Object, poll=lambda self, o: o.type == "MESH", update=changed, options=set(),
+        ),
+        "path_object": PointerProperty(
+            name="Path object",
+            description="A curve object the smoke follows instead of its vertical axis",
+            type=bpy.types.Object, poll=lambda self, o: o.type == "CURVE", update=changed, options=set(),
+        ),
         "status": StringProperty(name="Status", options=set()),
         "preview_seconds": FloatProperty(name="Preview latency", description="Seconds from the last change to the reloaded grid", options=set()),
         "baked_frames": IntVectorProperty(name="Baked frames", size=2, default=(0, 0), options=set()),
@@ -221,16 +259,43 @@ def sections_of(obj):
     return [f"model.{obj.gasvdb.model}"] + list(SECTIONS)
 
 
+def placed_keys(obj, section):
+    """The keys of `section` the gas object's linked object stands for (not shown, not
+    passed): a shape's or vessel's placement and sizes, the steam's centre and radius under
+    a vessel."""
+    g = obj.gasvdb
+    if section in OPTIONAL_SECTIONS and getattr(g, section + "_object") is not None:
+        return PLACED[section]
+    if section == "model.steam" and g.use_vessel:
+        return ("center", "radius")
+    return ()
+
+
 def params(obj, final=False):
     """The object's properties as `gasvdb.bake(set=…)` (the grid's resolution only for the
-    final bake: the preview has its own)."""
+    final bake: the preview has its own). A section switched off is taken out of the preset
+    (`None`); one whose mesh is an object has its placement, sizes and file taken out (the
+    object's mesh is passed as arrays in the gas's frame), as has the steam's centre and
+    radius under a vessel."""
     g = obj.gasvdb
     out = {}
     for section in sections_of(obj):
         if section == "grid" and not final:
             continue
+        if section in OPTIONAL_SECTIONS:
+            if section == "vessel" and g.model != "steam":
+                continue
+            if not getattr(g, "use_" + section):
+                out[section] = None
+                continue
+        placed = placed_keys(obj, section)
+        for name in placed:
+            if name != "kind":
+                out[f"{section}.{name}"] = None
         group = getattr(g, group_attribute(section))
         for k in keys_of(section):
+            if k["name"] in placed:
+                continue
             if k["optional"] and not getattr(group, "use_" + k["name"]):
                 continue
             out[k["key"]] = python_value(getattr(group, k["name"]), k["type"])
@@ -245,6 +310,8 @@ def load_preset(obj, preset):
     g = obj.gasvdb
     g.preset, g.model = preset, model
     tables = {f"model.{model}": values["model"][model], **{s: values.get(s, {}) for s in SECTIONS}}
+    for section in OPTIONAL_SECTIONS:
+        setattr(g, "use_" + section, section in values)
     for section, table in tables.items():
         group = getattr(g, group_attribute(section))
         for k in keys_of(section):

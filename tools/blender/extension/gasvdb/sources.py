@@ -1,0 +1,159 @@
+"""The objects a gas object takes its shape from: `obj.gasvdb.shape_object` (a mesh: the
+envelope the gas fills, `[shape]`), `obj.gasvdb.vessel_object` (a mesh: the cup the steam
+rises from, `[vessel]`) and `obj.gasvdb.path_object` (a curve: the smoke's path). Each is
+evaluated as the scene shows it (modifiers, shape keys, animation) and carried into the gas's
+own frame — Blender's world, then the gas object's local space (its transform places and
+sizes the gas), then the preset's Y-up world: (x, y, z) → (x, z, −y), the inverse of the
+Z-up bake's turn — and handed to `gasvdb.bake` as arrays (`shape_mesh`, `vessel_mesh`,
+`path`). A change of any of them (or of the gas object's transform) bakes the preview again.
+"""
+import contextlib
+
+import bpy
+
+
+def _to_gas(gas, obj):
+    """The matrix from `obj`'s local space to the gas object's local space."""
+    return gas.matrix_world.inverted() @ obj.matrix_world
+
+
+def _points(coords, matrix):
+    """Flat `[x, y, z, …]` Blender coordinates through `matrix`, as the preset's Y-up points."""
+    from mathutils import Vector
+
+    out = []
+    for i in range(0, len(coords), 3):
+        p = matrix @ Vector((coords[i], coords[i + 1], coords[i + 2]))
+        out.extend((p.x, p.z, -p.y))
+    return out
+
+
+@contextlib.contextmanager
+def evaluated_mesh(obj, depsgraph):
+    """`obj` as the scene evaluates it, as a temporary mesh (a curve: its sampled points),
+    and its vertices' coordinates, flat."""
+    evaluated = obj.evaluated_get(depsgraph)
+    mesh = evaluated.to_mesh()
+    try:
+        coords = [0.0] * (3 * len(mesh.vertices))
+        mesh.vertices.foreach_get("co", coords)
+        yield mesh, coords
+    finally:
+        evaluated.to_mesh_clear()
+
+
+def mesh_arrays(gas, obj, depsgraph):
+    """`obj`'s evaluated mesh as `(vertices, triangles)`, flat, in the gas's preset frame."""
+    with evaluated_mesh(obj, depsgraph) as (mesh, coords):
+        mesh.calc_loop_triangles()
+        triangles = [0] * (3 * len(mesh.loop_triangles))
+        mesh.loop_triangles.foreach_get("vertices", triangles)
+    # A mirrored transform turns the triangles inside out: keep them counter-clockwise.
+    matrix = _to_gas(gas, obj)
+    if matrix.to_3x3().determinant() < 0.0:
+        for i in range(0, len(triangles), 3):
+            triangles[i + 1], triangles[i + 2] = triangles[i + 2], triangles[i + 1]
+    return _points(coords, matrix), triangles
+
+
+def path_points(gas, obj, depsgraph):
+    """`obj`'s evaluated curve (its first spline, as Blender samples it) as points in the
+    gas's preset frame."""
+    with evaluated_mesh(obj, depsgraph) as (mesh, coords):
+        # The first spline's vertices: the ones joined by edges to the first.
+        edges = [0] * (2 * len(mesh.edges))
+        mesh.edges.foreach_get("vertices", edges)
+    order = _first_chain(len(coords) // 3, edges)
+    flat = _points([c for i in order for c in coords[3 * i : 3 * i + 3]], _to_gas(gas, obj))
+    return [tuple(flat[i : i + 3]) for i in range(0, len(flat), 3)]
+
+
+def _first_chain(count, edges):
+    """The vertices of the chain of edges through vertex 0, in order (a curve's first spline;
+    a cyclic one is opened where it started)."""
+    if count == 0:
+        return []
+    links = {}
+    for i in range(0, len(edges), 2):
+        a, b = edges[i], edges[i + 1]
+        links.setdefault(a, []).append(b)
+        links.setdefault(b, []).append(a)
+    # Walk back to an end of the chain, then forward along it.
+    start, previous = 0, None
+    seen = {0}
+    while True:
+        nexts = [n for n in links.get(start, []) if n != previous and n not in seen]
+        if not nexts:
+            break
+        previous, start = start, nexts[0]
+        seen.add(start)
+    order, previous, current = [start], None, start
+    seen = {start}
+    while True:
+        nexts = [n for n in links.get(current, []) if n != previous and n not in seen]
+        if not nexts:
+            break
+        previous, current = current, nexts[0]
+        seen.add(current)
+        order.append(current)
+    return order
+
+
+def linked(gas):
+    """The objects `gas` takes its shape, vessel and path from (those set)."""
+    g = gas.gasvdb
+    return [o for o in (g.shape_object, g.vessel_object, g.path_object) if o is not None]
+
+
+def arrays(gas, depsgraph=None):
+    """`gasvdb.bake`'s `shape_mesh`, `vessel_mesh` and `path` of `gas` (those its objects
+    give): what its preview and its final bake pass."""
+    g = gas.gasvdb
+    depsgraph = depsgraph or bpy.context.evaluated_depsgraph_get()
+    out = {}
+    if g.use_shape and g.shape_object is not None:
+        out["shape_mesh"] = mesh_arrays(gas, g.shape_object, depsgraph)
+    if g.model == "steam" and g.use_vessel and g.vessel_object is not None:
+        out["vessel_mesh"] = mesh_arrays(gas, g.vessel_object, depsgraph)
+    if g.model == "smoke_column" and g.path_object is not None:
+        out["path"] = path_points(gas, g.path_object, depsgraph)
+    return out
+
+
+@bpy.app.handlers.persistent
+def _on_update(scene, depsgraph):
+    """A linked object's geometry or transform changed (or a gas object with linked objects
+    moved): that gas's preview is baked again."""
+    from . import preview
+
+    changed = set()
+    for u in depsgraph.updates:
+        if isinstance(u.id, bpy.types.Object) and (u.is_updated_geometry or u.is_updated_transform):
+            changed.add(u.id.original.name)
+    if not changed:
+        return
+    for obj in scene.objects:
+        g = getattr(obj, "gasvdb", None)
+        if g is None or not g.is_gas or not g.live:
+            continue
+        names = {o.name for o in linked(obj)}
+        if names & changed or (names and obj.name in changed and _moved(obj, depsgraph)):
+            preview.request(obj)
+
+
+def _moved(obj, depsgraph):
+    """Whether the gas object's own transform is among the updates."""
+    return any(
+        isinstance(u.id, bpy.types.Object) and u.id.original == obj and u.is_updated_transform
+        for u in depsgraph.updates
+    )
+
+
+def register():
+    if _on_update not in bpy.app.handlers.depsgraph_update_post:
+        bpy.app.handlers.depsgraph_update_post.append(_on_update)
+
+
+def unregister():
+    if _on_update in bpy.app.handlers.depsgraph_update_post:
+        bpy.app.handlers.depsgraph_update_post.remove(_on_update)
