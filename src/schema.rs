@@ -490,11 +490,12 @@ pub fn read_shadow_grid(g: &VdbGrid, max_points: u64) -> Result<ShadowTable, Sch
     };
     let intensity = vec3(META_LIGHT_INTENSITY).ok_or_else(|| bad("no light intensity"))?;
     let shape = match g.metadata.get(META_LIGHT_TYPE).and_then(MetaValue::as_str) {
+        // The direction as the bake stored it, already of unit length: normalising it
+        // again can move its last bits, and the digest would no longer match.
         Some("sun") => LightShape::Sun {
             direction: vec3(META_LIGHT_DIRECTION)
-                .filter(|d| d.length() > 0.0)
-                .ok_or_else(|| bad("no light direction"))?
-                .normalize(),
+                .filter(|d| (d.length() - 1.0).abs() < 1e-4)
+                .ok_or_else(|| bad("no light direction of unit length"))?,
         },
         Some("point") => LightShape::Point {
             position: vec3(META_LIGHT_POSITION).ok_or_else(|| bad("no light position"))?,

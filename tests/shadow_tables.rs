@@ -383,3 +383,47 @@ fn tables_and_writing_report_their_progress() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A table baked for a sun whose normalised direction is not a fixed point of normalising
+/// (normalize([0.45, −0.75, −0.45]) normalised again moves its last bits) is read back as
+/// it was written: a render of the bake uses it, with no warning that it was rebuilt.
+#[test]
+fn a_sidecar_table_is_read_back_for_any_sun_direction() {
+    let dir = std::env::temp_dir().join(format!("gasvdb-sun-direction-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let d = Vec3::new(0.45, -0.75, -0.45).normalize();
+    assert_ne!(
+        d.normalize(),
+        d,
+        "the direction must exercise the bug it guards against"
+    );
+    let gasvdb = env!("CARGO_BIN_EXE_gasvdb");
+    let run = |args: &[&str]| {
+        let o = std::process::Command::new(gasvdb)
+            .current_dir(&dir)
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).to_string()
+    };
+    run(&[
+        "bake",
+        "steam-teacup",
+        "--resolution",
+        "24",
+        "--shadow-resolution",
+        "16",
+        "--set",
+        "light[0].direction=[0.45, -0.75, -0.45]",
+        "-q",
+        "-o",
+        "s.vdb",
+    ]);
+    let warnings = run(&[
+        "render", "s.vdb", "--width", "16", "--height", "12", "-q", "-o", "s.png",
+    ]);
+    assert!(warnings.trim().is_empty(), "{warnings}");
+    std::fs::remove_dir_all(&dir).ok();
+}
