@@ -245,6 +245,46 @@ fn live_blocks<'g>(
     (blocks, n)
 }
 
+/// The whole leaf as one block, when `blocks` are all of its sub-blocks that meet the
+/// voxels `lo..=hi` (leaf-local) and share one model.
+fn whole_leaf<'g>(blocks: &[Option<LiveBlock<'g>>], lo: IVec3, hi: IVec3) -> Option<LiveBlock<'g>> {
+    let from = lo.max(IVec3::ZERO);
+    let to = hi.min(IVec3::splat(LEAF_DIM - 1));
+    let meeting = (0..8)
+        .filter(|&block| {
+            let corner = IVec3::new(block >> 2 & 1, block >> 1 & 1, block & 1) * SUB_BLOCK;
+            from.max(corner)
+                .cmple(to.min(corner + (SUB_BLOCK - 1)))
+                .all()
+        })
+        .count();
+    let (_, _, first) = blocks.first()?.as_ref()?;
+    let same = blocks.iter().all(|b| {
+        b.as_ref().is_some_and(|(_, _, m)| {
+            std::ptr::addr_eq(
+                *m as *const dyn crate::vdf::Vdf,
+                *first as *const dyn crate::vdf::Vdf,
+            )
+        })
+    });
+    (blocks.len() == meeting && same).then_some((from, to, *first))
+}
+
+/// The mask of the values above `cutoff`; the others (NaN too) set to 0.
+fn threshold(values: &mut [f32; LEAF_SIZE], cutoff: f32) -> LeafMask {
+    let mut words = [0u64; LEAF_SIZE / 64];
+    for (w, chunk) in words.iter_mut().zip(values.chunks_exact_mut(64)) {
+        let mut bits = 0u64;
+        for (k, d) in chunk.iter_mut().enumerate() {
+            let on = *d > cutoff;
+            bits |= (on as u64) << k;
+            *d = if on { *d } else { 0.0 };
+        }
+        *w = bits;
+    }
+    LeafMask::from_words(words)
+}
+
 /// A block of a leaf to evaluate: its first and last leaf-local voxel, and the model to
 /// evaluate there ([`GasObject::restrict`]).
 type LiveBlock<'g> = (IVec3, IVec3, &'g dyn crate::vdf::Vdf);
@@ -277,8 +317,27 @@ fn bake_leaf(
     let mut evaluated = 0;
     let mut values = [0.0f32; LEAF_SIZE];
     let mut mask = LeafMask::new();
-    let mut block_values = [0.0f32; (SUB_BLOCK * SUB_BLOCK * SUB_BLOCK) as usize];
-    for (a, b, model) in blocks[..n].iter().flatten() {
+    // Every block of the leaf live, with one model: the leaf is evaluated as one block (a
+    // model's batched form shares more across 8³ voxels than across 4³); a whole leaf goes
+    // straight into the leaf's values, whose order is the block's.
+    let whole = whole_leaf(&blocks[..n], lo - origin, hi - origin);
+    if let Some((a, b, model)) = whole
+        && a == IVec3::ZERO
+        && b == IVec3::splat(LEAF_DIM - 1)
+    {
+        let block = gas.block(origin + a, origin + b, vs);
+        model.densities(&block, &mut values);
+        let mask = threshold(&mut values, cutoff);
+        return (stored_leaf(origin, values, mask), LEAF_SIZE as u64);
+    }
+    let one = [whole];
+    let blocks = if whole.is_some() {
+        &one[..]
+    } else {
+        &blocks[..n]
+    };
+    let mut block_values = [0.0f32; LEAF_SIZE];
+    for (a, b, model) in blocks.iter().flatten() {
         evaluated += (*b - *a + IVec3::ONE).as_u64vec3().element_product();
         let block = gas.block(origin + *a, origin + *b, vs);
         let out = &mut block_values[..block.len()];
@@ -291,13 +350,18 @@ fn bake_leaf(
             }
         }
     }
+    (stored_leaf(origin, values, mask), evaluated)
+}
+
+/// The leaf at `origin` of `values` and `mask`; none when no voxel is active.
+fn stored_leaf(origin: IVec3, values: [f32; LEAF_SIZE], mask: LeafMask) -> Option<Box<Leaf>> {
     if mask.is_off() {
-        return (None, evaluated);
+        return None;
     }
     let mut leaf = Box::new(Leaf::new(origin, 0.0));
     leaf.values = values;
     leaf.mask = mask;
-    (Some(leaf), evaluated)
+    Some(leaf)
 }
 
 #[cfg(test)]

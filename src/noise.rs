@@ -29,9 +29,18 @@ const LATTICE_LEN: usize = LATTICE_SIZE * LATTICE_SIZE * LATTICE_SIZE;
 #[derive(Clone, Debug, PartialEq)]
 pub struct NoiseLattice {
     values: Box<[f32]>,
+    /// The same values as rows along y, `[x][z][y]`, each row extended by its first
+    /// [`ROW_OVERHANG`] values again so that any run of lattice points a block spans along
+    /// y is contiguous: the block kernels read rows, never gather a point at a time.
+    rows: Box<[f32]>,
     min: f32,
     max: f32,
 }
+
+/// Values a row of [`NoiseLattice::rows`] repeats past the lattice's end.
+const ROW_OVERHANG: usize = BLOCK_CELLS;
+/// Length of a row of [`NoiseLattice::rows`].
+const ROW_LEN: usize = LATTICE_SIZE + ROW_OVERHANG;
 
 /// Lattice cells per axis above which [`NoiseLattice::range_over`] gives the global range.
 const RANGE_SCAN_LIMIT: i64 = 16;
@@ -55,8 +64,21 @@ impl NoiseLattice {
         let values: Vec<f32> = (0..LATTICE_LEN).map(|_| rng.next_f64() as f32).collect();
         let max = values.iter().copied().fold(0.0, f32::max);
         let min = values.iter().copied().fold(1.0, f32::min);
+        let n = LATTICE_SIZE;
+        let mut rows = vec![0.0f32; n * n * ROW_LEN];
+        for x in 0..n {
+            for z in 0..n {
+                for (y, r) in rows[(x * n + z) * ROW_LEN..][..ROW_LEN]
+                    .iter_mut()
+                    .enumerate()
+                {
+                    *r = values[(x * n + y % n) * n + z];
+                }
+            }
+        }
         Self {
             values: values.into_boxed_slice(),
+            rows: rows.into_boxed_slice(),
             min,
             max,
         }
@@ -173,6 +195,459 @@ impl NoiseLattice {
         let t1 = p.z - fz;
         p_face2 + t1 * (p_face1 - p_face2)
     }
+}
+
+/// The instruction set the block kernels ([`NoiseLattice::noise_block`],
+/// [`Turbulence::fast_block`]) run on: one kernel, compiled for each, chosen at run time.
+/// Every path performs the same operations in the same order (no fused multiply-add on any
+/// of them), so all give the same values, bit for bit: a bake is the same file on any CPU.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Simd {
+    /// The target's baseline (SSE2 on x86-64).
+    Scalar,
+    /// AVX2.
+    Avx2,
+    /// AVX-512 (F, BW, VL).
+    Avx512,
+}
+
+impl Simd {
+    /// Every path, widest last.
+    pub const ALL: [Simd; 3] = [Simd::Scalar, Simd::Avx2, Simd::Avx512];
+
+    /// The name `GASVDB_SIMD` takes: `scalar`, `avx2`, `avx512`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Simd::Scalar => "scalar",
+            Simd::Avx2 => "avx2",
+            Simd::Avx512 => "avx512",
+        }
+    }
+
+    /// Whether this CPU can run the path.
+    pub fn available(self) -> bool {
+        match self {
+            Simd::Scalar => true,
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx512 => {
+                std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512bw")
+                    && std::arch::is_x86_feature_detected!("avx512vl")
+                    && std::arch::is_x86_feature_detected!("avx2")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The widest path this CPU runs.
+    pub fn detected() -> Simd {
+        Self::ALL
+            .into_iter()
+            .rev()
+            .find(|s| s.available())
+            .unwrap_or(Simd::Scalar)
+    }
+
+    /// The path of a name, as `GASVDB_SIMD` gives it.
+    pub fn from_name(name: &str) -> Option<Simd> {
+        Self::ALL.into_iter().find(|s| s.name() == name)
+    }
+}
+
+/// 0: not chosen yet; else 1 + the index in [`Simd::ALL`].
+static SIMD: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+
+/// The path the kernels run on: the one [`force_simd`] chose, else `GASVDB_SIMD` (`scalar`,
+/// `avx2`, `avx512`) when this CPU runs it, else the widest this CPU runs.
+pub fn simd() -> Simd {
+    use std::sync::atomic::Ordering;
+    match SIMD.load(Ordering::Relaxed) {
+        0 => {
+            let chosen = std::env::var("GASVDB_SIMD")
+                .ok()
+                .and_then(|n| Simd::from_name(&n))
+                .filter(|s| s.available())
+                .unwrap_or_else(Simd::detected);
+            let index = Simd::ALL.iter().position(|s| *s == chosen).unwrap_or(0);
+            SIMD.store(index as u8 + 1, Ordering::Relaxed);
+            chosen
+        }
+        i => Simd::ALL[(i as usize - 1).min(Simd::ALL.len() - 1)],
+    }
+}
+
+/// Why `GASVDB_SIMD` is not followed, when it is set to a name that is no path or to a
+/// path this CPU cannot run (the kernels then run on the widest path it runs).
+pub fn simd_env_problem() -> Option<String> {
+    let name = std::env::var("GASVDB_SIMD").ok()?;
+    let fallback = Simd::detected().name();
+    match Simd::from_name(&name) {
+        None => Some(format!(
+            "GASVDB_SIMD={name} is none of scalar, avx2, avx512: running on {fallback}"
+        )),
+        Some(s) if !s.available() => Some(format!(
+            "GASVDB_SIMD={name}: this CPU cannot run it, running on {fallback}"
+        )),
+        Some(_) => None,
+    }
+}
+
+/// Runs the kernels on `path` from now on (tests force each path to compare them); an
+/// error when this CPU cannot run it.
+pub fn force_simd(path: Simd) -> Result<(), String> {
+    if !path.available() {
+        return Err(format!("this CPU cannot run the {} path", path.name()));
+    }
+    let index = Simd::ALL.iter().position(|s| *s == path).unwrap_or(0);
+    SIMD.store(index as u8 + 1, std::sync::atomic::Ordering::Relaxed);
+    Ok(())
+}
+
+/// Defines `$name` on `$owner`: the `$generic` kernel (an `#[inline(always)]` method) run
+/// through the path [`simd`] chose — the same code compiled three times, with the AVX2 and
+/// the AVX-512 target features and without — and `$on`, the same on a path of the caller's
+/// (tests compare the paths with it).
+macro_rules! simd_kernel {
+    ($owner:ty, $(#[$doc:meta])* fn $name:ident, $on:ident => $generic:ident ($($arg:ident : $ty:ty),*) $(-> $ret:ty)?) => {
+        $(#[$doc])*
+        #[inline]
+        pub fn $name(&self, $($arg: $ty),*) $(-> $ret)? {
+            self.$on(simd(), $($arg),*)
+        }
+
+        #[doc = concat!("[`", stringify!($name), "`](Self::", stringify!($name), ") on the path `path`, or on the scalar path when this CPU cannot run `path`.")]
+        pub fn $on(&self, path: Simd, $($arg: $ty),*) $(-> $ret)? {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                unsafe fn avx2(this: &$owner, $($arg: $ty),*) $(-> $ret)? {
+                    this.$generic($($arg),*)
+                }
+                #[target_feature(enable = "avx2,avx512f,avx512bw,avx512vl")]
+                unsafe fn avx512(this: &$owner, $($arg: $ty),*) $(-> $ret)? {
+                    this.$generic($($arg),*)
+                }
+                if path.available() {
+                    match path {
+                        // SAFETY: this CPU runs the path (`Simd::available`, from the CPU's
+                        // own feature flags), so every instruction the target features
+                        // allow exists.
+                        Simd::Avx512 => return unsafe { avx512(self, $($arg),*) },
+                        Simd::Avx2 => return unsafe { avx2(self, $($arg),*) },
+                        Simd::Scalar => {}
+                    }
+                }
+            }
+            let _ = path;
+            self.$generic($($arg),*)
+        }
+    };
+}
+
+/// Most voxels along an axis of a block evaluated at once ([`Turbulence::fast_block`]).
+pub const BLOCK_MAX: usize = 8;
+/// Most lattice points along an axis a block's octave may span; an octave finer than that
+/// (a pixel size below the voxel's) is evaluated voxel by voxel.
+const BLOCK_CELLS: usize = 2 * BLOCK_MAX + 2;
+
+/// Room for a block's sum and one octave's two partial interpolations: reused across
+/// octaves and blocks (on the stack of whoever evaluates them, never allocated per voxel).
+pub struct NoiseScratch {
+    /// The block's values transposed, `[x][z][y]`.
+    acc: [f32; BLOCK_MAX * BLOCK_MAX * BLOCK_MAX],
+    passes: Passes,
+}
+
+/// One octave's two partial interpolations over a block.
+struct Passes {
+    along_y: [f32; BLOCK_CELLS * BLOCK_MAX * BLOCK_CELLS],
+    along_x: [f32; BLOCK_MAX * BLOCK_MAX * BLOCK_CELLS],
+}
+
+impl Default for NoiseScratch {
+    fn default() -> Self {
+        Self {
+            acc: [0.0; BLOCK_MAX * BLOCK_MAX * BLOCK_MAX],
+            passes: Passes {
+                along_y: [0.0; BLOCK_CELLS * BLOCK_MAX * BLOCK_CELLS],
+                along_x: [0.0; BLOCK_MAX * BLOCK_MAX * BLOCK_CELLS],
+            },
+        }
+    }
+}
+
+thread_local! {
+    /// Each thread's scratch for [`Turbulence::block`] and [`NoiseLattice::block`].
+    static SCRATCH: std::cell::RefCell<Box<NoiseScratch>> = std::cell::RefCell::new(Box::default());
+}
+
+/// Runs `f` with this thread's scratch (a fresh one if it is in use already, which only a
+/// nested call would do).
+fn with_scratch<R>(f: impl FnOnce(&mut NoiseScratch) -> R) -> R {
+    SCRATCH.with(|s| match s.try_borrow_mut() {
+        Ok(mut scratch) => f(&mut scratch),
+        Err(_) => f(&mut Box::<NoiseScratch>::default()),
+    })
+}
+
+impl NoiseScratch {
+    /// The accumulator and the passes' arrays, borrowed apart.
+    #[inline(always)]
+    fn split(&mut self) -> (&mut [f32], &mut Passes) {
+        (&mut self.acc, &mut self.passes)
+    }
+}
+
+/// `out[x][y][z] = acc[x][z][y]` for a block of `dims` (`N` its side when a cube known at
+/// compile time, else 0).
+#[inline(always)]
+fn untranspose<const N: usize>(dims: [usize; 3], acc: &[f32], out: &mut [f32]) {
+    let [nx, ny, nz] = if N > 0 { [N; 3] } else { dims };
+    let (acc, out) = (&acc[..nx * ny * nz], &mut out[..nx * ny * nz]);
+    for vx in 0..nx {
+        let a = &acc[vx * nz * ny..][..nz * ny];
+        let o = &mut out[vx * ny * nz..][..ny * nz];
+        for vy in 0..ny {
+            for vz in 0..nz {
+                o[vy * nz + vz] = a[vz * ny + vy];
+            }
+        }
+    }
+}
+
+/// [`untranspose`] for the block's shape.
+#[inline(always)]
+fn untranspose_shaped(dims: [usize; 3], acc: &[f32], out: &mut [f32]) {
+    match dims {
+        [8, 8, 8] => untranspose::<8>(dims, acc, out),
+        [4, 4, 4] => untranspose::<4>(dims, acc, out),
+        _ => untranspose::<0>(dims, acc, out),
+    }
+}
+
+/// One axis of a block for one octave: each voxel's lattice cell, relative to the first
+/// cell the block touches, and its fraction; the lattice points it spans.
+struct AxisCells {
+    first: i32,
+    count: usize,
+    cell: [usize; BLOCK_MAX],
+    frac: [f32; BLOCK_MAX],
+}
+
+impl AxisCells {
+    /// The cells of the coordinates `p` (at most [`BLOCK_MAX`]), or `None` when they span
+    /// more lattice points than a block holds.
+    #[inline]
+    fn of(p: &[f32]) -> Option<AxisCells> {
+        let mut cells = [0i32; BLOCK_MAX];
+        let mut frac = [0.0f32; BLOCK_MAX];
+        let (mut lo, mut hi) = (i32::MAX, i32::MIN);
+        for (i, &x) in p.iter().enumerate() {
+            let f = floor(x);
+            cells[i] = f as i32;
+            frac[i] = x - f;
+            lo = lo.min(cells[i]);
+            hi = hi.max(cells[i]);
+        }
+        let count = (hi as i64 - lo as i64 + 2) as usize;
+        if p.is_empty() || count > BLOCK_CELLS {
+            return None;
+        }
+        let mut cell = [0usize; BLOCK_MAX];
+        for i in 0..p.len() {
+            cell[i] = (cells[i] - lo) as usize;
+        }
+        Some(AxisCells {
+            first: lo,
+            count,
+            cell,
+            frac,
+        })
+    }
+}
+
+impl NoiseLattice {
+    simd_kernel!(NoiseLattice,
+        /// The noise at every voxel of a block whose noise-space coordinates along x, y and z
+        /// are `xs`, `ys`, `zs` (each at most [`BLOCK_MAX`]; the noise space is axis aligned, so
+        /// a voxel's coordinate along an axis depends on its index along that axis alone), into
+        /// `out` (x slowest, z fastest) — [`fast_noise`](Self::fast_noise) value for value, as
+        /// a tensor product: the lattice rows under the block are read once, then interpolated
+        /// along y, along x and along z in three passes (the listing's order, so every value
+        /// is the one the per-point form computes, bit for bit), with no gather per voxel. A
+        /// block spanning more lattice points than [`BLOCK_CELLS`] is evaluated voxel by voxel.
+        fn noise_block, noise_block_on => noise_block_generic(xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32], scratch: &mut NoiseScratch)
+    );
+
+    /// [`noise_block`](Self::noise_block)'s one kernel, compiled for each instruction set:
+    /// one octave of frequency and weight 1 (`p · 1 + 0` is `p`, and `0 + v · 1` is `v`).
+    #[inline(always)]
+    fn noise_block_generic(
+        &self,
+        xs: &[f32],
+        ys: &[f32],
+        zs: &[f32],
+        out: &mut [f32],
+        scratch: &mut NoiseScratch,
+    ) {
+        octaves_block(
+            self,
+            &[(1.0, 1.0)],
+            &[Vec3::ZERO],
+            [xs, ys, zs],
+            out,
+            scratch,
+        );
+    }
+
+    /// One octave's noise times `weight`, added into `acc`, which holds the block
+    /// transposed, `[x][z][y]` (y fastest): each pass then runs along an axis it does not
+    /// interpolate, over contiguous rows the compiler turns into vector lanes.
+    ///
+    /// Along y each lattice row under the block (read whole from [`rows`](Self::rows))
+    /// gives the voxels' rows (`[lattice x][lattice z][voxel y]`, the one pass that picks
+    /// points by the voxel's cell); along x and along z whole rows of voxels in y are
+    /// interpolated at once. Each value is still the listing's y, then x, then z
+    /// interpolation of the same operands. `N` is the block's side when it is a cube known
+    /// at compile time (its rows are then whole vectors), 0 for any other shape.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn octave_into<const N: usize>(
+        &self,
+        ax: &AxisCells,
+        ay: &AxisCells,
+        az: &AxisCells,
+        dims: [usize; 3],
+        weight: f32,
+        acc: &mut [f32],
+        scratch: &mut Passes,
+    ) {
+        let [nx, ny, nz] = if N > 0 { [N; 3] } else { dims };
+        let (cx, cz) = (ax.count, az.count);
+        let y0 = (ay.first & LATTICE_MASK) as usize;
+        let rows = &self.rows[..LATTICE_SIZE * LATTICE_SIZE * ROW_LEN];
+        // Along y: [lattice x][lattice z][voxel y].
+        let along_y = &mut scratch.along_y[..cx * cz * ny];
+        for lx in 0..cx {
+            let x = (ax.first.wrapping_add(lx as i32) & LATTICE_MASK) as usize;
+            for lz in 0..cz {
+                let z = (az.first.wrapping_add(lz as i32) & LATTICE_MASK) as usize;
+                let row = &rows[(x * LATTICE_SIZE + z) * ROW_LEN + y0..][..ROW_OVERHANG];
+                let o = &mut along_y[(lx * cz + lz) * ny..][..ny];
+                for (vy, o) in o.iter_mut().enumerate() {
+                    let (ly, t) = (ay.cell[vy], ay.frac[vy]);
+                    let (a, b) = (row[ly], row[ly + 1]);
+                    *o = a + t * (b - a);
+                }
+            }
+        }
+        // Along x: [voxel x][lattice z][voxel y].
+        let along_x = &mut scratch.along_x[..nx * cz * ny];
+        for vx in 0..nx {
+            let (lx, t) = (ax.cell[vx], ax.frac[vx]);
+            for lz in 0..cz {
+                let a = &along_y[(lx * cz + lz) * ny..][..ny];
+                let b = &along_y[((lx + 1) * cz + lz) * ny..][..ny];
+                let o = &mut along_x[(vx * cz + lz) * ny..][..ny];
+                for vy in 0..ny {
+                    o[vy] = a[vy] + t * (b[vy] - a[vy]);
+                }
+            }
+        }
+        // Along z, into the voxels: [voxel x][voxel z][voxel y].
+        for vx in 0..nx {
+            let rows = &along_x[vx * cz * ny..][..cz * ny];
+            for vz in 0..nz {
+                let (lz, t) = (az.cell[vz], az.frac[vz]);
+                let a = &rows[lz * ny..][..ny];
+                let b = &rows[(lz + 1) * ny..][..ny];
+                let o = &mut acc[(vx * nz + vz) * ny..][..ny];
+                for vy in 0..ny {
+                    o[vy] += (a[vy] + t * (b[vy] - a[vy])) * weight;
+                }
+            }
+        }
+    }
+
+    /// [`octave_into`](Self::octave_into) for the block's shape: the whole-leaf and
+    /// sub-block cubes with their sides known at compile time.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn octave_shaped(
+        &self,
+        ax: &AxisCells,
+        ay: &AxisCells,
+        az: &AxisCells,
+        dims: [usize; 3],
+        weight: f32,
+        acc: &mut [f32],
+        scratch: &mut Passes,
+    ) {
+        match dims {
+            [8, 8, 8] => self.octave_into::<8>(ax, ay, az, dims, weight, acc, scratch),
+            [4, 4, 4] => self.octave_into::<4>(ax, ay, az, dims, weight, acc, scratch),
+            _ => self.octave_into::<0>(ax, ay, az, dims, weight, acc, scratch),
+        }
+    }
+}
+
+impl NoiseLattice {
+    /// [`noise_block`](Self::noise_block) with this thread's scratch.
+    pub fn block(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+        with_scratch(|s| self.noise_block(xs, ys, zs, out, s))
+    }
+}
+
+/// `Σ noise(p · frequency + offset) · weight` over `octaves` (`(frequency, weight)`) at
+/// every voxel of the block of coordinates `axes`, into `out` (x slowest, z fastest): each
+/// octave a tensor product ([`NoiseLattice::octave_into`]), or voxel by voxel where it is
+/// finer than a block holds; the octaves summed in order, as the per-point loop does.
+#[inline(always)]
+fn octaves_block(
+    lattice: &NoiseLattice,
+    octaves: &[(f32, f32)],
+    offsets: &[Vec3],
+    axes: [&[f32]; 3],
+    out: &mut [f32],
+    scratch: &mut NoiseScratch,
+) {
+    let dims = [axes[0].len(), axes[1].len(), axes[2].len()];
+    let n = dims[0] * dims[1] * dims[2];
+    let (acc, work) = scratch.split();
+    acc[..n].fill(0.0);
+    for (&(frequency, weight), &offset) in octaves.iter().zip(offsets) {
+        let mut coords = [[0.0f32; BLOCK_MAX]; 3];
+        for a in 0..3 {
+            for (c, &p) in coords[a].iter_mut().zip(axes[a]) {
+                *c = p * frequency + offset[a];
+            }
+        }
+        let (px, py, pz) = (
+            &coords[0][..dims[0]],
+            &coords[1][..dims[1]],
+            &coords[2][..dims[2]],
+        );
+        match (AxisCells::of(px), AxisCells::of(py), AxisCells::of(pz)) {
+            (Some(ax), Some(ay), Some(az)) => {
+                lattice.octave_shaped(&ax, &ay, &az, dims, weight, acc, work)
+            }
+            _ => {
+                // Finer than the block holds: voxel by voxel, into the same layout.
+                for (vx, &x) in px.iter().enumerate() {
+                    for (vy, &y) in py.iter().enumerate() {
+                        for (vz, &z) in pz.iter().enumerate() {
+                            acc[(vx * dims[2] + vz) * dims[1] + vy] +=
+                                lattice.fast_noise(Vec3::new(x, y, z)) * weight;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    untranspose_shaped(dims, acc, &mut out[..n]);
 }
 
 /// `x.floor()` without libm's `floorf` (a call, not inlined, without SSE4.1: 8 % of a
@@ -295,6 +770,39 @@ impl Turbulence {
             t += self.lattice.fast_noise(p * frequency + offset) * scale;
         }
         t
+    }
+
+    simd_kernel!(Turbulence,
+        /// The turbulence at every voxel of a block whose noise-space coordinates along x, y and
+        /// z are `xs`, `ys`, `zs` (each at most [`BLOCK_MAX`]), into `out` (x slowest, z fastest):
+        /// [`fast`](Self::fast) value for value, each octave a tensor product over the block
+        /// ([`NoiseLattice::noise_block`]; an octave finer than the voxels, voxel by voxel).
+        fn fast_block, fast_block_on => fast_block_generic(xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32], scratch: &mut NoiseScratch)
+    );
+
+    /// [`fast_block`](Self::fast_block)'s one kernel, compiled for each instruction set.
+    #[inline(always)]
+    fn fast_block_generic(
+        &self,
+        xs: &[f32],
+        ys: &[f32],
+        zs: &[f32],
+        out: &mut [f32],
+        scratch: &mut NoiseScratch,
+    ) {
+        octaves_block(
+            &self.lattice,
+            &self.octaves,
+            &self.offsets,
+            [xs, ys, zs],
+            out,
+            scratch,
+        );
+    }
+
+    /// [`fast_block`](Self::fast_block) with this thread's scratch.
+    pub fn block(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+        with_scratch(|s| self.fast_block(xs, ys, zs, out, s))
     }
 
     /// An upper bound of the turbulence anywhere: `Σ scale · max lattice value` (< 2).
@@ -502,5 +1010,111 @@ mod tests {
         let b = NoiseLattice::seeded(1);
         assert_ne!(a.value(0, 0, 0), b.value(0, 0, 0));
         assert_eq!(b, NoiseLattice::seeded(1));
+    }
+
+    /// Blocks of several shapes, steps and places (negative, across the lattice's wrap,
+    /// octaves finer than a block holds): each axis's coordinates.
+    fn blocks() -> Vec<[Vec<f32>; 3]> {
+        let mut r = Drand48::seeded(29);
+        let mut out = Vec::new();
+        for dims in [[8, 8, 8], [4, 4, 4], [3, 5, 7], [1, 8, 2], [8, 1, 1]] {
+            for step in [1.0 / 64.0, 1.0 / 16.0, 0.37, 1.5] {
+                for _ in 0..6 {
+                    let axis = |n: usize, r: &mut Drand48| {
+                        let o = ((r.next_f64() * 2.0 - 1.0) * 70.0) as f32;
+                        (0..n).map(|i| o + i as f32 * step).collect::<Vec<f32>>()
+                    };
+                    out.push([
+                        axis(dims[0], &mut r),
+                        axis(dims[1], &mut r),
+                        axis(dims[2], &mut r),
+                    ]);
+                }
+            }
+        }
+        out
+    }
+
+    /// Every point of a block, in its order.
+    fn block_points([xs, ys, zs]: &[Vec<f32>; 3]) -> Vec<Vec3> {
+        let mut p = Vec::new();
+        for &x in xs {
+            for &y in ys {
+                for &z in zs {
+                    p.push(Vec3::new(x, y, z));
+                }
+            }
+        }
+        p
+    }
+
+    #[test]
+    fn every_simd_path_computes_the_per_point_noise_bit_for_bit() {
+        let lattice = NoiseLattice::ebert();
+        let paths: Vec<Simd> = Simd::ALL.into_iter().filter(|s| s.available()).collect();
+        assert!(paths.contains(&Simd::Scalar));
+        let mut scratch = Box::<NoiseScratch>::default();
+        let mut out = [0.0f32; BLOCK_MAX * BLOCK_MAX * BLOCK_MAX];
+        for axes in blocks() {
+            let points = block_points(&axes);
+            for &path in &paths {
+                lattice.noise_block_on(path, &axes[0], &axes[1], &axes[2], &mut out, &mut scratch);
+                for (i, p) in points.iter().enumerate() {
+                    assert_eq!(
+                        out[i].to_bits(),
+                        lattice.fast_noise(*p).to_bits(),
+                        "{path:?} {p}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_simd_path_computes_the_per_point_turbulence_bit_for_bit() {
+        let paths: Vec<Simd> = Simd::ALL.into_iter().filter(|s| s.available()).collect();
+        let still = Turbulence::ebert(0.01);
+        let fine = Turbulence::ebert(0.0005);
+        let drifting = Turbulence::ebert(0.01)
+            .with_offsets(|k, f| Vec3::new(0.3, -1.7, 2.9) * (k as f32 + 1.0) / f);
+        let mut scratch = Box::<NoiseScratch>::default();
+        let mut out = [0.0f32; BLOCK_MAX * BLOCK_MAX * BLOCK_MAX];
+        let mut worst_plain = 0.0f32;
+        for axes in blocks() {
+            let points = block_points(&axes);
+            for t in [&still, &fine, &drifting] {
+                for &path in &paths {
+                    t.fast_block_on(path, &axes[0], &axes[1], &axes[2], &mut out, &mut scratch);
+                    for (i, p) in points.iter().enumerate() {
+                        assert_eq!(out[i].to_bits(), t.fast(*p).to_bits(), "{path:?} {p}");
+                    }
+                }
+            }
+            // The still against the chapter's plain loop.
+            still.fast_block_on(
+                Simd::Scalar,
+                &axes[0],
+                &axes[1],
+                &axes[2],
+                &mut out,
+                &mut scratch,
+            );
+            for (i, p) in points.iter().enumerate() {
+                worst_plain = worst_plain.max((out[i] - still.plain(*p)).abs());
+            }
+        }
+        assert!(worst_plain <= 1e-6, "{worst_plain}");
+    }
+
+    #[test]
+    fn a_forced_path_is_the_one_the_kernels_run() {
+        for path in Simd::ALL {
+            assert_eq!(Simd::from_name(path.name()), Some(path));
+            if !path.available() {
+                assert!(force_simd(path).is_err());
+            }
+        }
+        assert!(Simd::detected().available());
+        assert_eq!(Simd::from_name("sse9"), None);
     }
 }

@@ -84,6 +84,26 @@ impl PowerFunction {
         }
     }
 
+    /// [`eval`](Self::eval) of every `turb`, into `out`: the mode chosen once for the
+    /// whole run (the per-value form's values, a loop the compiler can vectorise).
+    #[inline]
+    pub fn eval_into(&self, turb: &[f32], out: &mut [f32]) {
+        match &self.table {
+            Some(table) => {
+                let table = &table[..POW_TABLE_SIZE];
+                for (o, &t) in out.iter_mut().zip(turb) {
+                    let index = (t * (0.5 * (POW_TABLE_SIZE - 1) as f32)) as usize;
+                    *o = table[index.min(POW_TABLE_SIZE - 1)];
+                }
+            }
+            None => {
+                for (o, &t) in out.iter_mut().zip(turb) {
+                    *o = self.exact(t);
+                }
+            }
+        }
+    }
+
     /// `(turb · max_density)^exponent` by `powf`, whatever the evaluation mode.
     #[inline]
     pub fn exact(&self, turb: f32) -> f32 {

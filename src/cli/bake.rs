@@ -189,7 +189,7 @@ fn summary_line(s: &BakeSummary) -> String {
         None => format!("file {}", human_bytes(s.file_bytes)),
     };
     format!(
-        "baked {} into {}: {} active voxels, {} leaves, {} tiles, {:.2} s, {:.1} M voxels/s, {} shadow table{}{} in {:.2} s, {file} written in {:.2} s, grid memory {} (voxel {}, pixel size {})",
+        "baked {} into {}: {} active voxels, {} leaves, {} tiles, {:.2} s, {:.1} M voxels/s ({}), {} shadow table{}{} in {:.2} s, {file} written in {:.2} s, grid memory {} (voxel {}, pixel size {})",
         s.preset,
         s.output,
         s.active_voxels,
@@ -197,6 +197,7 @@ fn summary_line(s: &BakeSummary) -> String {
         s.tiles,
         s.seconds,
         s.voxels_per_second / 1e6,
+        s.simd,
         tables,
         if tables == 1 { "" } else { "s" },
         s.shadow_resolution

@@ -32,7 +32,15 @@ pub const EXIT_FAILURE: u8 = 1;
 
 /// gasvdb bakes David Ebert's procedural gases (fog, steam, smoke) into OpenVDB files.
 #[derive(Debug, Parser)]
-#[command(name = "gasvdb", version, about, long_about = None, propagate_version = true, infer_long_args = true)]
+#[command(
+    name = "gasvdb",
+    version,
+    about,
+    long_about = None,
+    propagate_version = true,
+    infer_long_args = true,
+    after_help = "Environment:\n  GASVDB_SIMD  the noise kernels' instruction set: scalar, avx2 or avx512 (default: the widest this CPU runs; every one gives the same files, bit for bit)"
+)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]
@@ -158,6 +166,9 @@ impl From<gasvdb::JobError> for CliError {
 /// Runs the tool with the process's arguments; returns the exit status.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Some(problem) = gasvdb::noise::simd_env_problem() {
+        eprintln!("gasvdb: warning: {problem}");
+    }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.code == 0 => ExitCode::SUCCESS,

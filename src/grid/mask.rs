@@ -82,6 +82,11 @@ impl<const W: usize> BitMask<W> {
         })
     }
 
+    /// The mask of `words`, lowest bits first.
+    pub fn from_words(words: [u64; W]) -> Self {
+        Self { words }
+    }
+
     /// The words, lowest bits first.
     pub fn words(&self) -> &[u64; W] {
         &self.words

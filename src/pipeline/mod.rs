@@ -317,6 +317,9 @@ pub struct BakeSummary {
     pub seconds: f64,
     /// Evaluated voxels per second.
     pub voxels_per_second: f64,
+    /// The instruction set the noise kernels ran on ([`crate::noise::simd`]: `scalar`,
+    /// `avx2`, `avx512`; `GASVDB_SIMD` chooses one).
+    pub simd: &'static str,
     /// Shadow tables built.
     pub shadow_tables: usize,
     /// Points per axis of the first table.
@@ -430,6 +433,7 @@ impl Baked {
             evaluated_voxels: r.evaluated_voxels,
             seconds: r.seconds,
             voxels_per_second: r.evaluated_voxels as f64 / r.seconds.max(1e-9),
+            simd: crate::noise::simd().name(),
             shadow_tables: self.shadows.len(),
             shadow_resolution: self.shadows.first().map(|t| t.dims().x),
             shadow_seconds: self.shadow_seconds,

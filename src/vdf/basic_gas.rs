@@ -15,6 +15,7 @@
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
+use super::{BLOCK_VOXELS, VoxelBlock, densities_by_point, turbulence_block};
 use super::{POWER_EVAL_KEY, ParamError, Vdf, check_keys, exponent_key, max_density_key};
 use crate::noise::Turbulence;
 use crate::params::{Key, Range, Type, key};
@@ -96,14 +97,42 @@ impl BasicGas {
     }
 }
 
-impl Vdf for BasicGas {
-    fn density(&self, pnt: Vec3, _pnt_world: Vec3) -> f32 {
-        let turb = self.turbulence.fast(pnt);
+impl BasicGas {
+    /// The density for turbulence `turb`: the shaping, then the power function.
+    #[inline]
+    fn shaped(&self, turb: f32) -> f32 {
         let turb = match self.shaping {
             Shaping::Power => turb,
             Shaping::Sine => sine_veins(turb),
         };
         self.power.eval(turb)
+    }
+}
+
+impl Vdf for BasicGas {
+    fn density(&self, pnt: Vec3, _pnt_world: Vec3) -> f32 {
+        self.shaped(self.turbulence.fast(pnt))
+    }
+
+    /// The block's turbulence as one tensor product ([`Turbulence::fast_block`]), then the
+    /// shaping voxel by voxel: the per-point values, bit for bit.
+    fn densities(&self, block: &VoxelBlock, out: &mut [f32]) {
+        let Some(axes) = block.axes() else {
+            return densities_by_point(self, block, out);
+        };
+        let mut turb = [0.0f32; BLOCK_VOXELS];
+        turbulence_block(&self.turbulence, &axes, &mut turb);
+        if axes.all_inside() {
+            let turb = &mut turb[..axes.len()];
+            if self.shaping == Shaping::Sine {
+                turb.iter_mut().for_each(|t| *t = sine_veins(*t));
+            }
+            self.power.eval_into(turb, out);
+            return;
+        }
+        axes.for_each(|i, _, _, inside| {
+            out[i] = if inside { self.shaped(turb[i]) } else { 0.0 };
+        });
     }
 }
 

@@ -299,18 +299,17 @@ impl Vdf for Enveloped {
         let mut known = [(f32::NAN, false); MAX_CARRIED];
         let carried = block.len() <= MAX_CARRIED;
         let at = |x: i32, y: i32, z: i32| ((x * dims.y + y) * dims.z + z) as usize;
+        // The model over the whole block first (batched where it can be), then the
+        // envelope where it left gas.
+        self.model.densities(block, out);
         for (here, (o, w)) in out.iter_mut().zip(block.points()).enumerate() {
             let i = here as i32;
             let (x, y, z) = (i / (dims.y * dims.z), i / dims.z % dims.y, i % dims.z);
-            *o = 0.0;
-            if !block.bounds.contains(w) {
-                continue;
-            }
-            let pnt = block.space.to_noise(w);
-            let m = self.model.density(pnt, w);
+            let m = *o;
             if m == 0.0 {
                 continue;
             }
+            let pnt = block.space.to_noise(w);
             // The face neighbour before this voxel with the largest known distance: the
             // distance moves by at most a voxel, and a side by none within it.
             let mut best = (f32::NAN, false);

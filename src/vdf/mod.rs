@@ -24,7 +24,7 @@ use glam::{IVec3, Vec3};
 use serde::{Deserialize, Serialize};
 
 use crate::aabb::Aabb;
-use crate::noise::Turbulence;
+use crate::noise::{BLOCK_MAX, Turbulence};
 use crate::params::{Key, Type};
 use crate::solid_space::NoiseSpace;
 
@@ -62,7 +62,95 @@ pub struct VoxelBlock<'a> {
     pub bounds: &'a Aabb,
 }
 
+/// A block's coordinates along each axis: a voxel's world and noise-space coordinate along
+/// an axis depends on its index along that axis alone (the noise space is a scale and a
+/// translation per axis), so a block of `nx·ny·nz` voxels has `nx + ny + nz` of each. The
+/// values are exactly those [`crate::voxel_center`] and [`NoiseSpace::to_noise`] give each
+/// voxel.
+pub struct BlockAxes {
+    /// World coordinates along x, y, z (the first `dims[a]` of each).
+    pub world: [[f32; BLOCK_MAX]; 3],
+    /// Noise-space coordinates along x, y, z.
+    pub noise: [[f32; BLOCK_MAX]; 3],
+    /// Voxels along x, y, z.
+    pub dims: [usize; 3],
+    /// Whether each coordinate lies within the object's bounds along its axis (a voxel is
+    /// inside when its three are).
+    pub inside: [[bool; BLOCK_MAX]; 3],
+}
+
+impl BlockAxes {
+    /// The world coordinates along axis `a`.
+    pub fn world(&self, a: usize) -> &[f32] {
+        &self.world[a][..self.dims[a]]
+    }
+
+    /// The noise-space coordinates along axis `a`.
+    pub fn noise(&self, a: usize) -> &[f32] {
+        &self.noise[a][..self.dims[a]]
+    }
+
+    /// Voxels in the block.
+    pub fn len(&self) -> usize {
+        self.dims[0] * self.dims[1] * self.dims[2]
+    }
+
+    /// True when the block holds no voxel.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// True when every voxel lies within the object's bounds.
+    pub fn all_inside(&self) -> bool {
+        (0..3).all(|a| self.inside[a][..self.dims[a]].iter().all(|&i| i))
+    }
+
+    /// Calls `f(index, world, noise, inside)` for every voxel, in the block's order.
+    #[inline]
+    pub fn for_each(&self, mut f: impl FnMut(usize, Vec3, Vec3, bool)) {
+        let mut i = 0;
+        for x in 0..self.dims[0] {
+            for y in 0..self.dims[1] {
+                for z in 0..self.dims[2] {
+                    let w = Vec3::new(self.world[0][x], self.world[1][y], self.world[2][z]);
+                    let n = Vec3::new(self.noise[0][x], self.noise[1][y], self.noise[2][z]);
+                    let inside = self.inside[0][x] && self.inside[1][y] && self.inside[2][z];
+                    f(i, w, n, inside);
+                    i += 1;
+                }
+            }
+        }
+    }
+}
+
 impl VoxelBlock<'_> {
+    /// The block's coordinates along each axis, or `None` when a side is longer than
+    /// [`BLOCK_MAX`].
+    pub fn axes(&self) -> Option<BlockAxes> {
+        let n = self.hi - self.lo + IVec3::ONE;
+        if n.cmplt(IVec3::ONE).any() || n.max_element() > BLOCK_MAX as i32 {
+            return None;
+        }
+        let mut axes = BlockAxes {
+            world: [[0.0; BLOCK_MAX]; 3],
+            noise: [[0.0; BLOCK_MAX]; 3],
+            dims: [n.x as usize, n.y as usize, n.z as usize],
+            inside: [[false; BLOCK_MAX]; 3],
+        };
+        for a in 0..3 {
+            for i in 0..axes.dims[a] {
+                let mut ijk = self.lo;
+                ijk[a] += i as i32;
+                let w = crate::bake::voxel_center(ijk, self.voxel_size);
+                let p = self.space.to_noise(w);
+                axes.world[a][i] = w[a];
+                axes.noise[a][i] = p[a];
+                axes.inside[a][i] = w[a] >= self.bounds.min[a] && w[a] <= self.bounds.max[a];
+            }
+        }
+        Some(axes)
+    }
+
     /// Voxels in the block.
     pub fn len(&self) -> usize {
         let n = (self.hi - self.lo + IVec3::ONE).max(IVec3::ZERO);
@@ -133,15 +221,29 @@ pub trait Vdf: Send + Sync {
     /// exactly what [`density`](Self::density) gives there (0 outside `block.bounds`): a
     /// model may share work across the block. The default evaluates voxel by voxel.
     fn densities(&self, block: &VoxelBlock, out: &mut [f32]) {
-        for (o, w) in out.iter_mut().zip(block.points()) {
-            *o = if block.bounds.contains(w) {
-                self.density(block.space.to_noise(w), w)
-            } else {
-                0.0
-            };
-        }
+        densities_by_point(self, block, out);
     }
 }
+
+/// [`Vdf::densities`] voxel by voxel: the default, and what a model's batched form falls
+/// back to for a block it cannot batch.
+pub fn densities_by_point<V: Vdf + ?Sized>(vdf: &V, block: &VoxelBlock, out: &mut [f32]) {
+    for (o, w) in out.iter_mut().zip(block.points()) {
+        *o = if block.bounds.contains(w) {
+            vdf.density(block.space.to_noise(w), w)
+        } else {
+            0.0
+        };
+    }
+}
+
+/// The turbulence of every voxel of `axes`, into `turb` (the block's order).
+pub(crate) fn turbulence_block(turbulence: &Turbulence, axes: &BlockAxes, turb: &mut [f32]) {
+    turbulence.block(axes.noise(0), axes.noise(1), axes.noise(2), turb);
+}
+
+/// Most voxels of a block a model evaluates at once.
+pub(crate) const BLOCK_VOXELS: usize = BLOCK_MAX * BLOCK_MAX * BLOCK_MAX;
 
 /// A parameter outside its range: the key (relative to the model's table) and why.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

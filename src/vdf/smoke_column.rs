@@ -43,6 +43,7 @@ use serde::{Deserialize, Serialize};
 
 use std::sync::Arc;
 
+use super::{BLOCK_VOXELS, VoxelBlock, densities_by_point, turbulence_block};
 use super::{ParamError, Vdf, check_keys};
 use crate::aabb::Aabb;
 use crate::geometry::Curve;
@@ -545,8 +546,15 @@ impl SmokeColumn {
     /// The density of the (virtual) straight column: the chapter's `smoke_stream`.
     #[inline]
     fn column_density(&self, pnt: Vec3, pnt_world: Vec3) -> f32 {
-        let lattice = self.turbulence.lattice();
-        let mut height = pnt_world.y - self.bottom.y + lattice.fast_noise(pnt) * self.radius;
+        let noise = self.turbulence.lattice().fast_noise(pnt);
+        self.column_from(noise, || self.turbulence.fast(pnt), pnt_world)
+    }
+
+    /// `smoke_stream` at `pnt_world` from the noise and (when it gets that far) the
+    /// turbulence at its noise point.
+    #[inline]
+    fn column_from(&self, noise: f32, turbulence: impl FnOnce() -> f32, pnt_world: Vec3) -> f32 {
+        let mut height = pnt_world.y - self.bottom.y + noise * self.radius;
         // No smoke below the bottom of the column.
         if height < 0.0 {
             return 0.0;
@@ -554,7 +562,7 @@ impl SmokeColumn {
         height = (height - self.turb_start).max(0.0);
         let t_ease = self.t_ease(height);
         // The amount of turbulence to add in.
-        let fast_turb = self.turbulence.fast(pnt);
+        let fast_turb = turbulence();
         let weight = WEIGHT_BASE + WEIGHT_EASE * t_ease;
         let mut turb_amount = (fast_turb - TURB_OFFSET) * weight;
         let path_turb = fast_turb * weight;
@@ -663,6 +671,29 @@ impl SmokeColumn {
 }
 
 impl Vdf for SmokeColumn {
+    /// Without a path: the block's noise and turbulence as tensor products, then the
+    /// column voxel by voxel (the per-point values, bit for bit). Along a path each voxel
+    /// has its own virtual point: voxel by voxel.
+    fn densities(&self, block: &VoxelBlock, out: &mut [f32]) {
+        let axes = match (&self.along, block.axes()) {
+            (None, Some(axes)) => axes,
+            _ => return densities_by_point(self, block, out),
+        };
+        let mut noise = [0.0f32; BLOCK_VOXELS];
+        let mut turb = [0.0f32; BLOCK_VOXELS];
+        self.turbulence
+            .lattice()
+            .block(axes.noise(0), axes.noise(1), axes.noise(2), &mut noise);
+        turbulence_block(&self.turbulence, &axes, &mut turb);
+        axes.for_each(|i, w, _, inside| {
+            out[i] = if inside {
+                self.column_from(noise[i], || turb[i], w)
+            } else {
+                0.0
+            };
+        });
+    }
+
     #[inline]
     fn density(&self, pnt: Vec3, pnt_world: Vec3) -> f32 {
         match &self.along {

@@ -39,6 +39,7 @@
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
+use super::{BLOCK_VOXELS, VoxelBlock, densities_by_point, turbulence_block};
 use super::{POWER_EVAL_KEY, ParamError, Vdf, check_keys, exponent_key, max_density_key};
 use crate::aabb::Aabb;
 use crate::noise::Turbulence;
@@ -252,9 +253,11 @@ impl Steam {
     }
 }
 
-impl Vdf for Steam {
-    fn density(&self, pnt: Vec3, pnt_world: Vec3) -> f32 {
-        let turb = self.turbulence.fast(pnt);
+impl Steam {
+    /// The density at a point whose turbulence is `turb`: the power function, then the
+    /// falloffs.
+    #[inline]
+    fn shaped(&self, turb: f32, pnt: Vec3, pnt_world: Vec3) -> f32 {
         let mut density = self.power.eval(turb);
         let indx = OffsetTable::index(pnt + self.jitter_shift);
         let offset = self.offset.get(indx);
@@ -271,6 +274,29 @@ impl Vdf for Steam {
             }
         }
         density
+    }
+}
+
+impl Vdf for Steam {
+    fn density(&self, pnt: Vec3, pnt_world: Vec3) -> f32 {
+        self.shaped(self.turbulence.fast(pnt), pnt, pnt_world)
+    }
+
+    /// The block's turbulence as one tensor product, then the falloffs voxel by voxel: the
+    /// per-point values, bit for bit.
+    fn densities(&self, block: &VoxelBlock, out: &mut [f32]) {
+        let Some(axes) = block.axes() else {
+            return densities_by_point(self, block, out);
+        };
+        let mut turb = [0.0f32; BLOCK_VOXELS];
+        turbulence_block(&self.turbulence, &axes, &mut turb);
+        axes.for_each(|i, w, n, inside| {
+            out[i] = if inside {
+                self.shaped(turb[i], n, w)
+            } else {
+                0.0
+            };
+        });
     }
 
     /// The sphere of the falloff (density 0 at a squared distance ≥ 1 radius², the jitter
