@@ -168,6 +168,32 @@ impl Occupancy {
         false
     }
 
+    /// `count` world points spread uniformly over the occupied cells, the `i`-th from
+    /// `pick(i)`: a number in `[0, 1)` choosing the cell and a point of the unit cube
+    /// placing it there. Empty when no cell is occupied. Where the density may be, rather
+    /// than over its whole box: the shadow sizing's probes ([`crate::shadow`]) land in the
+    /// gas even when it fills a twelfth of its box.
+    pub fn points(&self, count: u32, pick: impl Fn(u32) -> (f32, Vec3)) -> Vec<Vec3> {
+        let cells: Vec<u32> = (0..self.occupied.len() as u32)
+            .filter(|&i| self.occupied[i as usize])
+            .collect();
+        if cells.is_empty() {
+            return Vec::new();
+        }
+        let (dy, dz) = (self.dims.y, self.dims.z);
+        (0..count)
+            .map(|i| {
+                let (c, u) = pick(i);
+                let k = ((c * cells.len() as f32) as usize).min(cells.len() - 1);
+                let idx = cells[k];
+                let r = UVec3::new(idx / (dy * dz), idx / dz % dy, idx % dz).as_ivec3();
+                let first = (self.lo + r) * self.cell;
+                let ijk = first.as_dvec3() + u.as_dvec3() * self.cell as f64;
+                self.transform.index_to_world(ijk).as_vec3()
+            })
+            .collect()
+    }
+
     /// Fraction of cells occupied (for reports).
     pub fn fill(&self) -> f32 {
         if self.occupied.is_empty() {
@@ -291,6 +317,39 @@ fn ray_box64(o: DVec3, d: DVec3, lo: DVec3, hi: DVec3) -> Option<(f64, f64)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn points_lie_in_occupied_cells_only() {
+        let mut grid = Grid::new(Transform::uniform(0.5));
+        grid.tree.set(IVec3::new(40, 3, 3), 1.0);
+        grid.tree.set(IVec3::new(-90, 60, 3), 1.0);
+        let occ = Occupancy::from_grid(&grid);
+        let pick = |i: u32| {
+            let u = |k: u32| ((i * 7919 + k * 104_729) % 1000) as f32 / 1000.0;
+            (u(0), Vec3::new(u(1), u(2), u(3)))
+        };
+        let points = occ.points(500, pick);
+        assert_eq!(points.len(), 500);
+        assert_eq!(points, occ.points(500, pick));
+        let (mut near_a, mut near_b) = (0, 0);
+        for p in &points {
+            // Every point in a cell that may hold density: within a cell (8 voxels) and its
+            // one-cell margin of one of the two voxels.
+            let q = *p / 0.5;
+            let a = (q - Vec3::new(40.0, 3.0, 3.0)).abs().max_element();
+            let b = (q - Vec3::new(-90.0, 60.0, 3.0)).abs().max_element();
+            assert!(a < 24.0 || b < 24.0, "{p}");
+            near_a += (a < 24.0) as u32;
+            near_b += (b < 24.0) as u32;
+            assert!(occ.segment_may_hold(*p, *p));
+        }
+        assert!(near_a > 100 && near_b > 100, "{near_a} {near_b}");
+        assert!(
+            Occupancy::from_grid(&Grid::new(Transform::uniform(1.0)))
+                .points(10, pick)
+                .is_empty()
+        );
+    }
 
     #[test]
     fn segments_through_empty_cells_hold_nothing() {

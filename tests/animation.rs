@@ -446,3 +446,75 @@ fn animation_keys_are_preset_keys() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// Every frame of an animated preset gets one table size (chosen over the animation's
+/// first, middle and last frames, so a frame alone gets it too), and each frame's render
+/// with its tables lands within 0.5 % of traced shadows in the mean (the sizing rule's
+/// aim; at 128 the table is capped at a point a voxel: 0.08–0.37 % on these frames).
+#[test]
+fn every_frame_has_the_same_table_size_and_its_light() {
+    let d = scratch("table-size");
+    // Each frame's table size, for a bake of `frames` into `pattern`.
+    let sizes_of = |frames: &str, pattern: &str| -> Vec<u64> {
+        let json = ok(&gasvdb(
+            &d,
+            &[
+                "bake",
+                "smoke-column",
+                "--resolution",
+                "128",
+                "--frames",
+                frames,
+                "-o",
+                pattern,
+                "-q",
+                "--json",
+            ],
+        ));
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        v["frames"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| f["shadow_resolution"].as_u64().unwrap())
+            .collect()
+    };
+    let sizes = sizes_of("9-11", "s.####.vdb");
+    assert_eq!(sizes.len(), 3);
+    assert!(sizes.iter().all(|&n| n == sizes[0]), "{sizes:?}");
+    assert_eq!(sizes_of("30-30", "t.####.vdb"), vec![sizes[0]]);
+    for frame in ["0009", "0010", "0011"] {
+        let file = format!("s.{frame}.vdb");
+        let size = ["--width", "96", "--height", "72", "-q", "--force"];
+        let table = format!("table-{frame}.exr");
+        let traced = format!("traced-{frame}.exr");
+        let mut a = vec![
+            "render",
+            file.as_str(),
+            "--shadows",
+            "table",
+            "-o",
+            table.as_str(),
+        ];
+        a.extend(size);
+        let mut b = vec![
+            "render",
+            file.as_str(),
+            "--shadows",
+            "traced",
+            "-o",
+            traced.as_str(),
+        ];
+        b.extend(size);
+        ok(&gasvdb(&d, &a));
+        ok(&gasvdb(&d, &b));
+        let c = ok(&gasvdb(&d, &["compare", &table, &traced, "--json"]));
+        let c: serde_json::Value = serde_json::from_str(&c).unwrap();
+        let ratio = c["pixels"]["mean_ratio"].as_f64().unwrap();
+        assert!(
+            (ratio - 1.0).abs() <= 0.005,
+            "frame {frame}: tables / traced {ratio}"
+        );
+    }
+    std::fs::remove_dir_all(&d).ok();
+}

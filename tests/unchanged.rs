@@ -1,7 +1,8 @@
 //! Shapes and paths changed nothing else: without `[shape]`, `[vessel]` or `path`, every
 //! embedded preset of before bakes byte for byte as it did. The digests (FNV-1a, 64 bits)
 //! are of the files gasvdb wrote at commit 1b7d0a3, the last before them, with the commands
-//! below; a change that moves a byte of these files must say why and record them anew.
+//! below (and `--compression zip`, the default then; blosc is since issue 22); a change that
+//! moves a byte of these files must say why and record them anew.
 
 use std::path::Path;
 use std::process::Command;
@@ -70,7 +71,7 @@ fn bake(dir: &Path, args: &[&str]) {
         .current_dir(dir)
         .arg("bake")
         .args(args)
-        .args(["-q", "--force"])
+        .args(["-q", "--force", "--compression", "zip"])
         .output()
         .unwrap();
     assert!(

@@ -38,8 +38,9 @@ pub struct BakeArgs {
     /// Densities at or below this value are inactive, >= 0 (0 drops exact zeros only).
     #[arg(long, value_name = "VALUE", default_value = "0", value_parser = parse_number, allow_hyphen_values = true)]
     pub cutoff: f32,
-    /// How to compress the values.
-    #[arg(long, value_enum, ignore_case = true, default_value = "zip")]
+    /// How to compress the values: blosc (LZ4, OpenVDB's own default), zip (zlib: ~5 %
+    /// smaller, ~5× slower to write) or none.
+    #[arg(long, value_enum, ignore_case = true, default_value = "blosc")]
     pub compression: Codec,
     /// Store values as half floats (16 bits).
     #[arg(long)]

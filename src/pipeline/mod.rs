@@ -20,6 +20,7 @@ mod info;
 mod part;
 mod render;
 mod sequence;
+mod table_size;
 
 pub use facts::{GasFacts, gas_facts};
 pub use info::{FileInfo, GridInfo, Number, describe as describe_file, file_info, vector_range};
@@ -322,7 +323,8 @@ pub struct BakeSummary {
     pub simd: &'static str,
     /// Shadow tables built.
     pub shadow_tables: usize,
-    /// Points per axis of the first table.
+    /// Points along the longest axis of the first table (the others have as many as keep
+    /// its cells about cubic).
     pub shadow_resolution: Option<u32>,
     /// Seconds spent on tables.
     pub shadow_seconds: f64,
@@ -435,7 +437,7 @@ impl Baked {
             voxels_per_second: r.evaluated_voxels as f64 / r.seconds.max(1e-9),
             simd: crate::noise::simd().name(),
             shadow_tables: self.shadows.len(),
-            shadow_resolution: self.shadows.first().map(|t| t.dims().x),
+            shadow_resolution: self.shadows.first().map(|t| t.dims().max_element()),
             shadow_seconds: self.shadow_seconds,
             file_bytes: written.bytes,
             sidecar_bytes: written.sidecar_bytes,
@@ -635,7 +637,7 @@ fn finish(
         Some(source) => {
             let surfaces = build::surfaces(&p.surfaces);
             let how = TableBuild {
-                size: build::table_size(&p.render),
+                size: table_size::of_bake(loaded, options)?,
                 source,
                 occluders: &surfaces,
                 progress,

@@ -221,8 +221,19 @@ impl RenderJob {
         )?;
         let lights = build::lights(&p.lights);
         let surfaces = options.surfaces(&p.surfaces);
+        // A frame's tables the size of a bake's of it (one size for every frame).
+        let size = if want_tables {
+            let bake = super::BakeOptions {
+                frame: options.frame,
+                max_memory: options.max_memory,
+                ..Default::default()
+            };
+            super::table_size::of_bake(loaded, &bake)?
+        } else {
+            build::table_size(&p.render)
+        };
         let how = TableBuild {
-            size: build::table_size(&p.render),
+            size,
             source: ShadowSource::Grid,
             occluders: &surfaces,
             progress: &(),

@@ -158,7 +158,7 @@ impl ShadowTable {
         let mut table = Self::zeros(field, light, resolution, how.source);
         how.progress.phase(
             &format!("shadow table {} ({}³)", light.name, table.dims.x),
-            u64::from(table.dims.x).pow(3),
+            u64::from(table.dims.x) * u64::from(table.dims.y) * u64::from(table.dims.z),
         );
         let step = table.sample_step(field);
         match light.shape {
@@ -198,14 +198,14 @@ impl ShadowTable {
         source: ShadowSource,
     ) -> ShadowTable {
         let n = resolution.clamp(MIN_RESOLUTION, MAX_RESOLUTION);
-        let (origin, spacing) = Self::layout(field, light, n);
+        let (origin, spacing, dims) = Self::layout(field, light, n);
         ShadowTable {
             light: light.clone(),
             source,
             origin,
             spacing,
-            dims: UVec3::splat(n),
-            values: vec![0.0; (n as usize).pow(3)],
+            dims,
+            values: vec![0.0; dims.x as usize * dims.y as usize * dims.z as usize],
         }
     }
 
@@ -219,7 +219,7 @@ impl ShadowTable {
 
     /// Where the `n³` table points of `light` go over `field`: its bounds plus one cell, the
     /// lattice shifted for a point light so that the light sits on a lattice point.
-    fn layout<F: DensityField>(field: &F, light: &Light, n: u32) -> (Vec3, Vec3) {
+    fn layout<F: DensityField>(field: &F, light: &Light, n: u32) -> (Vec3, Vec3, UVec3) {
         let base = field.bounds();
         let base = if base.is_empty() || !base.is_finite() {
             Aabb::centered(Vec3::ZERO, Vec3::splat(field.step().max(1e-3)))
@@ -229,13 +229,14 @@ impl ShadowTable {
         let size = base.size().max(Vec3::splat(field.step().max(1e-6)));
         let cell = size / (n - 1) as f32;
         let extended = Aabb::new(base.min - cell, base.min + size + cell);
+        let dims = UVec3::splat(n);
         match light.shape {
-            LightShape::Sun { .. } => (extended.min, extended.size() / (n - 1) as f32),
+            LightShape::Sun { .. } => (extended.min, extended.size() / (n - 1) as f32, dims),
             LightShape::Point { position } => {
                 // One cell more than needed, so the lattice can shift to hold the light.
                 let spacing = extended.size() / (n - 2).max(1) as f32;
                 let k = ((position - extended.min) / spacing).ceil();
-                (position - k * spacing, spacing)
+                (position - k * spacing, spacing, dims)
             }
         }
     }

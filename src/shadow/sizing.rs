@@ -10,7 +10,10 @@
 //! ## The rule
 //!
 //! Start at [`START_RESOLUTION`] points per axis. Measure the table's error at
-//! [`PROBES`] fixed pseudo-random points of the gas's box: at each point with density ρ > 0
+//! [`PROBES`] fixed pseudo-random points spread over the cells that may hold density (the
+//! field's [`crate::occupancy::Occupancy`]: the gas's own support, not its whole box, so
+//! the estimate is not a few hundred points of smoke among thousands of empty ones): at
+//! each point with density ρ > 0
 //! that no surface hides from the light, the table's transmittance `e^{−τ·table(p)}`
 //! against the transmittance of a shadow ray marched from `p` at one voxel a step (what
 //! `--shadows traced` uses). The error is the density-weighted mean difference relative to
@@ -92,12 +95,12 @@ impl ShadowTable {
         }
         let step = field.step();
         let light = self.light();
-        let terms: Vec<(f64, f64)> = (0..PROBES)
-            .into_par_iter()
+        let points = probe_points(field);
+        let terms: Vec<(f64, f64)> = points
+            .par_iter()
             .map_init(
                 || field.sampler(),
-                |s, i| {
-                    let p = bounds.min + bounds.size() * probe(i);
+                |s, &p| {
                     let rho = s.density(p);
                     if rho.is_nan() || rho <= 0.0 {
                         return (0.0, 0.0);
@@ -142,16 +145,32 @@ fn finest_useful<F: DensityField>(field: &F) -> u32 {
     n.clamp(START_RESOLUTION, MAX_AUTO_RESOLUTION)
 }
 
-/// The `i`-th probe point in the unit cube: a fixed hash of `i` per axis (SplitMix64).
+/// The sizing's [`PROBES`] points: spread over the cells where the density may be (the
+/// field's occupancy), so that they land in the gas however little of its box it fills;
+/// over the box when no cell is known. The same points for any number of threads.
+fn probe_points<F: DensityField>(field: &F) -> Vec<Vec3> {
+    let points = field.occupancy().points(PROBES, |i| (unit(i, 3), probe(i)));
+    if !points.is_empty() {
+        return points;
+    }
+    let bounds = field.bounds();
+    (0..PROBES)
+        .map(|i| bounds.min + bounds.size() * probe(i))
+        .collect()
+}
+
+/// A fixed hash of `i` and `axis` in `[0, 1)` (SplitMix64).
+fn unit(i: u32, axis: u64) -> f32 {
+    let mut z = (u64::from(i) << 2 | axis).wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 40) as f32 / (1u64 << 24) as f32
+}
+
+/// The `i`-th probe point in the unit cube.
 fn probe(i: u32) -> Vec3 {
-    let u = |axis: u64| {
-        let mut z = (u64::from(i) << 2 | axis).wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 40) as f32 / (1u64 << 24) as f32
-    };
-    Vec3::new(u(0), u(1), u(2))
+    Vec3::new(unit(i, 0), unit(i, 1), unit(i, 2))
 }
 
 #[cfg(test)]

@@ -15,10 +15,12 @@ use super::format::*;
 pub enum Codec {
     /// Stored as is.
     None,
-    /// zlib (RFC 1950), OpenVDB's `COMPRESS_ZIP`.
-    #[default]
+    /// zlib (RFC 1950), OpenVDB's `COMPRESS_ZIP`: files ~5 % smaller than blosc's, written
+    /// ~5× slower.
     Zip,
-    /// c-blosc 1.x frames with LZ4, OpenVDB's default `COMPRESS_BLOSC`.
+    /// c-blosc 1.x frames with LZ4, OpenVDB's default `COMPRESS_BLOSC`, and ours: Blender,
+    /// Houdini and OpenVDB read it, and it writes at the speed of the bake.
+    #[default]
     Blosc,
 }
 

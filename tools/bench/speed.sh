@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Issue 14's ratios in one run, side by side with the peers on this machine:
+# Issues 14's and 22's ratios in one run, side by side with the peers on this machine:
 #  1. bake rate of a dense cube of basic_gas (7 octaves: pixel size 0.01, 4 lattice cells
-#     across) against Blender 5.0.1's Geometry Nodes Volume Cube + Noise Texture (detail 6)
+#     across) against Blender 5.0.1's Geometry Nodes Volume Cube + Noise Texture (detail 6),
+#     and on one thread against simdnoise 3.1.6's fbm_3d (benches/peer_noise.rs)
 #  2. render of the same 129³ cube, 320×240, step and shadow step one voxel: gasvdb with
 #     traced shadows and with tables against OpenVDB's vdb_render (single scattering)
 #  3. writing the 256³ cube: gasvdb against pyopenvdb, blosc and zip, time and size
@@ -23,45 +24,22 @@ json() { python3 -c "import json,sys; d=json.load(sys.stdin); print($1)"; }
 secs() { local s e; s=$(date +%s.%N); "$@" > /dev/null 2>&1; e=$(date +%s.%N); echo "$e - $s" | bc -l; }
 ratio() { echo "$1 / $2" | bc -l | xargs printf '%.2f'; }
 
-cat > "$out/cube.toml" <<'TOML'
-description = "benchmark: a dense cube of basic_gas, 7 octaves"
-[model.basic_gas]
-max_density = 0.57
-exponent = 1.0
-[object]
-bounds_min = [-1.0, -1.0, -1.0]
-bounds_max = [1.0, 1.0, 1.0]
-noise_scale = [2.0, 2.0, 2.0]
-noise_translation = [10.0, 10.0, 10.0]
-pixel_size = 0.01
-[[light]]
-name = "key"
-type = "sun"
-direction = [0.5, -0.6, 0.6]
-intensity = [3.0, 3.0, 3.0]
-[camera]
-position = [0.0, 0.5, 4.5]
-look_at = [0.0, 0.0, 0.0]
-fov_deg = 40.0
-width = 320
-height = 240
-[render]
-extinction = 2.0
-TOML
+cp tools/bench/cube.toml "$out/cube.toml"   # the cube benches/peer_noise.rs bakes too
 
 echo "== 1. bake rate (dense cube, 7 octaves)"
 for res in 128 256; do
   for t in 1 2; do
     r=$("$bin" bake "$out/cube.toml" --resolution $res --no-shadows --threads $t --json -o "$out/cube$res.vdb" | json 'd["voxels_per_second"]')
     printf 'gasvdb %3s³ %d thread%s  %6.1f M voxels/s\n' $res $t "$([ $t = 1 ] && echo ' ' || echo s)" "$(echo "$r / 1000000" | bc -l)"
-    [ $res = 128 ] && [ $t = 2 ] && ours128=$r
+    [ $res = 256 ] && [ $t = 2 ] && ours256=$r
   done
 done
 if "$bpy_py" -c 'import bpy' 2>/dev/null; then
-  b=$("$bpy_py" tools/bench/blender_volume_cube.py -- 128 2>/dev/null | sed -n 's/.*voxels_per_second \([0-9]*\).*/\1/p')
-  printf 'Blender Volume Cube 128³      %6.1f M voxels/s\n' "$(echo "$b / 1000000" | bc -l)"
-  echo "ratio gasvdb / Blender at 128³: $(ratio "$ours128" "$b")×"
+  b=$("$bpy_py" tools/bench/blender_volume_cube.py -- 256 2>/dev/null | sed -n 's/.*voxels_per_second \([0-9]*\).*/\1/p')
+  printf 'Blender Volume Cube 256³      %6.1f M voxels/s\n' "$(echo "$b / 1000000" | bc -l)"
+  echo "ratio gasvdb (2 threads) / Blender at 256³: $(ratio "$ours256" "$b")×"
 fi
+cargo bench -q --bench peer_noise 2>/dev/null | grep -E 'M voxels/s|ratio'
 
 echo "== 2. render, 129³ cube, 320×240, step and shadow step 1 voxel"
 "$bin" bake "$out/cube.toml" --resolution 129 --raw-density -q -o "$out/cube129.vdb"
@@ -92,6 +70,7 @@ print(f"{best:.3f} {os.path.getsize(dst)}")
 PY
 )
   # pyopenvdb writes blosc by default; for zip, vdb_tool's codec=zip on the same grid.
+  [ $codec = blosc ] && py_blosc=$tw
   if [ $codec = zip ]; then
     tw=$(secs vdb_tool -read "$out/ov-blosc.vdb" -write codec=zip "$out/ov-zip.vdb"); size=$(stat -c %s "$out/ov-zip.vdb")
     peer="vdb_tool (read+write)"
@@ -102,7 +81,15 @@ PY
     "$(stat -c %s "$out/w-$codec.vdb")" "$peer" "$tw" "$size" "$(ratio "$w" "$tw")" "$(ratio "$(stat -c %s "$out/w-$codec.vdb")" "$size")"
 done
 
-echo "== 4. shadow tables against the density (steam-teacup)"
+# The whole bake (density and writing, blosc), wall time, best of three, against pyopenvdb's
+# write alone of the same grid (its time from the blosc line above).
+whole=$(for _ in 1 2 3; do secs "$bin" bake "$out/cube.toml" --resolution 256 --no-shadows -q -o "$out/whole.vdb"; done | sort -g | head -1)
+printf 'whole bake of the 256³ cube (blosc) %.3f s, pyopenvdb write alone %.3f s: %s× its time\n' "$whole" "$py_blosc" "$(ratio "$whole" "$py_blosc")"
+echo "== 4. shadow tables against the density, every preset's default bake"
+for p in $("$bin" presets --json | json '" ".join(x["name"] for x in d)'); do
+  "$bin" bake "$p" --json -o "$out/t.vdb" | json '"%-16s density %.3f s, tables %.3f s (%d³), %.1f× the density" % ("'"$p"'", d["seconds"], d["shadow_seconds"], d["shadow_resolution"], d["shadow_seconds"] / d["seconds"])'
+done
+echo "== 4b. shadow tables against the density (steam-teacup)"
 for r in "" "--shadow-resolution 128" "--shadow-resolution 256"; do
   "$bin" bake steam-teacup $r --json -o "$out/steam.vdb" | json '"%-24s density %.3f s, tables %.3f s (%.1f× the density)" % ("'"${r:-default (sized by accuracy)}"'", d["seconds"], d["shadow_seconds"], d["shadow_seconds"] / d["seconds"])'
 done
