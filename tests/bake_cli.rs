@@ -708,3 +708,47 @@ fn info_reports_the_facts_importers_need() {
     assert_eq!(plain["lights"].as_array().map(Vec::len), Some(1), "{plain}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `export usd` refuses what it cannot point a stage at, with exit status 2 and a way out,
+/// and leaves no stage behind; `bake --usd` checks its stage's path before baking.
+#[test]
+fn export_usd_refuses_missing_frames_and_presets() {
+    let dir = std::env::temp_dir().join(format!("gasvdb-usd-refusals-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for (input, says) in [
+        ("none.####.vdb", "no frame of"),
+        ("steam-teacup", "bake the preset first"),
+    ] {
+        let o = output(
+            gasvdb()
+                .current_dir(&dir)
+                .args(["export", "usd", input, "-o", "s.usda"]),
+        );
+        assert_eq!(o.status.code(), Some(2), "{input}");
+        assert!(
+            text(&o.stderr).contains(says),
+            "{input}: {}",
+            text(&o.stderr)
+        );
+        assert!(!dir.join("s.usda").exists());
+    }
+    std::fs::create_dir_all(dir.join("taken.usda")).unwrap();
+    let o = output(gasvdb().current_dir(&dir).args([
+        "bake",
+        "steam-teacup",
+        "--resolution",
+        "16",
+        "--no-shadows",
+        "-o",
+        "t.vdb",
+        "--usd",
+        "taken.usda",
+    ]));
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(
+        !dir.join("t.vdb").exists(),
+        "baked before the stage's path was checked"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -96,6 +96,11 @@ pub struct BakeArgs {
     /// frame only.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<gasvdb::Shard>,
+    /// Also write a USD stage of the bake (`.usda`): a Volume whose fields point at the file
+    /// (time-sampled over the frames of a sequence), with the preset's surfaces, lights and
+    /// camera (as `gasvdb export usd` writes it).
+    #[arg(long, value_name = "FILE.usda")]
+    pub usd: Option<PathBuf>,
 }
 
 impl BakeArgs {
@@ -143,17 +148,48 @@ impl BakeArgs {
     }
 }
 
-/// Runs `gasvdb bake`.
+/// Runs `gasvdb bake`, then `--usd`'s stage of what it wrote.
 pub fn run(args: &BakeArgs) -> Result<(), CliError> {
     let loaded = load_preset(&args.preset, &args.overrides())?;
     let options = args.options();
     options.validate()?;
     if let Some(shard) = args.shard {
+        if args.usd.is_some() {
+            return Err(CliError::bad_input(
+                "--usd writes a stage of the whole bake: give it to the merge's bake, not to --shard".to_string(),
+            ));
+        }
         return run_shard(args, &loaded, options, shard);
     }
-    if let Some(frames) = args.frames.range()? {
-        return run_sequence(args, &loaded, &options, &frames);
+    if let Some(usd) = &args.usd {
+        gasvdb::atomic_file::prepare(usd, &args.out.write_options())
+            .map_err(|e| CliError::bad_input(format!("--usd {}: {e}", usd.display())))?;
     }
+    let written = if let Some(frames) = args.frames.range()? {
+        let pattern = args
+            .output
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(format!("{}.####.vdb", loaded.name)));
+        run_sequence(args, &loaded, &options, &frames)?;
+        pattern
+    } else {
+        run_still(args, &loaded, &options)?
+    };
+    if let Some(usd) = &args.usd {
+        let r = gasvdb::pipeline::export_usd(&written.to_string_lossy(), &[], usd)?;
+        if !args.out.quiet && !args.out.json {
+            output::line(super::export::usd_line(&r))?;
+        }
+    }
+    Ok(())
+}
+
+/// Bakes a still (or one frame) into its file: the file written.
+fn run_still(
+    args: &BakeArgs,
+    loaded: &gasvdb::preset::LoadedPreset,
+    options: &BakeOptions,
+) -> Result<PathBuf, CliError> {
     let output = args
         .output
         .clone()
@@ -161,17 +197,16 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
     let write = args.out.write_options();
     let bar = args.out.bar(&format!("baking {}", loaded.name));
     let (baked, written) = with_threads(args.scene.threads, || {
-        pipeline::bake_file(&loaded, &options, &output, &write, &bar)
+        pipeline::bake_file(loaded, options, &output, &write, &bar)
     })??;
     bar.finish();
     let summary = baked.summary(&loaded.name, &output, &written);
     if args.out.json {
-        return output::json(&serde_json::to_value(&summary).map_err(json_error)?);
-    }
-    if !args.out.quiet {
+        output::json(&serde_json::to_value(&summary).map_err(json_error)?)?;
+    } else if !args.out.quiet {
         output::line(summary_line(&summary))?;
     }
-    Ok(())
+    Ok(output)
 }
 
 fn json_error(e: serde_json::Error) -> CliError {

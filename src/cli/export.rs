@@ -1,5 +1,6 @@
 //! `gasvdb export mitsuba`: a preset or `.vdb` file as a Mitsuba 3 scene; `gasvdb export
-//! obj`: its surfaces as meshes.
+//! obj`: its surfaces as meshes; `gasvdb export usd`: a baked file or sequence as a USD
+//! stage.
 
 use std::path::PathBuf;
 
@@ -21,6 +22,55 @@ pub enum ExportTarget {
     /// The preset's surfaces (the teacup…) as Wavefront OBJ meshes, Y up, with an MTL of
     /// their diffuse colours: FILE.obj and FILE.mtl.
     Obj(ObjArgs),
+    /// A USD stage (.usda text) for a baked .vdb file or sequence: a Volume whose density
+    /// and vel fields point at the files (filePath time-sampled over a sequence's frames,
+    /// relative to the stage), and the stored preset's surfaces, lights and camera.
+    Usd(UsdArgs),
+}
+
+/// Options of `gasvdb export usd`.
+#[derive(Debug, Args)]
+pub struct UsdArgs {
+    /// A .vdb file baked by gasvdb, or a sequence's name with a run of # for the frame
+    /// number (`smoke.####.vdb`: every frame of it on disk). Bake a preset first.
+    pub input: String,
+    /// The stage to write (`.usda`).
+    #[arg(short, long, value_name = "FILE.usda")]
+    pub output: PathBuf,
+    /// Set any key of the stored preset, as in a preset file: KEY=VALUE (`camera.fov_deg=30`).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse_set, allow_hyphen_values = true)]
+    pub set: Vec<Override>,
+    /// Print what was written as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `gasvdb export usd`.
+fn run_usd(args: &UsdArgs) -> Result<(), CliError> {
+    let r = gasvdb::pipeline::export_usd(&args.input, &args.set, &args.output)?;
+    if args.json {
+        let value = serde_json::to_value(&r)
+            .map_err(|e| CliError::failure(format!("writing JSON: {e}")))?;
+        return output::json(&value);
+    }
+    output::line(usd_line(&r))
+}
+
+/// The one line `export usd` (and `bake --usd`) prints.
+pub fn usd_line(r: &gasvdb::pipeline::UsdReport) -> String {
+    format!(
+        "wrote {}: a volume of {} field{} over {} file{}, {} mesh{}, {} light{}{}",
+        r.output,
+        r.fields.len(),
+        if r.fields.len() == 1 { "" } else { "s" },
+        r.files.len(),
+        if r.files.len() == 1 { "" } else { "s" },
+        r.meshes,
+        if r.meshes == 1 { "" } else { "es" },
+        r.lights,
+        if r.lights == 1 { "" } else { "s" },
+        if r.camera { ", a camera" } else { "" },
+    )
 }
 
 /// Options of `gasvdb export obj`.
@@ -91,6 +141,7 @@ pub fn run(target: &ExportTarget) -> Result<(), CliError> {
     let args = match target {
         ExportTarget::Mitsuba(args) => args,
         ExportTarget::Obj(args) => return run_obj(args),
+        ExportTarget::Usd(args) => return run_usd(args),
     };
     let mut overrides: Vec<Override> = super::grid_overrides(None, args.resolution);
     push(&mut overrides, "camera.width", "--width", args.width, whole);

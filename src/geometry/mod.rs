@@ -29,6 +29,7 @@ mod triangles;
 mod winding_number;
 
 pub use curve::{Curve, CurveCoordinates, CurveError, SAMPLES_PER_SPAN};
+pub(crate) use mesh::tessellate_with;
 pub use mesh::{FAR_PLANE, Mesh, SEGMENTS, surface_obj, tessellate, to_obj};
 pub use obj::{parse_obj, read_obj};
 pub use opening::{Opening, SLICE_DEPTH, opening};

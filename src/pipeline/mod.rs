@@ -21,6 +21,7 @@ mod part;
 mod render;
 mod sequence;
 mod table_size;
+mod usd;
 
 pub use facts::{GasFacts, gas_facts};
 pub use info::{FileInfo, GridInfo, Number, describe as describe_file, file_info, vector_range};
@@ -33,6 +34,7 @@ pub use sequence::{
     FrameEvent, FramePattern, FrameRange, SequenceOptions, SequenceReport, bake_sequence,
     render_sequence,
 };
+pub use usd::{USD_PLANE_HALF_SIZE, UsdReport, existing_frames, export_usd, relative_path};
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -30,6 +30,8 @@ pub enum Tool {
     Slurm,
     /// Python 3.11 with maturin, ziglang and pytest (builds and tests the Python package).
     Wheel,
+    /// Python with OpenUSD's `pxr` (`usd-core` from PyPI).
+    Usd,
 }
 
 impl Tool {
@@ -51,6 +53,12 @@ impl Tool {
                 )
             }
             Tool::Mitsuba => python_with("mitsuba", "GASVDB_MITSUBA_PYTHON", &venv),
+            Tool::Usd => {
+                let usd_venv = std::env::var("HOME")
+                    .map(|h| format!("{h}/.cache/gasvdb/venv-usd/bin/python"))
+                    .unwrap_or_default();
+                python_with("pxr.Usd", "GASVDB_USD_PYTHON", &usd_venv)
+            }
             Tool::PyOpenVdb => {
                 python_with("pyopenvdb", "GASVDB_PYOPENVDB_PYTHON", "/usr/bin/python3")
             }
