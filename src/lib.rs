@@ -53,6 +53,7 @@ pub mod geometry;
 pub mod grid;
 mod light;
 pub mod limits;
+pub mod nanovdb;
 pub mod noise;
 mod occupancy;
 mod params;

@@ -26,6 +26,32 @@ pub enum ExportTarget {
     /// and vel fields point at the files (filePath time-sampled over a sequence's frames,
     /// relative to the stage), and the stored preset's surfaces, lights and camera.
     Usd(UsdArgs),
+    /// A .vdb file as NanoVDB (.nvdb, NanoVDB 32.4's layout, uncompressed): every float and
+    /// vector grid with its name and class, written natively (no OpenVDB needed).
+    Nanovdb(NanoArgs),
+}
+
+/// Options of `gasvdb export nanovdb`.
+#[derive(Debug, Args)]
+pub struct NanoArgs {
+    /// A .vdb file (ours or any float/vec3s VDB gasvdb reads).
+    pub input: PathBuf,
+    /// The .nvdb file to write.
+    #[arg(short, long, value_name = "FILE.nvdb")]
+    pub output: PathBuf,
+}
+
+/// Runs `gasvdb export nanovdb`.
+fn run_nanovdb(args: &NanoArgs) -> Result<(), CliError> {
+    let r = gasvdb::pipeline::export_nanovdb(&args.input, &args.output)?;
+    output::line(format!(
+        "wrote {}: {} grid{} ({}), {} bytes",
+        r.output,
+        r.grids.len(),
+        if r.grids.len() == 1 { "" } else { "s" },
+        r.grids.join(", "),
+        r.bytes
+    ))
 }
 
 /// Options of `gasvdb export usd`.
@@ -142,6 +168,7 @@ pub fn run(target: &ExportTarget) -> Result<(), CliError> {
         ExportTarget::Mitsuba(args) => args,
         ExportTarget::Obj(args) => return run_obj(args),
         ExportTarget::Usd(args) => return run_usd(args),
+        ExportTarget::Nanovdb(args) => return run_nanovdb(args),
     };
     let mut overrides: Vec<Override> = super::grid_overrides(None, args.resolution);
     push(&mut overrides, "camera.width", "--width", args.width, whole);

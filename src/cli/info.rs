@@ -23,6 +23,13 @@ pub struct InfoArgs {
 
 /// Runs `gasvdb info`.
 pub fn run(args: &InfoArgs) -> Result<(), CliError> {
+    if args
+        .file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("nvdb"))
+    {
+        return run_nanovdb(args);
+    }
     let file = vdb::read_file(&args.file).map_err(|e| match e {
         VdbError::Io { .. } => CliError::bad_input(e.to_string()),
         other => CliError::bad_input(format!("{}: {other}", args.file.display())),
@@ -170,6 +177,66 @@ fn describe(args: &InfoArgs, g: &FileGrid) -> Result<(), CliError> {
             };
             output::line(format!("  {key}: {text}"))?;
         }
+    }
+    Ok(())
+}
+
+/// `gasvdb info FILE.nvdb`: each grid's type, class, active voxels, index box and voxel
+/// size, read by gasvdb's own NanoVDB reader (checksum checked).
+fn run_nanovdb(args: &InfoArgs) -> Result<(), CliError> {
+    let bytes = std::fs::read(&args.file)
+        .map_err(|e| CliError::bad_input(format!("{}: {e}", args.file.display())))?;
+    let grids = gasvdb::nanovdb::read_bytes(&bytes)
+        .map_err(|e| CliError::bad_input(format!("{}: {e}", args.file.display())))?;
+    let rows: Vec<serde_json::Value> = grids
+        .iter()
+        .map(|g| {
+            let (kind, bbox, voxel) = match (&g.grid, &g.vector) {
+                (Some(grid), _) => (
+                    "float",
+                    grid.tree.active_bbox(),
+                    grid.transform.voxel_size().to_array(),
+                ),
+                (None, Some((tree, transform))) => (
+                    "vec3f",
+                    tree.active_bbox(),
+                    transform.voxel_size().to_array(),
+                ),
+                _ => ("?", None, [0.0; 3]),
+            };
+            serde_json::json!({
+                "name": g.name,
+                "type": kind,
+                "class": g.class,
+                "active_voxels": g.active_voxels,
+                "index_bbox": bbox.map(|(a, b)| [a.to_array(), b.to_array()]),
+                "voxel_size": voxel,
+            })
+        })
+        .collect();
+    if args.json {
+        return output::json(&serde_json::json!({
+            "file": args.file.display().to_string(),
+            "format": "nanovdb",
+            "grids": rows,
+        }));
+    }
+    output::line(format!(
+        "{}: NanoVDB, {} grid{}",
+        args.file.display(),
+        rows.len(),
+        if rows.len() == 1 { "" } else { "s" }
+    ))?;
+    for r in &rows {
+        output::line(format!(
+            "grid {}: {}, class {}, active voxels {}, index bbox {}, voxel size {}",
+            r["name"].as_str().unwrap_or_default(),
+            r["type"].as_str().unwrap_or_default(),
+            r["class"],
+            r["active_voxels"],
+            r["index_bbox"],
+            r["voxel_size"]
+        ))?;
     }
     Ok(())
 }

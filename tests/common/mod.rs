@@ -32,6 +32,8 @@ pub enum Tool {
     Wheel,
     /// Python with OpenUSD's `pxr` (`usd-core` from PyPI).
     Usd,
+    /// NanoVDB's `nanovdb_validate`, `nanovdb_print` and `nanovdb_convert`.
+    NanoVdb,
 }
 
 impl Tool {
@@ -61,6 +63,12 @@ impl Tool {
             }
             Tool::PyOpenVdb => {
                 python_with("pyopenvdb", "GASVDB_PYOPENVDB_PYTHON", "/usr/bin/python3")
+            }
+            Tool::NanoVdb => {
+                for t in ["nanovdb_print", "nanovdb_convert"] {
+                    on_path(t).ok_or_else(|| format!("{t} is not on PATH"))?;
+                }
+                on_path("nanovdb_validate").ok_or_else(|| "nanovdb_validate is not on PATH".into())
             }
             Tool::VdbPrint => on_path("vdb_print").ok_or_else(|| "vdb_print is not on PATH".into()),
             Tool::VdbToolCommand => {

@@ -1,0 +1,87 @@
+//! NanoVDB files of our `.vdb` files ([`crate::nanovdb`]): every float and vector grid of
+//! the file, with its name and class, in one `.nvdb`.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::JobError;
+use crate::atomic_file;
+use crate::nanovdb::{CLASS_FOG_VOLUME, CLASS_STAGGERED, CLASS_UNKNOWN, NanoGridBuffer};
+use crate::vdb::{self, MetaValue, Metadata, VdbError};
+
+/// What an export wrote.
+#[derive(Clone, Debug, Serialize)]
+pub struct NanoReport {
+    /// The file written.
+    pub output: String,
+    /// Its grids, in order.
+    pub grids: Vec<String>,
+    /// Its bytes.
+    pub bytes: u64,
+}
+
+/// NanoVDB's `GridClass` of a grid's OpenVDB `class` metadata.
+fn class_of(meta: &Metadata) -> u32 {
+    match meta.get(vdb::META_CLASS).and_then(MetaValue::as_str) {
+        Some("fog volume") => CLASS_FOG_VOLUME,
+        Some("staggered") => CLASS_STAGGERED,
+        _ => CLASS_UNKNOWN,
+    }
+}
+
+/// Writes `output` (`.nvdb`) with every float and vector grid of the `.vdb` file `input`,
+/// atomically, the output checked first.
+pub fn export_nanovdb(input: &Path, output: &Path) -> Result<NanoReport, JobError> {
+    atomic_file::prepare(output, &atomic_file::WriteOptions::default()).map_err(|e| {
+        JobError::Output {
+            path: output.to_path_buf(),
+            message: e.to_string(),
+        }
+    })?;
+    let file = vdb::read_file(input).map_err(|source| JobError::Read {
+        path: input.to_path_buf(),
+        source,
+    })?;
+    let unsupported =
+        |e: crate::nanovdb::NanoError| JobError::Invalid(format!("{}: {e}", input.display()));
+    let mut grids = Vec::new();
+    for g in &file.grids {
+        if let Some(grid) = &g.grid {
+            grids.push(
+                NanoGridBuffer::float(&g.name, class_of(&grid.metadata), &grid.grid)
+                    .map_err(unsupported)?,
+            );
+        } else if let Some(v) = &g.vector {
+            grids.push(
+                NanoGridBuffer::vec3(
+                    &g.name,
+                    class_of(&v.metadata),
+                    &v.grid.tree,
+                    &v.grid.transform,
+                )
+                .map_err(unsupported)?,
+            );
+        }
+    }
+    if grids.is_empty() {
+        return Err(JobError::Invalid(format!(
+            "{} holds no float or vector grid to write as NanoVDB",
+            input.display()
+        )));
+    }
+    let names: Vec<String> = grids.iter().map(|g| g.name().to_string()).collect();
+    let bytes = crate::nanovdb::file_bytes(&grids);
+    atomic_file::write_atomic(output, &bytes).map_err(|source| JobError::Write {
+        path: output.to_path_buf(),
+        source: VdbError::Io {
+            path: output.to_path_buf(),
+            source,
+        },
+    })?;
+    Ok(NanoReport {
+        output: output.display().to_string(),
+        grids: names,
+        bytes: bytes.len() as u64,
+    })
+}

@@ -1,0 +1,146 @@
+//! `.nvdb` files written natively, against NanoVDB's own tools (Debian's libnanovdb-tools,
+//! NanoVDB 32.4): `nanovdb_validate` passes them (full checksum), `nanovdb_print` reports
+//! the active voxels and index boxes of the `.vdb`, `nanovdb_convert` of our `.vdb` writes
+//! the same grids byte for byte but for the checksum and rounding of vector statistics,
+//! our reader reads what it writes value for value, and its conversion of our `.nvdb` back
+//! to `.vdb` holds our values.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use common::*;
+use gasvdb::nanovdb::{NanoGrid, read_bytes};
+
+fn gasvdb() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_gasvdb"))
+}
+
+/// Every active voxel of a grid read from an `.nvdb`, with its value's bits.
+fn voxels(g: &NanoGrid) -> Vec<(glam::IVec3, [u32; 3])> {
+    let mut out = Vec::new();
+    if let Some(grid) = &g.grid {
+        grid.tree.visit_leaves(&mut |l| {
+            l.for_each_active(|ijk, v: f32| out.push((ijk, [v.to_bits(), 0, 0])))
+        });
+    }
+    if let Some((tree, _)) = &g.vector {
+        tree.visit_leaves(&mut |l| {
+            l.for_each_active(|ijk, v: glam::Vec3| out.push((ijk, v.to_array().map(f32::to_bits))))
+        });
+    }
+    out.sort_by_key(|(p, _)| (p.x, p.y, p.z));
+    out
+}
+
+fn read(path: &Path) -> Vec<NanoGrid> {
+    read_bytes(&std::fs::read(path).unwrap()).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn nanovdb_tools_accept_and_agree_with_our_nvdb_files() {
+    let dir = temp_dir("nanovdb");
+    let cases: &[(&str, &[&str])] = &[
+        ("steam-teacup", &["--frames", "2-2", "-o", "tea.####.vdb"]),
+        ("smoke-column", &["-o", "smoke.vdb"]),
+        ("fog-knot", &["--resolution", "48", "-o", "knot.vdb"]),
+        ("basic-gas-pow2", &["-o", "cube.vdb"]),
+    ];
+    for (preset, args) in cases {
+        run(gasvdb()
+            .current_dir(&dir)
+            .args(["bake", preset, "--no-shadows", "-q"])
+            .args(*args));
+        let vdb = match *preset {
+            "steam-teacup" => "tea.0002.vdb",
+            "smoke-column" => "smoke.vdb",
+            "fog-knot" => "knot.vdb",
+            _ => "cube.vdb",
+        };
+        let ours = dir.join(format!("{preset}.nvdb"));
+        run(gasvdb()
+            .current_dir(&dir)
+            .args(["export", "nanovdb", vdb, "-o"])
+            .arg(&ours));
+        let v = run(Command::new("nanovdb_validate").arg("-v").arg(&ours));
+        let passed = v.matches(": passed").count();
+        let expected = if *preset == "steam-teacup" { 2 } else { 1 };
+        assert_eq!(passed, expected, "{preset}: {v}");
+        // nanovdb_print's active voxels and index boxes are gasvdb info's.
+        let printed = run(Command::new("nanovdb_print").arg("-l").arg(&ours));
+        let info: serde_json::Value = serde_json::from_str(&run(gasvdb()
+            .current_dir(&dir)
+            .args(["info", vdb, "--json"])))
+        .unwrap();
+        // (`info` gives a vector grid no box; `vel` has the density's topology.)
+        let density_box = info["grids"][0]["index_bbox"].clone();
+        for g in info["grids"].as_array().unwrap() {
+            let name = g["name"].as_str().unwrap();
+            let line = printed
+                .lines()
+                .find(|l| l.split_whitespace().nth(1) == Some(name))
+                .unwrap_or_else(|| panic!("{preset}: no {name} in\n{printed}"));
+            let active = g["active_voxels"].as_u64().unwrap();
+            assert!(
+                line.split_whitespace().any(|w| w == active.to_string()),
+                "{preset} {name}: {active} in {line}"
+            );
+            let bbox = if g["index_bbox"].is_null() {
+                &density_box
+            } else {
+                &g["index_bbox"]
+            };
+            let (lo, hi) = (&bbox[0], &bbox[1]);
+            let bbox = format!(
+                "({},{},{}) -> ({},{},{})",
+                lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]
+            );
+            assert!(line.contains(&bbox), "{preset} {name}: {bbox} in {line}");
+        }
+        // NanoVDB's conversion of our .vdb: our reader reads it, value for value ours.
+        let theirs = dir.join(format!("{preset}-theirs.nvdb"));
+        run(Command::new("nanovdb_convert")
+            .arg("-f")
+            .arg(dir.join(vdb))
+            .arg(&theirs));
+        let (a, b) = (read(&ours), read(&theirs));
+        assert_eq!(a.len(), b.len());
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!(x.name, y.name);
+            assert_eq!(x.active_voxels, y.active_voxels, "{preset} {}", x.name);
+            let (vx, vy) = (voxels(x), voxels(y));
+            assert!(!vx.is_empty());
+            assert!(vx == vy, "{preset} {}: values differ", x.name);
+        }
+        // And back: NanoVDB's conversion of our .nvdb to .vdb holds our values.
+        let back = dir.join(format!("{preset}-back.vdb"));
+        run(Command::new("nanovdb_convert")
+            .arg("-f")
+            .arg(&ours)
+            .arg(&back));
+        let file = gasvdb::vdb::read_file(&back).unwrap();
+        let original = gasvdb::vdb::read_file(&dir.join(vdb)).unwrap();
+        for g in &original.grids {
+            if let Some(ours) = &g.grid {
+                let again = file
+                    .grid(&g.name)
+                    .unwrap_or_else(|| panic!("{preset}: {} not converted back", g.name));
+                assert_eq!(
+                    records(&again.grid),
+                    records(&ours.grid),
+                    "{preset} {}",
+                    g.name
+                );
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+fn main() -> std::process::ExitCode {
+    interop_main(&[(
+        "nanovdb_tools_accept_and_agree_with_our_nvdb_files",
+        &[Tool::NanoVdb],
+        nanovdb_tools_accept_and_agree_with_our_nvdb_files,
+    )])
+}
