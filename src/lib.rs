@@ -80,7 +80,9 @@ pub use field::{
 pub use light::{Light, LightShape};
 pub use occupancy::Occupancy;
 pub use params::{Key, KeyInfo, Range, Type as KeyType, tidy_floats};
-pub use pipeline::{BakeOptions, Baked, DensityValues, JobError, bake_preset, write_vdb};
+pub use pipeline::{
+    BakeOptions, Baked, DensityValues, FileFormat, JobError, bake_preset, write_vdb,
+};
 pub use pipeline::{RenderJob, RenderOptions};
 pub use preset::{LoadedPreset, Override, load as load_preset, load_with as load_preset_with};
 pub use progress::Progress;

@@ -752,3 +752,51 @@ fn export_usd_refuses_missing_frames_and_presets() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `bake --format nanovdb` writes one `.nvdb` (density, a frame's `vel`, the tables) whose
+/// grids hold, value for value, what the `.vdb` bake of the same frame holds.
+#[test]
+fn a_nanovdb_bake_holds_the_vdb_bakes_values() {
+    let dir = std::env::temp_dir().join(format!("gasvdb-nvdb-bake-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let common = [
+        "bake",
+        "smoke-column",
+        "--resolution",
+        "40",
+        "--shadow-resolution",
+        "12",
+        "--frames",
+        "5-5",
+        "-q",
+    ];
+    for (format, out) in [("vdb", "s.####.vdb"), ("nanovdb", "s.####.nvdb")] {
+        let o = output(
+            gasvdb()
+                .current_dir(&dir)
+                .args(common)
+                .args(["--format", format, "-o", out]),
+        );
+        assert!(o.status.success(), "{}", text(&o.stderr));
+    }
+    let nano =
+        gasvdb::nanovdb::read_bytes(&std::fs::read(dir.join("s.0005.nvdb")).unwrap()).unwrap();
+    let names: Vec<&str> = nano.iter().map(|g| g.name.as_str()).collect();
+    assert_eq!(names, ["density", "vel", "shadow.key"]);
+    let vdb = gasvdb::vdb::read_file(&dir.join("s.0005.vdb")).unwrap();
+    let ours = &vdb.grid("density").unwrap().grid;
+    let theirs = nano[0].grid.as_ref().unwrap();
+    let mut a = Vec::new();
+    ours.tree
+        .visit_leaves(&mut |l| l.for_each_active(|ijk, v| a.push((ijk.to_array(), v.to_bits()))));
+    let mut b = Vec::new();
+    theirs
+        .tree
+        .visit_leaves(&mut |l| l.for_each_active(|ijk, v| b.push((ijk.to_array(), v.to_bits()))));
+    assert!(!a.is_empty());
+    assert_eq!(a, b);
+    assert_eq!(nano[1].active_voxels, ours.tree.active_voxel_count());
+    assert_eq!(theirs.transform.voxel_size(), ours.transform.voxel_size());
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -134,6 +134,13 @@ fn nanovdb_tools_accept_and_agree_with_our_nvdb_files() {
             }
         }
     }
+    // A bake written as NanoVDB straight away: every grid passes.
+    let direct = "bake steam-teacup --frames 3-3 --format nanovdb -o direct.####.nvdb -q --resolution 40 --shadow-resolution 16";
+    run(gasvdb().current_dir(&dir).args(direct.split(' ')));
+    let v = run(Command::new("nanovdb_validate")
+        .arg("-v")
+        .arg(dir.join("direct.0003.nvdb")));
+    assert_eq!(v.matches(": passed").count(), 4, "{v}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -479,6 +479,7 @@ fn bake<'py>(
                     &SequenceOptions {
                         skip_existing: false,
                         write,
+                        ..Default::default()
                     },
                     &callback,
                     &mut |_| {},

@@ -101,6 +101,11 @@ pub struct BakeArgs {
     /// camera (as `gasvdb export usd` writes it).
     #[arg(long, value_name = "FILE.usda")]
     pub usd: Option<PathBuf>,
+    /// The file format: vdb (OpenVDB, the tables in a sidecar) or nanovdb (one .nvdb with
+    /// the density, a frame's vel and the tables; NanoVDB keeps no metadata, so bake a .vdb
+    /// too to render it with its preset) [default output: PRESET.vdb or PRESET.nvdb].
+    #[arg(long, value_enum, ignore_case = true, default_value = "vdb")]
+    pub format: pipeline::FileFormat,
 }
 
 impl BakeArgs {
@@ -153,6 +158,12 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
     let loaded = load_preset(&args.preset, &args.overrides())?;
     let options = args.options();
     options.validate()?;
+    if args.format == pipeline::FileFormat::Nanovdb && (args.usd.is_some() || args.shard.is_some())
+    {
+        return Err(CliError::bad_input(
+            "--format nanovdb writes no .vdb for --usd to point at nor parts for merge: bake a .vdb for those".to_string(),
+        ));
+    }
     if let Some(shard) = args.shard {
         if args.usd.is_some() {
             return Err(CliError::bad_input(
@@ -166,10 +177,9 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
             .map_err(|e| CliError::bad_input(format!("--usd {}: {e}", usd.display())))?;
     }
     let written = if let Some(frames) = args.frames.range()? {
-        let pattern = args
-            .output
-            .clone()
-            .unwrap_or_else(|| PathBuf::from(format!("{}.####.vdb", loaded.name)));
+        let pattern = args.output.clone().unwrap_or_else(|| {
+            PathBuf::from(format!("{}.####.{}", loaded.name, args.format.extension()))
+        });
         run_sequence(args, &loaded, &options, &frames)?;
         pattern
     } else {
@@ -193,11 +203,22 @@ fn run_still(
     let output = args
         .output
         .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("{}.vdb", loaded.name)));
+        .unwrap_or_else(|| PathBuf::from(format!("{}.{}", loaded.name, args.format.extension())));
     let write = args.out.write_options();
     let bar = args.out.bar(&format!("baking {}", loaded.name));
-    let (baked, written) = with_threads(args.scene.threads, || {
-        pipeline::bake_file(loaded, options, &output, &write, &bar)
+    let (baked, written) = with_threads(args.scene.threads, || match args.format {
+        pipeline::FileFormat::Vdb => pipeline::bake_file(loaded, options, &output, &write, &bar),
+        pipeline::FileFormat::Nanovdb => {
+            gasvdb::atomic_file::prepare(&output, &write).map_err(|e| {
+                gasvdb::JobError::Output {
+                    path: output.clone(),
+                    message: e.to_string(),
+                }
+            })?;
+            let baked = pipeline::bake_preset(loaded, options, &bar)?;
+            let written = baked.write_nanovdb(&output, &write)?;
+            Ok((baked, written))
+        }
     })??;
     bar.finish();
     let summary = baked.summary(&loaded.name, &output, &written);
@@ -320,11 +341,9 @@ fn run_sequence(
     options: &BakeOptions,
     frames: &pipeline::FrameRange,
 ) -> Result<(), CliError> {
-    let pattern = FramePattern::new(
-        args.output
-            .clone()
-            .unwrap_or_else(|| PathBuf::from(format!("{}.####.vdb", loaded.name))),
-    );
+    let pattern = FramePattern::new(args.output.clone().unwrap_or_else(|| {
+        PathBuf::from(format!("{}.####.{}", loaded.name, args.format.extension()))
+    }));
     let bar = args.out.bar(&format!("baking {}", loaded.name));
     let report = with_threads(args.scene.threads, || {
         pipeline::bake_sequence(
@@ -332,7 +351,10 @@ fn run_sequence(
             options,
             &pattern,
             frames,
-            &args.frames.sequence(&args.out),
+            &pipeline::SequenceOptions {
+                format: args.format,
+                ..args.frames.sequence(&args.out)
+            },
             &bar,
             &mut |_| {},
         )

@@ -37,6 +37,7 @@ impl FrameArgs {
         SequenceOptions {
             skip_existing: self.skip_existing,
             write: out.write_options(),
+            ..Default::default()
         }
     }
 }

@@ -359,7 +359,87 @@ pub struct Written {
     pub seconds: f64,
 }
 
+/// The file a bake is written as.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum FileFormat {
+    /// OpenVDB (`.vdb`), with the shadow tables in a sidecar.
+    #[default]
+    Vdb,
+    /// NanoVDB (`.nvdb`, [`crate::nanovdb`]): the density, a frame's `vel` and the shadow
+    /// tables, all in the one file (NanoVDB keeps no metadata, so a render of it has no
+    /// preset: use the `.vdb` for that).
+    Nanovdb,
+}
+
+impl FileFormat {
+    /// The file extension: `vdb` or `nvdb`.
+    pub fn extension(self) -> &'static str {
+        match self {
+            FileFormat::Vdb => "vdb",
+            FileFormat::Nanovdb => "nvdb",
+        }
+    }
+}
+
 impl Baked {
+    /// Writes the bake to `path` as `format` ([`write`](Self::write) or
+    /// [`write_nanovdb`](Self::write_nanovdb)).
+    pub fn write_as(
+        &self,
+        path: &Path,
+        format: FileFormat,
+        options: &WriteOptions,
+        progress: &dyn Progress,
+    ) -> Result<Written, JobError> {
+        match format {
+            FileFormat::Vdb => self.write(path, options, progress),
+            FileFormat::Nanovdb => self.write_nanovdb(path, options),
+        }
+    }
+
+    /// Writes the bake to `path` as one NanoVDB file: the density (its class as in the
+    /// `.vdb`), a frame's `vel`, and each light's table as `shadow.NAME`; staged and renamed
+    /// as every output is.
+    pub fn write_nanovdb(&self, path: &Path, options: &WriteOptions) -> Result<Written, JobError> {
+        use crate::nanovdb::{CLASS_FOG_VOLUME, CLASS_UNKNOWN, NanoGridBuffer};
+        let start = Instant::now();
+        check_output(path, options, false)?;
+        let class = |g: &VdbGrid| match g.metadata.get(crate::vdb::META_CLASS) {
+            Some(crate::vdb::MetaValue::String(c)) if c == "fog volume" => CLASS_FOG_VOLUME,
+            _ => CLASS_UNKNOWN,
+        };
+        let invalid =
+            |e: crate::nanovdb::NanoError| JobError::Invalid(format!("{}: {e}", path.display()));
+        let mut grids = vec![
+            NanoGridBuffer::float(&self.density.name, class(&self.density), &self.density.grid)
+                .map_err(invalid)?,
+        ];
+        if let Some(v) = &self.velocity {
+            grids.push(
+                NanoGridBuffer::vec3(&v.name, CLASS_UNKNOWN, &v.grid.tree, &v.grid.transform)
+                    .map_err(invalid)?,
+            );
+        }
+        for t in self.shadow_grids() {
+            grids.push(NanoGridBuffer::float(&t.name, CLASS_UNKNOWN, &t.grid).map_err(invalid)?);
+        }
+        let bytes = crate::nanovdb::file_bytes(&grids);
+        atomic_file::write_atomic_with(path, options, |w| std::io::Write::write_all(w, &bytes))
+            .map_err(|source| JobError::Write {
+                path: path.to_path_buf(),
+                source: VdbError::Io {
+                    path: path.to_path_buf(),
+                    source,
+                },
+            })?;
+        Ok(Written {
+            bytes: bytes.len() as u64,
+            sidecar_bytes: None,
+            seconds: start.elapsed().as_secs_f64(),
+        })
+    }
+
     /// Writes the bake to `path`: the density and a frame's velocity, and the shadow
     /// tables into the sidecar `NAME.shadows.vdb` (or into the file itself with
     /// `shadows_in_file`). The two files are staged and then renamed together, so a

@@ -155,6 +155,8 @@ pub struct SequenceOptions {
     pub skip_existing: bool,
     /// How to treat an existing output.
     pub write: WriteOptions,
+    /// The file each frame is written as.
+    pub format: super::FileFormat,
 }
 
 /// What a sequence made: one summary per frame made, the frames skipped, and the time.
@@ -249,7 +251,7 @@ pub fn bake_sequence(
             ..options.clone()
         };
         let baked = bake_preset(loaded, &options, &())?;
-        let written = baked.write(&path, &sequence.write, &())?;
+        let written = baked.write_as(&path, sequence.format, &sequence.write, &())?;
         bytes += written.bytes + written.sidecar_bytes.unwrap_or(0);
         made.push(baked.summary(&loaded.name, &path, &written));
         on_frame(FrameEvent::Made(frame));
