@@ -798,5 +798,25 @@ fn a_nanovdb_bake_holds_the_vdb_bakes_values() {
     assert_eq!(a, b);
     assert_eq!(nano[1].active_voxels, ours.tree.active_voxel_count());
     assert_eq!(theirs.transform.voxel_size(), ours.transform.voxel_size());
+    // It renders (a default view: NanoVDB keeps no preset), the gas covering part of the
+    // picture.
+    let o = output(gasvdb().current_dir(&dir).args([
+        "render",
+        "s.0005.nvdb",
+        "--width",
+        "48",
+        "--height",
+        "36",
+        "-q",
+        "-o",
+        "n.exr",
+    ]));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let image = gasvdb::Image::from_exr(&std::fs::read(dir.join("n.exr")).unwrap()).unwrap();
+    let lit = (0..image.height)
+        .flat_map(|y| (0..image.width).map(move |x| (x, y)))
+        .filter(|&(x, y)| image.pixel(x, y)[3] > 0.01)
+        .count();
+    assert!(lit > 20, "{lit} lit pixels");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -26,7 +26,7 @@ mod usd;
 
 pub use facts::{GasFacts, gas_facts};
 pub use info::{FileInfo, GridInfo, Number, describe as describe_file, file_info, vector_range};
-pub use nanovdb::{NanoReport, export_nanovdb};
+pub use nanovdb::{NanoReport, export_nanovdb, is_nvdb, read_nanovdb_file};
 pub use part::{bake_shard, merge_parts};
 pub use render::{
     Density, RenderJob, RenderOptions, RenderSummary, check_image_output, export_obj, is_vdb,

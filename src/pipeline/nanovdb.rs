@@ -85,3 +85,70 @@ pub fn export_nanovdb(input: &Path, output: &Path) -> Result<NanoReport, JobErro
         bytes: bytes.len() as u64,
     })
 }
+
+/// True when `path` names a NanoVDB file (by its `.nvdb` extension).
+pub fn is_nvdb(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("nvdb"))
+}
+
+/// The float and vector grids of the `.nvdb` file `path` as a read `.vdb` file would hold
+/// them (read by [`crate::nanovdb::read_bytes`], checksum checked), so that a render takes
+/// either. NanoVDB keeps no metadata, so the grids carry only their class; shadow tables
+/// (`shadow.*`) are left out: without their lights they cannot be reused, and a render
+/// builds its own.
+pub fn read_nanovdb_file(path: &Path) -> Result<vdb::VdbFile, JobError> {
+    let bytes = std::fs::read(path).map_err(|source| JobError::Read {
+        path: path.to_path_buf(),
+        source: VdbError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+    })?;
+    let grids = crate::nanovdb::read_bytes(&bytes)
+        .map_err(|e| JobError::Invalid(format!("{}: {e}", path.display())))?;
+    let class = |c: u32| {
+        let mut m = Metadata::new();
+        let name = match c {
+            CLASS_FOG_VOLUME => "fog volume",
+            CLASS_STAGGERED => "staggered",
+            _ => "unknown",
+        };
+        m.insert(vdb::META_CLASS, MetaValue::String(name.into()));
+        m
+    };
+    let grids = grids
+        .into_iter()
+        .filter(|g| !g.name.starts_with(crate::schema::SHADOW_PREFIX))
+        .map(|g| vdb::FileGrid {
+            type_name: if g.grid.is_some() {
+                "Tree_float_5_4_3"
+            } else {
+                "Tree_vec3s_5_4_3"
+            }
+            .into(),
+            map_name: Some("ScaleTranslateMap".into()),
+            grid: g.grid.map(|grid| vdb::VdbGrid {
+                name: g.name.clone(),
+                metadata: class(g.class),
+                grid,
+                storage: vdb::Storage::default(),
+            }),
+            vector: g.vector.map(|(tree, transform)| vdb::VdbGrid {
+                name: g.name.clone(),
+                metadata: class(g.class),
+                grid: crate::grid::Grid { tree, transform },
+                storage: vdb::Storage::default(),
+            }),
+            skipped: None,
+            name: g.name,
+        })
+        .collect();
+    Ok(vdb::VdbFile {
+        version: 0,
+        library: (0, 0),
+        uuid: String::new(),
+        metadata: Metadata::new(),
+        grids,
+    })
+}

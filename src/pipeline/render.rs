@@ -303,10 +303,14 @@ impl RenderJob {
     /// frame, centred at the origin and scaled to a span of 2, with a warning saying so.
     pub fn from_vdb(path: &Path, options: &RenderOptions) -> Result<RenderJob, JobError> {
         let shown = path.display().to_string();
-        let file = vdb::read_file(path).map_err(|source| JobError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let file = if super::nanovdb::is_nvdb(path) {
+            super::nanovdb::read_nanovdb_file(path)?
+        } else {
+            vdb::read_file(path).map_err(|source| JobError::Read {
+                path: path.to_path_buf(),
+                source,
+            })?
+        };
         let max_points = options.max_table_points();
         let mut gas =
             schema::read_gas_file(&file, &options.grid_name, max_points).map_err(|source| {
@@ -761,12 +765,12 @@ pub fn export_obj(
     Ok(surfaces.list().len())
 }
 
-/// True when `path` names a VDB file: by extension, or a regular file starting with the
-/// VDB magic number (a pipe or a device is not opened).
+/// True when `path` names a VDB file (or a NanoVDB `.nvdb`): by extension, or a regular
+/// file starting with the VDB magic number (a pipe or a device is not opened).
 pub fn is_vdb(path: &Path) -> bool {
     if path
         .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("vdb"))
+        .is_some_and(|e| e.eq_ignore_ascii_case("vdb") || e.eq_ignore_ascii_case("nvdb"))
     {
         return true;
     }
