@@ -38,6 +38,10 @@ pub const ALIGNMENT: usize = 32;
 pub const TYPE_FLOAT: u32 = 1;
 /// `GridType::Vec3f`.
 pub const TYPE_VEC3F: u32 = 6;
+/// `GridType::Fp16`: floats quantized to 16 bits per leaf (`min + code · (max − min) / 65535`).
+pub const TYPE_FP16: u32 = 15;
+/// Bytes of an Fp16 leaf: the header, statistics as quantized codes, 512 codes.
+pub const FP16_LEAF_SIZE: usize = 1120;
 /// `GridClass::Unknown`, `FogVolume`, `Staggered`.
 pub const CLASS_UNKNOWN: u32 = 0;
 /// `GridClass::FogVolume`.
@@ -72,6 +76,8 @@ pub trait NanoValue: Value {
     fn get(bytes: &[u8]) -> Self;
     /// The scalar its statistics are of (the value, or a vector's length).
     fn magnitude(self) -> f64;
+    /// A float as this type (a float, or a vector of three).
+    fn from_f32(x: f32) -> Self;
 }
 
 impl NanoValue for f32 {
@@ -85,6 +91,9 @@ impl NanoValue for f32 {
     }
     fn magnitude(self) -> f64 {
         f64::from(self)
+    }
+    fn from_f32(x: f32) -> Self {
+        x
     }
 }
 
@@ -101,6 +110,9 @@ impl NanoValue for Vec3 {
     }
     fn magnitude(self) -> f64 {
         f64::from(self.length())
+    }
+    fn from_f32(x: f32) -> Self {
+        Vec3::splat(x)
     }
 }
 
@@ -334,16 +346,21 @@ fn scale_translate(t: &Transform) -> Result<(DVec3, DVec3), NanoError> {
     Ok((s, o))
 }
 
-/// One grid as a NanoVDB grid buffer.
+/// One grid as a NanoVDB grid buffer: its own value type, or with `fp16` a float grid's
+/// leaves quantized to 16 bits (`GridType::Fp16`).
 pub fn grid_buffer<V: NanoValue>(
     name: &str,
     class: u32,
     tree: &Tree<V>,
     transform: &Transform,
-    index: u32,
-    count: u32,
+    fp16: bool,
 ) -> Result<Vec<u8>, NanoError> {
-    let l = layout::<V>();
+    let (index, count) = (0u32, 1u32);
+    let fp16 = fp16 && V::GRID_TYPE == TYPE_FLOAT;
+    let mut l = layout::<V>();
+    if fp16 {
+        l.leaf = FP16_LEAF_SIZE;
+    }
     let (scale, translation) = scale_translate(transform)?;
     let background = tree.background();
     // The nodes, each level in the order the tree visits them.
@@ -402,9 +419,13 @@ pub fn grid_buffer<V: NanoValue>(
         for (k, w) in leaf.mask.words().iter().enumerate() {
             put_u64(&mut b, at + 16 + 8 * k, *w);
         }
-        st.put(&mut b, at + l.leaf_stats, background);
-        for (k, v) in leaf.values.iter().enumerate() {
-            v.put(&mut b[at + l.leaf_values + k * V::SIZE..]);
+        if fp16 {
+            st = put_fp16_leaf(&mut b, at, leaf);
+        } else {
+            st.put(&mut b, at + l.leaf_stats, background);
+            for (k, v) in leaf.values.iter().enumerate() {
+                v.put(&mut b[at + l.leaf_values + k * V::SIZE..]);
+            }
         }
         leaf_stats.push(st);
     }
@@ -644,10 +665,51 @@ pub fn grid_buffer<V: NanoValue>(
         put_f64(&mut b, 608 + 8 * k, scale[k].abs());
     }
     put_u32(&mut b, 632, class);
-    put_u32(&mut b, 636, V::GRID_TYPE);
+    put_u32(&mut b, 636, if fp16 { TYPE_FP16 } else { V::GRID_TYPE });
     let sum = checksum(&b, upper_at, &nodes);
     put_u64(&mut b, 8, sum);
     Ok(b)
+}
+
+/// Writes the codes and quantized statistics of an Fp16 leaf at `at` (its header, box and
+/// mask are written already) and returns the statistics of its decoded active values, as
+/// NanoVDB's converter (no dithering: each code rounds to nearest) and `GridStats` make
+/// them: the leaf's range over all 512 values, `code = ⌊(v − min) · 65535 / (max − min) +
+/// ½⌋` in double precision, a value decoded as `code · quantum + min` in single.
+fn put_fp16_leaf<V: NanoValue>(b: &mut [u8], at: usize, leaf: &Leaf<V>) -> Stats<V> {
+    let values: Vec<f32> = leaf.values.iter().map(|v| v.magnitude() as f32).collect();
+    let (mut min, mut max) = (f32::MAX, -f32::MAX);
+    for &v in &values {
+        min = min.min(v);
+        max = max.max(v);
+    }
+    let quantum = (max - min) / 65535.0;
+    let encode = 65535.0f64 / f64::from(max - min);
+    min.put(&mut b[at + 80..]);
+    quantum.put(&mut b[at + 84..]);
+    let mut codes = [0u16; 512];
+    for (k, &v) in values.iter().enumerate() {
+        codes[k] = (encode * f64::from(v - min) + 0.5) as u16;
+        b[at + 96 + 2 * k..at + 98 + 2 * k].copy_from_slice(&codes[k].to_le_bytes());
+    }
+    let decoded = |k: usize| f32::from(codes[k]) * quantum + min;
+    let mut st = Stats::<V>::new();
+    for slot in leaf.mask.iter_ones() {
+        st.add_one(V::from_f32(decoded(slot)), leaf.coord(slot));
+    }
+    let q = |x: f32| (((x - min) / quantum) + 0.5) as u16;
+    let stat_min = st.min.map_or(0.0, |m| m.0 as f32);
+    let stat_max = st.max.map_or(0.0, |m| m.0 as f32);
+    let stats = [
+        q(stat_min),
+        q(stat_max),
+        q(st.average()),
+        ((st.deviation() / quantum) + 0.5) as u16,
+    ];
+    for (k, code) in stats.into_iter().enumerate() {
+        b[at + 88 + 2 * k..at + 90 + 2 * k].copy_from_slice(&code.to_le_bytes());
+    }
+    st
 }
 
 /// A grid for a file: its name, class and buffer, and the metadata record's facts.
@@ -666,7 +728,15 @@ impl NanoGridBuffer {
     pub fn float(name: &str, class: u32, grid: &Grid) -> Result<Self, NanoError> {
         Ok(Self {
             name: name.into(),
-            buffer: grid_buffer(name, class, &grid.tree, &grid.transform, 0, 1)?,
+            buffer: grid_buffer(name, class, &grid.tree, &grid.transform, false)?,
+        })
+    }
+
+    /// A float grid quantized to 16 bits per leaf (`GridType::Fp16`).
+    pub fn fp16(name: &str, class: u32, grid: &Grid) -> Result<Self, NanoError> {
+        Ok(Self {
+            name: name.into(),
+            buffer: grid_buffer(name, class, &grid.tree, &grid.transform, true)?,
         })
     }
 
@@ -679,7 +749,7 @@ impl NanoGridBuffer {
     ) -> Result<Self, NanoError> {
         Ok(Self {
             name: name.into(),
-            buffer: grid_buffer(name, class, tree, transform, 0, 1)?,
+            buffer: grid_buffer(name, class, tree, transform, false)?,
         })
     }
 }
@@ -734,11 +804,15 @@ pub fn file_bytes(grids: &[NanoGridBuffer]) -> Vec<u8> {
 /// error when the tree points outside the buffer.
 fn node_spans(buffer: &[u8]) -> Result<(usize, Vec<(usize, usize)>), NanoError> {
     let b = Bytes(buffer);
-    let l = if b.u32(636)? == TYPE_VEC3F {
+    let gtype = b.u32(636)?;
+    let mut l = if gtype == TYPE_VEC3F {
         layout::<Vec3>()
     } else {
         layout::<f32>()
     };
+    if gtype == TYPE_FP16 {
+        l.leaf = FP16_LEAF_SIZE;
+    }
     let t = GRID_SIZE;
     let outside = || NanoError::Invalid("the tree's nodes lie outside the grid".into());
     let (leaves, lowers, uppers) = (
@@ -886,8 +960,9 @@ fn read_grid(buffer: &[u8], name: String) -> Result<NanoGrid, NanoError> {
     let gtype = b.u32(636)?;
     let stored = b.u64(8)?;
     let result = match gtype {
-        TYPE_FLOAT => read_tree::<f32>(&b, &name),
-        TYPE_VEC3F => read_tree::<Vec3>(&b, &name),
+        TYPE_FLOAT => read_tree::<f32>(&b, &name, false),
+        TYPE_FP16 => read_tree::<f32>(&b, &name, true),
+        TYPE_VEC3F => read_tree::<Vec3>(&b, &name, false),
         t => {
             return Err(NanoError::Unsupported(format!(
                 "grid `{name}`: GridType {t} (float and Vec3f are read)"
@@ -917,8 +992,15 @@ fn read_grid(buffer: &[u8], name: String) -> Result<NanoGrid, NanoError> {
 
 type ReadTrees = (Option<Grid>, Option<(Tree<Vec3>, Transform)>, u64);
 
-fn read_tree<V: NanoValue + ReadInto>(b: &Bytes, name: &str) -> Result<ReadTrees, NanoError> {
-    let l = layout::<V>();
+fn read_tree<V: NanoValue + ReadInto>(
+    b: &Bytes,
+    name: &str,
+    fp16: bool,
+) -> Result<ReadTrees, NanoError> {
+    let mut l = layout::<V>();
+    if fp16 {
+        l.leaf = FP16_LEAF_SIZE;
+    }
     let t = GRID_SIZE;
     let scale = DVec3::new(
         b.f64(296 + 88)?,
@@ -1022,8 +1104,19 @@ fn read_tree<V: NanoValue + ReadInto>(b: &Bytes, name: &str) -> Result<ReadTrees
                             *w = b.u64(leaf_at + 16 + 8 * k)?;
                         }
                         let mut leaf = Box::new(Leaf::new(leaf_origin, background));
-                        for (k, v) in leaf.values.iter_mut().enumerate() {
-                            *v = V::get(b.slice(leaf_at + l.leaf_values + k * V::SIZE, V::SIZE)?);
+                        if fp16 {
+                            let min = f32::get(b.slice(leaf_at + 80, 4)?);
+                            let quantum = f32::get(b.slice(leaf_at + 84, 4)?);
+                            for (k, v) in leaf.values.iter_mut().enumerate() {
+                                let c = b.u16(leaf_at + 96 + 2 * k)?;
+                                *v = V::from_f32(f32::from(c) * quantum + min);
+                            }
+                        } else {
+                            for (k, v) in leaf.values.iter_mut().enumerate() {
+                                *v = V::get(
+                                    b.slice(leaf_at + l.leaf_values + k * V::SIZE, V::SIZE)?,
+                                );
+                            }
                         }
                         leaf.mask = LeafMask::from_words(words);
                         tree.insert_leaf(leaf);
@@ -1163,5 +1256,31 @@ mod tests {
             d[at] ^= 0x5A;
             let _ = read_bytes(&d);
         }
+    }
+
+    #[test]
+    fn fp16_grids_read_back_within_a_quantum() {
+        let mut grid = Grid::new(Transform::uniform(0.5));
+        for i in 0..200 {
+            grid.tree.set(
+                IVec3::new(i % 13, i / 13, i % 7),
+                (i as f32 * 0.37).sin() + 1.5,
+            );
+        }
+        let bytes =
+            file_bytes(&[NanoGridBuffer::fp16("density", CLASS_FOG_VOLUME, &grid).unwrap()]);
+        let read = read_bytes(&bytes).unwrap();
+        let g = read[0].grid.as_ref().unwrap();
+        let mut worst = 0.0f32;
+        grid.tree.visit_leaves(&mut |l| {
+            l.for_each_active(|ijk, v| {
+                let (w, active) = g.tree.probe(ijk);
+                assert!(active);
+                worst = worst.max((w - v).abs());
+            })
+        });
+        // Half a code of a leaf's range (at most 2 here) is 1.5e-5.
+        assert!(worst > 0.0 && worst <= 2.0 / 65535.0, "{worst}");
+        assert_eq!(read[0].active_voxels, grid.tree.active_voxel_count());
     }
 }

@@ -1,7 +1,8 @@
 //! `.nvdb` files written natively, against NanoVDB's own tools (Debian's libnanovdb-tools,
 //! NanoVDB 32.4): `nanovdb_validate` passes them (full checksum), `nanovdb_print` reports
 //! the active voxels and index boxes of the `.vdb`, `nanovdb_convert` of our `.vdb` writes
-//! the same grids byte for byte but for the checksum and rounding of vector statistics,
+//! the same float and Fp16 grids byte for byte but for the checksum and the last bit of
+//! the inverse map,
 //! our reader reads what it writes value for value, and its conversion of our `.nvdb` back
 //! to `.vdb` holds our values.
 
@@ -31,6 +32,35 @@ fn voxels(g: &NanoGrid) -> Vec<(glam::IVec3, [u32; 3])> {
         });
     }
     out.sort_by_key(|(p, _)| (p.x, p.y, p.z));
+    out
+}
+
+/// Each grid's buffer of an `.nvdb` file (one segment or several), by name: the framing
+/// read here by hand, so that the comparison does not rest on our reader.
+fn grid_buffers(path: &Path) -> Vec<(String, Vec<u8>)> {
+    let d = std::fs::read(path).unwrap();
+    let u = |at: usize, n: usize| {
+        d[at..at + n]
+            .iter()
+            .rev()
+            .fold(0u64, |a, &b| a << 8 | u64::from(b))
+    };
+    let (mut at, mut out) = (0usize, Vec::new());
+    while at < d.len() {
+        let count = u(at + 12, 2) as usize;
+        at += 16;
+        let mut metas = Vec::new();
+        for _ in 0..count {
+            let (size, name_size) = (u(at + 8, 8) as usize, u(at + 136, 4) as usize);
+            let name = String::from_utf8_lossy(&d[at + 176..at + 176 + name_size - 1]).into_owned();
+            metas.push((name, size));
+            at += 176 + name_size;
+        }
+        for (name, size) in metas {
+            out.push((name, d[at..at + size].to_vec()));
+            at += size;
+        }
+    }
     out
 }
 
@@ -111,6 +141,48 @@ fn nanovdb_tools_accept_and_agree_with_our_nvdb_files() {
             let (vx, vy) = (voxels(x), voxels(y));
             assert!(!vx.is_empty());
             assert!(vx == vy, "{preset} {}: values differ", x.name);
+        }
+        // Fp16: our quantization is NanoVDB's, byte for byte but for the checksum (ours is
+        // the full one, nanovdb_convert's the partial one).
+        let ours_h = dir.join(format!("{preset}-fp16.nvdb"));
+        let theirs_h = dir.join(format!("{preset}-fp16-theirs.nvdb"));
+        run(gasvdb()
+            .current_dir(&dir)
+            .args(["export", "nanovdb", vdb, "--half", "-o"])
+            .arg(&ours_h));
+        let v = run(Command::new("nanovdb_validate").arg("-v").arg(&ours_h));
+        assert_eq!(
+            v.matches(": passed").count(),
+            expected,
+            "{preset} fp16: {v}"
+        );
+        run(Command::new("nanovdb_convert")
+            .args(["-f", "--fp16"])
+            .arg(dir.join(vdb))
+            .arg(&theirs_h));
+        let (a, b) = (grid_buffers(&ours_h), grid_buffers(&theirs_h));
+        assert_eq!(a.len(), b.len());
+        // (Vec3f grids may differ in the last bits of a σ: the float grids may not.)
+        for ((name, x), (_, y)) in a.iter().zip(&b).filter(|((n, _), _)| n != "vel") {
+            assert_eq!(x.len(), y.len(), "{preset} {name}");
+            let differ: Vec<usize> = (0..x.len()).filter(|&i| x[i] != y[i]).collect();
+            // The checksum, and the last bit of the inverse map's doubles (OpenVDB inverts
+            // the 4×4 matrix; we divide).
+            assert!(
+                differ
+                    .iter()
+                    .all(|i| (8..16).contains(i) || (456..528).contains(i)),
+                "{preset} fp16 {name}: bytes {:?} differ",
+                &differ[..differ.len().min(40)]
+            );
+        }
+        let (a, b) = (read(&ours_h), read(&theirs_h));
+        for (x, y) in a.iter().zip(&b) {
+            assert!(
+                voxels(x) == voxels(y),
+                "{preset} fp16 {}: values differ",
+                x.name
+            );
         }
         // And back: NanoVDB's conversion of our .nvdb to .vdb holds our values.
         let back = dir.join(format!("{preset}-back.vdb"));

@@ -39,11 +39,15 @@ pub struct NanoArgs {
     /// The .nvdb file to write.
     #[arg(short, long, value_name = "FILE.nvdb")]
     pub output: PathBuf,
+    /// Float grids quantized to 16 bits per leaf (NanoVDB's Fp16: `min + code · (max −
+    /// min) / 65535` within each 8³ leaf), about half the size.
+    #[arg(long)]
+    pub half: bool,
 }
 
 /// Runs `gasvdb export nanovdb`.
 fn run_nanovdb(args: &NanoArgs) -> Result<(), CliError> {
-    let r = gasvdb::pipeline::export_nanovdb(&args.input, &args.output)?;
+    let r = gasvdb::pipeline::export_nanovdb(&args.input, &args.output, args.half)?;
     output::line(format!(
         "wrote {}: {} grid{} ({}), {} bytes",
         r.output,

@@ -399,7 +399,7 @@ impl Baked {
     }
 
     /// Writes the bake to `path` as one NanoVDB file: the density (its class as in the
-    /// `.vdb`), a frame's `vel`, and each light's table as `shadow.NAME`; staged and renamed
+    /// `.vdb`; NanoVDB's `Fp16` when stored as half floats), a frame's `vel`, and each light's table as `shadow.NAME`; staged and renamed
     /// as every output is.
     pub fn write_nanovdb(&self, path: &Path, options: &WriteOptions) -> Result<Written, JobError> {
         use crate::nanovdb::{CLASS_FOG_VOLUME, CLASS_UNKNOWN, NanoGridBuffer};
@@ -411,8 +411,14 @@ impl Baked {
         };
         let invalid =
             |e: crate::nanovdb::NanoError| JobError::Invalid(format!("{}: {e}", path.display()));
+        // `--half` stores the density as NanoVDB's 16-bit quantization.
+        let density = if self.density.storage.half {
+            NanoGridBuffer::fp16
+        } else {
+            NanoGridBuffer::float
+        };
         let mut grids = vec![
-            NanoGridBuffer::float(&self.density.name, class(&self.density), &self.density.grid)
+            density(&self.density.name, class(&self.density), &self.density.grid)
                 .map_err(invalid)?,
         ];
         if let Some(v) = &self.velocity {

@@ -31,8 +31,9 @@ fn class_of(meta: &Metadata) -> u32 {
 }
 
 /// Writes `output` (`.nvdb`) with every float and vector grid of the `.vdb` file `input`,
-/// atomically, the output checked first.
-pub fn export_nanovdb(input: &Path, output: &Path) -> Result<NanoReport, JobError> {
+/// atomically, the output checked first; with `fp16` the float grids quantized to 16 bits
+/// per leaf (NanoVDB's `Fp16`).
+pub fn export_nanovdb(input: &Path, output: &Path, fp16: bool) -> Result<NanoReport, JobError> {
     atomic_file::prepare(output, &atomic_file::WriteOptions::default()).map_err(|e| {
         JobError::Output {
             path: output.to_path_buf(),
@@ -48,10 +49,12 @@ pub fn export_nanovdb(input: &Path, output: &Path) -> Result<NanoReport, JobErro
     let mut grids = Vec::new();
     for g in &file.grids {
         if let Some(grid) = &g.grid {
-            grids.push(
-                NanoGridBuffer::float(&g.name, class_of(&grid.metadata), &grid.grid)
-                    .map_err(unsupported)?,
-            );
+            let make = if fp16 {
+                NanoGridBuffer::fp16
+            } else {
+                NanoGridBuffer::float
+            };
+            grids.push(make(&g.name, class_of(&grid.metadata), &grid.grid).map_err(unsupported)?);
         } else if let Some(v) = &g.vector {
             grids.push(
                 NanoGridBuffer::vec3(
