@@ -44,6 +44,8 @@ pub const TYPE_FP16: u32 = 15;
 pub const FP16_LEAF_SIZE: usize = 1120;
 /// `GridClass::Unknown`, `FogVolume`, `Staggered`.
 pub const CLASS_UNKNOWN: u32 = 0;
+/// `GridClass::LevelSet`.
+pub const CLASS_LEVEL_SET: u32 = 1;
 /// `GridClass::FogVolume`.
 pub const CLASS_FOG_VOLUME: u32 = 2;
 /// `GridClass::Staggered`.
@@ -355,7 +357,6 @@ pub fn grid_buffer<V: NanoValue>(
     transform: &Transform,
     fp16: bool,
 ) -> Result<Vec<u8>, NanoError> {
-    let (index, count) = (0u32, 1u32);
     let fp16 = fp16 && V::GRID_TYPE == TYPE_FLOAT;
     let mut l = layout::<V>();
     if fp16 {
@@ -614,8 +615,9 @@ pub fn grid_buffer<V: NanoValue>(
     put_u64(&mut b, 0, MAGIC);
     put_u32(&mut b, 16, VERSION);
     put_u32(&mut b, 20, GRID_FLAGS);
-    put_u32(&mut b, 24, index);
-    put_u32(&mut b, 28, count);
+    // Grid index 0 of 1: each buffer stands alone (see `file_bytes`).
+    put_u32(&mut b, 24, 0);
+    put_u32(&mut b, 28, 1);
     put_u64(&mut b, 32, size as u64);
     let name_bytes = name.as_bytes();
     if name_bytes.len() >= MAX_NAME || name_bytes.contains(&0) {
@@ -833,13 +835,12 @@ fn node_spans(buffer: &[u8]) -> Result<(usize, Vec<(usize, usize)>), NanoError> 
         (lowers, b.u64(t + 8)? as usize, l.lower),
         (leaves, b.u64(t)? as usize, l.leaf),
     ] {
-        let end = count
+        count
             .checked_mul(size)
             .and_then(|n| n.checked_add(offset))
             .and_then(|n| n.checked_add(t))
             .filter(|&e| e <= buffer.len())
             .ok_or_else(outside)?;
-        let _ = end;
         for i in 0..count {
             nodes.push((t + offset + i * size, size));
         }

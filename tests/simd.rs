@@ -83,18 +83,7 @@ fn bake(
 
 /// Whether this CPU runs `path` (a bake asked for a path it cannot run falls back).
 fn runs(path: &str) -> bool {
-    match path {
-        "scalar" => true,
-        #[cfg(target_arch = "x86_64")]
-        "avx2" => std::arch::is_x86_feature_detected!("avx2"),
-        #[cfg(target_arch = "x86_64")]
-        "avx512" => {
-            std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512bw")
-                && std::arch::is_x86_feature_detected!("avx512vl")
-        }
-        _ => false,
-    }
+    gasvdb::noise::Simd::from_name(path).is_some_and(|s| s.available())
 }
 
 #[test]

@@ -399,16 +399,13 @@ impl Baked {
     }
 
     /// Writes the bake to `path` as one NanoVDB file: the density (its class as in the
-    /// `.vdb`; NanoVDB's `Fp16` when stored as half floats), a frame's `vel`, and each light's table as `shadow.NAME`; staged and renamed
-    /// as every output is.
+    /// `.vdb`; NanoVDB's `Fp16` when stored as half floats), a frame's `vel`, and each
+    /// light's table as `shadow.NAME`; staged and renamed as every output is.
     pub fn write_nanovdb(&self, path: &Path, options: &WriteOptions) -> Result<Written, JobError> {
-        use crate::nanovdb::{CLASS_FOG_VOLUME, CLASS_UNKNOWN, NanoGridBuffer};
+        use crate::nanovdb::NanoGridBuffer;
+        use nanovdb::class_of;
         let start = Instant::now();
         check_output(path, options, false)?;
-        let class = |g: &VdbGrid| match g.metadata.get(crate::vdb::META_CLASS) {
-            Some(crate::vdb::MetaValue::String(c)) if c == "fog volume" => CLASS_FOG_VOLUME,
-            _ => CLASS_UNKNOWN,
-        };
         let invalid =
             |e: crate::nanovdb::NanoError| JobError::Invalid(format!("{}: {e}", path.display()));
         // `--half` stores the density as NanoVDB's 16-bit quantization.
@@ -418,17 +415,28 @@ impl Baked {
             NanoGridBuffer::float
         };
         let mut grids = vec![
-            density(&self.density.name, class(&self.density), &self.density.grid)
-                .map_err(invalid)?,
+            density(
+                &self.density.name,
+                class_of(&self.density.metadata),
+                &self.density.grid,
+            )
+            .map_err(invalid)?,
         ];
         if let Some(v) = &self.velocity {
             grids.push(
-                NanoGridBuffer::vec3(&v.name, CLASS_UNKNOWN, &v.grid.tree, &v.grid.transform)
-                    .map_err(invalid)?,
+                NanoGridBuffer::vec3(
+                    &v.name,
+                    class_of(&v.metadata),
+                    &v.grid.tree,
+                    &v.grid.transform,
+                )
+                .map_err(invalid)?,
             );
         }
         for t in self.shadow_grids() {
-            grids.push(NanoGridBuffer::float(&t.name, CLASS_UNKNOWN, &t.grid).map_err(invalid)?);
+            grids.push(
+                NanoGridBuffer::float(&t.name, class_of(&t.metadata), &t.grid).map_err(invalid)?,
+            );
         }
         let bytes = crate::nanovdb::file_bytes(&grids);
         atomic_file::write_atomic_with(path, options, |w| std::io::Write::write_all(w, &bytes))

@@ -7,7 +7,8 @@ use serde::Serialize;
 
 use super::JobError;
 use crate::atomic_file;
-use crate::nanovdb::{CLASS_FOG_VOLUME, CLASS_STAGGERED, CLASS_UNKNOWN, NanoGridBuffer};
+use crate::nanovdb::NanoGridBuffer;
+use crate::nanovdb::{CLASS_FOG_VOLUME, CLASS_LEVEL_SET, CLASS_STAGGERED, CLASS_UNKNOWN};
 use crate::vdb::{self, MetaValue, Metadata, VdbError};
 
 /// What an export wrote.
@@ -22,9 +23,10 @@ pub struct NanoReport {
 }
 
 /// NanoVDB's `GridClass` of a grid's OpenVDB `class` metadata.
-fn class_of(meta: &Metadata) -> u32 {
+pub(super) fn class_of(meta: &Metadata) -> u32 {
     match meta.get(vdb::META_CLASS).and_then(MetaValue::as_str) {
         Some("fog volume") => CLASS_FOG_VOLUME,
+        Some("level set") => CLASS_LEVEL_SET,
         Some("staggered") => CLASS_STAGGERED,
         _ => CLASS_UNKNOWN,
     }
@@ -114,6 +116,7 @@ pub fn read_nanovdb_file(path: &Path) -> Result<vdb::VdbFile, JobError> {
         let mut m = Metadata::new();
         let name = match c {
             CLASS_FOG_VOLUME => "fog volume",
+            CLASS_LEVEL_SET => "level set",
             CLASS_STAGGERED => "staggered",
             _ => "unknown",
         };

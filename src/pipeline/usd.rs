@@ -13,6 +13,7 @@ use crate::atomic_file;
 use crate::export::{UsdCamera, UsdField, UsdLight, UsdMesh, UsdStage, UsdVolume};
 use crate::export::{prim_name, to_usda, unique_name};
 use crate::geometry::FAR_PLANE;
+use crate::nanovdb::{CLASS_FOG_VOLUME, CLASS_LEVEL_SET, CLASS_STAGGERED};
 use crate::preset::{self, LightKind, Override};
 use crate::scene::build;
 use crate::schema::{self, DENSITY_GRID, META_SCALE, META_UP, SHADOW_PREFIX};
@@ -77,16 +78,7 @@ pub fn existing_frames(pattern: &FramePattern) -> Vec<u32> {
 /// `target` relative to the folder `from` (both made absolute first), `./`-prefixed, with
 /// `/` separators: what a stage in `from` writes for it.
 pub fn relative_path(from: &Path, target: &Path) -> String {
-    let abs = |p: &Path| {
-        std::path::absolute(p)
-            .map(|a| {
-                a.components()
-                    .collect::<Vec<_>>()
-                    .into_iter()
-                    .collect::<PathBuf>()
-            })
-            .unwrap_or_else(|_| p.to_path_buf())
-    };
+    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
     let (from, target) = (abs(from), abs(target));
     let a: Vec<Component> = from.components().collect();
     let b: Vec<Component> = target.components().collect();
@@ -181,10 +173,10 @@ pub fn export_usd(
                 (None, Some(v)) => ("float3", &v.metadata),
                 _ => return None,
             };
-            let class = match meta.get(vdb::META_CLASS).and_then(MetaValue::as_str) {
-                Some("fog volume") => "fogVolume",
-                Some("level set") => "levelSet",
-                Some("staggered") => "staggered",
+            let class = match super::nanovdb::class_of(meta) {
+                CLASS_FOG_VOLUME => "fogVolume",
+                CLASS_LEVEL_SET => "levelSet",
+                CLASS_STAGGERED => "staggered",
                 _ => "unknown",
             };
             Some(UsdField {
