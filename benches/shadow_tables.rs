@@ -1,10 +1,10 @@
 //! Shadow tables against brute-force shadow marches, side by side in one run: the time to
 //! build a table at 32³, 64³, 128³ and 256³ for a sun and for a point light inside the
-//! volume, on the baked smoke-column and steam-teacup presets; the time of the same number
-//! of per-point marches toward the light; and each table's error against fine marches.
+//! volume, on the baked smoke-column and steam-teacup presets; the time of as many
+//! per-point marches toward the light as the table stores points; and each table's error against fine marches.
 //!
 //! `cargo bench --bench shadow_tables` (both cores). Marches are timed on a sample of
-//! points and scaled to the table's point count (a 256³ table has 16.8 M points), which
+//! points and scaled to the points the table stores, which
 //! the output says.
 
 use std::time::Instant;
@@ -62,7 +62,9 @@ fn main() {
                 .par_iter()
                 .map_init(
                     || field.sampler(),
-                    |s, p| march_optical_path(s, *p, &light, &b, field.step() / 8.0),
+                    |s, p| {
+                        march_optical_path(s, field.occupancy(), &b, *p, &light, field.step() / 8.0)
+                    },
                 )
                 .collect();
             // Per-point marches at the tables' own sampling step (half a voxel).
@@ -71,7 +73,9 @@ fn main() {
                 .par_iter()
                 .map_init(
                     || field.sampler(),
-                    |s, p| march_optical_path(s, *p, &light, &b, field.step() / 2.0),
+                    |s, p| {
+                        march_optical_path(s, field.occupancy(), &b, *p, &light, field.step() / 2.0)
+                    },
                 )
                 .sum();
             let per_march = t0.elapsed().as_secs_f64() / MARCH_SAMPLE as f64;
@@ -81,10 +85,11 @@ fn main() {
                 let table =
                     ShadowTable::build(&field, &light, &TableBuild::fixed(res, ShadowSource::Grid));
                 let table_s = t0.elapsed().as_secs_f64();
-                let marches_s = per_march * (res as f64).powi(3);
+                let marches_s = per_march * table.stored_points() as f64;
                 let (mut sum, mut worst) = (0.0f32, 0.0f32);
                 for (p, want) in check.iter().zip(&reference) {
-                    let e = (table.optical_path(*p) - want).abs();
+                    // Where the table holds no value a render traces the ray.
+                    let e = (table.optical_path(*p).unwrap_or(*want) - want).abs();
                     sum += e;
                     worst = worst.max(e);
                 }

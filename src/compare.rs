@@ -28,8 +28,8 @@ fn luminance(p: &[f32; 4]) -> f64 {
     0.2126 * p[0] as f64 + 0.7152 * p[1] as f64 + 0.0722 * p[2] as f64
 }
 
-/// Compares `test` against `reference`.
-pub fn compare(test: &Image, reference: &Image) -> Result<Difference, SizeMismatch> {
+/// `Ok` when the two images have one size.
+fn same_size(test: &Image, reference: &Image) -> Result<(), SizeMismatch> {
     if (test.width, test.height) != (reference.width, reference.height) {
         return Err(SizeMismatch(
             test.width,
@@ -38,6 +38,12 @@ pub fn compare(test: &Image, reference: &Image) -> Result<Difference, SizeMismat
             reference.height,
         ));
     }
+    Ok(())
+}
+
+/// Compares `test` against `reference`.
+pub fn compare(test: &Image, reference: &Image) -> Result<Difference, SizeMismatch> {
+    same_size(test, reference)?;
     let mut se = 0.0f64;
     let mut peak = 0.0f64;
     let (mut lt, mut lr) = (0.0f64, 0.0f64);
@@ -69,6 +75,49 @@ pub fn compare(test: &Image, reference: &Image) -> Result<Difference, SizeMismat
         psnr,
         mean_ratio,
     })
+}
+
+/// Side of the bins of [`local_difference`]: the 8×8 pixels.
+pub const LOCAL_BIN: u32 = 8;
+
+/// How two renders differ locally: over bins of [`LOCAL_BIN`]² pixels whose reference
+/// luminance is at least 1 % of the brightest bin's, the relative luminance difference
+/// `(test − reference) / reference` of each bin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalDifference {
+    /// Root mean square of the bins' relative differences.
+    pub rms: f64,
+    /// Their 99th percentile (of the absolute values).
+    pub p99: f64,
+    /// Bins counted.
+    pub bins: usize,
+}
+
+/// The binned relative difference of `test` against `reference` ([`LocalDifference`]).
+pub fn local_difference(test: &Image, reference: &Image) -> Result<LocalDifference, SizeMismatch> {
+    same_size(test, reference)?;
+    let (t, r) = (binned(test, LOCAL_BIN), binned(reference, LOCAL_BIN));
+    let brightest = r.rgba.iter().map(luminance).fold(0.0f64, f64::max);
+    let mut rel: Vec<f64> = t
+        .rgba
+        .iter()
+        .zip(&r.rgba)
+        .filter(|(_, b)| luminance(b) > 0.01 * brightest && brightest > 0.0)
+        .map(|(a, b)| (luminance(a) - luminance(b)) / luminance(b))
+        .collect();
+    let bins = rel.len();
+    if bins == 0 {
+        return Ok(LocalDifference {
+            rms: 0.0,
+            p99: 0.0,
+            bins,
+        });
+    }
+    let rms = (rel.iter().map(|d| d * d).sum::<f64>() / bins as f64).sqrt();
+    rel.iter_mut().for_each(|d| *d = d.abs());
+    rel.sort_by(f64::total_cmp);
+    let p99 = rel[((bins as f64 * 0.99).ceil() as usize).clamp(1, bins) - 1];
+    Ok(LocalDifference { rms, p99, bins })
 }
 
 /// The image averaged over `bin × bin` blocks (a partial block at the edges is averaged

@@ -74,10 +74,14 @@ pub mod vdf;
 
 pub use aabb::Aabb;
 pub use bake::{BakeError, BakeReport, BakeSettings, bake, bake_part, index_range};
-pub use compare::{BIN, Difference, SizeMismatch, binned, compare, difference_image};
+pub use compare::{
+    BIN, Difference, LOCAL_BIN, LocalDifference, SizeMismatch, binned, compare, difference_image,
+    local_difference,
+};
 pub use drand48::Drand48;
 pub use field::{
-    DensityField, GridField, ModelField, ModelSampler, Sample, integrate_segment, ray_box,
+    DenseDensity, DenseSampler, DensityField, GridField, MAX_DENSE_CELLS, ModelField, ModelSampler,
+    Sample, integrate_segment, ray_box,
 };
 pub use grid::voxel_center;
 pub use light::{Light, LightShape};

@@ -63,6 +63,9 @@ pub const AUTO_SHADOW_RESOLUTION_MAX: u32 = 256;
 /// Default tolerance of a table sized by accuracy: the relative error of the
 /// density-weighted transmittance toward its light.
 pub const DEFAULT_SHADOW_TOLERANCE: f32 = 0.001;
+/// Most points a shadow table's lattice spans (128 MiB were all stored): a coarser cell
+/// is used beyond.
+pub const MAX_SHADOW_LATTICE: u64 = 1 << 25;
 /// Smallest shadow-table points per axis.
 pub const MIN_SHADOW_RESOLUTION: u32 = 2;
 /// Largest shadow-table points per axis.

@@ -12,7 +12,7 @@
 //! average and standard deviation of its active values; the grid holds both CRC32s of
 //! NanoVDB's full checksum. Float and `Vec3f` grids, uncompressed.
 
-use glam::{DVec3, IVec3, Vec3};
+use glam::{DMat3, DVec3, IVec3, Vec3};
 
 use crate::grid::{Grid, Leaf, LeafMask, Node, Node4, Node5, RootEntry, Transform, Tree, Value};
 
@@ -338,22 +338,16 @@ fn root_key(origin: IVec3) -> u64 {
     k(origin.z) | k(origin.y) << 21 | k(origin.x) << 42
 }
 
-/// The scale and translation of an axis-aligned transform, or why it is not one.
-fn scale_translate(t: &Transform) -> Result<(DVec3, DVec3), NanoError> {
-    let o = t.index_to_world(DVec3::ZERO);
-    let s = DVec3::new(
-        (t.index_to_world(DVec3::X) - o).x,
-        (t.index_to_world(DVec3::Y) - o).y,
-        (t.index_to_world(DVec3::Z) - o).z,
-    );
-    let probe = t.index_to_world(DVec3::new(3.0, 5.0, 7.0));
-    let expect = o + s * DVec3::new(3.0, 5.0, 7.0);
-    if (probe - expect).abs().max_element() > 1e-9 * (1.0 + probe.abs().max_element()) {
+/// The linear part and translation of a transform that NanoVDB's map can hold (any
+/// finite, invertible affine map), or why it cannot.
+fn affine_parts(t: &Transform) -> Result<(DMat3, DVec3), NanoError> {
+    let (l, o) = (t.linear(), t.translation());
+    if !(l.is_finite() && o.is_finite()) || l.determinant() == 0.0 {
         return Err(NanoError::Unsupported(
-            "a transform that is not a scale and a translation".into(),
+            "a transform that is not finite and invertible".into(),
         ));
     }
-    Ok((s, o))
+    Ok((l, o))
 }
 
 /// One grid as a NanoVDB grid buffer: its own value type, or with `fp16` a float grid's
@@ -370,7 +364,8 @@ pub fn grid_buffer<V: NanoValue>(
     if fp16 {
         l.leaf = FP16_LEAF_SIZE;
     }
-    let (scale, translation) = scale_translate(transform)?;
+    let (linear, translation) = affine_parts(transform)?;
+    let inverse = linear.inverse();
     let background = tree.background();
     // The nodes, each level in the order the tree visits them.
     let entries: Vec<(IVec3, &RootEntry<V>)> = tree.root_entries().collect();
@@ -641,20 +636,18 @@ pub fn grid_buffer<V: NanoValue>(
         )));
     }
     b[40..40 + name_bytes.len()].copy_from_slice(name_bytes);
-    // Map: float and double forms of the diagonal, its inverse and the translation.
+    // Map: float and double forms of the matrix (row-major: world = M · index + t), its
+    // inverse and the translation.
     let map_at = 296;
-    for (k, (m, inv)) in [
-        (scale.x, 1.0 / scale.x),
-        (scale.y, 1.0 / scale.y),
-        (scale.z, 1.0 / scale.z),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        (m as f32).put(&mut b[map_at + 4 * (4 * k)..]);
-        (inv as f32).put(&mut b[map_at + 36 + 4 * (4 * k)..]);
-        put_f64(&mut b, map_at + 88 + 8 * (4 * k), m);
-        put_f64(&mut b, map_at + 160 + 8 * (4 * k), inv);
+    for r in 0..3 {
+        for c in 0..3 {
+            let (m, inv) = (linear.col(c)[r], inverse.col(c)[r]);
+            let k = 3 * r + c;
+            (m as f32).put(&mut b[map_at + 4 * k..]);
+            (inv as f32).put(&mut b[map_at + 36 + 4 * k..]);
+            put_f64(&mut b, map_at + 88 + 8 * k, m);
+            put_f64(&mut b, map_at + 160 + 8 * k, inv);
+        }
     }
     for k in 0..3 {
         (translation[k] as f32).put(&mut b[map_at + 72 + 4 * k..]);
@@ -664,9 +657,19 @@ pub fn grid_buffer<V: NanoValue>(
     put_f64(&mut b, map_at + 256, 1.0);
     // World box: the index box's corners (max + 1) through the map.
     if root_st.count > 0 {
-        let lo = scale * root_st.lo.as_dvec3() + translation;
-        let hi = scale * (root_st.hi + IVec3::ONE).as_dvec3() + translation;
-        let (a, z) = (lo.min(hi), lo.max(hi));
+        // The index box's eight corners (max + 1) through the map.
+        let (lo, hi) = (root_st.lo.as_dvec3(), (root_st.hi + IVec3::ONE).as_dvec3());
+        let (mut a, mut z) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for c in 0..8 {
+            let corner = DVec3::new(
+                if c & 1 == 0 { lo.x } else { hi.x },
+                if c & 2 == 0 { lo.y } else { hi.y },
+                if c & 4 == 0 { lo.z } else { hi.z },
+            );
+            let w = linear * corner + translation;
+            a = a.min(w);
+            z = z.max(w);
+        }
         for k in 0..3 {
             put_f64(&mut b, 560 + 8 * k, a[k]);
             put_f64(&mut b, 584 + 8 * k, z[k]);
@@ -678,7 +681,7 @@ pub fn grid_buffer<V: NanoValue>(
         }
     }
     for k in 0..3 {
-        put_f64(&mut b, 608 + 8 * k, scale[k].abs());
+        put_f64(&mut b, 608 + 8 * k, linear.col(k).length());
     }
     put_u32(&mut b, 632, class);
     put_u32(&mut b, 636, if fp16 { TYPE_FP16 } else { V::GRID_TYPE });
@@ -1028,18 +1031,19 @@ fn read_tree<V: NanoValue + ReadInto>(
         l.leaf = FP16_LEAF_SIZE;
     }
     let t = GRID_SIZE;
-    let scale = DVec3::new(
-        b.f64(296 + 88)?,
-        b.f64(296 + 88 + 32)?,
-        b.f64(296 + 88 + 64)?,
-    );
+    let mut m = [0.0f64; 9];
+    for (k, v) in m.iter_mut().enumerate() {
+        *v = b.f64(296 + 88 + 8 * k)?;
+    }
+    // Row-major in the file; columns here.
+    let linear = DMat3::from_cols_array(&m).transpose();
     let translation = DVec3::new(b.f64(296 + 232)?, b.f64(296 + 240)?, b.f64(296 + 248)?);
-    if !(scale.is_finite() && translation.is_finite()) || scale.cmpeq(DVec3::ZERO).any() {
+    if !(linear.is_finite() && translation.is_finite()) || linear.determinant() == 0.0 {
         return Err(NanoError::Invalid(format!(
             "grid `{name}`: its map is not finite and invertible"
         )));
     }
-    let transform = Transform::scale_translate(scale, translation);
+    let transform = Transform::affine(linear, translation);
     let root_at = t
         .checked_add(b.u64(t + 24)? as usize)
         .filter(|&r| r.checked_add(l.root).is_some_and(|e| e <= b.0.len()))

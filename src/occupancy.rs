@@ -194,6 +194,20 @@ impl Occupancy {
             .collect()
     }
 
+    /// Calls `f` with the world box of each cell that may hold density.
+    pub fn each_box(&self, f: &mut dyn FnMut(Aabb)) {
+        let (dy, dz) = (self.dims.y, self.dims.z);
+        for (idx, _) in self.occupied.iter().enumerate().filter(|(_, o)| **o) {
+            let idx = idx as u32;
+            let r = UVec3::new(idx / (dy * dz), idx / dz % dy, idx % dz).as_ivec3();
+            let first = (self.lo + r) * self.cell;
+            let (a, b) = self
+                .transform
+                .world_bounds(first, first + IVec3::splat(self.cell - 1));
+            f(Aabb::new(a.as_vec3(), b.as_vec3()));
+        }
+    }
+
     /// Fraction of cells occupied (for reports).
     pub fn fill(&self) -> f32 {
         if self.occupied.is_empty() {

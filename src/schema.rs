@@ -151,20 +151,25 @@ pub fn table_digest(t: &ShadowTable, half: bool) -> String {
     }
     d.f32s(&l.intensity.to_array());
     d.text(t.source().name());
-    d.f32s(&t.origin().to_array());
-    d.f32s(&t.spacing().to_array());
+    let tr = t.transform();
+    let l = tr.linear();
+    for v in [l.x_axis, l.y_axis, l.z_axis, tr.translation()] {
+        d.f32s(&v.as_vec3().to_array());
+    }
     let dims = t.dims();
     d.word(u64::from(dims.x) << 42 | u64::from(dims.y) << 21 | u64::from(dims.z));
-    if half {
-        let rounded: Vec<f32> = t
-            .values()
-            .iter()
-            .map(|&v| crate::vdb::round_to_half(v))
-            .collect();
-        d.f32s(&rounded);
-    } else {
-        d.f32s(t.values());
-    }
+    t.for_each_block(|origin, values| {
+        d.word(u64::from(origin.x) << 42 | u64::from(origin.y) << 21 | u64::from(origin.z));
+        if half {
+            let rounded: Vec<f32> = values
+                .iter()
+                .map(|&v| crate::vdb::round_to_half(v))
+                .collect();
+            d.f32s(&rounded);
+        } else {
+            d.f32s(values);
+        }
+    });
     d.hex()
 }
 
@@ -575,11 +580,6 @@ pub fn read_shadow_grid(g: &VdbGrid, max_points: u64) -> Result<ShadowTable, Sch
         Some(MetaValue::Vec3i(d)) if d.cmpge(IVec3::ONE).all() => d.as_uvec3(),
         _ => return Err(bad("no valid table dimensions")),
     };
-    let scale = g
-        .grid
-        .transform
-        .axis_scale()
-        .ok_or_else(|| bad("its transform is not axis aligned"))?;
     let source = match g.metadata.get(META_SOURCE).and_then(MetaValue::as_str) {
         Some("model") => ShadowSource::Model,
         _ => ShadowSource::Grid,
@@ -589,11 +589,14 @@ pub fn read_shadow_grid(g: &VdbGrid, max_points: u64) -> Result<ShadowTable, Sch
         shape,
         intensity,
     };
-    let count = dims.as_u64vec3().element_product();
-    if dims.max_element() > crate::limits::MAX_SHADOW_RESOLUTION {
+    let tree = &g.grid.tree;
+    // Stored points: 512 a block, leaf or tile, checked before anything is allocated.
+    let count =
+        (tree.leaf_count() + tree.active_tile_count()) as u64 * crate::grid::LEAF_SIZE as u64;
+    if dims.max_element() > 4 * crate::limits::MAX_SHADOW_RESOLUTION {
         return Err(bad(&format!(
             "dims {dims} exceed the largest table ({} per axis)",
-            crate::limits::MAX_SHADOW_RESOLUTION
+            4 * crate::limits::MAX_SHADOW_RESOLUTION
         )));
     }
     if count > max_points {
@@ -602,12 +605,11 @@ pub fn read_shadow_grid(g: &VdbGrid, max_points: u64) -> Result<ShadowTable, Sch
             crate::limits::human_bytes(count * 4)
         )));
     }
-    let stored = g.grid.tree.active_bbox();
-    let want = (IVec3::ZERO, dims.as_ivec3() - IVec3::ONE);
-    if stored != Some(want) || g.grid.tree.active_voxel_count() != count {
+    if let Some((lo, hi)) = tree.active_bbox()
+        && (lo.cmplt(IVec3::ZERO).any() || hi.cmpge(dims.as_ivec3()).any())
+    {
         return Err(bad(&format!(
-            "its declared dims {dims} are not those of the grid stored (active {})",
-            stored.map_or("nowhere".to_string(), |(a, b)| format!("{a} .. {b}"))
+            "its active points {lo} .. {hi} lie outside its declared dims {dims}"
         )));
     }
     let Some(digest) = g
@@ -619,27 +621,36 @@ pub fn read_shadow_grid(g: &VdbGrid, max_points: u64) -> Result<ShadowTable, Sch
             "no `{META_TABLE_DIGEST}` to check it by (written by an older gasvdb?)"
         )));
     };
-    let mut values = Vec::with_capacity(count as usize);
-    let mut acc = g.grid.tree.accessor();
-    for i in 0..dims.x {
-        for j in 0..dims.y {
-            for k in 0..dims.z {
-                values.push(acc.get(UVec3::new(i, j, k).as_ivec3()));
-            }
+    let mut stored: Vec<(UVec3, [f32; crate::grid::LEAF_SIZE])> = Vec::new();
+    let mut big_tile = false;
+    tree.visit_leaves(&mut |leaf| {
+        stored.push((crate::grid::Node::origin(leaf).as_uvec3(), leaf.values));
+    });
+    tree.visit_active_tiles(&mut |origin, log2, value| {
+        if log2 == crate::grid::LEAF_LOG2_DIM {
+            stored.push((origin.as_uvec3(), [value; crate::grid::LEAF_SIZE]));
+        } else {
+            big_tile = true;
         }
+    });
+    if big_tile {
+        return Err(bad("tiles larger than a block, which gasvdb never writes"));
     }
-    if values.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+    let inside = |o: UVec3, n: usize| {
+        let n = n as u32;
+        (o + UVec3::new(n >> 6, (n >> 3) & 7, n & 7))
+            .cmplt(dims)
+            .all()
+    };
+    if stored.iter().any(|(o, v)| {
+        v.iter()
+            .enumerate()
+            .any(|(n, v)| inside(*o, n) && !(v.is_finite() && *v >= 0.0))
+    }) {
         return Err(bad("values that are not finite optical paths >= 0"));
     }
-    let table = ShadowTable::from_parts(
-        light,
-        source,
-        g.grid.transform.translation().as_vec3(),
-        scale.as_vec3(),
-        dims,
-        values,
-    )
-    .ok_or_else(|| bad("dimensions or placement out of range"))?;
+    let table = ShadowTable::from_parts(light, source, g.grid.transform, dims, stored)
+        .ok_or_else(|| bad("dimensions, placement or blocks out of range"))?;
     if table_digest(&table, g.storage.half) != digest {
         return Err(bad(&format!(
             "its light, placement or values are not those its `{META_TABLE_DIGEST}` records (the file was changed or damaged)"

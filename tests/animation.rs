@@ -454,7 +454,7 @@ fn animation_keys_are_preset_keys() {
 fn every_frame_has_the_same_table_size_and_its_light() {
     let d = scratch("table-size");
     // Each frame's table size, for a bake of `frames` into `pattern`.
-    let sizes_of = |frames: &str, pattern: &str| -> Vec<u64> {
+    let sizes_of = |frames: &str, pattern: &str| -> Vec<f64> {
         let json = ok(&gasvdb(
             &d,
             &[
@@ -475,7 +475,7 @@ fn every_frame_has_the_same_table_size_and_its_light() {
             .as_array()
             .unwrap()
             .iter()
-            .map(|f| f["shadow_resolution"].as_u64().unwrap())
+            .map(|f| f["shadow_cell_voxels"].as_f64().unwrap())
             .collect()
     };
     let sizes = sizes_of("9-11", "s.####.vdb");

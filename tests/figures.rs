@@ -12,6 +12,11 @@ use gasvdb::{Image, Override, RenderJob, RenderOptions, ShadowMode};
 
 /// Renders embedded preset `name` at `w`×`h` as the gas alone, with `shadows`.
 fn render_gas(name: &str, w: u32, h: u32, shadows: ShadowMode) -> Image {
+    render_gas_seeded(name, w, h, shadows, 0)
+}
+
+/// [`render_gas`] with the jitter's seed.
+fn render_gas_seeded(name: &str, w: u32, h: u32, shadows: ShadowMode, seed: u64) -> Image {
     let options = RenderOptions {
         overrides: vec![
             Override::new("camera.width", w.to_string(), "test"),
@@ -20,6 +25,7 @@ fn render_gas(name: &str, w: u32, h: u32, shadows: ShadowMode) -> Image {
         ],
         no_surfaces: true,
         shadows,
+        seed,
         ..RenderOptions::default()
     };
     match RenderJob::from_input(name, &options) {
@@ -123,32 +129,45 @@ fn smoke_column_is_seen_and_nowhere_opaque() {
     assert!(s.max_alpha <= 0.9, "the smoke is opaque somewhere: {s:?}");
 }
 
-/// Every preset's default render (shadow tables, sized by accuracy) is within 0.5 % of its
-/// render with traced shadows, in the mean.
+/// Every preset's default render (shadow tables, sized by accuracy) against its render
+/// with traced shadows, same samples and seed: the mean within 0.25 %, and the relative
+/// difference of 8×8-pixel bins within 0.5 % RMS, or within the traced renders' own floor
+/// (two seeds) where that is higher (issue 28).
 #[test]
 fn default_shadow_tables_agree_with_traced_shadows() {
     let mean = |i: &Image| {
         let s: f64 = i.rgba.iter().map(|p| f64::from(p[0] + p[1] + p[2])).sum();
         s / (3 * i.rgba.len()) as f64
     };
-    let mut worst = (0.0f64, "");
+    let mut failures = Vec::new();
     for (name, _) in EMBEDDED {
-        let table = mean(&render_gas(name, 120, 90, ShadowMode::Table));
-        let traced = mean(&render_gas(name, 120, 90, ShadowMode::Traced));
-        let off = table / traced - 1.0;
-        println!(
-            "{name}: table {table:.6} traced {traced:.6} ({:+.3} %)",
-            off * 100.0
-        );
+        let table_image = render_gas(name, 160, 120, ShadowMode::Table);
+        let traced_image = render_gas(name, 160, 120, ShadowMode::Traced);
+        let (table, traced) = (mean(&table_image), mean(&traced_image));
         assert!(traced > 0.0, "{name}: black render");
-        if off.abs() > worst.0 {
-            worst = (off.abs(), name);
+        let off = table / traced - 1.0;
+        let local = gasvdb::local_difference(&table_image, &traced_image).unwrap();
+        let mut line = format!(
+            "{name}: mean {:+.3} %, 8×8 bins RMS {:.3} % (99th pct {:.3} %, {} bins)",
+            off * 100.0,
+            local.rms * 100.0,
+            local.p99 * 100.0,
+            local.bins
+        );
+        let mut floor = 0.0;
+        if local.rms > 0.005 {
+            let other = render_gas_seeded(name, 160, 120, ShadowMode::Traced, 1);
+            floor = gasvdb::local_difference(&other, &traced_image).unwrap().rms;
+            line += &format!(", traced floor {:.3} %", floor * 100.0);
+        }
+        println!("{line}");
+        if off.abs() > 0.0025 || local.rms > 0.005_f64.max(floor) {
+            failures.push(line);
         }
     }
     assert!(
-        worst.0 <= 0.005,
-        "{}: default shadows {:.2} % off traced shadows",
-        worst.1,
-        worst.0 * 100.0
+        failures.is_empty(),
+        "tables off traced shadows:\n{}",
+        failures.join("\n")
     );
 }

@@ -547,7 +547,11 @@ fn friction_a_user_hits() {
         &["bake", "smoke-column", "--resolution", "24", "-o", "t.vdb"],
     );
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("1 shadow table (64³)"), "{out}");
+    assert!(out.contains("1 shadow table ("), "{out}");
+    assert!(
+        out.contains("points along the longest side, cells of "),
+        "{out}"
+    );
     let o = run_in(
         &d,
         &[

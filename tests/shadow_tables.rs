@@ -45,6 +45,12 @@ fn point(position: Vec3) -> Light {
     }
 }
 
+/// The table's path at `p`, which must be one it holds.
+fn path(t: &ShadowTable, p: Vec3) -> f32 {
+    t.optical_path(p)
+        .unwrap_or_else(|| panic!("the table of {} holds no value at {p}", t.light().name))
+}
+
 fn random_points(seed: i64, n: usize, b: Aabb) -> Vec<Vec3> {
     let mut r = Drand48::seeded(seed);
     (0..n)
@@ -78,9 +84,9 @@ fn uniform_box_lit_along_an_axis_and_a_diagonal() {
     for p in random_points(1, 500, inner) {
         let want = RHO * (1.0 - p.y);
         assert!(
-            (t.optical_path(p) - want).abs() < 0.01,
+            (path(&t, p) - want).abs() < 0.01,
             "{p}: {} vs {want}",
-            t.optical_path(p)
+            path(&t, p)
         );
     }
     // Light from the (+x, +y, +z) diagonal: the path runs to the nearest of three faces.
@@ -92,18 +98,20 @@ fn uniform_box_lit_along_an_axis_and_a_diagonal() {
     let mut worst = 0.0f32;
     for p in random_points(2, 500, inner) {
         let want = RHO * (Vec3::ONE - p).min_element() * 3f32.sqrt();
-        worst = worst.max((t.optical_path(p) - want).abs());
+        worst = worst.max((path(&t, p) - want).abs());
     }
     assert!(worst < 0.03, "diagonal: worst error {worst}");
-    // Outside the table: below the box the ray crosses the whole box; beside it, nothing.
+    // Outside the table.
     let t = ShadowTable::build(
         &field,
         &sun(Vec3::NEG_Y),
         &TableBuild::fixed(32, ShadowSource::Model),
     );
-    assert!((t.optical_path(Vec3::new(0.5, -3.0, 0.5)) - RHO).abs() < 0.02);
-    assert_eq!(t.optical_path(Vec3::new(5.0, -3.0, 0.5)), 0.0);
-    assert_eq!(t.optical_path(Vec3::new(0.5, 5.0, 0.5)), 0.0);
+    // Below the box the table holds no value (the renderer traces that ray); beside it
+    // and above it, no density lies toward the light.
+    assert_eq!(t.optical_path(Vec3::new(0.5, -3.0, 0.5)), None);
+    assert_eq!(t.optical_path(Vec3::new(5.0, -3.0, 0.5)), Some(0.0));
+    assert_eq!(t.optical_path(Vec3::new(0.5, 5.0, 0.5)), Some(0.0));
 }
 
 /// Length of the part of the segment p → l inside the ball of radius 0.5 about the origin.
@@ -132,11 +140,11 @@ fn uniform_sphere_with_a_point_light_inside_and_outside() {
         &point(Vec3::ZERO),
         &TableBuild::fixed(64, ShadowSource::Model),
     );
-    assert!(t.optical_path(Vec3::ZERO).abs() < 1e-6);
+    assert!(path(&t, Vec3::ZERO).abs() < 1e-6);
     let mut worst = 0.0f32;
     for p in random_points(3, 1000, around) {
         let want = p.length().min(0.5);
-        worst = worst.max((t.optical_path(p) - want).abs());
+        worst = worst.max((path(&t, p) - want).abs());
     }
     assert!(worst < 0.03, "light at the centre: worst error {worst}");
     // Outside: the chord length inside the sphere.
@@ -150,7 +158,7 @@ fn uniform_sphere_with_a_point_light_inside_and_outside() {
     let mut sum = 0.0f32;
     let pts = random_points(4, 1000, around);
     for p in &pts {
-        let e = (t.optical_path(*p) - chord(*p, l)).abs();
+        let e = (path(&t, *p) - chord(*p, l)).abs();
         worst = worst.max(e);
         sum += e;
     }
@@ -175,7 +183,7 @@ fn lights_inside_and_on_table_points_give_finite_values() {
     // A light exactly on a table point of that layout, and one on the table's corner.
     for l in [
         first.point(UVec3::new(5, 7, 9)),
-        first.bounds().min,
+        first.point(UVec3::ZERO),
         Vec3::new(0.1, 0.0, -0.05),
     ] {
         let t = ShadowTable::build(
@@ -187,16 +195,24 @@ fn lights_inside_and_on_table_points_give_finite_values() {
         for i in 0..d.x {
             for j in 0..d.y {
                 for k in 0..d.z {
-                    assert!(t.value(i, j, k).is_finite() && t.value(i, j, k) >= 0.0);
+                    if let Some(v) = t.value(UVec3::new(i, j, k)) {
+                        assert!(v.is_finite() && v >= 0.0, "{v} at {i} {j} {k}");
+                    }
                 }
             }
         }
-        assert!(
-            t.optical_path(l).abs() < 1e-5,
-            "value at the light {l}: {}",
-            t.optical_path(l)
-        );
-        assert!(t.optical_path(l + Vec3::splat(1e-7)).is_finite());
+        // The light's own lattice point is stored when the light is in the gas's box (the
+        // table's corner lies one cell outside it, where no block may be kept).
+        if l != first.point(UVec3::ZERO) {
+            assert!(
+                path(&t, l).abs() < 1e-5,
+                "value at the light {l}: {}",
+                path(&t, l)
+            );
+            assert!(path(&t, l + Vec3::splat(1e-7)).is_finite());
+        } else {
+            assert!(t.optical_path(l).is_none_or(|v| v.abs() < 1e-5));
+        }
     }
 }
 
@@ -211,8 +227,16 @@ fn error_against_march<F: DensityField>(
     let mut s = field.sampler();
     let (mut sum, mut worst, mut scale) = (0.0f32, 0.0f32, 0.0f32);
     for p in random_points(seed, n, b) {
-        let want = march_optical_path(&mut s, p, table.light(), &b, field.step() / 8.0);
-        let e = (table.optical_path(p) - want).abs();
+        let want = march_optical_path(
+            &mut s,
+            field.occupancy(),
+            &b,
+            p,
+            table.light(),
+            field.step() / 8.0,
+        );
+        // Where the table holds no value the renderer traces the ray: exact.
+        let e = (table.optical_path(p).unwrap_or(want) - want).abs();
         sum += e;
         worst = worst.max(e);
         scale = scale.max(want);
@@ -229,8 +253,10 @@ fn tables_match_brute_force_on_real_presets() {
         let loaded = gasvdb::preset::load(preset).unwrap();
         let key = gasvdb::scene::light(&loaded.preset.lights[0]);
         let inside = point(b.center() + Vec3::new(0.0, b.size().y * 0.1, 0.0));
-        // Bounds relative to the largest path: at 64³ the mean error within 1 %, the worst
-        // (grazing the thin, turbulent smoke column's edges, 2½ cells across) within 50 %;
+        // Bounds relative to the largest path: at 128 points along the longest side of the
+        // table's box (its cells are cubes: the smoke column's 14:1 box gets about 10
+        // across) the mean error within 1 %, the worst (grazing the thin, turbulent smoke
+        // column's edges) within 50 %;
         // both fall as the resolution rises (which is why the smoke's default tables,
         // sized by accuracy, are 216³).
         for light in [key, inside] {
@@ -250,7 +276,7 @@ fn tables_match_brute_force_on_real_presets() {
                     light.kind_name()
                 );
                 last_mean = mean;
-                if res == 64 {
+                if res == 128 {
                     assert!(
                         mean <= 0.01 * scale && worst <= 0.5 * scale,
                         "{preset} {}: mean {mean}, max {worst}, scale {scale}",
@@ -292,12 +318,14 @@ fn tables_round_trip_through_vdb_files() {
         for i in 0..d.x {
             for j in 0..d.y {
                 for k in 0..d.z {
-                    assert_eq!(back.value(i, j, k), t.value(i, j, k));
+                    let ijk = UVec3::new(i, j, k);
+                    assert_eq!(back.value(ijk), t.value(ijk));
                 }
             }
         }
-        for p in random_points(9, 200, t.bounds()) {
-            assert!((back.optical_path(p) - t.optical_path(p)).abs() < 1e-5);
+        assert_eq!(back.transform(), t.transform());
+        for p in random_points(9, 200, field.bounds()) {
+            assert_eq!(back.optical_path(p), t.optical_path(p));
         }
     }
     assert!(gasvdb::schema::read_shadow_grid(&density, u64::MAX).is_err());
@@ -317,12 +345,14 @@ fn the_largest_and_smallest_resolutions_work() {
             &sun(Vec3::NEG_Y),
             &TableBuild::fixed(res, ShadowSource::Model),
         );
-        assert_eq!(t.dims(), UVec3::splat(res));
+        // Points along the longest side of the light-space box (the unit cube's), the
+        // other two sides as long.
+        assert_eq!(t.dims().max_element(), res + 2, "{res}: {}", t.dims());
         let p = Vec3::new(0.5, 0.25, 0.5);
         assert!(
-            (t.optical_path(p) - RHO * 0.75).abs() < 0.03,
+            (path(&t, p) - RHO * 0.75).abs() < 0.03,
             "{res}³: {}",
-            t.optical_path(p)
+            path(&t, p)
         );
     }
 }
@@ -370,12 +400,15 @@ fn tables_and_writing_report_their_progress() {
     let labels: Vec<&str> = phases.iter().map(|p| p.0.as_str()).collect();
     eprintln!("{phases:?}");
     for want in [
-        "shadow table key (64³)",
-        "shadow table fill (64³)",
+        "shadow table key (",
+        "shadow table fill (",
         "writing p.shadows.vdb",
         "writing p.vdb",
     ] {
-        assert!(labels.contains(&want), "no phase `{want}` in {labels:?}");
+        assert!(
+            labels.iter().any(|l| l.starts_with(want)),
+            "no phase `{want}…` in {labels:?}"
+        );
     }
     // Every phase after the voxels ends complete: tables at N³ points, files at their leaves.
     for (label, total, done) in &phases[1..] {

@@ -175,16 +175,20 @@ fn a_surface_between_a_point_light_and_the_gas_shadows_it() {
         },
     );
     let open = ShadowTable::build(&field, &light, &TableBuild::fixed(64, ShadowSource::Model));
-    let shadowed = table.optical_path(Vec3::new(0.2, 0.6, 0.5));
-    let lit = table.optical_path(Vec3::new(0.8, 0.6, 0.5));
+    let shadowed = table.optical_path(Vec3::new(0.2, 0.6, 0.5)).unwrap();
+    let lit = table.optical_path(Vec3::new(0.8, 0.6, 0.5)).unwrap();
     assert!(shadowed > 0.5 * OPAQUE_PATH, "under the board: {shadowed}");
     assert!(
-        (lit - open.optical_path(Vec3::new(0.8, 0.6, 0.5))).abs() < 1e-6,
+        (lit - open.optical_path(Vec3::new(0.8, 0.6, 0.5)).unwrap()).abs() < 1e-6,
         "beside the board: {lit}"
     );
     // The jump across the shadow boundary (x = 0.5 projected from the light) in a few cells.
     let across: Vec<f32> = (0..11)
-        .map(|i| table.optical_path(Vec3::new(0.3 + i as f32 * 0.04, 0.6, 0.5)))
+        .map(|i| {
+            table
+                .optical_path(Vec3::new(0.3 + i as f32 * 0.04, 0.6, 0.5))
+                .unwrap()
+        })
         .collect();
     assert!(across[0] > 100.0 && across[10] < 1.0, "{across:?}");
     // And in the image: the shadowed half of the box is darker than the lit half.

@@ -284,8 +284,13 @@ fn summary_line(s: &BakeSummary) -> String {
         s.simd,
         tables,
         if tables == 1 { "" } else { "s" },
-        s.shadow_resolution
-            .map_or(String::new(), |n| format!(" ({n}³)")),
+        match (s.shadow_resolution, s.shadow_cell_voxels) {
+            (Some(n), Some(c)) => format!(
+                " ({n} points along the longest side, cells of {c:.2} voxels, {} points stored)",
+                s.shadow_points
+            ),
+            _ => String::new(),
+        },
         s.shadow_seconds,
         s.write_seconds,
         human_bytes(s.grid_memory_bytes),

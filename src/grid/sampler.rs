@@ -64,15 +64,32 @@ impl<'a> BoxSampler<'a> {
         lerp(lerp(x00, x01, t.z), lerp(x10, x11, t.z), t.y)
     }
 
-    /// The eight voxels of the cell at `i`, in the order `(x, y, z)` bits `(4, 2, 1)`, each
-    /// read from its block (the accessor caches the up to eight blocks a cell straddles).
+    /// The eight voxels of the cell at `i`, in the order `(x, y, z)` bits `(4, 2, 1)`, for a
+    /// cell that straddles blocks: each of the two, four or eight blocks it touches is
+    /// fetched once (the accessor caches them), then every corner is read from its own.
     #[inline]
     fn corners(&mut self, i: IVec3) -> [f32; 8] {
+        let base = i & !7;
+        let local = i & 7;
+        // Bit 4, 2, 1: the cell crosses into the next block along x, y, z.
+        let straddle =
+            ((local.x == 7) as usize * 4) | ((local.y == 7) as usize * 2) | (local.z == 7) as usize;
+        let mut blocks = [Block::Constant(0.0, false); 8];
+        for n in 0..8 {
+            blocks[n] = if n & straddle != n {
+                blocks[n & straddle]
+            } else {
+                let d = IVec3::new((n >> 2) as i32, (n >> 1) as i32 & 1, n as i32 & 1);
+                self.accessor.block(base + d * 8)
+            };
+        }
         let mut v = [0.0f32; 8];
         for (n, slot) in v.iter_mut().enumerate() {
-            let ijk = i + IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1);
-            *slot = match self.accessor.block(ijk & !7) {
-                Block::Leaf(leaf) => leaf.values[offset(ijk)],
+            let d = IVec3::new((n >> 2) as i32, (n >> 1) as i32 & 1, n as i32 & 1);
+            let j = local + d;
+            let block = blocks[n & straddle];
+            *slot = match block {
+                Block::Leaf(leaf) => leaf.values[offset(j & 7)],
                 Block::Constant(value, _) => value,
             };
         }
@@ -82,8 +99,13 @@ impl<'a> BoxSampler<'a> {
     /// The trilinear value at a world point.
     #[inline]
     pub fn sample_world(&mut self, p: Vec3) -> f32 {
-        let x = self.transform.world_to_index(p.as_dvec3());
-        self.sample_index(x.as_vec3())
+        self.sample_index(self.to_index(p))
+    }
+
+    /// The index-space point of world point `p`.
+    #[inline]
+    pub fn to_index(&self, p: Vec3) -> Vec3 {
+        self.transform.world_to_index(p.as_dvec3()).as_vec3()
     }
 }
 

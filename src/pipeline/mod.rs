@@ -334,9 +334,13 @@ pub struct BakeSummary {
     pub simd: &'static str,
     /// Shadow tables built.
     pub shadow_tables: usize,
-    /// Points along the longest axis of the first table (the others have as many as keep
-    /// its cells about cubic).
+    /// Points along the longest axis of the first table's lattice (its cells are cubes).
     pub shadow_resolution: Option<u32>,
+    /// The first table's cell edge in density voxels (the same for every frame of a
+    /// sequence).
+    pub shadow_cell_voxels: Option<f32>,
+    /// Points stored by all the tables (their stored blocks').
+    pub shadow_points: u64,
     /// Seconds spent on tables.
     pub shadow_seconds: f64,
     /// Bytes of the density's file.
@@ -545,6 +549,11 @@ impl Baked {
             simd: crate::noise::simd().name(),
             shadow_tables: self.shadows.len(),
             shadow_resolution: self.shadows.first().map(|t| t.dims().max_element()),
+            shadow_cell_voxels: self
+                .shadows
+                .first()
+                .map(|t| t.cell_size() / self.sampling.voxel_size.max(f32::MIN_POSITIVE)),
+            shadow_points: self.shadows.iter().map(|t| t.stored_points()).sum(),
             shadow_seconds: self.shadow_seconds,
             file_bytes: written.bytes,
             sidecar_bytes: written.sidecar_bytes,

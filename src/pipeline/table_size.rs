@@ -23,7 +23,7 @@ use crate::scene::build;
 use crate::shadow::{ShadowTable, TableBuild, TableSize};
 
 /// Sizes worked out so far, by the bake id of the preset and options without their frame.
-static SIZES: Mutex<Option<HashMap<String, u32>>> = Mutex::new(None);
+static SIZES: Mutex<Option<HashMap<String, f32>>> = Mutex::new(None);
 
 /// The frames of `[first, last]` the size is chosen on: the first, the middle and the last.
 pub(super) fn sizing_frames([first, last]: [u32; 2]) -> Vec<u32> {
@@ -52,7 +52,7 @@ pub(crate) fn of_bake(loaded: &LoadedPreset, options: &BakeOptions) -> Result<Ta
         .ok()
         .and_then(|s| s.as_ref().and_then(|m| m.get(&key).copied()))
     {
-        return Ok(TableSize::Fixed(n));
+        return Ok(TableSize::Cell(n));
     }
     let lights = build::lights(&p.lights);
     let surfaces = build::surfaces(&p.surfaces);
@@ -62,7 +62,8 @@ pub(crate) fn of_bake(loaded: &LoadedPreset, options: &BakeOptions) -> Result<Ta
         occluders: &surfaces,
         progress: &(),
     };
-    let mut n = 0;
+    // The finest cell any sizing frame needs, in density voxels.
+    let mut n = f32::INFINITY;
     for frame in sizing_frames(p.animation.frames()) {
         let options = BakeOptions {
             frame: Some(frame),
@@ -72,14 +73,24 @@ pub(crate) fn of_bake(loaded: &LoadedPreset, options: &BakeOptions) -> Result<Ta
         let (mut grid, _) = bake::bake(&stage.gas, &stage.settings(&options), &())?;
         grid.tree.prune_inactive();
         let field = GridField::new(&grid);
+        let step = crate::field::DensityField::step(&field).max(1e-6);
         for table in ShadowTable::build_each(&field, &lights, &how) {
-            n = n.max(table.dims().max_element());
+            n = n.min(table.cell_size() / step);
         }
     }
+    if !n.is_finite() {
+        return Ok(size);
+    }
+    // To the nearest candidate, so that the rounding of a cell size read back is no
+    // different size.
+    let n = crate::shadow::CANDIDATES
+        .into_iter()
+        .min_by(|a, b| (a - n).abs().total_cmp(&(b - n).abs()))
+        .unwrap_or(n);
     if let Ok(mut sizes) = SIZES.lock() {
         sizes.get_or_insert_with(HashMap::new).insert(key, n);
     }
-    Ok(TableSize::Fixed(n))
+    Ok(TableSize::Cell(n))
 }
 
 #[cfg(test)]

@@ -65,16 +65,20 @@ impl Marcher<'_> {
         let (tau, albedo, step) = (set.extinction, set.albedo, set.step);
         let mut radiance = Vec3::ZERO;
         let mut transmittance = 1.0f32;
+        // The ray in the sampler's own coordinates too, so that a sample costs no transform.
+        let lo = s.local(o);
+        let ld = s.local(o + d) - lo;
         self.occupancy.intervals(o, d, t_max, |t0, t1| {
             let mut t = t0;
             while t < t1 {
                 let dt = step.min(t1 - t);
-                let p = o + d * (t + rng.next_f32() * dt);
+                let tt = t + rng.next_f32() * dt;
                 t += dt;
-                let rho = s.density(p);
+                let rho = s.density_local(lo + ld * tt);
                 if rho <= 0.0 {
                     continue;
                 }
+                let p = o + d * tt;
                 let sigma_t = tau * rho;
                 let absorbed = 1.0 - (-sigma_t * dt).exp();
                 let mut inscatter = set.ambient;
@@ -82,12 +86,31 @@ impl Marcher<'_> {
                     let (toward, dist) = light.toward(p);
                     let attenuation = match set.shadows {
                         ShadowMode::Off => 1.0,
+                        // Where a table holds no value (outside the gas) the ray is traced.
                         ShadowMode::Table => match self.tables.get(i) {
-                            Some(table) => table.transmittance(p, tau),
+                            Some(table) => table.transmittance(p, tau).unwrap_or_else(|| {
+                                (-tau
+                                    * march_optical_path(
+                                        s,
+                                        self.occupancy,
+                                        &self.bounds,
+                                        p,
+                                        light,
+                                        set.shadow_step,
+                                    ))
+                                .exp()
+                            }),
                             None => 1.0,
                         },
                         ShadowMode::Traced => (-tau
-                            * march_optical_path(s, p, light, &self.bounds, set.shadow_step))
+                            * march_optical_path(
+                                s,
+                                self.occupancy,
+                                &self.bounds,
+                                p,
+                                light,
+                                set.shadow_step,
+                            ))
                         .exp(),
                     };
                     let falloff = if dist.is_finite() {
@@ -140,7 +163,14 @@ impl Marcher<'_> {
             let gas = match set.shadows {
                 ShadowMode::Off => 1.0,
                 _ => (-set.extinction
-                    * march_optical_path(s, origin, light, &self.bounds, set.shadow_step))
+                    * march_optical_path(
+                        s,
+                        self.occupancy,
+                        &self.bounds,
+                        origin,
+                        light,
+                        set.shadow_step,
+                    ))
                 .exp(),
             };
             let falloff = if dist.is_finite() {

@@ -1,72 +1,79 @@
 //! Shadow tables ("Volumetric Shadowing"): for each light, the summed density between
-//! points of a grid and the light, computed once and looked up trilinearly, so that the
+//! points of a lattice and the light, computed once and looked up trilinearly, so that the
 //! marcher needs no shadow ray per sample.
 //!
 //! The chapter extends Kajiya's table (light at infinity) to lights anywhere, even inside
 //! the volume. Each table value is the optical path `∫ρ ds` in world units along the
 //! straight segment from the table point to the light (for a sun, to where the ray leaves
-//! the volume); transmittance is then `exp(−τ · value)` for any extinction scale τ, so one
-//! table serves every τ. (The chapter's `light_atten = 1 − e^{−τ·sum·step}` is one minus
-//! this transmittance, with the sum taken in steps.)
+//! the density); transmittance is then `exp(−τ · value)` for any extinction scale τ, so
+//! one table serves every τ. (The chapter's `light_atten = 1 − e^{−τ·sum·step}` is one
+//! minus this transmittance, with the sum taken in steps.)
 //!
-//! Neither kind of light costs a march per table point. Both are sweeps that reuse the
-//! upstream neighbours' sums: the value at a point is the value where its ray to the light
-//! crosses an upstream layer of the table (interpolated bilinearly there) plus the integral
-//! over that short segment. The layer is four layers upstream rather than the next one
-//! ([`SWEEP_STRIDE`]): every interpolation blurs the field of paths a little, and through the
-//! convex exponential a blur darkens dense gas (4.5 % on the steam slab at 64³ with one
-//! layer, 1.6 % with four, 1.0 % for exact values at the table points).
-//! - A sun sweeps plane by plane along the axis its direction is most aligned with,
-//!   starting at the face nearest the light.
-//! - A point light sweeps shell by shell outward from the light, a shell being the points at
-//!   one Chebyshev distance (in table cells) from it. The table's lattice is shifted so that
-//!   the light sits on a lattice point: then a point's ray crosses the next shell in
-//!   (toward the light) on a plane of table points whose four interpolation corners all lie
-//!   in that shell, already computed. The value at the light itself is 0.
+//! ## Where the values are, and what they cost
 //!
-//! Either way the cost is of order N³ for an N³ table (times a few density samples per
-//! segment), and every layer is computed in parallel.
+//! A table holds values only where the marcher looks them up: over the gas's support (a
+//! grid's leaves and tiles, each grown by the trilinear filter's reach, [`DensityField::support`])
+//! and the table cells around it, in 8³ blocks, the other blocks not stored at all. A
+//! lookup that needs a block not stored (a point outside the gas) is `None`, and the
+//! renderer traces that shadow ray instead. Its cells are cubes of a size chosen for the
+//! density (the [`sizing`] rule), not a fixed number per axis of the gas's box, so that a
+//! tall thin column gets as many cells along its height as across.
 //!
-//! How many points a table has is chosen by its measured accuracy ([`sizing`]) unless a
-//! resolution is given.
+//! Every table of a bake reads its densities from one dense copy of the field
+//! ([`crate::field::DenseDensity`]): a sample is eight array reads rather than a walk of the tree.
+//!
+//! - **A sun** ([`sun`]): the lattice is in light space, its third axis along the light's
+//!   direction of travel, stored with an affine transform. A table point's path is then the
+//!   running sum of the density along its own lattice column: a prefix sum per column,
+//!   exact to the density samples (one per density voxel), with no interpolation between
+//!   columns, so no blur of the path field; columns of blocks are summed in parallel.
+//! - **A point light** ([`point`]): an axis-aligned lattice swept shell by shell outward
+//!   from the light, a shell being the points at one Chebyshev distance (in table cells)
+//!   from it, each point's path the path where its ray to the light crosses the shell
+//!   [`SWEEP_STRIDE`] shells in (interpolated bilinearly there, on a plane of table points
+//!   already computed) plus the integral over that short segment. The lattice is shifted so
+//!   that the light sits on a lattice point.
+//!
+//! A surface between a table point and the light makes that point [`OPAQUE_PATH`]. The
+//! values and layout are the same for any number of threads.
 
+mod point;
 mod sizing;
+mod sun;
 
-pub use sizing::{MAX_AUTO_RESOLUTION, PROBES, START_RESOLUTION, TableSize};
+pub use sizing::{CANDIDATES, LOCAL_FACTOR, PROBES, TableError, TableSize};
 
-use glam::{IVec3, UVec3, Vec3};
+use glam::{IVec3, Mat3, UVec3, Vec3};
 use rayon::prelude::*;
 
 use crate::aabb::Aabb;
-use crate::field::{DensityField, Sample, integrate_segment, ray_box};
+use crate::field::DenseDensity;
+use crate::field::{DensityField, Sample, ray_box};
 use crate::geometry::{NoOccluders, Occluder};
-use crate::grid::{Grid, LEAF_DIM, Leaf, Node, Transform};
+use crate::grid::{Grid, LEAF_DIM, LEAF_LOG2_DIM, LEAF_SIZE, Leaf, Transform};
 use crate::light::{Light, LightShape};
-use crate::limits::{
-    MAX_SHADOW_RESOLUTION as MAX_RESOLUTION, MIN_SHADOW_RESOLUTION as MIN_RESOLUTION,
-};
+use crate::limits::MAX_SHADOW_RESOLUTION as MAX_RESOLUTION;
 use crate::occupancy::Occupancy;
 use crate::progress::Progress;
 
-/// Planes (or shells) between a point and the upstream layer its ray is continued from.
-/// Each continuation interpolates, which blurs the path field a little and, through the
-/// convex exponential, darkens dense gas; skipping layers cuts the number of interpolations
-/// along a ray by this factor for this factor more density samples.
+/// Shells between a point and the upstream shell a point light's sweep continues its ray
+/// from. Each continuation interpolates, which blurs the path field a little and, through
+/// the convex exponential, darkens dense gas; skipping shells cuts the number of
+/// interpolations along a ray by this factor for this factor more density samples.
 pub const SWEEP_STRIDE: u32 = 4;
-/// Density samples per density voxel along each segment.
-const SAMPLES_PER_VOXEL: f32 = 2.0;
-/// Most density samples per table cell along each segment.
-pub const SAMPLES_PER_CELL: f32 = 8.0;
 
 /// Optical path stored for table points that a surface hides from the light: far beyond
 /// any gas's, so that `exp(−τ·value)` is 0 for every τ a render uses.
 pub const OPAQUE_PATH: f32 = 1.0e3;
 
+/// Marks a block of the lattice that is not stored.
+const ABSENT: u32 = u32::MAX;
+
 /// How to build a table ([`ShadowTable::build`]): its size, where its densities come from,
 /// what surfaces shadow it and who hears of its progress.
 #[derive(Clone, Copy)]
 pub struct TableBuild<'a> {
-    /// Points per axis, or the accuracy to size by.
+    /// Points per axis, a cell size, or the accuracy to size by.
     pub size: TableSize,
     /// The grid or the model.
     pub source: ShadowSource,
@@ -77,7 +84,7 @@ pub struct TableBuild<'a> {
 }
 
 impl TableBuild<'static> {
-    /// `n` points per axis from `source`, no surfaces, no progress.
+    /// `n` points along the longest axis from `source`, no surfaces, no progress.
     pub fn fixed(n: u32, source: ShadowSource) -> Self {
         TableBuild {
             size: TableSize::Fixed(n),
@@ -108,137 +115,289 @@ impl ShadowSource {
     }
 }
 
-/// One light's shadow table.
+/// One light's shadow table: values on a lattice placed by an affine transform, stored in
+/// 8³ blocks where the gas is.
 #[derive(Clone, Debug)]
 pub struct ShadowTable {
     light: Light,
     source: ShadowSource,
-    origin: Vec3,
-    spacing: Vec3,
+    /// Table index → world.
+    transform: Transform,
+    /// World → table index, in f32 for lookups.
+    to_index: (Mat3, Vec3),
+    /// Lattice points per axis.
     dims: UVec3,
-    values: Vec<f32>,
+    /// Blocks per axis.
+    bdims: UVec3,
+    /// Per block (x slowest): its slot in `leaves`, or [`ABSENT`].
+    blocks: Vec<u32>,
+    /// The stored blocks' values, x·64 + y·8 + z, in block order.
+    leaves: Vec<[f32; LEAF_SIZE]>,
+}
+
+/// A lattice before its values: transform, dims and which blocks are stored.
+pub(crate) struct Layout {
+    transform: Transform,
+    dims: UVec3,
+    /// Per block (x slowest): stored or not.
+    stored: Vec<bool>,
+}
+
+impl Layout {
+    /// A lattice of `dims` points placed by `transform`, with the blocks that `field`'s
+    /// support needs marked: every block holding a corner of a cell the support reaches.
+    pub(crate) fn over<F: DensityField>(field: &F, transform: Transform, dims: UVec3) -> Layout {
+        let bdims = block_dims(dims);
+        let mut stored = vec![false; bdims.x as usize * bdims.y as usize * bdims.z as usize];
+        let top = dims.as_ivec3() - IVec3::ONE;
+        field.support(&mut |b: Aabb| {
+            let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+            for c in 0..8 {
+                let p = Vec3::new(
+                    if c & 1 == 0 { b.min.x } else { b.max.x },
+                    if c & 2 == 0 { b.min.y } else { b.max.y },
+                    if c & 4 == 0 { b.min.z } else { b.max.z },
+                );
+                let x = transform.world_to_index(p.as_dvec3()).as_vec3();
+                lo = lo.min(x);
+                hi = hi.max(x);
+            }
+            if !(lo.is_finite() && hi.is_finite()) {
+                return;
+            }
+            let a = lo.floor().as_ivec3().clamp(IVec3::ZERO, top) >> LEAF_LOG2_DIM as i32;
+            let z = (hi.floor().as_ivec3() + IVec3::ONE).clamp(IVec3::ZERO, top)
+                >> LEAF_LOG2_DIM as i32;
+            for x in a.x..=z.x {
+                for y in a.y..=z.y {
+                    let row = ((x as u32 * bdims.y + y as u32) * bdims.z) as usize;
+                    stored[row + a.z as usize..=row + z.z as usize].fill(true);
+                }
+            }
+        });
+        Layout {
+            transform,
+            dims,
+            stored,
+        }
+    }
+
+    /// Blocks per axis.
+    fn bdims(&self) -> UVec3 {
+        block_dims(self.dims)
+    }
+
+    /// The stored blocks' coordinates, x slowest.
+    fn stored_blocks(&self) -> Vec<UVec3> {
+        let b = self.bdims();
+        (0..self.stored.len())
+            .filter(|&i| self.stored[i])
+            .map(|i| block_coord(b, i))
+            .collect()
+    }
+}
+
+/// Blocks per axis of a lattice of `dims` points.
+fn block_dims(dims: UVec3) -> UVec3 {
+    (dims + UVec3::splat(LEAF_DIM as u32 - 1)) / LEAF_DIM as u32
+}
+
+/// The coordinate of flat block index `i` (x slowest).
+fn block_coord(b: UVec3, i: usize) -> UVec3 {
+    let i = i as u32;
+    UVec3::new(i / (b.y * b.z), i / b.z % b.y, i % b.z)
 }
 
 impl ShadowTable {
     /// The table of `light` over `field` for `how`: its size fixed or chosen by accuracy
     /// ([`sizing`]), its densities from `how.source`, shadowed by `how.occluders`, each try
-    /// a phase `shadow table NAME (N³)` of `how.progress`. This is the one way to build a
-    /// table; in parallel on the current rayon pool.
+    /// a phase `shadow table NAME (…)` of `how.progress`. In parallel on the current rayon
+    /// pool.
     pub fn build<F: DensityField>(field: &F, light: &Light, how: &TableBuild<'_>) -> ShadowTable {
-        match how.size {
-            TableSize::Fixed(n) => Self::build_at(field, light, n, how),
-            TableSize::Accurate {
-                tolerance,
-                extinction,
-            } => Self::build_accurate(field, light, tolerance, extinction, how),
-        }
+        let dense = field.dense_copy();
+        Self::build_from(field, dense.as_ref(), light, how)
     }
 
-    /// One table per light, in order ([`build`](Self::build)).
+    /// One table per light, in order, from one dense copy of the field.
     pub fn build_each<F: DensityField>(
         field: &F,
         lights: &[Light],
         how: &TableBuild<'_>,
     ) -> Vec<ShadowTable> {
-        lights.iter().map(|l| Self::build(field, l, how)).collect()
+        if lights.is_empty() {
+            return Vec::new();
+        }
+        let dense = field.dense_copy();
+        lights
+            .iter()
+            .map(|l| Self::build_from(field, dense.as_ref(), l, how))
+            .collect()
     }
 
-    /// The table with `resolution` points per axis, covering the field's bounds plus one
-    /// cell. A table point whose straight path to the light meets a surface more than one
-    /// table cell away gets [`OPAQUE_PATH`], so the lookup stays one trilinear fetch.
-    /// (Within one cell the point counts as lit, so that gas lying on a surface is not
-    /// darkened by the table points just under it; the cost is a leak of light one cell
-    /// deep behind a wall.)
-    fn build_at<F: DensityField>(
+    /// [`build`](Self::build) with the field's dense copy made already (`None`: the field
+    /// has none, and is sampled itself).
+    pub fn build_from<F: DensityField>(
         field: &F,
+        dense: Option<&DenseDensity>,
         light: &Light,
-        resolution: u32,
         how: &TableBuild<'_>,
     ) -> ShadowTable {
-        let mut table = Self::zeros(field, light, resolution, how.source);
-        how.progress.phase(
-            &format!("shadow table {} ({}³)", light.name, table.dims.x),
-            u64::from(table.dims.x) * u64::from(table.dims.y) * u64::from(table.dims.z),
-        );
-        let step = table.sample_step(field);
-        match light.shape {
-            LightShape::Sun { direction } => table.sweep_sun(field, -direction, step, how.progress),
-            LightShape::Point { position } => {
-                table.sweep_point(field, position, step, how.progress)
+        match how.size {
+            TableSize::Fixed(n) => {
+                let cell = Self::cell_for_points(field, light, n);
+                Self::build_at(field, dense, light, cell, how)
             }
+            TableSize::Cell(c) => {
+                Self::build_at(field, dense, light, c * field.step().max(1e-6), how)
+            }
+            TableSize::Accurate {
+                tolerance,
+                extinction,
+            } => Self::build_accurate(field, dense, light, tolerance, extinction, how),
         }
+    }
+
+    /// The cell size that gives `n` points along the longest axis of the table's box.
+    fn cell_for_points<F: DensityField>(field: &F, light: &Light, n: u32) -> f32 {
+        let n = n.clamp(2, MAX_RESOLUTION);
+        let extent = match light.shape {
+            LightShape::Sun { direction } => sun::extent(field, direction),
+            LightShape::Point { .. } => point::extent(field),
+        };
+        (extent.max_element() / (n - 1) as f32).max(1e-6)
+    }
+
+    /// The table with cubic cells of world size `cell`.
+    fn build_at<F: DensityField>(
+        field: &F,
+        dense: Option<&DenseDensity>,
+        light: &Light,
+        cell: f32,
+        how: &TableBuild<'_>,
+    ) -> ShadowTable {
+        let p = how.progress;
+        // No more lattice points than MAX_SHADOW_LATTICE: a coarser cell beyond.
+        let extent = match light.shape {
+            LightShape::Sun { direction } => sun::extent(field, direction),
+            LightShape::Point { .. } => point::extent(field),
+        };
+        let points = |c: f32| ((extent / c).ceil() + 3.0).as_dvec3().element_product();
+        let mut cell = cell;
+        while points(cell) > crate::limits::MAX_SHADOW_LATTICE as f64 {
+            cell *= 1.25;
+        }
+        let mut table = match (light.shape, dense) {
+            (LightShape::Sun { direction }, Some(d)) => {
+                sun::build(field, &|| d.sampler(), d.step(), light, direction, cell, p)
+            }
+            (LightShape::Sun { direction }, None) => sun::build(
+                field,
+                &|| field.sampler(),
+                field.step(),
+                light,
+                direction,
+                cell,
+                p,
+            ),
+            (LightShape::Point { position }, Some(d)) => {
+                point::build(field, &|| d.sampler(), d.step(), light, position, cell, p)
+            }
+            (LightShape::Point { position }, None) => point::build(
+                field,
+                &|| field.sampler(),
+                field.step(),
+                light,
+                position,
+                cell,
+                p,
+            ),
+        };
+        table.source = how.source;
         table.occlude(how.occluders);
         table
     }
 
-    /// Marks the points that surfaces hide from the light.
+    /// A table of `layout` with the values of the stored blocks, in the layout's block
+    /// order.
+    fn from_layout(light: &Light, layout: Layout, values: Vec<[f32; LEAF_SIZE]>) -> ShadowTable {
+        let mut blocks = vec![ABSENT; layout.stored.len()];
+        let mut slot = 0u32;
+        for (b, s) in blocks.iter_mut().zip(&layout.stored) {
+            if *s {
+                *b = slot;
+                slot += 1;
+            }
+        }
+        debug_assert_eq!(slot as usize, values.len());
+        Self::assemble(
+            light.clone(),
+            ShadowSource::Grid,
+            layout.transform,
+            layout.dims,
+            blocks,
+            values,
+        )
+    }
+
+    fn assemble(
+        light: Light,
+        source: ShadowSource,
+        transform: Transform,
+        dims: UVec3,
+        blocks: Vec<u32>,
+        leaves: Vec<[f32; LEAF_SIZE]>,
+    ) -> ShadowTable {
+        let inverse = transform.linear().inverse();
+        let to_index = (
+            inverse.as_mat3(),
+            (-(inverse * transform.translation())).as_vec3(),
+        );
+        ShadowTable {
+            light,
+            source,
+            transform,
+            to_index,
+            dims,
+            bdims: block_dims(dims),
+            blocks,
+            leaves,
+        }
+    }
+
+    /// Marks the points that surfaces hide from the light. Within one table cell of the
+    /// surface a point counts as lit, so that gas lying on a surface is not darkened by the
+    /// table points just under it (the cost: a leak of light one cell deep behind a wall).
     fn occlude(&mut self, occluders: &dyn Occluder) {
         if occluders.is_empty() {
             return;
         }
-        let slack = self.spacing.max_element();
-        let reach = self.bounds().size().length() * 4.0 + 1.0;
-        let (origin, spacing, dims) = (self.origin, self.spacing, self.dims);
-        let light = &self.light;
-        self.values.par_iter_mut().enumerate().for_each(|(idx, v)| {
-            let p = origin + spacing * coord_of(dims, idx).as_vec3();
-            let (dir, dist) = light.toward(p);
-            let end = p + dir * dist.min(reach);
-            if occluders.blocks(p, end).is_some_and(|t| t > slack) {
-                *v = OPAQUE_PATH;
-            }
-        });
-    }
-
-    /// A table of zeros in the layout of `light` over `field`.
-    fn zeros<F: DensityField>(
-        field: &F,
-        light: &Light,
-        resolution: u32,
-        source: ShadowSource,
-    ) -> ShadowTable {
-        let n = resolution.clamp(MIN_RESOLUTION, MAX_RESOLUTION);
-        let (origin, spacing, dims) = Self::layout(field, light, n);
-        ShadowTable {
-            light: light.clone(),
-            source,
-            origin,
-            spacing,
-            dims,
-            values: vec![0.0; dims.x as usize * dims.y as usize * dims.z as usize],
-        }
-    }
-
-    /// The step of the density samples along the sweeps' segments: half a density voxel,
-    /// but no finer than [`SAMPLES_PER_CELL`] per table cell, so that a table's cost is
-    /// bounded by its own points whatever the grid holds (a root tile of 4096³ voxels costs
-    /// what a leaf does).
-    fn sample_step<F: DensityField>(&self, field: &F) -> f32 {
-        (field.step() / SAMPLES_PER_VOXEL).max(self.spacing.min_element() / SAMPLES_PER_CELL)
-    }
-
-    /// Where the `n³` table points of `light` go over `field`: its bounds plus one cell, the
-    /// lattice shifted for a point light so that the light sits on a lattice point.
-    fn layout<F: DensityField>(field: &F, light: &Light, n: u32) -> (Vec3, Vec3, UVec3) {
-        let base = field.bounds();
-        let base = if base.is_empty() || !base.is_finite() {
-            Aabb::centered(Vec3::ZERO, Vec3::splat(field.step().max(1e-3)))
-        } else {
-            base
+        let slack = self.transform.voxel_size().max_element() as f32;
+        let reach = {
+            let d = self.dims.as_vec3() * slack;
+            d.length() * 4.0 + 1.0
         };
-        let size = base.size().max(Vec3::splat(field.step().max(1e-6)));
-        let cell = size / (n - 1) as f32;
-        let extended = Aabb::new(base.min - cell, base.min + size + cell);
-        let dims = UVec3::splat(n);
-        match light.shape {
-            LightShape::Sun { .. } => (extended.min, extended.size() / (n - 1) as f32, dims),
-            LightShape::Point { position } => {
-                // One cell more than needed, so the lattice can shift to hold the light.
-                let spacing = extended.size() / (n - 2).max(1) as f32;
-                let k = ((position - extended.min) / spacing).ceil();
-                (position - k * spacing, spacing, dims)
-            }
-        }
+        let origins: Vec<UVec3> = (0..self.blocks.len())
+            .filter(|&i| self.blocks[i] != ABSENT)
+            .map(|i| block_coord(self.bdims, i) * LEAF_DIM as u32)
+            .collect();
+        let (transform, light, dims) = (&self.transform, &self.light, self.dims);
+        self.leaves
+            .par_iter_mut()
+            .zip(origins.par_iter())
+            .for_each(|(values, origin)| {
+                for (n, v) in values.iter_mut().enumerate() {
+                    let ijk = *origin + local_coord(n);
+                    if ijk.cmpge(dims).any() {
+                        continue;
+                    }
+                    let p = transform.index_to_world(ijk.as_dvec3()).as_vec3();
+                    let (dir, dist) = light.toward(p);
+                    let end = p + dir * dist.min(reach);
+                    if occluders.blocks(p, end).is_some_and(|t| t > slack) {
+                        *v = OPAQUE_PATH;
+                    }
+                }
+            });
     }
 
     /// The light.
@@ -251,415 +410,230 @@ impl ShadowTable {
         self.source
     }
 
-    /// Points per axis.
+    /// Lattice points per axis.
     pub fn dims(&self) -> UVec3 {
         self.dims
     }
 
-    /// World position of table point (0, 0, 0).
-    pub fn origin(&self) -> Vec3 {
-        self.origin
+    /// Table index → world.
+    pub fn transform(&self) -> &Transform {
+        &self.transform
     }
 
-    /// World distance between neighbouring table points, per axis.
-    pub fn spacing(&self) -> Vec3 {
-        self.spacing
+    /// The world size of a cell (its longest edge).
+    pub fn cell_size(&self) -> f32 {
+        self.transform.voxel_size().max_element() as f32
     }
 
-    /// The world box the table points span.
-    pub fn bounds(&self) -> Aabb {
-        Aabb::new(
-            self.origin,
-            self.origin + self.spacing * (self.dims - UVec3::ONE).as_vec3(),
-        )
+    /// Points stored (the stored blocks' points inside the lattice).
+    pub fn stored_points(&self) -> u64 {
+        let mut n = 0u64;
+        self.for_each_block(|origin, _| {
+            let e = (self.dims - origin).min(UVec3::splat(LEAF_DIM as u32));
+            n += u64::from(e.x * e.y * e.z);
+        });
+        n
     }
 
-    #[inline]
-    fn index(&self, i: u32, j: u32, k: u32) -> usize {
-        ((i as usize * self.dims.y as usize) + j as usize) * self.dims.z as usize + k as usize
-    }
-
-    /// Every value, x slowest and z fastest.
-    pub fn values(&self) -> &[f32] {
-        &self.values
-    }
-
-    /// The value at table point `(i, j, k)`.
-    pub fn value(&self, i: u32, j: u32, k: u32) -> f32 {
-        self.values[self.index(i, j, k)]
+    /// Calls `f(origin, values)` for each stored block, in block order (x slowest).
+    pub fn for_each_block(&self, mut f: impl FnMut(UVec3, &[f32; LEAF_SIZE])) {
+        for (i, &slot) in self.blocks.iter().enumerate() {
+            if slot != ABSENT {
+                f(
+                    block_coord(self.bdims, i) * LEAF_DIM as u32,
+                    &self.leaves[slot as usize],
+                );
+            }
+        }
     }
 
     /// The world position of table point `ijk`.
     #[inline]
     pub fn point(&self, ijk: UVec3) -> Vec3 {
-        self.origin + self.spacing * ijk.as_vec3()
+        self.transform.index_to_world(ijk.as_dvec3()).as_vec3()
     }
 
-    /// The lattice cell of table-index point `x` (clamped to the table) and the fraction of
-    /// `x` inside it.
+    /// The value at table point `ijk`, `None` where no block is stored.
     #[inline]
-    fn cell(&self, x: Vec3) -> (UVec3, Vec3) {
-        let top = (self.dims - UVec3::ONE).as_vec3();
-        let x = x.clamp(Vec3::ZERO, top);
-        let i = x
-            .floor()
-            .as_uvec3()
-            .min(self.dims - UVec3::splat(2).min(self.dims));
-        (i, x - i.as_vec3())
+    pub fn value(&self, ijk: UVec3) -> Option<f32> {
+        if ijk.cmpge(self.dims).any() {
+            return None;
+        }
+        let b = ijk >> LEAF_LOG2_DIM;
+        let slot = self.blocks[((b.x * self.bdims.y + b.y) * self.bdims.z + b.z) as usize];
+        (slot != ABSENT).then(|| self.leaves[slot as usize][local_offset(ijk)])
     }
 
-    /// Trilinear value at a table-index point inside the table (clamped to it).
+    /// The eight values around cell `i` (bits x, y, z = 4, 2, 1), `None` when one of
+    /// their blocks is not stored.
     #[inline]
-    fn trilinear(&self, x: Vec3) -> f32 {
-        let (i, t) = self.cell(x);
-        let v = |di: u32, dj: u32, dk: u32| self.values[self.index(i.x + di, i.y + dj, i.z + dk)];
-        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-        let z00 = lerp(v(0, 0, 0), v(0, 0, 1), t.z);
-        let z01 = lerp(v(0, 1, 0), v(0, 1, 1), t.z);
-        let z10 = lerp(v(1, 0, 0), v(1, 0, 1), t.z);
-        let z11 = lerp(v(1, 1, 0), v(1, 1, 1), t.z);
-        lerp(lerp(z00, z01, t.y), lerp(z10, z11, t.y), t.x)
+    fn corners(&self, i: UVec3) -> Option<[f32; 8]> {
+        let local = i & UVec3::splat(LEAF_DIM as u32 - 1);
+        if local.cmplt(UVec3::splat(LEAF_DIM as u32 - 1)).all() {
+            let b = i >> LEAF_LOG2_DIM;
+            let slot = self.blocks[((b.x * self.bdims.y + b.y) * self.bdims.z + b.z) as usize];
+            if slot == ABSENT {
+                return None;
+            }
+            let v = &self.leaves[slot as usize];
+            let o = local_offset(i);
+            return Some([
+                v[o],
+                v[o + 1],
+                v[o + 8],
+                v[o + 9],
+                v[o + 64],
+                v[o + 65],
+                v[o + 72],
+                v[o + 73],
+            ]);
+        }
+        let mut out = [0.0f32; 8];
+        for (n, slot) in out.iter_mut().enumerate() {
+            let d = UVec3::new((n >> 2) as u32, (n >> 1) as u32 & 1, n as u32 & 1);
+            *slot = self.value(i + d)?;
+        }
+        Some(out)
+    }
+
+    /// The table index of world point `p`.
+    #[inline]
+    fn index_of(&self, p: Vec3) -> Vec3 {
+        self.to_index.0 * p + self.to_index.1
     }
 
     /// True when a table point that the lookup at world point `p` interpolates is one a
     /// surface hides from the light ([`OPAQUE_PATH`]): `p` lies in a surface's shadow edge.
     pub fn in_surface_shadow(&self, p: Vec3) -> bool {
-        let (i, _) = self.cell((p - self.origin) / self.spacing);
-        (0..8u32).any(|c| {
-            let (di, dj, dk) = (c & 1, (c >> 1) & 1, (c >> 2) & 1);
-            self.values[self.index(i.x + di, i.y + dj, i.z + dk)] >= OPAQUE_PATH
-        })
-    }
-
-    /// The optical path `∫ρ ds` from world point `p` to the light.
-    ///
-    /// Inside the table: the trilinear interpolation of the eight table points around `p`.
-    /// Outside: all density lies inside the table, so the path is the table's value where
-    /// the ray toward the light enters the table, or 0 (transmittance 1) when it never does
-    /// before reaching the light.
-    #[inline]
-    pub fn optical_path(&self, p: Vec3) -> f32 {
-        let x = (p - self.origin) / self.spacing;
+        let x = self.index_of(p);
         let top = (self.dims - UVec3::ONE).as_vec3();
-        if x.cmpge(Vec3::ZERO).all() && x.cmple(top).all() {
-            return self.trilinear(x);
+        if !(x.cmpge(Vec3::ZERO).all() && x.cmplt(top).all()) {
+            return false;
         }
-        let (dir, dist) = self.light.toward(p);
-        match ray_box(p, dir, &self.bounds()) {
-            Some((t0, _)) if t0 <= dist => {
-                self.trilinear((p + dir * t0 - self.origin) / self.spacing)
-            }
-            _ => 0.0,
-        }
+        self.corners(x.as_uvec3())
+            .is_some_and(|v| v.iter().any(|&v| v >= OPAQUE_PATH))
     }
 
-    /// The transmittance from `p` to the light for extinction scale `tau`.
+    /// The optical path `∫ρ ds` from world point `p` to the light, the trilinear
+    /// interpolation of the eight table points around `p`; 0 where the table knows that
+    /// no density lies toward the light (beside a sun's lattice, or before it); `None`
+    /// where the table holds no value (no block stored there, or past a point light's
+    /// lattice): the caller traces that ray.
     #[inline]
-    pub fn transmittance(&self, p: Vec3, tau: f32) -> f32 {
-        (-tau * self.optical_path(p)).exp()
+    pub fn optical_path(&self, p: Vec3) -> Option<f32> {
+        let x = self.index_of(p);
+        let top = (self.dims - UVec3::ONE).as_vec3();
+        if !(x.cmpge(Vec3::ZERO).all() && x.cmplt(top).all()) {
+            return match self.light.shape {
+                // The lattice holds the whole support: beside it or before it, the ray
+                // toward the sun meets no density.
+                LightShape::Sun { .. } => {
+                    let beside = x.x < 0.0 || x.y < 0.0 || x.x > top.x || x.y > top.y;
+                    (beside || x.z < 0.0).then_some(0.0)
+                }
+                LightShape::Point { .. } => None,
+            };
+        }
+        let i = x.as_uvec3();
+        let t = x - i.as_vec3();
+        let v = self.corners(i)?;
+        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+        let x00 = lerp(v[0], v[4], t.x);
+        let x01 = lerp(v[1], v[5], t.x);
+        let x10 = lerp(v[2], v[6], t.x);
+        let x11 = lerp(v[3], v[7], t.x);
+        Some(lerp(lerp(x00, x01, t.z), lerp(x10, x11, t.z), t.y))
     }
 
-    /// Bilinear value on the plane `axis = plane` at the other two coordinates `(b, c)`
-    /// (table-index units, inside the table).
+    /// The transmittance from `p` to the light for extinction scale `tau`, `None` where
+    /// the table holds no value ([`optical_path`](Self::optical_path)).
     #[inline]
-    fn bilinear_on_plane(&self, axis: usize, plane: u32, b: f32, c: f32) -> f32 {
-        let (ab, ac) = other_axes(axis);
-        bilinear_by(self.dims[ab], self.dims[ac], b, c, |rb, rc| {
-            let mut ijk = [0u32; 3];
-            ijk[axis] = plane;
-            ijk[ab] = rb;
-            ijk[ac] = rc;
-            self.values[self.index(ijk[0], ijk[1], ijk[2])]
-        })
+    pub fn transmittance(&self, p: Vec3, tau: f32) -> Option<f32> {
+        self.optical_path(p).map(|v| (-tau * v).exp())
     }
 
-    /// The plane sweep of a sun; `u` is the unit direction toward the light.
-    fn sweep_sun<F: DensityField>(
-        &mut self,
-        field: &F,
-        u: Vec3,
-        step: f32,
-        progress: &dyn Progress,
-    ) {
-        let occupancy = field.occupancy();
-        let axis = u.abs().max_position();
-        let (ab, ac) = other_axes(axis);
-        let n = self.dims[axis];
-        let toward_high = u[axis] > 0.0;
-        let box_ = self.bounds();
-        let (nb, nc) = (self.dims[ab], self.dims[ac]);
-        // The last SWEEP_STRIDE + 1 planes as dense arrays, plane s at s mod the length: the
-        // upstream lookups read a compact plane rather than the table's strided layout.
-        // Plane 0 (facing the light) is all zeros.
-        let ring_len = SWEEP_STRIDE as usize + 1;
-        let mut ring = vec![vec![0.0f32; (nb * nc) as usize]; ring_len];
-        progress.advance(u64::from(nb * nc));
-        for s in 1..n {
-            let a = if toward_high { n - 1 - s } else { s };
-            // The upstream plane SWEEP_STRIDE planes toward the light (or the first plane),
-            // the distance along u to it, and the shift of the other two coordinates.
-            let k = s.min(SWEEP_STRIDE);
-            let t_step = k as f32 * self.spacing[axis] / u[axis].abs();
-            let shift_b = u[ab] * t_step / self.spacing[ab];
-            let shift_c = u[ac] * t_step / self.spacing[ac];
-            let this = &*self;
-            let mut plane = std::mem::take(&mut ring[s as usize % ring_len]);
-            let up = &ring[(s - k) as usize % ring_len];
-            plane.par_chunks_mut(nc as usize).enumerate().for_each_init(
-                || field.sampler(),
-                |sampler, (b, row)| {
-                    for (c, out) in row.iter_mut().enumerate() {
-                        let mut ijk = UVec3::ZERO;
-                        ijk[axis] = a;
-                        ijk[ab] = b as u32;
-                        ijk[ac] = c as u32;
-                        let p = this.point(ijk);
-                        let (qb, qc) = (b as f32 + shift_b, c as f32 + shift_c);
-                        *out = if qb >= 0.0
-                            && qb <= (nb - 1) as f32
-                            && qc >= 0.0
-                            && qc <= (nc - 1) as f32
-                        {
-                            bilinear(up, nb, nc, qb, qc)
-                                + segment_integral(occupancy, sampler, p, p + u * t_step, step)
-                        } else {
-                            exit_integral(sampler, p, u, f32::INFINITY, &box_, step)
-                        };
-                    }
-                },
-            );
-            self.store_plane(axis, a, &plane);
-            ring[s as usize % ring_len] = plane;
-            progress.advance(u64::from(nb * nc));
-        }
-    }
-
-    /// Writes the dense plane `plane` (rows along the first other axis) into the table at
-    /// `axis = a`: a copy for x planes, else in parallel over the x slabs it crosses.
-    fn store_plane(&mut self, axis: usize, a: u32, plane: &[f32]) {
-        let (ny, nz) = (self.dims.y as usize, self.dims.z as usize);
-        let a = a as usize;
-        match axis {
-            0 => self.values[a * ny * nz..(a + 1) * ny * nz].copy_from_slice(plane),
-            // Plane rows are x, columns z: slab x holds row x at y = a.
-            1 => self
-                .values
-                .par_chunks_mut(ny * nz)
-                .zip(plane.par_chunks(nz))
-                .for_each(|(slab, row)| slab[a * nz..(a + 1) * nz].copy_from_slice(row)),
-            // Plane rows are x, columns y: slab x holds row x at z = a, stride nz.
-            _ => self
-                .values
-                .par_chunks_mut(ny * nz)
-                .zip(plane.par_chunks(ny))
-                .for_each(|(slab, row)| {
-                    for (y, v) in row.iter().enumerate() {
-                        slab[y * nz + a] = *v;
-                    }
-                }),
-        }
-    }
-
-    /// The shell sweep of a point light at `light` (a lattice point of the table).
-    fn sweep_point<F: DensityField>(
-        &mut self,
-        field: &F,
-        light: Vec3,
-        step: f32,
-        progress: &dyn Progress,
-    ) {
-        let occupancy = field.occupancy();
-        let l = ((light - self.origin) / self.spacing).round().as_i64vec3();
-        let hi = (self.dims - UVec3::ONE).as_i64vec3();
-        // Chebyshev distances from the light to the nearest and farthest table points.
-        let below = (-l).max(glam::I64Vec3::ZERO);
-        let above = (l - hi).max(glam::I64Vec3::ZERO);
-        let s_min = below.max(above).max_element();
-        let s_max = l.abs().max((hi - l).abs()).max_element();
-        let box_ = self.bounds();
-        let mut points: Vec<UVec3> = Vec::new();
-        let mut values: Vec<f32> = Vec::new();
-        for s in s_min..=s_max {
-            shell_points(l, s, hi, &mut points);
-            progress.advance(points.len() as u64);
-            if points.is_empty() {
-                continue;
-            }
-            let this = &*self;
-            values.clear();
-            values.par_extend(points.par_iter().map_init(
-                || field.sampler(),
-                |sampler, &ijk| {
-                    this.point_light_value(sampler, occupancy, ijk, (l, s), light, &box_, step)
-                },
-            ));
-            for (ijk, v) in points.iter().zip(&values) {
-                let idx = self.index(ijk.x, ijk.y, ijk.z);
-                self.values[idx] = *v;
-            }
-        }
-    }
-
-    /// The value at `ijk` on shell `s` around the light at lattice point `l`.
-    #[allow(clippy::too_many_arguments)]
-    fn point_light_value(
-        &self,
-        sampler: &mut impl Sample,
-        occupancy: &Occupancy,
-        ijk: UVec3,
-        (l, s): (glam::I64Vec3, i64),
-        light: Vec3,
-        box_: &Aabb,
-        step: f32,
-    ) -> f32 {
-        if s == 0 {
-            return 0.0;
-        }
-        let p = self.point(ijk);
-        let rel = ijk.as_i64vec3() - l;
-        let axis = rel.abs().max_position();
-        let (ab, ac) = other_axes(axis);
-        // Where the segment to the light crosses shell s − k (k = SWEEP_STRIDE, or s near the
-        // light): on the plane axis = l ± (s − k), whose interpolation corners lie on that shell.
-        let k = s.min(SWEEP_STRIDE as i64);
-        // In f64: the light may lie far outside the table, where f32 index coordinates
-        // would no longer tell neighbouring planes apart.
-        let f = (s - k) as f64 / s as f64;
-        let q_idx = l.as_dvec3() + rel.as_dvec3() * f;
-        let top = (self.dims - UVec3::ONE).as_dvec3();
-        let plane = l[axis] + rel[axis].signum() * (s - k);
-        let inside = q_idx.cmpge(glam::DVec3::ZERO).all()
-            && q_idx.cmple(top).all()
-            && (0..=self.dims[axis] as i64 - 1).contains(&plane);
-        if inside {
-            let q_idx = q_idx.as_vec3();
-            let q = self.origin + self.spacing * q_idx;
-            self.bilinear_on_plane(axis, plane as u32, q_idx[ab], q_idx[ac])
-                + segment_integral(occupancy, sampler, p, q, step)
-        } else {
-            // The segment leaves the (convex) table before the next shell: nothing is beyond.
-            let d = light - p;
-            let dist = d.length();
-            exit_integral(sampler, p, d / dist, dist, box_, step)
-        }
-    }
-
-    /// The table as a grid: one voxel per table point, all active, placed by a
-    /// ScaleTranslate map (voxel centres on the table points).
+    /// The table as a grid: one voxel per table point of each stored block, active, placed
+    /// by the table's transform (voxel centres on the table points); a block of one value
+    /// is an active tile.
     pub fn to_grid(&self) -> Grid {
-        let transform = Transform::scale_translate(self.spacing.as_dvec3(), self.origin.as_dvec3());
-        let mut grid = Grid::new(transform);
-        let n = self.dims.as_ivec3();
-        let leaves = (n + IVec3::splat(LEAF_DIM - 1)) / LEAF_DIM;
-        for li in 0..leaves.x {
-            for lj in 0..leaves.y {
-                for lk in 0..leaves.z {
-                    let origin = IVec3::new(li, lj, lk) * LEAF_DIM;
-                    let mut leaf = Box::new(Leaf::new(origin, 0.0));
-                    for x in 0..LEAF_DIM {
-                        for y in 0..LEAF_DIM {
-                            for z in 0..LEAF_DIM {
-                                let ijk = origin + IVec3::new(x, y, z);
-                                if ijk.cmplt(n).all() {
-                                    let u = ijk.as_uvec3();
-                                    let i = crate::grid::leaf::offset(ijk);
-                                    leaf.values[i] = self.value(u.x, u.y, u.z);
-                                    leaf.mask.set(i, true);
-                                }
-                            }
-                        }
-                    }
-                    match leaf.constant_value() {
-                        Some(v) => {
-                            grid.tree
-                                .set_tile(leaf.origin(), crate::grid::LEAF_LOG2_DIM, v, true)
-                        }
-                        None => grid.tree.insert_leaf(leaf),
-                    }
+        let mut grid = Grid::new(self.transform);
+        let dims = self.dims;
+        self.for_each_block(|origin, values| {
+            let o = origin.as_ivec3();
+            let mut leaf = Box::new(Leaf::new(o, 0.0));
+            for (n, v) in values.iter().enumerate() {
+                if (origin + local_coord(n)).cmplt(dims).all() {
+                    leaf.values[n] = *v;
+                    leaf.mask.set(n, true);
                 }
             }
-        }
+            match leaf.constant_value() {
+                Some(v) if leaf.mask.is_on() => grid.tree.set_tile(o, LEAF_LOG2_DIM, v, true),
+                _ => grid.tree.insert_leaf(leaf),
+            }
+        });
         grid
     }
 
     /// A table from its parts, as [`to_grid`](Self::to_grid) and the accessors give them
-    /// (how [`crate::schema`] reads one back); `None` when the values do not fill `dims`.
+    /// (how [`crate::schema`] reads one back): the lattice's `dims` and `transform`, and
+    /// the stored blocks by origin (multiples of 8 inside the lattice, each once), values
+    /// outside the lattice ignored. `None` when the parts do not make a table.
     pub fn from_parts(
         light: Light,
         source: ShadowSource,
-        origin: Vec3,
-        spacing: Vec3,
+        transform: Transform,
         dims: UVec3,
-        values: Vec<f32>,
+        stored: Vec<(UVec3, [f32; LEAF_SIZE])>,
     ) -> Option<ShadowTable> {
-        let ok = dims.cmpge(UVec3::splat(MIN_RESOLUTION)).all()
-            && dims.cmple(UVec3::splat(MAX_RESOLUTION)).all()
-            && values.len() == (dims.x as usize * dims.y as usize * dims.z as usize)
-            && origin.is_finite()
-            && spacing.is_finite()
-            && spacing.cmpgt(Vec3::ZERO).all();
-        ok.then_some(ShadowTable {
-            light,
-            source,
-            origin,
-            spacing,
-            dims,
-            values,
-        })
+        let ok = dims.cmpge(UVec3::splat(2)).all()
+            && dims.cmple(UVec3::splat(MAX_RESOLUTION * 4)).all()
+            && transform.linear().determinant().abs() > 0.0
+            && transform.linear().is_finite()
+            && transform.translation().is_finite();
+        if !ok {
+            return None;
+        }
+        let bdims = block_dims(dims);
+        let mut blocks = vec![ABSENT; bdims.x as usize * bdims.y as usize * bdims.z as usize];
+        let mut stored = stored;
+        stored.sort_by_key(|(o, _)| (o.x, o.y, o.z));
+        let mut leaves = Vec::with_capacity(stored.len());
+        for (origin, mut values) in stored {
+            let b = origin >> LEAF_LOG2_DIM;
+            if origin & UVec3::splat(LEAF_DIM as u32 - 1) != UVec3::ZERO || b.cmpge(bdims).any() {
+                return None;
+            }
+            let i = ((b.x * bdims.y + b.y) * bdims.z + b.z) as usize;
+            if blocks[i] != ABSENT {
+                return None;
+            }
+            for (n, v) in values.iter_mut().enumerate() {
+                if (origin + local_coord(n)).cmpge(dims).any() {
+                    *v = 0.0;
+                }
+            }
+            blocks[i] = leaves.len() as u32;
+            leaves.push(values);
+        }
+        Some(Self::assemble(
+            light, source, transform, dims, blocks, leaves,
+        ))
     }
 }
 
-/// Bilinear value of the dense `nb × nc` plane (row-major) at `(b, c)`, clamped to it.
+/// The slot of lattice point `ijk` in its block.
 #[inline]
-fn bilinear(plane: &[f32], nb: u32, nc: u32, b: f32, c: f32) -> f32 {
-    bilinear_by(nb, nc, b, c, |rb, rc| plane[(rb * nc + rc) as usize])
+fn local_offset(ijk: UVec3) -> usize {
+    let m = LEAF_DIM as u32 - 1;
+    (((ijk.x & m) << 6) | ((ijk.y & m) << 3) | (ijk.z & m)) as usize
 }
 
-/// Bilinear value at `(b, c)` of an `nb × nc` lattice whose point `(row, column)` is
-/// `at(row, column)`, clamped to the lattice.
+/// The point of slot `n` of a block, relative to the block's origin.
 #[inline]
-fn bilinear_by(nb: u32, nc: u32, b: f32, c: f32, at: impl Fn(u32, u32) -> f32) -> f32 {
-    let b = b.clamp(0.0, (nb - 1) as f32);
-    let c = c.clamp(0.0, (nc - 1) as f32);
-    let b0 = (b.floor() as u32).min(nb.saturating_sub(2));
-    let c0 = (c.floor() as u32).min(nc.saturating_sub(2));
-    let (tb, tc) = (b - b0 as f32, c - c0 as f32);
-    let at = |db: u32, dc: u32| at((b0 + db).min(nb - 1), (c0 + dc).min(nc - 1));
-    let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-    lerp(
-        lerp(at(0, 0), at(0, 1), tc),
-        lerp(at(1, 0), at(1, 1), tc),
-        tb,
-    )
-}
-
-/// `∫ρ ds` along `a → b` ([`integrate_segment`]), or 0 without a sample where `occupancy`
-/// says the segment crosses no cell that may hold density (the same value: every sample
-/// there is 0). Most of a table lies in empty space.
-#[inline]
-fn segment_integral(
-    occupancy: &Occupancy,
-    s: &mut impl Sample,
-    a: Vec3,
-    b: Vec3,
-    step: f32,
-) -> f32 {
-    if occupancy.segment_may_hold(a, b) {
-        integrate_segment(s, a, b, step)
-    } else {
-        0.0
-    }
-}
-
-/// The coordinate of flat index `idx` in a table of `dims` (x slowest, z fastest).
-#[inline]
-fn coord_of(dims: UVec3, idx: usize) -> UVec3 {
-    let (ny, nz) = (dims.y as usize, dims.z as usize);
-    UVec3::new(
-        (idx / (ny * nz)) as u32,
-        ((idx / nz) % ny) as u32,
-        (idx % nz) as u32,
-    )
+fn local_coord(n: usize) -> UVec3 {
+    let n = n as u32;
+    UVec3::new(n >> 6, (n >> 3) & 7, n & 7)
 }
 
 /// The two axes other than `axis`, in increasing order.
@@ -684,89 +658,42 @@ fn exit_integral(
     match ray_box(p, dir, box_) {
         Some((t0, t1)) if t0 < max_t => {
             let t1 = t1.min(max_t);
-            integrate_segment(sampler, p + dir * t0, p + dir * t1, step)
+            sampler.integrate(p + dir * t0, p + dir * t1, step)
         }
         _ => 0.0,
     }
 }
 
-/// The table points at Chebyshev distance exactly `s` from lattice point `l`, within
-/// `0..=hi`, each once (a point on an edge or corner of the shell goes with its first axis).
-fn shell_points(l: glam::I64Vec3, s: i64, hi: glam::I64Vec3, out: &mut Vec<UVec3>) {
-    out.clear();
-    if s == 0 {
-        if l.cmpge(glam::I64Vec3::ZERO).all() && l.cmple(hi).all() {
-            out.push(l.as_uvec3());
-        }
-        return;
-    }
-    for axis in 0..3 {
-        let (ab, ac) = other_axes(axis);
-        for sign in [-1i64, 1] {
-            let a = l[axis] + sign * s;
-            if a < 0 || a > hi[axis] {
-                continue;
-            }
-            // Axes before `axis` must be strictly inside the shell, axes after may touch it.
-            let range = |b: usize| {
-                let r = if b < axis { s - 1 } else { s };
-                ((l[b] - r).max(0), (l[b] + r).min(hi[b]))
-            };
-            let (b0, b1) = range(ab);
-            let (c0, c1) = range(ac);
-            for b in b0..=b1 {
-                for c in c0..=c1 {
-                    let mut ijk = [0i64; 3];
-                    ijk[axis] = a;
-                    ijk[ab] = b;
-                    ijk[ac] = c;
-                    out.push(UVec3::new(ijk[0] as u32, ijk[1] as u32, ijk[2] as u32));
-                }
-            }
-        }
-    }
-}
-
 /// The optical path from `p` to the light by brute force: a march with steps of `step`
-/// through `bounds` (the reference the tables are measured against, and the renderer's
-/// traced shadows).
+/// through `bounds` (a box holding all density), over the runs of cells that `occupancy`
+/// says may hold density, the empty ones skipped in one step each (the reference the
+/// tables are measured against, and the renderer's traced shadows). Each run is
+/// integrated by the midpoint rule on its own.
 pub fn march_optical_path(
     sampler: &mut impl Sample,
+    occupancy: &Occupancy,
+    bounds: &Aabb,
     p: Vec3,
     light: &Light,
-    bounds: &Aabb,
     step: f32,
 ) -> f32 {
     let (dir, dist) = light.toward(p);
     if dist == 0.0 {
         return 0.0;
     }
-    exit_integral(sampler, p, dir, dist, bounds, step)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn shells_cover_every_point_once() {
-        for l in [
-            glam::I64Vec3::new(3, 4, 5),
-            glam::I64Vec3::new(-3, 2, 9),
-            glam::I64Vec3::new(0, 0, 0),
-        ] {
-            let hi = glam::I64Vec3::new(7, 6, 8);
-            let mut seen = std::collections::HashSet::new();
-            let mut pts = Vec::new();
-            for s in 0..=20 {
-                shell_points(l, s, hi, &mut pts);
-                for p in &pts {
-                    let d = (p.as_i64vec3() - l).abs().max_element();
-                    assert_eq!(d, s);
-                    assert!(seen.insert(*p), "{p} twice");
-                }
-            }
-            assert_eq!(seen.len(), 8 * 7 * 9);
+    let Some((b0, b1)) = ray_box(p, dir, bounds) else {
+        return 0.0;
+    };
+    let b1 = b1.min(dist);
+    let mut sum = 0.0;
+    // The occupancy's cells reach a cell beyond the density (its filter's reach); the box
+    // is tight, so each run is clipped to it.
+    occupancy.intervals(p, dir, b1, |t0, t1| {
+        let (t0, t1) = (t0.max(b0), t1.min(b1));
+        if t0 < t1 {
+            sum += sampler.integrate(p + dir * t0, p + dir * t1, step);
         }
-    }
+        true
+    });
+    sum
 }

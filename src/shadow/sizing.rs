@@ -1,61 +1,76 @@
-//! Shadow tables sized by accuracy rather than by a fixed 64³.
+//! Shadow tables sized by their measured accuracy, everywhere in the gas and not only on
+//! the whole.
 //!
 //! A table is a lattice of optical paths looked up trilinearly; where the gas has structure
-//! finer than the lattice (the smoke column is 2½ cells of a 64³ table across) the
-//! interpolated path is too small inside the gas and too large beside it, and the render's
-//! light is off by a few per cent (+2.1 % on the smoke column at 64³). The error falls
-//! with the table's spacing (+0.8 % at 96³, +0.4 % at 128³, +0.25 % at 192³), so the size
-//! can be chosen by measuring it.
+//! finer than the lattice the interpolated path is too small inside the gas and too large
+//! beside it. Averaged over the gas these errors partly cancel, so a rule that looks only
+//! at the mean accepts tables that leave dark bands along self-shadow edges (fog-knot at
+//! 64³: mean error 0.25 %, but 2.7 % in the 99th percentile of 8×8-pixel bins). This rule
+//! looks at both.
 //!
 //! ## The rule
 //!
-//! Start at [`START_RESOLUTION`] points per axis. Measure the table's error at
-//! [`PROBES`] fixed pseudo-random points spread over the cells that may hold density (the
-//! field's [`crate::occupancy::Occupancy`]: the gas's own support, not its whole box, so
-//! the estimate is not a few hundred points of smoke among thousands of empty ones): at
-//! each point with density ρ > 0
-//! that no surface hides from the light, the table's transmittance `e^{−τ·table(p)}`
-//! against the transmittance of a shadow ray marched from `p` at one voxel a step (what
-//! `--shadows traced` uses). The error is the density-weighted mean difference relative to
-//! the density-weighted mean transmittance,
+//! The reference is a shadow ray marched at one density voxel a step (what
+//! `--shadows traced` uses) from each of [`PROBES`] fixed pseudo-random points spread over
+//! the cells that may hold density (the field's [`crate::occupancy::Occupancy`]), computed
+//! once per light. Points where ρ = 0, or that a surface hides from the light (or whose
+//! lookup interpolates a hidden table point), are left out: the table's surface shadows
+//! are exact to one cell by design and shadow rays ignore surfaces.
 //!
-//! `|Σ ρ_i (T_table,i − T_ray,i)| / Σ ρ_i T_ray,i`,
+//! Cells are cubes of `c` density voxels, `c` from [`CANDIDATES`] (2 down to 1/√2; a
+//! point light's down to 1), the coarsest first. A table is accepted when both
+//! - the **mean** error, `|Σ ρ_i (T_table,i − T_ray,i)| / Σ ρ_i T_ray,i`, the relative
+//!   error of the light the gas scatters in a single-scattering render seen from
+//!   everywhere at once, is at most the tolerance (`render.shadow_tolerance`, 0.1 % by
+//!   default), and
+//! - the **local** error, the same ratio within bins of 8³ density voxels, its RMS over the
+//!   bins weighted by each bin's light `Σ ρ_i T_ray,i`, is at most [`LOCAL_FACTOR`] times
+//!   the tolerance;
 //!
-//! Points in a surface's shadow, or next to one (a table point the lookup interpolates is
-//! hidden), are left out: the table's surface shadows are exact to one cell by design
-//! ([`ShadowTable::build`]) and shadow rays ignore surfaces, so there the two
-//! differ by what they model, not by the table's resolution.
-//!
-//! which is the relative error of the light the gas scatters from that light in a
-//! single-scattering render seen from everywhere at once. While it exceeds the tolerance
-//! (`render.shadow_tolerance`, 0.1 % by default, so that renders land within 0.5 % of
-//! traced shadows), the resolution grows by half, up to [`MAX_AUTO_RESOLUTION`] and to
-//! no finer than one point a density voxel along the longest axis. The
-//! probes and the sums are in a fixed order, so the chosen size is the same for any number
+//! else the next, finer candidate is built from the same dense copy of the density. Below
+//! a voxel, a table still gains: a trilinear lookup's zero-mean error in the path is a
+//! bias in the light through the convex exponential (Jensen), about +0.2 % on the smoke
+//! column's render at one cell a voxel and +0.05 % at half.
+//! The probes and sums are in a fixed order, so the chosen size is the same for any number
 //! of threads.
 
-use glam::Vec3;
+use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
 use super::{ShadowTable, TableBuild, march_optical_path};
+use crate::field::DenseDensity;
 use crate::field::{DensityField, Sample};
 use crate::geometry::Occluder;
 use crate::light::Light;
-pub use crate::limits::{
-    AUTO_SHADOW_RESOLUTION_MAX as MAX_AUTO_RESOLUTION,
-    AUTO_SHADOW_RESOLUTION_START as START_RESOLUTION,
-};
 
 /// Points at which a table's error is measured.
 pub const PROBES: u32 = 8192;
 
-/// How the points per axis of a light's table are chosen.
+/// Cell sizes tried, in density voxels, coarsest first (a point light's finest is 1).
+pub const CANDIDATES: [f32; 4] = [
+    2.0,
+    std::f32::consts::SQRT_2,
+    1.0,
+    std::f32::consts::FRAC_1_SQRT_2,
+];
+
+/// The local (binned) error's bound as a multiple of the mean's: bins of 8³ voxels hold a
+/// few probes each, so their ratio is far noisier than an image's 8×8-pixel bins, each
+/// of which averages the light of many voxels along its rays.
+pub const LOCAL_FACTOR: f32 = 10.0;
+
+/// Density voxels per bin edge of the local error.
+const BIN_VOXELS: f32 = 8.0;
+
+/// How the size of a light's table is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum TableSize {
-    /// This many points per axis.
+    /// This many points along the longest axis of the table's box (cubic cells).
     Fixed(u32),
-    /// As few as keep the error under `tolerance` for extinction scale `extinction`
-    /// (see the module's rule).
+    /// Cubic cells of this many density voxels (the field's step).
+    Cell(f32),
+    /// The coarsest of [`CANDIDATES`] whose error is under `tolerance` for extinction
+    /// scale `extinction` (see the module's rule).
     Accurate {
         /// Largest relative error of the density-weighted transmittance.
         tolerance: f32,
@@ -64,85 +79,151 @@ pub enum TableSize {
     },
 }
 
+/// A probe of the reference: where, its density, its traced transmittance, its bin.
+struct Probe {
+    p: Vec3,
+    rho: f32,
+    ray: f32,
+    bin: IVec3,
+}
+
+/// A table's error against the probes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TableError {
+    /// The relative error of the density-weighted transmittance (the rule's mean error).
+    pub mean: f32,
+    /// The light-weighted RMS of the same ratio in bins of 8³ density voxels.
+    pub local: f32,
+}
+
 impl ShadowTable {
-    /// The smallest table of the module's rule: from [`START_RESOLUTION`] growing by half
-    /// until its error is under `tolerance` at extinction `extinction`.
+    /// The coarsest table of the module's rule.
     pub(super) fn build_accurate<F: DensityField>(
         field: &F,
+        dense: Option<&DenseDensity>,
         light: &Light,
         tolerance: f32,
         extinction: f32,
         how: &TableBuild<'_>,
     ) -> ShadowTable {
-        let cap = finest_useful(field);
-        let mut n = START_RESOLUTION.min(cap);
-        loop {
-            let table = Self::build_at(field, light, n, how);
-            let error = table.error(field, extinction, how.occluders);
-            if error <= tolerance || n >= cap {
+        let probes = probes(field, light, extinction, how.occluders);
+        let step = field.step().max(1e-6);
+        let mut last = None;
+        let finest = match light.shape {
+            // A point light's sweep covers its whole box: finer than a voxel costs more
+            // than it resolves.
+            crate::light::LightShape::Point { .. } => 1.0,
+            crate::light::LightShape::Sun { .. } => 0.0,
+        };
+        for c in CANDIDATES.into_iter().filter(|&c| c >= finest) {
+            let table = Self::build_at(field, dense, light, c * step, how);
+            let e = table.error_at(&probes, extinction, how.occluders);
+            if e.mean <= tolerance && e.local <= LOCAL_FACTOR * tolerance {
                 return table;
             }
-            n = (n + n.div_ceil(2)).min(cap);
+            last = Some(table);
         }
+        last.unwrap_or_else(|| Self::build_at(field, dense, light, step, how))
     }
 
-    /// The relative error of the density-weighted transmittance of this table against
-    /// shadow rays marched at one voxel a step (the module's rule), for extinction `tau`.
-    pub fn error<F: DensityField>(&self, field: &F, tau: f32, occluders: &dyn Occluder) -> f32 {
-        let bounds = field.bounds();
-        if bounds.is_empty() || !bounds.is_finite() {
-            return 0.0;
-        }
-        let step = field.step();
-        let light = self.light();
-        let points = probe_points(field);
-        let terms: Vec<(f64, f64)> = points
+    /// This table's errors (the module's rule) against shadow rays marched at one voxel a
+    /// step, for extinction `tau`.
+    pub fn error<F: DensityField>(
+        &self,
+        field: &F,
+        tau: f32,
+        occluders: &dyn Occluder,
+    ) -> TableError {
+        let probes = probes(field, self.light(), tau, occluders);
+        self.error_at(&probes, tau, occluders)
+    }
+
+    fn error_at(&self, probes: &[Probe], tau: f32, occluders: &dyn Occluder) -> TableError {
+        // Per probe: (bin, ρ·(T_table − T_ray), ρ·T_ray), in probe order.
+        let mut terms: Vec<(IVec3, f64, f64)> = probes
             .par_iter()
-            .map_init(
-                || field.sampler(),
-                |s, &p| {
-                    let rho = s.density(p);
-                    if rho.is_nan() || rho <= 0.0 {
-                        return (0.0, 0.0);
-                    }
-                    let (dir, dist) = light.toward(p);
-                    let reach = dist.min(bounds.size().length() * 4.0 + 1.0);
-                    if !occluders.is_empty()
-                        && (occluders.blocks(p, p + dir * reach).is_some()
-                            || self.in_surface_shadow(p))
-                    {
-                        return (0.0, 0.0);
-                    }
-                    let ray = (-tau * march_optical_path(s, p, light, &bounds, step)).exp();
-                    let table = self.transmittance(p, tau);
-                    let w = f64::from(rho);
-                    (w * f64::from(table - ray), w * f64::from(ray))
-                },
-            )
+            .filter_map(|q| {
+                if !occluders.is_empty() && self.in_surface_shadow(q.p) {
+                    return None;
+                }
+                // Where the table has no value the renderer traces the ray: no error.
+                let t = self.transmittance(q.p, tau).unwrap_or(q.ray);
+                let w = f64::from(q.rho);
+                Some((q.bin, w * f64::from(t - q.ray), w * f64::from(q.ray)))
+            })
             .collect();
         let (diff, total) = terms
             .iter()
-            .fold((0.0f64, 0.0f64), |(d, t), (a, b)| (d + a, t + b));
+            .fold((0.0f64, 0.0f64), |(d, t), (_, a, b)| (d + a, t + b));
         if total <= 0.0 {
-            0.0
-        } else {
-            (diff / total).abs() as f32
+            return TableError {
+                mean: 0.0,
+                local: 0.0,
+            };
+        }
+        // Bins in a fixed order (stable sort of the probe-ordered terms).
+        terms.sort_by_key(|(b, _, _)| (b.x, b.y, b.z));
+        let (mut sq, mut i) = (0.0f64, 0);
+        while i < terms.len() {
+            let bin = terms[i].0;
+            let (mut d, mut w) = (0.0f64, 0.0f64);
+            while i < terms.len() && terms[i].0 == bin {
+                d += terms[i].1;
+                w += terms[i].2;
+                i += 1;
+            }
+            if w > 0.0 {
+                sq += d * d / w;
+            }
+        }
+        TableError {
+            mean: (diff / total).abs() as f32,
+            local: (sq / total).sqrt() as f32,
         }
     }
 }
 
-/// The most points per axis worth having over `field`: one a voxel along the longest axis
-/// of its bounds (and the cell or two the table adds around them), within
-/// [`START_RESOLUTION`]..=[`MAX_AUTO_RESOLUTION`]. Finer cells than the density's own
-/// resolve nothing more.
-fn finest_useful<F: DensityField>(field: &F) -> u32 {
-    let voxels = field.bounds().size().max_element() / field.step().max(f32::MIN_POSITIVE);
-    let n = if voxels.is_finite() {
-        voxels.ceil() as u32 + 3
-    } else {
-        MAX_AUTO_RESOLUTION
-    };
-    n.clamp(START_RESOLUTION, MAX_AUTO_RESOLUTION)
+/// The reference at the [`PROBES`] points: each one with density and no surface between it
+/// and the light, with its traced transmittance for extinction `tau`.
+fn probes<F: DensityField>(
+    field: &F,
+    light: &Light,
+    tau: f32,
+    occluders: &dyn Occluder,
+) -> Vec<Probe> {
+    let bounds = field.bounds();
+    if bounds.is_empty() || !bounds.is_finite() {
+        return Vec::new();
+    }
+    let step = field.step();
+    let bin = BIN_VOXELS * step.max(1e-6);
+    probe_points(field)
+        .par_iter()
+        .map_init(
+            || field.sampler(),
+            |s, &p| {
+                let rho = s.density(p);
+                if rho.is_nan() || rho <= 0.0 {
+                    return None;
+                }
+                let (dir, dist) = light.toward(p);
+                let reach = dist.min(bounds.size().length() * 4.0 + 1.0);
+                if !occluders.is_empty() && occluders.blocks(p, p + dir * reach).is_some() {
+                    return None;
+                }
+                let path = march_optical_path(s, field.occupancy(), &bounds, p, light, step);
+                Some(Probe {
+                    p,
+                    rho,
+                    ray: (-tau * path).exp(),
+                    bin: (p / bin).floor().as_ivec3(),
+                })
+            },
+        )
+        .collect::<Vec<_>>()
+        .into_iter()
+        .flatten()
+        .collect()
 }
 
 /// The sizing's [`PROBES`] points: spread over the cells where the density may be (the

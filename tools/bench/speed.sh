@@ -6,7 +6,9 @@
 #  2. render of the same 129³ cube, 320×240, step and shadow step one voxel: gasvdb with
 #     traced shadows and with tables against OpenVDB's vdb_render (single scattering)
 #  3. writing the 256³ cube: gasvdb against pyopenvdb, blosc and zip, time and size
-#  4. shadow tables against the density for the default steam-teacup bake, and 128³/256³
+#  4. shadow tables against the density for every preset's default bake (and the whole
+#     bake against --no-shadows, the sidecar against the density file), the 24-frame
+#     smoke-column both ways, and steam-teacup's at 128 and 256 points
 #  5. peak memory of steam-teacup at 768 against its grid's memory
 #  6. evaluated / active voxels for every preset
 #
@@ -85,10 +87,26 @@ done
 # write alone of the same grid (its time from the blosc line above).
 whole=$(for _ in 1 2 3; do secs "$bin" bake "$out/cube.toml" --resolution 256 --no-shadows -q -o "$out/whole.vdb"; done | sort -g | head -1)
 printf 'whole bake of the 256³ cube (blosc) %.3f s, pyopenvdb write alone %.3f s: %s× its time\n' "$whole" "$py_blosc" "$(ratio "$whole" "$py_blosc")"
-echo "== 4. shadow tables against the density, every preset's default bake"
+echo "== 4. shadow tables against the density, every preset's default bake (issue 28)"
+# Whole process (wall time, best of three) with tables against --no-shadows, and the
+# sidecar's bytes against the density file's.
 for p in $("$bin" presets --json | json '" ".join(x["name"] for x in d)'); do
-  "$bin" bake "$p" --json -o "$out/t.vdb" | json '"%-16s density %.3f s, tables %.3f s (%d³), %.1f× the density" % ("'"$p"'", d["seconds"], d["shadow_seconds"], d["shadow_resolution"], d["shadow_seconds"] / d["seconds"])'
+  "$bin" bake "$p" --json -o "$out/t.vdb" > "$out/t.json"
+  with=$(for _ in 1 2 3; do secs "$bin" bake "$p" -q -o "$out/t.vdb"; done | sort -g | head -1)
+  without=$(for _ in 1 2 3; do secs "$bin" bake "$p" -q --no-shadows -o "$out/n.vdb"; done | sort -g | head -1)
+  json '"%-16s density %.3f s, tables %.3f s (%.1f× the density, cells of %.2f voxels, %d points)" % ("'"$p"'", d["seconds"], d["shadow_seconds"], d["shadow_seconds"] / d["seconds"], d["shadow_cell_voxels"], d["shadow_points"])' < "$out/t.json"
+  printf '%-16s whole bake %.3f s vs --no-shadows %.3f s: %s×; sidecar %d B vs density %d B: %s×\n' "$p" "$with" "$without" \
+    "$(ratio "$with" "$without")" "$(stat -c %s "$out/t.shadows.vdb")" "$(stat -c %s "$out/t.vdb")" \
+    "$(ratio "$(stat -c %s "$out/t.shadows.vdb")" "$(stat -c %s "$out/t.vdb")")"
 done
+echo "== 4a. the 24-frame smoke-column sequence, with tables and with --no-shadows"
+rm -rf "$out/seq" && mkdir -p "$out/seq"
+t_with=$(secs "$bin" bake smoke-column --frames 1-24 -q -o "$out/seq/w.####.vdb")
+t_without=$(secs "$bin" bake smoke-column --frames 1-24 --no-shadows -q -o "$out/seq/n.####.vdb")
+b_with=$(du -cb "$out"/seq/w.* | tail -1 | cut -f1); b_without=$(du -cb "$out"/seq/n.* | tail -1 | cut -f1)
+printf 'with tables %.2f s %d B, --no-shadows %.2f s %d B: %s× the time, %s× the bytes\n' "$t_with" "$b_with" "$t_without" "$b_without" \
+  "$(ratio "$t_with" "$t_without")" "$(ratio "$b_with" "$b_without")"
+rm -rf "$out/seq"
 echo "== 4b. shadow tables against the density (steam-teacup)"
 for r in "" "--shadow-resolution 128" "--shadow-resolution 256"; do
   "$bin" bake steam-teacup $r --json -o "$out/steam.vdb" | json '"%-24s density %.3f s, tables %.3f s (%.1f× the density)" % ("'"${r:-default (sized by accuracy)}"'", d["seconds"], d["shadow_seconds"], d["shadow_seconds"] / d["seconds"])'

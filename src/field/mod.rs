@@ -5,14 +5,53 @@
 use glam::Vec3;
 
 use crate::aabb::Aabb;
-use crate::grid::{BoxSampler, Grid};
+use glam::IVec3;
+
+use crate::grid::{BoxSampler, Grid, LEAF_DIM, Node};
+mod dense;
+
 use crate::occupancy::Occupancy;
 use crate::solid_space::GasObject;
+pub use dense::{DenseDensity, DenseSampler, MAX_CELLS as MAX_DENSE_CELLS};
 
 /// Something that gives densities at world points, with state (a leaf cache) of its own.
 pub trait Sample {
     /// The density at `p`.
     fn density(&mut self, p: Vec3) -> f32;
+
+    /// The sampler's own coordinates of world point `p`: an affine image of world space
+    /// (index space for a grid), so that a ray's points can be stepped there with one
+    /// transform per ray rather than one per sample.
+    #[inline]
+    fn local(&self, p: Vec3) -> Vec3 {
+        p
+    }
+
+    /// The density at local point `x` ([`local`](Self::local)).
+    #[inline]
+    fn density_local(&mut self, x: Vec3) -> f32 {
+        self.density(x)
+    }
+
+    /// `∫ρ ds` along the world segment `a → b` by the midpoint rule, in steps of at most
+    /// `step` (world units): the samples are taken in local coordinates, the endpoints
+    /// transformed once.
+    #[inline]
+    fn integrate(&mut self, a: Vec3, b: Vec3, step: f32) -> f32 {
+        let length = a.distance(b);
+        if length <= 0.0 || !length.is_finite() {
+            return 0.0;
+        }
+        let n = (length / step).ceil().clamp(1.0, 1e6) as u32;
+        let (la, lb) = (self.local(a), self.local(b));
+        let d = (lb - la) / n as f32;
+        let start = la + d * 0.5;
+        let mut sum = 0.0;
+        for i in 0..n {
+            sum += self.density_local(start + d * i as f32);
+        }
+        sum * (length / n as f32)
+    }
 }
 
 /// A density over world space, zero outside [`bounds`](Self::bounds).
@@ -34,6 +73,19 @@ pub trait DensityField: Sync {
     /// Where density may be: segments and rays through empty cells are skipped without
     /// sampling.
     fn occupancy(&self) -> &Occupancy;
+
+    /// A copy of the field on its own lattice, when it has one that is cheap to copy (a
+    /// grid's voxels, up to [`MAX_DENSE_CELLS`]); `None`: sample the field itself.
+    fn dense_copy(&self) -> Option<DenseDensity> {
+        None
+    }
+
+    /// Calls `f` with world boxes that together hold every point where the density (as
+    /// sampled, its filter's reach included) may be non-zero: a grid's leaves and tiles,
+    /// a model's occupied cells.
+    fn support(&self, f: &mut dyn FnMut(Aabb)) {
+        self.occupancy().each_box(f);
+    }
 }
 
 /// A baked grid as a field.
@@ -82,6 +134,16 @@ impl Sample for BoxSampler<'_> {
     fn density(&mut self, p: Vec3) -> f32 {
         self.sample_world(p)
     }
+
+    #[inline]
+    fn local(&self, p: Vec3) -> Vec3 {
+        self.to_index(p)
+    }
+
+    #[inline]
+    fn density_local(&mut self, x: Vec3) -> f32 {
+        self.sample_index(x)
+    }
 }
 
 impl DensityField for GridField<'_> {
@@ -104,6 +166,74 @@ impl DensityField for GridField<'_> {
 
     fn occupancy(&self) -> &Occupancy {
         &self.occupancy
+    }
+
+    /// The grid's voxels over its active box and one voxel of margin, unless that is more
+    /// than [`dense::MAX_CELLS`].
+    fn dense_copy(&self) -> Option<DenseDensity> {
+        let (lo, hi) = self.grid.tree.active_bbox()?;
+        let first = lo - IVec3::ONE;
+        let dims = (hi - lo + IVec3::splat(3)).as_uvec3();
+        if dims.as_u64vec3().element_product() > dense::MAX_CELLS {
+            return None;
+        }
+        let t = &self.grid.transform;
+        let inverse = t.linear().inverse();
+        let linear = inverse.as_mat3();
+        let translation = (-(inverse * t.translation()) - first.as_dvec3()).as_vec3();
+        let tree = &self.grid.tree;
+        let (ny, nz) = (dims.y as usize, dims.z as usize);
+        let mut values = vec![tree.background(); dims.x as usize * ny * nz];
+        let inside = |ijk: IVec3| {
+            let r = ijk - first;
+            (r.cmpge(IVec3::ZERO).all() && r.cmplt(dims.as_ivec3()).all())
+                .then(|| (r.x as usize * ny + r.y as usize) * nz + r.z as usize)
+        };
+        tree.visit_active_tiles(&mut |origin, log2, value| {
+            let size = 1i32 << log2;
+            let a = origin.max(first);
+            let b = (origin + IVec3::splat(size - 1)).min(first + dims.as_ivec3() - IVec3::ONE);
+            for x in a.x..=b.x {
+                for y in a.y..=b.y {
+                    if let (Some(i0), Some(i1)) =
+                        (inside(IVec3::new(x, y, a.z)), inside(IVec3::new(x, y, b.z)))
+                    {
+                        values[i0..=i1].fill(value);
+                    }
+                }
+            }
+        });
+        tree.visit_leaves(&mut |leaf| {
+            let o = leaf.origin();
+            for x in 0..LEAF_DIM {
+                for y in 0..LEAF_DIM {
+                    let row = &leaf.values[((x * LEAF_DIM + y) * LEAF_DIM) as usize..]
+                        [..LEAF_DIM as usize];
+                    for (z, v) in row.iter().enumerate() {
+                        if let Some(i) = inside(o + IVec3::new(x, y, z as i32)) {
+                            values[i] = *v;
+                        }
+                    }
+                }
+            }
+        });
+        let step = t.voxel_size().min_element() as f32;
+        DenseDensity::from_parts(linear, translation, step, dims, values)
+    }
+
+    fn support(&self, f: &mut dyn FnMut(Aabb)) {
+        let t = &self.grid.transform;
+        let mut emit = |lo: IVec3, hi: IVec3| {
+            // One voxel more on each side: the trilinear filter's reach.
+            let (a, b) = t.world_bounds(lo - IVec3::ONE, hi + IVec3::ONE);
+            f(Aabb::new(a.as_vec3(), b.as_vec3()));
+        };
+        self.grid.tree.visit_leaves(&mut |leaf| {
+            emit(leaf.origin(), leaf.origin() + IVec3::splat(LEAF_DIM - 1))
+        });
+        self.grid
+            .tree
+            .visit_active_tiles(&mut |o, log2, _| emit(o, o + IVec3::splat((1i32 << log2) - 1)));
     }
 }
 
@@ -168,21 +298,11 @@ impl DensityField for ModelField<'_> {
     }
 }
 
-/// `∫ρ ds` along the segment `a → b`, by the midpoint rule with steps of at most `step`.
+/// `∫ρ ds` along the segment `a → b`, by the midpoint rule with steps of at most `step`
+/// ([`Sample::integrate`]).
 #[inline]
 pub fn integrate_segment(s: &mut impl Sample, a: Vec3, b: Vec3, step: f32) -> f32 {
-    let length = a.distance(b);
-    if length <= 0.0 {
-        return 0.0;
-    }
-    let n = (length / step).ceil().clamp(1.0, 1e6) as u32;
-    let dt = length / n as f32;
-    let d = (b - a) / n as f32;
-    let mut sum = 0.0;
-    for i in 0..n {
-        sum += s.density(a + d * (i as f32 + 0.5));
-    }
-    sum * dt
+    s.integrate(a, b, step)
 }
 
 /// The parametric range `[t0, t1]` (t ≥ 0) in which the ray `o + t·d` lies inside `b`.
