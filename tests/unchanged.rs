@@ -8,6 +8,10 @@
 //! values, transform and gasvdb keys), so every density file moved; the sidecars, whose
 //! tables are built from those values and carry no digest of them, kept the digests of
 //! 1b7d0a3, which shows the values did not move.
+//!
+//! Recorded anew for issue 28: the sidecars' tables moved on purpose (sparse blocks, a
+//! sun's lattice in light space, cubic cells, point-light sweeps from a dense copy); every
+//! density file kept its digest, which shows the densities did not move.
 
 use std::path::Path;
 use std::process::Command;
@@ -27,26 +31,26 @@ const PRESETS: &[&str] = &[
 
 /// `bake NAME --resolution 40 --shadow-resolution 20`, and two frames of sequences.
 const SMALL: &[(&str, u64)] = &[
-    ("basic-gas-pow1.shadows.vdb", 0xd84b9b63b042bc9c),
+    ("basic-gas-pow1.shadows.vdb", 0x4fff43a5e0f513ee),
     ("basic-gas-pow1.vdb", 0x567dff49d2c05aa5),
-    ("basic-gas-pow2.shadows.vdb", 0x31a56bb2b7e9a776),
+    ("basic-gas-pow2.shadows.vdb", 0xd1439c63607662dc),
     ("basic-gas-pow2.vdb", 0xf900e6a56a1a74f6),
-    ("basic-gas-pow3.shadows.vdb", 0xa6b9d9da64b7c461),
+    ("basic-gas-pow3.shadows.vdb", 0xfc680714c617d3fb),
     ("basic-gas-pow3.vdb", 0x26a1048e7deb1fa8),
-    ("basic-gas-sine.shadows.vdb", 0xd6f13c59fa12d8a7),
+    ("basic-gas-sine.shadows.vdb", 0x4772a5153db246d0),
     ("basic-gas-sine.vdb", 0x8b53a1735272ca54),
-    ("patchy-fog.shadows.vdb", 0x3fba427f61e977b5),
+    ("patchy-fog.shadows.vdb", 0x5602a3132a4fa03f),
     ("patchy-fog.vdb", 0xeb1b7de5f84999a4),
     ("smoke-column.0007.vdb", 0xf999d6c477b626d0),
-    ("smoke-column.shadows.vdb", 0x972e193570f3da28),
+    ("smoke-column.shadows.vdb", 0x32dd41153a5e0749),
     ("smoke-column.vdb", 0xfb6ef4e5380a5623),
-    ("steam-plain.shadows.vdb", 0x8070b296748135ac),
+    ("steam-plain.shadows.vdb", 0x20976095d42e5d40),
     ("steam-plain.vdb", 0xd711a555ca666950),
-    ("steam-spherical.shadows.vdb", 0x0a2ce378cc83d9a3),
+    ("steam-spherical.shadows.vdb", 0x9b949c62a5987a4d),
     ("steam-spherical.vdb", 0xa77ab6506910e41f),
-    ("steam-teacup.0004.shadows.vdb", 0x123b78314c2293b0),
+    ("steam-teacup.0004.shadows.vdb", 0xd522582dc48c3660),
     ("steam-teacup.0004.vdb", 0xcf68b70cb2be6f0b),
-    ("steam-teacup.shadows.vdb", 0x658e0057f7dc48bc),
+    ("steam-teacup.shadows.vdb", 0x0c15c46798cbc9f5),
     ("steam-teacup.vdb", 0x822d2da25611ebde),
 ];
 

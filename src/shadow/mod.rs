@@ -245,10 +245,11 @@ impl ShadowTable {
         match how.size {
             TableSize::Fixed(n) => {
                 let cell = Self::cell_for_points(field, light, n);
-                Self::build_at(field, dense, light, cell, how)
+                // As many points as asked for: the job's memory budget has counted them.
+                Self::build_at(field, dense, light, cell, false, how)
             }
             TableSize::Cell(c) => {
-                Self::build_at(field, dense, light, c * field.step().max(1e-6), how)
+                Self::build_at(field, dense, light, c * field.step().max(1e-6), true, how)
             }
             TableSize::Accurate {
                 tolerance,
@@ -267,23 +268,25 @@ impl ShadowTable {
         (extent.max_element() / (n - 1) as f32).max(1e-6)
     }
 
-    /// The table with cubic cells of world size `cell`.
+    /// The table with cubic cells of world size `cell`; with `capped`, coarser where that
+    /// would span more than [`crate::limits::MAX_SHADOW_LATTICE`] points (a cell size
+    /// chosen from the density's voxels, over a tile of 4096³ of them).
     fn build_at<F: DensityField>(
         field: &F,
         dense: Option<&DenseDensity>,
         light: &Light,
         cell: f32,
+        capped: bool,
         how: &TableBuild<'_>,
     ) -> ShadowTable {
         let p = how.progress;
-        // No more lattice points than MAX_SHADOW_LATTICE: a coarser cell beyond.
         let extent = match light.shape {
             LightShape::Sun { direction } => sun::extent(field, direction),
             LightShape::Point { .. } => point::extent(field),
         };
         let points = |c: f32| ((extent / c).ceil() + 3.0).as_dvec3().element_product();
         let mut cell = cell;
-        while points(cell) > crate::limits::MAX_SHADOW_LATTICE as f64 {
+        while capped && points(cell) > crate::limits::MAX_SHADOW_LATTICE as f64 {
             cell *= 1.25;
         }
         let mut table = match (light.shape, dense) {

@@ -116,14 +116,14 @@ impl ShadowTable {
             crate::light::LightShape::Sun { .. } => 0.0,
         };
         for c in CANDIDATES.into_iter().filter(|&c| c >= finest) {
-            let table = Self::build_at(field, dense, light, c * step, how);
+            let table = Self::build_at(field, dense, light, c * step, true, how);
             let e = table.error_at(&probes, extinction, how.occluders);
             if e.mean <= tolerance && e.local <= LOCAL_FACTOR * tolerance {
                 return table;
             }
             last = Some(table);
         }
-        last.unwrap_or_else(|| Self::build_at(field, dense, light, step, how))
+        last.unwrap_or_else(|| Self::build_at(field, dense, light, step, true, how))
     }
 
     /// This table's errors (the module's rule) against shadow rays marched at one voxel a
