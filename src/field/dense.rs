@@ -114,6 +114,20 @@ impl DenseDensity {
         DenseSampler(self)
     }
 
+    /// Calls `f` with each lattice point whose value is not 0, x slowest.
+    pub fn for_each_nonzero(&self, mut f: impl FnMut(UVec3)) {
+        let (ny, nz) = (self.dims.y as usize, self.dims.z as usize);
+        for (n, v) in self.values.iter().enumerate() {
+            if *v != 0.0 {
+                f(UVec3::new(
+                    (n / (ny * nz)) as u32,
+                    (n / nz % ny) as u32,
+                    (n % nz) as u32,
+                ));
+            }
+        }
+    }
+
     /// The value at lattice point `ijk` (0 outside the lattice).
     pub fn value(&self, ijk: IVec3) -> f32 {
         if ijk.cmplt(IVec3::ZERO).any() || ijk.cmpge(self.dims.as_ivec3()).any() {

@@ -41,7 +41,7 @@ mod point;
 mod sizing;
 mod sun;
 
-pub use sizing::{CANDIDATES, LOCAL_FACTOR, PROBES, TableError, TableSize};
+pub use sizing::{CANDIDATES, LOCAL_FACTOR, PROBES, STALLED, TableError, TableSize};
 
 use glam::{IVec3, Mat3, UVec3, Vec3};
 use rayon::prelude::*;
@@ -146,22 +146,19 @@ pub(crate) struct Layout {
 impl Layout {
     /// A lattice of `dims` points placed by `transform`, with the blocks that `field`'s
     /// support needs marked: every block holding a corner of a cell the support reaches.
-    pub(crate) fn over<F: DensityField>(field: &F, transform: Transform, dims: UVec3) -> Layout {
+    /// With the field's dense copy the support is its non-zero voxels, each with the
+    /// trilinear filter's reach of one voxel (tight, even for a thin smoke in a rotated
+    /// lattice); else the field's support boxes.
+    pub(crate) fn over<F: DensityField>(
+        field: &F,
+        dense: Option<&DenseDensity>,
+        transform: Transform,
+        dims: UVec3,
+    ) -> Layout {
         let bdims = block_dims(dims);
         let mut stored = vec![false; bdims.x as usize * bdims.y as usize * bdims.z as usize];
         let top = dims.as_ivec3() - IVec3::ONE;
-        field.support(&mut |b: Aabb| {
-            let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
-            for c in 0..8 {
-                let p = Vec3::new(
-                    if c & 1 == 0 { b.min.x } else { b.max.x },
-                    if c & 2 == 0 { b.min.y } else { b.max.y },
-                    if c & 4 == 0 { b.min.z } else { b.max.z },
-                );
-                let x = transform.world_to_index(p.as_dvec3()).as_vec3();
-                lo = lo.min(x);
-                hi = hi.max(x);
-            }
+        let mut mark = |lo: Vec3, hi: Vec3| {
             if !(lo.is_finite() && hi.is_finite()) {
                 return;
             }
@@ -174,7 +171,37 @@ impl Layout {
                     stored[row + a.z as usize..=row + z.z as usize].fill(true);
                 }
             }
-        });
+        };
+        let to_table = transform.linear().inverse();
+        match dense {
+            Some(d) => {
+                // Dense index → table index, and the half extent of a voxel's ±1 reach.
+                let from_dense = d.linear().as_dmat3().inverse();
+                let m = (to_table * from_dense).as_mat3();
+                let b = (to_table
+                    * (from_dense * (-d.translation().as_dvec3()) - transform.translation()))
+                .as_vec3();
+                let h = m.x_axis.abs() + m.y_axis.abs() + m.z_axis.abs();
+                d.for_each_nonzero(|v| {
+                    let x = m * v.as_vec3() + b;
+                    mark(x - h, x + h);
+                });
+            }
+            None => field.support(&mut |b: Aabb| {
+                let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+                for c in 0..8 {
+                    let p = Vec3::new(
+                        if c & 1 == 0 { b.min.x } else { b.max.x },
+                        if c & 2 == 0 { b.min.y } else { b.max.y },
+                        if c & 4 == 0 { b.min.z } else { b.max.z },
+                    );
+                    let x = transform.world_to_index(p.as_dvec3()).as_vec3();
+                    lo = lo.min(x);
+                    hi = hi.max(x);
+                }
+                mark(lo, hi)
+            }),
+        }
         Layout {
             transform,
             dims,
@@ -290,11 +317,19 @@ impl ShadowTable {
             cell *= 1.25;
         }
         let mut table = match (light.shape, dense) {
-            (LightShape::Sun { direction }, Some(d)) => {
-                sun::build(field, &|| d.sampler(), d.step(), light, direction, cell, p)
-            }
+            (LightShape::Sun { direction }, Some(d)) => sun::build(
+                field,
+                Some(d),
+                &|| d.sampler(),
+                d.step(),
+                light,
+                direction,
+                cell,
+                p,
+            ),
             (LightShape::Sun { direction }, None) => sun::build(
                 field,
+                None,
                 &|| field.sampler(),
                 field.step(),
                 light,
@@ -302,11 +337,19 @@ impl ShadowTable {
                 cell,
                 p,
             ),
-            (LightShape::Point { position }, Some(d)) => {
-                point::build(field, &|| d.sampler(), d.step(), light, position, cell, p)
-            }
+            (LightShape::Point { position }, Some(d)) => point::build(
+                field,
+                Some(d),
+                &|| d.sampler(),
+                d.step(),
+                light,
+                position,
+                cell,
+                p,
+            ),
             (LightShape::Point { position }, None) => point::build(
                 field,
+                None,
                 &|| field.sampler(),
                 field.step(),
                 light,
@@ -367,37 +410,42 @@ impl ShadowTable {
         }
     }
 
-    /// Marks the points that surfaces hide from the light. Within one table cell of the
-    /// surface a point counts as lit, so that gas lying on a surface is not darkened by the
-    /// table points just under it (the cost: a leak of light one cell deep behind a wall).
+    /// Marks the points that surfaces hide from the light, tested in groups of 2³ table
+    /// points: the segment from the group's centre to the light decides for all eight
+    /// (a table's cells are a voxel or two, so surface shadows stay sharp to a few voxels,
+    /// at an eighth of the segment tests). Within a group's reach of the surface a point
+    /// counts as lit, so that gas lying on a surface is not darkened by the table points
+    /// just under it (the cost: a leak of light a group deep behind a wall).
     fn occlude(&mut self, occluders: &dyn Occluder) {
         if occluders.is_empty() {
             return;
         }
-        let slack = self.transform.voxel_size().max_element() as f32;
+        let cell = self.transform.voxel_size().max_element() as f32;
+        let slack = 2.0 * cell;
         let reach = {
-            let d = self.dims.as_vec3() * slack;
+            let d = self.dims.as_vec3() * cell;
             d.length() * 4.0 + 1.0
         };
         let origins: Vec<UVec3> = (0..self.blocks.len())
             .filter(|&i| self.blocks[i] != ABSENT)
             .map(|i| block_coord(self.bdims, i) * LEAF_DIM as u32)
             .collect();
-        let (transform, light, dims) = (&self.transform, &self.light, self.dims);
+        let (transform, light) = (&self.transform, &self.light);
         self.leaves
             .par_iter_mut()
             .zip(origins.par_iter())
             .for_each(|(values, origin)| {
-                for (n, v) in values.iter_mut().enumerate() {
-                    let ijk = *origin + local_coord(n);
-                    if ijk.cmpge(dims).any() {
-                        continue;
-                    }
-                    let p = transform.index_to_world(ijk.as_dvec3()).as_vec3();
+                for g in 0..64u32 {
+                    let corner = UVec3::new(g >> 4, (g >> 2) & 3, g & 3) * 2;
+                    let centre = (*origin + corner).as_dvec3() + 0.5;
+                    let p = transform.index_to_world(centre).as_vec3();
                     let (dir, dist) = light.toward(p);
                     let end = p + dir * dist.min(reach);
                     if occluders.blocks(p, end).is_some_and(|t| t > slack) {
-                        *v = OPAQUE_PATH;
+                        for n in 0..8u32 {
+                            let d = UVec3::new(n >> 2, (n >> 1) & 1, n & 1);
+                            values[local_offset(corner + d)] = OPAQUE_PATH;
+                        }
                     }
                 }
             });

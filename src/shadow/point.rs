@@ -12,6 +12,7 @@ use rayon::prelude::*;
 
 use super::{Layout, SWEEP_STRIDE, ShadowTable, exit_integral, other_axes};
 use crate::aabb::Aabb;
+use crate::field::DenseDensity;
 use crate::field::{DensityField, Sample};
 use crate::grid::{LEAF_DIM, LEAF_SIZE, Transform};
 use crate::light::Light;
@@ -123,11 +124,13 @@ impl Lattice {
 }
 
 /// The point-light table of `light` at `position` over `field` with cubic cells of world
-/// size `cell`, its densities from samplers `make` gives (of the dense copy, or of the
+/// size `cell` over the blocks `coverage` (the dense copy) or the support needs, its
+/// densities from samplers `make` gives (of the dense copy, or of the
 /// field) at steps of `step`.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn build<F: DensityField, S: Sample>(
     field: &F,
+    coverage: Option<&DenseDensity>,
     make: &(dyn Fn() -> S + Sync),
     step: f32,
     light: &Light,
@@ -183,7 +186,7 @@ pub(super) fn build<F: DensityField, S: Sample>(
     }
     let linear = DMat3::from_diagonal(DVec3::splat(f64::from(cell)));
     let transform = Transform::affine(linear, origin.as_dvec3());
-    let layout = Layout::over(field, transform, dims);
+    let layout = Layout::over(field, coverage, transform, dims);
     let blocks: Vec<[f32; LEAF_SIZE]> = layout
         .stored_blocks()
         .par_iter()

@@ -27,7 +27,9 @@
 //!   bins weighted by each bin's light `Σ ρ_i T_ray,i`, is at most [`LOCAL_FACTOR`] times
 //!   the tolerance;
 //!
-//! else the next, finer candidate is built from the same dense copy of the density. Below
+//! else the next, finer candidate is built from the same dense copy of the density — unless
+//! it gained less than a fifth on both errors ([`STALLED`]): then the coarser one is kept,
+//! its error being the method's floor rather than the cells'. Below
 //! a voxel, a table still gains: a trilinear lookup's zero-mean error in the path is a
 //! bias in the light through the convex exponential (Jensen), about +0.2 % on the smoke
 //! column's render at one cell a voxel and +0.05 % at half.
@@ -58,6 +60,10 @@ pub const CANDIDATES: [f32; 4] = [
 /// few probes each, so their ratio is far noisier than an image's 8×8-pixel bins, each
 /// of which averages the light of many voxels along its rays.
 pub const LOCAL_FACTOR: f32 = 10.0;
+
+/// A finer candidate whose mean and local errors are both above this fraction of the last
+/// one's ends the search with the last one.
+pub const STALLED: f32 = 0.8;
 
 /// Density voxels per bin edge of the local error.
 const BIN_VOXELS: f32 = 8.0;
@@ -108,7 +114,7 @@ impl ShadowTable {
     ) -> ShadowTable {
         let probes = probes(field, light, extinction, how.occluders);
         let step = field.step().max(1e-6);
-        let mut last = None;
+        let mut last: Option<(ShadowTable, TableError)> = None;
         let finest = match light.shape {
             // A point light's sweep covers its whole box: finer than a voxel costs more
             // than it resolves.
@@ -121,9 +127,19 @@ impl ShadowTable {
             if e.mean <= tolerance && e.local <= LOCAL_FACTOR * tolerance {
                 return table;
             }
-            last = Some(table);
+            // Finer cells that gain little (an error floor of the method, not of the
+            // resolution, as a point light's sweep reaches) are not worth their cost.
+            if let Some((previous, p)) = last.take() {
+                if e.mean > STALLED * p.mean && e.local > STALLED * p.local {
+                    return previous;
+                }
+            }
+            last = Some((table, e));
         }
-        last.unwrap_or_else(|| Self::build_at(field, dense, light, step, true, how))
+        match last {
+            Some((table, _)) => table,
+            None => Self::build_at(field, dense, light, step, true, how),
+        }
     }
 
     /// This table's errors (the module's rule) against shadow rays marched at one voxel a

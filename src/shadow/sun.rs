@@ -16,6 +16,7 @@ use rayon::prelude::*;
 
 use super::{Layout, ShadowTable};
 use crate::aabb::Aabb;
+use crate::field::DenseDensity;
 use crate::field::{DensityField, Sample};
 use crate::grid::{LEAF_DIM, LEAF_SIZE, Transform};
 use crate::light::Light;
@@ -63,11 +64,13 @@ pub(super) fn extent<F: DensityField>(field: &F, w: Vec3) -> Vec3 {
 }
 
 /// The sun table of `light` (travelling along `w`) over `field` with cubic cells of world
-/// size `cell`, its densities from samplers `make` gives (of the dense copy, or of the
+/// size `cell` over the blocks `coverage` (the dense copy) or the support needs, its
+/// densities from samplers `make` gives (of the dense copy, or of the
 /// field) at steps of at most `step`.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn build<F: DensityField, S: Sample>(
     field: &F,
+    coverage: Option<&DenseDensity>,
     make: &(dyn Fn() -> S + Sync),
     step: f32,
     light: &Light,
@@ -88,7 +91,7 @@ pub(super) fn build<F: DensityField, S: Sample>(
     );
     let translation: DVec3 = (e1 * origin_l.x + e2 * origin_l.y + w * origin_l.z).as_dvec3();
     let transform = Transform::affine(linear, translation);
-    let layout = Layout::over(field, transform, dims);
+    let layout = Layout::over(field, coverage, transform, dims);
     let blocks = layout.stored_blocks();
     progress.phase(
         &format!(
