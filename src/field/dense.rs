@@ -114,16 +114,26 @@ impl DenseDensity {
         DenseSampler(self)
     }
 
-    /// Calls `f` with each lattice point whose value is not 0, x slowest.
-    pub fn for_each_nonzero(&self, mut f: impl FnMut(UVec3)) {
+    /// Calls `f(first, last)` for each run of lattice points along z whose values are not
+    /// 0 (both ends included), x slowest.
+    pub fn for_each_nonzero_run(&self, mut f: impl FnMut(UVec3, UVec3)) {
         let (ny, nz) = (self.dims.y as usize, self.dims.z as usize);
-        for (n, v) in self.values.iter().enumerate() {
-            if *v != 0.0 {
-                f(UVec3::new(
-                    (n / (ny * nz)) as u32,
-                    (n / nz % ny) as u32,
-                    (n % nz) as u32,
-                ));
+        for (r, row) in self.values.chunks_exact(nz.max(1)).enumerate() {
+            let (x, y) = ((r / ny) as u32, (r % ny) as u32);
+            let mut k = 0;
+            while k < nz {
+                if row[k] == 0.0 {
+                    k += 1;
+                    continue;
+                }
+                let start = k;
+                while k < nz && row[k] != 0.0 {
+                    k += 1;
+                }
+                f(
+                    UVec3::new(x, y, start as u32),
+                    UVec3::new(x, y, (k - 1) as u32),
+                );
             }
         }
     }

@@ -182,9 +182,10 @@ impl Layout {
                     * (from_dense * (-d.translation().as_dvec3()) - transform.translation()))
                 .as_vec3();
                 let h = m.x_axis.abs() + m.y_axis.abs() + m.z_axis.abs();
-                d.for_each_nonzero(|v| {
-                    let x = m * v.as_vec3() + b;
-                    mark(x - h, x + h);
+                // A run of voxels along z: the box of its two ends' reaches.
+                d.for_each_nonzero_run(|first, last| {
+                    let (x0, x1) = (m * first.as_vec3() + b, m * last.as_vec3() + b);
+                    mark(x0.min(x1) - h, x0.max(x1) + h);
                 });
             }
             None => field.support(&mut |b: Aabb| {

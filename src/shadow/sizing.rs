@@ -18,7 +18,7 @@
 //! are exact to one cell by design and shadow rays ignore surfaces.
 //!
 //! Cells are cubes of `c` density voxels, `c` from [`CANDIDATES`] (2 down to 1/√2; a
-//! point light's down to 1), the coarsest first. A table is accepted when both
+//! point light's down to √2), the coarsest first. A table is accepted when both
 //! - the **mean** error, `|Σ ρ_i (T_table,i − T_ray,i)| / Σ ρ_i T_ray,i`, the relative
 //!   error of the light the gas scatters in a single-scattering render seen from
 //!   everywhere at once, is at most the tolerance (`render.shadow_tolerance`, 0.1 % by
@@ -48,7 +48,7 @@ use crate::light::Light;
 /// Points at which a table's error is measured.
 pub const PROBES: u32 = 8192;
 
-/// Cell sizes tried, in density voxels, coarsest first (a point light's finest is 1).
+/// Cell sizes tried, in density voxels, coarsest first (a point light's finest is √2).
 pub const CANDIDATES: [f32; 4] = [
     2.0,
     std::f32::consts::SQRT_2,
@@ -112,13 +112,15 @@ impl ShadowTable {
         extinction: f32,
         how: &TableBuild<'_>,
     ) -> ShadowTable {
-        let probes = probes(field, light, extinction, how.occluders);
+        let probes = probes(field, dense, light, extinction, how.occluders);
         let step = field.step().max(1e-6);
         let mut last: Option<(ShadowTable, TableError)> = None;
         let finest = match light.shape {
-            // A point light's sweep covers its whole box: finer than a voxel costs more
-            // than it resolves.
-            crate::light::LightShape::Point { .. } => 1.0,
+            // A point light's sweep covers its whole box, and its error has a floor of its
+            // own (the stride's interpolations): steam-plain's fill renders the same at
+            // cells of √2 voxels as at 1 (8×8 bins 0.16 % RMS either way), at a third of
+            // the points.
+            crate::light::LightShape::Point { .. } => std::f32::consts::SQRT_2,
             crate::light::LightShape::Sun { .. } => 0.0,
         };
         for c in CANDIDATES.into_iter().filter(|&c| c >= finest) {
@@ -150,7 +152,13 @@ impl ShadowTable {
         tau: f32,
         occluders: &dyn Occluder,
     ) -> TableError {
-        let probes = probes(field, self.light(), tau, occluders);
+        let probes = probes(
+            field,
+            field.dense_copy().as_ref(),
+            self.light(),
+            tau,
+            occluders,
+        );
         self.error_at(&probes, tau, occluders)
     }
 
@@ -200,9 +208,24 @@ impl ShadowTable {
 }
 
 /// The reference at the [`PROBES`] points: each one with density and no surface between it
-/// and the light, with its traced transmittance for extinction `tau`.
+/// and the light, with its traced transmittance for extinction `tau`, sampled from the
+/// dense copy when there is one (the same values as the field's, read faster).
 fn probes<F: DensityField>(
     field: &F,
+    dense: Option<&DenseDensity>,
+    light: &Light,
+    tau: f32,
+    occluders: &dyn Occluder,
+) -> Vec<Probe> {
+    match dense {
+        Some(d) => probes_with(field, &|| d.sampler(), light, tau, occluders),
+        None => probes_with(field, &|| field.sampler(), light, tau, occluders),
+    }
+}
+
+fn probes_with<F: DensityField, S: Sample>(
+    field: &F,
+    make: &(dyn Fn() -> S + Sync),
     light: &Light,
     tau: f32,
     occluders: &dyn Occluder,
@@ -215,27 +238,24 @@ fn probes<F: DensityField>(
     let bin = BIN_VOXELS * step.max(1e-6);
     probe_points(field)
         .par_iter()
-        .map_init(
-            || field.sampler(),
-            |s, &p| {
-                let rho = s.density(p);
-                if rho.is_nan() || rho <= 0.0 {
-                    return None;
-                }
-                let (dir, dist) = light.toward(p);
-                let reach = dist.min(bounds.size().length() * 4.0 + 1.0);
-                if !occluders.is_empty() && occluders.blocks(p, p + dir * reach).is_some() {
-                    return None;
-                }
-                let path = march_optical_path(s, field.occupancy(), &bounds, p, light, step);
-                Some(Probe {
-                    p,
-                    rho,
-                    ray: (-tau * path).exp(),
-                    bin: (p / bin).floor().as_ivec3(),
-                })
-            },
-        )
+        .map_init(make, |s, &p| {
+            let rho = s.density(p);
+            if rho.is_nan() || rho <= 0.0 {
+                return None;
+            }
+            let (dir, dist) = light.toward(p);
+            let reach = dist.min(bounds.size().length() * 4.0 + 1.0);
+            if !occluders.is_empty() && occluders.blocks(p, p + dir * reach).is_some() {
+                return None;
+            }
+            let path = march_optical_path(s, field.occupancy(), &bounds, p, light, step);
+            Some(Probe {
+                p,
+                rho,
+                ray: (-tau * path).exp(),
+                bin: (p / bin).floor().as_ivec3(),
+            })
+        })
         .collect::<Vec<_>>()
         .into_iter()
         .flatten()
