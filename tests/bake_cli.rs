@@ -413,6 +413,11 @@ fn compare_and_export_commands() {
             .arg("60"),
     );
     assert!(o.status.success() && text(&o.stdout).contains("4x4 bins"));
+    assert!(
+        text(&o.stdout).contains("8x8 bins, relative luminance difference: RMS 0.000 %"),
+        "{}",
+        text(&o.stdout)
+    );
     let o = output(
         gasvdb()
             .arg("compare")

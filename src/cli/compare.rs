@@ -47,6 +47,7 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
     let full = compare(&a, &b).map_err(|e| CliError::bad_input(e.to_string()))?;
     let bin = compare(&binned(&a, BIN), &binned(&b, BIN))
         .map_err(|e| CliError::bad_input(e.to_string()))?;
+    let local = gasvdb::local_difference(&a, &b).map_err(|e| CliError::bad_input(e.to_string()))?;
     if args.json {
         let figures = |m: &gasvdb::Difference| json!({ "rmse": m.rmse, "psnr": finite(m.psnr), "mean_ratio": finite(m.mean_ratio) });
         output::json(&json!({
@@ -55,6 +56,12 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
             "pixels": figures(&full),
             "bins": figures(&bin),
             "bin": BIN,
+            "local": json!({
+                "bin": gasvdb::LOCAL_BIN,
+                "relative_rms": local.rms,
+                "relative_p99": local.p99,
+                "bins": local.bins,
+            }),
         }))?;
     } else {
         output::line(format!(
@@ -71,6 +78,13 @@ pub fn run(args: &CompareArgs) -> Result<(), CliError> {
             bin.rmse,
             bin.psnr,
             bin.mean_ratio
+        ))?;
+        output::line(format!(
+            "{l}x{l} bins, relative luminance difference: RMS {:.3} %, 99th percentile {:.3} % ({} bins of at least 1 % of the brightest)",
+            local.rms * 100.0,
+            local.p99 * 100.0,
+            local.bins,
+            l = gasvdb::LOCAL_BIN
         ))?;
     }
     if let Some(path) = &args.diff {

@@ -52,7 +52,8 @@ pub struct Cli {
 pub enum Command {
     /// Bake a preset's gas into a sparse grid and write it as a .vdb file.
     Bake(bake::BakeArgs),
-    /// Compare two EXR images: RMSE, PSNR and mean-luminance ratio, plain and 4×4-binned.
+    /// Compare two EXR images: RMSE, PSNR and mean-luminance ratio, plain and 4×4-binned, and
+    /// the relative difference of 8×8-pixel bins (RMS and 99th percentile).
     Compare(compare::CompareArgs),
     /// Export a preset or .vdb file to another renderer's scene format.
     #[command(subcommand)]
