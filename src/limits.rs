@@ -16,7 +16,7 @@
 //! | [`MAX_EXTINCTION`] | 10⁶ | τ per world unit per unit density |
 //! | [`MAX_RADIANCE`] | 10⁹ | light intensities, ambient, background and colours |
 //! | [`MIN_SHADOW_RESOLUTION`]..[`MAX_SHADOW_RESOLUTION`] | 2 to 1024 | shadow-table points per axis |
-//! | [`AUTO_SHADOW_RESOLUTION_START`]..[`AUTO_SHADOW_RESOLUTION_MAX`] | 64 to 256 | points per axis of a table sized by accuracy (`render.shadow_tolerance`, 0 < tolerance < 1) |
+//! | [`AUTO_SHADOW_RESOLUTION_MAX`] | 256 | points per axis a table sized by accuracy (`render.shadow_tolerance`, 0 < tolerance < 1) is budgeted at |
 //! | [`MAX_IMAGE_SIDE`], [`MAX_PIXELS`] | 16384, 2²⁶ | image width or height, and pixels |
 //! | [`MAX_SPP`] | 65536 | samples per pixel |
 //! | [`MAX_SHARDS`] | 4096 | parts of one frame's sharded bake (`bake --shard K/N`) |
@@ -56,9 +56,7 @@ pub const MAX_DENSITY: f32 = 1.0e6;
 pub const MAX_EXTINCTION: f32 = 1.0e6;
 /// Largest light intensity, ambient, background or colour component.
 pub const MAX_RADIANCE: f32 = 1.0e9;
-/// Points per axis a table sized by accuracy starts at.
-pub const AUTO_SHADOW_RESOLUTION_START: u32 = 64;
-/// Most points per axis a table sized by accuracy grows to.
+/// Points per axis a table sized by accuracy is budgeted at (its stored blocks are fewer).
 pub const AUTO_SHADOW_RESOLUTION_MAX: u32 = 256;
 /// Default tolerance of a table sized by accuracy: the relative error of the
 /// density-weighted transmittance toward its light.

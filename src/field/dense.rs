@@ -10,7 +10,7 @@
 #[cfg(doc)]
 use super::DensityField;
 use super::Sample;
-use glam::{IVec3, Mat3, UVec3, Vec3};
+use glam::{Mat3, UVec3, Vec3};
 
 /// Most cells a copy holds (256 MiB of f32); a larger field is copied coarser.
 pub const MAX_CELLS: u64 = 1 << 26;
@@ -28,17 +28,6 @@ pub struct DenseDensity {
 }
 
 impl DenseDensity {
-    /// No density anywhere.
-    pub fn empty() -> DenseDensity {
-        DenseDensity {
-            linear: Mat3::IDENTITY,
-            translation: Vec3::ZERO,
-            step: 1.0,
-            dims: UVec3::ZERO,
-            values: Vec::new(),
-        }
-    }
-
     /// A copy from its parts: `world_to_index` as a linear part and translation, the world
     /// step of one lattice cell, the lattice's dims and its values (x slowest). The values
     /// on the lattice's outer layer must be those outside the data (the density's
@@ -137,15 +126,6 @@ impl DenseDensity {
             }
         }
     }
-
-    /// The value at lattice point `ijk` (0 outside the lattice).
-    pub fn value(&self, ijk: IVec3) -> f32 {
-        if ijk.cmplt(IVec3::ZERO).any() || ijk.cmpge(self.dims.as_ivec3()).any() {
-            return 0.0;
-        }
-        let u = ijk.as_uvec3();
-        self.values[((u.x * self.dims.y + u.y) * self.dims.z + u.z) as usize]
-    }
 }
 
 /// Samples a [`DenseDensity`].
@@ -174,6 +154,7 @@ mod tests {
     use super::*;
     use crate::field::{DensityField, GridField};
     use crate::grid::{Grid, Transform};
+    use glam::IVec3;
 
     #[test]
     fn a_grids_copy_samples_as_the_grid_does() {

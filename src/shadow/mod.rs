@@ -317,44 +317,14 @@ impl ShadowTable {
         while capped && points(cell) > crate::limits::MAX_SHADOW_LATTICE as f64 {
             cell *= 1.25;
         }
-        let mut table = match (light.shape, dense) {
-            (LightShape::Sun { direction }, Some(d)) => sun::build(
-                field,
-                Some(d),
-                &|| d.sampler(),
-                d.step(),
-                light,
-                direction,
-                cell,
-                p,
-            ),
-            (LightShape::Sun { direction }, None) => sun::build(
+        let mut table = match dense {
+            Some(d) => Self::build_shape(field, Some(d), &|| d.sampler(), d.step(), light, cell, p),
+            None => Self::build_shape(
                 field,
                 None,
                 &|| field.sampler(),
                 field.step(),
                 light,
-                direction,
-                cell,
-                p,
-            ),
-            (LightShape::Point { position }, Some(d)) => point::build(
-                field,
-                Some(d),
-                &|| d.sampler(),
-                d.step(),
-                light,
-                position,
-                cell,
-                p,
-            ),
-            (LightShape::Point { position }, None) => point::build(
-                field,
-                None,
-                &|| field.sampler(),
-                field.step(),
-                light,
-                position,
                 cell,
                 p,
             ),
@@ -362,6 +332,28 @@ impl ShadowTable {
         table.source = how.source;
         table.occlude(how.occluders);
         table
+    }
+
+    /// The sun's or the point light's table, its densities from samplers `make` gives at
+    /// steps of `step`, over the blocks `coverage` (the dense copy) or the support needs.
+    #[allow(clippy::too_many_arguments)]
+    fn build_shape<F: DensityField, S: Sample>(
+        field: &F,
+        coverage: Option<&DenseDensity>,
+        make: &(dyn Fn() -> S + Sync),
+        step: f32,
+        light: &Light,
+        cell: f32,
+        progress: &dyn Progress,
+    ) -> ShadowTable {
+        match light.shape {
+            LightShape::Sun { direction } => sun::build(
+                field, coverage, make, step, light, direction, cell, progress,
+            ),
+            LightShape::Point { position } => {
+                point::build(field, coverage, make, step, light, position, cell, progress)
+            }
+        }
     }
 
     /// A table of `layout` with the values of the stored blocks, in the layout's block
