@@ -12,6 +12,11 @@
 //! Recorded anew for issue 28: the sidecars' tables moved on purpose (sparse blocks, a
 //! sun's lattice in light space, cubic cells, point-light sweeps from a dense copy); every
 //! density file kept its digest, which shows the densities did not move.
+//!
+//! Recorded anew for issue 34: the sidecars of the presets with surfaces (patchy-fog and
+//! the steam's) moved, because a surface's shadow no longer marks the slots of a block
+//! past the lattice's edge (which the file never stored, so their tables failed their own
+//! digests when read back); every density file and every other sidecar kept its digest.
 
 use std::path::Path;
 use std::process::Command;
@@ -39,18 +44,18 @@ const SMALL: &[(&str, u64)] = &[
     ("basic-gas-pow3.vdb", 0x26a1048e7deb1fa8),
     ("basic-gas-sine.shadows.vdb", 0xa2946a3723f11ea8),
     ("basic-gas-sine.vdb", 0x8b53a1735272ca54),
-    ("patchy-fog.shadows.vdb", 0xc0016acfaef93854),
+    ("patchy-fog.shadows.vdb", 0x3d77f48d86e4fa26),
     ("patchy-fog.vdb", 0xeb1b7de5f84999a4),
     ("smoke-column.0007.vdb", 0xf999d6c477b626d0),
     ("smoke-column.shadows.vdb", 0x8f3fa40c5e227226),
     ("smoke-column.vdb", 0xfb6ef4e5380a5623),
-    ("steam-plain.shadows.vdb", 0x952adc47cffc16a1),
+    ("steam-plain.shadows.vdb", 0xb04caa8cc8052b44),
     ("steam-plain.vdb", 0xd711a555ca666950),
-    ("steam-spherical.shadows.vdb", 0x1e504d7b762938f8),
+    ("steam-spherical.shadows.vdb", 0x65b837977937db67),
     ("steam-spherical.vdb", 0xa77ab6506910e41f),
-    ("steam-teacup.0004.shadows.vdb", 0xf710765d0a23a86c),
+    ("steam-teacup.0004.shadows.vdb", 0x4b2c2bfccf300954),
     ("steam-teacup.0004.vdb", 0xcf68b70cb2be6f0b),
-    ("steam-teacup.shadows.vdb", 0xe09368232e9888f9),
+    ("steam-teacup.shadows.vdb", 0x6088cb96ce0d5dfb),
     ("steam-teacup.vdb", 0x822d2da25611ebde),
 ];
 

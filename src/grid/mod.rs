@@ -20,6 +20,7 @@ pub use leaf::{LEAF_DIM, LEAF_LOG2_DIM, LEAF_SIZE, Leaf, LeafMask};
 pub use mask::BitMask;
 pub use node::Node;
 pub use sampler::BoxSampler;
+pub(crate) use sampler::trilinear;
 pub use transform::{MapKind, Transform, voxel_center};
 pub use tree::{Accessor, ROOT_TILE_LOG2_DIM, RootEntry, Tree};
 pub use value::Value;

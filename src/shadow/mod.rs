@@ -50,6 +50,7 @@ use crate::aabb::Aabb;
 use crate::field::DenseDensity;
 use crate::field::{DensityField, Sample, ray_box};
 use crate::geometry::{NoOccluders, Occluder};
+use crate::grid::trilinear;
 use crate::grid::{Grid, LEAF_DIM, LEAF_LOG2_DIM, LEAF_SIZE, Leaf, Transform};
 use crate::light::{Light, LightShape};
 use crate::limits::MAX_SHADOW_RESOLUTION as MAX_RESOLUTION;
@@ -65,6 +66,10 @@ pub const SWEEP_STRIDE: u32 = 4;
 /// Optical path stored for table points that a surface hides from the light: far beyond
 /// any gas's, so that `exp(−τ·value)` is 0 for every τ a render uses.
 pub const OPAQUE_PATH: f32 = 1.0e3;
+
+/// The largest spread of the transmittances of a cell's eight table points for which a
+/// lookup inside it is used ([`ShadowTable::transmittance`]); past it the ray is traced.
+pub const TRUSTED_SPREAD: f32 = 0.02;
 
 /// Marks a block of the lattice that is not stored.
 const ABSENT: u32 = u32::MAX;
@@ -423,7 +428,7 @@ impl ShadowTable {
             .filter(|&i| self.blocks[i] != ABSENT)
             .map(|i| block_coord(self.bdims, i) * LEAF_DIM as u32)
             .collect();
-        let (transform, light) = (&self.transform, &self.light);
+        let (transform, light, dims) = (&self.transform, &self.light, self.dims);
         self.leaves
             .par_iter_mut()
             .zip(origins.par_iter())
@@ -437,7 +442,11 @@ impl ShadowTable {
                     if occluders.blocks(p, end).is_some_and(|t| t > slack) {
                         for n in 0..8u32 {
                             let d = UVec3::new(n >> 2, (n >> 1) & 1, n & 1);
-                            values[local_offset(corner + d)] = OPAQUE_PATH;
+                            // Only the lattice's points: a block's slots past its edge
+                            // are not stored, and stay 0 as they read back.
+                            if (*origin + corner + d).cmplt(dims).all() {
+                                values[local_offset(corner + d)] = OPAQUE_PATH;
+                            }
                         }
                     }
                 }
@@ -580,20 +589,41 @@ impl ShadowTable {
         }
         let i = x.as_uvec3();
         let t = x - i.as_vec3();
-        let v = self.corners(i)?;
-        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-        let x00 = lerp(v[0], v[4], t.x);
-        let x01 = lerp(v[1], v[5], t.x);
-        let x10 = lerp(v[2], v[6], t.x);
-        let x11 = lerp(v[3], v[7], t.x);
-        Some(lerp(lerp(x00, x01, t.z), lerp(x10, x11, t.z), t.y))
+        self.corners(i).map(|v| trilinear(&v, t))
     }
 
     /// The transmittance from `p` to the light for extinction scale `tau`, `None` where
-    /// the table holds no value ([`optical_path`](Self::optical_path)).
+    /// the table holds no value ([`optical_path`](Self::optical_path)) or where its value
+    /// cannot be trusted: where the transmittances of the eight table points around `p`
+    /// spread by more than [`TRUSTED_SPREAD`]. There the path is far from linear across
+    /// the cell (the lit skin of dense gas, the edge of a thin sheet's shadow, beside a
+    /// lamp), and interpolating it is biased: the path is convex across such an edge, so
+    /// its interpolation is too long and the gas too dark. The caller traces those rays;
+    /// they are few, since deep in dense gas the transmittances are all near 0 and agree.
     #[inline]
     pub fn transmittance(&self, p: Vec3, tau: f32) -> Option<f32> {
-        self.optical_path(p).map(|v| (-tau * v).exp())
+        let (path, lo, hi) = self.path_and_range(p)?;
+        ((-tau * lo).exp() - (-tau * hi).exp() <= TRUSTED_SPREAD).then(|| (-tau * path).exp())
+    }
+
+    /// The interpolated path at `p` with the least and greatest of the eight values it
+    /// interpolates ([`optical_path`](Self::optical_path) otherwise).
+    #[inline]
+    fn path_and_range(&self, p: Vec3) -> Option<(f32, f32, f32)> {
+        let x = self.index_of(p);
+        let top = (self.dims - UVec3::ONE).as_vec3();
+        if !(x.cmpge(Vec3::ZERO).all() && x.cmplt(top).all()) {
+            return self.optical_path(p).map(|v| (v, v, v));
+        }
+        let i = x.as_uvec3();
+        let t = x - i.as_vec3();
+        let v = self.corners(i)?;
+        let (lo, hi) = v
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        Some((trilinear(&v, t), lo, hi))
     }
 
     /// The table as a grid: one voxel per table point of each stored block, active, placed
