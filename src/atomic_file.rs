@@ -92,19 +92,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
 /// The file a write to `path` updates: the file a symlink points to (followed to the end,
 /// even when it does not exist yet), else `path`.
 fn resolve(path: &Path) -> PathBuf {
-    let mut p = path.to_path_buf();
-    for _ in 0..40 {
-        match fs::read_link(&p) {
-            Ok(target) => {
-                p = match p.parent() {
-                    Some(dir) if target.is_relative() => dir.join(target),
-                    _ => target,
-                }
-            }
-            Err(_) => break,
-        }
-    }
-    p
+    crate::input::write_target(path)
 }
 
 /// Removes temporary files of earlier writes to `name` in `dir` whose process is gone.

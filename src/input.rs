@@ -100,12 +100,57 @@ fn too_large(size: u64, limit: u64, what: &str) -> io::Error {
 /// `limit` bytes (`what` names the limit in the message: "a preset", "a .vdb file within
 /// the memory limit"), and refusing it when it grows past `limit` while read.
 pub fn read_limited(path: &Path, limit: u64, what: &str) -> io::Result<Vec<u8>> {
+    read_limited_headed(path, limit, what, None)
+}
+
+/// What a binary file must start with for [`read_limited_headed`] to read it whole: one
+/// of `magics`, which `kind` names in the refusal ("a .vdb file").
+#[derive(Clone, Copy)]
+pub struct Head<'a> {
+    /// The file's kind, for the message.
+    pub kind: &'a str,
+    /// The byte strings a file of the kind may start with.
+    pub magics: &'a [&'a [u8]],
+}
+
+/// [`read_limited`], and with `head` the file's first bytes checked against its magic
+/// numbers before the rest is read or its memory allocated: a large file of another kind
+/// (an archive named `.vdb`, a disk image) is refused at once, never read. The buffer is
+/// reserved fallibly, so a size the machine cannot hold is an error too, not an abort.
+pub fn read_limited_headed(
+    path: &Path,
+    limit: u64,
+    what: &str,
+    head: Option<Head<'_>>,
+) -> io::Result<Vec<u8>> {
     let (file, size) = open_regular(path)?;
     if size > limit {
         return Err(too_large(size, limit, what));
     }
-    let mut bytes = Vec::with_capacity(size as usize);
-    file.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
+    let mut file = file.take(limit.saturating_add(1));
+    let mut bytes = Vec::new();
+    if let Some(h) = head {
+        let n = h.magics.iter().map(|m| m.len()).max().unwrap_or(0);
+        (&mut file).take(n as u64).read_to_end(&mut bytes)?;
+        if !h.magics.iter().any(|m| bytes.starts_with(m)) {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!(
+                    "not {}: it does not start with the format's magic number (read {} of its {size} bytes)",
+                    h.kind,
+                    bytes.len()
+                ),
+            ));
+        }
+    }
+    let rest = (size as usize).saturating_sub(bytes.len());
+    bytes.try_reserve_exact(rest).map_err(|_| {
+        io::Error::new(
+            io::ErrorKind::OutOfMemory,
+            format!("{size} bytes cannot be allocated on this machine to read {what}"),
+        )
+    })?;
+    file.read_to_end(&mut bytes)?;
     if bytes.len() as u64 > limit {
         return Err(too_large(bytes.len() as u64, limit, what));
     }
@@ -157,12 +202,77 @@ fn lexical(path: &Path) -> PathBuf {
     }
 }
 
+/// Where a write to `path` lands: the target of its symlink chain (a dangling one's too,
+/// as the atomic writer follows it), else `path` itself.
+pub fn write_target(path: &Path) -> PathBuf {
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::read_link(&p) {
+            Ok(target) => {
+                p = match p.parent() {
+                    Some(dir) if target.is_relative() => dir.join(target),
+                    _ => target,
+                }
+            }
+            Err(_) => break,
+        }
+    }
+    p
+}
+
 /// True when `a` and `b` name the same file: the same `(device, inode)` when both exist,
-/// else the same cleaned absolute path.
+/// else the same cleaned absolute path of what a write to each would replace (a symlink,
+/// dangling or not, followed to its target).
 pub fn same_file(a: &Path, b: &Path) -> bool {
-    match (identity(a), identity(b)) {
-        (Some((_, ia)), Some((_, ib))) => ia == ib,
-        _ => lexical(a) == lexical(b),
+    FileKey::of(a).same(&FileKey::of(b))
+}
+
+/// What [`same_file`] compares, computed once per path (so that a command's outputs are
+/// checked in one pass however many frames it writes): the cleaned absolute path a write
+/// would replace, and an existing file's `(device, inode)`. Two keys are one file when
+/// their paths agree or both files exist with one identity (a hard link, a symlink).
+#[derive(Clone, Debug)]
+struct FileKey {
+    path: PathBuf,
+    id: Option<(u64, u64)>,
+}
+
+impl FileKey {
+    fn of(path: &Path) -> FileKey {
+        FileKey {
+            path: lexical(&write_target(path)),
+            id: identity(path).map(|(_, id)| id),
+        }
+    }
+
+    fn same(&self, other: &FileKey) -> bool {
+        self.path == other.path || (self.id.is_some() && self.id == other.id)
+    }
+}
+
+/// Keys by path and by identity, for finding a key among many at once.
+#[derive(Default)]
+struct FileKeys<'a> {
+    by_path: std::collections::HashMap<PathBuf, &'a str>,
+    by_id: std::collections::HashMap<(u64, u64), &'a str>,
+}
+
+impl<'a> FileKeys<'a> {
+    /// Adds `key` named `what`; the name of a key already there that is the same file.
+    fn insert(&mut self, key: FileKey, what: &'a str) -> Option<&'a str> {
+        let before = self.get(&key);
+        self.by_path.entry(key.path).or_insert(what);
+        if let Some(id) = key.id {
+            self.by_id.entry(id).or_insert(what);
+        }
+        before
+    }
+
+    fn get(&self, key: &FileKey) -> Option<&'a str> {
+        self.by_path
+            .get(&key.path)
+            .or_else(|| key.id.and_then(|id| self.by_id.get(&id)))
+            .copied()
     }
 }
 
@@ -170,28 +280,46 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
 /// "the input's sidecar", "the preset", "a mesh"): `Err` says which, for the caller to
 /// wrap in its own error type.
 pub fn check_not_input(output: &Path, inputs: &[(&Path, &str)]) -> Result<(), String> {
-    for (input, what) in inputs {
-        if same_file(output, input) {
+    check_none_is_input(&[(output, "")], inputs).map_err(|(_, m)| m)
+}
+
+/// Refuses two outputs of one command that are the same file (the second would replace
+/// the first): `Err` names both roles.
+pub fn check_distinct(outputs: &[(&Path, &str)]) -> Result<(), String> {
+    let mut seen = FileKeys::default();
+    for (a, what_a) in outputs {
+        if let Some(what_b) = seen.insert(FileKey::of(a), what_a) {
             return Err(format!(
-                "is {what} `{}` of this command: writing it would destroy what is being read; choose another output",
-                input.display()
+                "`{}` is both {what_b} and {what_a}: one would replace the other; give them different names",
+                a.display()
             ));
         }
     }
     Ok(())
 }
 
-/// Refuses two outputs of one command that are the same file (the second would replace
-/// the first): `Err` names both roles.
-pub fn check_distinct(outputs: &[(&Path, &str)]) -> Result<(), String> {
-    for (i, (a, what_a)) in outputs.iter().enumerate() {
-        for (b, what_b) in &outputs[..i] {
-            if same_file(a, b) {
-                return Err(format!(
-                    "`{}` is both {what_b} and {what_a}: one would replace the other; give them different names",
-                    a.display()
-                ));
-            }
+/// [`check_not_input`] for each of `outputs`, every key computed once: the first output
+/// that is an input (its index), with what the input is.
+pub fn check_none_is_input(
+    outputs: &[(&Path, &str)],
+    inputs: &[(&Path, &str)],
+) -> Result<(), (usize, String)> {
+    let shown: Vec<String> = inputs
+        .iter()
+        .map(|(p, w)| format!("{w} `{}`", p.display()))
+        .collect();
+    let mut keys = FileKeys::default();
+    for ((p, _), s) in inputs.iter().zip(&shown) {
+        keys.insert(FileKey::of(p), s);
+    }
+    for (i, (output, _)) in outputs.iter().enumerate() {
+        if let Some(input) = keys.get(&FileKey::of(output)) {
+            return Err((
+                i,
+                format!(
+                    "is {input} of this command: writing it would destroy what is being read; choose another output"
+                ),
+            ));
         }
     }
     Ok(())

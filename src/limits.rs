@@ -82,6 +82,14 @@ pub const MAX_EXPOSURE_STOPS: f32 = 64.0;
 pub const MAX_SAMPLES_PER_RAY: f64 = (1u64 << 20) as f64;
 /// Most worker threads.
 pub const MAX_THREADS: usize = 256;
+
+/// Checks a thread count against 1 to [`MAX_THREADS`] (every front end's rule).
+pub fn check_threads(n: u64) -> Result<usize, String> {
+    usize::try_from(n)
+        .ok()
+        .filter(|v| (1..=MAX_THREADS).contains(v))
+        .ok_or_else(|| format!("expected 1 to {MAX_THREADS} threads, found {n}"))
+}
 /// Default limit of a job's estimated memory, in bytes.
 pub const DEFAULT_MAX_MEMORY: u64 = 4 << 30;
 /// Most frames per second.

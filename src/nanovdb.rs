@@ -18,6 +18,12 @@ use crate::grid::{Grid, Leaf, LeafMask, Node, Node4, Node5, RootEntry, Transform
 
 /// "NanoVDB0", little endian.
 pub const MAGIC: u64 = 0x3042_4456_6f6e_614e;
+/// What a `.nvdb` file starts with, for readers that check it before reading the rest
+/// ([`crate::input::read_limited_headed`]).
+pub const FILE_HEAD: crate::input::Head<'static> = crate::input::Head {
+    kind: "a NanoVDB file",
+    magics: &[b"NanoVDB0"],
+};
 /// The version written: 32.4.2, packed `major << 21 | minor << 10 | patch`.
 pub const VERSION: u32 = 32 << 21 | 4 << 10 | 2;
 /// Bytes of the segment header.
@@ -877,6 +883,21 @@ pub struct NanoGrid {
     pub vector: Option<(Tree<Vec3>, Transform)>,
     /// Active voxels, as the tree records them.
     pub active_voxels: u64,
+    /// False when the grid carries no checksum (NanoVDB's "none", all bits set): its
+    /// bytes could not be verified, which readers say.
+    pub verified: bool,
+}
+
+impl NanoGrid {
+    /// The warning for a grid read without a checksum to check it by, if it had none.
+    pub fn unverified_warning(&self) -> Option<String> {
+        (!self.verified).then(|| {
+            format!(
+                "grid `{}` has no checksum (NanoVDB's \"none\"), so it cannot be verified: a changed value or map would go unseen",
+                self.name
+            )
+        })
+    }
 }
 
 /// Bounds-checked little-endian reads of a byte slice.
@@ -1016,6 +1037,7 @@ fn read_grid(buffer: &[u8], name: String) -> Result<NanoGrid, NanoError> {
         grid: float,
         vector,
         active_voxels,
+        verified: stored != u64::MAX,
     })
 }
 

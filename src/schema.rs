@@ -83,13 +83,21 @@ pub const SIDECAR_SUFFIX: &str = ".shadows.vdb";
 
 /// The shadow-table sidecar of a `.vdb` file: `NAME.shadows.vdb` beside `NAME.vdb`.
 pub fn sidecar_path(path: &std::path::Path) -> std::path::PathBuf {
-    let text = path.to_string_lossy();
-    let stem = if text.len() > 4 && text[text.len() - 4..].eq_ignore_ascii_case(".vdb") {
-        &text[..text.len() - 4]
+    // On the path's bytes, not a UTF-8 rendering of them: two names that differ only in
+    // bytes that are not UTF-8 keep sidecars of their own.
+    let bytes = path.as_os_str().as_encoded_bytes();
+    let n = bytes.len();
+    let stem = if n > 4 && bytes[n - 4..].eq_ignore_ascii_case(b".vdb") {
+        &bytes[..n - 4]
     } else {
-        &text[..]
+        bytes
     };
-    std::path::PathBuf::from(format!("{stem}{SIDECAR_SUFFIX}"))
+    let mut out = stem.to_vec();
+    out.extend_from_slice(SIDECAR_SUFFIX.as_bytes());
+    // SAFETY: `stem` is a prefix of an OsStr's encoded bytes ending before the ASCII
+    // ".vdb" (or the whole of them), and an ASCII suffix is appended: still valid
+    // encoded bytes of an OsStr, as `from_encoded_bytes_unchecked` requires.
+    std::path::PathBuf::from(unsafe { std::ffi::OsString::from_encoded_bytes_unchecked(out) })
 }
 
 /// A digest (FNV-1a, 64 bits, hex) of the texts that decide a bake.

@@ -404,3 +404,143 @@ fn an_empty_or_clipped_bake_warns() {
     }
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// A 3 GiB and a 100 GiB file (sparse: no disk is used) given as every kind of file gasvdb
+/// reads — a `.vdb`, a sidecar, a merge part, an EXR to compare, a `.nvdb`, an OBJ mesh —
+/// is refused at once with a clear error: the magic number is checked before anything is
+/// allocated, a size past the limit before anything is read, never an abort.
+#[test]
+fn huge_files_of_every_kind_are_refused_not_allocated() {
+    let d = scratch("huge");
+    let small = ["--resolution", "16", "-q"];
+    let ok = |o: &Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(&run(
+        &d,
+        &[&["bake", "steam-teacup", "-o", "v.vdb"][..], &small].concat(),
+    ));
+    ok(&run(
+        &d,
+        &[
+            &["bake", "steam-teacup", "--shard", "1/2", "-o", "p1.vdb"][..],
+            &small,
+        ]
+        .concat(),
+    ));
+    ok(&run(
+        &d,
+        &[
+            "render", "v.vdb", "-o", "a.exr", "--width", "8", "--height", "6", "-q",
+        ],
+    ));
+    for size in [3u64 << 30, 100 << 30] {
+        let big = |name: &str| {
+            let f = std::fs::File::create(d.join(name)).unwrap();
+            f.set_len(size).unwrap();
+        };
+        for name in ["big.vdb", "big.nvdb", "big.exr", "big.obj"] {
+            big(name);
+        }
+        let what = format!("{} GiB", size >> 30);
+        let no_abort = |o: &Output, kind: &str| {
+            let e = String::from_utf8_lossy(&o.stderr);
+            assert_ne!(o.status.code(), Some(134), "{kind}, {what}: aborted: {e}");
+            assert!(!e.contains("memory allocation"), "{kind}, {what}: {e}");
+            assert!(!e.contains("panicked"), "{kind}, {what}: {e}");
+        };
+        let o = run(&d, &["info", "big.vdb"]);
+        no_abort(&o, "a .vdb");
+        refused(&o, &["big.vdb"]);
+        let o = run(&d, &["render", "big.vdb", "-o", "x.exr", "-q"]);
+        no_abort(&o, "a .vdb to render");
+        refused(&o, &["big.vdb"]);
+        let o = run(&d, &["info", "big.nvdb"]);
+        no_abort(&o, "a .nvdb");
+        refused(&o, &["big.nvdb"]);
+        let o = run(&d, &["compare", "big.exr", "a.exr"]);
+        no_abort(&o, "an EXR");
+        refused(&o, &["big.exr"]);
+        let o = run(&d, &["merge", "big.vdb", "p1.vdb", "-o", "m.vdb", "-q"]);
+        no_abort(&o, "a part");
+        refused(&o, &["big.vdb"]);
+        std::fs::write(d.join("k.toml"), knot_with("big.obj")).unwrap();
+        let o = run(&d, &["bake", "k.toml", "-o", "k.vdb", "-q"]);
+        no_abort(&o, "an OBJ");
+        refused(&o, &["big.obj"]);
+        // A sidecar: the render says it cannot use it, and rebuilds the tables.
+        std::fs::rename(d.join("big.vdb"), d.join("v.shadows.vdb")).unwrap();
+        let o = run(
+            &d,
+            &[
+                "render", "v.vdb", "-o", "x.exr", "--width", "8", "--height", "6", "-q",
+            ],
+        );
+        no_abort(&o, "a sidecar");
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            o.status.success() && e.contains("v.shadows.vdb"),
+            "a sidecar, {what}: {e}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A `.nvdb` whose grid carries NanoVDB's "no checksum" is read with a warning that it
+/// cannot be verified (by `info` and by `render`), never silently.
+#[test]
+fn a_nanovdb_file_without_a_checksum_is_read_with_a_warning() {
+    let d = scratch("nvdb-checksum");
+    let o = run(
+        &d,
+        &[
+            "bake",
+            "steam-teacup",
+            "--resolution",
+            "16",
+            "--no-shadows",
+            "--format",
+            "nanovdb",
+            "-o",
+            "g.nvdb",
+            "-q",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let info = |d: &Path| run(d, &["info", "g.nvdb"]);
+    let render = |d: &Path| {
+        run(
+            d,
+            &[
+                "render", "g.nvdb", "-o", "x.exr", "--width", "8", "--height", "6", "-q",
+            ],
+        )
+    };
+    for o in [info(&d), render(&d)] {
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            o.status.success() && !e.contains("verified"),
+            "a checksummed file: {e}"
+        );
+    }
+    let mut bytes = std::fs::read(d.join("g.nvdb")).unwrap();
+    // Every grid's checksum (8 bytes after its magic; the segment's own magic at 0 is not a grid's).
+    let at: Vec<usize> = bytes
+        .windows(8)
+        .enumerate()
+        .filter(|(i, w)| *i > 0 && *w == b"NanoVDB0")
+        .map(|(i, _)| i)
+        .collect();
+    assert!(!at.is_empty(), "no grid in the file");
+    for i in at {
+        bytes[i + 8..i + 16].copy_from_slice(&u64::MAX.to_le_bytes());
+    }
+    std::fs::write(d.join("g.nvdb"), &bytes).unwrap();
+    for o in [info(&d), render(&d)] {
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{e}");
+        assert!(
+            e.contains("cannot be verified") && e.contains("g.nvdb"),
+            "no warning: {e}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}

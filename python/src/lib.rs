@@ -294,6 +294,30 @@ impl Progress for Callback {
     }
 }
 
+/// A whole-number argument `name` as the command line takes it: `None` when not given, a
+/// `GasvdbError` for a bool (Python's `True` is an int, and would bake at 1), anything
+/// that is not a whole number, or one past `u64`.
+fn whole_arg(name: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u64>> {
+    let Some(v) = v.filter(|v| !v.is_none()) else {
+        return Ok(None);
+    };
+    if v.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(error(format!(
+            "{name} is a whole number, not a bool (found {v})"
+        )));
+    }
+    v.extract::<u64>()
+        .map(Some)
+        .map_err(|_| error(format!("{name} is a whole number >= 0, found {v}")))
+}
+
+/// A thread count checked as the command line checks `--threads` (1 to 256).
+fn threads_arg(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
+    whole_arg("threads", v)?
+        .map(|n| gasvdb::limits::check_threads(n).map_err(|e| error(format!("threads: {e}"))))
+        .transpose()
+}
+
 /// Runs `work` with the GIL released, on a pool of `threads` (all cores when `None`).
 fn detached<T: Send>(
     py: Python<'_>,
@@ -437,19 +461,21 @@ fn bake<'py>(
     preset: &str,
     output: PathBuf,
     set: Option<&Bound<'py, PyDict>>,
-    resolution: Option<u32>,
+    resolution: Option<&Bound<'py, PyAny>>,
     frames: Option<&Bound<'py, PyAny>>,
     up: &str,
     shadows: bool,
     progress: Option<Py<PyAny>>,
-    threads: Option<usize>,
+    threads: Option<&Bound<'py, PyAny>>,
     shape_mesh: Option<&Bound<'py, PyAny>>,
     vessel_mesh: Option<&Bound<'py, PyAny>>,
     path: Option<&Bound<'py, PyAny>>,
-    max_memory: Option<u64>,
+    max_memory: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let threads = threads_arg(threads)?;
+    let max_memory = whole_arg("max_memory", max_memory)?;
     let mut keys = Vec::new();
-    if let Some(r) = resolution {
+    if let Some(r) = whole_arg("resolution", resolution)? {
         keys.push(
             Override::from_caller("grid.resolution", r.to_string(), "resolution")
                 .removing("grid.voxel_size"),

@@ -75,6 +75,26 @@ def test_bad_values_are_refused_with_the_command_lines_words(tmp_path):
         gasvdb.bake("smoke-column", tmp_path / "x.vdb", set={"model.smoke_column.density_scale": object()})
 
 
+def test_arguments_are_checked_as_the_command_line_checks_them(tmp_path):
+    out = tmp_path / "x.vdb"
+    # A bool is not a whole number (True would bake at 1).
+    for name in ("resolution", "threads", "max_memory"):
+        with pytest.raises(gasvdb.GasvdbError, match=name):
+            gasvdb.bake("smoke-column", out, **{name: True})
+    for threads in (0, 257, -1):
+        with pytest.raises(gasvdb.GasvdbError, match="threads"):
+            gasvdb.bake("smoke-column", out, resolution=16, threads=threads)
+    for memory in (-1, 2**70, 1.5, "big"):
+        with pytest.raises(gasvdb.GasvdbError, match="max_memory"):
+            gasvdb.bake("smoke-column", out, resolution=16, max_memory=memory)
+    assert not out.exists()
+    # None in `set` removes the key: the preset's own value, not an error or a no-op.
+    removed = gasvdb.bake("smoke-column", out, set={"grid.resolution": None, "grid.voxel_size": 0.05})
+    assert removed["voxel_size"] == pytest.approx(0.05)
+    gasvdb.bake("smoke-column", out, resolution=16, threads=1, max_memory=2**31)
+    assert out.exists()
+
+
 def test_frames_up_and_shadows(tmp_path):
     r = gasvdb.bake("smoke-column", tmp_path / "s.####.vdb", resolution=24, frames=(1, 3), up="z", shadows=False)
     assert [f["frame"] for f in r["frames"]] == [1, 2, 3] and r["skipped"] == 0

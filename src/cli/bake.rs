@@ -232,19 +232,8 @@ fn run_still(
         .unwrap_or_else(|| PathBuf::from(format!("{}.{}", loaded.name, args.format.extension())));
     let write = args.out.write_options();
     let bar = args.out.bar(&format!("baking {}", loaded.name));
-    let (baked, written) = with_threads(args.scene.threads, || match args.format {
-        pipeline::FileFormat::Vdb => pipeline::bake_file(loaded, options, &output, &write, &bar),
-        pipeline::FileFormat::Nanovdb => {
-            gasvdb::atomic_file::prepare(&output, &write).map_err(|e| {
-                gasvdb::JobError::Output {
-                    path: output.clone(),
-                    message: e.to_string(),
-                }
-            })?;
-            let baked = pipeline::bake_preset(loaded, options, &bar)?;
-            let written = baked.write_nanovdb(&output, &write)?;
-            Ok((baked, written))
-        }
+    let (baked, written) = with_threads(args.scene.threads, || {
+        pipeline::bake_file_as(loaded, options, &output, args.format, &write, &bar)
     })??;
     bar.finish();
     let summary = baked.summary(&loaded.name, &output, &written);

@@ -32,10 +32,15 @@ pub struct CompareArgs {
 }
 
 fn load(path: &std::path::Path) -> Result<Image, CliError> {
-    let bytes = gasvdb::input::read_limited(
+    let head = gasvdb::input::Head {
+        kind: "an OpenEXR image",
+        magics: &[&[0x76, 0x2f, 0x31, 0x01]],
+    };
+    let bytes = gasvdb::input::read_limited_headed(
         path,
         gasvdb::limits::DEFAULT_MAX_MEMORY,
         "an image read within the memory limit",
+        Some(head),
     )
     .map_err(|e| CliError::bad_input(format!("{}: {e}", path.display())))?;
     Image::from_exr(&bytes).map_err(|e| CliError::bad_input(format!("{}: {e}", path.display())))
@@ -43,6 +48,13 @@ fn load(path: &std::path::Path) -> Result<Image, CliError> {
 
 /// Runs `gasvdb compare`.
 pub fn run(args: &CompareArgs) -> Result<(), CliError> {
+    if let Some(diff) = &args.diff {
+        let inputs = [
+            (args.test.clone(), "the test image".to_string()),
+            (args.reference.clone(), "the reference image".to_string()),
+        ];
+        gasvdb::pipeline::check_outputs(&[(diff.as_path(), "the --diff image")], &inputs)?;
+    }
     let (a, b) = (load(&args.test)?, load(&args.reference)?);
     let full = compare(&a, &b).map_err(|e| CliError::bad_input(e.to_string()))?;
     let bin = compare(&binned(&a, BIN), &binned(&b, BIN))

@@ -195,30 +195,11 @@ pub fn run(target: &ExportTarget) -> Result<(), CliError> {
         frame: args.frame.map(|(first, _)| first),
         ..RenderOptions::default()
     };
-    std::fs::create_dir_all(&args.output)
-        .map_err(|e| CliError::bad_input(format!("creating {}: {e}", args.output.display())))?;
     let job = super::with_threads(args.scene.threads, || {
         RenderJob::from_input(&args.input, &options)
     })??;
     output::warnings(&job.warnings);
-    let scene = gasvdb::pipeline::export_mitsuba(&job, args.spp, args.max_depth)?;
-    let files = [
-        ("density.vol".to_string(), scene.vol.clone()),
-        ("scene.xml".to_string(), scene.xml.clone().into_bytes()),
-    ]
-    .into_iter()
-    .chain(
-        scene
-            .meshes
-            .iter()
-            .map(|(n, obj)| (n.clone(), obj.clone().into_bytes())),
-    );
-    for (name, bytes) in files {
-        let bytes = bytes.as_slice();
-        let path = args.output.join(name);
-        gasvdb::atomic_file::write_atomic(&path, bytes)
-            .map_err(|e| CliError::failure(format!("writing {}: {e}", path.display())))?;
-    }
+    gasvdb::pipeline::write_mitsuba(&job, &args.output, args.spp, args.max_depth)?;
     output::line(format!(
         "exported {} to {} and {}",
         job.name,

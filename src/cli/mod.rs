@@ -328,10 +328,11 @@ pub(crate) fn parse_spp(s: &str) -> Result<u32, String> {
 
 /// Parses a thread count, 1 to [`MAX_THREADS`].
 pub(crate) fn parse_threads(s: &str) -> Result<usize, String> {
-    match s.trim().parse::<usize>() {
-        Ok(v) if (1..=MAX_THREADS).contains(&v) => Ok(v),
-        _ => Err(format!("expected 1 to {MAX_THREADS} threads, found `{s}`")),
-    }
+    s.trim()
+        .parse::<u64>()
+        .ok()
+        .and_then(|v| gasvdb::limits::check_threads(v).ok())
+        .ok_or_else(|| format!("expected 1 to {MAX_THREADS} threads, found `{s}`"))
 }
 
 /// Parses a finite number ≥ 0.

@@ -245,7 +245,13 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         Ok((job, image))
     })??;
     let seconds = start.elapsed().as_secs_f64();
-    pipeline::write_images(&image, &args.outputs, job.render.exposure, &write)?;
+    pipeline::write_images(
+        &image,
+        &args.outputs,
+        job.render.exposure,
+        &write,
+        &job.inputs,
+    )?;
     let summary = job.summary(&image, seconds, &args.outputs);
     if args.out.json {
         return output::json(

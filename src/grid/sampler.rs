@@ -114,6 +114,19 @@ fn floor(x: Vec3) -> IVec3 {
     i - IVec3::new((x.x < f.x) as i32, (x.y < f.y) as i32, (x.z < f.z) as i32)
 }
 
+/// The trilinear interpolation of a cell's eight values `v` (bits x, y, z = 4, 2, 1) at the
+/// fractions `t`, in the order every sampler of the crate uses (x, then z, then y), so
+/// that a grid and a table sampled at one point round alike.
+#[inline]
+pub(crate) fn trilinear(v: &[f32; 8], t: glam::Vec3) -> f32 {
+    let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+    let x00 = lerp(v[0], v[4], t.x);
+    let x01 = lerp(v[1], v[5], t.x);
+    let x10 = lerp(v[2], v[6], t.x);
+    let x11 = lerp(v[3], v[7], t.x);
+    lerp(lerp(x00, x01, t.z), lerp(x10, x11, t.z), t.y)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -185,17 +198,4 @@ mod tests {
             assert_eq!(s.sample_index(x).to_bits(), want.to_bits(), "{x}");
         }
     }
-}
-
-/// The trilinear interpolation of a cell's eight values `v` (bits x, y, z = 4, 2, 1) at the
-/// fractions `t`, in the order every sampler of the crate uses (x, then z, then y), so
-/// that a grid and a table sampled at one point round alike.
-#[inline]
-pub(crate) fn trilinear(v: &[f32; 8], t: glam::Vec3) -> f32 {
-    let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-    let x00 = lerp(v[0], v[4], t.x);
-    let x01 = lerp(v[1], v[5], t.x);
-    let x10 = lerp(v[2], v[6], t.x);
-    let x11 = lerp(v[3], v[7], t.x);
-    lerp(lerp(x00, x01, t.z), lerp(x10, x11, t.z), t.y)
 }

@@ -32,7 +32,7 @@ pub use nanovdb::{NanoReport, export_nanovdb, is_nvdb, read_nanovdb_file};
 pub use part::{bake_shard, merge_parts};
 pub use render::{
     Density, RenderJob, RenderOptions, RenderSummary, check_image_output, export_mitsuba,
-    export_obj, is_vdb, surfaces_of, write_images,
+    export_obj, is_vdb, surfaces_of, write_images, write_mitsuba,
 };
 pub use sequence::{
     FrameEvent, FramePattern, FrameRange, SequenceOptions, SequenceReport, bake_sequence,
@@ -651,11 +651,10 @@ pub fn check_outputs(
         .iter()
         .map(|(p, w)| (p.as_path(), w.as_str()))
         .collect();
-    for (output, what) in outputs {
-        crate::input::check_not_input(output, &inputs)
-            .map_err(|m| JobError::Invalid(format!("{what} `{}` {m}", output.display())))?;
-    }
-    Ok(())
+    crate::input::check_none_is_input(outputs, &inputs).map_err(|(i, m)| {
+        let (output, what) = outputs[i];
+        JobError::Invalid(format!("{what} `{}` {m}", output.display()))
+    })
 }
 
 /// The outputs of a bake to `path`: the file and, when tables go beside it, its sidecar.
@@ -694,14 +693,29 @@ pub fn bake_file(
     write: &WriteOptions,
     progress: &dyn Progress,
 ) -> Result<(Baked, Written), JobError> {
+    bake_file_as(loaded, options, path, FileFormat::Vdb, write, progress)
+}
+
+/// [`bake_file`] as `format`: a `.nvdb` holds the tables itself, so it has no sidecar.
+pub fn bake_file_as(
+    loaded: &LoadedPreset,
+    options: &BakeOptions,
+    path: &Path,
+    format: FileFormat,
+    write: &WriteOptions,
+    progress: &dyn Progress,
+) -> Result<(Baked, Written), JobError> {
     options.validate()?;
-    let sidecar = !options.shadows_in_file && options.table_source().is_some();
-    let outputs = bake_outputs(path, sidecar && !loaded.preset.lights.is_empty());
+    let sidecar = format == FileFormat::Vdb
+        && !options.shadows_in_file
+        && options.table_source().is_some()
+        && !loaded.preset.lights.is_empty();
+    let outputs = bake_outputs(path, sidecar);
     let named: Vec<(&Path, &str)> = outputs.iter().map(|(p, w)| (p.as_path(), *w)).collect();
     check_outputs(&named, &loaded.input_files())?;
-    check_output(path, write, sidecar && !loaded.preset.lights.is_empty())?;
+    check_output(path, write, sidecar)?;
     let baked = bake_preset(loaded, options, progress)?;
-    let written = baked.write(path, write, progress)?;
+    let written = baked.write_as(path, format, write, progress)?;
     Ok((baked, written))
 }
 

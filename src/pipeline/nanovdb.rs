@@ -117,12 +117,13 @@ pub fn is_nvdb(path: &Path) -> bool {
 /// them (read by [`crate::nanovdb::read_bytes`], checksum checked), so that a render takes
 /// either. NanoVDB keeps no metadata, so the grids carry only their class; shadow tables
 /// (`shadow.*`) are left out: without their lights they cannot be reused, and a render
-/// builds its own.
-pub fn read_nanovdb_file(path: &Path) -> Result<vdb::VdbFile, JobError> {
-    let bytes = crate::input::read_limited(
+/// builds its own. With the file, a warning for each grid that had no checksum to check.
+pub fn read_nanovdb_file(path: &Path) -> Result<(vdb::VdbFile, Vec<String>), JobError> {
+    let bytes = crate::input::read_limited_headed(
         path,
         crate::limits::DEFAULT_MAX_MEMORY,
         "a .nvdb file read within the memory limit",
+        Some(crate::nanovdb::FILE_HEAD),
     )
     .map_err(|source| JobError::Read {
         path: path.to_path_buf(),
@@ -133,6 +134,11 @@ pub fn read_nanovdb_file(path: &Path) -> Result<vdb::VdbFile, JobError> {
     })?;
     let grids = crate::nanovdb::read_bytes(&bytes)
         .map_err(|e| JobError::Invalid(format!("{}: {e}", path.display())))?;
+    let warnings: Vec<String> = grids
+        .iter()
+        .filter_map(|g| g.unverified_warning())
+        .map(|w| format!("{}: {w}", path.display()))
+        .collect();
     let class = |c: u32| {
         let mut m = Metadata::new();
         let name = match c {
@@ -171,11 +177,12 @@ pub fn read_nanovdb_file(path: &Path) -> Result<vdb::VdbFile, JobError> {
             name: g.name,
         })
         .collect();
-    Ok(vdb::VdbFile {
+    let file = vdb::VdbFile {
         version: 0,
         library: (0, 0),
         uuid: String::new(),
         metadata: Metadata::new(),
         grids,
-    })
+    };
+    Ok((file, warnings))
 }

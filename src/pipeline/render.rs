@@ -144,6 +144,9 @@ pub struct RenderJob {
     pub fps: f32,
     /// Tables read from the file or its sidecar rather than built.
     pub tables_read: usize,
+    /// The files the job reads (the preset or the `.vdb` and its sidecar, the meshes),
+    /// each named: no output of the job may be one of them ([`super::check_outputs`]).
+    pub inputs: Vec<(PathBuf, String)>,
 }
 
 /// What a render did: the summary `gasvdb render --json` prints.
@@ -294,6 +297,7 @@ impl RenderJob {
             warnings: Vec::new(),
             fps: p.animation.fps(),
             tables_read: 0,
+            inputs: loaded.input_files(),
         })
     }
 
@@ -308,13 +312,14 @@ impl RenderJob {
     /// frame, centred at the origin and scaled to a span of 2, with a warning saying so.
     pub fn from_vdb(path: &Path, options: &RenderOptions) -> Result<RenderJob, JobError> {
         let shown = path.display().to_string();
-        let file = if super::nanovdb::is_nvdb(path) {
+        let (file, unverified) = if super::nanovdb::is_nvdb(path) {
             super::nanovdb::read_nanovdb_file(path)?
         } else {
-            vdb::read_file(path).map_err(|source| JobError::Read {
+            let file = vdb::read_file(path).map_err(|source| JobError::Read {
                 path: path.to_path_buf(),
                 source,
-            })?
+            })?;
+            (file, Vec::new())
         };
         let max_points = options.max_table_points();
         let mut gas =
@@ -324,11 +329,8 @@ impl RenderJob {
                     source,
                 }
             })?;
-        let mut warnings: Vec<String> = gas
-            .warnings
-            .iter()
-            .map(|w| format!("{shown}: {w}"))
-            .collect();
+        let mut warnings: Vec<String> = unverified;
+        warnings.extend(gas.warnings.iter().map(|w| format!("{shown}: {w}")));
         // A level set's values are distances (negative inside), not densities.
         let negative = gas
             .grid
@@ -416,6 +418,14 @@ impl RenderJob {
         let voxel_size = grid.transform.voxel_size().min_element() as f32;
         let lights = build::lights(&view.lights);
         let surfaces = options.surfaces(&view.surfaces);
+        let mut inputs = vec![
+            (path.to_path_buf(), "the input".to_string()),
+            (
+                schema::sidecar_path(path),
+                "the input's sidecar".to_string(),
+            ),
+        ];
+        inputs.extend(preset::surface_mesh_files(&view.surfaces));
         // A file's table serves when it is for the same light and, if a resolution is
         // asked for, has it (tables sized by accuracy were sized when the file was baked).
         let resolution = view.render.shadow_resolution;
@@ -492,6 +502,7 @@ impl RenderJob {
             warnings,
             fps,
             tables_read,
+            inputs,
         })
     }
 
@@ -730,8 +741,17 @@ fn light_spec(l: &Light) -> LightSpec {
 /// The surfaces of `input` — a preset, or a `.vdb` file's stored preset — with
 /// `overrides` merged in, without baking anything (for exporting them as meshes).
 pub fn surfaces_of(input: &str, overrides: &[Override]) -> Result<Surfaces, JobError> {
+    surfaces_and_inputs(input, overrides).map(|(s, _)| s)
+}
+
+/// [`surfaces_of`], with the files that reading them read (the input, a `.vdb`'s sidecar,
+/// the preset's meshes), named for the output checks.
+fn surfaces_and_inputs(
+    input: &str,
+    overrides: &[Override],
+) -> Result<(Surfaces, Vec<(PathBuf, String)>), JobError> {
     let path = Path::new(input);
-    let preset = if is_vdb(path) {
+    if is_vdb(path) {
         let file = vdb::read_file(path).map_err(|source| JobError::Read {
             path: path.to_path_buf(),
             source,
@@ -741,14 +761,24 @@ pub fn surfaces_of(input: &str, overrides: &[Override]) -> Result<Surfaces, JobE
                 path: path.to_path_buf(),
                 source,
             })?;
+        let mut inputs = vec![
+            (path.to_path_buf(), "the input".to_string()),
+            (
+                schema::sidecar_path(path),
+                "the input's sidecar".to_string(),
+            ),
+        ];
         let Some(text) = gas.preset_toml else {
-            return Ok(Surfaces::default());
+            return Ok((Surfaces::default(), inputs));
         };
-        preset::parse_stored("file", input, &text, overrides)?.preset
+        let p = preset::parse_stored("file", input, &text, overrides)?.preset;
+        inputs.extend(preset::surface_mesh_files(&p.surfaces));
+        Ok((build::surfaces(&p.surfaces), inputs))
     } else {
-        preset::load_with(input, overrides)?.preset
-    };
-    Ok(build::surfaces(&preset.surfaces))
+        let loaded = preset::load_with(input, overrides)?;
+        let inputs = loaded.input_files();
+        Ok((build::surfaces(&loaded.preset.surfaces), inputs))
+    }
 }
 
 /// Writes the surfaces of `input` (a preset or one of our `.vdb` files) as the OBJ `path`
@@ -779,7 +809,11 @@ pub fn export_obj(
             ),
         });
     }
-    let surfaces = surfaces_of(input, overrides)?;
+    let (surfaces, inputs) = surfaces_and_inputs(input, overrides)?;
+    super::check_outputs(
+        &[(path, "the OBJ file"), (mtl.as_path(), "its MTL file")],
+        &inputs,
+    )?;
     let mtl_name = mtl
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -840,6 +874,49 @@ pub fn export_mitsuba(
     crate::export::mitsuba(&input, spp, max_depth).map_err(|e| JobError::Invalid(e.to_string()))
 }
 
+/// Writes `job` as a Mitsuba 3 scene into the folder `dir` ([`export_mitsuba`]):
+/// `scene.xml`, `density.vol` and one OBJ per surface, each atomically, after checking
+/// that none of them is another or one of the job's inputs ([`RenderJob::inputs`]; a
+/// preset named `scene.xml` in `dir`, a `density.vol` linked to the `.vdb`). The files
+/// written, `scene.xml` first.
+pub fn write_mitsuba(
+    job: &RenderJob,
+    dir: &Path,
+    spp: u32,
+    max_depth: u32,
+) -> Result<Vec<PathBuf>, JobError> {
+    let scene = export_mitsuba(job, spp, max_depth)?;
+    let mut files: Vec<(PathBuf, &[u8])> = vec![
+        (dir.join("scene.xml"), scene.xml.as_bytes()),
+        (dir.join("density.vol"), &scene.vol),
+    ];
+    files.extend(
+        scene
+            .meshes
+            .iter()
+            .map(|(n, obj)| (dir.join(n), obj.as_bytes())),
+    );
+    let named: Vec<(&Path, &str)> = files
+        .iter()
+        .map(|(p, _)| (p.as_path(), "a file of the Mitsuba scene"))
+        .collect();
+    super::check_outputs(&named, &job.inputs)?;
+    std::fs::create_dir_all(dir).map_err(|e| JobError::Output {
+        path: dir.to_path_buf(),
+        message: format!("cannot make the folder: {e}"),
+    })?;
+    for (path, bytes) in &files {
+        atomic_file::write_atomic(path, bytes).map_err(|source| JobError::Write {
+            path: path.clone(),
+            source: VdbError::Io {
+                path: path.clone(),
+                source,
+            },
+        })?;
+    }
+    Ok(files.into_iter().map(|(p, _)| p).collect())
+}
+
 /// Checks an image output before any work: `.exr` or `.png`, writable, its folder made.
 pub fn check_image_output(path: &Path, write: &WriteOptions) -> Result<(), JobError> {
     let ext = path
@@ -859,13 +936,17 @@ pub fn check_image_output(path: &Path, write: &WriteOptions) -> Result<(), JobEr
 }
 
 /// Encodes `image` into each output (EXR: linear float; PNG: sRGB at `exposure` stops),
-/// each atomically.
+/// each atomically, after checking that no output is another or one of `inputs` (the
+/// job's, [`RenderJob::inputs`]).
 pub fn write_images(
     image: &Image,
     outputs: &[PathBuf],
     exposure: f32,
     write: &WriteOptions,
+    inputs: &[(PathBuf, String)],
 ) -> Result<(), JobError> {
+    let named: Vec<(&Path, &str)> = outputs.iter().map(|o| (o.as_path(), "an image")).collect();
+    super::check_outputs(&named, inputs)?;
     for out in outputs {
         let failed = |source: std::io::Error| JobError::Write {
             path: out.clone(),

@@ -324,6 +324,33 @@ pub fn render_sequence(
             )));
         }
     }
+    // Every frame's image (and the movie) against every input frame and its sidecar, before
+    // the first frame renders: frame 1's image must not wait for frame 2 to be refused.
+    let mut inputs: Vec<(PathBuf, String)> = Vec::new();
+    if from_files {
+        let pattern = FramePattern::new(input);
+        for &f in &list {
+            let p = pattern.path(f);
+            let side = crate::schema::sidecar_path(&p);
+            inputs.push((p, format!("input frame {f}")));
+            inputs.push((side, format!("input frame {f}'s sidecar")));
+        }
+    } else if !super::is_vdb(Path::new(input)) && Path::new(input).is_file() {
+        inputs.push((PathBuf::from(input), "the preset".to_string()));
+    }
+    let images: Vec<(PathBuf, String)> = outputs
+        .iter()
+        .flat_map(|out| {
+            list.iter()
+                .map(move |&f| (out.path(f), format!("frame {f}'s image")))
+        })
+        .chain(apng.map(|p| (p.to_path_buf(), "the animated PNG".to_string())))
+        .collect();
+    let named: Vec<(&Path, &str)> = images
+        .iter()
+        .map(|(p, w)| (p.as_path(), w.as_str()))
+        .collect();
+    super::check_outputs(&named, &inputs)?;
     let mut movie = match apng {
         Some(path) => {
             if sequence.skip_existing {
@@ -386,7 +413,13 @@ pub fn render_sequence(
             other => other,
         })?;
         let image = job.render(&());
-        render::write_images(&image, &paths, job.render.exposure, &sequence.write)?;
+        render::write_images(
+            &image,
+            &paths,
+            job.render.exposure,
+            &sequence.write,
+            &job.inputs,
+        )?;
         if let (Some(w), Some(path)) = (apng_writer.as_mut(), movie_path.as_deref()) {
             if w.frames_written() == 0 {
                 w.set_rate(job.fps / frames.step as f32, job.render.exposure);

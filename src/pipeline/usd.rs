@@ -226,6 +226,13 @@ pub fn export_usd(
         Some(text) => Some(preset::parse_stored("file", input, text, overrides)?.preset),
         None => None,
     };
+    // The stored preset's surface meshes are read too: the stage must not replace one.
+    if let Some(p) = &stored {
+        super::check_outputs(
+            &[(output, "the stage")],
+            &preset::surface_mesh_files(&p.surfaces),
+        )?;
+    }
     let mut meshes = Vec::new();
     let mut lights = Vec::new();
     let mut camera = None;

@@ -600,11 +600,24 @@ impl LoadedPreset {
         if let Some(v) = &p.vessel {
             mesh("the [vessel] mesh".into(), v.mesh.as_ref());
         }
-        for (i, s) in p.surfaces.iter().enumerate() {
-            mesh(format!("surface[{i}]'s mesh"), s.mesh.as_ref());
-        }
+        out.extend(surface_mesh_files(&p.surfaces));
         out
     }
+}
+
+/// The mesh files `surfaces` read (their references are absolute once loaded; embedded
+/// meshes are no files), each named for the command's output checks.
+pub fn surface_mesh_files(surfaces: &[SurfaceSpec]) -> Vec<(PathBuf, String)> {
+    surfaces
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| {
+            let r = s.mesh.as_ref()?;
+            Path::new(r)
+                .is_absolute()
+                .then(|| (PathBuf::from(r), format!("surface[{i}]'s mesh")))
+        })
+        .collect()
 }
 
 /// The embedded preset called `name`, if there is one.

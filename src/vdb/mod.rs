@@ -243,10 +243,20 @@ pub fn read_file(path: &Path) -> Result<VdbFile, VdbError> {
 /// [`crate::input::read_limited`]: a larger file is refused before it is read, and
 /// anything that does not start with the VDB magic number is refused once read.
 pub fn read_file_within(path: &Path, limit: u64) -> Result<VdbFile, VdbError> {
-    let bytes = crate::input::read_limited(path, limit, "a .vdb file read within the memory limit")
-        .map_err(|source| VdbError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+    let magic = format::MAGIC.to_le_bytes();
+    let head = crate::input::Head {
+        kind: "a .vdb file",
+        magics: &[&magic],
+    };
+    let bytes = crate::input::read_limited_headed(
+        path,
+        limit,
+        "a .vdb file read within the memory limit",
+        Some(head),
+    )
+    .map_err(|source| VdbError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     from_bytes(&bytes)
 }
