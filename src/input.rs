@@ -12,7 +12,7 @@
 //! - the size is checked against the caller's limit before a byte is read, and the read is
 //!   `take(limit + 1)`, so a file that grows past its size while read is refused too.
 //!
-//! Outputs are compared with inputs by [`check_not_input`]: the same canonical path, or
+//! Outputs are compared with inputs by [`check_none_is_input`]: the same cleaned path, or
 //! the same `(device, inode)` (a hard link or another spelling of one file), is refused.
 
 use std::fs::File;
@@ -76,7 +76,7 @@ fn open_nonblocking(path: &Path) -> io::Result<File> {
 
 /// Opens the regular file at `path` without blocking (a FIFO put there after the check
 /// is refused, not waited on) and returns it with its size.
-pub fn open_regular(path: &Path) -> io::Result<(File, u64)> {
+pub(crate) fn open_regular(path: &Path) -> io::Result<(File, u64)> {
     require_regular(&std::fs::metadata(path)?)?;
     let file = open_nonblocking(path)?;
     let meta = file.metadata()?;
@@ -99,25 +99,25 @@ fn too_large(size: u64, limit: u64, what: &str) -> io::Error {
 /// Reads the regular file at `path`, refusing it before reading when it is larger than
 /// `limit` bytes (`what` names the limit in the message: "a preset", "a .vdb file within
 /// the memory limit"), and refusing it when it grows past `limit` while read.
-pub fn read_limited(path: &Path, limit: u64, what: &str) -> io::Result<Vec<u8>> {
+pub(crate) fn read_limited(path: &Path, limit: u64, what: &str) -> io::Result<Vec<u8>> {
     read_limited_headed(path, limit, what, None)
 }
 
 /// What a binary file must start with for [`read_limited_headed`] to read it whole: one
 /// of `magics`, which `kind` names in the refusal ("a .vdb file").
 #[derive(Clone, Copy)]
-pub struct Head<'a> {
+pub(crate) struct Head<'a> {
     /// The file's kind, for the message.
-    pub kind: &'a str,
+    pub(crate) kind: &'a str,
     /// The byte strings a file of the kind may start with.
-    pub magics: &'a [&'a [u8]],
+    pub(crate) magics: &'a [&'a [u8]],
 }
 
 /// [`read_limited`], and with `head` the file's first bytes checked against its magic
 /// numbers before the rest is read or its memory allocated: a large file of another kind
 /// (an archive named `.vdb`, a disk image) is refused at once, never read. The buffer is
 /// reserved fallibly, so a size the machine cannot hold is an error too, not an abort.
-pub fn read_limited_headed(
+pub(crate) fn read_limited_headed(
     path: &Path,
     limit: u64,
     what: &str,
@@ -204,7 +204,7 @@ fn lexical(path: &Path) -> PathBuf {
 
 /// Where a write to `path` lands: the target of its symlink chain (a dangling one's too,
 /// as the atomic writer follows it), else `path` itself.
-pub fn write_target(path: &Path) -> PathBuf {
+pub(crate) fn write_target(path: &Path) -> PathBuf {
     let mut p = path.to_path_buf();
     for _ in 0..40 {
         match std::fs::read_link(&p) {
@@ -220,14 +220,7 @@ pub fn write_target(path: &Path) -> PathBuf {
     p
 }
 
-/// True when `a` and `b` name the same file: the same `(device, inode)` when both exist,
-/// else the same cleaned absolute path of what a write to each would replace (a symlink,
-/// dangling or not, followed to its target).
-pub fn same_file(a: &Path, b: &Path) -> bool {
-    FileKey::of(a).same(&FileKey::of(b))
-}
-
-/// What [`same_file`] compares, computed once per path (so that a command's outputs are
+/// What the output checks compare, computed once per path (so that a command's outputs are
 /// checked in one pass however many frames it writes): the cleaned absolute path a write
 /// would replace, and an existing file's `(device, inode)`. Two keys are one file when
 /// their paths agree or both files exist with one identity (a hard link, a symlink).
@@ -243,10 +236,6 @@ impl FileKey {
             path: lexical(&write_target(path)),
             id: identity(path).map(|(_, id)| id),
         }
-    }
-
-    fn same(&self, other: &FileKey) -> bool {
-        self.path == other.path || (self.id.is_some() && self.id == other.id)
     }
 }
 
@@ -276,16 +265,9 @@ impl<'a> FileKeys<'a> {
     }
 }
 
-/// Refuses an `output` that is one of `inputs` (each named by what it is: "the input",
-/// "the input's sidecar", "the preset", "a mesh"): `Err` says which, for the caller to
-/// wrap in its own error type.
-pub fn check_not_input(output: &Path, inputs: &[(&Path, &str)]) -> Result<(), String> {
-    check_none_is_input(&[(output, "")], inputs).map_err(|(_, m)| m)
-}
-
 /// Refuses two outputs of one command that are the same file (the second would replace
 /// the first): `Err` names both roles.
-pub fn check_distinct(outputs: &[(&Path, &str)]) -> Result<(), String> {
+pub(crate) fn check_distinct(outputs: &[(&Path, &str)]) -> Result<(), String> {
     let mut seen = FileKeys::default();
     for (a, what_a) in outputs {
         if let Some(what_b) = seen.insert(FileKey::of(a), what_a) {
@@ -298,9 +280,10 @@ pub fn check_distinct(outputs: &[(&Path, &str)]) -> Result<(), String> {
     Ok(())
 }
 
-/// [`check_not_input`] for each of `outputs`, every key computed once: the first output
-/// that is an input (its index), with what the input is.
-pub fn check_none_is_input(
+/// Refuses an output that is one of `inputs` (each named by what it is: "the input",
+/// "the input's sidecar", "the preset", "a mesh"), every key computed once: the first
+/// output that is an input (its index), with the message for the caller to wrap.
+pub(crate) fn check_none_is_input(
     outputs: &[(&Path, &str)],
     inputs: &[(&Path, &str)],
 ) -> Result<(), (usize, String)> {
@@ -356,10 +339,16 @@ mod tests {
         let link = dir.path().join("b.vdb");
         std::fs::hard_link(&a, &link).unwrap();
         let spelled = dir.path().join("sub/../a.vdb");
-        assert!(same_file(&a, &link));
-        assert!(same_file(&a, &spelled));
-        assert!(check_not_input(&link, &[(&a, "the input")]).is_err());
-        assert!(check_not_input(&dir.path().join("c.vdb"), &[(&a, "the input")]).is_ok());
+        let input = [(a.as_path(), "the input")];
+        for alias in [&link, &spelled] {
+            assert!(check_none_is_input(&[(alias, "out")], &input).is_err());
+        }
+        assert!(check_none_is_input(&[(&dir.path().join("c.vdb"), "out")], &input).is_ok());
+        // A dangling symlink lands where it points.
+        let dangling = dir.path().join("d.vdb");
+        std::os::unix::fs::symlink(dir.path().join("e.vdb"), &dangling).unwrap();
+        let e = dir.path().join("e.vdb");
+        assert!(check_distinct(&[(&e, "one"), (&dangling, "two")]).is_err());
         let missing = dir.path().join("n.usda");
         assert!(check_distinct(&[(&missing, "the stage"), (&missing, "the file")]).is_err());
         assert!(check_distinct(&[(&a, "one"), (&missing, "two")]).is_ok());

@@ -51,7 +51,7 @@ pub mod export;
 mod field;
 pub mod geometry;
 pub mod grid;
-pub mod input;
+mod input;
 mod light;
 pub mod limits;
 pub mod nanovdb;

@@ -20,7 +20,7 @@ use crate::grid::{Grid, Leaf, LeafMask, Node, Node4, Node5, RootEntry, Transform
 pub const MAGIC: u64 = 0x3042_4456_6f6e_614e;
 /// What a `.nvdb` file starts with, for readers that check it before reading the rest
 /// ([`crate::input::read_limited_headed`]).
-pub const FILE_HEAD: crate::input::Head<'static> = crate::input::Head {
+pub(crate) const FILE_HEAD: crate::input::Head<'static> = crate::input::Head {
     kind: "a NanoVDB file",
     magics: &[b"NanoVDB0"],
 };

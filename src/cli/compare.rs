@@ -32,18 +32,7 @@ pub struct CompareArgs {
 }
 
 fn load(path: &std::path::Path) -> Result<Image, CliError> {
-    let head = gasvdb::input::Head {
-        kind: "an OpenEXR image",
-        magics: &[&[0x76, 0x2f, 0x31, 0x01]],
-    };
-    let bytes = gasvdb::input::read_limited_headed(
-        path,
-        gasvdb::limits::DEFAULT_MAX_MEMORY,
-        "an image read within the memory limit",
-        Some(head),
-    )
-    .map_err(|e| CliError::bad_input(format!("{}: {e}", path.display())))?;
-    Image::from_exr(&bytes).map_err(|e| CliError::bad_input(format!("{}: {e}", path.display())))
+    Ok(gasvdb::pipeline::read_image(path)?)
 }
 
 /// Runs `gasvdb compare`.

@@ -190,20 +190,7 @@ fn describe(args: &InfoArgs, g: &FileGrid) -> Result<(), CliError> {
 /// `gasvdb info FILE.nvdb`: each grid's type, class, active voxels, index box and voxel
 /// size, read by gasvdb's own NanoVDB reader (checksum checked).
 fn run_nanovdb(args: &InfoArgs) -> Result<(), CliError> {
-    let bytes = gasvdb::input::read_limited_headed(
-        &args.file,
-        gasvdb::limits::DEFAULT_MAX_MEMORY,
-        "a .nvdb file read within the memory limit",
-        Some(gasvdb::nanovdb::FILE_HEAD),
-    )
-    .map_err(|e| CliError::bad_input(format!("{}: {e}", args.file.display())))?;
-    let grids = gasvdb::nanovdb::read_bytes(&bytes)
-        .map_err(|e| CliError::bad_input(format!("{}: {e}", args.file.display())))?;
-    let unverified: Vec<String> = grids
-        .iter()
-        .filter_map(|g| g.unverified_warning())
-        .map(|w| format!("{}: {w}", args.file.display()))
-        .collect();
+    let (grids, unverified) = gasvdb::pipeline::read_nanovdb_grids(&args.file)?;
     output::warnings(&unverified);
     let rows: Vec<serde_json::Value> = grids
         .iter()

@@ -28,11 +28,11 @@ pub use facts::{GasFacts, gas_facts};
 pub use info::{
     FileInfo, GridInfo, Number, describe as describe_file, file_info, seal_warnings, vector_range,
 };
-pub use nanovdb::{NanoReport, export_nanovdb, is_nvdb, read_nanovdb_file};
+pub use nanovdb::{NanoReport, export_nanovdb, is_nvdb, read_nanovdb_file, read_nanovdb_grids};
 pub use part::{bake_shard, merge_parts};
 pub use render::{
     Density, RenderJob, RenderOptions, RenderSummary, check_image_output, export_mitsuba,
-    export_obj, is_vdb, surfaces_of, write_images, write_mitsuba,
+    export_obj, is_vdb, read_image, surfaces_of, write_images, write_mitsuba,
 };
 pub use sequence::{
     FrameEvent, FramePattern, FrameRange, SequenceOptions, SequenceReport, bake_sequence,
@@ -638,8 +638,26 @@ pub fn check_output(path: &Path, options: &WriteOptions, sidecar: bool) -> Resul
     Ok(())
 }
 
+/// The bytes of the input file `path` within the default memory limit (`what` names it in
+/// a refusal), its magic checked first when `head` gives one ([`crate::input`]).
+fn read_input(
+    path: &Path,
+    what: &str,
+    head: Option<crate::input::Head<'_>>,
+) -> Result<Vec<u8>, JobError> {
+    crate::input::read_limited_headed(path, crate::limits::DEFAULT_MAX_MEMORY, what, head).map_err(
+        |source| JobError::Read {
+            path: path.to_path_buf(),
+            source: VdbError::Io {
+                path: path.to_path_buf(),
+                source,
+            },
+        },
+    )
+}
+
 /// Checks before any work that no output is another output or an input of the command
-/// ([`crate::input::check_distinct`], [`crate::input::check_not_input`]): the same path,
+/// ([`crate::input::check_distinct`], [`crate::input::check_none_is_input`]): the same path,
 /// another spelling of it, or a hard link. Each is given with what it is ("the .vdb file",
 /// "the input's sidecar"); the error names the output.
 pub fn check_outputs(

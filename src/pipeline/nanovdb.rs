@@ -113,25 +113,17 @@ pub fn is_nvdb(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("nvdb"))
 }
 
-/// The float and vector grids of the `.nvdb` file `path` as a read `.vdb` file would hold
-/// them (read by [`crate::nanovdb::read_bytes`], checksum checked), so that a render takes
-/// either. NanoVDB keeps no metadata, so the grids carry only their class; shadow tables
-/// (`shadow.*`) are left out: without their lights they cannot be reused, and a render
-/// builds its own. With the file, a warning for each grid that had no checksum to check.
-pub fn read_nanovdb_file(path: &Path) -> Result<(vdb::VdbFile, Vec<String>), JobError> {
-    let bytes = crate::input::read_limited_headed(
+/// The grids of the `.nvdb` file `path` as gasvdb's NanoVDB reader reads them (checksums
+/// checked; the file's magic checked before the rest is read), with a warning for each grid
+/// that had no checksum to check it by.
+pub fn read_nanovdb_grids(
+    path: &Path,
+) -> Result<(Vec<crate::nanovdb::NanoGrid>, Vec<String>), JobError> {
+    let bytes = super::read_input(
         path,
-        crate::limits::DEFAULT_MAX_MEMORY,
         "a .nvdb file read within the memory limit",
         Some(crate::nanovdb::FILE_HEAD),
-    )
-    .map_err(|source| JobError::Read {
-        path: path.to_path_buf(),
-        source: VdbError::Io {
-            path: path.to_path_buf(),
-            source,
-        },
-    })?;
+    )?;
     let grids = crate::nanovdb::read_bytes(&bytes)
         .map_err(|e| JobError::Invalid(format!("{}: {e}", path.display())))?;
     let warnings: Vec<String> = grids
@@ -139,6 +131,16 @@ pub fn read_nanovdb_file(path: &Path) -> Result<(vdb::VdbFile, Vec<String>), Job
         .filter_map(|g| g.unverified_warning())
         .map(|w| format!("{}: {w}", path.display()))
         .collect();
+    Ok((grids, warnings))
+}
+
+/// The float and vector grids of the `.nvdb` file `path` as a read `.vdb` file would hold
+/// them (read by [`crate::nanovdb::read_bytes`], checksum checked), so that a render takes
+/// either. NanoVDB keeps no metadata, so the grids carry only their class; shadow tables
+/// (`shadow.*`) are left out: without their lights they cannot be reused, and a render
+/// builds its own. With the file, a warning for each grid that had no checksum to check.
+pub fn read_nanovdb_file(path: &Path) -> Result<(vdb::VdbFile, Vec<String>), JobError> {
+    let (grids, warnings) = read_nanovdb_grids(path)?;
     let class = |c: u32| {
         let mut m = Metadata::new();
         let name = match c {

@@ -917,6 +917,17 @@ pub fn write_mitsuba(
     Ok(files.into_iter().map(|(p, _)| p).collect())
 }
 
+/// Reads the OpenEXR image `path` (as `gasvdb compare` does): its magic checked before the
+/// rest is read, within the default memory limit.
+pub fn read_image(path: &Path) -> Result<Image, JobError> {
+    let head = crate::input::Head {
+        kind: "an OpenEXR image",
+        magics: &[&[0x76, 0x2f, 0x31, 0x01]],
+    };
+    let bytes = super::read_input(path, "an image read within the memory limit", Some(head))?;
+    Image::from_exr(&bytes).map_err(|e| JobError::Invalid(format!("{}: {e}", path.display())))
+}
+
 /// Checks an image output before any work: `.exr` or `.png`, writable, its folder made.
 pub fn check_image_output(path: &Path, write: &WriteOptions) -> Result<(), JobError> {
     let ext = path

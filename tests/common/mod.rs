@@ -407,25 +407,66 @@ pub fn silhouettes(a: &gasvdb::render::Image, b: &gasvdb::render::Image) -> (usi
     (ma.iter().filter(|m| **m).count(), differ, off)
 }
 
-/// The README's indented code block whose first line starts with `first` (after its four
-/// spaces of indent), de-indented: what a user copies from it.
+/// The code block of the README or of a page of `docs/` whose first line starts with
+/// `first`, as a user copies it: a fenced block's lines, or an indented block de-indented.
 #[allow(dead_code)]
 pub fn readme_block(first: &str) -> String {
-    let text = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let mut files = vec![root().join("README.md")];
+    let mut pages: Vec<PathBuf> = std::fs::read_dir(root().join("docs"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "md"))
+        .collect();
+    pages.sort();
+    files.extend(pages);
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        for block in code_blocks(&text) {
+            if block.lines().next().is_some_and(|l| l.starts_with(first)) {
+                return block;
+            }
+        }
+    }
+    panic!("no block starting `{first}` in the README or docs/");
+}
+
+/// The code blocks of a Markdown text: fenced (```) and indented (four spaces after a
+/// blank line), each as its lines joined, ending in a newline.
+pub fn code_blocks(text: &str) -> Vec<String> {
     let lines: Vec<&str> = text.lines().collect();
-    let start = lines
-        .iter()
-        .position(|l| l.strip_prefix("    ").is_some_and(|l| l.starts_with(first)))
-        .unwrap_or_else(|| panic!("no README block starting `{first}`"));
-    lines[start..]
-        .iter()
-        .take_while(|l| l.starts_with("    ") || l.is_empty())
-        .map(|l| l.strip_prefix("    ").unwrap_or(l))
-        .collect::<Vec<_>>()
-        .join("\n")
-        .trim_end()
-        .to_string()
-        + "\n"
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < lines.len() {
+        if lines[i].trim_start().starts_with("```") {
+            let start = i + 1;
+            i = start;
+            while i < lines.len() && !lines[i].trim_start().starts_with("```") {
+                i += 1;
+            }
+            out.push(
+                lines[start..i.min(lines.len())]
+                    .join("\n")
+                    .trim_end()
+                    .to_string()
+                    + "\n",
+            );
+            i += 1;
+        } else if lines[i].starts_with("    ") && (i == 0 || lines[i - 1].trim().is_empty()) {
+            let start = i;
+            while i < lines.len() && (lines[i].starts_with("    ") || lines[i].is_empty()) {
+                i += 1;
+            }
+            let block: Vec<&str> = lines[start..i]
+                .iter()
+                .map(|l| l.strip_prefix("    ").unwrap_or(l))
+                .collect();
+            out.push(block.join("\n").trim_end().to_string() + "\n");
+        } else {
+            i += 1;
+        }
+    }
+    out
 }
 
 /// A fresh temporary directory removed when the test that made it ends well (kept, for a
