@@ -133,14 +133,22 @@ pub(crate) fn read_limited_headed(
         let n = h.magics.iter().map(|m| m.len()).max().unwrap_or(0);
         (&mut file).take(n as u64).read_to_end(&mut bytes)?;
         if !h.magics.iter().any(|m| bytes.starts_with(m)) {
-            return Err(io::Error::new(
-                io::ErrorKind::InvalidData,
+            let hex = |b: &[u8]| b.iter().map(|x| format!("{x:02x}")).collect::<String>();
+            let shortest = h.magics.iter().map(|m| m.len()).min().unwrap_or(0);
+            let what = if bytes.len() < shortest {
                 format!(
-                    "not {}: it does not start with the format's magic number (read {} of its {size} bytes)",
+                    "{size} bytes: too short for {} (its magic number alone is {shortest})",
+                    h.kind
+                )
+            } else {
+                format!(
+                    "not {}: at byte 0 it holds {}, where the format's magic number {} starts it (nothing more was read)",
                     h.kind,
-                    bytes.len()
-                ),
-            ));
+                    hex(&bytes),
+                    hex(h.magics[0])
+                )
+            };
+            return Err(io::Error::new(io::ErrorKind::InvalidData, what));
         }
     }
     let rest = (size as usize).saturating_sub(bytes.len());
