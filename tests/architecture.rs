@@ -157,3 +157,44 @@ fn the_parser_sees_a_cycle() {
     acyclic.get_mut("c").unwrap().clear();
     assert!(cycle_from(&acyclic, "a").is_none());
 }
+
+/// The Blender extension's modules import one another one way too: every `from . import`
+/// of every module (at its top or inside a function), and no cycle among them.
+#[test]
+fn no_import_cycle_in_the_blender_extension() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/blender/extension/gasvdb");
+    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for e in std::fs::read_dir(&dir).unwrap().flatten() {
+        let p = e.path();
+        let (Some(stem), Some("py")) = (
+            p.file_stem().and_then(|s| s.to_str()),
+            p.extension().and_then(|s| s.to_str()),
+        ) else {
+            continue;
+        };
+        let text = std::fs::read_to_string(&p).unwrap();
+        let deps: BTreeSet<String> = text
+            .lines()
+            .filter_map(|l| l.trim_start().strip_prefix("from . import "))
+            .flat_map(|names| names.split(','))
+            .map(|n| n.split_whitespace().next().unwrap_or("").to_string())
+            .filter(|n| !n.is_empty())
+            .collect();
+        graph.insert(stem.to_string(), deps);
+    }
+    assert!(
+        graph.get("preview").is_some_and(|d| d.contains("sources")),
+        "the imports were read: {graph:?}"
+    );
+    let known: BTreeSet<String> = graph.keys().cloned().collect();
+    let cycles: Vec<Vec<String>> = known.iter().filter_map(|m| cycle_from(&graph, m)).collect();
+    assert!(
+        cycles.is_empty(),
+        "import cycles in the extension: {}",
+        cycles
+            .iter()
+            .map(|c| c.join(" → "))
+            .collect::<Vec<_>>()
+            .join("; ")
+    );
+}

@@ -47,8 +47,12 @@ fn the_python_package_passes_its_tests() {
         "pip: {}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // pytest's temporary folders in one of this test's own, removed when it passes.
+    let base = std::env::temp_dir().join(format!("gasvdb-pytest-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
     let o = Command::new(&py)
-        .args(["-m", "pytest", "-q", "-p", "no:cacheprovider"])
+        .args(["-m", "pytest", "-q", "-p", "no:cacheprovider", "--basetemp"])
+        .arg(&base)
         .arg(root().join("python/tests"))
         .env("GASVDB", env!("CARGO_BIN_EXE_gasvdb"))
         .current_dir(std::env::temp_dir())
@@ -62,6 +66,7 @@ fn the_python_package_passes_its_tests() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(report.contains(" passed"), "{report}");
+    std::fs::remove_dir_all(&base).expect("pytest's folder");
     // The README's snippet, as typed, with the wheel just installed.
     let dir = common::temp_dir("readme-python");
     let snippet = common::readme_block("import gasvdb");

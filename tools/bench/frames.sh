@@ -7,6 +7,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out="${1:-/tmp/gasvdb-bench-frames}"
+# A folder of its own given as $1 is kept; the default one goes when the script ends.
+[ -n "${1:-}" ] || trap 'rm -rf "$out"' EXIT
 frames="${2:-120}"
 mkdir -p "$out"
 cargo build --release -q

@@ -17,6 +17,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out="${1:-/tmp/gasvdb-bench-speed}"
+# A folder of its own given as $1 is kept; the default one goes when the script ends.
+[ -n "${1:-}" ] || trap 'rm -rf "$out"' EXIT
 mkdir -p "$out"
 cargo build --release -q
 bin=$PWD/target/release/gasvdb

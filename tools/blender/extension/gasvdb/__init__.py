@@ -15,9 +15,11 @@ Rust library: no program to install).
 - File › Import › Procedural gas, or `bpy.ops.gasvdb.bake_import(preset=…)`: a preset baked and
   imported as it is.
 """
-from . import operators, panel, preview, properties, sources
+from . import operators, panel, preview, properties
 
-MODULES = (properties, operators, panel, preview, sources)
+# Registered in this order (`sources` has nothing to register: `preview` watches the
+# linked objects).
+MODULES = (properties, operators, panel, preview)
 
 
 def register():

@@ -392,11 +392,45 @@ def _HANDLERS():
     return [
         (h.frame_change_post, _on_frame),
         (h.depsgraph_update_post, _on_depsgraph),
+        (h.depsgraph_update_post, _on_linked_update),
         (h.load_post, _on_load),
         (h.render_init, _on_render_init),
         (h.undo_post, _on_undo),
         (h.redo_post, _on_undo),
     ]
+
+
+def _property_changed(obj):
+    """A property of gas `obj` was edited: its preview is baked again."""
+    request(obj)
+
+
+def _show_preview_switched(obj):
+    """*Show preview* on: the live preview replaces the baked frames; off: the baked frames
+    are shown again."""
+    if obj.gasvdb.show_preview or not is_baked(obj):
+        request(obj, force=True)
+    else:
+        show_bake(obj, bpy.context.scene)
+
+
+@bpy.app.handlers.persistent
+def _on_linked_update(scene, depsgraph):
+    """A linked object's geometry or transform changed (or a gas object with linked objects
+    moved): that gas's preview is baked again."""
+    changed = set()
+    for u in depsgraph.updates:
+        if isinstance(u.id, bpy.types.Object) and (u.is_updated_geometry or u.is_updated_transform):
+            changed.add(u.id.original.name)
+    if not changed:
+        return
+    for obj in scene.objects:
+        g = getattr(obj, "gasvdb", None)
+        if g is None or not g.is_gas or not g.live:
+            continue
+        names = {o.name for o in sources.linked(obj)}
+        if names & changed or (names and obj.name in changed and sources.moved(obj, depsgraph)):
+            request(obj)
 
 
 @bpy.app.handlers.persistent
@@ -411,6 +445,8 @@ def _on_undo(*args):
 def register():
     global _stopping
     _stopping = False
+    properties.HOOKS["changed"] = _property_changed
+    properties.HOOKS["show_preview"] = _show_preview_switched
     atexit.register(stop)
     for handlers, f in _HANDLERS():
         if f not in handlers:

@@ -80,27 +80,25 @@ def keys_of(section):
     return out
 
 
+# What a property's update does, set by `preview.register` (so that this module, which
+# `preview` reads, does not import it back): `changed(obj)` after an edit,
+# `show_preview(obj)` after *Show preview* is switched.
+HOOKS = {"changed": None, "show_preview": None}
+
+
 def changed(self, context):
     """Every property's update: the preview of the object that owns it is baked again."""
-    from . import preview
-
     obj = self.id_data
-    if isinstance(obj, bpy.types.Object) and obj.gasvdb.is_gas:
-        preview.request(obj)
+    if isinstance(obj, bpy.types.Object) and obj.gasvdb.is_gas and HOOKS["changed"]:
+        HOOKS["changed"](obj)
 
 
 def _show_preview_changed(self, context):
     """Show preview on: the live preview replaces the baked frames in the view; off: the
     baked frames are shown again."""
-    from . import preview
-
     obj = self.id_data
-    if not (isinstance(obj, bpy.types.Object) and obj.gasvdb.is_gas):
-        return
-    if obj.gasvdb.show_preview or not preview.is_baked(obj):
-        preview.request(obj, force=True)
-    else:
-        preview.show_bake(obj, bpy.context.scene)
+    if isinstance(obj, bpy.types.Object) and obj.gasvdb.is_gas and HOOKS["show_preview"]:
+        HOOKS["show_preview"](obj)
 
 
 def _bounds(k):

@@ -178,40 +178,9 @@ def grow_bounds(set_, arrays):
     return set_
 
 
-@bpy.app.handlers.persistent
-def _on_update(scene, depsgraph):
-    """A linked object's geometry or transform changed (or a gas object with linked objects
-    moved): that gas's preview is baked again."""
-    from . import preview
-
-    changed = set()
-    for u in depsgraph.updates:
-        if isinstance(u.id, bpy.types.Object) and (u.is_updated_geometry or u.is_updated_transform):
-            changed.add(u.id.original.name)
-    if not changed:
-        return
-    for obj in scene.objects:
-        g = getattr(obj, "gasvdb", None)
-        if g is None or not g.is_gas or not g.live:
-            continue
-        names = {o.name for o in linked(obj)}
-        if names & changed or (names and obj.name in changed and _moved(obj, depsgraph)):
-            preview.request(obj)
-
-
-def _moved(obj, depsgraph):
+def moved(obj, depsgraph):
     """Whether the gas object's own transform is among the updates."""
     return any(
         isinstance(u.id, bpy.types.Object) and u.id.original == obj and u.is_updated_transform
         for u in depsgraph.updates
     )
-
-
-def register():
-    if _on_update not in bpy.app.handlers.depsgraph_update_post:
-        bpy.app.handlers.depsgraph_update_post.append(_on_update)
-
-
-def unregister():
-    if _on_update in bpy.app.handlers.depsgraph_update_post:
-        bpy.app.handlers.depsgraph_update_post.remove(_on_update)
