@@ -731,6 +731,19 @@ fn bake_state_on(py: &std::path::Path, version: &str) {
         memory.contains("memory limit") && !memory.contains("Traceback"),
         "{line}"
     );
+    // Names holding `..`, `/`, `\`, control characters and 300 characters bake and free
+    // only inside their cache folder.
+    let n = &v["hostile_names"];
+    let root = n["cache_root"].as_str().unwrap();
+    assert_eq!(n["errors"].as_array().unwrap().len(), 0, "{line}");
+    assert_eq!(n["baked"].as_array().unwrap().len(), 8, "{line}");
+    assert_eq!(
+        n["outside"].as_array().unwrap().len(),
+        0,
+        "files outside {root}: {line}"
+    );
+    assert_eq!(n["freed_left"].as_array().unwrap().len(), 0, "{line}");
+    assert_eq!(n["bystander_kept"], true, "{line}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

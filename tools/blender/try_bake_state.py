@@ -171,6 +171,48 @@ def main(argv):
         report["memory_refusal"] = None
     except RuntimeError as e:
         report["memory_refusal"] = str(e)
+    # 10. Names never become paths: gases named to climb out of //gasvdb/ bake and free only
+    # inside it, and nothing else under the work folder changes.
+    names_dir = os.path.join(directory, "names", "deep")
+    os.makedirs(names_dir, exist_ok=True)
+    bystander = os.path.join(directory, "victim.0001.vdb")
+    with open(bystander, "wb") as f:
+        f.write(b"not gasvdb's")
+    bpy.ops.wm.save_as_mainfile(filepath=os.path.join(names_dir, "names.blend"))
+    cache_root = os.path.join(names_dir, "gasvdb")
+
+    def tree():
+        out = {}
+        for top, _, files in os.walk(directory):
+            for name in files:
+                p = os.path.join(top, name)
+                out[p] = os.path.getsize(p)
+        return out
+
+    before = {p: n for p, n in tree().items() if not p.endswith(".blend")}
+    hostile = ["../../victim", "../x/../../victim", "a/b", "back\\slash", "ctl\x01\x7fname", "n" * 300, "..", "."]
+    named = {"baked": [], "outside": [], "freed_left": [], "errors": []}
+    for name in hostile:
+        bpy.ops.gasvdb.add_gas(preset="smoke-column")
+        gas = bpy.context.active_object
+        gas.name = name
+        gas.gasvdb.resolution = 16
+        try:
+            bpy.ops.gasvdb.bake_final(frame_start=1, frame_end=1, object=gas.name)
+            named["baked"].append(gas.gasvdb.baked_pattern)
+            bpy.ops.gasvdb.free_bake(object=gas.name)
+        except RuntimeError as e:
+            named["errors"].append(str(e))
+    after = tree()
+    for p in after:
+        if p.endswith(".blend") or p.endswith(".blend1"):
+            continue
+        if p not in before and not os.path.realpath(p).startswith(os.path.realpath(cache_root) + os.sep):
+            named["outside"].append(p)
+    named["freed_left"] = [p for p in after if p.startswith(cache_root) and p.endswith(".vdb")]
+    named["bystander_kept"] = os.path.exists(bystander) and open(bystander, "rb").read() == b"not gasvdb's"
+    named["cache_root"] = cache_root
+    report["hostile_names"] = named
     print("GASVDB_JSON " + json.dumps(report), flush=True)
 
 

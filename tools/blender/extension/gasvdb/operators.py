@@ -20,7 +20,7 @@ import bpy
 import gasvdb
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
-from . import gas_scene, preview, properties, sources
+from . import cache, gas_scene, preview, properties, sources
 
 # Metres per preset unit of each model's scene (the table above).
 REAL_SCALE = {"steam": 0.08 / 1.2, "smoke_column": 0.5, "basic_gas": 2.0, "patchy_fog": 2.0}
@@ -65,12 +65,14 @@ def gas_material(obj, facts, exact):
 
 def remove_bake(pattern):
     """Removes the files of the bake `pattern` (`DIR/NAME.####.vdb`): every `NAME.*.vdb` in DIR
-    (frames and sidecars), nothing else."""
+    (frames and sidecars), nothing else, and only inside the cache folder (`cache.checked`:
+    a pattern elsewhere, from a renamed or foreign .blend, is refused)."""
     folder, base = os.path.dirname(pattern), os.path.basename(pattern)
+    cache.checked(folder)
     name = base[: base.index(".#")] if ".#" in base else base.split(".")[0]
     for f in os.listdir(folder) if os.path.isdir(folder) else []:
         if f.startswith(name + ".") and f.endswith(".vdb"):
-            os.remove(os.path.join(folder, f))
+            os.remove(cache.checked(os.path.join(folder, f)))
 
 
 class GASVDB_OT_add_gas(bpy.types.Operator):
@@ -243,7 +245,10 @@ class GASVDB_OT_bake_final(bpy.types.Operator):
         if not bpy.data.filepath:
             return None, "save the .blend first: the bake goes into a gasvdb folder beside it"
         first, last = self.frames(obj)
-        folder = os.path.join(os.path.dirname(bpy.data.filepath), "gasvdb", obj.name)
+        try:
+            folder = cache.folder(obj)
+        except ValueError as e:
+            return None, str(e)
         try:
             os.makedirs(folder, exist_ok=True)
             probe = os.path.join(folder, ".gasvdb-write-test")
@@ -274,9 +279,10 @@ class GASVDB_OT_bake_final(bpy.types.Operator):
             with preview.held():
                 scene.frame_set(here)
         # A re-bake replaces this object's own files, nothing else.
-        remove_bake(os.path.join(folder, obj.name + ".####.vdb"))
+        files = cache.pattern(obj)
+        remove_bake(files)
         job = {
-            "preset": obj.gasvdb.preset, "pattern": os.path.join(folder, obj.name + ".####.vdb"),
+            "preset": obj.gasvdb.preset, "pattern": files,
             "resolution": resolution, "frames": (first, last), "per_frame": frames,
             "max_memory": int(obj.gasvdb.max_memory_gib * (1 << 30)),
             "progress": 0.0, "cancel": False, "error": None, "summaries": [], "object": obj.name,
@@ -472,7 +478,11 @@ class GASVDB_OT_free_bake(bpy.types.Operator):
             return {"CANCELLED"}
         g = obj.gasvdb
         if preview.is_baked(obj):
-            remove_bake(bpy.path.abspath(g.baked_pattern))
+            try:
+                remove_bake(bpy.path.abspath(g.baked_pattern))
+            except ValueError as e:
+                self.report({"ERROR"}, str(e))
+                return {"CANCELLED"}
         g.baked_frames = (0, 0)
         g.baked_pattern = ""
         g.bake_outdated = False

@@ -20,7 +20,7 @@ import time
 import bpy
 import gasvdb
 
-from . import gas_scene, properties, sources
+from . import cache, gas_scene, properties, sources
 
 _lock = threading.Condition()
 _pending = {}  # uid -> the newest job not started
@@ -308,17 +308,19 @@ def move_bake(obj, old):
     """Moves `//gasvdb/OLD/OLD.####.vdb` (and sidecars) to the object's own name; the new
     pattern (relative), or None when nothing moved."""
     g = obj.gasvdb
+    old, new = cache.safe_name(old), cache.safe_name(obj.name)
     src_dir = os.path.dirname(bpy.path.abspath(g.baked_pattern))
     if os.path.basename(src_dir) != old or not os.path.isdir(src_dir):
         return None
-    dst_dir = os.path.join(os.path.dirname(src_dir), obj.name)
-    if os.path.exists(dst_dir):
+    top = cache.root()
+    dst_dir = os.path.join(os.path.dirname(src_dir), new)
+    if os.path.exists(dst_dir) or top is None:
         return None
-    os.rename(src_dir, dst_dir)
+    os.rename(cache.checked(src_dir, top), cache.checked(dst_dir, top))
     for f in os.listdir(dst_dir):
         if f.startswith(old + "."):
-            os.rename(os.path.join(dst_dir, f), os.path.join(dst_dir, obj.name + f[len(old):]))
-    return bpy.path.relpath(os.path.join(dst_dir, obj.name + ".####.vdb"))
+            os.rename(os.path.join(dst_dir, f), cache.checked(os.path.join(dst_dir, new + f[len(old):]), top))
+    return bpy.path.relpath(os.path.join(dst_dir, new + ".####.vdb"))
 
 
 @bpy.app.handlers.persistent
