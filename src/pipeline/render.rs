@@ -283,6 +283,10 @@ impl RenderJob {
             };
             (density, tables)
         };
+        let mut tables = tables;
+        for t in &mut tables {
+            t.trust_for(p.render.extinction);
+        }
         Ok(RenderJob {
             name: loaded.name.clone(),
             density,
@@ -473,9 +477,11 @@ impl RenderJob {
             let tables = lights
                 .iter()
                 .map(|l| {
-                    reusable(l)
+                    let mut t = reusable(l)
                         .cloned()
-                        .unwrap_or_else(|| ShadowTable::build(&field, l, &how))
+                        .unwrap_or_else(|| ShadowTable::build(&field, l, &how));
+                    t.trust_for(view.render.extinction);
+                    t
                 })
                 .collect();
             (tables, read)

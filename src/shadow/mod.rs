@@ -36,6 +36,11 @@
 //!
 //! A surface between a table point and the light makes that point [`OPAQUE_PATH`]. The
 //! values and layout are the same for any number of threads.
+//!
+//! Before a render a table marks, for the render's extinction, the cells whose
+//! interpolation it does not trust ([`ShadowTable::trust_for`]): where the path bends
+//! within a cell (the lit skin of dense gas, a thin sheet's shadow edge) or lies beside a
+//! lamp; lookups there are traced instead (`None` from [`ShadowTable::transmittance`]).
 
 mod point;
 mod sizing;
@@ -67,9 +72,14 @@ pub const SWEEP_STRIDE: u32 = 4;
 /// any gas's, so that `exp(−τ·value)` is 0 for every τ a render uses.
 pub const OPAQUE_PATH: f32 = 1.0e3;
 
-/// The largest spread of the transmittances of a cell's eight table points for which a
-/// lookup inside it is used ([`ShadowTable::transmittance`]); past it the ray is traced.
-pub const TRUSTED_SPREAD: f32 = 0.02;
+/// The largest error in transmittance a lookup may make in a cell, as the path's curvature
+/// around the cell bounds it ([`ShadowTable::trust_for`]); in a cell past it the ray is
+/// traced.
+pub const TRUSTED_ERROR: f32 = 0.02;
+
+/// Cells (in Chebyshev distance) around a point light whose lookups are traced
+/// ([`ShadowTable::trust_for`]).
+pub const LAMP_CELLS: f32 = 2.0 * SWEEP_STRIDE as f32;
 
 /// Marks a block of the lattice that is not stored.
 const ABSENT: u32 = u32::MAX;
@@ -138,6 +148,16 @@ pub struct ShadowTable {
     blocks: Vec<u32>,
     /// The stored blocks' values, x·64 + y·8 + z, in block order.
     leaves: Vec<[f32; LEAF_SIZE]>,
+    /// The cells whose lookups are not trusted for one extinction ([`Self::trust_for`]).
+    untrusted: Option<Untrusted>,
+}
+
+/// Per stored block, a bit per cell (by its lowest corner, in the block's slot order): the
+/// lookups in it are traced instead, for extinction `tau`.
+#[derive(Clone, Debug)]
+struct Untrusted {
+    tau: f32,
+    bits: Vec<[u64; LEAF_SIZE / 64]>,
 }
 
 /// A lattice before its values: transform, dims and which blocks are stored.
@@ -405,6 +425,7 @@ impl ShadowTable {
             bdims: block_dims(dims),
             blocks,
             leaves,
+            untrusted: None,
         }
     }
 
@@ -593,37 +614,153 @@ impl ShadowTable {
     }
 
     /// The transmittance from `p` to the light for extinction scale `tau`, `None` where
-    /// the table holds no value ([`optical_path`](Self::optical_path)) or where its value
-    /// cannot be trusted: where the transmittances of the eight table points around `p`
-    /// spread by more than [`TRUSTED_SPREAD`]. There the path is far from linear across
-    /// the cell (the lit skin of dense gas, the edge of a thin sheet's shadow, beside a
-    /// lamp), and interpolating it is biased: the path is convex across such an edge, so
-    /// its interpolation is too long and the gas too dark. The caller traces those rays;
-    /// they are few, since deep in dense gas the transmittances are all near 0 and agree.
+    /// the table holds no value ([`optical_path`](Self::optical_path)) or, once the table
+    /// was checked for this `tau` ([`trust_for`](Self::trust_for)), where its
+    /// interpolation is not trusted: the caller traces those rays.
     #[inline]
     pub fn transmittance(&self, p: Vec3, tau: f32) -> Option<f32> {
-        let (path, lo, hi) = self.path_and_range(p)?;
-        ((-tau * lo).exp() - (-tau * hi).exp() <= TRUSTED_SPREAD).then(|| (-tau * path).exp())
-    }
-
-    /// The interpolated path at `p` with the least and greatest of the eight values it
-    /// interpolates ([`optical_path`](Self::optical_path) otherwise).
-    #[inline]
-    fn path_and_range(&self, p: Vec3) -> Option<(f32, f32, f32)> {
         let x = self.index_of(p);
         let top = (self.dims - UVec3::ONE).as_vec3();
         if !(x.cmpge(Vec3::ZERO).all() && x.cmplt(top).all()) {
-            return self.optical_path(p).map(|v| (v, v, v));
+            return self.optical_path(p).map(|v| (-tau * v).exp());
         }
         let i = x.as_uvec3();
+        if let Some(u) = &self.untrusted
+            && u.tau == tau
+        {
+            let b = i >> LEAF_LOG2_DIM;
+            let slot = self.blocks[((b.x * self.bdims.y + b.y) * self.bdims.z + b.z) as usize];
+            if slot == ABSENT {
+                return None;
+            }
+            let n = local_offset(i);
+            if u.bits[slot as usize][n >> 6] >> (n & 63) & 1 == 1 {
+                return None;
+            }
+        }
         let t = x - i.as_vec3();
-        let v = self.corners(i)?;
-        let (lo, hi) = v
+        self.corners(i).map(|v| (-tau * trilinear(&v, t)).exp())
+    }
+
+    /// Marks, for extinction `tau`, the cells where a lookup's error in transmittance may
+    /// pass [`TRUSTED_ERROR`], so that [`transmittance`](Self::transmittance) traces those
+    /// rays. Trilinear interpolation is exact where the path is linear (a smooth gradient
+    /// however steep: the depth of a uniform cube), and errs where it bends: across the lit
+    /// skin of dense gas, a thin sheet's shadow edge, beside a lamp, the path is convex, so
+    /// its interpolation is too long and the gas too dark. The bend is measured by the
+    /// largest second difference `d` of the path at the cell's corners along the lattice's
+    /// axes; a kink inside the cell errs by up to `d/4`, which costs at most
+    /// `τ·e^{−τ·path_min}·d/4` of transmittance. Deep in dense gas, where every corner's
+    /// transmittance is near 0, nothing is traced. In parallel, the same for any number of
+    /// threads.
+    pub fn trust_for(&mut self, tau: f32) {
+        let dims = self.dims;
+        // Pass 1: per stored point, the largest |second difference| along the three axes
+        // (0 where a neighbour is missing or past the lattice).
+        let origins: Vec<UVec3> = (0..self.blocks.len())
+            .filter(|&i| self.blocks[i] != ABSENT)
+            .map(|i| block_coord(self.bdims, i) * LEAF_DIM as u32)
+            .collect();
+        let this = &*self;
+        let bend: Vec<[f32; LEAF_SIZE]> = origins
+            .par_iter()
+            .map(|&o| {
+                let mut out = [0.0f32; LEAF_SIZE];
+                for (n, slot) in out.iter_mut().enumerate() {
+                    let p = o + local_coord(n);
+                    if p.cmpge(dims).any() {
+                        continue;
+                    }
+                    // A surface's shadow (OPAQUE_PATH) is exact to a cell by design, and
+                    // traced rays would not see the surface: its edge is no bend of the gas.
+                    let Some(v) = this.value(p).filter(|&v| v < OPAQUE_PATH) else {
+                        continue;
+                    };
+                    let mut d = 0.0f32;
+                    for axis in 0..3 {
+                        if p[axis] == 0 {
+                            continue;
+                        }
+                        let mut lo = p;
+                        lo[axis] -= 1;
+                        let mut hi = p;
+                        hi[axis] += 1;
+                        if let (Some(a), Some(b)) = (this.value(lo), this.value(hi))
+                            && a < OPAQUE_PATH
+                            && b < OPAQUE_PATH
+                        {
+                            d = d.max((a - 2.0 * v + b).abs());
+                        }
+                    }
+                    *slot = d;
+                }
+                out
+            })
+            .collect();
+        // Pass 2: per cell, its corners' largest bend against its least path.
+        let bend_at = |p: UVec3| -> f32 {
+            let b = p >> LEAF_LOG2_DIM;
+            if p.cmpge(dims).any() {
+                return 0.0;
+            }
+            let slot = this.blocks[((b.x * this.bdims.y + b.y) * this.bdims.z + b.z) as usize];
+            if slot == ABSENT {
+                0.0
+            } else {
+                bend[slot as usize][local_offset(p)]
+            }
+        };
+        // A lamp's own neighbourhood: its sweep's continuations are shortest and its light
+        // brightest there, so those cells are traced whatever their bend.
+        let lamp = match this.light.shape {
+            LightShape::Point { position } => Some(this.index_of(position)),
+            LightShape::Sun { .. } => None,
+        };
+        let bits: Vec<[u64; LEAF_SIZE / 64]> = origins
+            .par_iter()
+            .map(|&o| {
+                let mut out = [0u64; LEAF_SIZE / 64];
+                for n in 0..LEAF_SIZE {
+                    let p = o + local_coord(n);
+                    if (p + UVec3::ONE).cmpge(dims).any() {
+                        continue;
+                    }
+                    if lamp
+                        .is_some_and(|l| (p.as_vec3() + 0.5 - l).abs().max_element() < LAMP_CELLS)
+                    {
+                        out[n >> 6] |= 1 << (n & 63);
+                        continue;
+                    }
+                    let Some(v) = this.corners(p) else { continue };
+                    if v.iter().any(|&x| x >= OPAQUE_PATH) {
+                        continue;
+                    }
+                    let least = v.iter().fold(f32::INFINITY, |a, &b| a.min(b));
+                    let mut d = 0.0f32;
+                    for c in 0..8u32 {
+                        d = d.max(bend_at(p + UVec3::new(c >> 2, (c >> 1) & 1, c & 1)));
+                    }
+                    if tau * (-tau * least).exp() * d * 0.25 > TRUSTED_ERROR {
+                        out[n >> 6] |= 1 << (n & 63);
+                    }
+                }
+                out
+            })
+            .collect();
+        self.untrusted = Some(Untrusted { tau, bits });
+    }
+
+    /// The share of the stored cells [`trust_for`](Self::trust_for) marked as traced (0
+    /// before it ran).
+    pub fn untrusted_share(&self) -> f64 {
+        let Some(u) = &self.untrusted else { return 0.0 };
+        let marked: u64 = u
+            .bits
             .iter()
-            .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &x| {
-                (a.min(x), b.max(x))
-            });
-        Some((trilinear(&v, t), lo, hi))
+            .flat_map(|b| b.iter())
+            .map(|w| u64::from(w.count_ones()))
+            .sum();
+        marked as f64 / (u.bits.len() * LEAF_SIZE).max(1) as f64
     }
 
     /// The table as a grid: one voxel per table point of each stored block, active, placed

@@ -124,7 +124,9 @@ impl ShadowTable {
             crate::light::LightShape::Sun { .. } => 0.0,
         };
         for c in CANDIDATES.into_iter().filter(|&c| c >= finest) {
-            let table = Self::build_at(field, dense, light, c * step, true, how);
+            let mut table = Self::build_at(field, dense, light, c * step, true, how);
+            // Measured as the render looks it up: the cells it does not trust are traced.
+            table.trust_for(extinction);
             let e = table.error_at(&probes, extinction, how.occluders);
             if e.mean <= tolerance && e.local <= LOCAL_FACTOR * tolerance {
                 return table;
