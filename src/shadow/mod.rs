@@ -445,10 +445,7 @@ impl ShadowTable {
             let d = self.dims.as_vec3() * cell;
             d.length() * 4.0 + 1.0
         };
-        let origins: Vec<UVec3> = (0..self.blocks.len())
-            .filter(|&i| self.blocks[i] != ABSENT)
-            .map(|i| block_coord(self.bdims, i) * LEAF_DIM as u32)
-            .collect();
+        let origins = self.stored_origins();
         let (transform, light, dims) = (&self.transform, &self.light, self.dims);
         self.leaves
             .par_iter_mut()
@@ -472,6 +469,14 @@ impl ShadowTable {
                     }
                 }
             });
+    }
+
+    /// The origins of the stored blocks, in slot order.
+    fn stored_origins(&self) -> Vec<UVec3> {
+        (0..self.blocks.len())
+            .filter(|&i| self.blocks[i] != ABSENT)
+            .map(|i| block_coord(self.bdims, i) * LEAF_DIM as u32)
+            .collect()
     }
 
     /// The light.
@@ -657,10 +662,7 @@ impl ShadowTable {
         let dims = self.dims;
         // Pass 1: per stored point, the largest |second difference| along the three axes
         // (0 where a neighbour is missing or past the lattice).
-        let origins: Vec<UVec3> = (0..self.blocks.len())
-            .filter(|&i| self.blocks[i] != ABSENT)
-            .map(|i| block_coord(self.bdims, i) * LEAF_DIM as u32)
-            .collect();
+        let origins = self.stored_origins();
         let this = &*self;
         let bend: Vec<[f32; LEAF_SIZE]> = origins
             .par_iter()
