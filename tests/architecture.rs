@@ -81,6 +81,24 @@ fn named(text: &str, known: &BTreeSet<String>) -> BTreeSet<String> {
     out
 }
 
+/// Fails, naming each, when some module of `known` lies on an import cycle of `graph`.
+fn assert_no_cycle(
+    graph: &BTreeMap<String, BTreeSet<String>>,
+    known: &BTreeSet<String>,
+    what: &str,
+) {
+    let cycles: Vec<Vec<String>> = known.iter().filter_map(|m| cycle_from(graph, m)).collect();
+    assert!(
+        cycles.is_empty(),
+        "import cycles {what}: {}",
+        cycles
+            .iter()
+            .map(|c| c.join(" → "))
+            .collect::<Vec<_>>()
+            .join("; ")
+    );
+}
+
 /// A cycle through `start`, if one exists, as the modules along it.
 fn cycle_from(graph: &BTreeMap<String, BTreeSet<String>>, start: &str) -> Option<Vec<String>> {
     let mut stack = vec![(start.to_string(), vec![start.to_string()])];
@@ -128,16 +146,7 @@ fn no_import_cycle_between_top_level_modules() {
             "{from} → {to} not found: {graph:?}"
         );
     }
-    let cycles: Vec<Vec<String>> = known.iter().filter_map(|m| cycle_from(&graph, m)).collect();
-    assert!(
-        cycles.is_empty(),
-        "import cycles between top-level modules: {}",
-        cycles
-            .iter()
-            .map(|c| c.join(" → "))
-            .collect::<Vec<_>>()
-            .join("; ")
-    );
+    assert_no_cycle(&graph, &known, "between top-level modules");
 }
 
 #[test]
@@ -187,14 +196,5 @@ fn no_import_cycle_in_the_blender_extension() {
         "the imports were read: {graph:?}"
     );
     let known: BTreeSet<String> = graph.keys().cloned().collect();
-    let cycles: Vec<Vec<String>> = known.iter().filter_map(|m| cycle_from(&graph, m)).collect();
-    assert!(
-        cycles.is_empty(),
-        "import cycles in the extension: {}",
-        cycles
-            .iter()
-            .map(|c| c.join(" → "))
-            .collect::<Vec<_>>()
-            .join("; ")
-    );
+    assert_no_cycle(&graph, &known, "in the extension");
 }

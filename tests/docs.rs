@@ -9,19 +9,12 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::{code_blocks, root};
+use common::{code_blocks, doc_pages, root};
 
 /// The README, CONTRIBUTING and every page of `docs/`, with their texts.
 fn pages() -> Vec<(PathBuf, String)> {
     let mut files = vec![root().join("README.md"), root().join("CONTRIBUTING.md")];
-    let mut docs: Vec<PathBuf> = std::fs::read_dir(root().join("docs"))
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|e| e == "md"))
-        .collect();
-    docs.sort();
-    files.extend(docs);
+    files.extend(doc_pages());
     files
         .into_iter()
         .map(|f| {

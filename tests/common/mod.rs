@@ -412,14 +412,7 @@ pub fn silhouettes(a: &gasvdb::render::Image, b: &gasvdb::render::Image) -> (usi
 #[allow(dead_code)]
 pub fn readme_block(first: &str) -> String {
     let mut files = vec![root().join("README.md")];
-    let mut pages: Vec<PathBuf> = std::fs::read_dir(root().join("docs"))
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|e| e == "md"))
-        .collect();
-    pages.sort();
-    files.extend(pages);
+    files.extend(doc_pages());
     for f in &files {
         let text = std::fs::read_to_string(f).unwrap();
         for block in code_blocks(&text) {
@@ -429,6 +422,18 @@ pub fn readme_block(first: &str) -> String {
         }
     }
     panic!("no block starting `{first}` in the README or docs/");
+}
+
+/// The pages of `docs/` (`*.md`), sorted.
+pub fn doc_pages() -> Vec<PathBuf> {
+    let mut pages: Vec<PathBuf> = std::fs::read_dir(root().join("docs"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "md"))
+        .collect();
+    pages.sort();
+    pages
 }
 
 /// The code blocks of a Markdown text: fenced (```) and indented (four spaces after a
