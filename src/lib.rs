@@ -45,8 +45,11 @@
 mod aabb;
 pub mod atomic_file;
 mod bake;
+pub mod blackbody;
+mod color_space;
 mod compare;
 mod drand48;
+mod emission;
 pub mod export;
 mod field;
 pub mod geometry;
@@ -74,11 +77,13 @@ pub mod vdf;
 
 pub use aabb::Aabb;
 pub use bake::{BakeError, BakeReport, BakeSettings, bake, bake_part, index_range};
+pub use color_space::{ColorIndex, ColorParams, ColorSpace};
 pub use compare::{
     BIN, Difference, LOCAL_BIN, LocalDifference, SizeMismatch, binned, compare, difference_image,
     local_difference,
 };
 pub use drand48::Drand48;
+pub use emission::{EmissionParams, Flame, MAX_TEMPERATURE, TEMPERATURE_SCALE};
 pub use field::{
     DenseDensity, DenseSampler, DensityField, GridField, MAX_DENSE_CELLS, ModelField, ModelSampler,
     Sample, integrate_segment, ray_box,

@@ -93,6 +93,49 @@ impl Occupancy {
         })
     }
 
+    /// Cells holding the leaves and active tiles of any of `grids`, in the index space of
+    /// the first (a glowing gas's density and temperature: where there is density or
+    /// emission). A grid on another lattice marks the cells its boxes cover.
+    pub fn from_grids(grids: &[&Grid]) -> Self {
+        let Some(first) = grids.first() else {
+            return Self::empty(Transform::uniform(1.0));
+        };
+        let base = first.transform;
+        // Each grid's boxes in the first's index space.
+        let mut boxes: Vec<(IVec3, IVec3)> = Vec::new();
+        for g in grids {
+            let same = g.transform == base;
+            let mut push = |a: IVec3, b: IVec3| {
+                if same {
+                    boxes.push((a, b));
+                } else {
+                    let (lo, hi) = g.transform.world_bounds(a, b);
+                    let (ia, ib) = (base.world_to_index(lo), base.world_to_index(hi));
+                    let (l, h) = (ia.min(ib).floor(), ia.max(ib).ceil());
+                    let limit = (i32::MAX / 4) as f64;
+                    if l.abs().max_element() < limit && h.abs().max_element() < limit {
+                        boxes.push((l.as_ivec3(), h.as_ivec3()));
+                    }
+                }
+            };
+            g.tree.visit_leaves(&mut |l| {
+                use crate::grid::Node;
+                push(l.origin(), l.origin() + IVec3::splat(7));
+            });
+            g.tree
+                .visit_active_tiles(&mut |o, log2, _| push(o, o + IVec3::splat((1 << log2) - 1)));
+        }
+        let Some(lo) = boxes.iter().map(|b| b.0).reduce(IVec3::min) else {
+            return Self::empty(base);
+        };
+        let hi = boxes.iter().map(|b| b.1).fold(lo, IVec3::max);
+        Self::from_boxes(base, lo, hi, |mark| {
+            for &(a, b) in &boxes {
+                mark(a, b);
+            }
+        })
+    }
+
     /// Cells where the model may be nonzero, at the resolution of voxels of `voxel_size`.
     pub fn from_model(gas: &GasObject, voxel_size: f32) -> Self {
         let transform = Transform::uniform(voxel_size as f64);

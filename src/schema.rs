@@ -18,6 +18,11 @@
 //! | `vel` (frames only) | `vector_type` | `contravariant relative` (OpenVDB's and Houdini's velocity type) |
 //! | | `gasvdb:velocity_unit` | `world units per second` |
 //! | | `gasvdb:up`, `gasvdb:frame`, `gasvdb:time` | as the density's |
+//! | `flame` (`[emission]`) | `gasvdb:flame_units` | `flame intensity 0-1` (Mantaflow's `flame`) |
+//! | `temperature` (`[emission]`) | `gasvdb:temperature_units`, `gasvdb:temperature_scale` | `kelvin / 1000`, 1000: Blender's Principled Volume multiplies the grid by its Temperature socket (1000 K by default) |
+//! | | `gasvdb:blackbody_intensity` | the `[emission]`'s `intensity` (Cycles' Blackbody Intensity) |
+//! | `color` (`[color]`, Vec3s) | `gasvdb:color_meaning` | `scattering colour (albedo multiplier), linear RGB` (Blender's Color Attribute) |
+//! | `flame`, `temperature`, `color` | `gasvdb:up`, `gasvdb:frame`, `gasvdb:time`, `gasvdb:bake_id` | as the density's |
 //! | `shadow.<light>` | `gasvdb:light_type` | `sun` or `point` |
 //! | | `gasvdb:light_direction` / `gasvdb:light_position` | the sun's direction of travel / the point light's position |
 //! | | `gasvdb:light_intensity` | RGB |
@@ -371,6 +376,48 @@ pub const META_VECTOR_TYPE: &str = "vector_type";
 /// velocity grids; Blender picks the velocity grid by name and ignores this).
 pub const VECTOR_TYPE_VELOCITY: &str = "contravariant relative";
 
+/// The name of the flame grid (`[emission]`): the flame in 0–1, Mantaflow's and Blender's
+/// `flame`.
+pub const FLAME_GRID: &str = "flame";
+/// The name of the temperature grid (`[emission]`): kelvin / [`crate::TEMPERATURE_SCALE`],
+/// Blender's `temperature`.
+pub const TEMPERATURE_GRID: &str = "temperature";
+/// The name of the colour grid (`[color]`, Vec3s): Blender's `color`.
+pub const COLOR_GRID: &str = "color";
+/// Flame grid metadata: what the values are.
+pub const META_FLAME_UNITS: &str = "gasvdb:flame_units";
+/// Temperature grid metadata: what the values are.
+pub const META_TEMPERATURE_UNITS: &str = "gasvdb:temperature_units";
+/// Temperature grid metadata: kelvin per unit of the values.
+pub const META_TEMPERATURE_SCALE: &str = "gasvdb:temperature_scale";
+/// Temperature grid metadata: the `[emission]`'s Blackbody Intensity.
+pub const META_BLACKBODY_INTENSITY: &str = "gasvdb:blackbody_intensity";
+/// Colour grid metadata: what the values are.
+pub const META_COLOR_MEANING: &str = "gasvdb:color_meaning";
+/// What a flame grid's values are.
+pub const FLAME_UNITS: &str = "flame intensity 0-1";
+/// What a temperature grid's values are.
+pub const TEMPERATURE_UNITS: &str = "kelvin / 1000";
+/// What a colour grid's values are.
+pub const COLOR_MEANING: &str = "scattering colour (albedo multiplier), linear RGB";
+
+/// The metadata of a glow grid (`flame`, `temperature`, `color`) of a bake whose density
+/// grid carries `density`: its class, up axis, frame, time and bake id as the density's,
+/// and `extra`.
+pub fn glow_metadata(density: &Metadata, extra: &[(&str, MetaValue)]) -> Metadata {
+    let mut m = Metadata::new();
+    m.insert(META_CLASS, MetaValue::String(CLASS_UNKNOWN.into()));
+    for k in [META_UP, META_FRAME, META_TIME, META_BAKE_ID] {
+        if let Some(v) = density.get(k) {
+            m.insert(k, v.clone());
+        }
+    }
+    for (k, v) in extra {
+        m.insert(*k, v.clone());
+    }
+    m
+}
+
 /// Shadow grid metadata: `sun` or `point`.
 pub const META_LIGHT_TYPE: &str = "gasvdb:light_type";
 /// Shadow grid metadata: a sun's direction of travel.
@@ -689,6 +736,126 @@ pub struct GasFile {
     pub bake_id: Option<String>,
     /// The grid's class as stored (`fog volume`, `level set`, `unknown`…), if any.
     pub class: Option<String>,
+    /// The file's glow ([`read_glow`]): temperature in kelvin, colour, as the density is
+    /// placed.
+    pub glow: FileGlow,
+}
+
+/// The glow grids of a file, placed as its density is (Y-up, file units undone).
+#[derive(Clone, Debug, Default)]
+pub struct FileGlow {
+    /// The `temperature` grid in kelvin (its values times `gasvdb:temperature_scale`, 1000
+    /// for a file without it: Blender's default Temperature socket).
+    pub temperature: Option<Grid>,
+    /// The `gasvdb:blackbody_intensity` the temperature was baked for, if recorded.
+    pub intensity: Option<f32>,
+    /// The `color` grid, one float grid per channel.
+    pub color: Option<[Grid; 3]>,
+}
+
+/// A grid of `file` placed as gasvdb's readers place the density: turned back to Y-up
+/// when marked Z-up, its transform's `gasvdb:scale` undone, its values not finite read as
+/// 0 (counted into `bad`).
+fn placed_glow(
+    grid: &Grid,
+    metadata: &Metadata,
+    name: &str,
+    bad: &mut u64,
+) -> Result<Grid, SchemaError> {
+    let mut g = match metadata.get(META_UP).and_then(MetaValue::as_str) {
+        Some("z") => grid
+            .to_y_up()
+            .ok_or_else(|| SchemaError::NotUniform(name.to_string()))?,
+        _ => grid.clone(),
+    };
+    let count = std::cell::Cell::new(0u64);
+    g.tree.map_values_in_place(|v| {
+        if v.is_finite() {
+            v
+        } else {
+            count.set(count.get() + 1);
+            0.0
+        }
+    });
+    *bad += count.get();
+    if let Some(MetaValue::Float(s)) = metadata.get(META_SCALE)
+        && s.is_finite()
+        && *s > 0.0
+        && *s != 1.0
+    {
+        g.transform = g.transform.scaled(1.0 / *s as f64);
+    }
+    Ok(g)
+}
+
+/// The `temperature` (float) and `color` (Vec3s) grids of `file`, placed as its density
+/// ([`placed_glow`]): the temperature in kelvin, clamped to 0 … [`crate::MAX_TEMPERATURE`];
+/// values not finite are read as 0, with a warning into `warnings`.
+pub fn read_glow(file: &VdbFile, warnings: &mut Vec<String>) -> Result<FileGlow, SchemaError> {
+    let mut glow = FileGlow::default();
+    let density_scale = file
+        .grid(DENSITY_GRID)
+        .and_then(|d| d.metadata.get(META_SCALE).cloned());
+    let with_scale = |m: &Metadata| {
+        let mut m = m.clone();
+        if m.get(META_SCALE).is_none()
+            && let Some(s) = &density_scale
+        {
+            m.insert(META_SCALE, s.clone());
+        }
+        m
+    };
+    if let Some(t) = file.grid(TEMPERATURE_GRID) {
+        let mut bad = 0;
+        let m = with_scale(&t.metadata);
+        let mut g = placed_glow(&t.grid, &m, &t.name, &mut bad)?;
+        let k = match t.metadata.get(META_TEMPERATURE_SCALE) {
+            Some(MetaValue::Float(k)) if k.is_finite() && *k > 0.0 => *k,
+            _ => crate::TEMPERATURE_SCALE,
+        };
+        g.tree
+            .map_values_in_place(|v| (v * k).clamp(0.0, crate::MAX_TEMPERATURE));
+        if bad > 0 {
+            warnings.push(format!(
+                "grid `{}` holds {bad} values that are not finite: read as 0",
+                t.name
+            ));
+        }
+        glow.temperature = Some(g);
+        glow.intensity = match t.metadata.get(META_BLACKBODY_INTENSITY) {
+            Some(MetaValue::Float(i)) if i.is_finite() && *i >= 0.0 => Some(*i),
+            _ => None,
+        };
+    }
+    let color = file
+        .grids
+        .iter()
+        .filter_map(|g| g.vector.as_ref())
+        .find(|g| g.name == COLOR_GRID);
+    if let Some(c) = color {
+        let m = with_scale(&c.metadata);
+        let mut bad = 0;
+        let channel = |k: usize, bad: &mut u64| {
+            let tree = c.grid.tree.map_active(0.0, |v| v[k].max(0.0));
+            let g = Grid {
+                tree,
+                transform: c.grid.transform,
+            };
+            placed_glow(&g, &m, &c.name, bad)
+        };
+        glow.color = Some([
+            channel(0, &mut bad)?,
+            channel(1, &mut bad)?,
+            channel(2, &mut bad)?,
+        ]);
+        if bad > 0 {
+            warnings.push(format!(
+                "grid `{}` holds {bad} values that are not finite: read as 0",
+                c.name
+            ));
+        }
+    }
+    Ok(glow)
 }
 
 /// The float grids of `file` that are not shadow tables.
@@ -798,6 +965,7 @@ pub fn read_gas_file(file: &VdbFile, name: &str, max_points: u64) -> Result<GasF
     {
         grid.transform = grid.transform.scaled(1.0 / *s as f64);
     }
+    let glow = read_glow(file, &mut warnings)?;
     let shadow_grids: Vec<&VdbGrid> = file
         .grids
         .iter()
@@ -829,6 +997,7 @@ pub fn read_gas_file(file: &VdbFile, name: &str, max_points: u64) -> Result<GasF
             .get(META_CLASS)
             .and_then(MetaValue::as_str)
             .map(str::to_string),
+        glow,
         tables,
         table_errors,
         warnings,

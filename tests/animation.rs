@@ -4,9 +4,6 @@
 
 mod common;
 
-use std::path::Path;
-use std::process::{Command, Output};
-
 use gasvdb::Drand48;
 use gasvdb::grid::Grid;
 use gasvdb::pipeline::{self, BakeOptions};
@@ -17,18 +14,7 @@ fn scratch(name: &str) -> common::Scratch {
     common::Scratch::new("anim", name)
 }
 
-fn gasvdb(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gasvdb"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
-}
-
-fn ok(o: &Output) -> String {
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+use common::{gasvdb_in as gasvdb, ok};
 
 /// Every active voxel of a grid with its value's bits, in order.
 fn voxels(g: &Grid) -> Vec<(glam::IVec3, u32)> {

@@ -24,6 +24,9 @@ fn render_gas_seeded(name: &str, w: u32, h: u32, shadows: ShadowMode, seed: u64)
             Override::new("render.background", "[0.0, 0.0, 0.0]", "test"),
         ],
         no_surfaces: true,
+        // The scattered light alone: a flame's emission (which no shadow dims) would only
+        // dilute the differences these tests measure.
+        no_emission: true,
         shadows,
         seed,
         ..RenderOptions::default()

@@ -36,7 +36,12 @@ const SHARED: [&str; 9] = [
 fn gasvdb_agrees_with_mitsuba_on_smoke_and_steam() {
     let py = Tool::Mitsuba.path();
     let dir = temp_dir("mitsuba");
-    for (preset, spp) in [("smoke-column", "256"), ("steam-teacup", "256")] {
+    // coloured-fog: its `color` grid as Mitsuba's albedo volume (albedo.vol).
+    for (preset, spp) in [
+        ("smoke-column", "256"),
+        ("steam-teacup", "256"),
+        ("coloured-fog", "256"),
+    ] {
         let scene_dir = dir.join(preset);
         run(gasvdb()
             .args([
@@ -56,6 +61,11 @@ fn gasvdb_agrees_with_mitsuba_on_smoke_and_steam() {
             .args(SHARED)
             .arg("-o")
             .arg(&ours));
+        assert_eq!(
+            scene_dir.join("albedo.vol").exists(),
+            preset == "coloured-fog",
+            "{preset}"
+        );
         let (a, b) = (exr(&ours), exr(&theirs));
         let d = compare(&binned(&a, 4), &binned(&b, 4)).unwrap();
         eprintln!(
@@ -110,6 +120,29 @@ fn gasvdb_agrees_with_mitsuba_on_smoke_and_steam() {
 /// The teacup exported as meshes stands where gasvdb's analytic surfaces do: Mitsuba's
 /// silhouette of the cup and saucer (gas made transparent, no table) matches gasvdb's to
 /// within a pixel along the edges.
+/// What Mitsuba cannot render is said: a glowing gas's export warns that its emission is
+/// left out.
+fn the_export_of_a_glowing_gas_says_its_emission_is_left_out() {
+    let dir = temp_dir("mitsuba-glow");
+    let o = gasvdb()
+        .args([
+            "export",
+            "mitsuba",
+            "fire-column",
+            "--resolution",
+            "48",
+            "-o",
+        ])
+        .arg(dir.join("fire"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("emits nothing"), "{err}");
+    assert!(dir.join("fire/scene.xml").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 fn the_teacup_meshes_render_where_the_surfaces_are() {
     let py = Tool::Mitsuba.path();
     let dir = temp_dir("mitsuba-cup");
@@ -162,6 +195,11 @@ fn main() -> std::process::ExitCode {
             "gasvdb_agrees_with_mitsuba_on_smoke_and_steam",
             &[Tool::Mitsuba],
             gasvdb_agrees_with_mitsuba_on_smoke_and_steam,
+        ),
+        (
+            "the_export_of_a_glowing_gas_says_its_emission_is_left_out",
+            &[],
+            the_export_of_a_glowing_gas_says_its_emission_is_left_out,
         ),
         (
             "the_teacup_meshes_render_where_the_surfaces_are",

@@ -256,12 +256,72 @@ fn grids_without_leaves_pass_nanovdb_validate() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// A glowing bake written as NanoVDB (`bake --format nanovdb`): fire-column's frame holds
+/// `density`, `vel`, `flame`, `temperature` and its shadow table, coloured-fog's a Vec3s
+/// `color`; `nanovdb_validate` passes every grid and `nanovdb_print` lists each, with the
+/// active voxels our reader finds.
+fn glowing_bakes_as_nanovdb_pass_nanovdb_validate() {
+    let dir = temp_dir("nanovdb-glow");
+    for (preset, args, grids) in [
+        (
+            "fire-column",
+            &["--resolution", "64", "--frames", "2", "-o", "f.####.nvdb"][..],
+            &["density", "vel", "flame", "temperature", "shadow.moon"][..],
+        ),
+        (
+            "coloured-fog",
+            &["--resolution", "48", "-o", "c.nvdb"][..],
+            &["density", "color", "shadow.key"][..],
+        ),
+    ] {
+        run(gasvdb()
+            .current_dir(&dir)
+            .args(["bake", preset, "--format", "nanovdb", "-q"])
+            .args(args));
+        let file = dir.join(if preset == "fire-column" {
+            "f.0002.nvdb"
+        } else {
+            "c.nvdb"
+        });
+        let v = run(Command::new("nanovdb_validate").arg("-v").arg(&file));
+        assert_eq!(v.matches(": passed").count(), grids.len(), "{preset}: {v}");
+        let printed = run(Command::new("nanovdb_print").arg("-l").arg(&file));
+        let ours = read(&file);
+        let names: Vec<&str> = ours.iter().map(|g| g.name.as_str()).collect();
+        assert_eq!(names, grids, "{preset}");
+        for g in &ours {
+            let line = printed
+                .lines()
+                .find(|l| l.split_whitespace().any(|w| w == g.name))
+                .unwrap_or_else(|| {
+                    panic!("{preset}: nanovdb_print lists no {}: {printed}", g.name)
+                });
+            let count = voxels(g).len();
+            assert!(count > 0, "{preset}: {} is empty", g.name);
+            if !g.name.starts_with("shadow.") {
+                // (A table may hold tiles too, which nanovdb_print counts.)
+                assert!(
+                    line.contains(&count.to_string()),
+                    "{preset} {}: {count} in {line}",
+                    g.name
+                );
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 fn main() -> std::process::ExitCode {
     interop_main(&[
         (
             "nanovdb_tools_accept_and_agree_with_our_nvdb_files",
             &[Tool::NanoVdb],
             nanovdb_tools_accept_and_agree_with_our_nvdb_files,
+        ),
+        (
+            "glowing_bakes_as_nanovdb_pass_nanovdb_validate",
+            &[Tool::NanoVdb],
+            glowing_bakes_as_nanovdb_pass_nanovdb_validate,
         ),
         (
             "grids_without_leaves_pass_nanovdb_validate",

@@ -340,6 +340,113 @@ fn a_baked_frame_carries_a_velocity_grid_openvdb_reads() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// A glowing bake's grids (fire-column's `flame`, `temperature`, its frame's `vel`;
+/// coloured-fog's Vec3s `color`) are listed by `vdb_print` and read by pyopenvdb value for
+/// value as gasvdb wrote them, each on its own active voxels: the temperature where the
+/// flame is, the colour on the density's.
+fn a_glowing_bake_carries_flame_temperature_and_color_openvdb_reads() {
+    let py = pyopenvdb();
+    let vdb_print = Tool::VdbPrint.path();
+    let dir = temp_dir("ov-glow");
+    let bin = env!("CARGO_BIN_EXE_gasvdb");
+    run(Command::new(bin)
+        .args([
+            "bake",
+            "fire-column",
+            "--resolution",
+            "64",
+            "--frames",
+            "3",
+            "-q",
+            "-o",
+        ])
+        .arg(dir.join("f.####.vdb")));
+    run(Command::new(bin)
+        .args(["bake", "coloured-fog", "--resolution", "48", "-q", "-o"])
+        .arg(dir.join("c.vdb")));
+    for (file, floats, vectors) in [
+        (
+            "f.0003.vdb",
+            &["density", "flame", "temperature"][..],
+            &["vel"][..],
+        ),
+        ("c.vdb", &["density"][..], &["color"][..]),
+    ] {
+        let path = dir.join(file);
+        let listing = run(Command::new(&vdb_print).arg("-l").arg(&path));
+        for name in floats.iter().chain(vectors) {
+            assert!(
+                listing.contains(name),
+                "{file}: vdb_print lists no {name}: {listing}"
+            );
+        }
+        let ours = vdb::read_file(&path).unwrap();
+        let dump = dir.join("dump.bin");
+        run(Command::new(&py)
+            .arg(root().join("tools/openvdb/pyvdb.py"))
+            .arg("dump")
+            .arg(&path)
+            .arg(&dump));
+        let theirs = read_dump(&dump);
+        let names: Vec<&str> = theirs.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, floats, "{file}");
+        for (name, recs) in &theirs {
+            let g = ours.grid(name).unwrap();
+            assert!(!recs.is_empty(), "{file}: {name} is empty");
+            assert_same(&format!("{file} grid {name}"), &records(&g.grid), recs);
+        }
+        run(Command::new(&py)
+            .arg(root().join("tools/openvdb/pyvdb.py"))
+            .arg("dumpvec")
+            .arg(&path)
+            .arg(&dump));
+        let theirs = read_vec_dump(&dump);
+        let names: Vec<&str> = theirs.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, vectors, "{file}");
+        let density = ours.grid("density").unwrap();
+        for (name, recs) in &theirs {
+            assert_eq!(
+                recs.len() as u64,
+                density.grid.tree.active_voxel_count(),
+                "{file}: {name}"
+            );
+            if *name == "color" {
+                // Every colour lies on the preset's ramp between its two ends.
+                for r in recs {
+                    let c = r.2.map(f32::from_bits);
+                    assert!(c.iter().all(|v| (0.3..=1.0).contains(v)), "{file}: {c:?}");
+                }
+            }
+        }
+    }
+    // The temperature is active exactly where the flame is, in kelvin / 1000 between the
+    // preset's tip and core temperatures.
+    let e = gasvdb::load_preset("fire-column")
+        .unwrap()
+        .preset
+        .emission
+        .unwrap();
+    let (lo, hi) = (e.tip_temperature / 1000.0, e.core_temperature / 1000.0);
+    let f = vdb::read_file(&dir.join("f.0003.vdb")).unwrap();
+    let (flame, t) = (f.grid("flame").unwrap(), f.grid("temperature").unwrap());
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    flame
+        .grid
+        .tree
+        .visit_leaves(&mut |l| l.for_each_active(|p, _| a.push(p)));
+    t.grid.tree.visit_leaves(&mut |l| {
+        l.for_each_active(|p, v| {
+            assert!(
+                (lo - 1e-4..=hi + 1e-4).contains(&v),
+                "{p}: {v} outside {lo}..{hi}"
+            );
+            b.push(p)
+        })
+    });
+    assert_eq!(a, b);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// `gasvdb render` of files OpenVDB wrote.
 fn vdb_files_written_by_openvdb_render() {
     let gasvdb = || Command::new(env!("CARGO_BIN_EXE_gasvdb"));
@@ -400,6 +507,11 @@ fn main() -> std::process::ExitCode {
             "a_baked_frame_carries_a_velocity_grid_openvdb_reads",
             &[Tool::PyOpenVdb],
             a_baked_frame_carries_a_velocity_grid_openvdb_reads,
+        ),
+        (
+            "a_glowing_bake_carries_flame_temperature_and_color_openvdb_reads",
+            &[Tool::PyOpenVdb, Tool::VdbPrint],
+            a_glowing_bake_carries_flame_temperature_and_color_openvdb_reads,
         ),
         (
             "vdb_files_written_by_openvdb_render",

@@ -197,12 +197,74 @@ print("RESULT " + json.dumps(out))
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// A glowing gas's stage (`bake --usd`): fire-column's Volume has `flame` and
+/// `temperature` fields (float, time-sampled over the frames, each file there) beside
+/// `density` and `vel`; coloured-fog's a `color` field of float3.
+fn openusd_reads_the_glow_fields_of_a_stage() {
+    let dir = temp_dir("usd-glow");
+    run(gasvdb().current_dir(&dir).args([
+        "bake",
+        "fire-column",
+        "--resolution",
+        "40",
+        "--frames",
+        "1-2",
+        "-o",
+        "f.####.vdb",
+        "--usd",
+        "fire.usda",
+        "-q",
+    ]));
+    run(gasvdb().current_dir(&dir).args([
+        "bake",
+        "coloured-fog",
+        "--resolution",
+        "32",
+        "-o",
+        "c.vdb",
+        "--usd",
+        "fog.usda",
+        "-q",
+    ]));
+    let s = read_stage(&dir.join("fire.usda"));
+    let fields = &s["volumes"][0]["fields"];
+    for (field, data_type) in [
+        ("density", "float"),
+        ("vel", "float3"),
+        ("flame", "float"),
+        ("temperature", "float"),
+    ] {
+        let f = &fields[field];
+        assert_eq!(
+            (&f["field_name"], &f["data_type"]),
+            (&field.into(), &data_type.into()),
+            "{s}"
+        );
+        let samples = f["samples"].as_object().unwrap();
+        assert_eq!(samples.len(), 2, "{field}: {samples:?}");
+        assert!(samples.values().all(|v| v["exists"] == true), "{samples:?}");
+    }
+    let s = read_stage(&dir.join("fog.usda"));
+    let f = &s["volumes"][0]["fields"]["color"];
+    assert_eq!(
+        (&f["field_name"], &f["data_type"]),
+        (&"color".into(), &"float3".into()),
+        "{s}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 fn main() -> std::process::ExitCode {
     interop_main(&[
         (
             "openusd_reads_the_stage_of_a_sequence_and_a_still",
             &[Tool::Usd],
             openusd_reads_the_stage_of_a_sequence_and_a_still,
+        ),
+        (
+            "openusd_reads_the_glow_fields_of_a_stage",
+            &[Tool::Usd],
+            openusd_reads_the_glow_fields_of_a_stage,
         ),
         (
             "blender_imports_the_stage_as_a_volume_sequence",

@@ -75,6 +75,8 @@ fn uniform_box_with_no_light_has_transmittance_exp_minus_tau_rho_l() {
         phase: Phase::isotropic(),
         camera: head_on(8),
         surfaces: Surfaces::default(),
+        glow: None,
+        occupancy: None,
     };
     let img = render::render(&scene, &settings(ShadowMode::Off, 1.0 / 256.0, 4), &());
     // 64 voxels of value RHO integrate to RHO · 64 voxels = RHO · 1 under trilinear filtering.
@@ -114,6 +116,8 @@ fn uniform_box_lit_from_behind_the_camera_matches_single_scattering() {
             phase: Phase::isotropic(),
             camera: head_on(8),
             surfaces: Surfaces::default(),
+            glow: None,
+            occupancy: None,
         };
         let img = render::render(&scene, &settings(mode, 1.0 / 128.0, 16), &());
         for p in &img.rgba {

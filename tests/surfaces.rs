@@ -81,6 +81,8 @@ fn render_box(surfaces: Vec<Surface>, light: Light, size: u32, fov: f32) -> rend
             size,
         ),
         surfaces,
+        glow: None,
+        occupancy: None,
     };
     render::render(&scene, &settings(), &())
 }

@@ -169,3 +169,58 @@ fn every_preset_of_before_bakes_byte_for_byte_as_before() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The glowing presets: `bake NAME --resolution 40 --shadow-resolution 20`
+/// and `bake NAME --resolution 40 --frames 3 --no-shadows`, recorded when they were made
+/// (1f96644). A change that moves a byte of these (the flame, its temperature, the colour,
+/// the soot or their tables) must say why and record them anew.
+const GLOWING: &[(&str, u64)] = &[
+    ("candle.0003.vdb", 0x249c12adb27e0444),
+    ("candle.shadows.vdb", 0x65b936f4bb77832b),
+    ("candle.vdb", 0x8318ec3f0d538e69),
+    ("coloured-fog.0003.vdb", 0x862e4111fc1679df),
+    ("coloured-fog.shadows.vdb", 0xf6c5d9949a4062c3),
+    ("coloured-fog.vdb", 0x1ac95397986630bf),
+    ("fire-column.0003.vdb", 0x46a46bdc796ee690),
+    ("fire-column.shadows.vdb", 0x5bd35fbcf91d2c8d),
+    ("fire-column.vdb", 0x2c9c8ed042539308),
+];
+
+#[test]
+fn the_glowing_presets_bake_byte_for_byte_as_recorded() {
+    let dir = std::env::temp_dir().join(format!("gasvdb-unchanged-glow-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for p in ["fire-column", "candle", "coloured-fog"] {
+        let still = format!("{p}.vdb");
+        bake(
+            &dir,
+            &[
+                p,
+                "-o",
+                &still,
+                "--resolution",
+                "40",
+                "--shadow-resolution",
+                "20",
+            ],
+        );
+        let frames = format!("{p}.####.vdb");
+        bake(
+            &dir,
+            &[
+                p,
+                "-o",
+                &frames,
+                "--resolution",
+                "40",
+                "--frames",
+                "3",
+                "--no-shadows",
+            ],
+        );
+    }
+    let changed = check(&dir, GLOWING);
+    assert!(changed.is_empty(), "moved:\n{}", changed.join("\n"));
+    std::fs::remove_dir_all(&dir).ok();
+}

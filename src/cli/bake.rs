@@ -106,6 +106,11 @@ pub struct BakeArgs {
     /// too to render it with its preset) [default output: PRESET.vdb or PRESET.nvdb].
     #[arg(long, value_enum, ignore_case = true, default_value = "vdb")]
     pub format: pipeline::FileFormat,
+    /// The grids to write, comma-separated, `density` among them: density, vel (frames),
+    /// flame and temperature (a preset's `[emission]`), color (its `[color]`) [default:
+    /// every grid the preset makes].
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    pub grids: Option<Vec<String>>,
 }
 
 impl BakeArgs {
@@ -131,8 +136,8 @@ impl BakeArgs {
     }
 
     /// The bake's options; the library checks their ranges.
-    fn options(&self) -> BakeOptions {
-        BakeOptions {
+    fn options(&self) -> Result<BakeOptions, CliError> {
+        Ok(BakeOptions {
             cutoff: self.cutoff,
             storage: Storage {
                 codec: self.compression,
@@ -149,14 +154,18 @@ impl BakeArgs {
             },
             scale: self.scale,
             max_memory: self.scene.max_memory(),
-        }
+            grids: match &self.grids {
+                Some(names) => pipeline::GridSet::parse(names)?,
+                None => pipeline::GridSet::ALL,
+            },
+        })
     }
 }
 
 /// Runs `gasvdb bake`, then `--usd`'s stage of what it wrote.
 pub fn run(args: &BakeArgs) -> Result<(), CliError> {
     let loaded = load_preset(&args.preset, &args.overrides())?;
-    let options = args.options();
+    let options = args.options()?;
     options.validate()?;
     if args.format == pipeline::FileFormat::Nanovdb && (args.usd.is_some() || args.shard.is_some())
     {

@@ -199,6 +199,7 @@ pub fn run(target: &ExportTarget) -> Result<(), CliError> {
         RenderJob::from_input(&args.input, &options)
     })??;
     output::warnings(&job.warnings);
+    output::warnings(&gasvdb::pipeline::mitsuba_left_out(&job));
     gasvdb::pipeline::write_mitsuba(&job, &args.output, args.spp, args.max_depth)?;
     output::line(format!(
         "exported {} to {} and {}",

@@ -98,6 +98,10 @@ pub struct RenderArgs {
     /// Leave out the preset's surfaces (render the gas alone).
     #[arg(long)]
     pub no_surfaces: bool,
+    /// Leave out the emission of a glowing gas (its `temperature` grid or `[emission]`):
+    /// scattered light only; the colour stays.
+    #[arg(long)]
+    pub no_emission: bool,
     /// Seed of the sample jitter.
     #[arg(long, value_name = "N", default_value = "0")]
     pub seed: u64,
@@ -205,6 +209,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         max_memory: args.scene.max_memory(),
         frame: None,
         force_fog: args.grid_class.is_some(),
+        no_emission: args.no_emission,
     };
     if let Some(frames) = args.frames.range()? {
         return run_sequence(args, &options, &frames);

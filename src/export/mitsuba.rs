@@ -6,6 +6,8 @@
 //! | density grid ρ | `gridvolume` `sigma_t` from `density.vol` (binary VOL version 3, float32, x fastest) |
 //! | τ | the medium's `scale` (σt = τ·ρ) |
 //! | albedo a | `albedo` (σs = a·τ·ρ) |
+//! | albedo a and the `color` grid c | `albedo` a `gridvolume` of a·c from `albedo.vol` (3 channels, the density's lattice) |
+//! | `temperature` (emission) | none: Mitsuba 3's `heterogeneous` medium emits nothing (3.9.1 refuses an emission volume), so the export leaves the glow out and says so |
 //! | phase: one HG lobe / two lobes | `hg` / `blendphase` of two `hg` |
 //! | sun: direction, irradiance | `directional`: `direction`, `irradiance` |
 //! | point light: position, intensity | `point`: `position`, `intensity` |
@@ -42,6 +44,8 @@ pub struct MitsubaInput<'a> {
     pub lights: &'a [Light],
     /// The surfaces.
     pub surfaces: &'a Surfaces,
+    /// The scattering colour, one grid per channel (the `color` grid), if any.
+    pub color: Option<&'a [Grid; 3]>,
 }
 
 /// Magic bytes of a VOL file, then its version.
@@ -65,6 +69,8 @@ pub enum ExportError {
 pub struct MitsubaScene {
     /// `density.vol`.
     pub vol: Vec<u8>,
+    /// `albedo.vol`, when the gas has a colour.
+    pub albedo_vol: Option<Vec<u8>>,
     /// `scene.xml`.
     pub xml: String,
     /// One OBJ file a surface (`surface_N.obj`, world space, Y up), named in the scene.
@@ -73,6 +79,13 @@ pub struct MitsubaScene {
 
 /// The VOL file of a grid with an axis-aligned transform.
 pub fn vol_file(grid: &Grid) -> Result<Vec<u8>, ExportError> {
+    vol_channels(grid, &[grid], 1.0)
+}
+
+/// A VOL file on `lattice`'s voxels (its active box, padded by one) of `channels`, each
+/// value times `factor`: one channel for the density, three for the albedo.
+fn vol_channels(lattice: &Grid, channels: &[&Grid], factor: f32) -> Result<Vec<u8>, ExportError> {
+    let grid = lattice;
     grid.transform
         .axis_scale()
         .filter(|s| s.cmpgt(glam::DVec3::ZERO).all())
@@ -97,17 +110,26 @@ pub fn vol_file(grid: &Grid) -> Result<Vec<u8>, ExportError> {
     let mut out = Vec::with_capacity(48 + 4 * n.element_product() as usize);
     out.extend_from_slice(VOL_MAGIC);
     out.push(VOL_VERSION);
-    for v in [VOL_FLOAT32, n.x as i32, n.y as i32, n.z as i32, 1] {
+    for v in [
+        VOL_FLOAT32,
+        n.x as i32,
+        n.y as i32,
+        n.z as i32,
+        channels.len() as i32,
+    ] {
         out.extend_from_slice(&v.to_le_bytes());
     }
     for v in [wlo.x, wlo.y, wlo.z, whi.x, whi.y, whi.z] {
         out.extend_from_slice(&(v as f32).to_le_bytes());
     }
-    let mut acc = grid.tree.accessor();
+    let mut accessors: Vec<_> = channels.iter().map(|g| g.tree.accessor()).collect();
     for z in lo.z..=hi.z {
         for y in lo.y..=hi.y {
             for x in lo.x..=hi.x {
-                out.extend_from_slice(&acc.get(IVec3::new(x, y, z)).to_le_bytes());
+                for acc in &mut accessors {
+                    let v = acc.get(IVec3::new(x, y, z)) * factor;
+                    out.extend_from_slice(&v.to_le_bytes());
+                }
             }
         }
     }
@@ -127,6 +149,10 @@ pub fn export(
 ) -> Result<MitsubaScene, ExportError> {
     let vol = vol_file(job.grid)?;
     let r = &job.render;
+    let albedo_vol = match job.color {
+        Some([cr, cg, cb]) => Some(vol_channels(job.grid, &[cr, cg, cb], r.albedo)?),
+        None => None,
+    };
     let c = &job.camera;
     let mut x = String::new();
     let _ = writeln!(x, "<?xml version=\"1.0\" encoding=\"utf-8\"?>");
@@ -188,11 +214,18 @@ pub fn export(
             ));
         }
     };
+    let albedo = if albedo_vol.is_some() {
+        "    <volume name=\"albedo\" type=\"gridvolume\">\n      <string name=\"filename\" value=\"albedo.vol\"/>\n      <boolean name=\"use_grid_bbox\" value=\"true\"/>\n    </volume>".to_string()
+    } else {
+        format!(
+            "    <rgb name=\"albedo\" value=\"{a}, {a}, {a}\"/>",
+            a = r.albedo
+        )
+    };
     let _ = writeln!(
         x,
-        "  <medium type=\"heterogeneous\" id=\"gas\">\n    <volume name=\"sigma_t\" type=\"gridvolume\">\n      <string name=\"filename\" value=\"density.vol\"/>\n      <boolean name=\"use_grid_bbox\" value=\"true\"/>\n    </volume>\n    <float name=\"scale\" value=\"{}\"/>\n    <rgb name=\"albedo\" value=\"{a}, {a}, {a}\"/>\n{phase}\n  </medium>",
+        "  <medium type=\"heterogeneous\" id=\"gas\">\n    <volume name=\"sigma_t\" type=\"gridvolume\">\n      <string name=\"filename\" value=\"density.vol\"/>\n      <boolean name=\"use_grid_bbox\" value=\"true\"/>\n    </volume>\n    <float name=\"scale\" value=\"{}\"/>\n{albedo}\n{phase}\n  </medium>",
         r.extinction,
-        a = r.albedo
     );
     // The container: a null-BSDF cube over the grid's bounding box (the VOL header's).
     let b = |i: usize| {
@@ -224,6 +257,7 @@ pub fn export(
     let _ = writeln!(x, "</scene>");
     Ok(MitsubaScene {
         vol,
+        albedo_vol,
         xml: x,
         meshes,
     })

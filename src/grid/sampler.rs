@@ -91,6 +91,15 @@ impl<'a> BoxSampler<'a> {
         v
     }
 
+    /// The eight voxels around index point `x` (bits (4, 2, 1) of their index the (x, y,
+    /// z) step) and `x`'s place in their cell: what a filter other than the trilinear one
+    /// weighs ([`trilinear_weights`]).
+    #[inline]
+    pub fn cell_index(&mut self, x: Vec3) -> ([f32; 8], Vec3) {
+        let i = floor(x);
+        (self.corners(i), x - i.as_vec3())
+    }
+
     /// The trilinear value at a world point.
     #[inline]
     pub fn sample_world(&mut self, p: Vec3) -> f32 {
@@ -119,6 +128,26 @@ fn floor(x: Vec3) -> IVec3 {
 /// that a grid and a table sampled at one point round alike.
 #[inline]
 pub(crate) fn trilinear(v: &[f32; 8], t: glam::Vec3) -> f32 {
+    trilinear_lerp(v, t)
+}
+
+/// The trilinear weights of the eight corners of a cell at `t` (0–1 per axis), in
+/// [`BoxSampler::cell_index`]'s order: the probabilities with which a stochastic lookup
+/// (Cycles 5.0's) picks each corner.
+#[inline]
+pub fn trilinear_weights(t: glam::Vec3) -> [f32; 8] {
+    let mut w = [0.0; 8];
+    for (n, slot) in w.iter_mut().enumerate() {
+        let fx = if n & 4 != 0 { t.x } else { 1.0 - t.x };
+        let fy = if n & 2 != 0 { t.y } else { 1.0 - t.y };
+        let fz = if n & 1 != 0 { t.z } else { 1.0 - t.z };
+        *slot = fx * fy * fz;
+    }
+    w
+}
+
+#[inline]
+fn trilinear_lerp(v: &[f32; 8], t: glam::Vec3) -> f32 {
     let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
     let x00 = lerp(v[0], v[4], t.x);
     let x01 = lerp(v[1], v[5], t.x);

@@ -54,6 +54,25 @@ pub struct GasFacts {
     pub frames: [u32; 2],
     /// The frame this file is, for a frame of a sequence.
     pub frame: Option<u32>,
+    /// The preset's `[emission]`, for a Principled Volume's blackbody: `None` when it has
+    /// none.
+    pub emission: Option<EmissionFacts>,
+    /// Whether the preset has a `[color]` (its `color` grid scales the scattering colour).
+    pub color: bool,
+}
+
+/// What a glowing gas's emission is, for an importer: Cycles' Principled Volume emits
+/// `σ · mix(1, T⁴, intensity) · blackbody(T)` per unit length, `T = temperature_scale ×
+/// the temperature grid` ([`crate::blackbody`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EmissionFacts {
+    /// Blackbody Intensity per file unit: the preset's `intensity` / `scale` (emission per
+    /// unit length; exact where T⁴ ≫ 1, that is wherever anything glows).
+    pub intensity: f32,
+    /// Kelvin per unit of the `temperature` grid: the Temperature socket to set.
+    pub temperature_scale: f32,
+    /// The temperature grid's name.
+    pub temperature_grid: &'static str,
 }
 
 /// The facts of `grid`, or `None` for a grid gasvdb did not bake (no stored preset) or one
@@ -108,6 +127,12 @@ pub fn gas_facts(grid: &VdbGrid) -> Option<GasFacts> {
         fps: p.animation.fps(),
         frames: p.animation.frames(),
         frame,
+        emission: p.emission.as_ref().map(|e| EmissionFacts {
+            intensity: e.intensity / scale,
+            temperature_scale: crate::TEMPERATURE_SCALE,
+            temperature_grid: schema::TEMPERATURE_GRID,
+        }),
+        color: p.color.is_some(),
     })
 }
 

@@ -16,6 +16,7 @@
 //! imports this module.
 
 mod facts;
+mod glow;
 mod info;
 mod nanovdb;
 mod part;
@@ -24,7 +25,8 @@ mod sequence;
 mod table_size;
 mod usd;
 
-pub use facts::{GasFacts, gas_facts};
+pub use facts::{EmissionFacts, GasFacts, gas_facts};
+pub use glow::GridSet;
 pub use info::{
     FileInfo, GridInfo, Number, describe as describe_file, file_info, seal_warnings, vector_range,
 };
@@ -32,7 +34,7 @@ pub use nanovdb::{NanoReport, export_nanovdb, is_nvdb, read_nanovdb_file, read_n
 pub use part::{bake_shard, merge_parts};
 pub use render::{
     Density, RenderJob, RenderOptions, RenderSummary, check_image_output, export_mitsuba,
-    export_obj, is_vdb, read_image, surfaces_of, write_images, write_mitsuba,
+    export_obj, is_vdb, mitsuba_left_out, read_image, surfaces_of, write_images, write_mitsuba,
 };
 pub use sequence::{
     FrameEvent, FramePattern, FrameRange, SequenceOptions, SequenceReport, bake_sequence,
@@ -186,6 +188,9 @@ pub struct BakeOptions {
     /// Limit of the job's estimated memory (grid, tables), in bytes. Not part of what the
     /// bake is: the same bake under another limit is the same file.
     pub max_memory: u64,
+    /// The grids written beside the density (default: all the preset makes). Not part of
+    /// the bake id: the density and its tables are the same whichever are written.
+    pub grids: GridSet,
 }
 
 impl Default for BakeOptions {
@@ -200,6 +205,7 @@ impl Default for BakeOptions {
             values: DensityValues::Extinction,
             scale: 1.0,
             max_memory: DEFAULT_MAX_MEMORY,
+            grids: GridSet::ALL,
         }
     }
 }
@@ -296,6 +302,11 @@ pub struct Baked {
     pub shadow_seconds: f64,
     /// A frame's `vel` grid (none for a still).
     pub velocity: Option<VdbGrid<glam::Vec3>>,
+    /// The `[emission]`'s `flame` and `temperature` grids, those asked for
+    /// ([`BakeOptions::grids`]).
+    pub glow: Vec<VdbGrid>,
+    /// The `[color]`'s `color` grid, when asked for.
+    pub color: Option<VdbGrid<glam::Vec3>>,
     /// The tables go into the density's file, not a sidecar.
     pub shadows_in_file: bool,
     /// The job's estimated memory (grid bound and tables), as budgeted.
@@ -435,7 +446,7 @@ impl Baked {
             )
             .map_err(invalid)?,
         ];
-        if let Some(v) = &self.velocity {
+        for v in self.velocity.iter().chain(&self.color) {
             grids.push(
                 NanoGridBuffer::vec3(
                     &v.name,
@@ -445,6 +456,9 @@ impl Baked {
                 )
                 .map_err(invalid)?,
             );
+        }
+        for g in &self.glow {
+            grids.push(density(&g.name, class_of(&g.metadata), &g.grid).map_err(invalid)?);
         }
         for t in self.shadow_grids() {
             grids.push(
@@ -485,6 +499,8 @@ impl Baked {
         let tables = self.shadow_grids();
         let mut grids = vec![GridRef::Float(&self.density)];
         grids.extend(self.velocity.iter().map(GridRef::Vector));
+        grids.extend(self.glow.iter().map(GridRef::Float));
+        grids.extend(self.color.iter().map(GridRef::Vector));
         let failed = |path: &Path| {
             let path = path.to_path_buf();
             move |source| JobError::Write { path, source }
@@ -694,6 +710,7 @@ pub fn bake_preset(
     progress: &dyn Progress,
 ) -> Result<Baked, JobError> {
     let stage = Stage::of(loaded, options, options.table_source().is_some())?;
+    options.grids.check(&loaded.preset, options.frame)?;
     let (grid, report) = bake::bake(&stage.gas, &stage.settings(options), progress)?;
     if progress.cancelled() {
         return Err(JobError::Cancelled);
@@ -840,6 +857,12 @@ fn finish(
         return Err(JobError::Cancelled);
     }
     let shadow_seconds = start.elapsed().as_secs_f64();
+    let flame = glow::bake_flame(p, &sampling, options, progress)?;
+    if progress.cancelled() {
+        return Err(JobError::Cancelled);
+    }
+    // The colour is indexed by the model's ρ: taken before the values are scaled.
+    let color = glow::color_channels(p, &sampling, options, &grid);
     let mut grid = match options.up {
         UpAxis::Y => grid,
         UpAxis::Z => grid.to_z_up().ok_or_else(|| {
@@ -887,7 +910,23 @@ fn finish(
         storage: options.storage,
     };
     schema::seal(&mut density);
-    let velocity = options.frame.map(|f| {
+    let flame = match flame {
+        Some((f, t)) => Some((
+            glow::placed(f, options.up, scale)?,
+            glow::placed(t, options.up, scale)?,
+        )),
+        None => None,
+    };
+    let color = match color {
+        Some([r, g, b]) => Some(glow::joined([
+            glow::placed(r, options.up, scale)?,
+            glow::placed(g, options.up, scale)?,
+            glow::placed(b, options.up, scale)?,
+        ])),
+        None => None,
+    };
+    let (glow, color) = glow::grids(p, options, &density, flame, color);
+    let velocity = options.frame.filter(|_| options.grids.velocity).map(|f| {
         // The file's frame is the scene's turned (Z up) and scaled: the scene's point of a
         // file point, and the file's velocity of the scene's.
         let flow = p.world_velocity();
@@ -914,6 +953,8 @@ fn finish(
     Ok(Baked {
         density,
         velocity,
+        glow,
+        color,
         report,
         sampling,
         shadows,

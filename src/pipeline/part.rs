@@ -32,6 +32,16 @@ pub fn bake_shard(
     progress: &dyn Progress,
 ) -> Result<(VdbGrid, BakeReport), JobError> {
     let stage = Stage::of(loaded, options, false)?;
+    let p = &loaded.preset;
+    if p.emission.is_some() || p.color.is_some() {
+        return Err(JobError::Option {
+            option: "shard",
+            message: format!(
+                "a sharded bake writes the density only, and `{}` glows or has colour ([emission], [color]): bake it whole (its flame, temperature and colour grids cost far less than its density)",
+                loaded.name
+            ),
+        });
+    }
     let (grid, report) =
         bake::bake_part(&stage.gas, &stage.settings(options), Some(shard), progress)?;
     if progress.cancelled() {
@@ -288,6 +298,7 @@ pub(super) fn encode_options(o: &BakeOptions) -> String {
         values,
         scale,
         max_memory: _,
+        grids: _,
     } = o;
     let bits = |x: f32| format!("{:08x}", x.to_bits());
     let codec = match codec {
@@ -404,6 +415,7 @@ mod tests {
             values: DensityValues::Scaled(3.3),
             scale: 0.01,
             max_memory: crate::limits::DEFAULT_MAX_MEMORY,
+            grids: super::super::GridSet::ALL,
         };
         let s = encode_options(&o);
         assert_eq!(decode_options(&s), Ok(o));

@@ -21,7 +21,7 @@ use crate::preset::{
     self, CameraSpec, LightKind, LightSpec, LoadedPreset, Override, RenderSpec, View,
 };
 use crate::progress::Progress;
-use crate::render::{self, Camera, Image, Lobe, Phase, RenderSettings, Scene, ShadowMode};
+use crate::render::{self, Camera, Glow, Image, Lobe, Phase, RenderSettings, Scene, ShadowMode};
 use crate::scene::{Estimate, budget, build};
 use crate::schema::{self, DENSITY_GRID};
 use crate::shadow::{ShadowSource, ShadowTable, TableBuild};
@@ -53,6 +53,9 @@ pub struct RenderOptions {
     /// negative values: `--grid-class fog`), its negative values read as 0; without it
     /// such a grid is refused.
     pub force_fog: bool,
+    /// Leave the emission of a glowing gas (`temperature`, `[emission]`) out: scattering
+    /// only. The colour stays.
+    pub no_emission: bool,
 }
 
 impl Default for RenderOptions {
@@ -67,6 +70,7 @@ impl Default for RenderOptions {
             max_memory: DEFAULT_MAX_MEMORY,
             frame: None,
             force_fog: false,
+            no_emission: false,
         }
     }
 }
@@ -147,6 +151,10 @@ pub struct RenderJob {
     /// The files the job reads (the preset or the `.vdb` and its sidecar, the meshes),
     /// each named: no output of the job may be one of them ([`super::check_outputs`]).
     pub inputs: Vec<(PathBuf, String)>,
+    /// The gas's emission and colour, when it has either.
+    pub glow: Option<Glow>,
+    /// Where density or emission may be, when the glow reaches beyond the density.
+    pub glow_occupancy: Option<Occupancy>,
 }
 
 /// What a render did: the summary `gasvdb render --json` prints.
@@ -246,7 +254,15 @@ impl RenderJob {
             occluders: &surfaces,
             progress: &(),
         };
+        let mut glow = None;
+        let mut warnings = Vec::new();
         let (density, tables) = if options.direct {
+            if p.emission.is_some() || p.color.is_some() {
+                warnings.push(
+                    "direct rendering leaves out the [emission] and [color]: they are rendered from their baked grids (render without --direct)"
+                        .to_string(),
+                );
+            }
             let occupancy = Occupancy::from_model(&gas, voxel_size);
             let tables = if want_tables {
                 let field = ModelField::with_occupancy(&gas, voxel_size, &occupancy);
@@ -272,7 +288,9 @@ impl RenderJob {
                 max_memory: options.max_memory,
                 ..BakeOptions::default()
             };
-            let density = Density::grid(bake_preset(loaded, &bake, &())?.density.grid);
+            let baked = bake_preset(loaded, &bake, &())?;
+            glow = baked_glow(&baked, p, options.no_emission);
+            let density = Density::grid(baked.density.grid);
             let tables = match (&density, want_tables) {
                 (Density::Grid { grid, occupancy }, true) => ShadowTable::build_each(
                     &GridField::with_occupancy(grid, occupancy),
@@ -287,6 +305,7 @@ impl RenderJob {
         for t in &mut tables {
             t.trust_for(p.render.extinction);
         }
+        let glow_occupancy = glow_occupancy(&density, glow.as_ref());
         Ok(RenderJob {
             name: loaded.name.clone(),
             density,
@@ -298,10 +317,12 @@ impl RenderJob {
             shadows: options.shadows,
             seed: options.seed,
             voxel_size,
-            warnings: Vec::new(),
+            warnings,
             fps: p.animation.fps(),
             tables_read: 0,
             inputs: loaded.input_files(),
+            glow,
+            glow_occupancy,
         })
     }
 
@@ -382,11 +403,13 @@ impl RenderJob {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
         let mut fps = crate::preset::DEFAULT_FPS;
+        let mut preset_intensity = None;
         let (view, stale_tables) = match &gas.preset_toml {
             Some(text) => {
                 let origin = format!("{shown} (gasvdb:parameters of grid {})", gas.grid_name);
                 let p = preset::parse_stored(&name, &origin, text, &options.overrides)?.preset;
                 fps = p.animation.fps();
+                preset_intensity = p.emission.as_ref().map(|e| e.intensity);
                 // Stored tables hold the preset's surfaces' shadows: not valid without them,
                 // nor once the command line changed the lights or the surfaces.
                 let changed = options
@@ -488,6 +511,14 @@ impl RenderJob {
         } else {
             (Vec::new(), 0)
         };
+        let glow = file_glow(
+            std::mem::take(&mut gas.glow),
+            preset_intensity,
+            options.no_emission,
+            &shown,
+            &mut warnings,
+        );
+        let glow_occupancy = glow_occupancy(&density, glow.as_ref());
         if gas.grid_name != options.grid_name {
             warnings.push(format!(
                 "{shown} has no grid `{}`: rendering its only float grid, `{}`",
@@ -509,6 +540,8 @@ impl RenderJob {
             fps,
             tables_read,
             inputs,
+            glow,
+            glow_occupancy,
         })
     }
 
@@ -586,6 +619,8 @@ impl RenderJob {
             phase: self.phase(),
             camera: self.camera(),
             surfaces: self.surfaces.clone(),
+            glow: self.glow.clone(),
+            occupancy: self.glow_occupancy.clone(),
         };
         render::render(&scene, &self.settings(), progress)
     }
@@ -618,6 +653,75 @@ impl RenderJob {
 }
 
 /// The world box of a grid's active values, if it has any.
+/// The glow of a bake made for a render: its temperature in kelvin (none with
+/// `no_emission`) at the `[emission]`'s intensity, its colour split into channels.
+fn baked_glow(baked: &super::Baked, p: &preset::Preset, no_emission: bool) -> Option<Glow> {
+    let temperature = baked
+        .glow
+        .iter()
+        .find(|g| g.name == schema::TEMPERATURE_GRID)
+        .filter(|_| !no_emission)
+        .map(|g| {
+            let mut grid = g.grid.clone();
+            grid.tree
+                .map_values_in_place(|v| v * crate::TEMPERATURE_SCALE);
+            grid
+        });
+    let color = baked.color.as_ref().map(|c| {
+        let channel = |k: usize| Grid {
+            tree: c.grid.tree.map_active(0.0, |v: Vec3| v[k]),
+            transform: c.grid.transform,
+        };
+        [channel(0), channel(1), channel(2)]
+    });
+    let glow = Glow {
+        temperature,
+        intensity: p.emission.as_ref().map_or(0.0, |e| e.intensity),
+        color,
+    };
+    (!glow.is_empty()).then_some(glow)
+}
+
+/// The glow of a file: its temperature (none with `no_emission`) at the stored preset's
+/// intensity, else the one the file records, else 1 (with a warning), and its colour.
+fn file_glow(
+    glow: schema::FileGlow,
+    preset_intensity: Option<f32>,
+    no_emission: bool,
+    shown: &str,
+    warnings: &mut Vec<String>,
+) -> Option<Glow> {
+    let temperature = glow.temperature.filter(|_| !no_emission);
+    let intensity = match (preset_intensity, glow.intensity) {
+        (Some(i), _) | (None, Some(i)) => i,
+        (None, None) => {
+            if temperature.is_some() {
+                warnings.push(format!(
+                    "{shown}: its `temperature` grid records no Blackbody Intensity: rendered at 1 (as {} K × the values, Blender's default Temperature)",
+                    crate::TEMPERATURE_SCALE
+                ));
+            }
+            1.0
+        }
+    };
+    let glow = Glow {
+        temperature,
+        intensity,
+        color: glow.color,
+    };
+    (!glow.is_empty()).then_some(glow)
+}
+
+/// The cells of the density and of the glow's temperature, when there is a temperature
+/// grid (emission where there is no density): `None` when the density's own serve.
+fn glow_occupancy(density: &Density, glow: Option<&Glow>) -> Option<Occupancy> {
+    let t = glow?.temperature.as_ref()?;
+    match density {
+        Density::Grid { grid, .. } => Some(Occupancy::from_grids(&[grid, t])),
+        Density::Model { .. } => None,
+    }
+}
+
 fn active_world_box(grid: &Grid) -> Option<Aabb> {
     grid.stats()
         .world_bbox
@@ -876,12 +980,25 @@ pub fn export_mitsuba(
         camera: &job.camera,
         lights: &job.lights,
         surfaces: &job.surfaces,
+        color: job.glow.as_ref().and_then(|g| g.color.as_ref()),
     };
     crate::export::mitsuba(&input, spp, max_depth).map_err(|e| JobError::Invalid(e.to_string()))
 }
 
+/// What of `job` a Mitsuba 3 scene cannot carry, one warning each: a glowing gas's
+/// emission (Mitsuba 3's `heterogeneous` medium has no emission; its colour is carried).
+pub fn mitsuba_left_out(job: &RenderJob) -> Vec<String> {
+    match &job.glow {
+        Some(g) if g.temperature.is_some() && g.intensity > 0.0 => vec![format!(
+            "{}: Mitsuba 3's heterogeneous medium emits nothing: the scene leaves out the gas's glow (its temperature grid); its scattering and colour are exported",
+            job.name
+        )],
+        _ => Vec::new(),
+    }
+}
+
 /// Writes `job` as a Mitsuba 3 scene into the folder `dir` ([`export_mitsuba`]):
-/// `scene.xml`, `density.vol` and one OBJ per surface, each atomically, after checking
+/// `scene.xml`, `density.vol`, `albedo.vol` for a coloured gas, and one OBJ per surface, each atomically, after checking
 /// that none of them is another or one of the job's inputs ([`RenderJob::inputs`]; a
 /// preset named `scene.xml` in `dir`, a `density.vol` linked to the `.vdb`). The files
 /// written, `scene.xml` first.
@@ -896,6 +1013,9 @@ pub fn write_mitsuba(
         (dir.join("scene.xml"), scene.xml.as_bytes()),
         (dir.join("density.vol"), &scene.vol),
     ];
+    if let Some(albedo) = &scene.albedo_vol {
+        files.push((dir.join("albedo.vol"), albedo));
+    }
     files.extend(
         scene
             .meshes

@@ -609,6 +609,14 @@ pub fn schema() -> Vec<KeyInfo> {
     out.extend(describe("shape", SHAPE, Some(&shape)));
     let vessel = defaults_of::<super::VesselSpec>("kind = \"disk\"", &["kind"]);
     out.extend(describe("vessel", VESSEL, Some(&vessel)));
+    let emission = toml::Value::try_from(crate::EmissionParams::default()).ok();
+    out.extend(describe(
+        "emission",
+        crate::EmissionParams::KEYS,
+        emission.as_ref(),
+    ));
+    let color = toml::Value::try_from(crate::ColorParams::default()).ok();
+    out.extend(describe("color", crate::ColorParams::KEYS, color.as_ref()));
     out
 }
 
@@ -812,6 +820,21 @@ mod tests {
             PatchyFogParams::KEYS,
         );
         same("steam", &SteamParams::default(), SteamParams::KEYS);
+        same(
+            "flame",
+            &crate::vdf::FlameParams::default(),
+            crate::vdf::FlameParams::KEYS,
+        );
+        same(
+            "emission",
+            &crate::EmissionParams::default(),
+            crate::EmissionParams::KEYS,
+        );
+        same(
+            "color",
+            &crate::ColorParams::default(),
+            crate::ColorParams::KEYS,
+        );
         same(
             "smoke_column",
             &SmokeColumnParams {

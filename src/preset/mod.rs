@@ -108,6 +108,15 @@ pub const EMBEDDED: &[(&str, &str)] = &[
     ("fog-knot", include_str!("../../presets/fog-knot.toml")),
     ("smoke-path", include_str!("../../presets/smoke-path.toml")),
     ("steam-mug", include_str!("../../presets/steam-mug.toml")),
+    (
+        "fire-column",
+        include_str!("../../presets/fire-column.toml"),
+    ),
+    ("candle", include_str!("../../presets/candle.toml")),
+    (
+        "coloured-fog",
+        include_str!("../../presets/coloured-fog.toml"),
+    ),
 ];
 
 /// The preset that commands use when none is named.
@@ -148,6 +157,14 @@ pub struct Preset {
     /// What the steam rises from (`[vessel]`, steam only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vessel: Option<VesselSpec>,
+    /// The flame and its temperature (`[emission]`, [`crate::EmissionParams`]): the gas
+    /// glows.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub emission: Option<crate::EmissionParams>,
+    /// The colour solid space (`[color]`, [`crate::ColorParams`]): the gas's scattering
+    /// colour per voxel.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub color: Option<crate::ColorParams>,
 }
 
 /// Gas in motion (`[animation]`): frame `f` is at time `(f − 1) / fps`, so frame 1 is the

@@ -50,6 +50,7 @@ impl Preset {
         self.validate_animation()?;
         self.validate_shape()?;
         self.validate_vessel()?;
+        self.validate_glow()?;
         validate_view(&self.lights, &self.camera, &self.render, &self.surfaces)
     }
 
@@ -73,6 +74,22 @@ impl Preset {
             ),
             _ => Ok(()),
         }
+    }
+
+    /// `[emission]` and `[color]`: each key's range from its table, then what the keys
+    /// imply (a colour ramp's ends differ).
+    fn validate_glow(&self) -> Result<(), Invalid> {
+        if let Some(e) = &self.emission {
+            table("emission", e, crate::EmissionParams::KEYS)?;
+            e.validate()
+                .map_err(|e| (format!("emission.{}", e.key), e.message))?;
+        }
+        if let Some(c) = &self.color {
+            table("color", c, crate::ColorParams::KEYS)?;
+            c.validate()
+                .map_err(|e| (format!("color.{}", e.key), e.message))?;
+        }
+        Ok(())
     }
 
     fn validate_vessel(&self) -> Result<(), Invalid> {

@@ -2,6 +2,7 @@
 
 use glam::Vec3;
 
+use super::glow::{Glow, GlowSampler};
 use super::phase::Phase;
 use super::rng::Rng;
 use super::{RenderSettings, ShadowMode};
@@ -37,6 +38,8 @@ pub struct Marcher<'a> {
     pub bounds: Aabb,
     /// Solid surfaces.
     pub surfaces: &'a Surfaces,
+    /// Emission and colour ([`Glow`]); `None`: neither.
+    pub glow: Option<&'a Glow>,
 }
 
 impl Marcher<'_> {
@@ -53,9 +56,14 @@ impl Marcher<'_> {
     /// transmittance 0. Stopping outright would drop the last 1 % of the light and darken
     /// what lies behind dense gas; the roulette keeps the estimate unbiased at about the
     /// same cost.
+    ///
+    /// With a glow ([`super::glow`]), each step also adds the emission `T · E · (1 −
+    /// e^{−σt Δt}) / σt` (E the radiance per unit length, also where there is no density),
+    /// and the albedo is multiplied by the colour.
     pub fn march(
         &self,
         s: &mut impl Sample,
+        glow: &mut Option<GlowSampler>,
         o: Vec3,
         d: Vec3,
         t_max: f32,
@@ -75,11 +83,30 @@ impl Marcher<'_> {
                 let tt = t + rng.next_f32() * dt;
                 t += dt;
                 let rho = s.density_local(lo + ld * tt);
+                let (emitted, color) = match glow {
+                    Some(g) if rho > 0.0 || g.emits() => {
+                        let p = o + d * tt;
+                        let e = g.emission(p);
+                        let c = if rho > 0.0 { g.color(p) } else { Vec3::ONE };
+                        (e, c)
+                    }
+                    _ => (Vec3::ZERO, Vec3::ONE),
+                };
+                let sigma_t = tau * rho.max(0.0);
+                if emitted != Vec3::ZERO {
+                    // ∫₀^Δt e^{−σt s} ds, Δt where σt Δt is too small for the quotient.
+                    let x = sigma_t * dt;
+                    let length = if x > 1e-4 {
+                        (1.0 - (-x).exp()) / sigma_t
+                    } else {
+                        dt * (1.0 - 0.5 * x)
+                    };
+                    radiance += emitted * (transmittance * length);
+                }
                 if rho <= 0.0 {
                     continue;
                 }
                 let p = o + d * tt;
-                let sigma_t = tau * rho;
                 let absorbed = 1.0 - (-sigma_t * dt).exp();
                 let mut inscatter = set.ambient;
                 for (i, light) in self.lights.iter().enumerate() {
@@ -123,7 +150,7 @@ impl Marcher<'_> {
                     inscatter +=
                         light.intensity * (falloff * attenuation * self.phase.eval(cos_theta));
                 }
-                radiance += inscatter * (transmittance * albedo * absorbed);
+                radiance += inscatter * color * (transmittance * albedo * absorbed);
                 transmittance *= 1.0 - absorbed;
                 if transmittance < set.min_transmittance {
                     // Russian roulette: go on with probability T / T_min carrying T_min,

@@ -41,6 +41,7 @@
 //! index, so an image is the same for any number of threads.
 
 mod camera;
+mod glow;
 mod image;
 mod march;
 mod phase;
@@ -51,6 +52,7 @@ use rayon::prelude::*;
 
 use crate::geometry::Surfaces;
 pub use camera::Camera;
+pub use glow::{Glow, GlowSampler};
 pub use image::{ApngWriter, Image, ImageError, to_apng};
 pub use march::{Marcher, RaySample};
 pub use phase::{Lobe, Phase};
@@ -115,6 +117,11 @@ pub struct Scene<'a, F: DensityField> {
     pub camera: Camera,
     /// Solid surfaces composited with the gas.
     pub surfaces: Surfaces,
+    /// The gas's emission and colour (`None`: neither).
+    pub glow: Option<Glow>,
+    /// Where density or emission may be, when the glow's grids reach beyond the density's
+    /// cells (`None`: the field's own occupancy).
+    pub occupancy: Option<crate::occupancy::Occupancy>,
 }
 
 /// Renders `scene` on the current rayon pool, reporting rows done to `progress`.
@@ -131,9 +138,13 @@ pub fn render<F: DensityField>(
         phase: &scene.phase,
         lights: &scene.lights,
         tables: &scene.tables,
-        occupancy: scene.field.occupancy(),
+        occupancy: scene
+            .occupancy
+            .as_ref()
+            .unwrap_or_else(|| scene.field.occupancy()),
         bounds,
         surfaces: &scene.surfaces,
+        glow: scene.glow.as_ref().filter(|g| !g.is_empty()),
     };
     let spp = settings.spp.max(1);
     let kx = (spp as f32).sqrt().ceil() as u32;
@@ -146,8 +157,8 @@ pub fn render<F: DensityField>(
         .par_chunks_mut(w as usize)
         .zip(depth.par_chunks_mut(w as usize));
     rows.enumerate().for_each_init(
-        || scene.field.sampler(),
-        |sampler, (y, (row, depth_row))| {
+        || (scene.field.sampler(), marcher.glow.map(Glow::sampler)),
+        |(sampler, glow), (y, (row, depth_row))| {
             for (x, (out, z)) in row.iter_mut().zip(depth_row.iter_mut()).enumerate() {
                 let mut rgb = Vec3::ZERO;
                 let mut alpha = 0.0;
@@ -159,7 +170,7 @@ pub fn render<F: DensityField>(
                     let d = cam.ray(px, py);
                     let hit = scene.surfaces.intersect(cam.position, d, f32::INFINITY);
                     let t_max = hit.map_or(f32::INFINITY, |h| h.t);
-                    let r = marcher.march(sampler, cam.position, d, t_max, &mut rng);
+                    let r = marcher.march(sampler, glow, cam.position, d, t_max, &mut rng);
                     match hit {
                         Some(h) => {
                             let p = cam.position + d * h.t;
@@ -183,8 +194,11 @@ pub fn render<F: DensityField>(
                 }
                 let n = spp as f32;
                 // The inputs are finite and bounded (files are cleaned when read): this is
-                // the last guard that no NaN or infinite pixel is ever written.
-                let finite = |v: f32| if v.is_finite() { v } else { 0.0 };
+                // the last guard that no NaN or infinite pixel is ever written. Light is
+                // never negative either: Cycles' blackbody fit is, in green below 965 K and
+                // blue below 1902 K, and a pixel of dim cold flame alone would be (Cycles
+                // writes it so; gasvdb clamps the pixel, not the curve).
+                let finite = |v: f32| if v.is_finite() { v.max(0.0) } else { 0.0 };
                 *out = [rgb.x / n, rgb.y / n, rgb.z / n, alpha / n].map(finite);
             }
             progress.advance(1);

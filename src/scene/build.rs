@@ -54,13 +54,7 @@ pub fn motion(p: &Preset) -> Motion {
 /// come from its `[vessel]`'s opening ([`model`]); the model is wrapped in the `[shape]`'s
 /// envelope ([`envelope`]).
 pub fn gas_object(p: &Preset, sampling: &Sampling) -> GasObject {
-    let motion = motion(p);
-    let t = sampling.time;
-    let mut turbulence = Turbulence::new(lattice(&p.object), sampling.pixel_size);
-    if t != 0.0 {
-        turbulence = turbulence.with_offsets(|k, f| motion.octave_offset(k, f, t));
-    }
-    let space = noise_space(&p.object);
+    let (turbulence, space, motion, t) = frame_space(p, sampling);
     let rise = space.world_velocity(motion.velocity).y * t;
     let mut vdf = model(p).build_at(turbulence.clone(), space.scale, motion.velocity * t, rise);
     if let Some(shape) = &p.shape {
@@ -70,6 +64,47 @@ pub fn gas_object(p: &Preset, sampling: &Sampling) -> GasObject {
         };
     }
     GasObject::new(vdf, space.at(motion.velocity, t), p.bounds())
+}
+
+/// The turbulence of a frame (down to the sampling's pixel size, evolved to its time), the
+/// object's still noise space, the motion and the time: what the gas, its flame and its
+/// colour are evaluated through.
+fn frame_space(p: &Preset, sampling: &Sampling) -> (Turbulence, NoiseSpace, Motion, f32) {
+    let motion = motion(p);
+    let t = sampling.time;
+    let mut turbulence = Turbulence::new(lattice(&p.object), sampling.pixel_size);
+    if t != 0.0 {
+        turbulence = turbulence.with_offsets(|k, f| motion.octave_offset(k, f, t));
+    }
+    (turbulence, noise_space(&p.object), motion, t)
+}
+
+/// The flame of the preset's `[emission]` at a frame, as a gas object whose "density" is
+/// the flame (0–1): the same turbulence and moving noise space as the gas, so it rises and
+/// flickers with it, within the object's bounds. None without `[emission]`.
+pub(crate) fn flame_object(p: &Preset, sampling: &Sampling) -> Option<GasObject> {
+    let e = p.emission.as_ref()?;
+    let (turbulence, space, motion, t) = frame_space(p, sampling);
+    Some(GasObject::new(
+        Box::new(crate::emission::Flame::new(e, turbulence)),
+        space.at(motion.velocity, t),
+        p.bounds(),
+    ))
+}
+
+/// The colour solid space of the preset's `[color]` at a frame (the gas's turbulence and
+/// moving noise space). None without `[color]`.
+pub(crate) fn color_space(
+    p: &Preset,
+    sampling: &Sampling,
+) -> Option<crate::color_space::ColorSpace> {
+    let c = p.color.as_ref()?;
+    let (turbulence, space, motion, t) = frame_space(p, sampling);
+    Some(crate::color_space::ColorSpace::new(
+        c,
+        turbulence,
+        space.at(motion.velocity, t),
+    ))
 }
 
 /// A model with no gas: what a `[shape]` whose mesh did not load holds (never after a

@@ -12,10 +12,12 @@
 //! | `patchy_fog` | [`patchy_fog`] | "Patchy Fog" |
 //! | `steam` | [`steam`] | `steam_slab1` and its height falloff, Figures 7.2 and 7.3 |
 //! | `smoke_column` | [`smoke_column`] | `smoke_stream`, Table 7.2, Figure 7.4 |
+//! | `flame` | [`flame`] | a fire's smoke above the flame of `[emission]` (Inakage's flames, Perlin's hypertextures) |
 //! | `[shape]` around any of them | [`envelope`] | solid spaces' shaping by distance; Perlin's hypertextures |
 
 mod basic_gas;
 mod envelope;
+mod flame;
 mod patchy_fog;
 mod smoke_column;
 mod steam;
@@ -30,6 +32,7 @@ use crate::params::{Key, Type};
 
 pub use basic_gas::{BasicGas, BasicGasParams, Shaping};
 pub use envelope::{Envelope, EnvelopeMode, Enveloped};
+pub use flame::{FlameParams, FlameSmoke, SOOT_START};
 pub use patchy_fog::PatchyFogParams;
 pub use smoke_column::{SmokeColumn, SmokeColumnParams};
 pub use steam::{Steam, SteamParams};
@@ -314,6 +317,8 @@ pub enum ModelSpec {
     Steam(SteamParams),
     /// A rising column of smoke: `smoke_stream`.
     SmokeColumn(SmokeColumnParams),
+    /// A fire's smoke, above the flame of `[emission]`.
+    Flame(FlameParams),
 }
 
 impl ModelSpec {
@@ -324,6 +329,7 @@ impl ModelSpec {
             ModelSpec::PatchyFog(_) => "patchy_fog",
             ModelSpec::Steam(_) => "steam",
             ModelSpec::SmokeColumn(_) => "smoke_column",
+            ModelSpec::Flame(_) => "flame",
         }
     }
 
@@ -354,6 +360,11 @@ impl ModelSpec {
                 SmokeColumnParams::KEYS,
                 toml(toml::Value::try_from(SmokeColumnParams::default())),
             ),
+            (
+                "flame",
+                FlameParams::KEYS,
+                toml(toml::Value::try_from(FlameParams::default())),
+            ),
         ]
     }
 
@@ -364,6 +375,7 @@ impl ModelSpec {
             ModelSpec::PatchyFog(p) => p.validate(),
             ModelSpec::Steam(p) => p.validate(),
             ModelSpec::SmokeColumn(p) => p.validate(),
+            ModelSpec::Flame(p) => p.validate(),
         }
     }
 
@@ -382,6 +394,7 @@ impl ModelSpec {
                 (1.0 + smoke_column::DENSITY_TURB as f64 * TURBULENCE_BOUND)
                     * p.density_scale as f64
             }
+            ModelSpec::Flame(p) => p.max_density as f64 * TURBULENCE_BOUND.powf(p.exponent as f64),
         }
     }
 
@@ -418,14 +431,16 @@ impl ModelSpec {
             ModelSpec::SmokeColumn(p) => {
                 Box::new(SmokeColumn::new(p, turbulence, noise_scale).risen(rise))
             }
+            ModelSpec::Flame(p) => Box::new(FlameSmoke::new(p, turbulence)),
         }
     }
 
     /// The model's motion when the preset's `[animation]` gives none (noise-space units
     /// per second): the smoke's `parms[7]`, 2.0 up (Table 7.2); the steam rising 1.2 (about
     /// one world unit a second at the presets' vertical noise scale); the fog drifting on a
-    /// wind of 0.4 along x and 0.15 along z; the basic gas rising 0.5. The evolution is a
-    /// tenth of the flow's speed, so features are carried visibly farther than they change
+    /// wind of 0.4 along x and 0.15 along z; the basic gas rising 0.5; the fire's smoke and
+    /// flame rising 1.5 and evolving at a fifth of that (0.3), so the flame flickers. For the
+    /// others the evolution is a tenth of the flow's speed, so features are carried visibly farther than they change
     /// (at a half of it the carried pattern was no longer recognisable from frame to frame).
     pub fn default_motion(&self) -> (Vec3, f32) {
         match self {
@@ -433,6 +448,7 @@ impl ModelSpec {
             ModelSpec::PatchyFog(_) => (Vec3::new(0.4, 0.0, 0.15), 0.04),
             ModelSpec::Steam(_) => (Vec3::new(0.0, 1.2, 0.0), 0.12),
             ModelSpec::SmokeColumn(_) => (Vec3::new(0.0, 2.0, 0.0), 0.2),
+            ModelSpec::Flame(_) => (Vec3::new(0.0, 1.5, 0.0), 0.3),
         }
     }
 }

@@ -215,6 +215,21 @@ pub fn run(cmd: &mut Command) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
+/// Runs this build's `gasvdb` binary in `dir` and returns what it did, success or not.
+pub fn gasvdb_in(dir: &Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_gasvdb"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap_or_else(|e| panic!("gasvdb {args:?}: {e}"))
+}
+
+/// The standard output of a command that must have succeeded (else its stderr, as a panic).
+pub fn ok(o: &std::process::Output) -> String {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
 /// An active value: a voxel (`min == max`) or a tile (inclusive extent).
 pub type Record = (IVec3, IVec3, f32);
 
