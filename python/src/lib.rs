@@ -452,10 +452,12 @@ fn frames_of(frames: Option<&Bound<'_, PyAny>>) -> PyResult<Option<FrameRange>> 
 /// - `shape_mesh=(vertices, triangles)`: the `[shape]`'s mesh as arrays (the preset's
 ///   `[shape]` becomes a mesh one, its other keys kept); `vessel_mesh` likewise for the
 ///   steam's `[vessel]`; `path=[(x, y, z), …]`: the smoke's `model.smoke_column.path`;
-/// - `max_memory`: the job's memory limit in bytes (`--max-memory`; default 4 GiB).
+/// - `max_memory`: the job's memory limit in bytes (`--max-memory`; default 4 GiB);
+/// - `grids`: the grids to write, `density` among them (`["density", "temperature",
+///   "flame", "color"]`; `--grids`); default every grid the preset makes.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (preset, output, *, set=None, resolution=None, frames=None, up="y", shadows=true, progress=None, threads=None, shape_mesh=None, vessel_mesh=None, path=None, max_memory=None))]
+#[pyo3(signature = (preset, output, *, set=None, resolution=None, frames=None, up="y", shadows=true, progress=None, threads=None, shape_mesh=None, vessel_mesh=None, path=None, max_memory=None, grids=None))]
 fn bake<'py>(
     py: Python<'py>,
     preset: &str,
@@ -471,8 +473,24 @@ fn bake<'py>(
     vessel_mesh: Option<&Bound<'py, PyAny>>,
     path: Option<&Bound<'py, PyAny>>,
     max_memory: Option<&Bound<'py, PyAny>>,
+    grids: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let threads = threads_arg(threads)?;
+    let grids = match grids {
+        None => gasvdb::pipeline::GridSet::ALL,
+        Some(g) if g.is_none() => gasvdb::pipeline::GridSet::ALL,
+        Some(g) => {
+            if g.is_instance_of::<pyo3::types::PyString>() {
+                return Err(PyTypeError::new_err(
+                    "grids is a list of grid names, such as [\"density\", \"temperature\"], not one string",
+                ));
+            }
+            let names: Vec<String> = g
+                .extract()
+                .map_err(|_| PyTypeError::new_err("grids is a list of grid names (str)"))?;
+            gasvdb::pipeline::GridSet::parse(&names).map_err(error)?
+        }
+    };
     let max_memory = whole_arg("max_memory", max_memory)?;
     let mut keys = Vec::new();
     if let Some(r) = whole_arg("resolution", resolution)? {
@@ -492,6 +510,7 @@ fn bake<'py>(
         shadows: shadows.then_some(gasvdb::shadow::ShadowSource::Grid),
         up,
         max_memory: max_memory.unwrap_or(gasvdb::limits::DEFAULT_MAX_MEMORY),
+        grids,
         ..BakeOptions::default()
     };
     let frames = frames_of(frames)?;

@@ -111,6 +111,26 @@ def test_frames_up_and_shadows(tmp_path):
     assert gasvdb.frame_path("a/s.####.vdb", 7) == "a/s.0007.vdb"
 
 
+def test_grids_chooses_the_glowing_grids(tmp_path):
+    r = gasvdb.bake("fire-column", tmp_path / "f.####.vdb", resolution=32, frames=2, shadows=False)
+    assert r["frames"][0]["frame"] == 2
+    names = [g["name"] for g in gasvdb.info(tmp_path / "f.0002.vdb")["grids"]]
+    assert names == ["density", "vel", "flame", "temperature"]
+    facts = gasvdb.info(tmp_path / "f.0002.vdb")["grids"][0]["gasvdb"]
+    assert facts["emission"]["temperature_scale"] == 1000 and facts["color"] is False
+    out = tmp_path / "t.vdb"
+    gasvdb.bake("fire-column", out, resolution=32, shadows=False, grids=["density", "temperature"])
+    assert [g["name"] for g in gasvdb.info(out)["grids"]] == ["density", "temperature"]
+    gasvdb.bake("coloured-fog", out, resolution=24, shadows=False, grids=["density", "color"])
+    assert [g["name"] for g in gasvdb.info(out)["grids"]] == ["density", "color"]
+    for bad, says in [(["temperature"], "density"), (["density", "flame"], "emission"), (["density", "x"], "unknown")]:
+        with pytest.raises(gasvdb.GasvdbError, match=says):
+            gasvdb.bake("coloured-fog" if "flame" in bad else "fire-column", tmp_path / "x.vdb", resolution=16, grids=bad)
+    with pytest.raises(TypeError):
+        gasvdb.bake("fire-column", tmp_path / "x.vdb", resolution=16, grids="density")
+    assert not (tmp_path / "x.vdb").exists()
+
+
 def test_info_is_the_command_lines(tmp_path):
     p = tmp_path / "i.vdb"
     gasvdb.bake("patchy-fog", p, resolution=16)
