@@ -202,6 +202,203 @@ fn cycles_agrees_with_gasvdb() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// gasvdb's render of a Z-up file and Cycles' of the scene `import_gas.py` builds from it
+/// (`python` a bpy 4.2 or 5.0 venv), at 120×160: (binned PSNR, mean ratio), printed.
+fn ours_and_cycles(
+    python: &std::path::Path,
+    dir: &std::path::Path,
+    label: &str,
+    bake: &[&str],
+) -> gasvdb::Difference {
+    use gasvdb::render::Image;
+    use gasvdb::{binned, compare};
+    let bin = env!("CARGO_BIN_EXE_gasvdb");
+    let frames = bake.contains(&"--frames");
+    let pattern = dir.join(if frames {
+        format!("{label}.####.vdb")
+    } else {
+        format!("{label}.vdb")
+    });
+    run(Command::new(bin)
+        .args(bake)
+        .args(["--up", "z", "-q", "-o"])
+        .arg(&pattern));
+    let file = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| {
+            let n = p.file_name().unwrap().to_string_lossy().to_string();
+            n.starts_with(&format!("{label}.")) && n.ends_with(".vdb") && !n.contains("shadows")
+        })
+        .unwrap();
+    let cycles = dir.join(format!("{label}-cycles.exr"));
+    let imported = run(Command::new(python)
+        .env("GASVDB", bin)
+        .arg(root().join("tools/blender/import_gas.py"))
+        .arg(&file)
+        .args([
+            "--width",
+            "120",
+            "--height",
+            "160",
+            "--samples",
+            "64",
+            "--no-motion-blur",
+        ])
+        .arg("--blend")
+        .arg(dir.join(format!("{label}.blend")))
+        .arg("--render")
+        .arg(&cycles));
+    // Blender's importer shows every grid of the file by name.
+    let line = imported
+        .lines()
+        .find_map(|l| l.strip_prefix("GASVDB_JSON "))
+        .unwrap_or_else(|| panic!("{label}: {imported}"));
+    let seen: serde_json::Value = serde_json::from_str(line).unwrap();
+    let ours_grids: Vec<String> = gasvdb::read_vdb(&file)
+        .unwrap()
+        .grids
+        .iter()
+        .map(|g| g.name.clone())
+        .collect();
+    let mut theirs: Vec<String> = seen["grids"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g.as_str().unwrap().to_string())
+        .collect();
+    let mut want = ours_grids.clone();
+    want.sort();
+    theirs.sort();
+    assert_eq!(theirs, want, "{label}: Blender's grids");
+    let ours = dir.join(format!("{label}-gasvdb.exr"));
+    run(Command::new(bin)
+        .arg("render")
+        .arg(&file)
+        .args([
+            "--width",
+            "120",
+            "--height",
+            "160",
+            "--spp",
+            "16",
+            "--ambient",
+            "0,0,0",
+            "--background",
+            "0,0,0",
+            "--no-surfaces",
+            "-q",
+            "-o",
+        ])
+        .arg(&ours));
+    let read = |p: &std::path::Path| Image::from_exr(&std::fs::read(p).unwrap()).unwrap();
+    let d = compare(&binned(&read(&ours), 4), &binned(&read(&cycles), 4)).unwrap();
+    eprintln!(
+        "{label}: gasvdb vs Cycles binned PSNR {:.2} dB, mean ratio {:.4}",
+        d.psnr, d.mean_ratio
+    );
+    d
+}
+
+/// Gas that glows and has colour, in Cycles 5.0 as in gasvdb: fire-column's frame 6
+/// (emission and scattering: the extension's material, a Principled Volume's blackbody
+/// added to the lobes) and coloured-fog (the `color` attribute scaling the scattering)
+/// within 40 dB binned PSNR; fire-column with scattering off (albedo 0: its absorption and
+/// its emission alone) within 0.5 % in the mean, which holds the blackbody curve and its
+/// intensity to Cycles'. Blender 4.2 looks up the temperature trilinearly, not
+/// stochastically as 5.0 does: its fire is within 40 dB and 6 % in the mean, its fog
+/// within 33 dB and 2 %.
+fn cycles_renders_glowing_gas_as_gasvdb_does() {
+    let dir = temp_dir("cycles-glow");
+    let fire = ["bake", "fire-column", "--frames", "6-6"];
+    let d = ours_and_cycles(&bpy(), &dir, "fire", &fire);
+    assert!(
+        d.psnr >= 40.0 && (d.mean_ratio - 1.0).abs() <= 0.02,
+        "fire: {d:?}"
+    );
+    let fog = ["bake", "coloured-fog", "--resolution", "128"];
+    let d = ours_and_cycles(&bpy(), &dir, "fog", &fog);
+    assert!(
+        d.psnr >= 40.0 && (d.mean_ratio - 1.0).abs() <= 0.02,
+        "coloured fog: {d:?}"
+    );
+    let emission = [
+        "bake",
+        "fire-column",
+        "--frames",
+        "6-6",
+        "--set",
+        "render.albedo=0",
+    ];
+    let d = ours_and_cycles(&bpy(), &dir, "emission", &emission);
+    assert!(
+        d.psnr >= 40.0 && (d.mean_ratio - 1.0).abs() <= 0.005,
+        "pure emission: {d:?}"
+    );
+    let old = Tool::Bpy42.path();
+    let d = ours_and_cycles(&old, &dir, "fire42", &fire);
+    assert!(
+        d.psnr >= 40.0 && (d.mean_ratio - 1.0).abs() <= 0.06,
+        "fire on 4.2: {d:?}"
+    );
+    let d = ours_and_cycles(&old, &dir, "fog42", &fog);
+    // (4.2's render is noisier and placed about a voxel off 5.0's: 35 dB where 5.0 gives 48.)
+    assert!(
+        d.psnr >= 33.0 && (d.mean_ratio - 1.0).abs() <= 0.02,
+        "coloured fog on 4.2: {d:?}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Seeded flames of any shape and temperature (over a random lattice, some over another
+/// model's gas than the flame's soot), scattering off: Cycles 5.0's pure emission is within
+/// 0.5 % of gasvdb's in the mean and 40 dB binned, as on fire-column: the blackbody holds
+/// beyond the presets.
+fn seeded_flames_emit_as_cycles_does() {
+    let dir = temp_dir("cycles-seeded-flames");
+    let mut rng = gasvdb::Drand48::seeded(371);
+    for case in 0..4 {
+        let mut r = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
+        let (radius, height) = (r(0.08, 0.25), r(0.3, 0.9));
+        let (tip, core) = (r(1000.0, 2000.0), r(1800.0, 5000.0));
+        let model = if case % 2 == 0 {
+            format!(
+                "[model.flame]\nradius = {radius}\nflame_height = {height}\nmax_density = {}\n",
+                r(0.2, 2.0)
+            )
+        } else {
+            format!(
+                "[model.basic_gas]\nmax_density = {}\nexponent = 2.0\n",
+                r(0.1, 0.5)
+            )
+        };
+        let toml = format!(
+            "{model}[emission]\nradius = {radius}\nheight = {height}\nwander = {}\nflicker = {}\nsharpness = {}\ncore_temperature = {core}\ntip_temperature = {tip}\nintensity = {}\n\
+             [object]\nbounds_min = [-0.6, 0.0, -0.6]\nbounds_max = [0.6, 1.6, 0.6]\nnoise_scale = [{ns}, {ns}, {ns}]\nnoise_seed = {case}\n\
+             [grid]\nresolution = 96\n\
+             [[light]]\nname = \"key\"\ntype = \"sun\"\ndirection = [0.0, -1.0, 0.0]\nintensity = [1.0, 1.0, 1.0]\n\
+             [camera]\nposition = [0.0, 0.8, 3.0]\nlook_at = [0.0, 0.8, 0.0]\nfov_deg = 35.0\n\
+             [render]\nextinction = {}\nalbedo = 0.0\n",
+            r(0.0, 0.2),
+            r(0.0, 0.45),
+            r(0.5, 4.0),
+            r(5.0, 80.0),
+            r(1.0, 6.0),
+            ns = r(3.0, 12.0),
+        );
+        let path = dir.join(format!("flame-{case}.toml"));
+        std::fs::write(&path, &toml).unwrap();
+        let label = format!("seeded-{case}");
+        let preset = path.to_str().unwrap();
+        let d = ours_and_cycles(&bpy(), &dir, &label, &["bake", preset, "--frames", "4-4"]);
+        assert!(
+            d.psnr >= 40.0 && (d.mean_ratio - 1.0).abs() <= 0.005,
+            "case {case}: {d:?}\n{toml}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// A frame sequence baked Z-up imports into Blender as one volume sequence (Blender's
 /// sequence detection), and Cycles renders the frame asked for: frame 2 of three frames
 /// half a second apart agrees with gasvdb's frame 2 far better than with its frame 3.
@@ -747,6 +944,74 @@ fn bake_state_on(py: &std::path::Path, version: &str) {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// The extension's glowing gas (`tools/blender/try_glow.py`, on `version`'s bpy): fire-column's
+/// material has a Principled Volume blackbody on the `temperature` attribute at the preset's
+/// intensity, whose edits reach it live; switching the glow off makes the same material
+/// glow no more and the preview drops `flame` and `temperature`; Bake Frames writes them per
+/// frame; coloured-fog's material reads the `color` attribute, and not once it is off.
+fn glow_in_the_extension_on(py: &std::path::Path, version: &str) {
+    let dir = temp_dir(&format!("glow-ext-{version}"));
+    let zip = extension_zip(&dir);
+    let (v, line) = in_fresh_blender(py, &dir, "try_glow.py", &[zip.as_os_str(), dir.as_os_str()]);
+    let fire = &v["fire"];
+    assert_eq!(fire["use_emission"], true, "{line}");
+    let glowing = |nodes: &serde_json::Value| {
+        nodes
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|n| n[1].as_f64().unwrap() > 0.0 && n[3] == "temperature")
+            .map(|n| (n[1].as_f64().unwrap(), n[2].as_f64().unwrap()))
+            .collect::<Vec<_>>()
+    };
+    let preset = gasvdb::load_preset("fire-column").unwrap().preset;
+    let intensity = f64::from(preset.emission.as_ref().unwrap().intensity);
+    assert_eq!(glowing(&fire["nodes"]), [(intensity, 1000.0)], "{line}");
+    assert_eq!(glowing(&fire["after_intensity"]), [(7.5, 1000.0)], "{line}");
+    assert!(glowing(&fire["off"]["nodes"]).is_empty(), "{line}");
+    assert_eq!(fire["off"]["material"], fire["material"], "{line}");
+    assert_eq!(glowing(&fire["on_again"]["nodes"]).len(), 1, "{line}");
+    let names = |g: &serde_json::Value| -> Vec<String> {
+        g.as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n.as_str().unwrap().to_string())
+            .collect()
+    };
+    for g in ["flame", "temperature"] {
+        assert!(names(&fire["grids"]).contains(&g.to_string()), "{line}");
+        assert!(
+            !names(&fire["off"]["grids"]).contains(&g.to_string()),
+            "{line}"
+        );
+        for frame in v["baked_grids"].as_array().unwrap() {
+            assert!(names(frame).contains(&g.to_string()), "{line}");
+        }
+    }
+    let fog = &v["fog"];
+    assert_eq!(fog["use_color"], true, "{line}");
+    let colored =
+        |nodes: &serde_json::Value| nodes.as_array().unwrap().iter().any(|n| n[4] == "color");
+    assert!(
+        colored(&fog["nodes"]) && names(&fog["grids"]).contains(&"color".to_string()),
+        "{line}"
+    );
+    assert!(
+        !colored(&fog["off"]["nodes"])
+            && !names(&fog["off"]["grids"]).contains(&"color".to_string()),
+        "{line}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+fn the_extension_glows_and_colours_live() {
+    glow_in_the_extension_on(&bpy(), "5.0");
+}
+
+fn the_extension_glows_and_colours_live_on_4_2() {
+    glow_in_the_extension_on(&Tool::Bpy42.path(), "4.2");
+}
+
 fn the_gas_object_bakes_what_is_keyed_and_keeps_its_state() {
     bake_state_on(&bpy(), "5.0");
 }
@@ -1058,6 +1323,16 @@ fn main() -> std::process::ExitCode {
             cycles_agrees_with_gasvdb,
         ),
         (
+            "cycles_renders_glowing_gas_as_gasvdb_does",
+            &[Tool::Bpy, Tool::Bpy42],
+            cycles_renders_glowing_gas_as_gasvdb_does,
+        ),
+        (
+            "seeded_flames_emit_as_cycles_does",
+            &[Tool::Bpy],
+            seeded_flames_emit_as_cycles_does,
+        ),
+        (
             "blender_imports_a_frame_sequence_and_renders_its_frames",
             &[Tool::Bpy],
             blender_imports_a_frame_sequence_and_renders_its_frames,
@@ -1086,6 +1361,16 @@ fn main() -> std::process::ExitCode {
             "the_gas_object_bakes_what_is_keyed_and_keeps_its_state",
             &[Tool::Bpy, Tool::Wheel],
             the_gas_object_bakes_what_is_keyed_and_keeps_its_state,
+        ),
+        (
+            "the_extension_glows_and_colours_live",
+            &[Tool::Bpy, Tool::Wheel],
+            the_extension_glows_and_colours_live,
+        ),
+        (
+            "the_extension_glows_and_colours_live_on_4_2",
+            &[Tool::Bpy42, Tool::Wheel],
+            the_extension_glows_and_colours_live_on_4_2,
         ),
         (
             "the_extension_works_on_blender_4_2_lts",

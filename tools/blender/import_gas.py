@@ -60,7 +60,7 @@ def parser():
     )
     p.add_argument("file", help="FILE.vdb, or NAME.####.vdb for a sequence")
     p.add_argument("--blend", help="save the scene here (default: FILE.blend beside the .vdb)")
-    p.add_argument("--render", metavar="OUT.exr", help="render with Cycles (CPU) to a linear RGBA EXR")
+    p.add_argument("--render", metavar="OUT.exr", help="render with Cycles (CPU) to a linear RGBA EXR (OUT.png: an 8-bit sRGB PNG through the Standard view, on the black world)")
     p.add_argument("--width", type=int, help="image width (default: the preset's camera)")
     p.add_argument("--height", type=int, help="image height (default: the preset's camera)")
     p.add_argument("--samples", type=int, default=64, help="Cycles samples per pixel (default 64)")
@@ -198,9 +198,15 @@ def main(argv):
         import time
 
         settings = scene.render.image_settings
-        settings.file_format = "OPEN_EXR"
-        settings.color_mode = "RGBA"
-        settings.color_depth = "32"
+        if opts.render.lower().endswith(".png"):
+            scene.render.film_transparent = False
+            settings.file_format = "PNG"
+            settings.color_mode = "RGB"
+            settings.color_depth = "8"
+        else:
+            settings.file_format = "OPEN_EXR"
+            settings.color_mode = "RGBA"
+            settings.color_depth = "32"
         scene.render.filepath = os.path.abspath(opts.render)
         start = time.perf_counter()
         bpy.ops.render.render(write_still=True)

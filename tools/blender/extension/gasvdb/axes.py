@@ -16,6 +16,8 @@ POINTS = {
     "animation.velocity",
     "shape.position",
     "vessel.position",
+    "emission.center",
+    "model.flame.center",
 }
 # Keys holding a size (or a scale) per axis.
 SIZES = {"object.noise_scale", "shape.half_extents"}

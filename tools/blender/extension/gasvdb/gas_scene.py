@@ -83,12 +83,23 @@ def new_material(name):
     import bpy
 
     mat = bpy.data.materials.new(name)
+    return cleared(mat)
+
+
+def cleared(mat):
+    """`mat`'s node tree emptied but for a new output node: (mat, nodes, links, output)."""
     if mat.node_tree is None:
         mat.use_nodes = True
     nodes = mat.node_tree.nodes
     nodes.clear()
     out = nodes.new("ShaderNodeOutputMaterial")
     return mat, nodes, mat.node_tree.links, out
+
+
+def rebuild_material(mat, facts, mode="principled"):
+    """`mat`'s nodes made anew as `gas_material` makes them (the same datablock: a live
+    preview makes no new material when the gas starts or stops glowing)."""
+    return build_material(cleared(mat), facts, mode)
 
 
 def gas_material(name, facts, mode="principled"):
@@ -100,8 +111,22 @@ def gas_material(name, facts, mode="principled"):
       a·wᵢ·σt and a Volume Absorption of density (1 − a)·σt, σt the grid's values times
       value_to_extinction: σt = τρ, σs = aτρ;
     - `untouched`: a Principled Volume as Blender makes it (what a plain import renders).
+
+    A glowing gas (the facts' `emission`) also emits: the Principled Volume's blackbody at
+    Blackbody Intensity `emission.intensity`, Temperature `emission.temperature_scale` ×
+    the `temperature` attribute (in `lobes`, a Principled Volume of Density 0 added to the
+    lobes: emission only). A gas with a colour (the facts' `color`) scatters with the
+    `color` attribute times the albedo (Principled: its Color Attribute; lobes: each
+    Volume Scatter's Color, and a Volume Absorption of density σt, Color a·c, absorbing
+    (1 − a·c)·σt), so the extinction stays σt.
     """
-    mat, nodes, links, out = new_material(name)
+    return build_material(new_material(name), facts, mode)
+
+
+def build_material(made, facts, mode):
+    """The nodes of `gas_material` into `made` (a cleared material, `cleared`'s tuple)."""
+    mat, nodes, links, out = made
+    mat["gasvdb_glow"] = glow_state(facts)
     if mode == "untouched" or not facts:
         pv = nodes.new("ShaderNodeVolumePrincipled")
         links.new(pv.outputs[0], out.inputs["Volume"])
@@ -109,20 +134,43 @@ def gas_material(name, facts, mode="principled"):
     albedo = float(facts["albedo"])
     lobes = facts["phase"]
     to_sigma = float(facts["value_to_extinction"])
+    emission = facts.get("emission")
+    colored = bool(facts.get("color"))
     if mode == "principled":
         pv = nodes.new("ShaderNodeVolumePrincipled")
         pv.inputs["Color"].default_value = (albedo, albedo, albedo, 1.0)
         pv.inputs["Density"].default_value = to_sigma
         pv.inputs["Anisotropy"].default_value = float(max(lobes, key=lambda l: l["weight"])["g"])
         pv.inputs["Absorption Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+        if colored:
+            pv.inputs["Color Attribute"].default_value = "color"
+        if emission:
+            set_blackbody(pv, emission)
         links.new(pv.outputs[0], out.inputs["Volume"])
         return mat
     attr = nodes.new("ShaderNodeAttribute")
     attr.attribute_name = "density"
+    color = None
+    if colored:
+        color = nodes.new("ShaderNodeAttribute")
+        color.attribute_name = "color"
     parts = [(albedo * float(l["weight"]), float(l["g"]), True) for l in lobes]
-    if albedo < 1.0:
+    if colored:
+        parts.append((1.0, 0.0, False))
+    elif albedo < 1.0:
         parts.append((1.0 - albedo, 0.0, False))
     total = None
+
+    def add(shader):
+        nonlocal total
+        if total is None:
+            total = shader
+        else:
+            node = nodes.new("ShaderNodeAddShader")
+            links.new(total.outputs[0], node.inputs[0])
+            links.new(shader.outputs[0], node.inputs[1])
+            total = node
+
     for weight, g, scatter in parts:
         mul = nodes.new("ShaderNodeMath")
         mul.operation = "MULTIPLY"
@@ -132,19 +180,43 @@ def gas_material(name, facts, mode="principled"):
             sh = nodes.new("ShaderNodeVolumeScatter")
             sh.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
             sh.inputs["Anisotropy"].default_value = g
+            if color is not None:
+                links.new(color.outputs["Color"], sh.inputs["Color"])
         else:
             sh = nodes.new("ShaderNodeVolumeAbsorption")
             sh.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+            if color is not None:
+                # Absorbs (1 − a·c)·σt: with the lobes' a·c·σt the extinction is σt.
+                scaled = nodes.new("ShaderNodeVectorMath")
+                scaled.operation = "SCALE"
+                links.new(color.outputs["Vector"], scaled.inputs[0])
+                scaled.inputs["Scale"].default_value = albedo
+                links.new(scaled.outputs["Vector"], sh.inputs["Color"])
         links.new(mul.outputs[0], sh.inputs["Density"])
-        if total is None:
-            total = sh
-        else:
-            add = nodes.new("ShaderNodeAddShader")
-            links.new(total.outputs[0], add.inputs[0])
-            links.new(sh.outputs[0], add.inputs[1])
-            total = add
+        add(sh)
+    if emission:
+        glow = nodes.new("ShaderNodeVolumePrincipled")
+        glow.inputs["Density"].default_value = 0.0
+        glow.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+        set_blackbody(glow, emission)
+        add(glow)
     links.new(total.outputs[0], out.inputs["Volume"])
     return mat
+
+
+def glow_state(facts):
+    """What of a gas's glow its material was made for: its emission and colour."""
+    facts = facts or {}
+    e = facts.get("emission")
+    return json.dumps({"emission": bool(e), "color": bool(facts.get("color"))})
+
+
+def set_blackbody(pv, emission):
+    """A Principled Volume's blackbody as gasvdb renders it: Blackbody Intensity, the
+    Temperature socket (kelvin per unit of the grid) and the temperature attribute."""
+    pv.inputs["Blackbody Intensity"].default_value = float(emission["intensity"])
+    pv.inputs["Temperature"].default_value = float(emission["temperature_scale"])
+    pv.inputs["Temperature Attribute"].default_value = emission["temperature_grid"]
 
 
 def add_lights(facts, collection, prefix=""):

@@ -64,6 +64,11 @@ class GASVDB_PT_gas(bpy.types.Panel):
                 draw_section(box, obj, "vessel", "Vessel")
         if g.model == "smoke_column":
             layout.prop(g, "path_object")
+        for section, label in (("emission", "Flame and temperature"), ("color", "Colour solid space")):
+            box = layout.box()
+            box.prop(g, "use_" + section)
+            if getattr(g, "use_" + section):
+                draw_section(box, obj, section, label)
         draw_section(layout, obj, "render", "Render")
         # The grid's resolution is the final bake's (one control: the preview has its own).
         box = layout.box()

@@ -11,6 +11,7 @@ the new one is loaded. In the interface a timer applies results as they come; he
 """
 import atexit
 import contextlib
+import json
 import os
 import shutil
 import tempfile
@@ -75,7 +76,7 @@ def show_bake(obj, scene):
     volume.sequence_mode = "EXTEND"
     volume.grids.load()
     gas_scene.use_velocity(volume, scene, motion_blur=scene.render.use_motion_blur)
-    sync_material(obj)
+    sync_material(obj, bpy.path.abspath(volume.filepath))
 
 
 def request(obj, force=False):
@@ -214,20 +215,39 @@ def show(obj, path, summary=None):
     volume.filepath = path
     volume.grids.load()
     gas_scene.use_velocity(volume, bpy.context.scene, motion_blur=bpy.context.scene.render.use_motion_blur)
-    sync_material(obj)
+    sync_material(obj, path)
     # Only this object's own previews (a duplicate's volume still names the original's).
     own = os.path.join(preview_root(), obj.gasvdb.uid) + os.sep
     if old and old != path and old.startswith(own) and os.path.exists(old):
         os.remove(old)
 
 
-def sync_material(obj):
-    """The material's albedo follows `obj.gasvdb.render.albedo` (σt is in the file)."""
-    albedo = float(obj.gasvdb.render.albedo)
+def sync_material(obj, path=None):
+    """The material follows the gas's properties (σt is in the file): its albedo follows
+    `obj.gasvdb.render.albedo`, its Blackbody Intensity `obj.gasvdb.emission.intensity`;
+    when the gas starts or stops glowing or having a colour (`use_emission`,
+    `use_color`), its nodes are made anew from the facts of the file at `path`."""
+    g = obj.gasvdb
+    albedo = float(g.render.albedo)
     for mat in obj.data.materials:
-        for n in mat.node_tree.nodes if mat and mat.node_tree else []:
-            if n.bl_idname == "ShaderNodeVolumePrincipled":
+        if not (mat and mat.node_tree):
+            continue
+        if path and mat.get("gasvdb_glow") is not None:
+            want = json.dumps({"emission": bool(g.use_emission), "color": bool(g.use_color)})
+            if mat.get("gasvdb_glow") != want:
+                try:
+                    facts, _ = gas_scene.facts_of(gasvdb.info(path))
+                except gasvdb.GasvdbError:
+                    facts = None
+                if facts:
+                    gas_scene.rebuild_material(mat, facts, "lobes" if g.exact_phase else "principled")
+        for n in mat.node_tree.nodes:
+            if n.bl_idname != "ShaderNodeVolumePrincipled":
+                continue
+            if float(n.inputs["Density"].default_value) > 0.0:
                 n.inputs["Color"].default_value = (albedo, albedo, albedo, 1.0)
+            if g.use_emission and float(n.inputs["Blackbody Intensity"].default_value) > 0.0:
+                n.inputs["Blackbody Intensity"].default_value = float(g.emission.intensity)
 
 
 def busy():

@@ -33,9 +33,9 @@ from bpy.props import (
 )
 
 # The sections of a preset the gas object holds, beside its model's.
-SECTIONS = ("object", "animation", "grid", "render", "shape", "vessel")
+SECTIONS = ("object", "animation", "grid", "render", "shape", "vessel", "emission", "color")
 # Sections a preset may not have: each has a switch `use_<section>` on the gas object.
-OPTIONAL_SECTIONS = ("shape", "vessel")
+OPTIONAL_SECTIONS = ("shape", "vessel", "emission", "color")
 # The keys of a section an object's mesh replaces (its placement and sizes are the object's).
 # They are taken out of the preset (`None`): the object's mesh is already in the gas's frame.
 PLACED = {
@@ -178,7 +178,7 @@ def root_class(children):
     annotations = {
         "is_gas": BoolProperty(name="Procedural gas", default=False, options=set()),
         "preset": StringProperty(name="Preset", description="The preset the gas started from (an embedded name or a file)", options=set()),
-        "model": StringProperty(name="Model", description="The gas's model (basic_gas, patchy_fog, steam, smoke_column)", options=set()),
+        "model": StringProperty(name="Model", description="The gas's model (basic_gas, patchy_fog, steam, smoke_column, flame)", options=set()),
         "uid": StringProperty(name="Id", description="The gas's own id (names its preview files)", options=set()),
         "preview_resolution": IntProperty(
             name="Preview resolution",
@@ -223,6 +223,16 @@ def root_class(children):
         "use_vessel": BoolProperty(
             name="Vessel",
             description="The steam rises from a vessel's opening ([vessel]) instead of its own centre and radius",
+            default=False, update=changed, options=set(),
+        ),
+        "use_emission": BoolProperty(
+            name="Glow",
+            description="The gas glows ([emission]): a flame whose temperature emits as a blackbody (the temperature and flame grids)",
+            default=False, update=changed, options=set(),
+        ),
+        "use_color": BoolProperty(
+            name="Colour",
+            description="A colour solid space ([color]): the gas's scattering colour per voxel (the color grid)",
             default=False, update=changed, options=set(),
         ),
         "vessel_object": PointerProperty(
@@ -302,7 +312,7 @@ def placed_keys(obj, section):
     passed): a shape's or vessel's placement and sizes, the steam's centre and radius under
     a vessel."""
     g = obj.gasvdb
-    linked = getattr(g, section + "_object", None) if section in OPTIONAL_SECTIONS else None
+    linked = getattr(g, section + "_object", None) if section in PLACED else None
     if linked is not None and linked.users_scene:  # a deleted object shapes nothing
         return PLACED[section]
     if section == "model.steam" and g.use_vessel:
