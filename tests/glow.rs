@@ -231,47 +231,34 @@ fn no_emission_leaves_the_flame_out() {
             .sum();
         s / image.rgba.len() as f64
     };
-    for (args, out) in [(&[][..], "on.exr"), (&["--no-emission"][..], "off.exr")] {
+    // One small render of `preset` at `size` (width, height) with `extra` flags, to `out`.
+    let render = |preset: &str, size: [&str; 2], extra: &[&str], out: &str| {
         let mut all = vec![
             "render",
-            "fire-column",
+            preset,
             "--resolution",
             "48",
             "--width",
-            "48",
+            size[0],
             "--height",
-            "64",
+            size[1],
             "--spp",
             "2",
             "-q",
         ];
-        all.extend_from_slice(args);
+        all.extend_from_slice(extra);
         all.extend_from_slice(&["-o", out]);
         ok(&gasvdb(&dir, &all));
-    }
+    };
+    render("fire-column", ["48", "64"], &[], "on.exr");
+    render("fire-column", ["48", "64"], &["--no-emission"], "off.exr");
     let (on, off) = (mean("on.exr"), mean("off.exr"));
     assert!(
         off > 0.0 && on > 3.0 * off,
         "with emission {on}, without {off}"
     );
-    for (args, out) in [(&[][..], "a.exr"), (&["--no-emission"][..], "b.exr")] {
-        let mut all = vec![
-            "render",
-            "coloured-fog",
-            "--resolution",
-            "48",
-            "--width",
-            "32",
-            "--height",
-            "24",
-            "--spp",
-            "2",
-            "-q",
-        ];
-        all.extend_from_slice(args);
-        all.extend_from_slice(&["-o", out]);
-        ok(&gasvdb(&dir, &all));
-    }
+    render("coloured-fog", ["32", "24"], &[], "a.exr");
+    render("coloured-fog", ["32", "24"], &["--no-emission"], "b.exr");
     let (a, b) = (
         std::fs::read(dir.join("a.exr")).unwrap(),
         std::fs::read(dir.join("b.exr")).unwrap(),

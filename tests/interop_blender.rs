@@ -117,8 +117,6 @@ fn blender_imports_gasvdb_files() {
 /// baked Z-up for Blender, the scene built by tools/blender/import_gas.py.
 fn cycles_agrees_with_gasvdb() {
     let py = bpy();
-    use gasvdb::render::Image;
-    use gasvdb::{binned, compare};
     let bin = env!("CARGO_BIN_EXE_gasvdb");
     let dir = temp_dir("cycles");
     // The chapter's column and steam, and the envelope, path and vessel presets.
@@ -169,37 +167,54 @@ fn cycles_agrees_with_gasvdb() {
             "{out}"
         );
         let ours = dir.join(format!("{preset}-gasvdb.exr"));
-        run(Command::new(bin)
-            .arg("render")
-            .arg(&zup)
-            .args([
-                "--width",
-                "160",
-                "--height",
-                "120",
-                "--spp",
-                "16",
-                "--ambient",
-                "0,0,0",
-                "--background",
-                "0,0,0",
-                "--no-surfaces",
-                "-q",
-                "-o",
-            ])
-            .arg(&ours));
-        let read = |p: &std::path::Path| Image::from_exr(&std::fs::read(p).unwrap()).unwrap();
-        let d = compare(&binned(&read(&ours), 4), &binned(&read(&cycles), 4)).unwrap();
-        eprintln!(
-            "{preset}: gasvdb vs Cycles binned PSNR {:.2} dB, mean ratio {:.4}",
-            d.psnr, d.mean_ratio
-        );
+        let d = against_cycles(preset, &zup, ["160", "120"], &[], &ours, &cycles);
         assert!(
             d.psnr >= 35.0 && (d.mean_ratio - 1.0).abs() <= 0.02,
             "{preset}: {d:?}"
         );
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// gasvdb's render of `file` at `size` (width, height; 16 spp, black ambient and background,
+/// no surfaces, then the flags `extra`) to `ours`, against Cycles' image `cycles`, 4×4-binned: printed, returned.
+fn against_cycles(
+    label: &str,
+    file: &std::path::Path,
+    size: [&str; 2],
+    extra: &[&str],
+    ours: &std::path::Path,
+    cycles: &std::path::Path,
+) -> gasvdb::Difference {
+    use gasvdb::render::Image;
+    use gasvdb::{binned, compare};
+    run(Command::new(env!("CARGO_BIN_EXE_gasvdb"))
+        .arg("render")
+        .arg(file)
+        .args([
+            "--width",
+            size[0],
+            "--height",
+            size[1],
+            "--spp",
+            "16",
+            "--ambient",
+            "0,0,0",
+            "--background",
+            "0,0,0",
+            "--no-surfaces",
+            "-q",
+        ])
+        .args(extra)
+        .arg("-o")
+        .arg(ours));
+    let read = |p: &std::path::Path| Image::from_exr(&std::fs::read(p).unwrap()).unwrap();
+    let d = compare(&binned(&read(ours), 4), &binned(&read(cycles), 4)).unwrap();
+    eprintln!(
+        "{label}: gasvdb vs Cycles binned PSNR {:.2} dB, mean ratio {:.4}",
+        d.psnr, d.mean_ratio
+    );
+    d
 }
 
 /// gasvdb's render of a Z-up file and Cycles' of the scene `import_gas.py` builds from it
@@ -210,8 +225,6 @@ fn ours_and_cycles(
     label: &str,
     bake: &[&str],
 ) -> gasvdb::Difference {
-    use gasvdb::render::Image;
-    use gasvdb::{binned, compare};
     let bin = env!("CARGO_BIN_EXE_gasvdb");
     let frames = bake.contains(&"--frames");
     let pattern = dir.join(if frames {
@@ -272,32 +285,7 @@ fn ours_and_cycles(
     theirs.sort();
     assert_eq!(theirs, want, "{label}: Blender's grids");
     let ours = dir.join(format!("{label}-gasvdb.exr"));
-    run(Command::new(bin)
-        .arg("render")
-        .arg(&file)
-        .args([
-            "--width",
-            "120",
-            "--height",
-            "160",
-            "--spp",
-            "16",
-            "--ambient",
-            "0,0,0",
-            "--background",
-            "0,0,0",
-            "--no-surfaces",
-            "-q",
-            "-o",
-        ])
-        .arg(&ours));
-    let read = |p: &std::path::Path| Image::from_exr(&std::fs::read(p).unwrap()).unwrap();
-    let d = compare(&binned(&read(&ours), 4), &binned(&read(&cycles), 4)).unwrap();
-    eprintln!(
-        "{label}: gasvdb vs Cycles binned PSNR {:.2} dB, mean ratio {:.4}",
-        d.psnr, d.mean_ratio
-    );
-    d
+    against_cycles(label, &file, ["120", "160"], &[], &ours, &cycles)
 }
 
 /// Gas that glows and has colour, in Cycles 5.0 as in gasvdb: fire-column's frame 6
@@ -594,8 +582,6 @@ fn the_blender_extension_installs_and_bakes_a_preset() {
 /// albedo 0.5 and an isotropic phase, at the README's tolerance.
 fn a_plain_principled_volume_renders_a_default_bake_as_gasvdb_does() {
     let py = bpy();
-    use gasvdb::render::Image;
-    use gasvdb::{binned, compare};
     let bin = env!("CARGO_BIN_EXE_gasvdb");
     let dir = temp_dir("principled");
     let (zup, yup) = (dir.join("smoke-z.vdb"), dir.join("smoke.vdb"));
@@ -622,27 +608,14 @@ fn a_plain_principled_volume_renders_a_default_bake_as_gasvdb_does() {
         ])
         .arg(&cycles));
     let ours = dir.join("gasvdb.exr");
-    run(Command::new(bin)
-        .arg("render")
-        .arg(&yup)
-        .args([
-            "--width", "160", "--height", "120", "--spp", "16", "--albedo", "0.5", "--g", "0",
-        ])
-        .args([
-            "--ambient",
-            "0,0,0",
-            "--background",
-            "0,0,0",
-            "--no-surfaces",
-            "-q",
-            "-o",
-        ])
-        .arg(&ours));
-    let read = |p: &std::path::Path| Image::from_exr(&std::fs::read(p).unwrap()).unwrap();
-    let d = compare(&binned(&read(&ours), 4), &binned(&read(&cycles), 4)).unwrap();
-    eprintln!(
-        "plain Principled Volume vs gasvdb: binned PSNR {:.2} dB, mean ratio {:.4}",
-        d.psnr, d.mean_ratio
+    let plain = ["--albedo", "0.5", "--g", "0"];
+    let d = against_cycles(
+        "plain Principled Volume",
+        &yup,
+        ["160", "120"],
+        &plain,
+        &ours,
+        &cycles,
     );
     assert!(
         d.psnr >= 35.0 && (d.mean_ratio - 1.0).abs() <= 0.02,
@@ -1182,8 +1155,6 @@ fn extension_zip(dir: &std::path::Path) -> std::path::PathBuf {
 /// final bake writes its frames beside the saved .blend and sets the scene to play them
 /// with motion blur; Cycles renders frame 2 as gasvdb renders it.
 fn the_gas_object_previews_live_and_bakes_its_frames() {
-    use gasvdb::render::Image;
-    use gasvdb::{binned, compare};
     let py = bpy();
     let dir = temp_dir("gas-object");
     let zip = extension_zip(&dir);
@@ -1276,32 +1247,21 @@ fn the_gas_object_previews_live_and_bakes_its_frames() {
     assert_eq!(v["velocity_grid"], "vel", "{line}");
     // Cycles' frame 2 against gasvdb's frame 2 of the same gas (the object's parameters).
     let ours = dir.join("ours.exr");
-    run(Command::new(env!("CARGO_BIN_EXE_gasvdb"))
-        .args([
-            "render",
-            "smoke-column",
-            "--resolution",
-            "96",
-            "--frames",
-            "2",
-        ])
-        .args(["--set", "model.smoke_column.density_scale=0.3"])
-        .args(["--width", "160", "--height", "120", "--spp", "16"])
-        .args([
-            "--ambient",
-            "0,0,0",
-            "--background",
-            "0,0,0",
-            "--no-surfaces",
-            "-q",
-            "-o",
-        ])
-        .arg(&ours));
-    let read = |p: &std::path::Path| Image::from_exr(&std::fs::read(p).unwrap()).unwrap();
-    let d = compare(&binned(&read(&ours), 4), &binned(&read(&cycles), 4)).unwrap();
-    eprintln!(
-        "gas object frame 2: gasvdb vs Cycles binned PSNR {:.2} dB, mean ratio {:.4}",
-        d.psnr, d.mean_ratio
+    let frame = [
+        "--resolution",
+        "96",
+        "--frames",
+        "2",
+        "--set",
+        "model.smoke_column.density_scale=0.3",
+    ];
+    let d = against_cycles(
+        "gas object frame 2",
+        std::path::Path::new("smoke-column"),
+        ["160", "120"],
+        &frame,
+        &ours,
+        &cycles,
     );
     assert!(
         d.psnr >= 35.0 && (d.mean_ratio - 1.0).abs() <= 0.02,
