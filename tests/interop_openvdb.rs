@@ -382,11 +382,15 @@ fn a_glowing_bake_carries_flame_temperature_and_color_openvdb_reads() {
         }
         let ours = vdb::read_file(&path).unwrap();
         let dump = dir.join("dump.bin");
-        run(Command::new(&py)
-            .arg(root().join("tools/openvdb/pyvdb.py"))
-            .arg("dump")
-            .arg(&path)
-            .arg(&dump));
+        // pyopenvdb's dump of the file's float (`dump`) or vector (`dumpvec`) grids, to `dump`.
+        let pyvdb = |verb: &str| {
+            run(Command::new(&py)
+                .arg(root().join("tools/openvdb/pyvdb.py"))
+                .arg(verb)
+                .arg(&path)
+                .arg(&dump))
+        };
+        pyvdb("dump");
         let theirs = read_dump(&dump);
         let names: Vec<&str> = theirs.iter().map(|(n, _)| n.as_str()).collect();
         assert_eq!(names, floats, "{file}");
@@ -395,11 +399,7 @@ fn a_glowing_bake_carries_flame_temperature_and_color_openvdb_reads() {
             assert!(!recs.is_empty(), "{file}: {name} is empty");
             assert_same(&format!("{file} grid {name}"), &records(&g.grid), recs);
         }
-        run(Command::new(&py)
-            .arg(root().join("tools/openvdb/pyvdb.py"))
-            .arg("dumpvec")
-            .arg(&path)
-            .arg(&dump));
+        pyvdb("dumpvec");
         let theirs = read_vec_dump(&dump);
         let names: Vec<&str> = theirs.iter().map(|(n, _)| n.as_str()).collect();
         assert_eq!(names, vectors, "{file}");
