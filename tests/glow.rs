@@ -101,6 +101,7 @@ fn a_fire_sequence_flickers_and_rises() {
     for (k, pair) in flames.windows(2).enumerate() {
         let (a, b) = (&pair[0], &pair[1]);
         let same = mismatch(b, a, 0);
+        eprintln!("frames {} and {}: shape mismatch {same:.3}", k + 1, k + 2);
         assert!(
             same > 0.03,
             "frames {} and {}: the same shape ({same})",
@@ -115,6 +116,7 @@ fn a_fire_sequence_flickers_and_rises() {
     // Each frame matches the one before best moved up (the tongues rise), but for a frame
     // or two where the flicker's change outweighs the rise.
     let up = lags.iter().filter(|&&l| l > 0).count();
+    eprintln!("flame centroids spread {spread:.2} voxels; best vertical lags {lags:?}");
     assert!(
         up >= 8 && lags.iter().all(|&l| l >= 0),
         "best vertical lags {lags:?}"
