@@ -503,3 +503,187 @@ fn emission_and_color_keys_are_checked() {
         assert!(e.to_string().contains(key), "{set}: {e}");
     }
 }
+
+/// The preset text of a gas with a flame (the `flame` model's soot, or `basic_gas` under an
+/// `[emission]` alone) whose source is `source`: either a `[vessel]` or the centre and
+/// radius written out (`center`, `radius` in both the model and the emission).
+fn flame_preset(soot: bool, source: &str, center_radius: Option<(Vec3, f32)>) -> String {
+    let placed = |section: &str| match center_radius {
+        Some((c, r)) => format!(
+            "[{section}]\ncenter = [{:?}, {:?}, {:?}]\nradius = {r:?}\n",
+            c.x, c.y, c.z
+        ),
+        None => format!("[{section}]\n"),
+    };
+    let model = if soot {
+        format!(
+            "{}flame_height = 0.5\nsoot_height = 0.6\n",
+            placed("model.flame")
+        )
+    } else {
+        "[model.basic_gas]\nmax_density = 0.2\n".to_string()
+    };
+    format!(
+        "{model}{}height = 0.5\nflicker = 0.3\ncore_temperature = 2400.0\n{source}\n\
+         [object]\nbounds_min = [-0.8, 0.0, -0.8]\nbounds_max = [0.8, 2.0, 0.8]\nnoise_scale = [6.0, 6.0, 6.0]\n\
+         [grid]\nresolution = 48\n",
+        placed("emission")
+    )
+}
+
+/// A flame burns over a vessel's opening as it does over that opening's disk written out:
+/// seeded mug placements (moved, turned, scaled, any `spread`), with the flame model's soot
+/// or under another model's gas, bake the same `density`, `flame` and `temperature` values
+/// as the explicit centre and radius of the opening ([`gasvdb::geometry::opening`], times
+/// `spread`); and the flame stands on the opening: its lowest voxels are at the cut, about
+/// its centre.
+#[test]
+fn a_flame_burns_over_a_vessels_opening() {
+    use gasvdb::geometry::{Placement, opening, parse_obj};
+    let dir = common::Scratch::new("glow", "vessel");
+    let mug =
+        parse_obj(&std::fs::read(common::root().join("presets/meshes/mug.obj")).unwrap()).unwrap();
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    std::fs::copy(
+        common::root().join("presets/meshes/mug.obj"),
+        dir.join("meshes/mug.obj"),
+    )
+    .unwrap();
+    let mut rng = Drand48::seeded(37);
+    for case in 0..4 {
+        let mut r = |lo: f32, hi: f32| lo + (hi - lo) * rng.next_f64() as f32;
+        let position = Vec3::new(r(-0.2, 0.2), r(0.0, 0.3), r(-0.2, 0.2));
+        let (turn, scale, spread) = (r(-90.0, 90.0), r(0.3, 0.6), r(0.6, 1.2));
+        let vessel = format!(
+            "[vessel]\nkind = \"mesh\"\nmesh = \"meshes/mug.obj\"\nposition = [{:?}, {:?}, {:?}]\nrotation_deg = [0.0, {turn:?}, 0.0]\nscale = {scale:?}\nspread = {spread:?}\n",
+            position.x, position.y, position.z
+        );
+        let o = opening(
+            &mug,
+            &Placement::new(position, Vec3::new(0.0, turn, 0.0), scale),
+        )
+        .unwrap();
+        let source = (o.center, o.radius * spread);
+        let soot = case % 2 == 0;
+        let files = [
+            ("vessel", flame_preset(soot, &vessel, None)),
+            ("disk", flame_preset(soot, "", Some(source))),
+        ];
+        for (name, text) in &files {
+            std::fs::write(dir.join(format!("{name}.toml")), text).unwrap();
+            ok(&gasvdb(
+                &dir,
+                &[
+                    "bake",
+                    &format!("{name}.toml"),
+                    "--frames",
+                    "5",
+                    "--no-shadows",
+                    "-q",
+                    "-o",
+                    &format!("{name}.vdb"),
+                ],
+            ));
+        }
+        let loaded = preset::load(dir.join("vessel.toml").to_str().unwrap()).unwrap();
+        let e = gasvdb::scene::emission(&loaded.preset).unwrap();
+        assert_eq!((Vec3::from(e.center), e.radius), source, "case {case}");
+        for g in ["density", "flame", "temperature"] {
+            let (a, b) = (
+                common::records(&grid(&dir.join("vessel.vdb"), g)),
+                common::records(&grid(&dir.join("disk.vdb"), g)),
+            );
+            assert!(!a.is_empty(), "case {case}: no {g}");
+            assert!(a == b, "case {case}: the vessel's {g} is not the disk's");
+        }
+        // The flame's lowest layer: at the opening's height, centred on it.
+        let flame = grid(&dir.join("vessel.vdb"), "flame");
+        let voxels: Vec<(Vec3, f32)> = common::records(&flame)
+            .into_iter()
+            .map(|(p, _, v)| (flame.transform.index_to_world(p.as_dvec3()).as_vec3(), v))
+            .collect();
+        let bottom = voxels
+            .iter()
+            .map(|(w, _)| w.y)
+            .fold(f32::INFINITY, f32::min);
+        let vs = flame.transform.voxel_size().y as f32;
+        let (mut sum, mut weight) = (Vec3::ZERO, 0.0);
+        for (w, v) in voxels.iter().filter(|(w, _)| w.y < bottom + 2.5 * vs) {
+            sum += *w * *v;
+            weight += *v;
+        }
+        let base = sum / weight;
+        eprintln!(
+            "case {case}: opening {} r {:.3}, flame base {base} from y {bottom:.3}",
+            o.center, source.1
+        );
+        assert!(
+            (bottom - o.center.y).abs() <= 1.5 * vs,
+            "case {case}: the flame starts at {bottom}, the opening is at {}",
+            o.center.y
+        );
+        let off = Vec3::new(base.x - o.center.x, 0.0, base.z - o.center.z).length();
+        assert!(
+            off <= 0.5 * source.1 + vs,
+            "case {case}: the flame's base is {off} from the opening's centre"
+        );
+    }
+}
+
+/// A `[vessel]` places what rises from it, so the preset may not place it too, and only a
+/// gas that rises from a source takes one (exit 2, the key named).
+#[test]
+fn a_vessel_refuses_what_it_would_place() {
+    let dir = common::Scratch::new("glow", "vessel-refused");
+    let disk = "[vessel]\nkind = \"disk\"\nposition = [0.0, 0.2, 0.0]\nradius = 0.1\n";
+    let cases = [
+        (
+            flame_preset(true, disk, Some((Vec3::new(0.0, 0.2, 0.0), 0.1))),
+            "model.flame.center",
+        ),
+        (
+            flame_preset(false, disk, Some((Vec3::ZERO, 0.3))),
+            "emission.radius",
+        ),
+        (
+            format!(
+                "[model.patchy_fog]\n{disk}[object]\nbounds_min = [-1.0, 0.0, -1.0]\nbounds_max = [1.0, 1.0, 1.0]\n"
+            ),
+            "vessel",
+        ),
+    ];
+    for (k, (text, key)) in cases.iter().enumerate() {
+        std::fs::write(dir.join("p.toml"), text).unwrap();
+        let o = gasvdb(&dir, &["bake", "p.toml", "-q", "-o", "p.vdb"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "case {k}: {err}");
+        assert!(err.contains(key), "case {k}: names no {key}: {err}");
+        assert!(!dir.join("p.vdb").exists(), "case {k} wrote a file");
+    }
+}
+
+/// docs/emission.md's fire in a mug runs as typed: its preset saved as the page says, its
+/// two commands run, and the flame stands on the mug's opening (the rim at y ≈ 0.93).
+#[test]
+fn the_docs_fire_in_a_mug_runs_as_typed() {
+    let dir = common::Scratch::new("glow", "fire-in-a-mug");
+    let preset = common::readme_block("description = \"A fire burning in a mug");
+    std::fs::write(dir.join("fire-in-a-mug.toml"), preset).unwrap();
+    let commands = common::readme_block("gasvdb bake fire-in-a-mug.toml");
+    for line in commands.lines().filter(|l| !l.trim().is_empty()) {
+        let args: Vec<&str> = line.split_whitespace().collect();
+        assert_eq!(args[0], "gasvdb", "{line}");
+        ok(&gasvdb(&dir, &args[1..]));
+    }
+    assert!(dir.join("fire-in-a-mug.png").exists());
+    let flame = grid(&dir.join("fire-in-a-mug.vdb"), "flame");
+    let bottom = common::records(&flame)
+        .iter()
+        .map(|(p, _, _)| flame.transform.index_to_world(p.as_dvec3()).y)
+        .fold(f64::INFINITY, f64::min);
+    let vs = flame.transform.voxel_size().y;
+    assert!(
+        (bottom - 0.931).abs() <= 1.5 * vs,
+        "the flame starts at {bottom}, not on the mug's rim"
+    );
+}

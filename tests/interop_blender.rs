@@ -944,6 +944,32 @@ fn glow_in_the_extension_on(py: &std::path::Path, version: &str) {
     assert!(glowing(&fire["off"]["nodes"]).is_empty(), "{line}");
     assert_eq!(fire["off"]["material"], fire["material"], "{line}");
     assert_eq!(glowing(&fire["on_again"]["nodes"]).len(), 1, "{line}");
+    // A cylinder as the fire's vessel: the flame stands on its top, about its axis (within
+    // the flame's wander and two preview voxels), and leaves it with the vessel switched off.
+    let vec3 = |v: &serde_json::Value| {
+        let c: Vec<f64> = v
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        glam::DVec3::new(c[0], c[1], c[2])
+    };
+    let boxed = |v: &serde_json::Value| (vec3(&v[0]), vec3(&v[1]));
+    let top = vec3(&fire["vessel"]["top"]);
+    let (lo, hi) = boxed(&fire["vessel"]["flame"]);
+    let middle = (lo + hi) / 2.0;
+    assert!(
+        (lo.z - top.z).abs() < 0.08
+            && (middle.x - top.x).abs() < 0.1
+            && (middle.y - top.y).abs() < 0.1,
+        "the flame {lo}..{hi} does not stand on the vessel's top {top}: {line}"
+    );
+    let (lo, hi) = boxed(&fire["no_vessel"]["flame"]);
+    assert!(
+        lo.z.abs() < 0.08 && ((lo + hi) / 2.0).truncate().length() < 0.1,
+        "without its vessel the flame {lo}..{hi} is not back on the origin: {line}"
+    );
     let names = |g: &serde_json::Value| -> Vec<String> {
         g.as_array()
             .unwrap()

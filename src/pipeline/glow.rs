@@ -144,7 +144,7 @@ pub(super) fn bake_flame(
     options: &BakeOptions,
     progress: &dyn Progress,
 ) -> Result<Option<(Grid, Grid)>, JobError> {
-    let (Some(e), Some(flame)) = (&p.emission, build::flame_object(p, sampling)) else {
+    let (Some(e), Some(flame)) = (build::emission(p), build::flame_object(p, sampling)) else {
         return Ok(None);
     };
     if !(options.grids.flame || options.grids.temperature) {
@@ -159,7 +159,7 @@ pub(super) fn bake_flame(
     let transform = grid.transform;
     let tree = grid.tree.map_active_at(0.0, |ijk, f| {
         let y = transform.index_to_world(ijk).y as f32;
-        temperature(e, f, y) / TEMPERATURE_SCALE
+        temperature(&e, f, y) / TEMPERATURE_SCALE
     });
     let temperature = Grid { tree, transform };
     Ok(Some((grid, temperature)))

@@ -105,7 +105,7 @@ pub(super) const SHAPE: &[Key] = &[
     ),
 ];
 
-/// The `[vessel]` section: what the steam rises from.
+/// The `[vessel]` section: what the steam rises from, or a flame burns over.
 pub(super) const VESSEL: &[Key] = &[
     key(
         "kind",
@@ -124,7 +124,7 @@ pub(super) const VESSEL: &[Key] = &[
         Type::Float,
         Range::Above(0.0),
         UNIT_NONE,
-        "the steam's radius over the opening's",
+        "the radius of the steam, the soot or the flame over the opening's",
     ),
 ];
 

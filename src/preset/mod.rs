@@ -154,7 +154,8 @@ pub struct Preset {
     /// The envelope the model's density is multiplied by (`[shape]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shape: Option<ShapeSpec>,
-    /// What the steam rises from (`[vessel]`, steam only).
+    /// What the steam rises from or a flame burns over (`[vessel]`: steam, the flame model,
+    /// an `[emission]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vessel: Option<VesselSpec>,
     /// The flame and its temperature (`[emission]`, [`crate::EmissionParams`]): the gas

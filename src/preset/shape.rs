@@ -1,6 +1,6 @@
 //! The descriptions of solids a gas is shaped by: `[shape]`, the envelope any model's
 //! density is multiplied by ([`crate::vdf::Envelope`]), and `[vessel]`, the cup the steam
-//! rises from ([`crate::geometry::opening`]). Both are placed like surfaces (`position`,
+//! rises from or the bowl a flame burns in ([`crate::geometry::opening`]). Both are placed like surfaces (`position`,
 //! `rotation_deg`, `scale`); a mesh is a Wavefront OBJ file in the preset's world units, a
 //! relative path relative to the preset's file (or one of the embedded meshes,
 //! [`super::EMBEDDED_MESHES`]).
@@ -13,10 +13,10 @@
 //! falloff = 0.1              # world units of the ramp from the surface inward
 //! turbulence = 0.05          # world units the turbulence moves the edge
 //!
-//! [vessel]                   # steam only
+//! [vessel]                   # steam, the flame's soot, an [emission]'s flame
 //! kind = "mesh"              # or "disk" with position and radius
 //! mesh = "mug.obj"
-//! spread = 1.5               # the steam's radius over the opening's
+//! spread = 1.5               # the source's radius over the opening's
 //! ```
 
 use std::sync::Arc;
@@ -158,8 +158,9 @@ pub enum VesselKind {
     Disk,
 }
 
-/// `[vessel]`: what the steam rises from. Its opening gives the steam's `center` and, times
-/// `spread`, its `radius`.
+/// `[vessel]`: what the steam rises from, or what a flame burns over. Its opening gives the
+/// steam's, the flame model's and the `[emission]`'s `center` and, times `spread`, their
+/// `radius`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VesselSpec {
@@ -180,7 +181,8 @@ pub struct VesselSpec {
     /// Disk: radius.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius: Option<f32>,
-    /// The steam's radius over the opening's (the teacup preset's 0.9 over its cup's 0.6).
+    /// The source's radius over the opening's (the teacup preset's 0.9 over its cup's 0.6;
+    /// a flame that stays within its bowl wants 1 or less).
     #[serde(default = "spread")]
     pub spread: f32,
     /// The mesh, once loaded.

@@ -97,15 +97,17 @@ impl Preset {
             return Ok(());
         };
         let key = |k: &str| format!("vessel.{k}");
-        let crate::vdf::ModelSpec::Steam(steam) = &self.model else {
+        use crate::vdf::ModelSpec;
+        let rises = matches!(self.model, ModelSpec::Steam(_) | ModelSpec::Flame(_));
+        if !rises && self.emission.is_none() {
             return fail(
                 "vessel",
                 format!(
-                    "only the steam rises from a vessel; this preset's model is {}",
+                    "only steam, a flame's soot or an [emission]'s flame rises from a vessel; this preset's model is {} and it has no [emission]",
                     self.model.name()
                 ),
             );
-        };
+        }
         let set: Vec<&str> = [
             (v.mesh.is_some(), "mesh"),
             (v.radius.is_some(), "radius"),
@@ -126,17 +128,29 @@ impl Preset {
             )?,
         }
         table("vessel", v, keys::VESSEL)?;
-        let d = crate::vdf::SteamParams::default();
-        if steam.center != d.center || steam.radius != d.radius {
-            let which = if steam.center != d.center {
-                "center"
-            } else {
-                "radius"
-            };
-            return fail(
-                format!("model.steam.{which}"),
-                "the steam's centre and radius come from the [vessel] (its opening, and `spread` times its radius): leave them out",
-            );
+        // What the vessel places: the model's source and the flame's, each left at its
+        // default by the preset.
+        let mut placed = Vec::new();
+        if let ModelSpec::Steam(m) = &self.model {
+            let d = crate::vdf::SteamParams::default();
+            placed.push(("model.steam", m.center != d.center, m.radius != d.radius));
+        }
+        if let ModelSpec::Flame(m) = &self.model {
+            let d = crate::vdf::FlameParams::default();
+            placed.push(("model.flame", m.center != d.center, m.radius != d.radius));
+        }
+        if let Some(e) = &self.emission {
+            let d = crate::EmissionParams::default();
+            placed.push(("emission", e.center != d.center, e.radius != d.radius));
+        }
+        for (section, center, radius) in placed {
+            if center || radius {
+                let which = if center { "center" } else { "radius" };
+                return fail(
+                    format!("{section}.{which}"),
+                    "the centre and radius come from the [vessel] (its opening, and `spread` times its radius): leave them out",
+                );
+            }
         }
         Ok(())
     }

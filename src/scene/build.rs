@@ -79,14 +79,15 @@ fn frame_space(p: &Preset, sampling: &Sampling) -> (Turbulence, NoiseSpace, Moti
     (turbulence, noise_space(&p.object), motion, t)
 }
 
-/// The flame of the preset's `[emission]` at a frame, as a gas object whose "density" is
-/// the flame (0–1): the same turbulence and moving noise space as the gas, so it rises and
-/// flickers with it, within the object's bounds. None without `[emission]`.
+/// The flame of the preset's `[emission]` at a frame (over its `[vessel]`'s opening when it
+/// has one, [`emission`]), as a gas object whose "density" is the flame (0–1): the same
+/// turbulence and moving noise space as the gas, so it rises and flickers with it, within
+/// the object's bounds. None without `[emission]`.
 pub(crate) fn flame_object(p: &Preset, sampling: &Sampling) -> Option<GasObject> {
-    let e = p.emission.as_ref()?;
+    let e = emission(p)?;
     let (turbulence, space, motion, t) = frame_space(p, sampling);
     Some(GasObject::new(
-        Box::new(crate::emission::Flame::new(e, turbulence)),
+        Box::new(crate::emission::Flame::new(&e, turbulence)),
         space.at(motion.velocity, t),
         p.bounds(),
     ))
@@ -121,18 +122,38 @@ impl Vdf for Nothing {
     }
 }
 
-/// The preset's model with the steam's `center` and `radius` taken from its `[vessel]`: a
-/// disk's centre and radius, or the opening of a mesh ([`opening`]), the radius times
-/// `spread`.
+/// The preset's model with the steam's or the flame's soot's `center` and `radius` taken
+/// from its `[vessel]`: a disk's centre and radius, or the opening of a mesh ([`opening`]),
+/// the radius times `spread`.
 pub fn model(p: &Preset) -> ModelSpec {
     let mut model = p.model.clone();
-    if let (ModelSpec::Steam(steam), Some(v)) = (&mut model, &p.vessel)
-        && let Some(o) = vessel_opening(v)
-    {
-        steam.center = o.center.to_array();
-        steam.radius = o.radius * v.spread;
+    if let Some((center, radius)) = vessel_source(p) {
+        match &mut model {
+            ModelSpec::Steam(steam) => (steam.center, steam.radius) = (center, radius),
+            ModelSpec::Flame(flame) => (flame.center, flame.radius) = (center, radius),
+            _ => {}
+        }
     }
     model
+}
+
+/// The preset's `[emission]` with its source disk's `center` and `radius` taken from its
+/// `[vessel]` as the model's are ([`model`]): the flame burns over the vessel's opening.
+/// None without `[emission]`.
+pub fn emission(p: &Preset) -> Option<crate::EmissionParams> {
+    let mut e = p.emission.clone()?;
+    if let Some((center, radius)) = vessel_source(p) {
+        (e.center, e.radius) = (center, radius);
+    }
+    Some(e)
+}
+
+/// The source disk a `[vessel]` gives the gas: its opening's centre and its radius times
+/// `spread`. None without a vessel, or when its opening is not found.
+fn vessel_source(p: &Preset) -> Option<([f32; 3], f32)> {
+    let v = p.vessel.as_ref()?;
+    let o = vessel_opening(v)?;
+    Some((o.center.to_array(), o.radius * v.spread))
 }
 
 /// The opening of a `[vessel]`: the disk itself, or the cut of its mesh (none when the mesh

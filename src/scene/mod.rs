@@ -17,6 +17,6 @@ pub(crate) mod build;
 
 pub use budget::{BudgetError, Estimate, Part, add_grid, add_image, add_tables, check_steps};
 pub use build::{
-    envelope, gas_object, lattice, light, lights, model, motion, noise_space, surfaces, table_size,
-    vessel_opening,
+    emission, envelope, gas_object, lattice, light, lights, model, motion, noise_space, surfaces,
+    table_size, vessel_opening,
 };

@@ -3,8 +3,8 @@ user folder, adds fire-column and coloured-fog as gas objects and checks that th
 materials glow and colour as the grids say (a Principled Volume's blackbody on the
 `temperature` attribute; the `color` attribute), that [emission]'s and [color]'s properties
 are live (the intensity reaches the material; switching the glow off and on rebuilds it in
-the same material, and the preview's grids follow), and that Bake Frames writes `flame` and
-`temperature` per frame. Prints a JSON line.
+the same material, and the preview's grids follow), that a vessel object moves the flame
+onto its opening, and that Bake Frames writes `flame` and `temperature` per frame. Prints a JSON line.
 
     HOME=$(mktemp -d) python try_glow.py ZIP DIR
 """
@@ -13,6 +13,7 @@ import os
 import sys
 
 import bpy
+from mathutils import Vector
 
 
 def principled(obj):
@@ -35,6 +36,36 @@ def principled(obj):
 def grids(gasvdb, obj):
     path = bpy.path.abspath(obj.data.grids.frame_filepath or obj.data.filepath)
     return [g["name"] for g in gasvdb.info(path)["grids"]]
+
+
+def flame_box(gasvdb, obj):
+    """The world box of the preview's `flame` grid (the gas object's local space: the
+    preview is baked Z-up)."""
+    path = bpy.path.abspath(obj.data.grids.frame_filepath or obj.data.filepath)
+    return next(g["world_bbox"] for g in gasvdb.info(path)["grids"] if g["name"] == "flame")
+
+
+def vessel(gasvdb, fire, report):
+    """A cylinder beside the fire as its vessel: the flame moves onto the cylinder's top (its
+    centre, in the gas's local space, reported beside the flame's box), and back when the
+    vessel is switched off."""
+    bpy.ops.mesh.primitive_cylinder_add(radius=0.15, depth=0.3, location=fire.matrix_world @ Vector((0.2, -0.1, 0.15)))
+    cup = bpy.context.active_object
+    bpy.context.view_layer.objects.active = fire
+    bpy.context.view_layer.update()
+    g = fire.gasvdb
+    g.use_vessel = True
+    g.vessel_object = cup
+    g.vessel.spread = 0.8
+    bpy.ops.gasvdb.refresh(wait=True)
+    top = fire.matrix_world.inverted() @ cup.matrix_world @ Vector((0.0, 0.0, 0.15))
+    report["vessel"] = {"status": g.status, "top": list(top), "flame": flame_box(gasvdb, fire)}
+    g.use_vessel = False
+    bpy.ops.gasvdb.refresh(wait=True)
+    report["no_vessel"] = {"flame": flame_box(gasvdb, fire)}
+    bpy.data.objects.remove(cup)
+    bpy.context.view_layer.objects.active = fire
+    bpy.ops.gasvdb.refresh(wait=True)
 
 
 def main(argv):
@@ -64,6 +95,7 @@ def main(argv):
     fire.gasvdb.use_emission = True
     bpy.ops.gasvdb.refresh(wait=True)
     report["fire"]["on_again"] = {"nodes": principled(fire), "grids": grids(gasvdb, fire)}
+    vessel(gasvdb, fire, report["fire"])
     fire.gasvdb.resolution = 48
     report["bake_final"] = sorted(bpy.ops.gasvdb.bake_final("INVOKE_DEFAULT", frame_start=1, frame_end=2, wait=True))
     folder = os.path.join(directory, "gasvdb", fire.name)

@@ -56,7 +56,7 @@ class GASVDB_PT_gas(bpy.types.Panel):
         if g.use_shape:
             box.prop(g, "shape_object")
             draw_section(box, obj, "shape", "Envelope")
-        if g.model == "steam":
+        if properties.rises_from_vessel(g):
             box = layout.box()
             box.prop(g, "use_vessel")
             if g.use_vessel:

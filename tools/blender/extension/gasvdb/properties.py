@@ -12,7 +12,7 @@ A key the preset may leave out (`object.pixel_size`, `animation.velocity` …) h
 `use_<key>` beside it: off, gasvdb derives the value (one voxel, the model's own motion).
 Changing any of them re-bakes the preview (`preview.request`).
 
-The envelope (`obj.gasvdb.shape`, on with `use_shape`) and the steam's vessel
+The envelope (`obj.gasvdb.shape`, on with `use_shape`) and the steam's or flame's vessel
 (`obj.gasvdb.vessel`, `use_vessel`) are sections too; their mesh may be another object
 (`shape_object`, `vessel_object`), and the smoke's path a curve object (`path_object`), whose
 geometry `sources.py` hands to the bake.
@@ -222,7 +222,7 @@ def root_class(children):
         ),
         "use_vessel": BoolProperty(
             name="Vessel",
-            description="The steam rises from a vessel's opening ([vessel]) instead of its own centre and radius",
+            description="The steam, soot or flame rises from a vessel's opening ([vessel]) instead of its own centre and radius",
             default=False, update=changed, options=set(),
         ),
         "use_emission": BoolProperty(
@@ -237,7 +237,7 @@ def root_class(children):
         ),
         "vessel_object": PointerProperty(
             name="Vessel object",
-            description="A mesh object (Z up) whose opening the steam rises from",
+            description="A mesh object (Z up) whose opening the steam, soot or flame rises from",
             type=bpy.types.Object, poll=lambda self, o: o.type == "MESH", update=changed, options=set(),
         ),
         "path_object": PointerProperty(
@@ -307,15 +307,21 @@ def sections_of(obj):
     return [f"model.{obj.gasvdb.model}"] + list(SECTIONS)
 
 
+def rises_from_vessel(g):
+    """True when the gas `g` (an object's `gasvdb`) can take its source from a `[vessel]`:
+    steam, the flame model's soot, or any gas with a flame (`[emission]`)."""
+    return g.model in ("steam", "flame") or g.use_emission
+
+
 def placed_keys(obj, section):
     """The keys of `section` the gas object's linked object stands for (not shown, not
-    passed): a shape's or vessel's placement and sizes, the steam's centre and radius under
-    a vessel."""
+    passed): a shape's or vessel's placement and sizes, the steam's, the soot's and the
+    flame's centre and radius under a vessel."""
     g = obj.gasvdb
     linked = getattr(g, section + "_object", None) if section in PLACED else None
     if linked is not None and linked.users_scene:  # a deleted object shapes nothing
         return PLACED[section]
-    if section == "model.steam" and g.use_vessel:
+    if section in ("model.steam", "model.flame", "emission") and g.use_vessel and rises_from_vessel(g):
         return ("center", "radius")
     return ()
 
@@ -324,15 +330,15 @@ def params(obj, final=False):
     """The object's properties as `gasvdb.bake(set=…)` (the grid's resolution only for the
     final bake: the preview has its own). A section switched off is taken out of the preset
     (`None`); one whose mesh is an object has its placement, sizes and file taken out (the
-    object's mesh is passed as arrays in the gas's frame), as has the steam's centre and
-    radius under a vessel."""
+    object's mesh is passed as arrays in the gas's frame), as have the steam's, the soot's
+    and the flame's centre and radius under a vessel."""
     g = obj.gasvdb
     out = {}
     for section in sections_of(obj):
         if section == "grid" and not final:
             continue
         if section in OPTIONAL_SECTIONS:
-            if section == "vessel" and g.model != "steam":
+            if section == "vessel" and not rises_from_vessel(g):
                 continue
             if not getattr(g, "use_" + section):
                 out[section] = None

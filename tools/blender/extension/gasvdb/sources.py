@@ -1,6 +1,6 @@
 """The objects a gas object takes its shape from: `obj.gasvdb.shape_object` (a mesh: the
 envelope the gas fills, `[shape]`), `obj.gasvdb.vessel_object` (a mesh: the cup the steam
-rises from, `[vessel]`) and `obj.gasvdb.path_object` (a curve: the smoke's path). Each is
+rises from or the bowl a flame burns in, `[vessel]`) and `obj.gasvdb.path_object` (a curve: the smoke's path). Each is
 evaluated as the scene shows it (modifiers, shape keys, animation) and carried into the gas's
 own frame — Blender's world, then the gas object's local space (its transform places and
 sizes the gas), then the preset's Y-up world: (x, y, z) → (x, z, −y), the inverse of the
@@ -10,6 +10,8 @@ Z-up bake's turn — and handed to `gasvdb.bake` as arrays (`shape_mesh`, `vesse
 import contextlib
 
 import bpy
+
+from . import properties
 
 
 def _to_gas(gas, obj):
@@ -127,7 +129,7 @@ def arrays(gas, depsgraph=None):
     shape, vessel, path = map(_in_scene, (g.shape_object, g.vessel_object, g.path_object))
     if g.use_shape and shape is not None:
         out["shape_mesh"] = mesh_arrays(gas, shape, depsgraph)
-    if g.model == "steam" and g.use_vessel and vessel is not None:
+    if properties.rises_from_vessel(g) and g.use_vessel and vessel is not None:
         out["vessel_mesh"] = mesh_arrays(gas, vessel, depsgraph)
     if g.model == "smoke_column" and path is not None:
         out["path"] = path_points(gas, path, depsgraph)
