@@ -451,7 +451,7 @@ fn frames_of(frames: Option<&Bound<'_, PyAny>>) -> PyResult<Option<FrameRange>> 
 /// - `threads`: worker threads (default all cores); the file is the same for any number;
 /// - `shape_mesh=(vertices, triangles)`: the `[shape]`'s mesh as arrays (the preset's
 ///   `[shape]` becomes a mesh one, its other keys kept); `vessel_mesh` likewise for the
-///   steam's `[vessel]`; `path=[(x, y, z), …]`: the smoke's `model.smoke_column.path`;
+///   `[vessel]` (the steam's, the soot's or the flame's); `path=[(x, y, z), …]`: the smoke's `model.smoke_column.path`;
 /// - `max_memory`: the job's memory limit in bytes (`--max-memory`; default 4 GiB);
 /// - `grids`: the grids to write, `density` among them (`["density", "temperature",
 ///   "flame", "color"]`; `--grids`); default every grid the preset makes.
