@@ -218,12 +218,14 @@ fn against_cycles(
 }
 
 /// gasvdb's render of a Z-up file and Cycles' of the scene `import_gas.py` builds from it
-/// (`python` a bpy 4.2 or 5.0 venv), at 120×160: (binned PSNR, mean ratio), printed.
+/// (`python` a bpy 4.2 or 5.0 venv; `import` more of its options), at 120×160: (binned
+/// PSNR, mean ratio), printed.
 fn ours_and_cycles(
     python: &std::path::Path,
     dir: &std::path::Path,
     label: &str,
     bake: &[&str],
+    import: &[&str],
 ) -> gasvdb::Difference {
     let bin = env!("CARGO_BIN_EXE_gasvdb");
     let frames = bake.contains(&"--frames");
@@ -258,6 +260,7 @@ fn ours_and_cycles(
             "64",
             "--no-motion-blur",
         ])
+        .args(import)
         .arg("--blend")
         .arg(dir.join(format!("{label}.blend")))
         .arg("--render")
@@ -299,13 +302,13 @@ fn ours_and_cycles(
 fn cycles_renders_glowing_gas_as_gasvdb_does() {
     let dir = temp_dir("cycles-glow");
     let fire = ["bake", "fire-column", "--frames", "6-6"];
-    let d = ours_and_cycles(&bpy(), &dir, "fire", &fire);
+    let d = ours_and_cycles(&bpy(), &dir, "fire", &fire, &[]);
     assert!(
         d.psnr >= 40.0 && (d.mean_ratio - 1.0).abs() <= 0.02,
         "fire: {d:?}"
     );
     let fog = ["bake", "coloured-fog", "--resolution", "128"];
-    let d = ours_and_cycles(&bpy(), &dir, "fog", &fog);
+    let d = ours_and_cycles(&bpy(), &dir, "fog", &fog, &[]);
     assert!(
         d.psnr >= 40.0 && (d.mean_ratio - 1.0).abs() <= 0.02,
         "coloured fog: {d:?}"
@@ -318,18 +321,18 @@ fn cycles_renders_glowing_gas_as_gasvdb_does() {
         "--set",
         "render.albedo=0",
     ];
-    let d = ours_and_cycles(&bpy(), &dir, "emission", &emission);
+    let d = ours_and_cycles(&bpy(), &dir, "emission", &emission, &[]);
     assert!(
         d.psnr >= 40.0 && (d.mean_ratio - 1.0).abs() <= 0.005,
         "pure emission: {d:?}"
     );
     let old = Tool::Bpy42.path();
-    let d = ours_and_cycles(&old, &dir, "fire42", &fire);
+    let d = ours_and_cycles(&old, &dir, "fire42", &fire, &[]);
     assert!(
         d.psnr >= 40.0 && (d.mean_ratio - 1.0).abs() <= 0.06,
         "fire on 4.2: {d:?}"
     );
-    let d = ours_and_cycles(&old, &dir, "fog42", &fog);
+    let d = ours_and_cycles(&old, &dir, "fog42", &fog, &[]);
     // (4.2's render is noisier and placed about a voxel off 5.0's: 35 dB where 5.0 gives 48.)
     assert!(
         d.psnr >= 33.0 && (d.mean_ratio - 1.0).abs() <= 0.02,
@@ -378,7 +381,13 @@ fn seeded_flames_emit_as_cycles_does() {
         std::fs::write(&path, &toml).unwrap();
         let label = format!("seeded-{case}");
         let preset = path.to_str().unwrap();
-        let d = ours_and_cycles(&bpy(), &dir, &label, &["bake", preset, "--frames", "4-4"]);
+        let d = ours_and_cycles(
+            &bpy(),
+            &dir,
+            &label,
+            &["bake", preset, "--frames", "4-4"],
+            &[],
+        );
         assert!(
             d.psnr >= 40.0 && (d.mean_ratio - 1.0).abs() <= 0.005,
             "case {case}: {d:?}\n{toml}"
@@ -1135,6 +1144,234 @@ fn the_usd_stage_imports_at_gasvdbs_brightness() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// A production pipeline that cannot fail silently (`tools/blender/try_pipeline.py`, issue
+/// 41), on `version`'s bpy: a saved, unbaked gas keyed over frames 1–3, rendered by a fresh
+/// process as a farm does (`-a`, and `-f 2` alone), renders each frame's own grid at the final
+/// resolution; Add and Bake Frames leave a 30 fps (and 29.97 fps) scene's rate, its range
+/// 1001–1100, its current frame and motion blur alone, and the bake covers 1001–1100; a 0–10
+/// range bakes frame 0; v001 and v002 side by side keep their own files; a Save As into
+/// another folder, and a .blend moved alone, reopen on their bake; undoing Free Bake and Bake
+/// Frames leaves files and state in agreement; a steam vessel moved 50 cm keeps the voxel
+/// size; a driver's source moved and a keyframe edited re-bake the preview.
+fn pipeline_on(py: &std::path::Path, version: &str) {
+    let dir = temp_dir(&format!("pipeline-{version}"));
+    let zip = extension_zip(&dir);
+    let work = dir.join("work");
+    let (v, line) = in_fresh_blender(
+        py,
+        &dir,
+        "try_pipeline.py",
+        &[zip.as_os_str(), work.as_os_str()],
+    );
+    assert!(
+        v["blender"].as_str().unwrap().starts_with(version),
+        "{line}"
+    );
+    let f = |x: &serde_json::Value| x.as_f64().unwrap_or(f64::NAN);
+    // 1. The farm: three frames, three grids, each that frame's (density_scale 0.1, 1, 2).
+    let anim = v["farm_anim"]["frames"]
+        .as_array()
+        .unwrap_or_else(|| panic!("{line}"));
+    assert_eq!(anim.len(), 3, "{line}");
+    let maxes: Vec<f64> = anim.iter().map(|x| f(&x["max"])).collect();
+    assert!(
+        (maxes[1] / maxes[0] - 10.0).abs() < 0.5 && (maxes[2] / maxes[0] - 20.0).abs() < 1.0,
+        "each frame renders its own grid: maxima {maxes:?}: {line}"
+    );
+    let files: std::collections::BTreeSet<&str> =
+        anim.iter().map(|x| x["file"].as_str().unwrap()).collect();
+    assert_eq!(files.len(), 3, "{line}");
+    let means: Vec<f64> = v["farm_anim"]["means"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(f)
+        .collect();
+    assert!(means[0] < means[1], "{line}");
+    let single = &v["farm_2"]["frames"][0];
+    assert_eq!(single["frame"], 2, "{line}");
+    assert!(
+        (f(&single["max"]) - maxes[1]).abs() < 1e-6 * maxes[1],
+        "-f 2 renders frame 2's grid: {line}"
+    );
+    assert!(
+        v["farm_anim_said"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|l| l.as_str().unwrap().contains("is not baked")),
+        "the render-init names the unbaked gas: {line}"
+    );
+    // 2. The artist's scene.
+    let s = &v["scene"];
+    assert_eq!(s["before"], s["after_add"], "{line}");
+    assert_eq!(s["before"], s["after_bake"], "{line}");
+    assert_eq!(s["baked_frames"], serde_json::json!([1001, 1100]), "{line}");
+    assert_eq!(s["files"], 100, "{line}");
+    assert_eq!(s["frame_1050_file"], "smoke-column.1050.vdb", "{line}");
+    assert!((f(&v["gas_fps"]) - 30.0).abs() < 1e-4, "{line}");
+    assert_eq!(v["ntsc"]["after_add"]["fps"], 30, "{line}");
+    assert!(
+        (f(&v["ntsc"]["after_add"]["fps_base"]) - 1.001).abs() < 1e-6,
+        "{line}"
+    );
+    assert!(
+        (f(&v["ntsc"]["gas_fps"]) - 30.0 / 1.001).abs() < 1e-3,
+        "{line}"
+    );
+    let z = &v["zero"];
+    assert_eq!(z["baked_frames"], serde_json::json!([0, 10]), "{line}");
+    assert_eq!(z["files"].as_array().unwrap().len(), 11, "{line}");
+    assert!(f(&z["frame_0"]["voxels"]) > 0.0, "{line}");
+    assert_ne!(z["frame_0"]["file"], z["frame_10"]["file"], "{line}");
+    assert_eq!(z["range_after"], serde_json::json!([0, 10]), "{line}");
+    // 3. Bakes follow their file.
+    let vs = &v["versions"];
+    assert_eq!(vs["v001_unchanged"], true, "{line}");
+    assert!(
+        vs["v001_pattern"]
+            .as_str()
+            .unwrap()
+            .starts_with("//gasvdb/v001/"),
+        "{line}"
+    );
+    assert!(
+        vs["v002_pattern"]
+            .as_str()
+            .unwrap()
+            .starts_with("//gasvdb/v002/"),
+        "{line}"
+    );
+    assert!(
+        f(&vs["v001_max"]) > 2.0 * f(&vs["v002_max"]),
+        "v001 reopens on its own bake, not v002's: {line}"
+    );
+    let e = &v["save_as_elsewhere"];
+    assert!(
+        e["baked"] == true && e["exists"] == true && e["inside_new_folder"] == true,
+        "{line}"
+    );
+    let m = &v["moved_alone"];
+    assert!(m["baked"] == true && m["exists"] == true, "{line}");
+    assert!(m["status"].as_str().unwrap().contains("moved"), "{line}");
+    // 4. Undo: files and state agree at every step.
+    let u = &v["undo"];
+    for step in [
+        "freed",
+        "undone_free",
+        "rebaked",
+        "undone_bake",
+        "undone_after_save",
+    ] {
+        assert_eq!(u[step]["claims"], u[step]["files"], "{step}: {line}");
+    }
+    assert_eq!(u["undone_free"]["claims"], true, "{line}");
+    assert_eq!(u["undone_bake"]["same_as_first"], true, "{line}");
+    assert!(
+        (f(&u["undone_bake"]["max"]) - f(&u["v001_max"])).abs() < 1e-6,
+        "undoing Bake Frames returns the earlier files: {line}"
+    );
+    assert!(
+        (f(&u["undone_bake"]["rebaked_max"]) - f(&u["v001_max"])).abs() > 0.1,
+        "{line}"
+    );
+    assert_eq!(u["undone_after_save"]["claims"], false, "{line}");
+    // 5. The vessel moved 50 cm: the same voxels, preview and final, and its gas moved along.
+    let vessel = &v["vessel"];
+    for kind in ["preview_voxel", "final_voxel"] {
+        let (a, b) = (f(&vessel["here"][kind][0]), f(&vessel["moved"][kind][0]));
+        assert!((b / a - 1.0).abs() < 0.02, "{kind}: {a} → {b}: {line}");
+    }
+    // The file's box is in the gas object's space: metres are its units times its scale.
+    let shift = (f(&vessel["moved"]["bbox"][0][0]) - f(&vessel["here"]["bbox"][0][0]))
+        * f(&vessel["scale"]);
+    assert!(
+        (shift - 0.5).abs() < 0.1,
+        "the gas's box moved with the vessel by {shift}: {line}"
+    );
+    assert!(
+        f(&vessel["moved"]["voxels"]) > 0.5 * f(&vessel["here"]["voxels"]),
+        "{line}"
+    );
+    // 6. Previews follow drivers and edited keyframes.
+    let fo = &v["follow"];
+    for key in ["driver", "keyframe"] {
+        let (a, b) = (f(&fo[key][0]), f(&fo[key][1]));
+        assert!(
+            (b / a - 3.0).abs() < 0.05,
+            "{key}: preview max {a} → {b}: {line}"
+        );
+    }
+    // 7. A baked fire imported through the extension glows as the live gas does.
+    let fi = &v["fire_import"];
+    let ratio = f(&fi["imported"]) / f(&fi["live"]);
+    eprintln!(
+        "{version}: baked fire imported / live gas = {ratio:.4}; Blender's plain import / live = {:.4}",
+        f(&fi["plain"]) / f(&fi["live"])
+    );
+    assert!((ratio - 1.0).abs() <= 0.05, "{line}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+fn the_pipeline_cannot_fail_silently() {
+    pipeline_on(&bpy(), "5.0");
+}
+
+fn the_pipeline_cannot_fail_silently_on_4_2() {
+    pipeline_on(&Tool::Bpy42.path(), "4.2");
+}
+
+/// The same look on every Blender: the steam (its sun and lamp, the sun alone, the lamp
+/// alone) through the extension's default material (a Principled Volume per lobe, picked by
+/// the lobes' weights) within 2 % of gasvdb's render in the mean, and through the exact
+/// lobes within 5 % between Blender 4.2 and 5.0.1 (4.2's Cycles sums lobes unweighted: the
+/// lobes are picked there too).
+fn the_steam_looks_the_same_on_every_blender() {
+    let dir = temp_dir("looks");
+    let lights: [(&str, &[&str]); 3] = [
+        ("both", &[]),
+        ("sun", &["--set", "light[1].intensity=[0,0,0]"]),
+        ("lamp", &["--set", "light[0].intensity=[0,0,0]"]),
+    ];
+    for (light, set) in lights {
+        let mut exact = Vec::new();
+        for (py, version) in [(bpy(), "50"), (Tool::Bpy42.path(), "42")] {
+            let bake: Vec<&str> = ["bake", "steam-teacup", "--resolution", "64"]
+                .iter()
+                .copied()
+                .chain(set.iter().copied())
+                .collect();
+            let label = format!("steam-{light}-{version}");
+            let d = ours_and_cycles(
+                &py,
+                &dir,
+                &format!("{label}-principled"),
+                &bake,
+                &["--material", "principled"],
+            );
+            assert!(
+                (d.mean_ratio - 1.0).abs() <= 0.02,
+                "{label}: the default material {d:?}"
+            );
+            let d = ours_and_cycles(
+                &py,
+                &dir,
+                &format!("{label}-lobes"),
+                &bake,
+                &["--material", "lobes"],
+            );
+            exact.push(d.mean_ratio);
+        }
+        let ratio = exact[1] / exact[0];
+        eprintln!("steam, {light}: exact phase, Blender 4.2 / 5.0.1 = {ratio:.4}");
+        assert!(
+            (ratio - 1.0).abs() <= 0.05,
+            "{light}: exact phase 4.2 / 5.0.1 = {ratio}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// Runs `tools/blender/SCRIPT ARGS` in `py` with a fresh user folder (`DIR/home`) and no
 /// gasvdb on PATH; the JSON line it prints, parsed, and as text.
 fn in_fresh_blender(
@@ -1362,6 +1599,21 @@ fn main() -> std::process::ExitCode {
             "the_extension_works_on_blender_4_2_lts",
             &[Tool::Bpy42, Tool::Wheel],
             the_extension_works_on_blender_4_2_lts,
+        ),
+        (
+            "the_pipeline_cannot_fail_silently",
+            &[Tool::Bpy, Tool::Wheel],
+            the_pipeline_cannot_fail_silently,
+        ),
+        (
+            "the_pipeline_cannot_fail_silently_on_4_2",
+            &[Tool::Bpy42, Tool::Wheel],
+            the_pipeline_cannot_fail_silently_on_4_2,
+        ),
+        (
+            "the_steam_looks_the_same_on_every_blender",
+            &[Tool::Bpy, Tool::Bpy42],
+            the_steam_looks_the_same_on_every_blender,
         ),
         (
             "the_usd_stage_imports_at_gasvdbs_brightness",

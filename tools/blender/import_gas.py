@@ -83,6 +83,10 @@ def parser():
         "--no-motion-blur", action="store_true",
         help="leave motion blur off (it is on when the file has a `vel` grid, which becomes the volume's velocity, per second)",
     )
+    p.add_argument(
+        "--material", choices=("lobes", "principled", "untouched"), default="lobes",
+        help="the gas's material: lobes (the exact medium, the default), principled (the extension's default: a Principled Volume per lobe, picked by weight) or untouched (as --principled)",
+    )
     p.add_argument("--gasvdb", help="the gasvdb command (default: $GASVDB, gasvdb on PATH, or target/release/gasvdb)")
     return p
 
@@ -133,7 +137,7 @@ def main(argv):
     scene_mod.place_volume(obj, facts)
     volume.render.precision = "FULL"
     volume.render.clipping = 0.0
-    mode = "untouched" if opts.principled else "lobes"
+    mode = "untouched" if opts.principled else opts.material
     volume.materials.append(scene_mod.gas_material("gasvdb", facts, mode))
 
     # Surfaces: gasvdb's meshes (in the preset's units, Y up), turned Z-up by the OBJ importer

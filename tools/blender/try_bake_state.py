@@ -74,8 +74,8 @@ def main(argv):
     bpy.ops.wm.save_as_mainfile(filepath=blend)
     obj.gasvdb.resolution = 48
     report["bake_final"] = sorted(bpy.ops.gasvdb.bake_final("INVOKE_DEFAULT", frame_start=1, frame_end=3, wait=True))
-    folder = os.path.join(directory, "gasvdb", obj.name)
-    report["files"] = sorted(f for f in os.listdir(folder) if not f.endswith(".shadows.vdb"))
+    folder = os.path.dirname(bpy.path.abspath(obj.gasvdb.baked_pattern))
+    report["files"] = sorted(f for f in os.listdir(folder) if f.endswith(".vdb") and not f.endswith(".shadows.vdb"))
     frames = [os.path.join(folder, f"{obj.name}.{f:04d}.vdb") for f in (1, 2, 3)]
     report["baked_max"] = [grid_max(gasvdb, f) for f in frames]
     # 2. A bake is a state: a frame change and an edit leave the baked sequence in place.
@@ -203,6 +203,8 @@ def main(argv):
             bpy.ops.gasvdb.free_bake(object=gas.name)
         except RuntimeError as e:
             named["errors"].append(str(e))
+    # Freed bakes stay for undo until the .blend is saved: then they are removed.
+    bpy.ops.wm.save_mainfile()
     after = tree()
     for p in after:
         if p.endswith(".blend") or p.endswith(".blend1"):

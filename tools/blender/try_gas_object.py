@@ -106,10 +106,11 @@ def main(argv):
     bpy.ops.wm.save_as_mainfile(filepath=blend)
     obj.gasvdb.resolution = 96
     start = time.perf_counter()
-    report["bake_final"] = sorted(bpy.ops.gasvdb.bake_final(frame_start=1, frame_end=3))
+    # The artist asks for the scene to play the bake (`set_scene`; off, the scene is theirs).
+    report["bake_final"] = sorted(bpy.ops.gasvdb.bake_final(frame_start=1, frame_end=3, set_scene=True))
     report["bake_seconds"] = time.perf_counter() - start
-    folder = os.path.join(directory, "gasvdb", obj.name)
-    report["files"] = sorted(os.listdir(folder))
+    folder = os.path.dirname(bpy.path.abspath(obj.gasvdb.baked_pattern))
+    report["files"] = sorted(f for f in os.listdir(folder) if f.endswith(".vdb"))
     scene = bpy.context.scene
     report["scene_frames"] = [scene.frame_start, scene.frame_end]
     report["fps"] = scene.render.fps

@@ -98,7 +98,7 @@ def main(argv):
     vessel(gasvdb, fire, report["fire"])
     fire.gasvdb.resolution = 48
     report["bake_final"] = sorted(bpy.ops.gasvdb.bake_final("INVOKE_DEFAULT", frame_start=1, frame_end=2, wait=True))
-    folder = os.path.join(directory, "gasvdb", fire.name)
+    folder = os.path.dirname(bpy.path.abspath(fire.gasvdb.baked_pattern))
     report["baked_grids"] = [
         [g["name"] for g in gasvdb.info(os.path.join(folder, f"{fire.name}.{f:04d}.vdb"))["grids"]]
         for f in (1, 2)

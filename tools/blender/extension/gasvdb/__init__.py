@@ -10,16 +10,23 @@ Rust library: no program to install).
   (the cup the steam rises from), `obj.gasvdb.path_object` (a curve the smoke follows): their
   evaluated geometry, in the gas object's space; editing them re-bakes the preview.
 - `bpy.ops.gasvdb.refresh(wait=True)`: waits for the pending preview (scripts, tests).
-- `bpy.ops.gasvdb.bake_final(frame_start=…, frame_end=…)`: the frames at the final resolution into
-  //gasvdb/<object>/ beside the saved .blend, the scene set to play them with motion blur.
+- `bpy.ops.gasvdb.bake_final(frame_start=…, frame_end=…)`: the frames (default: the scene's
+  range; 0 and negative frames too) at the final resolution into a new version of
+  //gasvdb/<blend>/<object>/ beside the saved .blend; the scene is left as it is unless
+  `set_scene=True`. Undo returns to the earlier version; Free Bake's files stay until the
+  .blend is saved.
+- A render (F12, `blender -b file.blend -a` or `-f N`) bakes first, at the final
+  resolution, every frame a gas has no bake of (`render_guard.py`).
+- File › Import › gasvdb bake, or `bpy.ops.gasvdb.import_bake(filepath=…)`: a .vdb gasvdb
+  baked (or its sequence) with the material its metadata asks for, glow and colour included.
 - File › Import › Procedural gas, or `bpy.ops.gasvdb.bake_import(preset=…)`: a preset baked and
   imported as it is.
 """
-from . import operators, panel, preview, properties
+from . import operators, panel, preview, properties, render_guard
 
 # Registered in this order (`sources` has nothing to register: `preview` watches the
-# linked objects).
-MODULES = (properties, operators, panel, preview)
+# linked objects; `render_guard` bakes what a render needs first).
+MODULES = (properties, operators, panel, preview, render_guard)
 
 
 def register():

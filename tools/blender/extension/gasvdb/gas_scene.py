@@ -105,11 +105,14 @@ def rebuild_material(mat, facts, mode="principled"):
 def gas_material(name, facts, mode="principled"):
     """The gas's material.
 
-    - `principled`: a Principled Volume of Density value_to_extinction (1 for a render-ready
-      file), Color the albedo, anisotropy of the dominant lobe, no absorption colour;
+    - `principled`: a Principled Volume per lobe of Density value_to_extinction (1 for a
+      render-ready file), Color the albedo, the lobe's anisotropy, no absorption colour, one
+      picked at each point by the lobes' weights (`pick_lobes`: the exact sum of lobes);
     - `lobes`: the exact medium, one Volume Scatter (Colour 1) per lobe of density
       a·wᵢ·σt and a Volume Absorption of density (1 − a)·σt, σt the grid's values times
-      value_to_extinction: σt = τρ, σs = aτρ;
+      value_to_extinction: σt = τρ, σs = aτρ (before Blender 4.3, whose Cycles sums lobes
+      unweighted, the lobes are picked by weight instead, each of density a·σt:
+      `SUMS_LOBES`);
     - `untouched`: a Principled Volume as Blender makes it (what a plain import renders).
 
     A glowing gas (the facts' `emission`) also emits: the Principled Volume's blackbody at
@@ -137,16 +140,22 @@ def build_material(made, facts, mode):
     emission = facts.get("emission")
     colored = bool(facts.get("color"))
     if mode == "principled":
-        pv = nodes.new("ShaderNodeVolumePrincipled")
-        pv.inputs["Color"].default_value = (albedo, albedo, albedo, 1.0)
-        pv.inputs["Density"].default_value = to_sigma
-        pv.inputs["Anisotropy"].default_value = float(max(lobes, key=lambda l: l["weight"])["g"])
-        pv.inputs["Absorption Color"].default_value = (0.0, 0.0, 0.0, 1.0)
-        if colored:
-            pv.inputs["Color Attribute"].default_value = "color"
-        if emission:
-            set_blackbody(pv, emission)
-        links.new(pv.outputs[0], out.inputs["Volume"])
+        # One Principled Volume per lobe (Colour the albedo, Density the σt factor, the
+        # lobe's anisotropy), one of them picked at each shading point by the lobes' weights
+        # (`pick_lobes`): the exact sum of lobes, as Principled Volumes an artist can edit.
+        made = []
+        for lobe in lobes:
+            pv = nodes.new("ShaderNodeVolumePrincipled")
+            pv.inputs["Color"].default_value = (albedo, albedo, albedo, 1.0)
+            pv.inputs["Density"].default_value = to_sigma
+            pv.inputs["Anisotropy"].default_value = float(lobe["g"])
+            pv.inputs["Absorption Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+            if colored:
+                pv.inputs["Color Attribute"].default_value = "color"
+            if emission:
+                set_blackbody(pv, emission)
+            made.append(pv)
+        links.new(pick_lobes(nodes, links, made, [float(l["weight"]) for l in lobes]), out.inputs["Volume"])
         return mat
     attr = nodes.new("ShaderNodeAttribute")
     attr.attribute_name = "density"
@@ -171,10 +180,13 @@ def build_material(made, facts, mode):
             links.new(shader.outputs[0], node.inputs[1])
             total = node
 
+    scatters, absorbs = [], []
     for weight, g, scatter in parts:
         mul = nodes.new("ShaderNodeMath")
         mul.operation = "MULTIPLY"
-        mul.inputs[1].default_value = to_sigma * weight
+        # Picked one at a time (`SUMS_LOBES` false), each lobe scatters with the whole σs.
+        picked = scatter and not SUMS_LOBES() and len(lobes) > 1
+        mul.inputs[1].default_value = to_sigma * (albedo if picked else weight)
         links.new(attr.outputs["Fac"], mul.inputs[0])
         if scatter:
             sh = nodes.new("ShaderNodeVolumeScatter")
@@ -182,6 +194,7 @@ def build_material(made, facts, mode):
             sh.inputs["Anisotropy"].default_value = g
             if color is not None:
                 links.new(color.outputs["Color"], sh.inputs["Color"])
+            scatters.append(sh)
         else:
             sh = nodes.new("ShaderNodeVolumeAbsorption")
             sh.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
@@ -192,7 +205,14 @@ def build_material(made, facts, mode):
                 links.new(color.outputs["Vector"], scaled.inputs[0])
                 scaled.inputs["Scale"].default_value = albedo
                 links.new(scaled.outputs["Vector"], sh.inputs["Color"])
+            absorbs.append(sh)
         links.new(mul.outputs[0], sh.inputs["Density"])
+    if SUMS_LOBES() or len(scatters) == 1:
+        for sh in scatters:
+            add(sh)
+    else:
+        add(pick_lobes(nodes, links, scatters, [float(l["weight"]) for l in lobes]).node)
+    for sh in absorbs:
         add(sh)
     if emission:
         glow = nodes.new("ShaderNodeVolumePrincipled")
@@ -202,6 +222,53 @@ def build_material(made, facts, mode):
         add(glow)
     links.new(total.outputs[0], out.inputs["Volume"])
     return mat
+
+
+def SUMS_LOBES():
+    """Whether this Blender's Cycles sums a shader's Volume Scatter lobes by their weights.
+    Cycles before 4.3 adds each lobe's phase unweighted in its light sampling (fixed in
+    4.3, "overlapping volumes with different phase functions"): there a sum of lobes
+    renders up to N times too bright, so the lobes are picked one at a time instead."""
+    import bpy
+
+    return bpy.app.version >= (4, 3, 0)
+
+
+def pick_lobes(nodes, links, shaders, weights):
+    """The output socket of one of `shaders` picked at each shading point with probability
+    `weights` (summing to 1): a white noise of the point compared with the weights' running
+    sums drives a chain of Mix Shaders whose factors are 0 or 1, so only the picked shader's
+    closure is made (Cycles skips closures of weight 0). Each shader then carries the whole
+    density: the mixture's expectation is the weighted sum of lobes, the extinction the
+    same whichever is picked. One shader: its own output."""
+    if len(shaders) == 1:
+        return shaders[0].outputs[0]
+    geometry = nodes.new("ShaderNodeNewGeometry")
+    noise = nodes.new("ShaderNodeTexWhiteNoise")
+    noise.noise_dimensions = "3D"
+    links.new(geometry.outputs["Position"], noise.inputs["Vector"])
+    total = sum(weights) or 1.0
+    rest = shaders[-1].outputs[0]
+    running = [sum(weights[: i + 1]) / total for i in range(len(weights))]
+    for i in range(len(shaders) - 2, -1, -1):
+        cut = nodes.new("ShaderNodeMath")
+        cut.operation = "GREATER_THAN"
+        links.new(noise.outputs["Value"], cut.inputs[0])
+        cut.inputs[1].default_value = running[i]
+        mix = nodes.new("ShaderNodeMixShader")
+        links.new(cut.outputs[0], mix.inputs["Fac"])
+        links.new(shaders[i].outputs[0], mix.inputs[1])
+        links.new(rest, mix.inputs[2])
+        rest = mix.outputs[0]
+    return rest
+
+
+def set_fps(scene, fps):
+    """Sets the scene's frame rate to `fps` frames per second, fractional rates as Blender
+    keeps them (29.97: 30 / 1.001)."""
+    whole = max(1, math.ceil(fps - 1e-6))
+    scene.render.fps = whole
+    scene.render.fps_base = whole / fps
 
 
 def glow_state(facts):

@@ -13,6 +13,7 @@ scene around it at that scale (a finite table, a World when the scene has none):
     basic_gas, fog   2.0                      the slab (2 units) is 4 m across
 """
 import os
+import re
 import time
 import uuid
 
@@ -20,7 +21,7 @@ import bpy
 import gasvdb
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
-from . import cache, gas_scene, preview, properties, sources
+from . import baking, cache, gas_scene, preview, properties, sources
 
 # Metres per preset unit of each model's scene (the table above).
 REAL_SCALE = {"steam": 0.08 / 1.2, "smoke_column": 0.5, "basic_gas": 2.0, "patchy_fog": 2.0}
@@ -61,18 +62,6 @@ def gas_material(obj, facts, exact):
     object's space, so scaling the gas object keeps its look: nothing to compensate."""
     obj.gasvdb.exact_phase = exact
     return gas_scene.gas_material(f"gasvdb {obj.name}", facts, "lobes" if exact else "principled")
-
-
-def remove_bake(pattern):
-    """Removes the files of the bake `pattern` (`DIR/NAME.####.vdb`): every `NAME.*.vdb` in DIR
-    (frames and sidecars), nothing else, and only inside the cache folder (`cache.checked`:
-    a pattern elsewhere, from a renamed or foreign .blend, is refused)."""
-    folder, base = os.path.dirname(pattern), os.path.basename(pattern)
-    cache.checked(folder)
-    name = base[: base.index(".#")] if ".#" in base else base.split(".")[0]
-    for f in os.listdir(folder) if os.path.isdir(folder) else []:
-        if f.startswith(name + ".") and f.endswith(".vdb"):
-            os.remove(cache.checked(os.path.join(folder, f)))
 
 
 class GASVDB_OT_add_gas(bpy.types.Operator):
@@ -142,7 +131,10 @@ class GASVDB_OT_add_gas(bpy.types.Operator):
         for o in placed:
             o.matrix_world = world @ o.matrix_basis
             o.scale = (1.0, 1.0, 1.0)
-        scene.render.fps = max(1, round(float(values["animation"]["fps"])))
+        # The artist's scene keeps its frame rate: the gas takes the scene's instead
+        # (its frame f is (f − 1) / fps seconds in).
+        g.animation.use_fps = True
+        g.animation.fps = scene.render.fps / scene.render.fps_base
         for o in context.view_layer.objects:
             o.select_set(False)
         obj.select_set(True)
@@ -214,14 +206,27 @@ class GASVDB_OT_refresh(bpy.types.Operator):
 
 
 class GASVDB_OT_bake_final(bpy.types.Operator):
-    """Bake the gas's frames at its final resolution into //gasvdb/<object>/ beside the .blend"""
+    """Bake the gas's frames at its final resolution into a new version of its cache folder
+    (//gasvdb/<blend>/<gas>/vNNN/), leaving the scene as it is"""
 
     bl_idname = "gasvdb.bake_final"
     bl_label = "Bake Gas"
+    bl_options = {"REGISTER", "UNDO"}
 
-    frame_start: IntProperty(name="First frame", description="First frame (default: the gas's animation frames)", default=0, min=0, max=99999)
-    frame_end: IntProperty(name="Last frame", description="Last frame (default: the gas's animation frames)", default=0, min=0, max=99999)
+    frame_start: IntProperty(
+        name="First frame", description="First frame (default: the scene's first); 0 and negative frames bake too",
+        default=1, min=-1048574, max=1048574,
+    )
+    frame_end: IntProperty(
+        name="Last frame", description="Last frame (default: the scene's last, or the first frame when only it is given)",
+        default=1, min=-1048574, max=1048574,
+    )
     object: StringProperty(name="Object", description="The gas object (default: the active one)", default="")
+    set_scene: BoolProperty(
+        name="Set the scene",
+        description="Also set the scene's frame range and frame rate to the bake's and turn motion blur on (off: the scene stays as the artist set it)",
+        default=False,
+    )
     wait: BoolProperty(
         name="Wait",
         description="Return when every frame is written (scripts; without a window the bake always waits)",
@@ -232,10 +237,15 @@ class GASVDB_OT_bake_final(bpy.types.Operator):
     _thread = None
     _timer = None
 
-    def frames(self, obj):
-        a, b = obj.gasvdb.animation.frames
-        first = self.frame_start or a
-        last = self.frame_end or (first if self.frame_start and not self.frame_end else b)
+    def frames(self, context):
+        """The frames to bake: those given, else the scene's range."""
+        scene = context.scene
+        given = self.properties.is_property_set
+        first = self.frame_start if given("frame_start") else scene.frame_start
+        if given("frame_end"):
+            last = self.frame_end
+        else:
+            last = first if given("frame_start") else scene.frame_end
         return first, max(first, last)
 
     def prepare(self, context):
@@ -244,70 +254,62 @@ class GASVDB_OT_bake_final(bpy.types.Operator):
             return None, "select a procedural gas object"
         if not bpy.data.filepath:
             return None, "save the .blend first: the bake goes into a gasvdb folder beside it"
-        first, last = self.frames(obj)
-        try:
-            folder = cache.folder(obj)
-        except ValueError as e:
-            return None, str(e)
-        try:
-            os.makedirs(folder, exist_ok=True)
-            probe = os.path.join(folder, ".gasvdb-write-test")
-            with open(probe, "w"):
-                pass
-            os.remove(probe)
-        except OSError as e:
-            return None, f"cannot write the bake's folder {folder}: {e.strerror or e}"
+        first, last = self.frames(context)
         # What is keyed is what is baked: every frame's properties (fcurves, drivers, NLA)
         # and its linked objects' evaluated geometry, read with the scene at that frame.
         scene = context.scene
-        here = scene.frame_current
+        here, sub = scene.frame_current, scene.frame_subframe
         frames = []
         resolution = obj.gasvdb.resolution or None
         try:
             with preview.held():
                 for f in range(first, last + 1):
                     scene.frame_set(f)
-                    set_ = properties.params(obj, final=True)
-                    if resolution:
-                        set_.pop("grid.resolution", None)
-                    arrays = sources.arrays(obj)
-                    sources.grow_bounds(set_, arrays)
-                    frames.append({"frame": f, "set": set_, "arrays": arrays})
+                    frames.append(dict(baking.frame_job(obj, resolution, final=True), frame=f))
         except Exception as e:  # a linked object that cannot be evaluated
             return None, f"cannot read the gas's linked objects: {e}"
         finally:
             with preview.held():
-                scene.frame_set(here)
-        # A re-bake replaces this object's own files, nothing else.
-        files = cache.pattern(obj)
-        remove_bake(files)
+                scene.frame_set(here, subframe=sub)
+        # A new version of the gas's folder: older bakes stay for undo until the .blend is saved.
+        try:
+            pattern = cache.new_version(obj)
+        except (ValueError, OSError) as e:
+            return None, f"cannot write the bake's folder: {getattr(e, 'strerror', None) or e}"
         job = {
-            "preset": obj.gasvdb.preset, "pattern": files,
-            "resolution": resolution, "frames": (first, last), "per_frame": frames,
+            "preset": obj.gasvdb.preset, "pattern": pattern,
+            "frames": (first, last), "per_frame": frames,
             "max_memory": int(obj.gasvdb.max_memory_gib * (1 << 30)),
             "progress": 0.0, "cancel": False, "error": None, "summaries": [], "object": obj.name,
+            "set_scene": self.set_scene or obj.gasvdb.set_scene,
         }
         return job, None
 
     @staticmethod
     def run(job):
         """Bakes the frames: one sequence when nothing changes from frame to frame (the
-        solid space's own motion is the library's), else frame by frame with each frame's
-        values."""
+        solid space's own motion is the library's) and no frame is ≤ 0, else frame by frame
+        with each frame's values, each into its file (`baking.file_number`)."""
         per = job["per_frame"]
-        same = all(p["set"] == per[0]["set"] and p["arrays"] == per[0]["arrays"] for p in per)
-        runs = [(job["frames"], per[0])] if same else [((p["frame"], p["frame"]), p) for p in per]
+        first, last = job["frames"]
+        keys = ("set", "arrays", "resolution")
+        same = first >= 1 and all(all(p[k] == per[0][k] for k in keys) for p in per)
+        if same:
+            runs = [(job["pattern"], (first, last), per[0])]
+        else:
+            runs = [
+                (gasvdb.frame_path(job["pattern"], baking.file_number(p["frame"], first)), baking.gas_frame(p["frame"]), p)
+                for p in per
+            ]
         try:
-            for i, (frames, p) in enumerate(runs):
+            for i, (output, frames, p) in enumerate(runs):
 
                 def progress(fraction, i=i):
                     job["progress"] = (i + fraction) / len(runs)
                     return not job["cancel"]
 
-                job["summaries"].append(gasvdb.bake(
-                    job["preset"], job["pattern"], set=p["set"], resolution=job["resolution"],
-                    frames=frames, up="z", shadows=False, progress=progress,
-                    max_memory=job["max_memory"], **p["arrays"],
+                job["summaries"].append(baking.bake_frame(
+                    job["preset"], p, output, frames, max_memory=job["max_memory"], progress=progress,
                 ))
                 if job["cancel"]:
                     raise gasvdb.GasvdbError("cancelled")
@@ -356,30 +358,34 @@ class GASVDB_OT_bake_final(bpy.types.Operator):
 
     def finish(self, context, job):
         if job["error"]:
-            # A cancelled or failed bake leaves no partial sequence behind.
-            remove_bake(job["pattern"])
+            # A cancelled or failed bake leaves no partial version behind.
+            folder = os.path.dirname(job["pattern"])
+            cache.remove_version(folder, os.path.dirname(folder))
             self.report({"ERROR"}, f"gasvdb: {job['error']}")
             return {"CANCELLED"}
         obj = bpy.data.objects[job["object"]]
         first, last = job["frames"]
         scene = context.scene
         g = obj.gasvdb
-        g.baked_pattern = bpy.path.relpath(job["pattern"])
+        g.baked_pattern = cache.relative_to(job["pattern"], bpy.data.filepath)
+        g.baked_abs = job["pattern"]
         g.baked_frames = (first, last)
         g.bake_outdated = False
         g.show_preview = False
-        scene.frame_start, scene.frame_end = first, last
-        scene.render.use_motion_blur = True
+        if job["set_scene"]:
+            # Only when the artist asks: the scene plays the bake.
+            scene.frame_start, scene.frame_end = first, last
+            gas_scene.set_fps(scene, float(g.animation.fps))
+            scene.render.use_motion_blur = True
         preview.show_bake(obj, scene)
         # The sequence's current file is chosen when the scene evaluates its frame.
         with preview.held():
-            scene.frame_set(min(max(scene.frame_current, first), last))
+            scene.frame_set(scene.frame_current, subframe=scene.frame_subframe)
         obj.data.grids.load()
-        scene.render.fps = max(1, round(float(g.animation.fps)))
         summaries = []
         for s in job["summaries"]:
             summaries.extend(s.get("frames", [s]))
-        empty = [s["frame"] for s in summaries if s.get("active_voxels", 1) == 0]
+        empty = [first + i for i, s in enumerate(summaries) if s.get("active_voxels", 1) == 0]
         warnings = list(dict.fromkeys(w for s in summaries for w in s.get("warnings", [])))
         g.status = f"baked frames {first}–{last}" + "".join(f"; warning: {w}" for w in warnings)
         for w in warnings:
@@ -387,7 +393,7 @@ class GASVDB_OT_bake_final(bpy.types.Operator):
         if empty:
             self.report({"WARNING"}, f"gasvdb: {obj.name}: frames {empty} hold no gas")
             g.status += f"; frames {empty} hold no gas"
-        self.report({"INFO"}, f"gasvdb: baked {obj.name}, frames {first}–{last}")
+        self.report({"INFO"}, f"gasvdb: baked {obj.name}, frames {first}–{last} into {os.path.dirname(job['pattern'])}")
         return {"FINISHED"}
 
 
@@ -464,10 +470,12 @@ class GASVDB_OT_import_stage(bpy.types.Operator):
 
 
 class GASVDB_OT_free_bake(bpy.types.Operator):
-    """Free the gas's baked frames (their files are removed) and return to the live preview"""
+    """Free the gas's baked frames and return to the live preview (undo brings the bake back:
+    its files stay until the .blend is saved without it)"""
 
     bl_idname = "gasvdb.free_bake"
     bl_label = "Free Bake"
+    bl_options = {"REGISTER", "UNDO"}
 
     object: StringProperty(name="Object", description="The gas object (default: the active one)", default="")
 
@@ -477,16 +485,12 @@ class GASVDB_OT_free_bake(bpy.types.Operator):
             self.report({"ERROR"}, "select a procedural gas object")
             return {"CANCELLED"}
         g = obj.gasvdb
-        if preview.is_baked(obj):
-            try:
-                remove_bake(bpy.path.abspath(g.baked_pattern))
-            except ValueError as e:
-                self.report({"ERROR"}, str(e))
-                return {"CANCELLED"}
         g.baked_frames = (0, 0)
         g.baked_pattern = ""
+        g.baked_abs = ""
         g.bake_outdated = False
         obj.data.is_sequence = False
+        g.status = "bake freed (its files are removed when the .blend is saved)"
         preview.request(obj, force=True)
         return {"FINISHED"}
 
@@ -539,33 +543,17 @@ class GASVDB_OT_bake_import(bpy.types.Operator):
         except gasvdb.GasvdbError as e:
             self.report({"ERROR"}, f"gasvdb: {e}")
             return {"CANCELLED"}
-        before = set(bpy.data.objects)
-        bpy.ops.object.volume_import(
-            filepath=files[0], directory=folder,
-            files=[{"name": os.path.basename(f)} for f in files],
-            use_sequence_detection=sequence,
-        )
-        new = [o for o in bpy.data.objects if o not in before]
-        if not new:
-            self.report({"ERROR"}, "Blender did not import the volume")
+        try:
+            obj, collection = import_volume(context, files, name, facts, "lobes" if self.multi_lobe else "principled", motion_blur=True)
+        except RuntimeError as e:
+            self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
-        obj = new[0]
-        obj.name = name
-        collection = bpy.data.collections.new(f"gasvdb {name}")
-        context.scene.collection.children.link(collection)
-        for c in list(obj.users_collection):
-            c.objects.unlink(obj)
-        collection.objects.link(obj)
-        volume, scene = obj.data, context.scene
+        scene = context.scene
         if sequence:
-            volume.frame_start = self.frame_start
-            volume.sequence_mode = "EXTEND"
+            obj.data.frame_start = self.frame_start
+            obj.data.frame_offset = self.frame_start - 1
             scene.frame_start, scene.frame_end = self.frame_start, self.frame_end
-            scene.render.fps = max(1, round(float(facts["fps"])))
-        volume.grids.load()
-        gas_scene.use_velocity(volume, scene)
-        mode = "lobes" if self.multi_lobe else "principled"
-        volume.materials.append(gas_scene.gas_material(f"gasvdb {name}", facts, mode))
+            gas_scene.set_fps(scene, float(facts["fps"]))
         if self.surfaces and facts["surfaces"]:
             import_surfaces(files[0], self.preset, os.path.join(folder, f"{name}.surfaces.obj"), collection)
         if self.lights:
@@ -577,7 +565,105 @@ class GASVDB_OT_bake_import(bpy.types.Operator):
         return {"FINISHED"}
 
 
-CLASSES = (GASVDB_OT_add_gas, GASVDB_OT_refresh, GASVDB_OT_bake_final, GASVDB_OT_free_bake, GASVDB_OT_import_stage, GASVDB_OT_bake_import)
+def import_volume(context, files, name, facts, mode, motion_blur=None):
+    """Imports the gasvdb bake `files` (one file, or a sequence's files in order) as a volume
+    object `name` in a collection of its own, with the material its facts ask for (`mode`:
+    `principled` or `lobes`, `gas_scene.gas_material`): its density, blackbody glow and
+    colour as gasvdb renders them; a `vel` grid is its velocity (motion blur turned on only
+    with `motion_blur`). Returns (object, collection)."""
+    folder = os.path.dirname(files[0])
+    sequence = len(files) > 1
+    before = set(bpy.data.objects)
+    bpy.ops.object.volume_import(
+        filepath=files[0], directory=folder,
+        files=[{"name": os.path.basename(f)} for f in files],
+        use_sequence_detection=sequence,
+    )
+    new = [o for o in bpy.data.objects if o not in before]
+    if not new:
+        raise RuntimeError("Blender did not import the volume")
+    obj = new[0]
+    obj.name = name
+    collection = bpy.data.collections.new(f"gasvdb {name}")
+    context.scene.collection.children.link(collection)
+    for c in list(obj.users_collection):
+        c.objects.unlink(obj)
+    collection.objects.link(obj)
+    volume = obj.data
+    if sequence:
+        volume.sequence_mode = "EXTEND"
+    volume.render.precision = "FULL"
+    volume.render.clipping = 0.0
+    volume.grids.load()
+    scene = context.scene
+    gas_scene.use_velocity(volume, scene, motion_blur=scene.render.use_motion_blur if motion_blur is None else motion_blur)
+    gas_scene.place_volume(obj, facts)
+    volume.materials.clear()
+    volume.materials.append(gas_scene.gas_material(f"gasvdb {name}", facts, mode))
+    return obj, collection
+
+
+class GASVDB_OT_import_bake(bpy.types.Operator):
+    """Import a .vdb file (or its whole frame sequence) that gasvdb baked, with the material
+    its metadata asks for: the density's extinction, the blackbody glow of its temperature
+    and the colour of its color grid (Blender's own OpenVDB importer shows none of these)"""
+
+    bl_idname = "gasvdb.import_bake"
+    bl_label = "gasvdb bake (.vdb)"
+    bl_options = {"REGISTER", "UNDO"}
+
+    filepath: StringProperty(name="File", description="A .vdb file gasvdb baked (a frame of a sequence imports the sequence)", subtype="FILE_PATH")
+    filter_glob: StringProperty(default="*.vdb", options={"HIDDEN"})
+    sequence: BoolProperty(name="Sequence", description="Import every frame of the file's sequence (NAME.####.vdb beside it)", default=True)
+    exact_phase: BoolProperty(
+        name="Exact phase",
+        description="The bake's exact sum of Henyey-Greenstein lobes (off: a Principled Volume of its main lobe)",
+        default=True,
+    )
+
+    def invoke(self, context, event):
+        context.window_manager.fileselect_add(self)
+        return {"RUNNING_MODAL"}
+
+    def execute(self, context):
+        path = bpy.path.abspath(self.filepath)
+        if not path or not os.path.isfile(path):
+            self.report({"ERROR"}, f"gasvdb: no file at {self.filepath or '(none)'}")
+            return {"CANCELLED"}
+        try:
+            facts, _ = gas_scene.facts_of(gasvdb.info(path))
+        except gasvdb.GasvdbError as e:
+            self.report({"ERROR"}, f"gasvdb: {e}")
+            return {"CANCELLED"}
+        if facts is None:
+            self.report({"ERROR"}, f"gasvdb: {os.path.basename(path)} is not a gasvdb bake (no density grid with gasvdb's metadata): use File › Import › OpenVDB")
+            return {"CANCELLED"}
+        files = [path]
+        stem = re.fullmatch(r"(.*?)(\d+)\.vdb", os.path.basename(path))
+        if self.sequence and stem:
+            pattern = os.path.join(os.path.dirname(path), stem.group(1) + "#" * len(stem.group(2)) + ".vdb")
+            found = gas_scene.sequence_files(pattern)
+            if len(found) > 1:
+                files = [p for _, p in found]
+        name = re.sub(r"[._]?\d*$", "", os.path.splitext(os.path.basename(files[0]))[0]) or "gas"
+        try:
+            obj, _ = import_volume(context, files, name, facts, "lobes" if self.exact_phase else "principled")
+        except RuntimeError as e:
+            self.report({"ERROR"}, f"gasvdb: {e}")
+            return {"CANCELLED"}
+        if len(files) > 1:
+            first = int(re.search(r"(\d+)\.vdb$", files[0]).group(1))
+            obj.data.frame_start = first
+            obj.data.frame_offset = first - 1
+        gas_scene.ensure_world(context.scene)
+        self.report({"INFO"}, f"gasvdb: imported {name} ({len(files)} file{'s' if len(files) > 1 else ''}) with its material")
+        return {"FINISHED"}
+
+
+CLASSES = (
+    GASVDB_OT_add_gas, GASVDB_OT_refresh, GASVDB_OT_bake_final, GASVDB_OT_free_bake, GASVDB_OT_import_stage,
+    GASVDB_OT_bake_import, GASVDB_OT_import_bake,
+)
 
 
 def register():

@@ -4,7 +4,7 @@ preview and its final bake;
 and Add › Volume › Procedural Gas."""
 import bpy
 
-from . import properties
+from . import cache, properties
 
 
 def draw_section(layout, obj, section, title):
@@ -75,7 +75,10 @@ class GASVDB_PT_gas(bpy.types.Panel):
         box.label(text="Final bake")
         box.prop(g, "resolution")
         box.prop(g, "max_memory_gib")
-        baked = tuple(g.baked_frames) != (0, 0) and bool(g.baked_pattern)
+        box.prop(g, "cache_folder")
+        box.prop(g, "set_scene")
+        box.label(text=f"Bakes go to {bake_folder(obj)}")
+        baked = bool(g.baked_pattern)
         if baked:
             first, last = g.baked_frames
             row = box.row()
@@ -84,11 +87,21 @@ class GASVDB_PT_gas(bpy.types.Panel):
                 text=f"Baked {first}–{last}" + (" (outdated)" if g.bake_outdated else ""),
                 icon="ERROR" if g.bake_outdated else "CHECKMARK",
             )
+            box.label(text=f"Files: {g.baked_pattern}")
             box.prop(g, "show_preview")
         row = box.row(align=True)
         row.operator("gasvdb.bake_final", text="Bake Frames", icon="RENDER_ANIMATION")
         if baked:
             row.operator("gasvdb.free_bake", text="Free Bake", icon="TRASH")
+
+
+def bake_folder(obj):
+    """Where the gas's next bake goes, or why it cannot."""
+    try:
+        f = cache.folder(obj)
+    except ValueError as e:
+        return str(e)
+    return "(save the .blend first)" if f is None else bpy.path.relpath(f)
 
 
 def menu_add(self, context):
@@ -98,6 +111,7 @@ def menu_add(self, context):
 
 def menu_import(self, context):
     self.layout.operator("gasvdb.bake_import", text="Procedural gas (gasvdb)")
+    self.layout.operator("gasvdb.import_bake", text="gasvdb bake (.vdb, with its glow)")
     self.layout.operator("gasvdb.import_stage", text="gasvdb USD stage (.usda)")
 
 

@@ -21,7 +21,7 @@ import time
 import bpy
 import gasvdb
 
-from . import cache, gas_scene, properties, sources
+from . import baking, cache, gas_scene, properties, sources
 
 _lock = threading.Condition()
 _pending = {}  # uid -> the newest job not started
@@ -31,6 +31,14 @@ _results = []  # finished jobs, for the main thread
 _worker = None
 _held = 0
 _stopping = False
+# A render is on: it bakes what it needs itself (`render_guard.py`), no preview is asked.
+_rendering = False
+
+
+def rendering(on):
+    """Says a render started (True) or ended (False)."""
+    global _rendering
+    _rendering = bool(on)
 
 
 def preview_root():
@@ -58,8 +66,16 @@ def _frame(obj):
 
 def is_baked(obj):
     """Whether `obj` has baked frames (Bake Frames ran and the bake was not freed)."""
+    return bool(obj.gasvdb.baked_pattern)
+
+
+def baked_file(obj, frame):
+    """The absolute path of the baked file scene frame `frame` shows (the nearest baked
+    frame outside the bake's range)."""
     g = obj.gasvdb
-    return tuple(g.baked_frames) != (0, 0) and bool(g.baked_pattern)
+    first, last = g.baked_frames
+    f = min(max(frame, first), last)
+    return gasvdb.frame_path(cache.absolute(g.baked_pattern), baking.file_number(f, first))
 
 
 def show_bake(obj, scene):
@@ -67,16 +83,28 @@ def show_bake(obj, scene):
     g = obj.gasvdb
     first, last = g.baked_frames
     volume = obj.data
-    volume.filepath = g.baked_pattern.replace("####", f"{first:04d}")
+    shift = baking.file_number(first, first) - first
+    volume.filepath = gasvdb.frame_path(g.baked_pattern, first + shift)
     volume.is_sequence = last > first
     volume.frame_start = first
     volume.frame_duration = last - first + 1
-    # The file of scene frame f is numbered f − frame_start + 1 + frame_offset.
-    volume.frame_offset = first - 1
+    # The file of scene frame f is numbered f − frame_start + 1 + frame_offset: f + shift.
+    volume.frame_offset = first - 1 + shift
     volume.sequence_mode = "EXTEND"
     volume.grids.load()
     gas_scene.use_velocity(volume, scene, motion_blur=scene.render.use_motion_blur)
     sync_material(obj, bpy.path.abspath(volume.filepath))
+
+
+# What each gas's newest preview was asked with (uid → its keys' values): a depsgraph
+# update whose values differ (a driver's source moved, a keyframe edited) asks again.
+_asked = {}
+
+
+def signature(obj):
+    """The values a preview of `obj` bakes from that no property update reports: its keys
+    as the scene evaluated them (drivers, edited keyframes) and the frame."""
+    return repr((sorted(properties.params(obj).items()), _frame(obj)))
 
 
 def request(obj, force=False):
@@ -85,7 +113,7 @@ def request(obj, force=False):
     `show_preview` is on), and `force` (Refresh) leaves the bake in place."""
     global _worker
     g = obj.gasvdb
-    if _held or not g.is_gas or not (g.live or force):
+    if _held or _rendering or not g.is_gas or not (g.live or force):
         return
     if is_baked(obj) and not g.show_preview:
         if not force and not g.bake_outdated:
@@ -93,22 +121,19 @@ def request(obj, force=False):
             g.status = f"bake outdated (frames {g.baked_frames[0]}–{g.baked_frames[1]}): Bake Frames again, Free Bake, or Show preview"
         return
     frame = _frame(obj)
+    _asked[g.uid] = signature(obj)
     try:
-        arrays = sources.arrays(obj)
+        values = baking.frame_job(obj, g.preview_resolution, final=False)
     except Exception as e:  # an object that cannot be evaluated: say so, bake nothing
         with _lock:  # a preview asked for before is no longer what the gas is
             _latest[g.uid] = _latest.get(g.uid, 0) + 1
         g.status = f"cannot read the linked objects: {e}"
         return
-    set_ = properties.params(obj)
-    sources.grow_bounds(set_, arrays)
     job = {
         "uid": g.uid,
         "object": obj.name,
         "preset": g.preset,
-        "set": set_,
-        "arrays": arrays,
-        "resolution": g.preview_resolution,
+        "values": values,
         "frame": frame,
         "asked": time.perf_counter(),
     }
@@ -143,10 +168,7 @@ def _work():
             return _latest.get(uid) == generation
 
         try:
-            summary = gasvdb.bake(
-                job["preset"], out, set=job["set"], resolution=job["resolution"],
-                frames=frame, up="z", shadows=False, progress=keep_going, **job["arrays"],
-            )
+            summary = baking.bake_frame(job["preset"], job["values"], out, frame, progress=keep_going)
             path = summary["frames"][0]["output"] if frame is not None else summary["output"]
             job.update(path=path, error=None, summary=summary)
         except gasvdb.GasvdbError as e:
@@ -191,7 +213,9 @@ def apply():
             continue
         show(obj, job["path"], job["summary"])
         g.preview_seconds = time.perf_counter() - job["asked"]
-        g.status = f"preview {g.preview_resolution}³ in {g.preview_seconds:.2f} s" + summary_note(job["summary"])
+        res = job["values"]["resolution"] or g.preview_resolution
+        grown = f" (the grown domain's, for its voxel size; {g.preview_resolution} asked)" if res != g.preview_resolution else ""
+        g.status = f"preview {res}³{grown} in {g.preview_seconds:.2f} s" + summary_note(job["summary"])
         loaded += 1
     return loaded
 
@@ -310,37 +334,14 @@ def ensure_own(obj):
                     mats[i].name = f"gasvdb {obj.name}"
             g.baked_frames = (0, 0)
             g.baked_pattern = ""
+            g.baked_abs = ""
             g.bake_outdated = False
         request(obj, force=True)
         return True
-    # Renamed: the baked files follow the name.
-    old = g.owner
+    # Renamed: the bake stays where it was baked (its pattern names it); the next bake goes
+    # into the new name's folder.
     g.owner = obj.name
-    if is_baked(obj):
-        moved = move_bake(obj, old)
-        if moved:
-            g.baked_pattern = moved
-            show_bake(obj, bpy.context.scene)
     return True
-
-
-def move_bake(obj, old):
-    """Moves `//gasvdb/OLD/OLD.####.vdb` (and sidecars) to the object's own name; the new
-    pattern (relative), or None when nothing moved."""
-    g = obj.gasvdb
-    old, new = cache.safe_name(old), cache.safe_name(obj.name)
-    src_dir = os.path.dirname(bpy.path.abspath(g.baked_pattern))
-    if os.path.basename(src_dir) != old or not os.path.isdir(src_dir):
-        return None
-    top = cache.root()
-    dst_dir = os.path.join(os.path.dirname(src_dir), new)
-    if os.path.exists(dst_dir) or top is None:
-        return None
-    os.rename(cache.checked(src_dir, top), cache.checked(dst_dir, top))
-    for f in os.listdir(dst_dir):
-        if f.startswith(old + "."):
-            os.rename(os.path.join(dst_dir, f), cache.checked(os.path.join(dst_dir, new + f[len(old):]), top))
-    return bpy.path.relpath(os.path.join(dst_dir, new + ".####.vdb"))
 
 
 @bpy.app.handlers.persistent
@@ -355,46 +356,120 @@ def _on_depsgraph(scene, depsgraph):
             if gone != g.unlinked:
                 g.unlinked = gone
                 request(obj)
+            elif g.live and not _held and not (is_baked(obj) and not g.show_preview):
+                # What no update callback reports: a driver's source moved, a keyframe's
+                # value edited (the evaluated values flushed to the properties differ).
+                asked = _asked.get(g.uid)
+                if asked is not None and asked != signature(obj):
+                    request(obj)
+
+
+def check_bake(obj):
+    """Whether baked gas `obj`'s files are there: where its pattern says; else at its absolute
+    path (a .blend moved without its bake folder: the pattern is pointed there); else the
+    panel stops claiming the bake and says which files are gone (`bake_missing`, which a
+    render says too). Returns whether the bake can be shown."""
+    g = obj.gasvdb
+    if not is_baked(obj):
+        return False
+    first, last = g.baked_frames
+    if os.path.exists(baked_file(obj, first)):
+        g.bake_missing = ""
+        return True
+    moved = g.baked_abs
+    if moved and os.path.exists(gasvdb.frame_path(moved, baking.file_number(first, first))):
+        g.baked_pattern = cache.relative_to(moved, bpy.data.filepath) if bpy.data.filepath else moved
+        g.bake_missing = ""
+        g.status = f"baked frames {first}–{last} (in {moved}: the .blend moved without them)"
+        return True
+    g.bake_missing = g.baked_pattern
+    g.status = (f"the bake of frames {first}–{last} is gone ({g.baked_pattern}): "
+                "showing the live preview; a render bakes each frame first; Bake Frames again")
+    g.baked_pattern = ""
+    g.baked_abs = ""
+    g.baked_frames = (0, 0)
+    return False
+
+
+def gases():
+    """Every gas object of the file."""
+    return [o for o in bpy.data.objects if getattr(o, "gasvdb", None) is not None and o.gasvdb.is_gas]
 
 
 @bpy.app.handlers.persistent
 def _on_load(*args):
-    """A .blend opened: each gas shows its bake if its files are there, else its preview is
-    baked again (the last session's temporary preview is gone); headless, at once."""
+    """A .blend opened: each gas shows its bake if its files are there (or found where they
+    were, `check_bake`), else its preview is baked again (the last session's temporary
+    preview is gone); headless, at once."""
     scene = bpy.context.scene
     asked = False
-    for obj in bpy.data.objects:
-        g = getattr(obj, "gasvdb", None)
-        if g is None or not g.is_gas:
-            continue
+    _asked.clear()
+    for obj in gases():
+        g = obj.gasvdb
         g.owner = g.owner or obj.name
-        first = g.baked_pattern.replace("####", f"{g.baked_frames[0]:04d}") if is_baked(obj) else ""
-        if first and os.path.exists(bpy.path.abspath(first)):
-            g.status = f"baked frames {g.baked_frames[0]}–{g.baked_frames[1]}"
+        if check_bake(obj):
+            if not g.bake_missing and not g.status.startswith("baked"):
+                g.status = f"baked frames {g.baked_frames[0]}–{g.baked_frames[1]}"
             if not g.show_preview:
                 show_bake(obj, scene)
                 continue
-        elif is_baked(obj):
-            g.status = f"the baked files are missing ({first}): showing the preview; bake the frames again"
-            g.baked_frames = (0, 0)
-        g.status = "baking preview…"
         request(obj, force=True)
+        if g.bake_missing:
+            g.status = f"the bake is gone ({g.bake_missing}): baking the preview…"
         asked = True
     if asked and bpy.app.background:
         wait()
 
 
+# A Save As to another name or folder: what each baked gas's pattern was, to put back when
+# it was only a copy (`save_as_mainfile(copy=True)` leaves the open file where it was).
+_before_save = {}
+
+
 @bpy.app.handlers.persistent
-def _on_render_init(scene, *args):
-    """Before a render: a gas whose grid file is missing or empty is said, once each."""
-    for obj in scene.objects:
-        g = getattr(obj, "gasvdb", None)
-        if g is None or not g.is_gas or obj.hide_render:
+def _on_save_pre(filepath="", *args):
+    """Before a save: a .blend saved to another name or folder takes its gases' bakes into
+    its own cache root (hard links, or copies across file systems: `cache.carry`), so that
+    it reopens on them and the first file's versions stay its own."""
+    _before_save.clear()
+    target = filepath if isinstance(filepath, str) and filepath else bpy.data.filepath
+    if not target or not bpy.data.filepath or cache.root(target) == cache.root():
+        return
+    for obj in gases():
+        g = obj.gasvdb
+        if not is_baked(obj):
             continue
-        v = obj.data
-        path = bpy.path.abspath(v.grids.frame_filepath or v.filepath) if v.filepath else ""
-        if not path or not os.path.exists(path):
-            print(f"gasvdb: warning: {obj.name} has no grid file ({path or 'none'}): it renders empty; refresh its preview or bake its frames")
+        old = cache.absolute(g.baked_pattern)
+        try:
+            new = cache.carry(obj, old, target)
+        except OSError as e:
+            print(f"gasvdb: warning: {obj.name}: cannot carry its bake into the new file's folder ({e}); it stays at {old}")
+            new = None
+        _before_save[obj.name] = (g.baked_pattern, g.baked_abs)
+        g.baked_abs = new or old
+        g.baked_pattern = cache.relative_to(new or old, target)
+
+
+@bpy.app.handlers.persistent
+def _on_save_post(filepath="", *args):
+    """After a save: a copy's patterns are put back; a real save removes the versions no gas
+    of the saved file names any more (`cache.collect`: freed bakes, bakes undone)."""
+    saved = filepath if isinstance(filepath, str) and filepath else bpy.data.filepath
+    if saved and os.path.realpath(bpy.path.abspath(saved)) != os.path.realpath(bpy.data.filepath or ""):
+        for name, (pattern, absolute) in _before_save.items():
+            obj = bpy.data.objects.get(name)
+            if obj is not None:
+                obj.gasvdb.baked_pattern, obj.gasvdb.baked_abs = pattern, absolute
+        _before_save.clear()
+        return
+    _before_save.clear()
+    for obj in gases():
+        if is_baked(obj):
+            show_bake(obj, bpy.context.scene)
+    try:
+        cache.collect(gases())
+    except (OSError, ValueError) as e:
+        print(f"gasvdb: warning: cannot remove the unused bakes: {e}")
 
 
 def stop():
@@ -416,7 +491,8 @@ def _HANDLERS():
         (h.depsgraph_update_post, _on_depsgraph),
         (h.depsgraph_update_post, _on_linked_update),
         (h.load_post, _on_load),
-        (h.render_init, _on_render_init),
+        (h.save_pre, _on_save_pre),
+        (h.save_post, _on_save_post),
         (h.undo_post, _on_undo),
         (h.redo_post, _on_undo),
     ]
@@ -457,10 +533,19 @@ def _on_linked_update(scene, depsgraph):
 
 @bpy.app.handlers.persistent
 def _on_undo(*args):
-    """Undo and redo restore properties but not the grid: bake the preview again."""
-    for obj in bpy.context.scene.objects:
+    """Undo and redo restore properties but not files or grids: a baked gas is shown on the
+    version its restored state names (undoing Free Bake or Bake Frames goes back to files
+    still on disk), or, when that version is gone, stops claiming it (`check_bake`); an
+    unbaked gas's preview is baked again."""
+    scene = bpy.context.scene
+    for obj in scene.objects:
         g = getattr(obj, "gasvdb", None)
-        if g is not None and g.is_gas and g.live and not (is_baked(obj) and not g.show_preview):
+        if g is None or not g.is_gas:
+            continue
+        if check_bake(obj) and not g.show_preview:
+            show_bake(obj, scene)
+            g.status = f"baked frames {g.baked_frames[0]}–{g.baked_frames[1]}"
+        elif g.live or g.bake_missing:
             request(obj, force=True)
 
 

@@ -248,7 +248,27 @@ def root_class(children):
         "status": StringProperty(name="Status", options=set()),
         "preview_seconds": FloatProperty(name="Preview latency", description="Seconds from the last change to the reloaded grid", options=set()),
         "baked_frames": IntVectorProperty(name="Baked frames", size=2, default=(0, 0), options=set()),
-        "baked_pattern": StringProperty(name="Baked files", description="The baked frames' files (//gasvdb/<object>/<object>.####.vdb)", options=set()),
+        "baked_pattern": StringProperty(name="Baked files", description="The baked frames' files (//gasvdb/<blend>/<object>/vNNN/<object>.####.vdb)", options=set()),
+        "baked_abs": StringProperty(
+            name="Baked files (absolute)",
+            description="The baked frames' files as an absolute path: found again when the .blend moves without them",
+            options=set(),
+        ),
+        "bake_missing": StringProperty(
+            name="Missing bake",
+            description="The baked files this gas named and that are gone (said in the panel and by a render)",
+            options=set(),
+        ),
+        "set_scene": BoolProperty(
+            name="Set the scene",
+            description="Bake Frames also sets the scene's frame range and frame rate to the bake's and turns motion blur on (off: the scene stays as the artist set it)",
+            default=False, options=set(),
+        ),
+        "cache_folder": StringProperty(
+            name="Cache folder",
+            description="Where Bake Frames writes this gas's versions (empty: //gasvdb/<blend name>/<gas>/ beside the .blend)",
+            subtype="DIR_PATH", options=set(),
+        ),
         "bake_outdated": BoolProperty(
             name="Bake outdated",
             description="A property or a linked object changed since the frames were baked: bake them again, or free the bake",

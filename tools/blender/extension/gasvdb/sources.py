@@ -136,12 +136,14 @@ def arrays(gas, depsgraph=None):
     return out
 
 
-def grow_bounds(set_, arrays):
+def grow_bounds(set_, arrays, source=None):
     """The domain follows the gas: `object.bounds_min`/`bounds_max` of `set_` (the preset's
     Y-up box) made to hold the linked objects' geometry (`arrays`): an envelope's own box
-    with its edge's reach; a vessel's or a path's box with a tenth of the preset's box as
-    margin, joined to the preset's box — so that an envelope, vessel or path moved out of the
-    preset's box is baked, not clipped."""
+    with its edge's reach; under a vessel, the gas's box carried with its source (`source`,
+    the preset point the gas rose from, moved to the vessel's opening: the top of its box,
+    centred), so that moving the vessel moves the domain instead of growing it; a vessel's
+    or a path's box with a tenth of the box as margin joined to it — so that an envelope,
+    vessel or path moved out of the preset's box is baked, not clipped."""
     lo, hi = set_.get("object.bounds_min"), set_.get("object.bounds_max")
     if lo is None or hi is None or not arrays:
         return set_
@@ -158,6 +160,7 @@ def grow_bounds(set_, arrays):
         set_["object.bounds_min"] = [v - margin for v in s_lo]
         set_["object.bounds_max"] = [v + margin for v in s_hi]
         return set_
+    lo, hi = [float(v) for v in lo], [float(v) for v in hi]
     points = []
     for key in ("shape_mesh", "vessel_mesh"):
         if key in arrays:
@@ -169,13 +172,16 @@ def grow_bounds(set_, arrays):
     size = max(h - l for l, h in zip(lo, hi))
     reach = float(set_.get("shape.falloff") or 0.0) + float(set_.get("shape.turbulence") or 0.0)
     margin = max(reach, 0.1 * size)
+    if "vessel_mesh" in arrays and source is not None:
+        flat = arrays["vessel_mesh"][0]
+        v_lo = [min(flat[k::3]) for k in range(3)]
+        v_hi = [max(flat[k::3]) for k in range(3)]
+        opening = ((v_lo[0] + v_hi[0]) / 2, v_hi[1], (v_lo[2] + v_hi[2]) / 2)
+        shift = [o - float(s) for o, s in zip(opening, source)]
+        lo = [v + d for v, d in zip(lo, shift)]
+        hi = [v + d for v, d in zip(hi, shift)]
     new_lo = [min(lo[k], min(p[k] for p in points) - margin) for k in range(3)]
     new_hi = [max(hi[k], max(p[k] for p in points) + margin) for k in range(3)]
-    if "vessel_mesh" in arrays:
-        # The steam rises from the opening: as far above the vessel as the box reached above
-        # the preset's own cup.
-        top = max(p[1] for p in points)
-        new_hi[1] = max(new_hi[1], top + (hi[1] - lo[1]))
     set_["object.bounds_min"], set_["object.bounds_max"] = new_lo, new_hi
     return set_
 
