@@ -39,9 +39,9 @@
 //! fits the job's memory; any other is reported once and rebuilt. Density values that
 //! are not finite are read as 0, with one warning.
 
-use glam::{IVec3, UVec3};
+use glam::{IVec3, UVec3, Vec3};
 
-use crate::grid::{Grid, Node, UpAxis};
+use crate::grid::{Grid, Node, UpAxis, Value};
 use crate::light::{Light, LightShape};
 use crate::shadow::{ShadowSource, ShadowTable};
 use crate::vdb::{CLASS_FOG_VOLUME, META_CLASS, MetaValue, Metadata, Storage, VdbFile, VdbGrid};
@@ -204,45 +204,66 @@ pub fn tree_digest(g: &Grid) -> String {
     d.hex()
 }
 
+/// A voxel value as the digests read it: its floats, rounded to half floats when stored so.
+pub trait DigestValue: Value {
+    /// Appends the value's floats to `out` (rounded to half floats with `half`).
+    fn floats(&self, half: bool, out: &mut Vec<f32>);
+}
+
+fn stored(v: f32, half: bool) -> f32 {
+    if half {
+        crate::vdb::round_to_half(v)
+    } else {
+        v
+    }
+}
+
+impl DigestValue for f32 {
+    fn floats(&self, half: bool, out: &mut Vec<f32>) {
+        out.push(stored(*self, half));
+    }
+}
+
+impl DigestValue for Vec3 {
+    fn floats(&self, half: bool, out: &mut Vec<f32>) {
+        out.extend(self.to_array().map(|c| stored(c, half)));
+    }
+}
+
 /// Feeds each leaf of `g` (origin, mask, values — rounded to half floats with `half`) to
 /// `d`, in the tree's order.
-fn digest_leaves(d: &mut Digest, g: &Grid, half: bool) {
-    let mut rounded = Vec::new();
+fn digest_leaves<V: DigestValue>(d: &mut Digest, g: &Grid<V>, half: bool) {
+    let mut floats = Vec::new();
     g.tree.visit_leaves(&mut |leaf| {
         let o = leaf.origin();
         d.f32s(&[o.x, o.y, o.z].map(|c| f32::from_bits(c as u32)));
         for w in leaf.mask.words() {
             d.word(*w);
         }
-        if half {
-            rounded.clear();
-            rounded.extend(leaf.values.iter().map(|&v| crate::vdb::round_to_half(v)));
-            d.f32s(&rounded);
-        } else {
-            d.f32s(&leaf.values);
+        floats.clear();
+        for v in leaf.values.iter() {
+            v.floats(half, &mut floats);
         }
+        d.f32s(&floats);
     });
 }
 
-/// The digest of a density grid as gasvdb writes it ([`META_DIGEST`]): its leaves and
-/// active tiles ([`tree_digest`]'s order, values rounded to half floats when stored so),
-/// its transform, and every `gasvdb:` metadata key and value but the digests themselves,
-/// sorted by key. OpenVDB's format has no checksum: this one makes a flipped bit in the
-/// values, the placement or gasvdb's own keys a warning when the file is read.
-pub fn grid_digest(grid: &Grid, metadata: &Metadata, half: bool) -> String {
+/// The digest of a grid as gasvdb writes it ([`META_DIGEST`]) — the density, the glow grids
+/// and the `color` vectors alike: its leaves and active tiles ([`tree_digest`]'s order,
+/// values rounded to half floats when stored so), its transform, and every `gasvdb:`
+/// metadata key and value but the digests themselves, sorted by key. OpenVDB's format has
+/// no checksum: this one makes a flipped bit in the values, the placement or gasvdb's own
+/// keys a warning when the file is read.
+pub fn grid_digest<V: DigestValue>(grid: &Grid<V>, metadata: &Metadata, half: bool) -> String {
     let mut d = Digest::new();
     digest_leaves(&mut d, grid, half);
-    let round = |v: f32| {
-        if half {
-            crate::vdb::round_to_half(v)
-        } else {
-            v
-        }
-    };
+    let mut floats = Vec::new();
     grid.tree.visit_active_tiles(&mut |o, log2, v| {
         d.f32s(&[o.x, o.y, o.z].map(|c| f32::from_bits(c as u32)));
         d.word(u64::from(log2));
-        d.f32s(&[round(v)]);
+        floats.clear();
+        v.floats(half, &mut floats);
+        d.f32s(&floats);
     });
     let linear = grid.transform.linear().to_cols_array();
     let t = grid.transform.translation().to_array();
@@ -261,16 +282,16 @@ pub fn grid_digest(grid: &Grid, metadata: &Metadata, half: bool) -> String {
     d.hex()
 }
 
-/// Adds [`META_DIGEST`] to a density grid about to be written: [`grid_digest`] of its
-/// values, transform and gasvdb keys as they will be stored.
-pub fn seal(g: &mut VdbGrid) {
+/// Adds [`META_DIGEST`] to a grid about to be written: [`grid_digest`] of its values,
+/// transform and gasvdb keys as they will be stored.
+pub fn seal<V: DigestValue>(g: &mut VdbGrid<V>) {
     let digest = grid_digest(&g.grid, &g.metadata, g.storage.half);
     g.metadata.insert(META_DIGEST, MetaValue::String(digest));
 }
 
 /// Checks a grid read against its [`META_DIGEST`]: `None` when it matches or the grid has
 /// none (a file of another tool, or of an older gasvdb), else the warning naming the grid.
-pub fn check_seal(g: &VdbGrid) -> Option<String> {
+pub fn check_seal<V: DigestValue>(g: &VdbGrid<V>) -> Option<String> {
     let stored = g.metadata.get(META_DIGEST)?.as_str()?;
     (stored != grid_digest(&g.grid, &g.metadata, g.storage.half)).then(|| {
         format!(
@@ -278,6 +299,19 @@ pub fn check_seal(g: &VdbGrid) -> Option<String> {
             g.name
         )
     })
+}
+
+/// The warnings of every grid of `file` (floats and vectors) that does not match the digest
+/// gasvdb wrote with it, shadow tables aside (they carry digests of their own).
+pub fn seal_warnings(file: &VdbFile) -> Vec<String> {
+    file.grids
+        .iter()
+        .filter_map(|g| match (&g.grid, &g.vector) {
+            (Some(f), _) if !f.name.starts_with(SHADOW_PREFIX) => check_seal(f),
+            (_, Some(v)) => check_seal(v),
+            _ => None,
+        })
+        .collect()
 }
 
 /// The bake id a grid records, if any.
@@ -790,7 +824,8 @@ fn placed_glow(
 
 /// The `temperature` (float) and `color` (Vec3s) grids of `file`, placed as its density
 /// ([`placed_glow`]): the temperature in kelvin, clamped to 0 … [`crate::MAX_TEMPERATURE`];
-/// values not finite are read as 0, with a warning into `warnings`.
+/// values not finite are read as 0, with a warning into `warnings`, and so is a grid that
+/// does not match its digest ([`check_seal`]).
 pub fn read_glow(file: &VdbFile, warnings: &mut Vec<String>) -> Result<FileGlow, SchemaError> {
     let mut glow = FileGlow::default();
     let density_scale = file
@@ -806,6 +841,7 @@ pub fn read_glow(file: &VdbFile, warnings: &mut Vec<String>) -> Result<FileGlow,
         m
     };
     if let Some(t) = file.grid(TEMPERATURE_GRID) {
+        warnings.extend(check_seal(t));
         let mut bad = 0;
         let m = with_scale(&t.metadata);
         let mut g = placed_glow(&t.grid, &m, &t.name, &mut bad)?;
@@ -833,6 +869,7 @@ pub fn read_glow(file: &VdbFile, warnings: &mut Vec<String>) -> Result<FileGlow,
         .filter_map(|g| g.vector.as_ref())
         .find(|g| g.name == COLOR_GRID);
     if let Some(c) = color {
+        warnings.extend(check_seal(c));
         let m = with_scale(&c.metadata);
         let mut bad = 0;
         let channel = |k: usize, bad: &mut u64| {

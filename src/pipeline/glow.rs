@@ -240,8 +240,8 @@ pub(super) fn placed(grid: Grid, up: UpAxis, scale: f32) -> Result<Grid, JobErro
     Ok(grid)
 }
 
-/// The glow grids as written: `flame` and `temperature` (each sealed with its digest) and
-/// `color`, each asked for, with the metadata of [`schema::glow_metadata`].
+/// The glow grids as written: `flame`, `temperature` and `color`, each sealed with its
+/// digest, each asked for, with the metadata of [`schema::glow_metadata`].
 pub(super) fn grids(
     p: &Preset,
     options: &BakeOptions,
@@ -305,12 +305,14 @@ pub(super) fn grids(
             crate::vdb::META_CLASS,
             MetaValue::String(schema::CLASS_UNKNOWN.into()),
         );
-        VdbGrid {
+        let mut g = VdbGrid {
             name: COLOR_GRID.into(),
             metadata,
             grid,
             storage,
-        }
+        };
+        schema::seal(&mut g);
+        g
     });
     (floats, color)
 }

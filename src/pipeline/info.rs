@@ -119,13 +119,10 @@ pub fn file_info(path: &Path) -> Result<FileInfo, JobError> {
     Ok(describe(&path.display().to_string(), &file))
 }
 
-/// The warnings of the float grids of `file` that do not match their digest.
+/// The warnings of the grids of `file` that do not match their digest
+/// ([`crate::schema::seal_warnings`]).
 pub fn seal_warnings(file: &VdbFile) -> Vec<String> {
-    file.grids
-        .iter()
-        .filter_map(|g| g.grid.as_ref())
-        .filter_map(crate::schema::check_seal)
-        .collect()
+    crate::schema::seal_warnings(file)
 }
 
 /// Describes a file that was read.

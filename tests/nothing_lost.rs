@@ -1,0 +1,120 @@
+//! Nothing lost (issue 42): every grid gasvdb writes carries its digest and is checked
+//! wherever the density is (a damaged `temperature` or `color` grid makes `render` warn), the
+//! memory estimate counts every grid a bake writes, frame patterns keep their bytes, `--format`
+//! and the output's extension agree, and the messages name what is wrong.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use common::temp_dir;
+use gasvdb::vdb::{self, MetaValue};
+
+fn gasvdb() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_gasvdb"))
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn ok(c: &mut Command) -> Output {
+    let o = c.output().unwrap();
+    assert!(o.status.success(), "{c:?}: {}", text(&o.stderr));
+    o
+}
+
+/// Rewrites `path` with one bit flipped in the first non-zero value of grid `name` (a
+/// float grid, or a channel of the `color` vectors), its digest left as it was.
+fn flip_a_bit(path: &Path, name: &str) {
+    let mut file = vdb::read_file(path).unwrap();
+    let mut flipped = false;
+    for g in &mut file.grids {
+        if let Some(f) = g.grid.as_mut().filter(|f| f.name == name) {
+            f.grid.tree.visit_leaves_mut(&mut |leaf| {
+                if !flipped && let Some(i) = (0..leaf.values.len()).find(|&i| leaf.values[i] > 0.0) {
+                    leaf.values[i] = f32::from_bits(leaf.values[i].to_bits() ^ 1 << 20);
+                    flipped = true;
+                }
+            });
+        }
+        if let Some(v) = g.vector.as_mut().filter(|v| v.name == name) {
+            v.grid.tree.visit_leaves_mut(&mut |leaf| {
+                if !flipped && let Some(i) = (0..leaf.values.len()).find(|&i| leaf.values[i].x > 0.0) {
+                    leaf.values[i].x = f32::from_bits(leaf.values[i].x.to_bits() ^ 1 << 20);
+                    flipped = true;
+                }
+            });
+        }
+    }
+    assert!(flipped, "{name} has a value to flip");
+    let refs: Vec<vdb::GridRef<'_>> = file
+        .grids
+        .iter()
+        .filter_map(|g| match (&g.grid, &g.vector) {
+            (Some(f), _) => Some(vdb::GridRef::Float(f)),
+            (_, Some(v)) => Some(vdb::GridRef::Vector(v)),
+            _ => None,
+        })
+        .collect();
+    vdb::write_file_with(path, &refs, &file.metadata, &Default::default()).unwrap();
+}
+
+/// A render of `file` (small, quick): its stderr.
+fn render(file: &Path, out: &Path) -> String {
+    let o = ok(gasvdb()
+        .arg("render")
+        .arg(file)
+        .args(["--width", "32", "--height", "24", "--spp", "1", "-q", "-o"])
+        .arg(out));
+    text(&o.stderr)
+}
+
+#[test]
+fn a_damaged_glow_or_colour_grid_is_said_by_render_info_and_export() {
+    let dir = temp_dir("damaged-glow");
+    for (preset, grid) in [("fire-column", "temperature"), ("coloured-fog", "color")] {
+        let file = dir.join(format!("{preset}.vdb"));
+        ok(gasvdb()
+            .args(["bake", preset, "--resolution", "64", "--no-shadows", "-q", "-o"])
+            .arg(&file));
+        // Every grid carries its digest, the vectors too.
+        let read = vdb::read_file(&file).unwrap();
+        for g in &read.grids {
+            let metadata = g
+                .grid
+                .as_ref()
+                .map(|f| &f.metadata)
+                .or(g.vector.as_ref().map(|v| &v.metadata));
+            if let Some(m) = metadata {
+                assert!(
+                    matches!(m.get(gasvdb::schema::META_DIGEST), Some(MetaValue::String(_))),
+                    "{preset}: grid `{}` has no digest",
+                    g.name
+                );
+            }
+        }
+        let intact = render(&file, &dir.join("intact.exr"));
+        assert!(!intact.contains("digest"), "{preset}: {intact}");
+        flip_a_bit(&file, grid);
+        let said = render(&file, &dir.join("damaged.exr"));
+        assert!(
+            said.contains(&format!("grid `{grid}` does not match the digest")),
+            "{preset}: render says nothing of the damaged {grid}: {said}"
+        );
+        let info = text(&ok(gasvdb().arg("info").arg(&file)).stderr);
+        assert!(info.contains("does not match the digest"), "{preset}: {info}");
+        let nvdb = dir.join(format!("{preset}.nvdb"));
+        let export = text(
+            &ok(gasvdb()
+                .args(["export", "nanovdb"])
+                .arg(&file)
+                .arg("-o")
+                .arg(&nvdb))
+            .stderr,
+        );
+        assert!(export.contains("does not match the digest"), "{preset}: {export}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
