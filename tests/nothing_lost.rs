@@ -118,3 +118,44 @@ fn a_damaged_glow_or_colour_grid_is_said_by_render_info_and_export() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A bake's summary (`bake --json`) of `preset` at `resolution`: (estimated, peak) bytes.
+fn estimate_and_peak(dir: &Path, preset: &str, resolution: u32) -> (f64, f64) {
+    let o = ok(gasvdb()
+        .args(["bake", preset, "--resolution", &resolution.to_string(), "--json", "-q", "-o"])
+        .arg(dir.join(format!("{preset}-{resolution}.vdb"))));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    (
+        v["estimated_memory_bytes"].as_f64().unwrap(),
+        v["peak_memory_bytes"].as_f64().unwrap(),
+    )
+}
+
+/// The memory estimate counts every grid a bake writes: a coloured gas's exceeds the same
+/// gas without colour, and every glowing or coloured preset's bounds the process's measured
+/// peak at two resolutions; at a resolution whose peak would pass 4 GiB the bake is refused
+/// before any work, naming the grid.
+#[test]
+fn the_estimate_counts_every_grid_and_bounds_the_peak() {
+    let dir = temp_dir("estimate");
+    let (fog, _) = estimate_and_peak(&dir, "patchy-fog", 128);
+    let (coloured, _) = estimate_and_peak(&dir, "coloured-fog", 128);
+    assert!(coloured > fog, "coloured-fog {coloured} vs patchy-fog {fog}");
+    for preset in ["fire-column", "candle", "coloured-fog"] {
+        for resolution in [96, 320] {
+            let (estimate, peak) = estimate_and_peak(&dir, preset, resolution);
+            eprintln!("{preset} at {resolution}: estimate {estimate:.3e}, peak {peak:.3e} bytes ({:.2}×)", estimate / peak);
+            assert!(estimate >= peak, "{preset} at {resolution}: estimate {estimate} under the peak {peak}");
+        }
+        std::fs::remove_dir_all(&dir).ok();
+        std::fs::create_dir_all(&dir).unwrap();
+    }
+    let o = gasvdb()
+        .args(["bake", "coloured-fog", "--resolution", "1400", "-q", "-o"])
+        .arg(dir.join("big.vdb"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("color grid"), "{}", text(&o.stderr));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -364,6 +364,10 @@ pub struct BakeSummary {
     pub grid_memory_bytes: u64,
     /// The memory the job was budgeted.
     pub estimated_memory_bytes: u64,
+    /// The process's peak resident memory when the summary was made (Linux's `VmHWM`;
+    /// none elsewhere): what the estimate is held against. In a process that did more
+    /// than this bake (Python, Blender) it is the whole process's.
+    pub peak_memory_bytes: Option<u64>,
     /// World size of a voxel.
     pub voxel_size: f32,
     /// Turbulence pixel size, noise space.
@@ -576,6 +580,7 @@ impl Baked {
             write_seconds: written.seconds,
             grid_memory_bytes: self.density.grid.tree.memory_bytes() as u64,
             estimated_memory_bytes: self.estimated_memory,
+            peak_memory_bytes: peak_memory(),
             voxel_size: self.sampling.voxel_size,
             pixel_size: self.sampling.pixel_size,
             warnings: self.warnings.clone(),
@@ -754,6 +759,14 @@ pub fn bake_file_as(
     Ok((baked, written))
 }
 
+/// The process's peak resident memory (`VmHWM` of `/proc/self/status`), where there is one.
+fn peak_memory() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
 /// The gas of a bake's frame and its sampling.
 struct Stage {
     gas: GasObject,
@@ -773,8 +786,20 @@ impl Stage {
         let gas = build::gas_object(p, &sampling);
         let mut estimate = Estimate::default();
         budget::add_grid(&mut estimate, p, &gas, sampling.voxel_size);
+        let flame = (options.grids.flame || options.grids.temperature)
+            .then(|| build::flame_object(p, &sampling))
+            .flatten();
+        let others = budget::OtherGrids {
+            flame: flame.as_ref(),
+            color: options.grids.color && p.color.is_some(),
+            velocity: options.grids.velocity && options.frame.is_some(),
+        };
+        budget::add_other_grids(&mut estimate, p, &gas, sampling.voxel_size, others);
         if tables {
             budget::add_tables(&mut estimate, &p.render, p.lights.len(), 2);
+            if !p.lights.is_empty() {
+                budget::add_dense_copy(&mut estimate, p, &gas, sampling.voxel_size);
+            }
         }
         estimate
             .check(options.max_memory)

@@ -18,6 +18,9 @@ const LEAF_BYTES: u64 = std::mem::size_of::<Leaf>() as u64 + 16;
 const TABLE_POINT_BYTES: u64 = 4;
 /// Memory of one pixel: the image, the EXR or PNG being encoded.
 const PIXEL_BYTES: u64 = 48;
+/// Memory of the process before any grid: the program, its threads' stacks, the noise
+/// lattice and tables, the preset (measured: 31 MiB peak for a bake of 8³ voxels).
+pub const PROCESS_BYTES: u64 = 48 << 20;
 
 /// A job that would need more than it may have: the key whose value costs the most, and
 /// the estimate against the limit.
@@ -126,20 +129,28 @@ fn grid_key(p: &Preset) -> (&'static str, String) {
     }
 }
 
+/// The leaves of 8³ voxels of `voxel_size` that cover box `b`.
+fn leaves(b: &crate::aabb::Aabb, voxel_size: f32) -> u64 {
+    if b.is_empty() {
+        return 0;
+    }
+    let lo = (b.min / voxel_size).floor().as_ivec3();
+    let hi = (b.max / voxel_size).ceil().as_ivec3();
+    crate::grid::leaves_covering(lo, hi)
+}
+
 /// Adds the baked grid's upper bound: the leaves of `gas`'s bounds (the preset's box
 /// clipped to the model's support) at `voxel_size`, all stored, and the tree's nodes over
 /// the preset's whole box.
 pub fn add_grid(estimate: &mut Estimate, p: &Preset, gas: &GasObject, voxel_size: f32) {
-    let leaves = |b: &crate::aabb::Aabb| -> u64 {
-        if b.is_empty() {
-            return 0;
-        }
-        let lo = (b.min / voxel_size).floor().as_ivec3();
-        let hi = (b.max / voxel_size).ceil().as_ivec3();
-        crate::grid::leaves_covering(lo, hi)
-    };
-    let stored = leaves(&gas.bounds());
-    let visited = leaves(&p.bounds());
+    estimate.add(
+        "max_memory",
+        "(the process)",
+        PROCESS_BYTES,
+        "the program, its threads, the noise tables".into(),
+    );
+    let stored = leaves(&gas.bounds(), voxel_size);
+    let visited = leaves(&p.bounds(), voxel_size);
     let (key, value) = grid_key(p);
     estimate.add(
         key,
@@ -151,6 +162,62 @@ pub fn add_grid(estimate: &mut Estimate, p: &Preset, gas: &GasObject, voxel_size
         ),
     );
     add_meshes(estimate, p);
+}
+
+/// The grids a bake writes beside its density, each asked for: the glow grids of a flame
+/// (`flame`, of the flame's own bounds, and the `temperature` made from it), the `color`
+/// vectors of the density's voxels, and a frame's `vel` vectors.
+#[derive(Clone, Copy)]
+pub struct OtherGrids<'a> {
+    /// The flame's gas object, when `flame` or `temperature` is written.
+    pub flame: Option<&'a GasObject>,
+    /// Whether `color` is written.
+    pub color: bool,
+    /// Whether `vel` is written.
+    pub velocity: bool,
+}
+
+/// Adds the upper bound of the grids a bake writes beside the density (`others`), at their
+/// peak while they are made: the flame's grid, the temperature made from it and one turned
+/// copy (3 float grids of the flame's bounds); the colour's three channels, their turned
+/// copies and the vectors they are joined into (8 floats a voxel of the density's bounds:
+/// coloured-fog's measured peak is 7 above patchy-fog's); a frame's velocity vectors (3
+/// floats a voxel). Without them a glowing or coloured gas was
+/// estimated as its density alone.
+pub fn add_other_grids(
+    estimate: &mut Estimate,
+    p: &Preset,
+    gas: &GasObject,
+    voxel_size: f32,
+    others: OtherGrids<'_>,
+) {
+    let (key, value) = grid_key(p);
+    let stored = leaves(&gas.bounds(), voxel_size);
+    if let Some(flame) = others.flame {
+        let n = leaves(&flame.bounds(), voxel_size);
+        estimate.add(
+            key,
+            value.clone(),
+            3 * n * LEAF_BYTES,
+            format!("the flame and temperature grids: at most {n} leaves each, and a turned copy"),
+        );
+    }
+    if others.color {
+        estimate.add(
+            key,
+            value.clone(),
+            8 * stored * LEAF_BYTES,
+            format!("the color grid: 3 channels of at most {stored} leaves, turned copies and the joined vectors"),
+        );
+    }
+    if others.velocity {
+        estimate.add(
+            key,
+            value,
+            3 * stored * LEAF_BYTES,
+            format!("the vel grid: vectors on at most {stored} leaves"),
+        );
+    }
 }
 
 /// A mesh of a preset: its key, the mesh if loaded, and its file.
@@ -206,6 +273,37 @@ pub fn add_tables(estimate: &mut Estimate, render: &RenderSpec, lights: usize, c
             human_bytes(per_light),
             if lights == 1 { "" } else { "s" }
         ),
+    );
+}
+
+/// Adds what building a bake's shadow tables holds beside the grid: the dense copy of the
+/// density every table is built from (the voxels of `gas`'s bounds and a margin, at most
+/// [`crate::field::MAX_DENSE_CELLS`] floats), and the sizing's occupancy and candidate
+/// tables, 1.25 times the grid's leaves (measured: patchy-fog's peak at 512 and 800 is
+/// 0.97 and 0.82 of the estimate with them, 1.27 of it without).
+pub fn add_dense_copy(estimate: &mut Estimate, p: &Preset, gas: &GasObject, voxel_size: f32) {
+    let b = gas.bounds();
+    if b.is_empty() {
+        return;
+    }
+    let (key, value) = grid_key(p);
+    let stored = leaves(&b, voxel_size);
+    estimate.add(
+        key,
+        value.clone(),
+        stored * LEAF_BYTES * 5 / 4,
+        format!("the shadow tables' occupancy and sizing: {stored} leaves' worth"),
+    );
+    let cells = ((b.max - b.min) / voxel_size)
+        .ceil()
+        .as_uvec3()
+        .saturating_add(glam::UVec3::splat(3));
+    let n = (u64::from(cells.x) * u64::from(cells.y) * u64::from(cells.z)).min(crate::field::MAX_DENSE_CELLS);
+    estimate.add(
+        key,
+        value,
+        n * 4,
+        format!("the dense copy the shadow tables are built from: {n} floats"),
     );
 }
 
