@@ -96,22 +96,42 @@ fn resolve(path: &Path) -> PathBuf {
 }
 
 /// Removes temporary files of earlier writes to `name` in `dir` whose process is gone.
-/// Returns how many were removed.
-pub fn remove_stale(dir: &Path, name: &str) -> usize {
-    let prefix = format!(".{name}.");
+/// Returns how many were removed. Names are compared as bytes: a name that is not UTF-8
+/// never matches another's temporary files.
+pub fn remove_stale(dir: &Path, name: &std::ffi::OsStr) -> usize {
+    let mut prefix = b".".to_vec();
+    prefix.extend_from_slice(name.as_encoded_bytes());
+    prefix.push(b'.');
+    remove_stale_matching(dir, &prefix)
+}
+
+/// Removes every temporary file gasvdb's writes left in `dir` whose process is gone,
+/// whatever its target (a killed `render --apng` leaves its movie's, which a resume that
+/// names no movie would never sweep). Returns how many were removed.
+pub fn remove_stale_in(dir: &Path) -> usize {
+    remove_stale_matching(dir, b".")
+}
+
+/// Removes the files of `dir` named `PREFIX…PID.RANDOM.gasvdb-tmp` whose process PID is gone.
+fn remove_stale_matching(dir: &Path, prefix: &[u8]) -> usize {
     let Ok(entries) = fs::read_dir(dir) else {
         return 0;
     };
     let mut removed = 0;
     for entry in entries.flatten() {
-        let file = entry.file_name().to_string_lossy().into_owned();
-        let Some(middle) = file
-            .strip_prefix(&prefix)
-            .and_then(|rest| rest.strip_suffix(TEMP_SUFFIX))
+        let file = entry.file_name();
+        let Some(rest) = file
+            .as_encoded_bytes()
+            .strip_prefix(prefix)
+            .and_then(|rest| rest.strip_suffix(TEMP_SUFFIX.as_bytes()))
         else {
             continue;
         };
-        let pid = middle.split('.').next().and_then(|p| p.parse::<u32>().ok());
+        // `NAME.PID.RANDOM` after the prefix: the pid is the second field from the end
+        // (the name itself may hold dots; tempfile's random part holds none).
+        let rest = String::from_utf8_lossy(rest);
+        let mut fields = rest.rsplit('.');
+        let pid = fields.nth(1).and_then(|p| p.parse::<u32>().ok());
         let gone = pid.is_some_and(|pid| {
             pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists()
         });
@@ -218,15 +238,13 @@ impl StagedWriter {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        let name = target
-            .file_name()
-            .ok_or_else(|| {
-                io::Error::new(io::ErrorKind::InvalidInput, "the path has no file name")
-            })?
-            .to_string_lossy()
-            .into_owned();
-        remove_stale(&dir, &name);
-        let prefix = format!(".{name}.{}.", std::process::id());
+        let name = target.file_name().ok_or_else(|| {
+            io::Error::new(io::ErrorKind::InvalidInput, "the path has no file name")
+        })?;
+        remove_stale(&dir, name);
+        let mut prefix = std::ffi::OsString::from(".");
+        prefix.push(name);
+        prefix.push(format!(".{}.", std::process::id()));
         let mut builder = tempfile::Builder::new();
         builder.prefix(&prefix).suffix(TEMP_SUFFIX);
         // A new file gets the usual 0666 less the umask (tempfile's own default is 0600).

@@ -159,3 +159,76 @@ fn the_estimate_counts_every_grid_and_bounds_the_peak() {
     assert!(text(&o.stderr).contains("color grid"), "{}", text(&o.stderr));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Two frame patterns that differ in one byte that is not UTF-8 write two sequences: the
+/// pattern is expanded on its bytes, not on a lossy text of them.
+#[test]
+fn non_utf8_frame_patterns_keep_their_bytes() {
+    use std::ffi::OsStr;
+    use std::os::unix::ffi::OsStrExt;
+    let dir = temp_dir("bytes");
+    for b in [0xfeu8, 0xfd] {
+        let mut name = b"o".to_vec();
+        name.push(b);
+        name.extend_from_slice(b".####.vdb");
+        ok(gasvdb()
+            .args(["bake", "basic-gas-pow1", "--resolution", "8", "--frames", "1-2", "--no-shadows", "-q", "-o"])
+            .arg(dir.join(OsStr::from_bytes(&name))));
+    }
+    let mut names: Vec<Vec<u8>> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().as_bytes().to_vec())
+        .collect();
+    names.sort();
+    let want: Vec<Vec<u8>> = [b"o\xfd.0001.vdb", b"o\xfd.0002.vdb", b"o\xfe.0001.vdb", b"o\xfe.0002.vdb"]
+        .iter()
+        .map(|n| n.to_vec())
+        .collect();
+    assert_eq!(names, want);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A pid no process has (past Linux's largest, 2²²).
+const DEAD_PID: u32 = 4_194_305;
+
+/// A killed `render --apng` leaves its movie's temporary file; the next render into that
+/// folder — a resume with `--skip-existing`, which names no movie — removes it, and a
+/// temporary file of a live process, or another's file, is left alone.
+#[test]
+fn a_resumed_render_sweeps_a_killed_movies_temporary_file() {
+    let dir = temp_dir("apng-tmp");
+    let stale = dir.join(format!(".movie.png.{DEAD_PID}.Ab3dEf.gasvdb-tmp"));
+    let live = dir.join(format!(".movie.png.{}.Zz9yXw.gasvdb-tmp", std::process::id()));
+    let theirs = dir.join("notes.txt.gasvdb-tmp");
+    for f in [&stale, &live, &theirs] {
+        std::fs::write(f, b"partial").unwrap();
+    }
+    // A real kill too, mid-movie: whatever it leaves, the resume sweeps.
+    let mut child = gasvdb()
+        .args(["render", "smoke-column", "--frames", "1-6", "--width", "64", "--height", "48", "--spp", "4", "-q", "--apng"])
+        .arg(dir.join("movie.png"))
+        .arg("-o")
+        .arg(dir.join("f.####.png"))
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    child.kill().ok();
+    child.wait().ok();
+    ok(gasvdb()
+        .args(["render", "smoke-column", "--frames", "1-6", "--width", "64", "--height", "48", "--spp", "4", "-q", "--skip-existing", "-o"])
+        .arg(dir.join("f.####.png")));
+    let left: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".gasvdb-tmp"))
+        .collect();
+    let mut left = left;
+    left.sort();
+    let mut want = vec![
+        live.file_name().unwrap().to_string_lossy().into_owned(),
+        "notes.txt.gasvdb-tmp".to_string(),
+    ];
+    want.sort();
+    assert_eq!(left, want, "only the live process's and the foreign file remain");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -39,27 +39,31 @@ impl FramePattern {
 
     /// True when the name holds a run of `#`.
     pub fn has_frame_number(&self) -> bool {
-        self.0.to_string_lossy().contains('#')
+        self.0.as_os_str().as_encoded_bytes().contains(&b'#')
     }
 
-    /// The file of `frame`.
+    /// The file of `frame`: the pattern's bytes as they are (a name that is not UTF-8
+    /// keeps every byte, so two patterns never name one file), each run of `#` the frame.
     pub fn path(&self, frame: u32) -> PathBuf {
-        let text = self.0.to_string_lossy();
-        let mut out = String::with_capacity(text.len() + 4);
-        let mut chars = text.chars().peekable();
-        while let Some(c) = chars.next() {
-            if c == '#' {
-                let mut width = 1;
-                while chars.peek() == Some(&'#') {
-                    chars.next();
-                    width += 1;
+        let bytes = self.0.as_os_str().as_encoded_bytes();
+        let mut out = Vec::with_capacity(bytes.len() + 4);
+        let mut i = 0;
+        while i < bytes.len() {
+            if bytes[i] == b'#' {
+                let start = i;
+                while i < bytes.len() && bytes[i] == b'#' {
+                    i += 1;
                 }
-                out.push_str(&format!("{frame:0width$}"));
+                let width = i - start;
+                out.extend_from_slice(format!("{frame:0width$}").as_bytes());
             } else {
-                out.push(c);
+                out.push(bytes[i]);
+                i += 1;
             }
         }
-        PathBuf::from(out)
+        // SAFETY: the pattern's encoded bytes, split only at the ASCII `#` and joined with
+        // ASCII digits: still the encoded bytes of an OsStr, as the function requires.
+        PathBuf::from(unsafe { std::ffi::OsString::from_encoded_bytes_unchecked(out) })
     }
 
     /// Refuses a name without `#` for several frames, saying how to write one.
@@ -189,14 +193,18 @@ pub enum FrameEvent {
     Skipped(u32),
 }
 
+/// The folder `path` is in (`.` for a bare name).
+fn folder_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
 /// Removes what an interrupted run left beside `path`.
 fn remove_stale_beside(path: &Path) {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
     if let Some(name) = path.file_name() {
-        atomic_file::remove_stale(dir, &name.to_string_lossy());
+        atomic_file::remove_stale(&folder_of(path), name);
     }
 }
 
@@ -351,6 +359,14 @@ pub fn render_sequence(
         .map(|(p, w)| (p.as_path(), w.as_str()))
         .collect();
     super::check_outputs(&named, &inputs)?;
+    // What a killed run left in the output folders (a movie's temporary file too, which a
+    // resume without --apng never names) goes before anything is written.
+    let mut folders: Vec<PathBuf> = images.iter().map(|(p, _)| folder_of(p)).collect();
+    folders.sort();
+    folders.dedup();
+    for f in &folders {
+        atomic_file::remove_stale_in(f);
+    }
     let mut movie = match apng {
         Some(path) => {
             if sequence.skip_existing {
