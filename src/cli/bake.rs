@@ -103,9 +103,11 @@ pub struct BakeArgs {
     pub usd: Option<PathBuf>,
     /// The file format: vdb (OpenVDB, the tables in a sidecar) or nanovdb (one .nvdb with
     /// the density, a frame's vel and the tables; NanoVDB keeps no metadata, so bake a .vdb
-    /// too to render it with its preset) [default output: PRESET.vdb or PRESET.nvdb].
-    #[arg(long, value_enum, ignore_case = true, default_value = "vdb")]
-    pub format: pipeline::FileFormat,
+    /// too to render it with its preset) [default: the output's extension, .vdb or .nvdb,
+    /// else vdb; a format the output's name contradicts is refused; default output:
+    /// PRESET.vdb or PRESET.nvdb].
+    #[arg(long, value_enum, ignore_case = true)]
+    pub format: Option<pipeline::FileFormat>,
     /// The grids to write, comma-separated, `density` among them: density, vel (frames),
     /// flame and temperature (a preset's `[emission]`), color (its `[color]`) [default:
     /// every grid the preset makes].
@@ -162,12 +164,23 @@ impl BakeArgs {
     }
 }
 
+impl BakeArgs {
+    /// The format written: `--format`, or the output's extension (a contradiction refused).
+    fn file_format(&self) -> Result<pipeline::FileFormat, gasvdb::JobError> {
+        match &self.output {
+            Some(out) => pipeline::FileFormat::of_output(self.format, out),
+            None => Ok(self.format.unwrap_or_default()),
+        }
+    }
+}
+
 /// Runs `gasvdb bake`, then `--usd`'s stage of what it wrote.
 pub fn run(args: &BakeArgs) -> Result<(), CliError> {
     let loaded = load_preset(&args.preset, &args.overrides())?;
     let options = args.options()?;
     options.validate()?;
-    if args.format == pipeline::FileFormat::Nanovdb && (args.usd.is_some() || args.shard.is_some())
+    if args.file_format()? == pipeline::FileFormat::Nanovdb
+        && (args.usd.is_some() || args.shard.is_some())
     {
         return Err(CliError::bad_input(
             "--format nanovdb writes no .vdb for --usd to point at nor parts for merge: bake a .vdb for those".to_string(),
@@ -191,7 +204,7 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
             PathBuf::from(format!(
                 "{}{frames}.{}",
                 loaded.name,
-                args.format.extension()
+                args.format.unwrap_or_default().extension()
             ))
         });
         let frames = match range {
@@ -213,7 +226,11 @@ pub fn run(args: &BakeArgs) -> Result<(), CliError> {
     }
     let written = if let Some(frames) = args.frames.range()? {
         let pattern = args.output.clone().unwrap_or_else(|| {
-            PathBuf::from(format!("{}.####.{}", loaded.name, args.format.extension()))
+            PathBuf::from(format!(
+                "{}.####.{}",
+                loaded.name,
+                args.format.unwrap_or_default().extension()
+            ))
         });
         run_sequence(args, &loaded, &options, &frames)?;
         pattern
@@ -235,14 +252,17 @@ fn run_still(
     loaded: &gasvdb::preset::LoadedPreset,
     options: &BakeOptions,
 ) -> Result<PathBuf, CliError> {
-    let output = args
-        .output
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("{}.{}", loaded.name, args.format.extension())));
+    let output = args.output.clone().unwrap_or_else(|| {
+        PathBuf::from(format!(
+            "{}.{}",
+            loaded.name,
+            args.format.unwrap_or_default().extension()
+        ))
+    });
     let write = args.out.write_options();
     let bar = args.out.bar(&format!("baking {}", loaded.name));
     let (baked, written) = with_threads(args.scene.threads, || {
-        pipeline::bake_file_as(loaded, options, &output, args.format, &write, &bar)
+        pipeline::bake_file_as(loaded, options, &output, args.file_format()?, &write, &bar)
     })??;
     bar.finish();
     let summary = baked.summary(&loaded.name, &output, &written);
@@ -372,7 +392,11 @@ fn run_sequence(
     frames: &pipeline::FrameRange,
 ) -> Result<(), CliError> {
     let pattern = FramePattern::new(args.output.clone().unwrap_or_else(|| {
-        PathBuf::from(format!("{}.####.{}", loaded.name, args.format.extension()))
+        PathBuf::from(format!(
+            "{}.####.{}",
+            loaded.name,
+            args.format.unwrap_or_default().extension()
+        ))
     }));
     let bar = args.out.bar(&format!("baking {}", loaded.name));
     let report = with_threads(args.scene.threads, || {
@@ -382,7 +406,7 @@ fn run_sequence(
             &pattern,
             frames,
             &pipeline::SequenceOptions {
-                format: args.format,
+                format: Some(args.file_format()?),
                 ..args.frames.sequence(&args.out)
             },
             &bar,

@@ -35,6 +35,9 @@ pub struct GridSet {
     pub temperature: bool,
     /// `[color]`'s `color`.
     pub color: bool,
+    /// Whether the grids were asked for by name ([`parse`](Self::parse)): each is then
+    /// checked to be one the preset makes; the default set writes what there is.
+    pub asked: bool,
 }
 
 impl Default for GridSet {
@@ -50,6 +53,7 @@ impl GridSet {
         flame: true,
         temperature: true,
         color: true,
+        asked: false,
     };
 
     /// The names a bake may be asked for.
@@ -72,6 +76,7 @@ impl GridSet {
             flame: false,
             temperature: false,
             color: false,
+            asked: true,
         };
         let mut density = false;
         for name in names {
@@ -104,9 +109,10 @@ impl GridSet {
 
     /// Checks that the preset (and the frame) can make every grid asked for: `flame` and
     /// `temperature` need `[emission]`, `color` needs `[color]`, `vel` a frame. The default
-    /// set asks for what there is and always passes.
+    /// set asks for what there is and always passes; names asked for are each checked,
+    /// all five as much as one.
     pub(super) fn check(&self, p: &Preset, frame: Option<u32>) -> Result<(), JobError> {
-        if *self == GridSet::ALL {
+        if !self.asked {
             return Ok(());
         }
         let bad = |grid: &str, why: &str| {
@@ -129,7 +135,7 @@ impl GridSet {
         if self.velocity && frame.is_none() {
             return bad(
                 VELOCITY_GRID,
-                "a still has no velocity: bake a frame (--frame, --frames)",
+                "a still has no velocity: bake frames (`--frames A-B`; Python's `frames=(a, b)`)",
             );
         }
         Ok(())

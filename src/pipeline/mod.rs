@@ -401,6 +401,42 @@ pub enum FileFormat {
 }
 
 impl FileFormat {
+    /// The format of an output named `path`: its extension's (`.vdb` OpenVDB, `.nvdb`
+    /// NanoVDB), else `asked` (OpenVDB when nothing was asked). A format asked for that its
+    /// name contradicts is refused: gasvdb's readers, OpenVDB's and Blender's go by the
+    /// name, and would refuse the file.
+    pub fn of_output(asked: Option<FileFormat>, path: &Path) -> Result<FileFormat, JobError> {
+        let named = path.extension().and_then(|e| e.to_str()).and_then(|e| {
+            match e.to_ascii_lowercase().as_str() {
+                "vdb" => Some(FileFormat::Vdb),
+                "nvdb" => Some(FileFormat::Nanovdb),
+                _ => None,
+            }
+        });
+        match (named, asked) {
+            (Some(n), Some(a)) if n != a => Err(JobError::Option {
+                option: "format",
+                message: format!(
+                    "{} is named .{} but {} was asked for: name it .{} or leave the format out (it is taken from the name)",
+                    path.display(),
+                    n.extension(),
+                    a.name(),
+                    a.extension()
+                ),
+            }),
+            (Some(n), _) => Ok(n),
+            (None, a) => Ok(a.unwrap_or_default()),
+        }
+    }
+
+    /// The format's name: `vdb` or `nanovdb`.
+    pub fn name(self) -> &'static str {
+        match self {
+            FileFormat::Vdb => "vdb",
+            FileFormat::Nanovdb => "nanovdb",
+        }
+    }
+
     /// The file extension: `vdb` or `nvdb`.
     pub fn extension(self) -> &'static str {
         match self {
@@ -725,7 +761,7 @@ pub fn bake_preset(
 
 /// Bakes a preset to `path` as `gasvdb bake` does: the output checked first (its folder
 /// made; a device or pipe refused where a sidecar would go beside it), then baked and
-/// written ([`Baked::write`]).
+/// written ([`Baked::write`]) in the format its name says ([`FileFormat::of_output`]).
 pub fn bake_file(
     loaded: &LoadedPreset,
     options: &BakeOptions,
@@ -733,10 +769,12 @@ pub fn bake_file(
     write: &WriteOptions,
     progress: &dyn Progress,
 ) -> Result<(Baked, Written), JobError> {
-    bake_file_as(loaded, options, path, FileFormat::Vdb, write, progress)
+    let format = FileFormat::of_output(None, path)?;
+    bake_file_as(loaded, options, path, format, write, progress)
 }
 
-/// [`bake_file`] as `format`: a `.nvdb` holds the tables itself, so it has no sidecar.
+/// [`bake_file`] as `format`: a `.nvdb` holds the tables itself, so it has no sidecar. A
+/// name that says another format is refused ([`FileFormat::of_output`]).
 pub fn bake_file_as(
     loaded: &LoadedPreset,
     options: &BakeOptions,
@@ -746,6 +784,7 @@ pub fn bake_file_as(
     progress: &dyn Progress,
 ) -> Result<(Baked, Written), JobError> {
     options.validate()?;
+    let format = FileFormat::of_output(Some(format), path)?;
     let sidecar = format == FileFormat::Vdb
         && !options.shadows_in_file
         && options.table_source().is_some()

@@ -159,8 +159,8 @@ pub struct SequenceOptions {
     pub skip_existing: bool,
     /// How to treat an existing output.
     pub write: WriteOptions,
-    /// The file each frame is written as.
-    pub format: super::FileFormat,
+    /// The format asked for (none: the pattern's extension says, [`super::FileFormat::of_output`]).
+    pub format: Option<super::FileFormat>,
 }
 
 /// What a sequence made: one summary per frame made, the frames skipped, and the time.
@@ -225,6 +225,7 @@ pub fn bake_sequence(
     options.validate()?;
     let list = frames.frames();
     pattern.check(list.len())?;
+    let format = super::FileFormat::of_output(sequence.format, pattern.as_path())?;
     let p = &loaded.preset;
     for &f in &list {
         p.sampling(Some(f))
@@ -233,8 +234,10 @@ pub fn bake_sequence(
                 message: format!("{}: {message}", loaded.origin),
             })?;
     }
-    let sidecar =
-        !options.shadows_in_file && options.table_source().is_some() && !p.lights.is_empty();
+    let sidecar = format == super::FileFormat::Vdb
+        && !options.shadows_in_file
+        && options.table_source().is_some()
+        && !p.lights.is_empty();
     let inputs = loaded.input_files();
     for &f in &list {
         let outputs = super::bake_outputs(&pattern.path(f), sidecar);
@@ -263,7 +266,7 @@ pub fn bake_sequence(
             ..options.clone()
         };
         let baked = bake_preset(loaded, &options, &())?;
-        let written = baked.write_as(&path, sequence.format, &sequence.write, &())?;
+        let written = baked.write_as(&path, format, &sequence.write, &())?;
         bytes += written.bytes + written.sidecar_bytes.unwrap_or(0);
         made.push(baked.summary(&loaded.name, &path, &written));
         on_frame(FrameEvent::Made(frame));
