@@ -171,7 +171,7 @@ impl EmissionParams {
         key(
             "core_temperature",
             Type::Float,
-            Range::Between(0.0, MAX_TEMPERATURE as f64),
+            Range::AboveTo(0.0, MAX_TEMPERATURE as f64),
             "kelvin",
             "temperature at the flame's core over the source",
         ),
@@ -191,9 +191,20 @@ impl EmissionParams {
         ),
     ];
 
-    /// Checks every key's range.
+    /// Checks every key's range, and that the flame cools from its core to its tips (a tip
+    /// hotter than the core is no flame: its edges would outshine its heart).
     pub fn validate(&self) -> Result<(), ParamError> {
-        check_keys(self, Self::KEYS)
+        check_keys(self, Self::KEYS)?;
+        if self.tip_temperature > self.core_temperature {
+            return Err(ParamError::new(
+                "tip_temperature",
+                format!(
+                    "the tips ({} K) must be no hotter than the core (core_temperature = {} K): a flame cools from its core outwards",
+                    self.tip_temperature, self.core_temperature
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 

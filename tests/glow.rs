@@ -369,7 +369,7 @@ fn emission_integrates_exactly_through_a_slab() {
             (2.0, 2000.0),
             (0.5, 6500.0),
         ] {
-            let e = gasvdb::blackbody::radiance(kelvin, 1.0);
+            let e = gasvdb::blackbody_radiance(kelvin, 1.0);
             let length = if rho > 0.0 {
                 (1.0 - (-rho).exp()) / rho
             } else {
@@ -399,7 +399,9 @@ fn seeded_flames_stay_in_range() {
         let mut r = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
         let radius = r(0.02, 0.4);
         let height = r(0.05, 1.5);
-        let (tip, core) = (r(500.0, 3000.0), r(500.0, 6000.0));
+        // A flame cools from its core to its tips (a hotter tip is refused).
+        let core = r(500.0, 6000.0);
+        let tip = r(500.0, core.min(3000.0));
         let toml = format!(
             r#"[model.flame]
 radius = {radius}

@@ -378,7 +378,9 @@ fn messages_name_keys_and_allowed_values_not_rust_types() {
     );
     refused(
         &run_in(&d, &["bake", &f, "-q"]),
-        &["basic_gas, patchy_fog, steam, smoke_column"],
+        &[
+            "[model.basic_gas], [model.patchy_fog], [model.steam], [model.smoke_column] or [model.flame]",
+        ],
     );
     let mut bytes = BASIC.as_bytes().to_vec();
     bytes.extend_from_slice(b"# caf\xff\n");

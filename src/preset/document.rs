@@ -139,7 +139,13 @@ pub(super) fn merge(
     for o in overrides {
         for r in &o.removes {
             let path = parse_path(r).map_err(|e| (Box::new(o.clone()), e))?;
-            remove(doc.as_table_mut(), &path);
+            if !remove(doc.as_table_mut(), &path) && o.value.is_empty() && !known_key(r) {
+                // A removal of what no preset has is a misspelt key, not a no-op.
+                return Err((
+                    Box::new(o.clone()),
+                    format!("`{r}` is no preset key or section, so there is nothing to take out"),
+                ));
+            }
         }
         if o.value.is_empty() {
             // A removal sets nothing.
@@ -157,20 +163,43 @@ pub(super) fn merge(
     Ok(doc.to_string())
 }
 
-fn remove(table: &mut dyn TableLike, path: &[Segment<'_>]) {
+/// Removes `path` from `table` (a key, a section, or one element of an array or array of
+/// tables, `light[1]`); whether there was something to remove.
+fn remove(table: &mut dyn TableLike, path: &[Segment<'_>]) -> bool {
     match path {
-        [] => {}
-        [last] if last.index.is_none() => {
-            table.remove(last.name);
-        }
-        [first, rest @ ..] => {
-            if let Some(child) = table.get_mut(first.name)
-                && let Some(t) = child_table(child, first.index)
-            {
-                remove(t, rest);
+        [] => false,
+        [last] if last.index.is_none() => table.remove(last.name).is_some(),
+        [last] => {
+            let i = last.index.unwrap_or(0);
+            match table.get_mut(last.name) {
+                Some(Item::ArrayOfTables(a)) if i < a.len() => {
+                    a.remove(i);
+                    true
+                }
+                Some(Item::Value(Value::Array(a))) if i < a.len() => {
+                    a.remove(i);
+                    true
+                }
+                _ => false,
             }
         }
+        [first, rest @ ..] => match table.get_mut(first.name) {
+            Some(child) => child_table(child, first.index).is_some_and(|t| remove(t, rest)),
+            None => false,
+        },
     }
+}
+
+/// Whether `key` (indices left out) names a preset key or a section of them.
+fn known_key(key: &str) -> bool {
+    let plain = without_indices(key);
+    let plain = plain.as_str();
+    super::keys::schema().iter().any(|k| {
+        let k = k.key.replace("[]", "");
+        k == plain || k.starts_with(&format!("{plain}."))
+    }) || crate::vdf::ModelSpec::sections()
+        .iter()
+        .any(|(n, _, _)| plain == "model" || plain == format!("model.{n}"))
 }
 
 /// The table inside `item` (at `index` of an array of tables or inline tables).
@@ -230,12 +259,50 @@ fn set(table: &mut dyn TableLike, path: &[Segment<'_>], value: Value) -> Result<
     set(child, rest, value)
 }
 
-/// serde's message put in the preset's words: no Rust types, the allowed values named.
-pub(super) fn plain(message: &str) -> String {
+/// The model sections a preset may hold, as a list for messages (`basic_gas, …, flame`).
+fn model_list(or: &str) -> String {
+    let names: Vec<String> = crate::vdf::ModelSpec::sections()
+        .iter()
+        .map(|(n, _, _)| format!("[model.{n}]"))
+        .collect();
+    match names.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} {or} {last}", rest.join(", ")),
+        _ => names.join(""),
+    }
+}
+
+/// The choices of the preset key `key` (`color.index`, `light[0].type`), if it has some.
+fn choices_of(key: &str) -> Option<Vec<&'static str>> {
+    let plain = without_indices(key);
+    super::keys::schema()
+        .into_iter()
+        .find(|k| k.key.replace("[]", "") == plain)
+        .and_then(|k| k.choices)
+}
+
+/// `key` without its array indices (`light[2].type` → `light.type`).
+fn without_indices(key: &str) -> String {
+    let mut out = String::with_capacity(key.len());
+    let mut depth = 0;
+    for c in key.chars() {
+        match c {
+            '[' => depth += 1,
+            ']' => depth -= 1,
+            _ if depth == 0 => out.push(c),
+            _ => {}
+        }
+    }
+    out.trim().to_string()
+}
+
+/// serde's message for `key` (when known) put in the preset's words: no Rust types, the
+/// allowed values named.
+pub(super) fn plain(message: &str, key: Option<&str>) -> String {
     let m = message.trim();
     if m.starts_with("wanted exactly 1 element") {
         return format!(
-            "expected exactly one model table, [model.basic_gas], [model.patchy_fog], [model.steam] or [model.smoke_column]; found {}",
+            "expected exactly one model table, {}; found {}",
+            model_list("or"),
             if m.contains("more than 1") {
                 "several"
             } else {
@@ -244,7 +311,13 @@ pub(super) fn plain(message: &str) -> String {
         );
     }
     if m.starts_with("wanted string or table") {
-        return "expected a model table such as [model.steam] (one of basic_gas, patchy_fog, steam, smoke_column)".into();
+        if let Some(choices) = key.and_then(choices_of) {
+            return format!("expected one of {}", choices.join(", "));
+        }
+        if key.is_none_or(|k| k == "model" || k.starts_with("model.")) {
+            return format!("expected a model table, one of {}", model_list("or"));
+        }
+        return "expected a word (a quoted string)".into();
     }
     // `invalid type: map, expected f32` → `expected a number, found a table`.
     if let Some(rest) = m.strip_prefix("invalid type: ")

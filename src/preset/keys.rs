@@ -609,14 +609,18 @@ pub fn schema() -> Vec<KeyInfo> {
     out.extend(describe("shape", SHAPE, Some(&shape)));
     let vessel = defaults_of::<super::VesselSpec>("kind = \"disk\"", &["kind"]);
     out.extend(describe("vessel", VESSEL, Some(&vessel)));
-    let emission = toml::Value::try_from(crate::EmissionParams::default()).ok();
+    let emission = toml::Value::try_from(crate::emission::EmissionParams::default()).ok();
     out.extend(describe(
         "emission",
-        crate::EmissionParams::KEYS,
+        crate::emission::EmissionParams::KEYS,
         emission.as_ref(),
     ));
-    let color = toml::Value::try_from(crate::ColorParams::default()).ok();
-    out.extend(describe("color", crate::ColorParams::KEYS, color.as_ref()));
+    let color = toml::Value::try_from(crate::color_space::ColorParams::default()).ok();
+    out.extend(describe(
+        "color",
+        crate::color_space::ColorParams::KEYS,
+        color.as_ref(),
+    ));
     out
 }
 
@@ -827,13 +831,13 @@ mod tests {
         );
         same(
             "emission",
-            &crate::EmissionParams::default(),
-            crate::EmissionParams::KEYS,
+            &crate::emission::EmissionParams::default(),
+            crate::emission::EmissionParams::KEYS,
         );
         same(
             "color",
-            &crate::ColorParams::default(),
-            crate::ColorParams::KEYS,
+            &crate::color_space::ColorParams::default(),
+            crate::color_space::ColorParams::KEYS,
         );
         same(
             "smoke_column",

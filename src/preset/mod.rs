@@ -158,14 +158,14 @@ pub struct Preset {
     /// an `[emission]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vessel: Option<VesselSpec>,
-    /// The flame and its temperature (`[emission]`, [`crate::EmissionParams`]): the gas
+    /// The flame and its temperature (`[emission]`, [`crate::emission::EmissionParams`]): the gas
     /// glows.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub emission: Option<crate::EmissionParams>,
-    /// The colour solid space (`[color]`, [`crate::ColorParams`]): the gas's scattering
+    pub emission: Option<crate::emission::EmissionParams>,
+    /// The colour solid space (`[color]`, [`crate::color_space::ColorParams`]): the gas's scattering
     /// colour per voxel.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub color: Option<crate::ColorParams>,
+    pub color: Option<crate::color_space::ColorParams>,
 }
 
 /// Gas in motion (`[animation]`): frame `f` is at time `(f − 1) / fps`, so frame 1 is the
@@ -912,6 +912,22 @@ fn parse_merged<T: serde::de::DeserializeOwned + Serialize>(
 }
 
 /// Parses and validates one document.
+/// The sections a preset has at most one table of.
+const SINGLE_SECTIONS: [&str; 10] = [
+    "model",
+    "object",
+    "grid",
+    "animation",
+    "render",
+    "camera",
+    "shape",
+    "vessel",
+    "emission",
+    "color",
+];
+/// The sections a preset holds a list of (`[[light]]`, `[[surface]]`).
+const LIST_SECTIONS: [&str; 2] = ["light", "surface"];
+
 fn parse_document<T: serde::de::DeserializeOwned + Serialize>(
     origin: &str,
     source: &str,
@@ -932,11 +948,41 @@ fn parse_document<T: serde::de::DeserializeOwned + Serialize>(
         invalid(position, None, e.message().trim().to_string())
     })?;
     let entries = entries(&document);
+    // A section written in the other form (`[[emission]]` for the one `[emission]`, a
+    // `[light]` table for the list `[[light]]`) is said as such, before serde reads it as
+    // some field of the wrong type.
+    for (name, item) in document.as_table().iter() {
+        let is_array = item.is_array_of_tables() || item.as_array().is_some();
+        let position = document
+            .as_table()
+            .key(name)
+            .and_then(|k| k.span())
+            .map(|s| line_column(source, s.start));
+        if SINGLE_SECTIONS.contains(&name) && is_array {
+            return Err(invalid(
+                position,
+                Some(name.to_string()),
+                format!(
+                    "`[[{name}]]` is a list of tables, and a preset has one `[{name}]` table: write `[{name}]`"
+                ),
+            ));
+        }
+        if LIST_SECTIONS.contains(&name) && item.is_table() {
+            return Err(invalid(
+                position,
+                Some(name.to_string()),
+                format!(
+                    "`[{name}]` is one table, and a preset's {name}s are a list: write `[[{name}]]` for each"
+                ),
+            ));
+        }
+    }
     let mut value: T = toml::from_str(source).map_err(|e| {
         let span = e.span();
         let position = span.as_ref().map(|s| line_column(source, s.start));
         let key = span.and_then(|s| key_at(&entries, s.start));
-        invalid(position, key, plain(e.message()))
+        let message = plain(e.message(), key.as_deref());
+        invalid(position, key, message)
     })?;
     // serde reads a fixed-length array's first elements and ignores the rest: an array of
     // the document that the value read holds at another length is refused.

@@ -80,12 +80,12 @@ impl Preset {
     /// imply (a colour ramp's ends differ).
     fn validate_glow(&self) -> Result<(), Invalid> {
         if let Some(e) = &self.emission {
-            table("emission", e, crate::EmissionParams::KEYS)?;
+            table("emission", e, crate::emission::EmissionParams::KEYS)?;
             e.validate()
                 .map_err(|e| (format!("emission.{}", e.key), e.message))?;
         }
         if let Some(c) = &self.color {
-            table("color", c, crate::ColorParams::KEYS)?;
+            table("color", c, crate::color_space::ColorParams::KEYS)?;
             c.validate()
                 .map_err(|e| (format!("color.{}", e.key), e.message))?;
         }
@@ -140,7 +140,7 @@ impl Preset {
             placed.push(("model.flame", m.center != d.center, m.radius != d.radius));
         }
         if let Some(e) = &self.emission {
-            let d = crate::EmissionParams::default();
+            let d = crate::emission::EmissionParams::default();
             placed.push(("emission", e.center != d.center, e.radius != d.radius));
         }
         for (section, center, radius) in placed {
