@@ -1065,6 +1065,24 @@ fn read_tree<V: NanoValue + ReadInto>(
             "grid `{name}`: its map is not finite and invertible"
         )));
     }
+    // The map is used as 32-bit floats: a voxel size or a translation they cannot hold
+    // (1e300, 1e-300) would turn into ∞ or 0 downstream, where nothing could name it.
+    for (axis, column) in ["x", "y", "z"]
+        .iter()
+        .zip([linear.x_axis, linear.y_axis, linear.z_axis])
+    {
+        let size = column.length();
+        if !(size as f32).is_normal() || !(size as f32).recip().is_normal() {
+            return Err(NanoError::Invalid(format!(
+                "grid `{name}`: its map's voxel size along {axis} is {size:e}, which 32-bit floats cannot hold"
+            )));
+        }
+    }
+    if !translation.as_vec3().is_finite() {
+        return Err(NanoError::Invalid(format!(
+            "grid `{name}`: its map's translation {translation} is beyond 32-bit floats"
+        )));
+    }
     let transform = Transform::affine(linear, translation);
     let root_at = t
         .checked_add(b.u64(t + 24)? as usize)

@@ -45,7 +45,14 @@ fn toml_of(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     if v.is_instance_of::<PyBool>() {
         Ok(toml::Value::Boolean(v.extract()?))
     } else if v.is_instance_of::<PyInt>() {
-        Ok(toml::Value::Integer(v.extract()?))
+        // A preset's whole numbers are TOML's, 64 bits: a larger one is bad input, said as
+        // the command line says it, not Python's OverflowError.
+        v.extract().map(toml::Value::Integer).map_err(|_| {
+            error(format!(
+                "{} is beyond the 64-bit whole numbers a preset holds",
+                v.str().map(|s| s.to_string()).unwrap_or_default()
+            ))
+        })
     } else if v.is_instance_of::<PyFloat>() {
         Ok(toml::Value::Float(v.extract()?))
     } else if v.is_instance_of::<PyString>() {
@@ -80,7 +87,13 @@ fn overrides(set: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<Override>> {
             out.push(Override::removal(&key, "set"));
             continue;
         }
-        let value = toml_of(&v)?;
+        let value = toml_of(&v).map_err(|e| {
+            if e.is_instance_of::<GasvdbError>(v.py()) {
+                error(format!("set: key `{key}`: {}", e.value(v.py())))
+            } else {
+                e
+            }
+        })?;
         out.push(Override::from_caller(&key, value.to_string(), "set"));
     }
     Ok(out)

@@ -91,6 +91,15 @@ def test_arguments_are_checked_as_the_command_line_checks_them(tmp_path):
     # None in `set` removes the key: the preset's own value, not an error or a no-op.
     removed = gasvdb.bake("smoke-column", out, set={"grid.resolution": None, "grid.voxel_size": 0.05})
     assert removed["voxel_size"] == pytest.approx(0.05)
+    # None on what no preset has is a misspelt key, refused; None on a list's element
+    # takes that element out (the second of smoke-column's lights is gone).
+    with pytest.raises(gasvdb.GasvdbError, match="render.nosuch"):
+        gasvdb.bake("smoke-column", out, set={"render.nosuch": None})
+    lights = len(gasvdb.load("smoke-column")["light"])
+    assert len(gasvdb.load("smoke-column", set={"light[0]": None})["light"]) == lights - 1
+    # A whole number past 64 bits is bad input, in gasvdb's words, naming the key.
+    with pytest.raises(gasvdb.GasvdbError, match="grid.resolution.*64-bit"):
+        gasvdb.bake("smoke-column", out, set={"grid.resolution": 10**30})
     gasvdb.bake("smoke-column", out, resolution=16, threads=1, max_memory=2**31)
     assert out.exists()
 

@@ -233,6 +233,11 @@ impl RenderJob {
             &p.render,
             p.bounds().size().length(),
             voxel_size,
+            if p.grid.voxel_size.is_some() {
+                "grid.voxel_size"
+            } else {
+                "grid.resolution"
+            },
             options.shadows == ShadowMode::Traced,
         )?;
         let lights = build::lights(&p.lights);
@@ -487,6 +492,7 @@ impl RenderJob {
             &view.render,
             crate::field::DensityField::bounds(&field).size().length(),
             voxel_size,
+            "the voxel size of the file's grid",
             options.shadows == ShadowMode::Traced,
         )?;
         let how = TableBuild {
@@ -664,7 +670,7 @@ fn baked_glow(baked: &super::Baked, p: &preset::Preset, no_emission: bool) -> Op
         .map(|g| {
             let mut grid = g.grid.clone();
             grid.tree
-                .map_values_in_place(|v| v * crate::TEMPERATURE_SCALE);
+                .map_values_in_place(|v| v * crate::emission::TEMPERATURE_SCALE);
             grid
         });
     let color = baked.color.as_ref().map(|c| {
@@ -698,7 +704,7 @@ fn file_glow(
             if temperature.is_some() {
                 warnings.push(format!(
                     "{shown}: its `temperature` grid records no Blackbody Intensity: rendered at 1 (as {} K × the values, Blender's default Temperature)",
-                    crate::TEMPERATURE_SCALE
+                    crate::emission::TEMPERATURE_SCALE
                 ));
             }
             1.0

@@ -298,7 +298,8 @@ pub fn add_dense_copy(estimate: &mut Estimate, p: &Preset, gas: &GasObject, voxe
         .ceil()
         .as_uvec3()
         .saturating_add(glam::UVec3::splat(3));
-    let n = (u64::from(cells.x) * u64::from(cells.y) * u64::from(cells.z)).min(crate::field::MAX_DENSE_CELLS);
+    let n = (u64::from(cells.x) * u64::from(cells.y) * u64::from(cells.z))
+        .min(crate::field::MAX_DENSE_CELLS);
     estimate.add(
         key,
         value,
@@ -319,11 +320,14 @@ pub fn add_image(estimate: &mut Estimate, camera: &CameraSpec) {
 }
 
 /// Refuses march and shadow steps that would take more than [`MAX_SAMPLES_PER_RAY`] steps
-/// along the longest ray through the gas's box (its diagonal, `length`).
+/// along the longest ray through the gas's box (its diagonal, `length`); the default step
+/// (a voxel) is named after what sets it, `default_from` (`grid.resolution` for a preset,
+/// the file's voxel size for a file).
 pub fn check_steps(
     render: &RenderSpec,
     length: f32,
     default_step: f32,
+    default_from: &str,
     traced: bool,
 ) -> Result<(), BudgetError> {
     let step = render.step.unwrap_or(default_step);
@@ -331,7 +335,7 @@ pub fn check_steps(
         if render.step.is_some() {
             "render.step"
         } else {
-            "grid.resolution"
+            default_from
         },
         step,
     )];
