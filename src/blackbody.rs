@@ -30,7 +30,7 @@
 use glam::Vec3;
 
 /// σ of the Principled Volume's blackbody: `5.670373e-8 · 1e-6 / π`.
-pub const SIGMA: f32 = 5.670373e-8 * 1.0e-6 / std::f32::consts::PI;
+pub(crate) const SIGMA: f32 = 5.670373e-8 * 1.0e-6 / std::f32::consts::PI;
 
 /// Red: `a/T + b·T + c` per piece.
 // The fit's coefficients as Cycles writes them (nine digits, rounded to f32 as its float
@@ -119,7 +119,7 @@ const ABOVE: Vec3 = Vec3::new(0.826_295_5, 0.994_508, 1.566_307_7);
 
 /// Cycles' blackbody colour of `t` kelvin, Rec.709 linear, luminance about 1, unclamped
 /// (see the module's doc). NaN falls into the first piece, as in Cycles.
-pub fn color_rec709(t: f32) -> Vec3 {
+pub(crate) fn color_rec709(t: f32) -> Vec3 {
     if t >= 12_000.0 {
         return ABOVE;
     }

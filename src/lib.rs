@@ -45,7 +45,7 @@
 mod aabb;
 pub mod atomic_file;
 mod bake;
-pub mod blackbody;
+mod blackbody;
 mod color_space;
 mod compare;
 mod drand48;
@@ -77,6 +77,7 @@ pub mod vdf;
 
 pub use aabb::Aabb;
 pub use bake::{BakeError, BakeReport, BakeSettings, bake, bake_part, index_range};
+pub use blackbody::radiance as blackbody_radiance;
 pub use color_space::{ColorIndex, ColorParams, ColorSpace};
 pub use compare::{
     BIN, Difference, LOCAL_BIN, LocalDifference, SizeMismatch, binned, compare, difference_image,

@@ -413,7 +413,7 @@ pub const VECTOR_TYPE_VELOCITY: &str = "contravariant relative";
 /// The name of the flame grid (`[emission]`): the flame in 0–1, Mantaflow's and Blender's
 /// `flame`.
 pub const FLAME_GRID: &str = "flame";
-/// The name of the temperature grid (`[emission]`): kelvin / [`crate::TEMPERATURE_SCALE`],
+/// The name of the temperature grid (`[emission]`): kelvin / [`crate::emission::TEMPERATURE_SCALE`],
 /// Blender's `temperature`.
 pub const TEMPERATURE_GRID: &str = "temperature";
 /// The name of the colour grid (`[color]`, Vec3s): Blender's `color`.
@@ -823,7 +823,7 @@ fn placed_glow(
 }
 
 /// The `temperature` (float) and `color` (Vec3s) grids of `file`, placed as its density
-/// ([`placed_glow`]): the temperature in kelvin, clamped to 0 … [`crate::MAX_TEMPERATURE`];
+/// ([`placed_glow`]): the temperature in kelvin, clamped to 0 … [`crate::emission::MAX_TEMPERATURE`];
 /// values not finite are read as 0, with a warning into `warnings`, and so is a grid that
 /// does not match its digest ([`check_seal`]).
 pub fn read_glow(file: &VdbFile, warnings: &mut Vec<String>) -> Result<FileGlow, SchemaError> {
@@ -847,10 +847,10 @@ pub fn read_glow(file: &VdbFile, warnings: &mut Vec<String>) -> Result<FileGlow,
         let mut g = placed_glow(&t.grid, &m, &t.name, &mut bad)?;
         let k = match t.metadata.get(META_TEMPERATURE_SCALE) {
             Some(MetaValue::Float(k)) if k.is_finite() && *k > 0.0 => *k,
-            _ => crate::TEMPERATURE_SCALE,
+            _ => crate::emission::TEMPERATURE_SCALE,
         };
         g.tree
-            .map_values_in_place(|v| (v * k).clamp(0.0, crate::MAX_TEMPERATURE));
+            .map_values_in_place(|v| (v * k).clamp(0.0, crate::emission::MAX_TEMPERATURE));
         if bad > 0 {
             warnings.push(format!(
                 "grid `{}` holds {bad} values that are not finite: read as 0",

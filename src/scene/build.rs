@@ -140,7 +140,7 @@ pub fn model(p: &Preset) -> ModelSpec {
 /// The preset's `[emission]` with its source disk's `center` and `radius` taken from its
 /// `[vessel]` as the model's are ([`model`]): the flame burns over the vessel's opening.
 /// None without `[emission]`.
-pub fn emission(p: &Preset) -> Option<crate::EmissionParams> {
+pub fn emission(p: &Preset) -> Option<crate::emission::EmissionParams> {
     let mut e = p.emission.clone()?;
     if let Some((center, radius)) = vessel_source(p) {
         (e.center, e.radius) = (center, radius);

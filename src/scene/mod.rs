@@ -16,8 +16,8 @@ pub(crate) mod budget;
 pub(crate) mod build;
 
 pub use budget::{
-    BudgetError, Estimate, OtherGrids, PROCESS_BYTES, Part, add_dense_copy, add_grid, add_image, add_other_grids,
-    add_tables, check_steps,
+    BudgetError, Estimate, OtherGrids, PROCESS_BYTES, Part, add_dense_copy, add_grid, add_image,
+    add_other_grids, add_tables, check_steps,
 };
 pub use build::{
     emission, envelope, gas_object, lattice, light, lights, model, motion, noise_space, surfaces,
