@@ -1,7 +1,8 @@
 //! The README and the pages of `docs/` as a newcomer meets them: the README short, with a
 //! table of contents and no talk of issues or machines; every link resolving; every code
 //! block fenced with its language; and the README's commands run as typed: the "Try it"
-//! walkthrough and the main job. (The Blender and Python snippets of `docs/` run in
+//! walkthrough and the main job, each in a folder of its own (`snippet_folder`), never
+//! beside the user's own files. (The Blender and Python snippets of `docs/` run in
 //! `tests/interop_blender.rs` and `tests/python.rs`.)
 
 mod common;
@@ -97,8 +98,23 @@ fn readme_shell(first: &str) -> String {
         .unwrap_or_else(|| panic!("no README block starting `{first}`"))
 }
 
-/// Runs `script` with bash in the repository's root, cargo on PATH.
-fn run_in_root(script: &str) -> std::process::Output {
+/// A folder of its own for running README snippets as typed, `target/snippets/NAME-PID/`:
+/// cargo finds this repository's manifest from it as from the root, and its `target` links
+/// to the build (the README's `$PWD/target/release`), so the snippet runs as a newcomer
+/// types it while the user's own `try/` and `steam-teacup.vdb` beside the README are never
+/// touched. Only this folder is removed afterwards.
+fn snippet_folder(name: &str) -> PathBuf {
+    let dir = root()
+        .join("target/snippets")
+        .join(format!("{name}-{}", std::process::id()));
+    remove(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::os::unix::fs::symlink(root().join("target"), dir.join("target")).unwrap();
+    dir
+}
+
+/// Runs `script` with bash in `dir`, cargo on PATH.
+fn run_in(dir: &Path, script: &str) -> std::process::Output {
     let cargo = PathBuf::from(env!("CARGO"));
     let path = std::env::join_paths(
         std::iter::once(cargo.parent().unwrap().to_path_buf()).chain(std::env::split_paths(
@@ -108,26 +124,50 @@ fn run_in_root(script: &str) -> std::process::Output {
     .unwrap();
     Command::new("bash")
         .args(["-euo", "pipefail", "-c", script])
-        .current_dir(root())
+        .current_dir(dir)
         .env("PATH", path)
         .output()
         .unwrap()
 }
 
 fn remove(p: &Path) {
-    if p.is_dir() {
-        std::fs::remove_dir_all(p).unwrap();
-    } else if p.exists() {
+    if p.is_symlink() || p.is_file() {
         std::fs::remove_file(p).unwrap();
+    } else if p.is_dir() {
+        std::fs::remove_dir_all(p).unwrap();
     }
+}
+
+/// Every file under `p` (a file or a folder) with its bytes, to tell that nothing changed.
+fn snapshot(p: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    if p.is_file() {
+        out.push((p.to_path_buf(), std::fs::read(p).unwrap()));
+    } else if p.is_dir() {
+        for e in std::fs::read_dir(p).unwrap().flatten() {
+            out.extend(snapshot(&e.path()));
+        }
+    }
+    out.sort();
+    out
+}
+
+/// What the README tells a newcomer to make and keep, beside the README: the tests never
+/// touch it.
+fn users_files() -> Vec<(PathBuf, Vec<u8>)> {
+    ["try", "steam-teacup.vdb", "steam-teacup.shadows.vdb"]
+        .iter()
+        .flat_map(|f| snapshot(&root().join(f)))
+        .collect()
 }
 
 #[test]
 fn the_readme_walkthrough_runs_as_typed() {
     let block = readme_shell("cargo build --release");
-    let try_dir = root().join("try");
-    remove(&try_dir);
-    let o = run_in_root(&block);
+    let before = users_files();
+    let dir = snippet_folder("walkthrough");
+    let try_dir = dir.join("try");
+    let o = run_in(&dir, &block);
     let (out, err) = (
         String::from_utf8_lossy(&o.stdout),
         String::from_utf8_lossy(&o.stderr),
@@ -144,7 +184,11 @@ fn the_readme_walkthrough_runs_as_typed() {
         out.contains("steam-teacup"),
         "presets lists no steam-teacup: {out}"
     );
-    remove(&try_dir);
+    remove(&dir);
+    assert!(
+        before == users_files(),
+        "the user's try/ or steam-teacup.vdb changed"
+    );
 }
 
 #[test]
@@ -152,25 +196,27 @@ fn the_readme_main_job_runs_as_typed() {
     let block = readme_shell("cargo run --release -- bake");
     assert_eq!(block, "cargo run --release -- bake steam-teacup\n");
     assert!(readme_shell("bash .ci/run") == "bash .ci/run\n");
-    let outputs = ["steam-teacup.vdb", "steam-teacup.shadows.vdb"].map(|f| root().join(f));
-    outputs.iter().for_each(|p| remove(p));
-    let o = run_in_root(&block);
+    let before = users_files();
+    let dir = snippet_folder("main-job");
+    let outputs = ["steam-teacup.vdb", "steam-teacup.shadows.vdb"].map(|f| dir.join(f));
+    let o = run_in(&dir, &block);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     for p in &outputs {
         assert!(p.is_file(), "no {}", p.display());
     }
     // Read back as a user renders it: no warning (its tables pass their digests).
-    let image = std::env::temp_dir().join(format!("gasvdb-main-job-{}.exr", std::process::id()));
     let r = Command::new(env!("CARGO_BIN_EXE_gasvdb"))
-        .args(["render", "steam-teacup.vdb", "-o"])
-        .arg(&image)
+        .args(["render", "steam-teacup.vdb", "-o", "main-job.exr"])
         .args(["--width", "32", "--height", "24", "--spp", "1", "-q"])
-        .current_dir(root())
+        .current_dir(&dir)
         .output()
         .unwrap();
     let rerr = String::from_utf8_lossy(&r.stderr);
     assert!(r.status.success() && !rerr.contains("warning"), "{rerr}");
-    outputs.iter().for_each(|p| remove(p));
-    remove(&image);
+    remove(&dir);
+    assert!(
+        before == users_files(),
+        "the user's try/ or steam-teacup.vdb changed"
+    );
 }

@@ -68,6 +68,9 @@ pub enum Command {
     Render(render::RenderArgs),
     /// Print the density of a preset's gas at world points (for debugging presets).
     Sample(sample::SampleArgs),
+    /// List every preset key: its section, type, default, range, unit and meaning (the
+    /// tables every preset is checked against; Python's `gasvdb.schema()`).
+    Schema(sample::SchemaArgs),
 }
 
 /// Options of every command that writes files and prints a summary.
@@ -191,6 +194,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Presets(args) => sample::presets(&args),
         Command::Render(args) => render::run(&args),
         Command::Sample(args) => sample::sample(&args),
+        Command::Schema(args) => sample::schema(&args),
     }
 }
 

@@ -15,6 +15,61 @@ pub struct PresetsArgs {
     pub json: bool,
 }
 
+/// Options of `gasvdb schema`.
+#[derive(Debug, Args)]
+pub struct SchemaArgs {
+    /// Only the keys whose dotted name starts with this (`emission`, `model.steam`,
+    /// `light[]`).
+    pub section: Option<String>,
+    /// Print the keys as JSON, as Python's `gasvdb.schema()` returns them.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `gasvdb schema`: one line per key (key, type, default, range and unit, meaning),
+/// or the JSON list.
+pub fn schema(args: &SchemaArgs) -> Result<(), CliError> {
+    let keys: Vec<gasvdb::KeyInfo> = preset::schema()
+        .into_iter()
+        .filter(|k| args.section.as_deref().is_none_or(|s| k.key.starts_with(s)))
+        .collect();
+    if keys.is_empty() {
+        return Err(CliError::bad_input(format!(
+            "no preset key starts with `{}`: `gasvdb schema` lists them all",
+            args.section.as_deref().unwrap_or_default()
+        )));
+    }
+    if args.json {
+        let value = serde_json::to_value(&keys)
+            .map_err(|e| CliError::failure(format!("writing JSON: {e}")))?;
+        return output::json(&value);
+    }
+    let width = keys.iter().map(|k| k.key.len()).max().unwrap_or(0);
+    for k in &keys {
+        let default = k
+            .default
+            .as_ref()
+            .map(|d| format!(" = {d}"))
+            .unwrap_or_default();
+        let range = if k.range.is_empty() {
+            String::new()
+        } else {
+            format!("; {}", k.range)
+        };
+        let unit = if k.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", k.unit)
+        };
+        let optional = if k.optional { ", optional" } else { "" };
+        output::line(format!(
+            "{:width$}  {}{default}{optional}{range}{unit}: {}",
+            k.key, k.ty, k.doc
+        ))?;
+    }
+    Ok(())
+}
+
 /// Options of `gasvdb sample`.
 #[derive(Debug, Args)]
 pub struct SampleArgs {

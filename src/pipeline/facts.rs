@@ -129,7 +129,7 @@ pub fn gas_facts(grid: &VdbGrid) -> Option<GasFacts> {
         frame,
         emission: p.emission.as_ref().map(|e| EmissionFacts {
             intensity: e.intensity / scale,
-            temperature_scale: crate::TEMPERATURE_SCALE,
+            temperature_scale: crate::emission::TEMPERATURE_SCALE,
             temperature_grid: schema::TEMPERATURE_GRID,
         }),
         color: p.color.is_some(),
