@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # Renders every chapter preset at the chapter's 640×480 into docs/images/, the pictures the
 # README shows:  tools/render_figures.sh [SPP]
+# The glowing presets (fire-column, candle, coloured-fog) have their pictures from
+# tools/render_glow_figures.sh (NAME.glow.png beside Cycles' NAME.cycles.png): they are
+# left out here, so that no untracked NAME.png is left in docs/images/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 spp="${1:-4}"
@@ -8,6 +11,7 @@ cargo build --release -q
 mkdir -p docs/images
 presets=$(target/release/gasvdb presets --json | python3 -c 'import json, sys; print(" ".join(p["name"] for p in json.load(sys.stdin)))')
 for preset in $presets; do
+  case "$preset" in fire-column|candle|coloured-fog) continue ;; esac
   target/release/gasvdb render "$preset" --spp "$spp" -q -o "docs/images/$preset.png"
   echo "docs/images/$preset.png"
 done
