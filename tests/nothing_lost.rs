@@ -506,3 +506,55 @@ fn schema_lists_every_key() {
     let o = gasvdb().args(["schema", "nosuch"]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// A `.nvdb` without a checksum whose map holds a voxel size 32-bit floats cannot hold
+/// (1e-300) is refused by the reader, naming the map, not blamed on a preset key the file
+/// does not have.
+#[test]
+fn a_nanovdb_map_beyond_32_bit_floats_is_refused() {
+    let dir = temp_dir("nvdb-map");
+    let file = dir.join("x.nvdb");
+    ok(gasvdb()
+        .args([
+            "bake",
+            "basic-gas-pow1",
+            "--resolution",
+            "16",
+            "--no-shadows",
+            "-q",
+            "-o",
+        ])
+        .arg(&file));
+    let mut bytes = std::fs::read(&file).unwrap();
+    let grids = u16::from_le_bytes([bytes[12], bytes[13]]) as usize;
+    let mut at = 16;
+    for _ in 0..grids {
+        let name = u32::from_le_bytes(bytes[at + 136..at + 140].try_into().unwrap()) as usize;
+        at += 176 + name;
+    }
+    // The first grid's buffer: its checksum made NanoVDB's "none", its map's first
+    // element 1e-300.
+    bytes[at + 8..at + 16].copy_from_slice(&u64::MAX.to_le_bytes());
+    bytes[at + 296 + 88..at + 296 + 96].copy_from_slice(&1e-300f64.to_le_bytes());
+    std::fs::write(&file, &bytes).unwrap();
+    for args in [
+        &["info"][..],
+        &[
+            "render", "--width", "8", "--height", "6", "--spp", "1", "-q", "-o", "r.exr",
+        ][..],
+    ] {
+        let o = gasvdb()
+            .args(args)
+            .arg(&file)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        let said = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {said}");
+        assert!(
+            said.contains("32-bit floats") && !said.contains("grid.resolution"),
+            "{args:?}: {said}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
