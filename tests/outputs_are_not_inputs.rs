@@ -171,7 +171,7 @@ fn cases() -> Vec<Case> {
 }
 
 /// Commands that write no file: left out of the table on purpose.
-const WRITES_NOTHING: &[&str] = &["info", "presets", "sample", "help"];
+const WRITES_NOTHING: &[&str] = &["info", "presets", "sample", "schema", "help"];
 
 /// The commands a `--help` lists.
 fn commands(args: &[&str]) -> Vec<String> {
