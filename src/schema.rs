@@ -31,7 +31,7 @@
 //! | | `gasvdb:value` | what the values mean ([`VALUE_MEANING`]) |
 //! | | `gasvdb:bake_id` | the bake of the density the table was built from |
 //! | | `gasvdb:table_digest` | a digest of the table as stored (light, placement, dims, values), checked on reading |
-//! | | `gasvdb:digest` | a digest of the grid as stored (values, transform, every other `gasvdb:` key), checked on reading: a mismatch is a warning (a part's: refused by the merge) |
+//! | every grid (density, `vel`, `flame`, `temperature`, `color`) | `gasvdb:digest` | a digest of the grid as stored (values, transform, every other `gasvdb:` key), checked on reading: a mismatch is a warning (a part's: refused by the merge) |
 //! | `density` of a part | `gasvdb:part_digest` | a digest of the part's leaves and tiles, checked by the merge |
 //!
 //! Reading checks what it reads: a shadow grid is used only when its light, dims,
@@ -552,7 +552,7 @@ pub fn add_frame_metadata(m: &mut Metadata, frame: u32, time: f32, fps: f32) {
 /// The `vel` grid of a frame: on the density's active voxels and tiles (same transform),
 /// `velocity(point)`, the velocity in file units per second at which the gas's features
 /// move at that point of the stored grid's frame (`up` is recorded: a Z-up grid's frame has
-/// (x, −z, y) for the scene's (x, y, z)).
+/// (x, −z, y) for the scene's (x, y, z)), sealed with its digest as every grid gasvdb writes.
 pub fn velocity_grid(
     density: &VdbGrid,
     velocity: &dyn Fn(glam::Vec3) -> glam::Vec3,
@@ -577,7 +577,7 @@ pub fn velocity_grid(
     m.insert(META_UP, MetaValue::String(up.name().into()));
     m.insert(META_FRAME, MetaValue::Int32(frame as i32));
     m.insert(META_TIME, MetaValue::Float(time));
-    VdbGrid {
+    let mut g = VdbGrid {
         name: VELOCITY_GRID.into(),
         metadata: m,
         grid: Grid {
@@ -585,7 +585,9 @@ pub fn velocity_grid(
             transform: density.grid.transform,
         },
         storage: density.storage,
-    }
+    };
+    seal(&mut g);
+    g
 }
 
 /// A shadow table as the named grid `shadow.<light>`, with the metadata that records the

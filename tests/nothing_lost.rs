@@ -110,6 +110,30 @@ fn a_damaged_glow_or_colour_grid_is_said_by_render_info_and_export() {
             }
         }
         let intact = render(&file, &dir.join("intact.exr"));
+        // A frame's `vel` is sealed too.
+        let frame = dir.join(format!("{preset}.####.vdb"));
+        ok(gasvdb()
+            .args([
+                "bake",
+                preset,
+                "--resolution",
+                "32",
+                "--frames",
+                "2-2",
+                "--no-shadows",
+                "-q",
+                "-o",
+            ])
+            .arg(&frame));
+        let read = vdb::read_file(&dir.join(format!("{preset}.0002.vdb"))).unwrap();
+        let vel = read
+            .grids
+            .iter()
+            .find_map(|g| g.vector.as_ref().filter(|v| v.name == "vel"));
+        assert!(
+            vel.is_some_and(|v| v.metadata.get(gasvdb::schema::META_DIGEST).is_some()),
+            "{preset}: the frame's vel has no digest"
+        );
         assert!(!intact.contains("digest"), "{preset}: {intact}");
         flip_a_bit(&file, grid);
         let said = render(&file, &dir.join("damaged.exr"));

@@ -46,7 +46,7 @@ const SMALL: &[(&str, u64)] = &[
     ("basic-gas-sine.vdb", 0x8b53a1735272ca54),
     ("patchy-fog.shadows.vdb", 0x3d77f48d86e4fa26),
     ("patchy-fog.vdb", 0xeb1b7de5f84999a4),
-    ("smoke-column.0007.vdb", 0xf999d6c477b626d0),
+    ("smoke-column.0007.vdb", 0x625bdcb18ece6a94),
     ("smoke-column.shadows.vdb", 0x8f3fa40c5e227226),
     ("smoke-column.vdb", 0xfb6ef4e5380a5623),
     ("steam-plain.shadows.vdb", 0xb04caa8cc8052b44),
@@ -54,7 +54,7 @@ const SMALL: &[(&str, u64)] = &[
     ("steam-spherical.shadows.vdb", 0x65b837977937db67),
     ("steam-spherical.vdb", 0xa77ab6506910e41f),
     ("steam-teacup.0004.shadows.vdb", 0x4b2c2bfccf300954),
-    ("steam-teacup.0004.vdb", 0xcf68b70cb2be6f0b),
+    ("steam-teacup.0004.vdb", 0x7623077ed1041d36),
     ("steam-teacup.shadows.vdb", 0x6088cb96ce0d5dfb),
     ("steam-teacup.vdb", 0x822d2da25611ebde),
 ];
@@ -175,13 +175,13 @@ fn every_preset_of_before_bakes_byte_for_byte_as_before() {
 /// (1f96644). A change that moves a byte of these (the flame, its temperature, the colour,
 /// the soot or their tables) must say why and record them anew.
 const GLOWING: &[(&str, u64)] = &[
-    ("candle.0003.vdb", 0x249c12adb27e0444),
+    ("candle.0003.vdb", 0x390c7eebf5752c16),
     ("candle.shadows.vdb", 0x65b936f4bb77832b),
     ("candle.vdb", 0x8318ec3f0d538e69),
-    ("coloured-fog.0003.vdb", 0x808064759ace2571),
+    ("coloured-fog.0003.vdb", 0x66816565758589e0),
     ("coloured-fog.shadows.vdb", 0xf6c5d9949a4062c3),
     ("coloured-fog.vdb", 0x6ff546ad7bf00267),
-    ("fire-column.0003.vdb", 0x46a46bdc796ee690),
+    ("fire-column.0003.vdb", 0xf6441f9346b363d1),
     ("fire-column.shadows.vdb", 0x5bd35fbcf91d2c8d),
     ("fire-column.vdb", 0x2c9c8ed042539308),
 ];
