@@ -9,16 +9,17 @@ use std::process::Command;
 
 use common::{Tool, interop_main, root};
 
-/// Builds the wheel into `target/test-wheels`, installs it and runs pytest.
+/// Builds the wheel into `target/test-wheels`, installs it into the venv with pytest
+/// (`Tool::Wheel`) and runs pytest.
 fn the_python_package_passes_its_tests() {
     let py = Tool::Wheel.path();
-    let out = root().join("target/test-wheels");
-    let o = Command::new("bash")
-        .arg(root().join("tools/python/build_wheel.sh"))
-        .arg(&out)
-        .env("GASVDB_WHEEL_PYTHON", &py)
+    // Built as docs/python.md builds it, in the environment of a fresh home (as every wheel
+    // build of the tests is: one build, shared, `common::in_fresh_home`).
+    let home = common::temp_dir("wheel-home");
+    let o = common::in_fresh_home(&home, "tools/python/build_wheel.sh target/test-wheels")
         .output()
         .unwrap();
+    std::fs::remove_dir_all(&home).ok();
     assert!(
         o.status.success(),
         "build_wheel.sh: {}",
@@ -87,10 +88,65 @@ fn the_python_package_passes_its_tests() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// docs/python.md's install, as typed by a newcomer on a Debian without python3-venv: an
+/// empty HOME, a plain PATH, no venv made beforehand (`common::in_fresh_home`). The wheel is
+/// built (its tools in target/venv-build, made if missing), a venv made and the wheel
+/// installed in it, and the page's Python snippet then runs in that venv, in a folder of its
+/// own. Nothing is written into the repository's folder but `target/`.
+fn the_install_runs_as_typed_in_a_fresh_home() {
+    let dir = common::temp_dir("python-install");
+    let home = dir.join("home");
+    std::fs::create_dir_all(&home).unwrap();
+    let block = common::readme_block("wheel=\"$(tools/python/build_wheel.sh)\"");
+    let before = common::root_entries();
+    let o = common::in_fresh_home(&home, &block).output().unwrap();
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "{block}\n{out}\n{err}");
+    assert!(out.contains("steam-teacup"), "gasvdb.presets(): {out}");
+    assert!(
+        err.contains("no ensurepip"),
+        "the venv was not made the way of a Debian without python3-venv: {err}"
+    );
+    assert_eq!(
+        before,
+        common::root_entries(),
+        "the install wrote beside the README"
+    );
+    let py = home.join("gasvdb-env/bin/python");
+    let work = dir.join("work");
+    std::fs::create_dir_all(&work).unwrap();
+    let snippet = common::readme_block("import gasvdb");
+    std::fs::write(work.join("snippet.py"), &snippet).unwrap();
+    let o = Command::new(&py)
+        .arg("snippet.py")
+        .current_dir(&work)
+        .env("HOME", &home)
+        .env_remove("GASVDB")
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "the page's snippet in the fresh venv:\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(work.join("smoke.vdb").is_file());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 fn main() -> std::process::ExitCode {
-    interop_main(&[(
-        "the_python_package_passes_its_tests",
-        &[Tool::Wheel],
-        the_python_package_passes_its_tests,
-    )])
+    interop_main(&[
+        (
+            "the_python_package_passes_its_tests",
+            &[Tool::Wheel],
+            the_python_package_passes_its_tests,
+        ),
+        (
+            "the_install_runs_as_typed_in_a_fresh_home",
+            &[Tool::Wheel],
+            the_install_runs_as_typed_in_a_fresh_home,
+        ),
+    ])
 }

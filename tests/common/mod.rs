@@ -422,8 +422,8 @@ pub fn silhouettes(a: &gasvdb::render::Image, b: &gasvdb::render::Image) -> (usi
     (ma.iter().filter(|m| **m).count(), differ, off)
 }
 
-/// The code block of the README or of a page of `docs/` whose first line starts with
-/// `first`, as a user copies it: a fenced block's lines, or an indented block de-indented.
+/// The first code block of the README or of a page of `docs/` whose text starts with
+/// `first` (a line, or more), as a user copies it: a fenced block's lines, or an indented block de-indented.
 #[allow(dead_code)]
 pub fn readme_block(first: &str) -> String {
     let mut files = vec![root().join("README.md")];
@@ -431,7 +431,7 @@ pub fn readme_block(first: &str) -> String {
     for f in &files {
         let text = std::fs::read_to_string(f).unwrap();
         for block in code_blocks(&text) {
-            if block.lines().next().is_some_and(|l| l.starts_with(first)) {
+            if block.starts_with(first) {
                 return block;
             }
         }
@@ -542,4 +542,80 @@ pub fn wait_limited(
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
+}
+
+/// A command as a newcomer's shell runs it: HOME an empty folder of its own, PATH the plain
+/// system one with rustup's `CARGO_HOME/bin` first, as rustup's installer sets it (rustup
+/// and cargo keep their real homes, as a user who installed Rust has them), none of the
+/// tests' GASVDB_* variables, and Debian's Python without `ensurepip` (python3-venv not
+/// installed: GASVDB_VENV_WITHOUT_ENSUREPIP=1, which tools/python/make_venv.sh honours), in
+/// the repository's folder. Only the build caches are the real ones (XDG_CACHE_HOME, where
+/// cargo-zigbuild keeps the linker wrappers whose paths are in the wheel build's flags): with
+/// a cache of their own every such test would rebuild the wheel from scratch, to the same
+/// result.
+pub fn in_fresh_home(home: &Path, script: &str) -> Command {
+    let real_home = std::env::var("HOME").unwrap_or_default();
+    let cargo_home = std::env::var("CARGO_HOME").unwrap_or(format!("{real_home}/.cargo"));
+    let path = format!("{cargo_home}/bin:/usr/local/bin:/usr/bin:/bin");
+    let mut c = Command::new("bash");
+    c.args(["-euo", "pipefail", "-c", script])
+        .current_dir(root())
+        .env("HOME", home)
+        .env("PATH", path)
+        .env(
+            "RUSTUP_HOME",
+            std::env::var("RUSTUP_HOME").unwrap_or(format!("{real_home}/.rustup")),
+        )
+        .env("CARGO_HOME", &cargo_home)
+        .env(
+            "XDG_CACHE_HOME",
+            std::env::var("XDG_CACHE_HOME").unwrap_or(format!("{real_home}/.cache")),
+        )
+        .env("GASVDB_VENV_WITHOUT_ENSUREPIP", "1");
+    for (k, _) in std::env::vars_os() {
+        if k.to_string_lossy().starts_with("GASVDB") && k != "GASVDB_VENV_WITHOUT_ENSUREPIP" {
+            c.env_remove(k);
+        }
+    }
+    c
+}
+
+/// The top-level entries of the repository's folder (to tell that a test wrote none).
+pub fn root_entries() -> std::collections::BTreeSet<String> {
+    std::fs::read_dir(root())
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect()
+}
+
+/// Runs gasvdb with `args` in `dir` under an address-space limit of `memory` bytes
+/// (`prlimit`, where it exists), killed by a watchdog after `watchdog` (a hang guard, not a
+/// timing); panics when it hangs.
+pub fn gasvdb_limited(
+    dir: &Path,
+    args: &[&str],
+    memory: u64,
+    watchdog: std::time::Duration,
+) -> std::process::Output {
+    use std::process::Stdio;
+    let bin = env!("CARGO_BIN_EXE_gasvdb");
+    let mut cmd = if Path::new("/usr/bin/prlimit").exists() {
+        let mut c = Command::new("/usr/bin/prlimit");
+        c.arg(format!("--as={memory}")).arg(bin);
+        c
+    } else {
+        Command::new(bin)
+    };
+    let mut child = cmd
+        .args(args)
+        .current_dir(dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("gasvdb runs");
+    let status = wait_limited(&mut child, watchdog);
+    let output = child.wait_with_output().expect("gasvdb's output");
+    assert!(status.is_some(), "gasvdb {args:?} hung past the watchdog");
+    output
 }
