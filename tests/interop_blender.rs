@@ -767,13 +767,80 @@ fn the_gas_object_takes_its_shape_path_and_vessel_from_objects() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// docs/blender.md's install, as typed by a newcomer: an empty HOME and a plain PATH, no
+/// venv made beforehand (`common::in_fresh_home`): the shell block builds the extension zip
+/// (the wheel's tools in target/venv-build, made if missing), and the Python block, run in
+/// Blender from the repository's folder, installs and enables it and saves the preferences.
+/// A second Blender started with that HOME has the extension enabled and adds a gas with it.
+fn the_install_runs_as_typed_in_a_fresh_home() {
+    let py = bpy();
+    let dir = temp_dir("blender-install");
+    let home = dir.join("home");
+    std::fs::create_dir_all(&home).unwrap();
+    let before = common::root_entries();
+    let build = common::readme_block("tools/blender/build_extension.sh");
+    let o = common::in_fresh_home(&home, &build).output().unwrap();
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "{build}\n{out}\n{err}");
+    assert!(
+        out.trim().ends_with("target/gasvdb-extension.zip"),
+        "{out}\n{err}"
+    );
+    let install = common::readme_block("import bpy, os\nbpy.ops.extensions.package_install_files");
+    let snippet = dir.join("install.py");
+    std::fs::write(&snippet, &install).unwrap();
+    let o = Command::new(&py)
+        .arg(&snippet)
+        .current_dir(root())
+        .env("HOME", &home)
+        .env("PATH", "/usr/bin:/bin")
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{install}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let check = r#"
+import bpy
+bpy.ops.wm.read_userpref()   # what Blender does when it starts (the bpy module does not)
+enabled = [a.module for a in bpy.context.preferences.addons]
+assert "bl_ext.user_default.gasvdb" in enabled, enabled
+assert bpy.ops.gasvdb.add_gas(preset="steam-teacup") == {"FINISHED"}
+gas = bpy.context.active_object
+print("GASVDB_JSON", '{"gas": "%s", "preset": "%s"}' % (gas.name, gas.gasvdb.preset))
+"#;
+    let o = Command::new(&py)
+        .args(["-c", check])
+        .current_dir(&dir)
+        .env("HOME", &home)
+        .env("PATH", "/usr/bin:/bin")
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && out.contains("steam-teacup"),
+        "a second Blender of that HOME:\n{out}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(
+        before,
+        common::root_entries(),
+        "the install wrote beside the README"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// The README's Blender snippet, as typed, in a fresh Blender with the extension installed
 /// offline: it runs without an error, saves its .blend and bakes its 12 frames beside it.
 fn the_readme_blender_snippet_runs_as_typed() {
     let py = bpy();
     let dir = temp_dir("readme-blender");
     let zip = extension_zip(&dir);
-    let snippet = common::readme_block("import bpy");
+    let snippet = common::readme_block("import bpy, os\nbpy.ops.gasvdb.add_gas");
     let file = dir.join("snippet.py");
     std::fs::write(&file, &snippet).unwrap();
     let work = dir.join("work");
@@ -1399,11 +1466,15 @@ fn in_fresh_blender(
 fn extension_zip(dir: &std::path::Path) -> std::path::PathBuf {
     static BUILT: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
     let built = BUILT.get_or_init(|| {
+        // Built as docs/blender.md builds it, in the environment of a fresh home (as every
+        // wheel build of the tests is: one build, shared, `common::in_fresh_home`).
         let zip = root().join("target/test-extension/gasvdb-extension.zip");
-        let out = run(Command::new("bash")
-            .arg(root().join("tools/blender/build_extension.sh"))
-            .arg(&zip)
-            .env("GASVDB_WHEEL_PYTHON", Tool::Wheel.path()));
+        let home = common::temp_dir("extension-home");
+        let out = run(&mut common::in_fresh_home(
+            &home,
+            "tools/blender/build_extension.sh target/test-extension/gasvdb-extension.zip",
+        ));
+        std::fs::remove_dir_all(&home).ok();
         assert!(out.trim().ends_with("gasvdb-extension.zip"), "{out}");
         zip
     });
@@ -1619,6 +1690,11 @@ fn main() -> std::process::ExitCode {
             "the_usd_stage_imports_at_gasvdbs_brightness",
             &[Tool::Bpy, Tool::Wheel],
             the_usd_stage_imports_at_gasvdbs_brightness,
+        ),
+        (
+            "the_install_runs_as_typed_in_a_fresh_home",
+            &[Tool::Bpy],
+            the_install_runs_as_typed_in_a_fresh_home,
         ),
         (
             "the_readme_blender_snippet_runs_as_typed",
