@@ -10,7 +10,7 @@ mod common;
 use std::io::Write;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use gasvdb::Drand48;
 use gasvdb::preset::{self, EMBEDDED, Override};
@@ -24,32 +24,7 @@ fn scratch(name: &str) -> common::Scratch {
 
 /// Runs gasvdb with `args` in `dir`, limited in memory, killed by the watchdog.
 fn run_in(dir: &Path, args: &[&str]) -> Output {
-    let bin = env!("CARGO_BIN_EXE_gasvdb");
-    let mut cmd = if Path::new("/usr/bin/prlimit").exists() {
-        let mut c = Command::new("/usr/bin/prlimit");
-        c.arg(format!("--as={MEMORY_LIMIT}")).arg(bin);
-        c
-    } else {
-        Command::new(bin)
-    };
-    let mut child = cmd
-        .args(args)
-        .current_dir(dir)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("gasvdb runs");
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if start.elapsed() > WATCHDOG {
-            let _ = child.kill();
-            panic!("gasvdb {args:?} hung past the watchdog");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    common::gasvdb_limited(dir, args, MEMORY_LIMIT, WATCHDOG)
 }
 
 fn stderr(o: &Output) -> String {

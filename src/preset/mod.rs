@@ -945,7 +945,22 @@ fn parse_document<T: serde::de::DeserializeOwned + Serialize>(
     // Syntax first: the span index below needs a well-formed document.
     let document = toml_edit::Document::parse(source).map_err(|e| {
         let position = e.span().map(|s| line_column(source, s.start));
-        invalid(position, None, e.message().trim().to_string())
+        let message = e.message().trim().to_string();
+        // A key given twice: the parser's span covers it, so the message names it.
+        let twice = e
+            .span()
+            .filter(|_| message == "duplicate key")
+            .and_then(|s| source.get(s))
+            .map(|k| k.trim().trim_matches('"').to_string())
+            .filter(|k| !k.is_empty() && !k.contains('\n'));
+        match twice {
+            Some(k) => invalid(
+                position,
+                Some(k.clone()),
+                "given twice in its table: keep one".to_string(),
+            ),
+            None => invalid(position, None, message),
+        }
     })?;
     let entries = entries(&document);
     // A section written in the other form (`[[emission]]` for the one `[emission]`, a

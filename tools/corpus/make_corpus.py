@@ -164,5 +164,49 @@ def main():
     case("merge-damaged-key", "merge {in}/part1.vdb {in}/part2.vdb -o {out}/m.vdb", 2,
          "does not match the digest", {"part1.vdb": damaged, "part2.vdb": parts[1]})
 
+    # Issue 42's findings. A key given twice (once: "duplicate key", the key not named).
+    case("preset-duplicate-key", "bake {in}/p.toml -o {out}/p.vdb", 2, "key `radius`: given twice",
+         {"p.toml": "[model.flame]\n[emission]\nradius = 0.1\nradius = 0.2\n[object]\n"
+                    "bounds_min = [-1, 0, -1]\nbounds_max = [1, 2, 1]\n[grid]\nresolution = 16\n"})
+    # A wrong-typed colour index (once: "expected a model table such as [model.steam]").
+    case("color-index-wrong-type", "bake {in}/p.toml -o {out}/p.vdb", 2,
+         "key `color.index`: expected one of turbulence, height, density",
+         {"p.toml": "[model.patchy_fog]\n[color]\nindex = 3\n[object]\nbounds_min = [-1, 0, -1]\n"
+                    "bounds_max = [1, 1, 1]\n[grid]\nresolution = 16\n"})
+    # `[[emission]]` for the one `[emission]` (once: "expected an array of 3").
+    case("emission-as-a-list", "bake {in}/p.toml -o {out}/p.vdb", 2, "write `[emission]`",
+         {"p.toml": "[model.flame]\n[[emission]]\nradius = 0.1\n[object]\nbounds_min = [-1, 0, -1]\n"
+                    "bounds_max = [1, 2, 1]\n[grid]\nresolution = 16\n"})
+    # A tip hotter than the core (once: accepted without a word).
+    case("emission-tip-hotter-than-core", "bake {in}/p.toml -o {out}/p.vdb", 2, "tip_temperature",
+         {"p.toml": "[model.flame]\n[emission]\ncore_temperature = 1000.0\ntip_temperature = 2000.0\n"
+                    "[object]\nbounds_min = [-1, 0, -1]\nbounds_max = [1, 2, 1]\n[grid]\nresolution = 16\n"})
+    # A fire whose temperature grid has one value's bit flipped (once: a darker render, rc 0,
+    # no word): the flip is made in a value of the grid's data, found as for the density.
+    fire = bytearray(baked("fire-column", "--resolution", "24", "--no-shadows", "--compression", "none"))
+    needle = len(b"temperature").to_bytes(4, "little") + b"temperature"
+    at = next(i for i in range(len(fire)) if fire.startswith(needle, i)
+              and fire[i + len(needle) + 4:i + len(needle) + 9] == b"Tree_")
+    p = at + len(needle)
+    for _ in range(2):
+        p += 4 + int.from_bytes(fire[p:p + 4], "little")
+    end = int.from_bytes(fire[p + 16:p + 24], "little")
+    at = end - 2048
+    while True:
+        flipped = bytearray(fire)
+        flipped[at] ^= 0x10
+        with open(probe, "wb") as f:
+            f.write(flipped)
+        r = subprocess.run([GASVDB, "render", probe, "-o", os.path.join(ROOT, ".probe.png"), "-q",
+                            "--width", "16", "--height", "12"], capture_output=True, text=True)
+        if r.returncode == 0 and "temperature" in r.stderr and "digest" in r.stderr:
+            break
+        at += 1
+    for f in (probe, os.path.join(ROOT, ".probe.png")):
+        if os.path.exists(f):
+            os.remove(f)
+    case("glow-flipped-temperature", "render {in}/fire.vdb -o {out}/f.png --width 16 --height 12", 0,
+         "temperature", {"fire.vdb": bytes(flipped)})
+
 
 main()
