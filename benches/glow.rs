@@ -11,7 +11,13 @@
 use std::time::Instant;
 
 use gasvdb::pipeline::{self, BakeOptions, GridSet};
-use gasvdb::{RenderJob, RenderOptions, load_preset};
+use gasvdb::{Override, RenderJob, RenderOptions, load_preset_with};
+
+/// `GASVDB_BENCH_QUICK=1`: every step at toy sizes, for the test that runs the benchmarks'
+/// commands as docs/benchmarks.md types them (tests/snippets.rs); the figures then mean nothing.
+fn quick() -> bool {
+    std::env::var("GASVDB_BENCH_QUICK").is_ok_and(|v| v == "1")
+}
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -19,12 +25,24 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
+    let rounds = if quick() { 1 } else { 3 };
     for preset in ["fire-column", "candle", "coloured-fog"] {
-        let loaded = load_preset(preset).expect("embedded preset");
+        let small: Vec<Override> = if quick() {
+            [
+                ("grid.resolution", "32"),
+                ("camera.width", "24"),
+                ("camera.height", "32"),
+            ]
+            .map(|(k, v)| Override::new(k, v, "quick"))
+            .to_vec()
+        } else {
+            Vec::new()
+        };
+        let loaded = load_preset_with(preset, &small).expect("embedded preset");
         let frame = loaded.preset.emission.as_ref().map(|_| 6);
         let density_only = GridSet::parse(&["density"]).expect("names");
         let (mut all, mut alone) = (Vec::new(), Vec::new());
-        for _ in 0..3 {
+        for _ in 0..rounds {
             for (grids, times) in [(GridSet::ALL, &mut all), (density_only, &mut alone)] {
                 let options = BakeOptions {
                     shadows: None,
@@ -47,10 +65,11 @@ fn main() {
             let options = RenderOptions {
                 frame,
                 no_emission,
+                overrides: small.clone(),
                 ..RenderOptions::default()
             };
             let job = RenderJob::from_input(preset, &options).expect("job");
-            for _ in 0..3 {
+            for _ in 0..rounds {
                 let start = Instant::now();
                 job.render(&());
                 let t = start.elapsed().as_secs_f64();

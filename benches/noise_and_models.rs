@@ -91,5 +91,27 @@ fn model_benches(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, noise_benches, model_benches);
+/// `GASVDB_BENCH_QUICK=1`: every step at toy sizes, for the test that runs the benchmarks'
+/// commands as docs/benchmarks.md types them (tests/snippets.rs); the figures then mean nothing.
+fn quick() -> bool {
+    std::env::var("GASVDB_BENCH_QUICK").is_ok_and(|v| v == "1")
+}
+
+/// Criterion's defaults, or a glance when quick.
+fn config() -> Criterion {
+    if quick() {
+        Criterion::default()
+            .sample_size(10)
+            .warm_up_time(std::time::Duration::from_millis(1))
+            .measurement_time(std::time::Duration::from_millis(10))
+    } else {
+        Criterion::default()
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = noise_benches, model_benches
+}
 criterion_main!(benches);

@@ -13,8 +13,16 @@ use gasvdb::noise::{Simd, force_simd};
 use gasvdb::pipeline::{self, BakeOptions};
 use gasvdb::preset::{self, Override};
 
-const N: usize = 256;
-const RUNS: usize = 5;
+/// The block's side (256), and the runs of each rate (5); fewer when quick.
+fn sizes() -> (usize, usize) {
+    if quick() { (32, 1) } else { (256, 5) }
+}
+
+/// `GASVDB_BENCH_QUICK=1`: every step at toy sizes, for the test that runs the benchmarks'
+/// commands as docs/benchmarks.md types them (tests/snippets.rs); the figures then mean nothing.
+fn quick() -> bool {
+    std::env::var("GASVDB_BENCH_QUICK").is_ok_and(|v| v == "1")
+}
 
 /// The benchmark cube (`tools/bench/speed.sh` bakes and renders it too).
 const CUBE: &str = include_str!("../tools/bench/cube.toml");
@@ -22,7 +30,7 @@ const CUBE: &str = include_str!("../tools/bench/cube.toml");
 /// The best rate of `runs` runs of `f`, which returns the voxels it made and the seconds
 /// they took.
 fn best(mut f: impl FnMut() -> (u64, f64)) -> f64 {
-    (0..RUNS)
+    (0..sizes().1)
         .map(|_| {
             let (voxels, seconds) = f();
             voxels as f64 / seconds / 1e6
@@ -31,9 +39,10 @@ fn best(mut f: impl FnMut() -> (u64, f64)) -> f64 {
 }
 
 fn main() {
+    let n = sizes().0;
     let simdnoise = best(|| {
         let start = Instant::now();
-        let (values, _, _) = simdnoise::NoiseBuilder::fbm_3d(N, N, N)
+        let (values, _, _) = simdnoise::NoiseBuilder::fbm_3d(n, n, n)
             .with_octaves(7)
             .with_freq(0.02)
             .generate();
@@ -46,7 +55,7 @@ fn main() {
     std::fs::create_dir_all(&dir).expect("temporary folder");
     let path = dir.join("cube.toml");
     std::fs::write(&path, CUBE).expect("cube preset");
-    let resolution = Override::new("grid.resolution", N.to_string(), "benches/peer_noise.rs");
+    let resolution = Override::new("grid.resolution", n.to_string(), "benches/peer_noise.rs");
     let loaded =
         preset::load_with(path.to_str().expect("utf-8 path"), &[resolution]).expect("cube preset");
     let options = BakeOptions {

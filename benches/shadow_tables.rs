@@ -21,6 +21,12 @@ use rayon::prelude::*;
 const MARCH_SAMPLE: usize = 100_000;
 const ACCURACY_POINTS: usize = 2000;
 
+/// `GASVDB_BENCH_QUICK=1`: every step at toy sizes, for the test that runs the benchmarks'
+/// commands as docs/benchmarks.md types them (tests/snippets.rs); the figures then mean nothing.
+fn quick() -> bool {
+    std::env::var("GASVDB_BENCH_QUICK").is_ok_and(|v| v == "1")
+}
+
 fn points(seed: i64, n: usize, lo: Vec3, size: Vec3) -> Vec<Vec3> {
     let mut r = Drand48::seeded(seed);
     (0..n)
@@ -36,12 +42,20 @@ fn points(seed: i64, n: usize, lo: Vec3, size: Vec3) -> Vec<Vec3> {
 }
 
 fn main() {
+    let (march_sample, accuracy_points) = if quick() {
+        (1000, 100)
+    } else {
+        (MARCH_SAMPLE, ACCURACY_POINTS)
+    };
+    let resolutions: &[u32] = if quick() { &[16] } else { &[32, 64, 128, 256] };
     println!(
         "{:<13} {:<5} {:>5} {:>10} {:>14} {:>8} {:>11} {:>11}",
         "preset", "light", "res", "table_s", "marches_s", "ratio", "mean_err", "max_err"
     );
     for name in ["smoke-column", "steam-teacup"] {
-        let loaded = preset::load(name).expect("embedded preset");
+        let small = [preset::Override::new("grid.resolution", "32", "quick")];
+        let loaded = preset::load_with(name, if quick() { &small[..] } else { &[] })
+            .expect("embedded preset");
         let baked = pipeline::bake_preset(&loaded, &BakeOptions::default(), &()).expect("bake");
         let grid = &baked.density.grid;
         let field = GridField::new(grid);
@@ -54,8 +68,8 @@ fn main() {
             },
             intensity: Vec3::ONE,
         };
-        let sample = points(1, MARCH_SAMPLE, b.min, b.size());
-        let check = points(2, ACCURACY_POINTS, b.min, b.size());
+        let sample = points(1, march_sample, b.min, b.size());
+        let check = points(2, accuracy_points, b.min, b.size());
         for light in [sun, bulb] {
             // Fine marches as the reference for accuracy.
             let reference: Vec<f32> = check
@@ -78,9 +92,9 @@ fn main() {
                     },
                 )
                 .sum();
-            let per_march = t0.elapsed().as_secs_f64() / MARCH_SAMPLE as f64;
+            let per_march = t0.elapsed().as_secs_f64() / march_sample as f64;
             std::hint::black_box(sum);
-            for res in [32u32, 64, 128, 256] {
+            for &res in resolutions {
                 let t0 = Instant::now();
                 let table =
                     ShadowTable::build(&field, &light, &TableBuild::fixed(res, ShadowSource::Grid));
@@ -101,13 +115,13 @@ fn main() {
                     table_s,
                     marches_s,
                     marches_s / table_s,
-                    sum / ACCURACY_POINTS as f32,
+                    sum / accuracy_points as f32,
                     worst
                 );
             }
         }
     }
     println!(
-        "* {MARCH_SAMPLE} marches timed, scaled to res³ points; errors against marches at 1/8 voxel from {ACCURACY_POINTS} random points in the density's bounds"
+        "* {march_sample} marches timed, scaled to res³ points; errors against marches at 1/8 voxel from {accuracy_points} random points in the density's bounds"
     );
 }

@@ -3,8 +3,8 @@
 # Cycles on the same camera, lights and medium (single scattering, gas only: no ambient
 # term, no background, no surfaces), optionally with OpenVDB's vdb_render, and prints one
 # table: each renderer's time and threads, and each pair's RMSE, PSNR and mean ratio, plain
-# and 4×4-binned. Images and difference images go into OUT_DIR (default
-# crosscheck/PRESET); --update-docs also copies the PNGs into docs/images/crosscheck/PRESET.
+# and 4×4-binned. Images and difference images go into OUT_DIR (default crosscheck/PRESET,
+# in the folder it is run in); --update-docs also copies the PNGs into docs/images/crosscheck/PRESET.
 #
 #   tools/crosscheck.sh PRESET [--size WxH] [--spp N] [--ref-spp N] [--out DIR] [--vdb-render] [--shadows table|traced] [--surfaces] [--update-docs]
 #
@@ -13,6 +13,9 @@
 #
 # Needs the Python of .ci/run's venv (bpy 5.0.1 and mitsuba 3.9.1), or PYTHON=... .
 set -euo pipefail
+# OUT_DIR is taken from the folder the script is run in; the script itself works from the
+# repository's folder.
+caller="$PWD"
 cd "$(dirname "$0")/.."
 preset="${1:?usage: tools/crosscheck.sh PRESET [--size WxH] [--spp N] [--ref-spp N] [--out DIR] [--vdb-render]}"
 shift
@@ -37,6 +40,7 @@ w=${size%x*}; h=${size#*x}
 ours_surf=(--no-surfaces); mts_surf=(); cyc_surf=()
 if [ "$surfaces" = 1 ]; then ours_surf=(); mts_surf=(--surfaces); cyc_surf=(--surfaces); fi
 out="${out:-crosscheck/$preset}"
+case "$out" in /*) ;; *) out="$caller/$out" ;; esac
 mkdir -p "$out"
 py="${PYTHON:-${GASVDB_BPY_PYTHON:-$HOME/.cache/gasvdb/venv-py311/bin/python}}"
 cargo build --release -q

@@ -12,6 +12,9 @@ out="${1:-/tmp/gasvdb-bench-bake}"
 [ -n "${1:-}" ] || trap 'rm -rf "$out"' EXIT
 mkdir -p "$out"
 cargo build --release -q
+# GASVDB_BENCH_QUICK=1 runs every step at toy sizes, for the tests that run the benchmarks'
+# commands as docs/benchmarks.md types them (tests/snippets.rs): the figures then mean nothing.
+q() { if [ "${GASVDB_BENCH_QUICK:-0}" = 1 ]; then echo "$2"; else echo "$1"; fi; }
 bin=target/release/gasvdb
 py=/usr/bin/python3
 
@@ -21,7 +24,7 @@ size() { stat -c %s "$1"; }
 
 printf '%-13s %4s %-16s %8s %8s %8s %8s %11s %10s %9s\n' preset res variant bake_s write_s wall MB_rss file_bytes active_vox voxels/s
 for preset in smoke-column steam-teacup; do
-  for res in 256 512; do
+  for res in $(q "256 512" "32"); do
     for variant in zip blosc none zip-half; do
       codec=${variant%-half}; half=(); [ "$variant" = zip-half ] && half=(--half)
       f="$out/$preset-$res-$variant.vdb"

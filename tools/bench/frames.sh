@@ -9,15 +9,18 @@ cd "$(dirname "$0")/../.."
 out="${1:-/tmp/gasvdb-bench-frames}"
 # A folder of its own given as $1 is kept; the default one goes when the script ends.
 [ -n "${1:-}" ] || trap 'rm -rf "$out"' EXIT
-frames="${2:-120}"
 mkdir -p "$out"
 cargo build --release -q
+# GASVDB_BENCH_QUICK=1 runs every step at toy sizes, for the tests that run the benchmarks'
+# commands as docs/benchmarks.md types them (tests/snippets.rs): the figures then mean nothing.
+q() { if [ "${GASVDB_BENCH_QUICK:-0}" = 1 ]; then echo "$2"; else echo "$1"; fi; }
 bin=target/release/gasvdb
 json() { python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])' "$@"; }
 now() { date +%s.%N; }
 
 printf '%-13s %5s %14s %14s %12s %14s %14s %12s\n' preset res still_bake_s bake_s/frame bake_fps still_render_s render_s/frame render_fps
-for spec in smoke-column:384 steam-teacup:256; do
+frames="${2:-$(q 120 3)}"
+for spec in $(q "smoke-column:384 steam-teacup:256" "smoke-column:32 steam-teacup:32"); do
   preset=${spec%:*}; res=${spec#*:}
   rm -rf "$out/$preset" && mkdir -p "$out/$preset"
   t=$(now); "$bin" bake "$preset" --resolution "$res" -q -o "$out/$preset/still.vdb"; still_bake=$(echo "$(now) - $t" | bc -l)
