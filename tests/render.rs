@@ -379,3 +379,37 @@ fn gas_alone_from_a_file_does_not_keep_the_surfaces_shadows() {
     assert!(d.psnr > 60.0 && (d.mean_ratio - 1.0).abs() < 1e-4, "{d:?}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `render --json` counts the shadow-table lookups and those traced instead: none without
+/// tables, some with them (fog-knot's trust marks trace most of its lookups), never more
+/// traced than asked, and the same counts for one and two threads.
+#[test]
+fn the_summary_counts_table_lookups_and_the_traced_ones() {
+    let dir = temp_dir("render-lookups");
+    let summary = |shadows: &str, threads: &str| -> serde_json::Value {
+        let o = gasvdb()
+            .args(["render", "fog-knot", "--width", "48", "--height", "36"])
+            .args(["--resolution", "48", "--json", "--shadows", shadows])
+            .args(["--threads", threads, "-o"])
+            .arg(dir.join("l.png"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let one = summary("table", "1");
+    let two = summary("table", "2");
+    let (asked, traced) = (
+        one["shadow_lookups"].as_u64().unwrap(),
+        one["shadow_lookups_traced"].as_u64().unwrap(),
+    );
+    assert!(asked > 1000 && traced > 0 && traced <= asked, "{one}");
+    assert_eq!(one["shadow_lookups"], two["shadow_lookups"]);
+    assert_eq!(one["shadow_lookups_traced"], two["shadow_lookups_traced"]);
+    for shadows in ["traced", "off"] {
+        let v = summary(shadows, "2");
+        assert_eq!(v["shadow_lookups"], 0, "{shadows}: {v}");
+        assert_eq!(v["shadow_lookups_traced"], 0, "{shadows}: {v}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

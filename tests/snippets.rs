@@ -452,6 +452,7 @@ fn the_benchmarks_run_as_typed() {
         "vdb_render -step 1 -shadowstep 3",
         "bake_fps",
         "== 6. evaluated / active voxels",
+        "== 7. shadow lookups traced instead",
         "fire-column: render with emission",
     ] {
         assert!(

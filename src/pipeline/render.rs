@@ -180,6 +180,11 @@ pub struct RenderSummary {
     pub shadow_tables: usize,
     /// Of them, read from the file or its sidecar.
     pub shadow_tables_read: usize,
+    /// Points of the march that asked a table for their light.
+    pub shadow_lookups: u64,
+    /// Of them, traced instead: where the table held no value or did not trust its
+    /// interpolation.
+    pub shadow_lookups_traced: u64,
     /// Seconds.
     pub seconds: f64,
     /// The images written.
@@ -651,6 +656,8 @@ impl RenderJob {
             shadows: shadows.into(),
             shadow_tables: self.tables.len(),
             shadow_tables_read: self.tables_read,
+            shadow_lookups: image.shadow_lookups.asked,
+            shadow_lookups_traced: image.shadow_lookups.traced,
             seconds,
             outputs: outputs.iter().map(|p| p.display().to_string()).collect(),
             warnings: self.warnings.clone(),

@@ -14,6 +14,31 @@ pub struct Image {
     pub rgba: Vec<[f32; 4]>,
     /// Distance to the first surface per pixel (∞ where none), when surfaces were rendered.
     pub depth: Option<Vec<f32>>,
+    /// How the render's shadow lookups went (all 0 but with shadow tables).
+    pub shadow_lookups: ShadowLookups,
+}
+
+/// The shadow-table lookups of a render: how many points asked a table for their light,
+/// and how many of them traced the ray instead (the table held no value there, or did not
+/// trust its interpolation, [`crate::shadow::ShadowTable::transmittance`]). Counted per
+/// row and summed, so the same for any number of threads.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ShadowLookups {
+    /// Lookups asked of a table.
+    pub asked: u64,
+    /// Of them, traced instead.
+    pub traced: u64,
+}
+
+impl ShadowLookups {
+    /// The traced share of the lookups (0 when there were none).
+    pub fn traced_share(&self) -> f64 {
+        if self.asked == 0 {
+            0.0
+        } else {
+            self.traced as f64 / self.asked as f64
+        }
+    }
 }
 
 /// Why an image could not be encoded or decoded.
@@ -38,6 +63,7 @@ impl Image {
             height,
             rgba: vec![[0.0; 4]; (width * height) as usize],
             depth: None,
+            shadow_lookups: ShadowLookups::default(),
         }
     }
 
@@ -112,6 +138,7 @@ impl Image {
             height: h as u32,
             rgba,
             depth: get("Z"),
+            shadow_lookups: ShadowLookups::default(),
         })
     }
 

@@ -5,7 +5,7 @@ use glam::Vec3;
 use super::glow::{Glow, GlowSampler};
 use super::phase::Phase;
 use super::rng::Rng;
-use super::{RenderSettings, ShadowMode};
+use super::{RenderSettings, ShadowLookups, ShadowMode};
 use crate::aabb::Aabb;
 use crate::field::{Sample, ray_box};
 use crate::geometry::{Hit, SURFACE_EPSILON, Surfaces};
@@ -60,6 +60,8 @@ impl Marcher<'_> {
     /// With a glow ([`super::glow`]), each step also adds the emission `T · E · (1 −
     /// e^{−σt Δt}) / σt` (E the radiance per unit length, also where there is no density),
     /// and the albedo is multiplied by the colour.
+    /// Each table lookup is counted in `lookups`, and each traced instead.
+    #[allow(clippy::too_many_arguments)]
     pub fn march(
         &self,
         s: &mut impl Sample,
@@ -68,6 +70,7 @@ impl Marcher<'_> {
         d: Vec3,
         t_max: f32,
         rng: &mut Rng,
+        lookups: &mut ShadowLookups,
     ) -> RaySample {
         let set = self.settings;
         let (tau, albedo, step) = (set.extinction, set.albedo, set.step);
@@ -115,18 +118,22 @@ impl Marcher<'_> {
                         ShadowMode::Off => 1.0,
                         // Where a table holds no value (outside the gas) the ray is traced.
                         ShadowMode::Table => match self.tables.get(i) {
-                            Some(table) => table.transmittance(p, tau).unwrap_or_else(|| {
-                                (-tau
-                                    * march_optical_path(
-                                        s,
-                                        self.occupancy,
-                                        &self.bounds,
-                                        p,
-                                        light,
-                                        set.shadow_step,
-                                    ))
-                                .exp()
-                            }),
+                            Some(table) => {
+                                lookups.asked += 1;
+                                table.transmittance(p, tau).unwrap_or_else(|| {
+                                    lookups.traced += 1;
+                                    (-tau
+                                        * march_optical_path(
+                                            s,
+                                            self.occupancy,
+                                            &self.bounds,
+                                            p,
+                                            light,
+                                            set.shadow_step,
+                                        ))
+                                    .exp()
+                                })
+                            }
                             None => 1.0,
                         },
                         ShadowMode::Traced => (-tau

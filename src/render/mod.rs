@@ -49,11 +49,12 @@ mod rng;
 
 use glam::Vec3;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::geometry::Surfaces;
 pub use camera::Camera;
 pub use glow::{Glow, GlowSampler};
-pub use image::{ApngWriter, Image, ImageError, to_apng};
+pub use image::{ApngWriter, Image, ImageError, ShadowLookups, to_apng};
 pub use march::{Marcher, RaySample};
 pub use phase::{Lobe, Phase};
 
@@ -156,9 +157,11 @@ pub fn render<F: DensityField>(
         .rgba
         .par_chunks_mut(w as usize)
         .zip(depth.par_chunks_mut(w as usize));
+    let (asked, traced) = (AtomicU64::new(0), AtomicU64::new(0));
     rows.enumerate().for_each_init(
         || (scene.field.sampler(), marcher.glow.map(Glow::sampler)),
         |(sampler, glow), (y, (row, depth_row))| {
+            let mut lookups = ShadowLookups::default();
             for (x, (out, z)) in row.iter_mut().zip(depth_row.iter_mut()).enumerate() {
                 let mut rgb = Vec3::ZERO;
                 let mut alpha = 0.0;
@@ -170,7 +173,15 @@ pub fn render<F: DensityField>(
                     let d = cam.ray(px, py);
                     let hit = scene.surfaces.intersect(cam.position, d, f32::INFINITY);
                     let t_max = hit.map_or(f32::INFINITY, |h| h.t);
-                    let r = marcher.march(sampler, glow, cam.position, d, t_max, &mut rng);
+                    let r = marcher.march(
+                        sampler,
+                        glow,
+                        cam.position,
+                        d,
+                        t_max,
+                        &mut rng,
+                        &mut lookups,
+                    );
                     match hit {
                         Some(h) => {
                             let p = cam.position + d * h.t;
@@ -201,11 +212,17 @@ pub fn render<F: DensityField>(
                 let finite = |v: f32| if v.is_finite() { v.max(0.0) } else { 0.0 };
                 *out = [rgb.x / n, rgb.y / n, rgb.z / n, alpha / n].map(finite);
             }
+            asked.fetch_add(lookups.asked, Ordering::Relaxed);
+            traced.fetch_add(lookups.traced, Ordering::Relaxed);
             progress.advance(1);
         },
     );
     if !scene.surfaces.is_empty() {
         image.depth = Some(depth);
     }
+    image.shadow_lookups = ShadowLookups {
+        asked: asked.into_inner(),
+        traced: traced.into_inner(),
+    };
     image
 }

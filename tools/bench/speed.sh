@@ -131,3 +131,9 @@ for p in $("$bin" presets --json | json '" ".join(x["name"] for x in d)'); do
   "$bin" bake "$p" $(q "" "--resolution 32") --no-shadows --json -o "$out/e.vdb" | json '"%-16s evaluated %10d active %10d ratio %6.1f" % ("'"$p"'", d["evaluated_voxels"], d["active_voxels"], d["evaluated_voxels"] / max(d["active_voxels"], 1))'
 done
 "$bin" bake smoke-column --resolution "$(q 512 48)" --no-shadows --json -o "$out/e.vdb" | json '"%-16s evaluated %10d active %10d ratio %6.1f" % ("smoke-column 512", d["evaluated_voxels"], d["active_voxels"], d["evaluated_voxels"] / max(d["active_voxels"], 1))'
+
+echo "== 7. shadow lookups traced instead of read from the tables (trust marks), every preset's default, 320×240"
+for p in $("$bin" presets --json | json '" ".join(x["name"] for x in d)'); do
+  "$bin" render "$p" $(q "" "--resolution 32") --width "$(q 320 32)" --height "$(q 240 24)" --json -q -o "$out/l.png" \
+    | json '"%-16s lookups %10d traced %10d: %5.1f %%" % ("'"$p"'", d["shadow_lookups"], d["shadow_lookups_traced"], 100.0 * d["shadow_lookups_traced"] / max(d["shadow_lookups"], 1))'
+done
