@@ -451,6 +451,7 @@ fn the_benchmarks_run_as_typed() {
         "marches_s",
         "vdb_render -step 1 -shadowstep 3",
         "bake_fps",
+        "== 4c. every preset at 512",
         "== 6. evaluated / active voxels",
         "== 7. shadow lookups traced instead",
         "fire-column: render with emission",

@@ -119,6 +119,17 @@ for r in "" "--shadow-resolution 128" "--shadow-resolution 256"; do
   "$bin" bake steam-teacup $(q "" "--resolution 32") $r --json -o "$out/steam.vdb" | json '"%-24s density %.3f s, tables %.3f s (%.1f× the density)" % ("'"${r:-default (sized by accuracy)}"'", d["seconds"], d["shadow_seconds"], d["shadow_seconds"] / d["seconds"])'
 done
 
+echo "== 4c. every preset at 512: the bake with tables against --no-shadows (one run each), the sidecar against the density file"
+res512=$(q 512 32)
+for p in $("$bin" presets --json | json '" ".join(x["name"] for x in d)'); do
+  with=$(secs "$bin" bake "$p" --resolution "$res512" -q -o "$out/t.vdb")
+  without=$(secs "$bin" bake "$p" --resolution "$res512" -q --no-shadows -o "$out/n.vdb")
+  printf '%-16s %s: whole bake %.3f s vs --no-shadows %.3f s: %s×; sidecar %d B vs density %d B: %s×\n' "$p" "$res512" "$with" "$without" \
+    "$(ratio "$with" "$without")" "$(stat -c %s "$out/t.shadows.vdb")" "$(stat -c %s "$out/t.vdb")" \
+    "$(ratio "$(stat -c %s "$out/t.shadows.vdb")" "$(stat -c %s "$out/t.vdb")")"
+done
+rm -f "$out"/t.* "$out"/n.*
+
 echo "== 5. peak memory, steam-teacup --resolution 768"
 /usr/bin/time -v "$bin" bake steam-teacup --resolution "$(q 768 48)" --json -o "$out/steam768.vdb" > "$out/s768.json" 2> "$out/s768.time"
 rss=$(sed -n 's/.*Maximum resident set size (kbytes): //p' "$out/s768.time")
