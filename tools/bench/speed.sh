@@ -63,7 +63,7 @@ echo "ratio vdb_render / gasvdb traced: $(ratio "$t_vdb" "$t_traced")×, vdb_ren
 echo "== 3. writing the 256³ cube"
 for codec in blosc zip; do
   # Best of three, as for pyopenvdb.
-  w=$(for _ in 1 2 3; do "$bin" bake "$out/cube.toml" --resolution "$(q 256 32)" --no-shadows --compression $codec --json -o "$out/w-$codec.vdb" | json 'd["write_seconds"]'; done | sort -g | head -1)
+  w=$(for _ in $(q "1 2 3" 1); do "$bin" bake "$out/cube.toml" --resolution "$(q 256 32)" --no-shadows --compression $codec --json -o "$out/w-$codec.vdb" | json 'd["write_seconds"]'; done | sort -g | head -1)
   read -r tw size < <("$py" - "$out/w-$codec.vdb" "$out/ov-$codec.vdb" $codec <<'PY'
 import sys, time, os, pyopenvdb as vdb
 src, dst, codec = sys.argv[1:]
@@ -91,7 +91,7 @@ done
 
 # The whole bake (density and writing, blosc), wall time, best of three, against pyopenvdb's
 # write alone of the same grid (its time from the blosc line above).
-whole=$(for _ in 1 2 3; do secs "$bin" bake "$out/cube.toml" --resolution "$(q 256 32)" --no-shadows -q -o "$out/whole.vdb"; done | sort -g | head -1)
+whole=$(for _ in $(q "1 2 3" 1); do secs "$bin" bake "$out/cube.toml" --resolution "$(q 256 32)" --no-shadows -q -o "$out/whole.vdb"; done | sort -g | head -1)
 printf 'whole bake of the 256³ cube (blosc) %.3f s, pyopenvdb write alone %.3f s: %s× its time\n' "$whole" "$py_blosc" "$(ratio "$whole" "$py_blosc")"
 echo "== 4. shadow tables against the density, every preset's default bake (issue 28)"
 # Whole process (wall time, best of three) with tables against --no-shadows, and the
@@ -99,8 +99,8 @@ echo "== 4. shadow tables against the density, every preset's default bake (issu
 for p in $("$bin" presets --json | json '" ".join(x["name"] for x in d)'); do
   small=($(q "" "--resolution 32"))
   "$bin" bake "$p" "${small[@]}" --json -o "$out/t.vdb" > "$out/t.json"
-  with=$(for _ in 1 2 3; do secs "$bin" bake "$p" "${small[@]}" -q -o "$out/t.vdb"; done | sort -g | head -1)
-  without=$(for _ in 1 2 3; do secs "$bin" bake "$p" "${small[@]}" -q --no-shadows -o "$out/n.vdb"; done | sort -g | head -1)
+  with=$(for _ in $(q "1 2 3" 1); do secs "$bin" bake "$p" "${small[@]}" -q -o "$out/t.vdb"; done | sort -g | head -1)
+  without=$(for _ in $(q "1 2 3" 1); do secs "$bin" bake "$p" "${small[@]}" -q --no-shadows -o "$out/n.vdb"; done | sort -g | head -1)
   json '"%-16s density %.3f s, tables %.3f s (%.1f× the density, cells of %.2f voxels, %d points)" % ("'"$p"'", d["seconds"], d["shadow_seconds"], d["shadow_seconds"] / d["seconds"], d["shadow_cell_voxels"], d["shadow_points"])' < "$out/t.json"
   printf '%-16s whole bake %.3f s vs --no-shadows %.3f s: %s×; sidecar %d B vs density %d B: %s×\n' "$p" "$with" "$without" \
     "$(ratio "$with" "$without")" "$(stat -c %s "$out/t.shadows.vdb")" "$(stat -c %s "$out/t.vdb")" \
