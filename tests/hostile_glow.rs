@@ -1,5 +1,6 @@
 //! Seeded hostile cases of the glowing and coloured gas: mutations of the `[emission]`,
-//! `[color]` and `[model.flame]` sections of every glowing preset end in a bake whose every
+//! `[color]` and `[model.flame]` sections of every glowing preset (evil values, plausible
+//! ones scaled by 0.05 to 20 or negated, typos, keys given twice) end in a bake whose every
 //! grid is finite and in range and whose render is finite, or in exit 2 naming the key; and
 //! bytes flipped in a glow grid's data (`flame`, `temperature`, `color`) are said (a
 //! warning, or exit 2), never a silently different image, and never a panic.
@@ -88,8 +89,28 @@ fn mutate(rng: &mut Drand48, source: &str) -> Mutation {
     let i = *pick(rng, &aimed);
     let key = lines[i].split('=').next().unwrap().trim().to_string();
     let op = rng.next_f64();
-    let key = if op < 0.6 {
+    let key = if op < 0.35 {
         lines[i] = format!("{key} = {}", pick(rng, &EVIL));
+        Some(key)
+    } else if op < 0.6 {
+        // A plausible value: every number of the line scaled by 0.05 to 20, or negated.
+        let value = lines[i].split_once('=').map_or("", |(_, v)| v).to_string();
+        let factor = if rng.next_f64() < 0.15 {
+            -1.0
+        } else {
+            (0.05f64.ln() + rng.next_f64() * (20.0f64 / 0.05).ln()).exp()
+        };
+        let scaled: String = value
+            .split_inclusive(|c: char| c == ',' || c == '[' || c == ']' || c == ' ')
+            .map(|part| {
+                let t = part.trim_end_matches([',', '[', ']', ' ']);
+                match t.parse::<f64>() {
+                    Ok(x) => part.replacen(t, &format!("{:.4}", x * factor), 1),
+                    Err(_) => part.to_string(),
+                }
+            })
+            .collect();
+        lines[i] = format!("{key} ={scaled}");
         Some(key)
     } else if op < 0.7 {
         lines.remove(i);
@@ -234,7 +255,7 @@ fn seeded_mutations_of_emission_and_color_end_in_a_result_or_an_error() {
     }
     eprintln!("{baked} baked, {refused} refused");
     assert!(
-        baked > 20 && refused > 40,
+        baked > 40 && refused > 40,
         "{baked} baked, {refused} refused"
     );
 }
