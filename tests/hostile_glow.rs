@@ -101,7 +101,7 @@ fn mutate(rng: &mut Drand48, source: &str) -> Mutation {
             (0.05f64.ln() + rng.next_f64() * (20.0f64 / 0.05).ln()).exp()
         };
         let scaled: String = value
-            .split_inclusive(|c: char| c == ',' || c == '[' || c == ']' || c == ' ')
+            .split_inclusive([',', '[', ']', ' '])
             .map(|part| {
                 let t = part.trim_end_matches([',', '[', ']', ' ']);
                 match t.parse::<f64>() {
