@@ -43,7 +43,7 @@ use glam::{IVec3, UVec3, Vec3};
 
 use crate::grid::{Grid, Node, UpAxis, Value};
 use crate::light::{Light, LightShape};
-use crate::shadow::{ShadowSource, ShadowTable};
+use crate::shadow::{Projection, ShadowLattice, ShadowSource, ShadowTable};
 use crate::vdb::{CLASS_FOG_VOLUME, META_CLASS, MetaValue, Metadata, Storage, VdbFile, VdbGrid};
 
 /// The name of the density grid in the files gasvdb writes.
@@ -149,10 +149,11 @@ impl Digest {
     }
 }
 
-/// The digest of a table as it is stored (its values rounded to half floats when stored
-/// so): its light, source, placement, dims and values. Written with the table and checked
-/// when it is read back, so that a table changed in the file is never used.
-pub fn table_digest(t: &ShadowTable, half: bool) -> String {
+/// The digest of lattice `i` of a table as it is stored (its values rounded to half
+/// floats when stored so): its light, source, projection (and the cube's faces the gas
+/// reaches), placement, dims and values. Written with the lattice's grid and checked when
+/// it is read back, so that a table changed in the file is never used.
+pub fn table_digest(t: &ShadowTable, i: usize, half: bool) -> String {
     let mut d = Digest::new();
     let l = t.light();
     d.text(&l.name);
@@ -164,14 +165,30 @@ pub fn table_digest(t: &ShadowTable, half: bool) -> String {
     }
     d.f32s(&l.intensity.to_array());
     d.text(t.source().name());
-    let tr = t.transform();
-    let l = tr.linear();
-    for v in [l.x_axis, l.y_axis, l.z_axis, tr.translation()] {
+    let Some(lattice) = t.lattices().get(i) else {
+        return d.hex();
+    };
+    // An affine lattice adds nothing: its digest is the one gasvdb wrote before point
+    // lights had perspective lattices, so older sidecars of suns still read.
+    if let Projection::Perspective { apex, axes, face } = *lattice.projection() {
+        {
+            d.text(PROJECTION_PERSPECTIVE);
+            d.f32s(&apex.to_array());
+            for a in axes {
+                d.f32s(&a.to_array());
+            }
+            d.word(face.map_or(u64::MAX, u64::from));
+            d.word(u64::from(t.faces_reached().unwrap_or(0)));
+        }
+    }
+    let tr = lattice.transform();
+    let m = tr.linear();
+    for v in [m.x_axis, m.y_axis, m.z_axis, tr.translation()] {
         d.f32s(&v.as_vec3().to_array());
     }
-    let dims = t.dims();
+    let dims = lattice.dims();
     d.word(u64::from(dims.x) << 42 | u64::from(dims.y) << 21 | u64::from(dims.z));
-    t.for_each_block(|origin, values| {
+    lattice.for_each_block(|origin, values| {
         d.word(u64::from(origin.x) << 42 | u64::from(origin.y) << 21 | u64::from(origin.z));
         if half {
             let rounded: Vec<f32> = values
@@ -366,11 +383,12 @@ pub fn read_sidecar(
     (tables, errors)
 }
 
-/// Reads shadow grids, each checked ([`read_shadow_grid`]); a name that comes twice is
-/// refused for both copies (which one is right cannot be told). The tables read, and one
-/// message per grid not used.
+/// Reads shadow grids, each checked ([`read_shadow_grid`]), the faces of one light's cube
+/// joined into one table; a name that comes twice is refused for both copies (which one
+/// is right cannot be told), and faces that do not join are refused. The tables read, and
+/// one message per grid not used.
 pub fn read_shadow_grids(grids: &[&VdbGrid], max_points: u64) -> (Vec<ShadowTable>, Vec<String>) {
-    let (mut tables, mut errors) = (Vec::new(), Vec::new());
+    let (mut tables, mut errors): (Vec<ShadowTable>, Vec<String>) = (Vec::new(), Vec::new());
     for g in grids {
         if grids.iter().filter(|o| o.name == g.name).count() > 1 {
             if !errors
@@ -385,7 +403,23 @@ pub fn read_shadow_grids(grids: &[&VdbGrid], max_points: u64) -> (Vec<ShadowTabl
             continue;
         }
         match read_shadow_grid(g, max_points) {
-            Ok(t) => tables.push(t),
+            Ok(t) => match tables.iter().position(|o| o.light().name == t.light().name) {
+                None => tables.push(t),
+                Some(i) => {
+                    let first = tables.remove(i);
+                    match first.clone().join(t) {
+                        Some(joined) => tables.insert(i, joined),
+                        None => {
+                            tables.insert(i, first);
+                            errors.push(format!(
+                                "grid `{}`: a second table for light `{}` that is not another face of its cube: not used",
+                                g.name,
+                                tables[i].light().name
+                            ));
+                        }
+                    }
+                }
+            },
             Err(e) => errors.push(e.to_string()),
         }
     }
@@ -479,6 +513,25 @@ pub const META_TABLE_DIGEST: &str = "gasvdb:table_digest";
 pub const META_DIMS: &str = "gasvdb:shadow_dims";
 /// Shadow grid metadata: what the values mean.
 pub const META_VALUE: &str = "gasvdb:value";
+/// Shadow grid metadata: how the grid's index space sits in the world,
+/// [`PROJECTION_AFFINE`] or [`PROJECTION_PERSPECTIVE`] (absent: affine).
+pub const META_PROJECTION: &str = "gasvdb:projection";
+/// The grid's transform maps its index to world.
+pub const PROJECTION_AFFINE: &str = "affine";
+/// The grid's transform maps its index to the face space `(u, v, w)` of the point light
+/// at `gasvdb:light_position`, with axes `gasvdb:axis_u`, `gasvdb:axis_v`, `gasvdb:axis_w`:
+/// world = light + w·(u·axis_u + v·axis_v + axis_w).
+pub const PROJECTION_PERSPECTIVE: &str = "perspective";
+/// Shadow grid metadata of a perspective lattice: its axes `e₁`, `e₂`, `n` (Vec3d each).
+pub const META_AXES: [&str; 3] = ["gasvdb:axis_u", "gasvdb:axis_v", "gasvdb:axis_w"];
+/// Shadow grid metadata of a cube face around a point light: its number (`2·axis +
+/// negative`); the grid is `shadow.<light>.<face>` ([`CUBE_FACE_NAMES`]).
+pub const META_CUBE_FACE: &str = "gasvdb:cube_face";
+/// Shadow grid metadata of a cube face: the faces the gas reaches, bit `f` for face `f`
+/// (a face the file lacks is traced, not lit).
+pub const META_CUBE_FACES: &str = "gasvdb:cube_faces";
+/// The cube faces' names in grid names, by number.
+pub const CUBE_FACE_NAMES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
 /// What a shadow grid's values mean, as written in its metadata.
 pub const VALUE_MEANING: &str = "optical path: integral of density ds from the point to the light, world units; transmittance = exp(-tau * value)";
 /// OpenVDB's class of grids that are neither fog volumes nor level sets.
@@ -590,49 +643,85 @@ pub fn velocity_grid(
     g
 }
 
-/// A shadow table as the named grid `shadow.<light>`, with the metadata that records the
-/// light, the source, the resolution, what the values mean, the bake `bake_id` of the
-/// density it belongs to, and the digest of the table as stored ([`table_digest`]).
-pub fn shadow_grid(table: &ShadowTable, storage: Storage, bake_id: Option<&str>) -> VdbGrid {
+/// A shadow table as named grids, one per lattice: `shadow.<light>` (a sun's, or a point
+/// light's frustum) or `shadow.<light>.<face>` (a cube's faces), each with the metadata
+/// that records the light, the source, the projection, the resolution, what the values
+/// mean, the bake `bake_id` of the density it belongs to, and the digest of the lattice as
+/// stored ([`table_digest`]).
+pub fn shadow_grids(table: &ShadowTable, storage: Storage, bake_id: Option<&str>) -> Vec<VdbGrid> {
     let light = table.light();
-    let mut m = Metadata::new();
-    m.insert(META_CLASS, MetaValue::String(CLASS_UNKNOWN.into()));
-    m.insert(META_LIGHT_TYPE, MetaValue::String(light.kind_name().into()));
+    let mut common = Metadata::new();
+    common.insert(META_CLASS, MetaValue::String(CLASS_UNKNOWN.into()));
+    common.insert(META_LIGHT_TYPE, MetaValue::String(light.kind_name().into()));
     match light.shape {
         LightShape::Sun { direction } => {
-            m.insert(META_LIGHT_DIRECTION, MetaValue::Vec3d(direction.as_dvec3()))
+            common.insert(META_LIGHT_DIRECTION, MetaValue::Vec3d(direction.as_dvec3()))
         }
         LightShape::Point { position } => {
-            m.insert(META_LIGHT_POSITION, MetaValue::Vec3d(position.as_dvec3()))
+            common.insert(META_LIGHT_POSITION, MetaValue::Vec3d(position.as_dvec3()))
         }
     }
-    m.insert(
+    common.insert(
         META_LIGHT_INTENSITY,
         MetaValue::Vec3d(light.intensity.as_dvec3()),
     );
-    m.insert(META_SOURCE, MetaValue::String(table.source().name().into()));
-    m.insert(
-        META_RESOLUTION,
-        MetaValue::Int32(table.dims().max_element() as i32),
-    );
-    m.insert(META_DIMS, MetaValue::Vec3i(table.dims().as_ivec3()));
-    m.insert(META_VALUE, MetaValue::String(VALUE_MEANING.into()));
+    common.insert(META_SOURCE, MetaValue::String(table.source().name().into()));
+    common.insert(META_VALUE, MetaValue::String(VALUE_MEANING.into()));
     if let Some(id) = bake_id {
-        m.insert(META_BAKE_ID, MetaValue::String(id.into()));
+        common.insert(META_BAKE_ID, MetaValue::String(id.into()));
     }
-    m.insert(
-        META_TABLE_DIGEST,
-        MetaValue::String(table_digest(table, storage.half)),
-    );
-    VdbGrid {
-        name: format!("{SHADOW_PREFIX}{}", light.name),
-        metadata: m,
-        grid: table.to_grid(),
-        storage,
-    }
+    table
+        .lattices()
+        .iter()
+        .enumerate()
+        .map(|(i, lattice)| {
+            let mut m = common.clone();
+            m.insert(
+                META_RESOLUTION,
+                MetaValue::Int32(lattice.dims().max_element() as i32),
+            );
+            m.insert(META_DIMS, MetaValue::Vec3i(lattice.dims().as_ivec3()));
+            let mut name = format!("{SHADOW_PREFIX}{}", light.name);
+            match *lattice.projection() {
+                Projection::Affine => {
+                    m.insert(META_PROJECTION, MetaValue::String(PROJECTION_AFFINE.into()))
+                }
+                Projection::Perspective { axes, face, .. } => {
+                    m.insert(
+                        META_PROJECTION,
+                        MetaValue::String(PROJECTION_PERSPECTIVE.into()),
+                    );
+                    for (key, a) in META_AXES.iter().zip(axes) {
+                        m.insert(*key, MetaValue::Vec3d(a.as_dvec3()));
+                    }
+                    if let Some(f) = face {
+                        m.insert(META_CUBE_FACE, MetaValue::Int32(i32::from(f)));
+                        m.insert(
+                            META_CUBE_FACES,
+                            MetaValue::Int32(i32::from(table.faces_reached().unwrap_or(0))),
+                        );
+                        name.push('.');
+                        name.push_str(CUBE_FACE_NAMES[usize::from(f) % 6]);
+                    }
+                }
+            }
+            m.insert(
+                META_TABLE_DIGEST,
+                MetaValue::String(table_digest(table, i, storage.half)),
+            );
+            VdbGrid {
+                name,
+                metadata: m,
+                grid: lattice.to_grid(),
+                storage,
+            }
+        })
+        .collect()
 }
 
-/// Reads back a table written by [`shadow_grid`], checked before it is used: its declared
+/// Reads back one grid written by [`shadow_grids`] as a table of that one lattice (with a
+/// cube's other faces not at hand: [`read_shadow_grids`] joins them), checked before it is
+/// used: its declared
 /// dims must be those of the grid stored (every point from (0, 0, 0) to dims − 1 active),
 /// hold at most `max_points` points (the job's memory, checked before anything is
 /// allocated), and the table read must have the digest written with it.
@@ -674,6 +763,58 @@ pub fn read_shadow_grid(g: &VdbGrid, max_points: u64) -> Result<ShadowTable, Sch
     let source = match g.metadata.get(META_SOURCE).and_then(MetaValue::as_str) {
         Some("model") => ShadowSource::Model,
         _ => ShadowSource::Grid,
+    };
+    let int = |key: &str| match g.metadata.get(key) {
+        Some(MetaValue::Int32(v)) => Some(i64::from(*v)),
+        Some(MetaValue::Int64(v)) => Some(*v),
+        _ => None,
+    };
+    // The projection, and for a cube face its number and the faces the gas reaches.
+    let (projection, faces) = match g.metadata.get(META_PROJECTION).and_then(MetaValue::as_str) {
+        None | Some(PROJECTION_AFFINE) => (Projection::Affine, None),
+        Some(PROJECTION_PERSPECTIVE) => {
+            let LightShape::Point { position } = shape else {
+                return Err(bad("a perspective lattice for a light that is not a point"));
+            };
+            let mut axes = [Vec3::ZERO; 3];
+            for (a, key) in axes.iter_mut().zip(META_AXES) {
+                *a = vec3(key).ok_or_else(|| bad(&format!("no `{key}`")))?;
+            }
+            let face = match int(META_CUBE_FACE) {
+                None if g.metadata.get(META_CUBE_FACE).is_none() => None,
+                Some(f) if (0..6).contains(&f) => Some(f as u8),
+                _ => return Err(bad(&format!("a `{META_CUBE_FACE}` that is not 0 to 5"))),
+            };
+            let faces = match (face, int(META_CUBE_FACES)) {
+                (None, _) => None,
+                (Some(f), Some(m)) if (1..64).contains(&m) && m >> f & 1 == 1 => Some(m as u8),
+                (Some(_), _) => {
+                    return Err(bad(&format!(
+                        "no `{META_CUBE_FACES}` (1 to 63) holding its own face"
+                    )));
+                }
+            };
+            let projection = Projection::Perspective {
+                apex: position,
+                axes,
+                face,
+            };
+            (projection, faces)
+        }
+        Some(other) => return Err(bad(&format!("an unknown projection `{other}`"))),
+    };
+    // A cube face's grid is `shadow.<light>.<face>`.
+    let name = match projection {
+        Projection::Perspective { face: Some(f), .. } => name
+            .strip_suffix(CUBE_FACE_NAMES[usize::from(f)])
+            .and_then(|n| n.strip_suffix('.'))
+            .ok_or_else(|| {
+                bad(&format!(
+                    "its name does not end with its face, `.{}`",
+                    CUBE_FACE_NAMES[usize::from(f)]
+                ))
+            })?,
+        _ => name,
     };
     let light = Light {
         name: name.to_string(),
@@ -740,9 +881,15 @@ pub fn read_shadow_grid(g: &VdbGrid, max_points: u64) -> Result<ShadowTable, Sch
     }) {
         return Err(bad("values that are not finite optical paths >= 0"));
     }
-    let table = ShadowTable::from_parts(light, source, g.grid.transform, dims, stored)
-        .ok_or_else(|| bad("dimensions, placement or blocks out of range"))?;
-    if table_digest(&table, g.storage.half) != digest {
+    let sun = matches!(shape, LightShape::Sun { .. });
+    let lattice = ShadowLattice::from_parts(projection, sun, g.grid.transform, dims, stored)
+        .ok_or_else(|| bad("dimensions, placement, axes or blocks out of range"))?;
+    let mut table = ShadowTable::from_lattices(light, source, vec![lattice])
+        .ok_or_else(|| bad("a lattice its light cannot have"))?;
+    if let Some(m) = faces {
+        table = table.with_faces_reached(m);
+    }
+    if table_digest(&table, 0, g.storage.half) != digest {
         return Err(bad(&format!(
             "its light, placement or values are not those its `{META_TABLE_DIGEST}` records (the file was changed or damaged)"
         )));

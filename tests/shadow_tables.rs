@@ -180,10 +180,10 @@ fn lights_inside_and_on_table_points_give_finite_values() {
         &point(Vec3::new(0.1, 0.0, -0.05)),
         &TableBuild::fixed(16, ShadowSource::Model),
     );
-    // A light exactly on a table point of that layout, and one on the table's corner.
+    // A light on a table point of that layout, one at the ball's edge, one inside.
     for l in [
-        first.point(UVec3::new(5, 7, 9)),
-        first.point(UVec3::ZERO),
+        first.lattices()[0].point(UVec3::new(5, 7, 9)),
+        Vec3::new(0.0, 0.0, 0.5),
         Vec3::new(0.1, 0.0, -0.05),
     ] {
         let t = ShadowTable::build(
@@ -191,27 +191,25 @@ fn lights_inside_and_on_table_points_give_finite_values() {
             &point(l),
             &TableBuild::fixed(16, ShadowSource::Model),
         );
-        let d = t.dims();
-        for i in 0..d.x {
-            for j in 0..d.y {
-                for k in 0..d.z {
-                    if let Some(v) = t.value(UVec3::new(i, j, k)) {
-                        assert!(v.is_finite() && v >= 0.0, "{v} at {i} {j} {k}");
+        for lattice in t.lattices() {
+            let d = lattice.dims();
+            for i in 0..d.x {
+                for j in 0..d.y {
+                    for k in 0..d.z {
+                        if let Some(v) = lattice.value(UVec3::new(i, j, k)) {
+                            assert!(v.is_finite() && v >= 0.0, "{v} at {i} {j} {k}");
+                        }
                     }
                 }
             }
         }
-        // The light's own lattice point is stored when the light is in the gas's box (the
-        // table's corner lies one cell outside it, where no block may be kept).
-        if l != first.point(UVec3::ZERO) {
+        // At the light the path is 0, and beside it about 0.
+        for q in [l, l + Vec3::splat(1e-4), l - Vec3::new(1e-4, 0.0, 0.0)] {
             assert!(
-                path(&t, l).abs() < 1e-5,
-                "value at the light {l}: {}",
-                path(&t, l)
+                path(&t, q).abs() < 1e-3,
+                "value at {q} beside {l}: {}",
+                path(&t, q)
             );
-            assert!(path(&t, l + Vec3::splat(1e-7)).is_finite());
-        } else {
-            assert!(t.optical_path(l).is_none_or(|v| v.abs() < 1e-5));
         }
     }
 }
@@ -302,31 +300,69 @@ fn tables_round_trip_through_vdb_files() {
         &point(Vec3::new(0.0, 0.4, 0.0)),
         &TableBuild::fixed(20, ShadowSource::Grid),
     );
-    let grids = [
-        density.clone(),
-        gasvdb::schema::shadow_grid(&sun_t, Storage::default(), None),
-        gasvdb::schema::shadow_grid(&pt, Storage::default(), None),
-    ];
+    let mut grids = vec![density.clone()];
+    grids.extend(gasvdb::schema::shadow_grids(
+        &sun_t,
+        Storage::default(),
+        None,
+    ));
+    grids.extend(gasvdb::schema::shadow_grids(&pt, Storage::default(), None));
+    // The lamp inside the gas gets a cube of faces, one grid each.
+    assert!(pt.lattices().len() > 1, "{} lattices", pt.lattices().len());
     let bytes = vdb::to_bytes(&grids, &Metadata::new()).unwrap();
     let file = vdb::from_bytes(&bytes).unwrap();
-    for t in [&sun_t, &pt] {
-        let g = file.grid(&format!("shadow.{}", t.light().name)).unwrap();
-        let back = gasvdb::schema::read_shadow_grid(g, u64::MAX).unwrap();
-        assert_eq!(back.dims(), t.dims());
+    let shadow: Vec<&gasvdb::vdb::VdbGrid> = file
+        .grids
+        .iter()
+        .filter_map(|g| g.grid.as_ref())
+        .filter(|g| g.name.starts_with("shadow."))
+        .collect();
+    let (read, errors) = gasvdb::schema::read_shadow_grids(&shadow, u64::MAX);
+    assert!(errors.is_empty(), "{errors:?}");
+    assert_eq!(read.len(), 2);
+    for (t, back) in [&sun_t, &pt].into_iter().zip(&read) {
         assert_eq!(back.light(), t.light());
-        let d = t.dims();
-        for i in 0..d.x {
-            for j in 0..d.y {
-                for k in 0..d.z {
-                    let ijk = UVec3::new(i, j, k);
-                    assert_eq!(back.value(ijk), t.value(ijk));
+        assert_eq!(back.lattices().len(), t.lattices().len());
+        for (a, b) in t.lattices().iter().zip(back.lattices()) {
+            assert_eq!(b.dims(), a.dims());
+            assert_eq!(b.projection(), a.projection());
+            assert_eq!(b.transform(), a.transform());
+            let d = a.dims();
+            for i in 0..d.x {
+                for j in 0..d.y {
+                    for k in 0..d.z {
+                        let ijk = UVec3::new(i, j, k);
+                        assert_eq!(b.value(ijk), a.value(ijk));
+                    }
                 }
             }
         }
-        assert_eq!(back.transform(), t.transform());
         for p in random_points(9, 200, field.bounds()) {
             assert_eq!(back.optical_path(p), t.optical_path(p));
         }
+    }
+    // A cube face missing from the file is traced, not lit.
+    let face = shadow
+        .iter()
+        .position(|g| g.name.starts_with("shadow.bulb."))
+        .unwrap();
+    let fewer: Vec<&gasvdb::vdb::VdbGrid> = (0..shadow.len())
+        .filter(|&i| i != face)
+        .map(|i| shadow[i])
+        .collect();
+    let (partial, _) = gasvdb::schema::read_shadow_grids(&fewer, u64::MAX);
+    let dropped = gasvdb::schema::read_shadow_grid(shadow[face], u64::MAX).unwrap();
+    let inside: Vec<Vec3> = random_points(11, 4000, field.bounds())
+        .into_iter()
+        .filter(|&p| dropped.optical_path(p).is_some_and(|v| v > 0.0))
+        .collect();
+    assert!(!inside.is_empty());
+    let table = partial
+        .iter()
+        .find(|t| t.light() == pt.light())
+        .expect("the other faces read");
+    for p in inside {
+        assert_eq!(table.optical_path(p), None, "{p}: a missing face lit");
     }
     assert!(gasvdb::schema::read_shadow_grid(&density, u64::MAX).is_err());
 }
@@ -347,7 +383,7 @@ fn the_largest_and_smallest_resolutions_work() {
         );
         // Points along the longest side of the light-space box (the unit cube's), the
         // other two sides as long.
-        assert_eq!(t.dims().max_element(), res + 2, "{res}: {}", t.dims());
+        assert_eq!(t.resolution(), res + 2, "{res}: {}", t.lattices()[0].dims());
         let p = Vec3::new(0.5, 0.25, 0.5);
         assert!(
             (path(&t, p) - RHO * 0.75).abs() < 0.03,

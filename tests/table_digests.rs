@@ -175,13 +175,15 @@ fn one_flipped_value_byte_is_caught() {
             assert!(read_warnings(&path).is_empty(), "{name}: fresh bake warns");
             // The largest stored value of the first table, as stored (f32 or half bits).
             let mut largest = 0.0f32;
-            table.for_each_block(|_, v| {
-                for &x in v {
-                    if x < gasvdb::shadow::OPAQUE_PATH {
-                        largest = largest.max(x);
+            for lattice in table.lattices() {
+                lattice.for_each_block(|_, v| {
+                    for &x in v {
+                        if x < gasvdb::shadow::OPAQUE_PATH {
+                            largest = largest.max(x);
+                        }
                     }
-                }
-            });
+                });
+            }
             assert!(largest > 0.0, "{name}: a table of zeros");
             let stored: Vec<u8> = if half {
                 half::f16::from_f32(largest)

@@ -604,7 +604,7 @@ impl Baked {
             voxels_per_second: r.evaluated_voxels as f64 / r.seconds.max(1e-9),
             simd: crate::noise::simd().name(),
             shadow_tables: self.shadows.len(),
-            shadow_resolution: self.shadows.first().map(|t| t.dims().max_element()),
+            shadow_resolution: self.shadows.first().map(|t| t.resolution()),
             shadow_cell_voxels: self
                 .shadows
                 .first()
@@ -628,7 +628,7 @@ impl Baked {
         !self.shadows_in_file && !self.shadows.is_empty()
     }
 
-    /// The float grids: the density, then one `shadow.<light>` per table (a frame's `vel`
+    /// The float grids: the density, then the tables' `shadow.<light>…` grids (a frame's `vel`
     /// is a vector grid: [`write`](Self::write) writes all of them).
     pub fn vdb_grids(&self) -> Vec<VdbGrid> {
         let mut grids = vec![self.density.clone()];
@@ -636,13 +636,14 @@ impl Baked {
         grids
     }
 
-    /// One `shadow.<light>` grid per table, carrying the density's bake id and the digest
-    /// of its own values ([`schema::shadow_grid`]).
+    /// The tables' grids, one per lattice (`shadow.<light>`, or a point light's cube
+    /// faces `shadow.<light>.<face>`), each carrying the density's bake id and the digest
+    /// of its own values ([`schema::shadow_grids`]).
     pub fn shadow_grids(&self) -> Vec<VdbGrid> {
         let id = schema::bake_id_of(&self.density);
         self.shadows
             .iter()
-            .map(|t| schema::shadow_grid(t, self.density.storage, id))
+            .flat_map(|t| schema::shadow_grids(t, self.density.storage, id))
             .collect()
     }
 }

@@ -470,7 +470,7 @@ impl RenderJob {
             gas.tables
                 .iter()
                 .filter(|_| !stale_tables)
-                .find(|t| t.light() == l && resolution.is_none_or(|n| t.dims().max_element() == n))
+                .find(|t| t.light() == l && resolution.is_none_or(|n| t.resolution() == n))
         };
         let want_tables = options.shadows == ShadowMode::Table;
         let mut estimate = Estimate::default();

@@ -13,7 +13,7 @@
 //!
 //! A table holds values only where the marcher looks them up: over the gas's support (a
 //! grid's leaves and tiles, each grown by the trilinear filter's reach, [`DensityField::support`])
-//! and the table cells around it, in 8³ blocks, the other blocks not stored at all. A
+//! and the table cells around it, in 8³ blocks of a lattice ([`ShadowLattice`]), the other blocks not stored at all. A
 //! lookup that needs a block not stored (a point outside the gas) is `None`, and the
 //! renderer traces that shadow ray instead. Its cells are cubes of a size chosen for the
 //! density (the [`sizing`] rule), not a fixed number per axis of the gas's box, so that a
@@ -27,46 +27,40 @@
 //!   running sum of the density along its own lattice column: a prefix sum per column,
 //!   exact to the density samples (one per density voxel), with no interpolation between
 //!   columns, so no blur of the path field; columns of blocks are summed in parallel.
-//! - **A point light** ([`point`]): an axis-aligned lattice swept shell by shell outward
-//!   from the light, a shell being the points at one Chebyshev distance (in table cells)
-//!   from it, each point's path the path where its ray to the light crosses the shell
-//!   [`SWEEP_STRIDE`] shells in (interpolated bilinearly there, on a plane of table points
-//!   already computed) plus the integral over that short segment. The lattice is shifted so
-//!   that the light sits on a lattice point.
+//! - **A point light** ([`point`]): lattices in the light's perspective, each column a ray
+//!   out of the light: one frustum around a light outside the gas, the six faces of a cube
+//!   around one inside it or close beside it. A table point's path is again the running
+//!   sum down its column ([`sweep`]), so the table is built as a sun's is, over the gas's
+//!   blocks only, and nothing streaks from the lamp.
 //!
 //! A surface between a table point and the light makes that point [`OPAQUE_PATH`]. The
 //! values and layout are the same for any number of threads.
 //!
 //! Before a render a table marks, for the render's extinction, the cells whose
 //! interpolation it does not trust ([`ShadowTable::trust_for`]): where the path bends
-//! within a cell (the lit skin of dense gas, a thin sheet's shadow edge) or lies beside a
-//! lamp; lookups there are traced instead (`None` from [`ShadowTable::transmittance`]).
+//! within a cell (the lit skin of dense gas, a thin sheet's shadow edge); lookups there are
+//! traced instead (`None` from [`ShadowTable::transmittance`]).
 
+mod lattice;
 mod point;
 mod sizing;
 mod sun;
+mod sweep;
 
+pub use lattice::{Projection, ShadowLattice};
+pub use point::MAX_FRUSTUM_SLOPE;
 pub use sizing::{CANDIDATES, LOCAL_FACTOR, PROBES, STALLED, TableError, TableSize};
 
-use glam::{IVec3, Mat3, UVec3, Vec3};
-use rayon::prelude::*;
+use glam::Vec3;
 
 use crate::aabb::Aabb;
 use crate::field::DenseDensity;
 use crate::field::{DensityField, Sample, ray_box};
 use crate::geometry::{NoOccluders, Occluder};
-use crate::grid::trilinear;
-use crate::grid::{Grid, LEAF_DIM, LEAF_LOG2_DIM, LEAF_SIZE, Leaf, Transform};
 use crate::light::{Light, LightShape};
 use crate::limits::MAX_SHADOW_RESOLUTION as MAX_RESOLUTION;
 use crate::occupancy::Occupancy;
 use crate::progress::Progress;
-
-/// Shells between a point and the upstream shell a point light's sweep continues its ray
-/// from. Each continuation interpolates, which blurs the path field a little and, through
-/// the convex exponential, darkens dense gas; skipping shells cuts the number of
-/// interpolations along a ray by this factor for this factor more density samples.
-pub const SWEEP_STRIDE: u32 = 4;
 
 /// Optical path stored for table points that a surface hides from the light: far beyond
 /// any gas's, so that `exp(−τ·value)` is 0 for every τ a render uses.
@@ -75,14 +69,7 @@ pub const OPAQUE_PATH: f32 = 1.0e3;
 /// The largest error in transmittance a lookup may make in a cell, as the path's curvature
 /// around the cell bounds it ([`ShadowTable::trust_for`]); in a cell past it the ray is
 /// traced.
-pub const TRUSTED_ERROR: f32 = 0.02;
-
-/// Cells (in Chebyshev distance) around a point light whose lookups are traced
-/// ([`ShadowTable::trust_for`]).
-pub const LAMP_CELLS: f32 = 2.0 * SWEEP_STRIDE as f32;
-
-/// Marks a block of the lattice that is not stored.
-const ABSENT: u32 = u32::MAX;
+pub const TRUSTED_ERROR: f32 = 0.01;
 
 /// How to build a table ([`ShadowTable::build`]): its size, where its densities come from,
 /// what surfaces shadow it and who hears of its progress.
@@ -130,135 +117,36 @@ impl ShadowSource {
     }
 }
 
-/// One light's shadow table: values on a lattice placed by an affine transform, stored in
-/// 8³ blocks where the gas is.
+/// One light's shadow table: a sun's one lattice, or a point light's lattices in its
+/// perspective (one frustum, or up to six faces of a cube around it).
 #[derive(Clone, Debug)]
 pub struct ShadowTable {
     light: Light,
     source: ShadowSource,
-    /// Table index → world.
-    transform: Transform,
-    /// World → table index, in f32 for lookups.
-    to_index: (Mat3, Vec3),
-    /// Lattice points per axis.
-    dims: UVec3,
-    /// Blocks per axis.
-    bdims: UVec3,
-    /// Per block (x slowest): its slot in `leaves`, or [`ABSENT`].
-    blocks: Vec<u32>,
-    /// The stored blocks' values, x·64 + y·8 + z, in block order.
-    leaves: Vec<[f32; LEAF_SIZE]>,
-    /// The cells whose lookups are not trusted for one extinction ([`Self::trust_for`]).
-    untrusted: Option<Untrusted>,
+    lattices: Vec<ShadowLattice>,
+    /// For a cube of faces: per face (`2·axis + negative`) its slot in `lattices`,
+    /// [`EMPTY_FACE`] where the gas does not reach that face, or [`MISSING_FACE`] where a
+    /// face built for the gas was not read back.
+    cube: Option<[u8; 6]>,
 }
 
-/// Per stored block, a bit per cell (by its lowest corner, in the block's slot order): the
-/// lookups in it are traced instead, for extinction `tau`.
-#[derive(Clone, Debug)]
-struct Untrusted {
-    tau: f32,
-    bits: Vec<[u64; LEAF_SIZE / 64]>,
-}
+/// Cells of depth from a point light within which its table's lookups are traced
+/// ([`ShadowTable::trust_for`]): the light is brightest there, and a traced ray that short
+/// costs a few samples.
+pub const LAMP_CELLS: f32 = 8.0;
 
-/// A lattice before its values: transform, dims and which blocks are stored.
-pub(crate) struct Layout {
-    transform: Transform,
-    dims: UVec3,
-    /// Per block (x slowest): stored or not.
-    stored: Vec<bool>,
-}
+/// A cube face the gas does not reach: nothing lies toward the light there.
+const EMPTY_FACE: u8 = u8::MAX;
+/// A cube face built but not at hand (not read back): its lookups are traced.
+const MISSING_FACE: u8 = u8::MAX - 1;
 
-impl Layout {
-    /// A lattice of `dims` points placed by `transform`, with the blocks that `field`'s
-    /// support needs marked: every block holding a corner of a cell the support reaches.
-    /// With the field's dense copy the support is its non-zero voxels, each with the
-    /// trilinear filter's reach of one voxel (tight, even for a thin smoke in a rotated
-    /// lattice); else the field's support boxes.
-    pub(crate) fn over<F: DensityField>(
-        field: &F,
-        dense: Option<&DenseDensity>,
-        transform: Transform,
-        dims: UVec3,
-    ) -> Layout {
-        let bdims = block_dims(dims);
-        let mut stored = vec![false; bdims.x as usize * bdims.y as usize * bdims.z as usize];
-        let top = dims.as_ivec3() - IVec3::ONE;
-        let mut mark = |lo: Vec3, hi: Vec3| {
-            if !(lo.is_finite() && hi.is_finite()) {
-                return;
-            }
-            let a = lo.floor().as_ivec3().clamp(IVec3::ZERO, top) >> LEAF_LOG2_DIM as i32;
-            let z = (hi.floor().as_ivec3() + IVec3::ONE).clamp(IVec3::ZERO, top)
-                >> LEAF_LOG2_DIM as i32;
-            for x in a.x..=z.x {
-                for y in a.y..=z.y {
-                    let row = ((x as u32 * bdims.y + y as u32) * bdims.z) as usize;
-                    stored[row + a.z as usize..=row + z.z as usize].fill(true);
-                }
-            }
-        };
-        let to_table = transform.linear().inverse();
-        match dense {
-            Some(d) => {
-                // Dense index → table index, and the half extent of a voxel's ±1 reach.
-                let from_dense = d.linear().as_dmat3().inverse();
-                let m = (to_table * from_dense).as_mat3();
-                let b = (to_table
-                    * (from_dense * (-d.translation().as_dvec3()) - transform.translation()))
-                .as_vec3();
-                let h = m.x_axis.abs() + m.y_axis.abs() + m.z_axis.abs();
-                // A run of voxels along z: the box of its two ends' reaches.
-                d.for_each_nonzero_run(|first, last| {
-                    let (x0, x1) = (m * first.as_vec3() + b, m * last.as_vec3() + b);
-                    mark(x0.min(x1) - h, x0.max(x1) + h);
-                });
-            }
-            None => field.support(&mut |b: Aabb| {
-                let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
-                for c in 0..8 {
-                    let p = Vec3::new(
-                        if c & 1 == 0 { b.min.x } else { b.max.x },
-                        if c & 2 == 0 { b.min.y } else { b.max.y },
-                        if c & 4 == 0 { b.min.z } else { b.max.z },
-                    );
-                    let x = transform.world_to_index(p.as_dvec3()).as_vec3();
-                    lo = lo.min(x);
-                    hi = hi.max(x);
-                }
-                mark(lo, hi)
-            }),
-        }
-        Layout {
-            transform,
-            dims,
-            stored,
-        }
-    }
-
-    /// Blocks per axis.
-    fn bdims(&self) -> UVec3 {
-        block_dims(self.dims)
-    }
-
-    /// The stored blocks' coordinates, x slowest.
-    fn stored_blocks(&self) -> Vec<UVec3> {
-        let b = self.bdims();
-        (0..self.stored.len())
-            .filter(|&i| self.stored[i])
-            .map(|i| block_coord(b, i))
-            .collect()
-    }
-}
-
-/// Blocks per axis of a lattice of `dims` points.
-fn block_dims(dims: UVec3) -> UVec3 {
-    (dims + UVec3::splat(LEAF_DIM as u32 - 1)) / LEAF_DIM as u32
-}
-
-/// The coordinate of flat block index `i` (x slowest).
-fn block_coord(b: UVec3, i: usize) -> UVec3 {
-    let i = i as u32;
-    UVec3::new(i / (b.y * b.z), i / b.z % b.y, i % b.z)
+/// Which lattice holds a point ([`ShadowTable::lattice_at`]).
+enum Holder<'a> {
+    Lattice(&'a ShadowLattice),
+    /// A face the gas does not reach.
+    Empty,
+    /// A face not at hand.
+    Missing,
 }
 
 impl ShadowTable {
@@ -333,16 +221,17 @@ impl ShadowTable {
         how: &TableBuild<'_>,
     ) -> ShadowTable {
         let p = how.progress;
-        let extent = match light.shape {
-            LightShape::Sun { direction } => sun::extent(field, direction),
-            LightShape::Point { .. } => point::extent(field),
+        let points = |c: f32| match light.shape {
+            LightShape::Sun { direction } => ((sun::extent(field, direction) / c).ceil() + 3.0)
+                .as_dvec3()
+                .element_product(),
+            LightShape::Point { position } => point::points(field, position, c),
         };
-        let points = |c: f32| ((extent / c).ceil() + 3.0).as_dvec3().element_product();
         let mut cell = cell;
         while capped && points(cell) > crate::limits::MAX_SHADOW_LATTICE as f64 {
             cell *= 1.25;
         }
-        let mut table = match dense {
+        let mut lattices = match dense {
             Some(d) => Self::build_shape(field, Some(d), &|| d.sampler(), d.step(), light, cell, p),
             None => Self::build_shape(
                 field,
@@ -354,13 +243,23 @@ impl ShadowTable {
                 p,
             ),
         };
-        table.source = how.source;
-        table.occlude(how.occluders);
-        table
+        for l in &mut lattices {
+            l.occlude(light, how.occluders);
+        }
+        let table = ShadowTable::from_lattices(light.clone(), how.source, lattices);
+        // The builders make one affine lattice for a sun and perspective ones on a point
+        // light: always a table.
+        table.unwrap_or_else(|| ShadowTable {
+            light: light.clone(),
+            source: how.source,
+            lattices: Vec::new(),
+            cube: None,
+        })
     }
 
-    /// The sun's or the point light's table, its densities from samplers `make` gives at
-    /// steps of `step`, over the blocks `coverage` (the dense copy) or the support needs.
+    /// The sun's or the point light's lattices, their densities from samplers `make` gives
+    /// at steps of `step`, over the blocks `coverage` (the dense copy) or the support
+    /// needs.
     #[allow(clippy::too_many_arguments)]
     fn build_shape<F: DensityField, S: Sample>(
         field: &F,
@@ -370,113 +269,60 @@ impl ShadowTable {
         light: &Light,
         cell: f32,
         progress: &dyn Progress,
-    ) -> ShadowTable {
+    ) -> Vec<ShadowLattice> {
         match light.shape {
-            LightShape::Sun { direction } => sun::build(
+            LightShape::Sun { direction } => vec![sun::build(
                 field, coverage, make, step, light, direction, cell, progress,
-            ),
+            )],
             LightShape::Point { position } => {
                 point::build(field, coverage, make, step, light, position, cell, progress)
             }
         }
     }
 
-    /// A table of `layout` with the values of the stored blocks, in the layout's block
-    /// order.
-    fn from_layout(light: &Light, layout: Layout, values: Vec<[f32; LEAF_SIZE]>) -> ShadowTable {
-        let mut blocks = vec![ABSENT; layout.stored.len()];
-        let mut slot = 0u32;
-        for (b, s) in blocks.iter_mut().zip(&layout.stored) {
-            if *s {
-                *b = slot;
-                slot += 1;
-            }
-        }
-        debug_assert_eq!(slot as usize, values.len());
-        Self::assemble(
-            light.clone(),
-            ShadowSource::Grid,
-            layout.transform,
-            layout.dims,
-            blocks,
-            values,
-        )
-    }
-
-    fn assemble(
+    /// A table from its lattices (a sun's one affine lattice; a point light's one frustum
+    /// or its cube's faces, each once, each with its apex on the light): `None` when they
+    /// do not make one light's table.
+    pub fn from_lattices(
         light: Light,
         source: ShadowSource,
-        transform: Transform,
-        dims: UVec3,
-        blocks: Vec<u32>,
-        leaves: Vec<[f32; LEAF_SIZE]>,
-    ) -> ShadowTable {
-        let inverse = transform.linear().inverse();
-        let to_index = (
-            inverse.as_mat3(),
-            (-(inverse * transform.translation())).as_vec3(),
-        );
-        ShadowTable {
-            light,
-            source,
-            transform,
-            to_index,
-            dims,
-            bdims: block_dims(dims),
-            blocks,
-            leaves,
-            untrusted: None,
-        }
-    }
-
-    /// Marks the points that surfaces hide from the light, tested in groups of 2³ table
-    /// points: the segment from the group's centre to the light decides for all eight
-    /// (a table's cells are a voxel or two, so surface shadows stay sharp to a few voxels,
-    /// at an eighth of the segment tests). Within a group's reach of the surface a point
-    /// counts as lit, so that gas lying on a surface is not darkened by the table points
-    /// just under it (the cost: a leak of light a group deep behind a wall).
-    fn occlude(&mut self, occluders: &dyn Occluder) {
-        if occluders.is_empty() {
-            return;
-        }
-        let cell = self.transform.voxel_size().max_element() as f32;
-        let slack = 2.0 * cell;
-        let reach = {
-            let d = self.dims.as_vec3() * cell;
-            d.length() * 4.0 + 1.0
-        };
-        let origins = self.stored_origins();
-        let (transform, light, dims) = (&self.transform, &self.light, self.dims);
-        self.leaves
-            .par_iter_mut()
-            .zip(origins.par_iter())
-            .for_each(|(values, origin)| {
-                for g in 0..64u32 {
-                    let corner = UVec3::new(g >> 4, (g >> 2) & 3, g & 3) * 2;
-                    let centre = (*origin + corner).as_dvec3() + 0.5;
-                    let p = transform.index_to_world(centre).as_vec3();
-                    let (dir, dist) = light.toward(p);
-                    let end = p + dir * dist.min(reach);
-                    if occluders.blocks(p, end).is_some_and(|t| t > slack) {
-                        for n in 0..8u32 {
-                            let d = UVec3::new(n >> 2, (n >> 1) & 1, n & 1);
-                            // Only the lattice's points: a block's slots past its edge
-                            // are not stored, and stay 0 as they read back.
-                            if (*origin + corner + d).cmplt(dims).all() {
-                                values[local_offset(corner + d)] = OPAQUE_PATH;
+        lattices: Vec<ShadowLattice>,
+    ) -> Option<ShadowTable> {
+        let cube = match light.shape {
+            LightShape::Sun { .. } => {
+                let one = lattices.len() == 1 && *lattices[0].projection() == Projection::Affine;
+                one.then_some(None)?
+            }
+            LightShape::Point { position } => {
+                let mut slots = [EMPTY_FACE; 6];
+                let mut frustums = 0;
+                for (i, l) in lattices.iter().enumerate() {
+                    match *l.projection() {
+                        Projection::Perspective { apex, face, .. } if apex == position => {
+                            match face {
+                                None => frustums += 1,
+                                Some(f) if slots[usize::from(f)] == EMPTY_FACE => {
+                                    slots[usize::from(f)] = i as u8
+                                }
+                                Some(_) => return None,
                             }
                         }
+                        _ => return None,
                     }
                 }
-            });
-    }
-
-    /// The origins of the stored blocks, in slot order.
-    fn stored_origins(&self) -> Vec<UVec3> {
-        (0..self.blocks.len())
-            .filter(|&i| self.blocks[i] != ABSENT)
-            .map(|i| block_coord(self.bdims, i) * LEAF_DIM as u32)
-            .collect()
+                match (frustums, lattices.len()) {
+                    (1, 1) => None,
+                    (0, n) if n > 0 => Some(slots),
+                    _ => return None,
+                }
+            }
+        };
+        Some(ShadowTable {
+            light,
+            source,
+            lattices,
+            cube,
+        })
     }
 
     /// The light.
@@ -489,133 +335,139 @@ impl ShadowTable {
         self.source
     }
 
-    /// Lattice points per axis.
-    pub fn dims(&self) -> UVec3 {
-        self.dims
+    /// The lattices: a sun's one, a point light's frustum or cube faces (in face order).
+    pub fn lattices(&self) -> &[ShadowLattice] {
+        &self.lattices
     }
 
-    /// Table index → world.
-    pub fn transform(&self) -> &Transform {
-        &self.transform
+    /// The most points along any axis of any of its lattices.
+    pub fn resolution(&self) -> u32 {
+        self.lattices
+            .iter()
+            .map(|l| l.dims().max_element())
+            .max()
+            .unwrap_or(0)
     }
 
-    /// The world size of a cell (its longest edge).
+    /// The world size of a cell (its longest edge; a perspective lattice's at its far
+    /// end).
     pub fn cell_size(&self) -> f32 {
-        self.transform.voxel_size().max_element() as f32
+        self.lattices
+            .iter()
+            .map(ShadowLattice::cell_size)
+            .fold(0.0, f32::max)
     }
 
-    /// Points stored (the stored blocks' points inside the lattice).
+    /// Points stored, over every lattice.
     pub fn stored_points(&self) -> u64 {
-        let mut n = 0u64;
-        self.for_each_block(|origin, _| {
-            let e = (self.dims - origin).min(UVec3::splat(LEAF_DIM as u32));
-            n += u64::from(e.x * e.y * e.z);
-        });
-        n
+        self.lattices.iter().map(ShadowLattice::stored_points).sum()
     }
 
-    /// Calls `f(origin, values)` for each stored block, in block order (x slowest).
-    pub fn for_each_block(&self, mut f: impl FnMut(UVec3, &[f32; LEAF_SIZE])) {
-        for (i, &slot) in self.blocks.iter().enumerate() {
-            if slot != ABSENT {
-                f(
-                    block_coord(self.bdims, i) * LEAF_DIM as u32,
-                    &self.leaves[slot as usize],
-                );
+    /// For a cube of faces, the faces the gas reaches (bit `f` for face `f`): those it
+    /// holds and those built but not at hand.
+    pub fn faces_reached(&self) -> Option<u8> {
+        self.cube.map(|slots| {
+            (0..6)
+                .filter(|&f| slots[f] != EMPTY_FACE)
+                .fold(0u8, |m, f| m | 1 << f)
+        })
+    }
+
+    /// The table with the faces of `reached` (bits as [`faces_reached`](Self::faces_reached))
+    /// that it does not hold marked as not at hand, their lookups traced (a sidecar's face
+    /// that could not be read). No change to a sun's or a frustum's table.
+    pub fn with_faces_reached(mut self, reached: u8) -> ShadowTable {
+        if let Some(slots) = &mut self.cube {
+            for (f, slot) in slots.iter_mut().enumerate() {
+                if reached >> f & 1 == 1 && *slot == EMPTY_FACE {
+                    *slot = MISSING_FACE;
+                }
             }
         }
+        self
     }
 
-    /// The world position of table point `ijk`.
-    #[inline]
-    pub fn point(&self, ijk: UVec3) -> Vec3 {
-        self.transform.index_to_world(ijk.as_dvec3()).as_vec3()
-    }
-
-    /// The value at table point `ijk`, `None` where no block is stored.
-    #[inline]
-    pub fn value(&self, ijk: UVec3) -> Option<f32> {
-        if ijk.cmpge(self.dims).any() {
+    /// One table of two parts of a point light's cube (faces read from separate grids):
+    /// the same light, source and faces reached, no face twice; `None` else.
+    pub fn join(self, other: ShadowTable) -> Option<ShadowTable> {
+        let reached = self.faces_reached()?;
+        let same = self.light == other.light
+            && self.source == other.source
+            && other.faces_reached() == Some(reached);
+        if !same {
             return None;
         }
-        let b = ijk >> LEAF_LOG2_DIM;
-        let slot = self.blocks[((b.x * self.bdims.y + b.y) * self.bdims.z + b.z) as usize];
-        (slot != ABSENT).then(|| self.leaves[slot as usize][local_offset(ijk)])
+        let mut lattices = self.lattices;
+        lattices.extend(other.lattices);
+        // Faces in their order, whichever order the grids came in.
+        lattices.sort_by_key(|l| match l.projection() {
+            Projection::Perspective { face, .. } => face.unwrap_or(u8::MAX),
+            Projection::Affine => u8::MAX,
+        });
+        Some(
+            ShadowTable::from_lattices(self.light, self.source, lattices)?
+                .with_faces_reached(reached),
+        )
     }
 
-    /// The eight values around cell `i` (bits x, y, z = 4, 2, 1), `None` when one of
-    /// their blocks is not stored.
+    /// The lattice that holds world point `p`.
     #[inline]
-    fn corners(&self, i: UVec3) -> Option<[f32; 8]> {
-        let local = i & UVec3::splat(LEAF_DIM as u32 - 1);
-        if local.cmplt(UVec3::splat(LEAF_DIM as u32 - 1)).all() {
-            let b = i >> LEAF_LOG2_DIM;
-            let slot = self.blocks[((b.x * self.bdims.y + b.y) * self.bdims.z + b.z) as usize];
-            if slot == ABSENT {
-                return None;
-            }
-            let v = &self.leaves[slot as usize];
-            let o = local_offset(i);
-            return Some([
-                v[o],
-                v[o + 1],
-                v[o + 8],
-                v[o + 9],
-                v[o + 64],
-                v[o + 65],
-                v[o + 72],
-                v[o + 73],
-            ]);
+    fn lattice_at(&self, p: Vec3) -> Holder<'_> {
+        let first = || match self.lattices.first() {
+            Some(l) => Holder::Lattice(l),
+            None => Holder::Missing,
+        };
+        let Some(slots) = &self.cube else {
+            return first();
+        };
+        let LightShape::Point { position } = self.light.shape else {
+            return first();
+        };
+        let q = p - position;
+        if q == Vec3::ZERO {
+            // The light itself: no path.
+            return Holder::Empty;
         }
-        let mut out = [0.0f32; 8];
-        for (n, slot) in out.iter_mut().enumerate() {
-            let d = UVec3::new((n >> 2) as u32, (n >> 1) as u32 & 1, n as u32 & 1);
-            *slot = self.value(i + d)?;
+        let a = q.abs();
+        let axis = if a.x >= a.y && a.x >= a.z {
+            0
+        } else if a.y >= a.z {
+            1
+        } else {
+            2
+        };
+        match slots[2 * axis + usize::from(q[axis] < 0.0)] {
+            EMPTY_FACE => Holder::Empty,
+            MISSING_FACE => Holder::Missing,
+            s => match self.lattices.get(usize::from(s)) {
+                Some(l) => Holder::Lattice(l),
+                None => Holder::Missing,
+            },
         }
-        Some(out)
-    }
-
-    /// The table index of world point `p`.
-    #[inline]
-    fn index_of(&self, p: Vec3) -> Vec3 {
-        self.to_index.0 * p + self.to_index.1
     }
 
     /// True when a table point that the lookup at world point `p` interpolates is one a
     /// surface hides from the light ([`OPAQUE_PATH`]): `p` lies in a surface's shadow edge.
     pub fn in_surface_shadow(&self, p: Vec3) -> bool {
-        let x = self.index_of(p);
-        let top = (self.dims - UVec3::ONE).as_vec3();
-        if !(x.cmpge(Vec3::ZERO).all() && x.cmplt(top).all()) {
-            return false;
+        match self.lattice_at(p) {
+            Holder::Lattice(l) => l.in_surface_shadow(p),
+            _ => false,
         }
-        self.corners(x.as_uvec3())
-            .is_some_and(|v| v.iter().any(|&v| v >= OPAQUE_PATH))
     }
 
     /// The optical path `∫ρ ds` from world point `p` to the light, the trilinear
     /// interpolation of the eight table points around `p`; 0 where the table knows that
-    /// no density lies toward the light (beside a sun's lattice, or before it); `None`
-    /// where the table holds no value (no block stored there, or past a point light's
-    /// lattice): the caller traces that ray.
+    /// no density lies toward the light (beside a sun's lattice or before it, a face of
+    /// the cube the gas does not reach); `None` where the table holds no value (no block
+    /// stored there, past a point light's lattice, a face not at hand): the caller traces
+    /// that ray.
     #[inline]
     pub fn optical_path(&self, p: Vec3) -> Option<f32> {
-        let x = self.index_of(p);
-        let top = (self.dims - UVec3::ONE).as_vec3();
-        if !(x.cmpge(Vec3::ZERO).all() && x.cmplt(top).all()) {
-            return match self.light.shape {
-                // The lattice holds the whole support: beside it or before it, the ray
-                // toward the sun meets no density.
-                LightShape::Sun { .. } => {
-                    let beside = x.x < 0.0 || x.y < 0.0 || x.x > top.x || x.y > top.y;
-                    (beside || x.z < 0.0).then_some(0.0)
-                }
-                LightShape::Point { .. } => None,
-            };
+        match self.lattice_at(p) {
+            Holder::Lattice(l) => l.optical_path(p),
+            Holder::Empty => Some(0.0),
+            Holder::Missing => None,
         }
-        let i = x.as_uvec3();
-        let t = x - i.as_vec3();
-        self.corners(i).map(|v| trilinear(&v, t))
     }
 
     /// The transmittance from `p` to the light for extinction scale `tau`, `None` where
@@ -624,256 +476,30 @@ impl ShadowTable {
     /// interpolation is not trusted: the caller traces those rays.
     #[inline]
     pub fn transmittance(&self, p: Vec3, tau: f32) -> Option<f32> {
-        let x = self.index_of(p);
-        let top = (self.dims - UVec3::ONE).as_vec3();
-        if !(x.cmpge(Vec3::ZERO).all() && x.cmplt(top).all()) {
-            return self.optical_path(p).map(|v| (-tau * v).exp());
+        match self.lattice_at(p) {
+            Holder::Lattice(l) => l.transmittance(p, tau),
+            Holder::Empty => Some(1.0),
+            Holder::Missing => None,
         }
-        let i = x.as_uvec3();
-        if let Some(u) = &self.untrusted
-            && u.tau == tau
-        {
-            let b = i >> LEAF_LOG2_DIM;
-            let slot = self.blocks[((b.x * self.bdims.y + b.y) * self.bdims.z + b.z) as usize];
-            if slot == ABSENT {
-                return None;
-            }
-            let n = local_offset(i);
-            if u.bits[slot as usize][n >> 6] >> (n & 63) & 1 == 1 {
-                return None;
-            }
-        }
-        let t = x - i.as_vec3();
-        self.corners(i).map(|v| (-tau * trilinear(&v, t)).exp())
     }
 
-    /// Marks, for extinction `tau`, the cells where a lookup's error in transmittance may
-    /// pass [`TRUSTED_ERROR`], so that [`transmittance`](Self::transmittance) traces those
-    /// rays. Trilinear interpolation is exact where the path is linear (a smooth gradient
-    /// however steep: the depth of a uniform cube), and errs where it bends: across the lit
-    /// skin of dense gas, a thin sheet's shadow edge, beside a lamp, the path is convex, so
-    /// its interpolation is too long and the gas too dark. The bend is measured by the
-    /// largest second difference `d` of the path at the cell's corners along the lattice's
-    /// axes; a kink inside the cell errs by up to `d/4`, which costs at most
-    /// `τ·e^{−τ·path_min}·d/4` of transmittance. Deep in dense gas, where every corner's
-    /// transmittance is near 0, nothing is traced. In parallel, the same for any number of
-    /// threads.
+    /// Marks, for extinction `tau`, the cells of every lattice whose lookups are traced
+    /// ([`ShadowLattice::trust_for`]).
     pub fn trust_for(&mut self, tau: f32) {
-        let dims = self.dims;
-        // Pass 1: per stored point, the largest |second difference| along the three axes
-        // (0 where a neighbour is missing or past the lattice).
-        let origins = self.stored_origins();
-        let this = &*self;
-        let bend: Vec<[f32; LEAF_SIZE]> = origins
-            .par_iter()
-            .map(|&o| {
-                let mut out = [0.0f32; LEAF_SIZE];
-                for (n, slot) in out.iter_mut().enumerate() {
-                    let p = o + local_coord(n);
-                    if p.cmpge(dims).any() {
-                        continue;
-                    }
-                    // A surface's shadow (OPAQUE_PATH) is exact to a cell by design, and
-                    // traced rays would not see the surface: its edge is no bend of the gas.
-                    let Some(v) = this.value(p).filter(|&v| v < OPAQUE_PATH) else {
-                        continue;
-                    };
-                    let mut d = 0.0f32;
-                    for axis in 0..3 {
-                        if p[axis] == 0 {
-                            continue;
-                        }
-                        let mut lo = p;
-                        lo[axis] -= 1;
-                        let mut hi = p;
-                        hi[axis] += 1;
-                        if let (Some(a), Some(b)) = (this.value(lo), this.value(hi))
-                            && a < OPAQUE_PATH
-                            && b < OPAQUE_PATH
-                        {
-                            d = d.max((a - 2.0 * v + b).abs());
-                        }
-                    }
-                    *slot = d;
-                }
-                out
-            })
-            .collect();
-        // Pass 2: per cell, its corners' largest bend against its least path.
-        let bend_at = |p: UVec3| -> f32 {
-            let b = p >> LEAF_LOG2_DIM;
-            if p.cmpge(dims).any() {
-                return 0.0;
-            }
-            let slot = this.blocks[((b.x * this.bdims.y + b.y) * this.bdims.z + b.z) as usize];
-            if slot == ABSENT {
-                0.0
-            } else {
-                bend[slot as usize][local_offset(p)]
-            }
-        };
-        // A lamp's own neighbourhood: its sweep's continuations are shortest and its light
-        // brightest there, so those cells are traced whatever their bend.
-        let lamp = match this.light.shape {
-            LightShape::Point { position } => Some(this.index_of(position)),
-            LightShape::Sun { .. } => None,
-        };
-        let bits: Vec<[u64; LEAF_SIZE / 64]> = origins
-            .par_iter()
-            .map(|&o| {
-                let mut out = [0u64; LEAF_SIZE / 64];
-                for n in 0..LEAF_SIZE {
-                    let p = o + local_coord(n);
-                    if (p + UVec3::ONE).cmpge(dims).any() {
-                        continue;
-                    }
-                    if lamp
-                        .is_some_and(|l| (p.as_vec3() + 0.5 - l).abs().max_element() < LAMP_CELLS)
-                    {
-                        out[n >> 6] |= 1 << (n & 63);
-                        continue;
-                    }
-                    let Some(v) = this.corners(p) else { continue };
-                    if v.iter().any(|&x| x >= OPAQUE_PATH) {
-                        continue;
-                    }
-                    let least = v.iter().fold(f32::INFINITY, |a, &b| a.min(b));
-                    let mut d = 0.0f32;
-                    for c in 0..8u32 {
-                        d = d.max(bend_at(p + UVec3::new(c >> 2, (c >> 1) & 1, c & 1)));
-                    }
-                    if tau * (-tau * least).exp() * d * 0.25 > TRUSTED_ERROR {
-                        out[n >> 6] |= 1 << (n & 63);
-                    }
-                }
-                out
-            })
-            .collect();
-        self.untrusted = Some(Untrusted { tau, bits });
+        for l in &mut self.lattices {
+            l.trust_for(tau);
+        }
     }
 
     /// The share of the stored cells [`trust_for`](Self::trust_for) marked as traced (0
     /// before it ran).
     pub fn untrusted_share(&self) -> f64 {
-        let Some(u) = &self.untrusted else { return 0.0 };
-        let marked: u64 = u
-            .bits
+        let (marked, all) = self
+            .lattices
             .iter()
-            .flat_map(|b| b.iter())
-            .map(|w| u64::from(w.count_ones()))
-            .sum();
-        marked as f64 / (u.bits.len() * LEAF_SIZE).max(1) as f64
-    }
-
-    /// The table as a grid: one voxel per table point of each stored block, active, placed
-    /// by the table's transform (voxel centres on the table points); a block of one value
-    /// is an active tile.
-    pub fn to_grid(&self) -> Grid {
-        let mut grid = Grid::new(self.transform);
-        let dims = self.dims;
-        self.for_each_block(|origin, values| {
-            let o = origin.as_ivec3();
-            let mut leaf = Box::new(Leaf::new(o, 0.0));
-            for (n, v) in values.iter().enumerate() {
-                if (origin + local_coord(n)).cmplt(dims).all() {
-                    leaf.values[n] = *v;
-                    leaf.mask.set(n, true);
-                }
-            }
-            match leaf.constant_value() {
-                Some(v) if leaf.mask.is_on() => grid.tree.set_tile(o, LEAF_LOG2_DIM, v, true),
-                _ => grid.tree.insert_leaf(leaf),
-            }
-        });
-        grid
-    }
-
-    /// A table from its parts, as [`to_grid`](Self::to_grid) and the accessors give them
-    /// (how [`crate::schema`] reads one back): the lattice's `dims` and `transform`, and
-    /// the stored blocks by origin (multiples of 8 inside the lattice, each once), values
-    /// outside the lattice ignored. `None` when the parts do not make a table.
-    pub fn from_parts(
-        light: Light,
-        source: ShadowSource,
-        transform: Transform,
-        dims: UVec3,
-        stored: Vec<(UVec3, [f32; LEAF_SIZE])>,
-    ) -> Option<ShadowTable> {
-        let ok = dims.cmpge(UVec3::splat(2)).all()
-            && dims.cmple(UVec3::splat(MAX_RESOLUTION * 4)).all()
-            && transform.linear().determinant().abs() > 0.0
-            && transform.linear().is_finite()
-            && transform.translation().is_finite();
-        if !ok {
-            return None;
-        }
-        let bdims = block_dims(dims);
-        let mut blocks = vec![ABSENT; bdims.x as usize * bdims.y as usize * bdims.z as usize];
-        let mut stored = stored;
-        stored.sort_by_key(|(o, _)| (o.x, o.y, o.z));
-        let mut leaves = Vec::with_capacity(stored.len());
-        for (origin, mut values) in stored {
-            let b = origin >> LEAF_LOG2_DIM;
-            if origin & UVec3::splat(LEAF_DIM as u32 - 1) != UVec3::ZERO || b.cmpge(bdims).any() {
-                return None;
-            }
-            let i = ((b.x * bdims.y + b.y) * bdims.z + b.z) as usize;
-            if blocks[i] != ABSENT {
-                return None;
-            }
-            for (n, v) in values.iter_mut().enumerate() {
-                if (origin + local_coord(n)).cmpge(dims).any() {
-                    *v = 0.0;
-                }
-            }
-            blocks[i] = leaves.len() as u32;
-            leaves.push(values);
-        }
-        Some(Self::assemble(
-            light, source, transform, dims, blocks, leaves,
-        ))
-    }
-}
-
-/// The slot of lattice point `ijk` in its block.
-#[inline]
-fn local_offset(ijk: UVec3) -> usize {
-    let m = LEAF_DIM as u32 - 1;
-    (((ijk.x & m) << 6) | ((ijk.y & m) << 3) | (ijk.z & m)) as usize
-}
-
-/// The point of slot `n` of a block, relative to the block's origin.
-#[inline]
-fn local_coord(n: usize) -> UVec3 {
-    let n = n as u32;
-    UVec3::new(n >> 6, (n >> 3) & 7, n & 7)
-}
-
-/// The two axes other than `axis`, in increasing order.
-#[inline]
-fn other_axes(axis: usize) -> (usize, usize) {
-    match axis {
-        0 => (1, 2),
-        1 => (0, 2),
-        _ => (0, 1),
-    }
-}
-
-/// `∫ρ ds` from `p` along unit `dir` until the ray leaves `box_` or reaches `max_t`.
-fn exit_integral(
-    sampler: &mut impl Sample,
-    p: Vec3,
-    dir: Vec3,
-    max_t: f32,
-    box_: &Aabb,
-    step: f32,
-) -> f32 {
-    match ray_box(p, dir, box_) {
-        Some((t0, t1)) if t0 < max_t => {
-            let t1 = t1.min(max_t);
-            sampler.integrate(p + dir * t0, p + dir * t1, step)
-        }
-        _ => 0.0,
+            .map(ShadowLattice::untrusted_count)
+            .fold((0, 0), |(a, b), (c, d)| (a + c, b + d));
+        marked as f64 / all.max(1) as f64
     }
 }
 

@@ -1,24 +1,35 @@
-//! A point light's table: an axis-aligned lattice swept shell by shell outward from the
-//! light (see the module [`super`]): the value at a point is the value where its ray to
-//! the light crosses the shell [`SWEEP_STRIDE`] shells in (bilinear on a plane of points
-//! of that shell, computed already) plus the integral over that segment, sampled at one
-//! density step from the dense copy. The lattice is shifted so that the light sits on a
-//! lattice point (the value there is 0). Every point of the lattice's box is swept (a
-//! point's value depends on points toward the light, wherever the gas is); only the
-//! blocks the support reaches are kept.
+//! A point light's table in the light's own perspective: lattices whose columns are rays
+//! out of the light ([`Projection::Perspective`]), so that a point's optical path is the
+//! running sum of the density down its own column, as a sun's is ([`super::sweep`]). No
+//! value is interpolated from another column while the table is built: the shell sweep
+//! this replaces continued every ray from a bilinear lookup a few shells in, and those
+//! lookups, repeated along the ray, drew dark streaks from a lamp across a dense core.
+//!
+//! A light well outside the gas sees it within one frustum around the direction to the
+//! gas's centre (its slope across at most [`MAX_FRUSTUM_SLOPE`]); a light inside it, or
+//! close beside it, gets the six faces of a cube around it, each a frustum of slope 1 (a
+//! cell more for the lookups at its edges), the faces the gas does not reach left out.
+//! Across a face the angular spacing gives cells of the asked size at the far end of the
+//! gas and finer ones nearer the light; along it the cells are of the asked size. The
+//! lattice begins where the gas begins along the face (at the light when the gas is
+//! around it): nothing lies before it.
 
-use glam::{DMat3, DVec3, I64Vec3, UVec3, Vec3};
-use rayon::prelude::*;
+use glam::{DVec3, Mat3, UVec3, Vec3};
 
-use super::{Layout, SWEEP_STRIDE, ShadowTable, exit_integral, other_axes};
+use super::lattice::{Layout, Projection, ShadowLattice};
+use super::sweep::{self, Column};
 use crate::aabb::Aabb;
 use crate::field::DenseDensity;
 use crate::field::{DensityField, Sample};
-use crate::grid::{LEAF_DIM, LEAF_SIZE, Transform};
+use crate::grid::Transform;
 use crate::light::Light;
 use crate::progress::Progress;
 
-/// The box a point light's lattice covers: the field's bounds (a point where there are
+/// The largest slope (`|u|`, `|v|`: tan of the angle off the axis) of a single frustum
+/// holding the gas; a light that sees the gas wider than that gets a cube of faces.
+pub const MAX_FRUSTUM_SLOPE: f32 = 1.5;
+
+/// The box a point light's table must cover: the field's bounds (a point where there are
 /// none).
 fn base_box<F: DensityField>(field: &F) -> Aabb {
     let b = field.bounds();
@@ -29,104 +40,122 @@ fn base_box<F: DensityField>(field: &F) -> Aabb {
     }
 }
 
-/// The size of the lattice's box.
+/// The size of the box the table covers.
 pub(super) fn extent<F: DensityField>(field: &F) -> Vec3 {
     base_box(field).size()
 }
 
-/// The working lattice of a sweep: every point's value, x slowest.
-struct Lattice {
-    origin: Vec3,
-    cell: f32,
+/// One lattice of a point light's table before its blocks are chosen.
+pub(super) struct FacePlan {
+    projection: Projection,
+    /// The projection's axes.
+    axes: [Vec3; 3],
+    transform: Transform,
     dims: UVec3,
-    values: Vec<f32>,
 }
 
-impl Lattice {
-    #[inline]
-    fn index(&self, ijk: UVec3) -> usize {
-        ((ijk.x as usize * self.dims.y as usize) + ijk.y as usize) * self.dims.z as usize
-            + ijk.z as usize
-    }
-
-    #[inline]
-    fn point(&self, ijk: UVec3) -> Vec3 {
-        self.origin + ijk.as_vec3() * self.cell
-    }
-
-    /// Bilinear value on the plane `axis = plane` at the other two coordinates `(b, c)`.
-    #[inline]
-    fn bilinear_on_plane(&self, axis: usize, plane: u32, b: f32, c: f32) -> f32 {
-        let (ab, ac) = other_axes(axis);
-        let (nb, nc) = (self.dims[ab], self.dims[ac]);
-        let b = b.clamp(0.0, (nb - 1) as f32);
-        let c = c.clamp(0.0, (nc - 1) as f32);
-        let b0 = (b as u32).min(nb.saturating_sub(2));
-        let c0 = (c as u32).min(nc.saturating_sub(2));
-        let (tb, tc) = (b - b0 as f32, c - c0 as f32);
-        let at = |db: u32, dc: u32| {
-            let mut ijk = UVec3::ZERO;
-            ijk[axis] = plane;
-            ijk[ab] = (b0 + db).min(nb - 1);
-            ijk[ac] = (c0 + dc).min(nc - 1);
-            self.values[self.index(ijk)]
-        };
-        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-        lerp(
-            lerp(at(0, 0), at(0, 1), tc),
-            lerp(at(1, 0), at(1, 1), tc),
-            tb,
-        )
-    }
-
-    /// The value at `ijk` on shell `s` around the light at lattice point `l`.
-    fn value_at(
-        &self,
-        sampler: &mut impl Sample,
-        ijk: UVec3,
-        (l, s): (I64Vec3, i64),
-        light: Vec3,
-        step: f32,
-    ) -> f32 {
-        if s == 0 {
-            return 0.0;
+/// The lattices of the table of a light at `position` over `field`, with cells of world
+/// size `cell`.
+pub(super) fn plan<F: DensityField>(field: &F, position: Vec3, cell: f32) -> Vec<FacePlan> {
+    let b = base_box(field);
+    let (lo, hi) = (b.min - Vec3::splat(cell), b.max + Vec3::splat(cell));
+    let corners: Vec<Vec3> = (0..8)
+        .map(|c| {
+            Vec3::new(
+                if c & 1 == 0 { lo.x } else { hi.x },
+                if c & 2 == 0 { lo.y } else { hi.y },
+                if c & 4 == 0 { lo.z } else { hi.z },
+            ) - position
+        })
+        .collect();
+    let to = b.center() - position;
+    if to.length() > 0.0 {
+        let axes = super::sun::frame(to.normalize());
+        let mut range = [(f32::INFINITY, f32::NEG_INFINITY); 3];
+        let mut ok = true;
+        for q in &corners {
+            let w = q.dot(axes[2]);
+            if w <= 0.0 {
+                ok = false;
+                break;
+            }
+            let s = [q.dot(axes[0]) / w, q.dot(axes[1]) / w, w];
+            for (r, v) in range.iter_mut().zip(s) {
+                *r = (r.0.min(v), r.1.max(v));
+            }
         }
-        let p = self.point(ijk);
-        let rel = ijk.as_i64vec3() - l;
-        let axis = rel.abs().max_position();
-        let (ab, ac) = other_axes(axis);
-        // Where the segment to the light crosses shell s − k (k = SWEEP_STRIDE, or s near
-        // the light): on the plane axis = l ± (s − k), whose corners lie on that shell.
-        let k = s.min(SWEEP_STRIDE as i64);
-        // In f64: the light may lie far outside the table, where f32 index coordinates
-        // would no longer tell neighbouring planes apart.
-        let f = (s - k) as f64 / s as f64;
-        let q_idx = l.as_dvec3() + rel.as_dvec3() * f;
-        let top = (self.dims - UVec3::ONE).as_dvec3();
-        let plane = l[axis] + rel[axis].signum() * (s - k);
-        let inside = q_idx.cmpge(DVec3::ZERO).all()
-            && q_idx.cmple(top).all()
-            && (0..=self.dims[axis] as i64 - 1).contains(&plane);
-        if inside {
-            let q_idx = q_idx.as_vec3();
-            let q = self.origin + q_idx * self.cell;
-            self.bilinear_on_plane(axis, plane as u32, q_idx[ab], q_idx[ac])
-                + sampler.integrate(p, q, step)
-        } else {
-            // The segment leaves the (convex) lattice before the next shell: nothing is
-            // beyond.
-            let d = light - p;
-            let dist = d.length();
-            let b = Aabb::new(self.origin, self.point(self.dims - UVec3::ONE));
-            exit_integral(sampler, p, d / dist, dist, &b, step)
+        let slope = range[0]
+            .0
+            .abs()
+            .max(range[0].1.abs())
+            .max(range[1].0.abs().max(range[1].1.abs()));
+        if ok && slope <= MAX_FRUSTUM_SLOPE {
+            let projection = Projection::Perspective {
+                apex: position,
+                axes,
+                face: None,
+            };
+            return vec![frustum(projection, axes, range, cell)];
         }
+    }
+    (0..6u8)
+        .filter_map(|face| {
+            let axes = Projection::cube_axes(face);
+            let depths = corners.iter().map(|q| q.dot(axes[2]));
+            let (near, far) = depths.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), d| {
+                (a.min(d), b.max(d))
+            });
+            // A box is convex: wholly behind the face's plane, none of it is in the face.
+            (far > 0.0).then(|| {
+                let projection = Projection::Perspective {
+                    apex: position,
+                    axes,
+                    face: Some(face),
+                };
+                let range = [(-1.0, 1.0), (-1.0, 1.0), (near.max(0.0), far)];
+                frustum(projection, axes, range, cell)
+            })
+        })
+        .collect()
+}
+
+/// A frustum lattice over face-space ranges `range` (u, v, w): spacing across `cell / w_far`
+/// with one cell of margin each side, `cell` along from the range's near end.
+fn frustum(projection: Projection, axes: [Vec3; 3], range: [(f32, f32); 3], cell: f32) -> FacePlan {
+    let [(u0, u1), (v0, v1), (w0, w1)] = range;
+    let w1 = w1.max(w0 + cell);
+    let du = cell / w1;
+    let n = |span: f32, d: f32, extra: u32| {
+        ((span / d).ceil().max(0.0) as u32)
+            .saturating_add(extra)
+            .min(super::MAX_RESOLUTION * 4)
+    };
+    let dims = UVec3::new(n(u1 - u0, du, 3), n(v1 - v0, du, 3), n(w1 - w0, cell, 2));
+    let transform = Transform::scale_translate(
+        DVec3::new(f64::from(du), f64::from(du), f64::from(cell)),
+        DVec3::new(f64::from(u0 - du), f64::from(v0 - du), f64::from(w0)),
+    );
+    FacePlan {
+        projection,
+        axes,
+        transform,
+        dims,
     }
 }
 
-/// The point-light table of `light` at `position` over `field` with cubic cells of world
-/// size `cell` over the blocks `coverage` (the dense copy) or the support needs, its
-/// densities from samplers `make` gives (of the dense copy, or of the
-/// field) at steps of `step`.
+/// The lattice points of the table of a light at `position` over `field` with cells of
+/// world size `cell`.
+pub(super) fn points<F: DensityField>(field: &F, position: Vec3, cell: f32) -> f64 {
+    plan(field, position, cell)
+        .iter()
+        .map(|f| f.dims.as_dvec3().element_product())
+        .sum()
+}
+
+/// The point-light lattices of `light` at `position` over `field` with cells of world size
+/// `cell` over the blocks `coverage` (the dense copy) or the support needs, its densities
+/// from samplers `make` gives (of the dense copy, or of the field) at steps of at most
+/// `step`.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn build<F: DensityField, S: Sample>(
     field: &F,
@@ -137,134 +166,54 @@ pub(super) fn build<F: DensityField, S: Sample>(
     position: Vec3,
     cell: f32,
     progress: &dyn Progress,
-) -> ShadowTable {
-    let base = base_box(field);
-    let extended = Aabb::new(base.min - Vec3::splat(cell), base.max + Vec3::splat(cell));
-    // One cell more than the box needs, so the lattice can shift to hold the light.
-    let dims = (((extended.size() / cell).ceil()).as_uvec3() + UVec3::splat(2))
-        .min(UVec3::splat(super::MAX_RESOLUTION));
-    let k = ((position - extended.min) / cell).ceil();
-    let origin = position - k * cell;
-    let n = dims.x as usize * dims.y as usize * dims.z as usize;
-    let mut lattice = Lattice {
-        origin,
-        cell,
-        dims,
-        values: vec![0.0; n],
+) -> Vec<ShadowLattice> {
+    // World → the sampler's coordinates, affine: its linear part measured at the gas
+    // (where the sampler's coordinates are small), the light's image through it.
+    let (l0, a) = {
+        let s = make();
+        let c = base_box(field).center();
+        let lc = s.local(c);
+        let a = Mat3::from_cols(
+            s.local(c + Vec3::X) - lc,
+            s.local(c + Vec3::Y) - lc,
+            s.local(c + Vec3::Z) - lc,
+        );
+        (lc + a * (position - c), a)
     };
-    progress.phase(
-        &format!(
-            "shadow table {} ({}×{}×{})",
-            light.name, dims.x, dims.y, dims.z
-        ),
-        n as u64,
-    );
-    let l = ((position - origin) / cell).round().as_i64vec3();
-    let hi = (dims - UVec3::ONE).as_i64vec3();
-    // Chebyshev distances from the light to the nearest and farthest lattice points.
-    let below = (-l).max(I64Vec3::ZERO);
-    let above = (l - hi).max(I64Vec3::ZERO);
-    let s_min = below.max(above).max_element();
-    let s_max = l.abs().max((hi - l).abs()).max_element();
-    let mut points: Vec<UVec3> = Vec::new();
-    let mut values: Vec<f32> = Vec::new();
-    for s in s_min..=s_max {
-        shell_points(l, s, hi, &mut points);
-        progress.advance(points.len() as u64);
-        if points.is_empty() {
-            continue;
-        }
-        let this = &lattice;
-        values.clear();
-        values.par_extend(points.par_iter().map_init(make, |sampler, &ijk| {
-            this.value_at(sampler, ijk, (l, s), position, step)
-        }));
-        for (ijk, v) in points.iter().zip(&values) {
-            let idx = lattice.index(*ijk);
-            lattice.values[idx] = *v;
-        }
-    }
-    let linear = DMat3::from_diagonal(DVec3::splat(f64::from(cell)));
-    let transform = Transform::affine(linear, origin.as_dvec3());
-    let layout = Layout::over(field, coverage, transform, dims);
-    let blocks: Vec<[f32; LEAF_SIZE]> = layout
-        .stored_blocks()
-        .par_iter()
-        .map(|b| {
-            let o = *b * LEAF_DIM as u32;
-            let mut out = [0.0f32; LEAF_SIZE];
-            for (n, v) in out.iter_mut().enumerate() {
-                let ijk = o + super::local_coord(n);
-                if ijk.cmplt(dims).all() {
-                    *v = lattice.values[lattice.index(ijk)];
-                }
-            }
-            out
-        })
-        .collect();
-    ShadowTable::from_layout(light, layout, blocks)
-}
-
-/// The table points at Chebyshev distance exactly `s` from lattice point `l`, within
-/// `0..=hi`, each once (a point on an edge or corner of the shell goes with its first axis).
-fn shell_points(l: I64Vec3, s: i64, hi: I64Vec3, out: &mut Vec<UVec3>) {
-    out.clear();
-    if s == 0 {
-        if l.cmpge(glam::I64Vec3::ZERO).all() && l.cmple(hi).all() {
-            out.push(l.as_uvec3());
-        }
-        return;
-    }
-    for axis in 0..3 {
-        let (ab, ac) = other_axes(axis);
-        for sign in [-1i64, 1] {
-            let a = l[axis] + sign * s;
-            if a < 0 || a > hi[axis] {
-                continue;
-            }
-            // Axes before `axis` must be strictly inside the shell, axes after may touch it.
-            let range = |b: usize| {
-                let r = if b < axis { s - 1 } else { s };
-                ((l[b] - r).max(0), (l[b] + r).min(hi[b]))
+    plan(field, position, cell)
+        .into_iter()
+        .map(|f| {
+            let layout = Layout::over(field, coverage, f.projection, f.transform, f.dims);
+            let blocks = layout.stored_blocks().len();
+            let face = match f.projection {
+                Projection::Perspective { face: Some(k), .. } => format!(" face {k}"),
+                _ => String::new(),
             };
-            let (b0, b1) = range(ab);
-            let (c0, c1) = range(ac);
-            for b in b0..=b1 {
-                for c in c0..=c1 {
-                    let mut ijk = [0i64; 3];
-                    ijk[axis] = a;
-                    ijk[ab] = b;
-                    ijk[ac] = c;
-                    out.push(UVec3::new(ijk[0] as u32, ijk[1] as u32, ijk[2] as u32));
+            progress.phase(
+                &format!(
+                    "shadow table {}{face} ({}×{}×{}, {blocks} blocks)",
+                    light.name, f.dims.x, f.dims.y, f.dims.z
+                ),
+                blocks as u64,
+            );
+            let axes = f.axes;
+            let (origin, spacing) = (
+                f.transform.translation().as_vec3(),
+                f.transform.voxel_size().as_vec3(),
+            );
+            let column = |i: u32, j: u32| {
+                let u = origin.x + spacing.x * i as f32;
+                let v = origin.y + spacing.y * j as f32;
+                let d = axes[0] * u + axes[1] * v + axes[2];
+                let ad = a * d;
+                Column {
+                    start: l0 + ad * origin.z,
+                    along: ad * spacing.z,
+                    length: spacing.z * d.length(),
                 }
-            }
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn shells_cover_every_point_once() {
-        for l in [
-            I64Vec3::new(3, 4, 5),
-            I64Vec3::new(-3, 2, 9),
-            I64Vec3::new(0, 0, 0),
-        ] {
-            let hi = I64Vec3::new(7, 6, 8);
-            let mut seen = std::collections::HashSet::new();
-            let mut pts = Vec::new();
-            for s in 0..=20 {
-                shell_points(l, s, hi, &mut pts);
-                for p in &pts {
-                    let d = (p.as_i64vec3() - l).abs().max_element();
-                    assert_eq!(d, s);
-                    assert!(seen.insert(*p), "{p} twice");
-                }
-            }
-            assert_eq!(seen.len(), 8 * 7 * 9);
-        }
-    }
+            };
+            let values = sweep::columns(&layout, make, step, &column, progress);
+            layout.into_lattice(false, values)
+        })
+        .collect()
 }

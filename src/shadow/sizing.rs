@@ -17,12 +17,13 @@
 //! lookup interpolates a hidden table point), are left out: the table's surface shadows
 //! are exact to one cell by design and shadow rays ignore surfaces.
 //!
-//! Cells are cubes of `c` density voxels, `c` from [`CANDIDATES`] (2 down to 1/√2; a
-//! point light's down to √2), the coarsest first. A table is accepted when both
-//! - the **mean** error, `|Σ ρ_i (T_table,i − T_ray,i)| / Σ ρ_i T_ray,i`, the relative
+//! Cells are cubes of `c` density voxels, `c` from [`CANDIDATES`] (2 down to 1/√2), the
+//! coarsest first. A table is accepted when both
+//! - the **mean** error, `|Σ w_i (T_table,i − T_ray,i)| / Σ w_i T_ray,i`, the relative
 //!   error of the light the gas scatters in a single-scattering render seen from
 //!   everywhere at once, is at most the tolerance (`render.shadow_tolerance`, 0.1 % by
-//!   default), and
+//!   default), where `w_i` is the density, over the squared distance to a point light
+//!   (the light the probe receives: a lamp inside dense gas lights its core most), and
 //! - the **local** error, the same ratio within bins of 8³ density voxels, its RMS over the
 //!   bins weighted by each bin's light `Σ ρ_i T_ray,i`, is at most [`LOCAL_FACTOR`] times
 //!   the tolerance;
@@ -43,7 +44,7 @@ use super::{ShadowTable, TableBuild, march_optical_path};
 use crate::field::DenseDensity;
 use crate::field::{DensityField, Sample};
 use crate::geometry::Occluder;
-use crate::light::Light;
+use crate::light::{Light, LightShape};
 
 /// Points at which a table's error is measured.
 pub const PROBES: u32 = 8192;
@@ -85,7 +86,8 @@ pub enum TableSize {
     },
 }
 
-/// A probe of the reference: where, its density, its traced transmittance, its bin.
+/// A probe of the reference: where, its weight (density, and a lamp's falloff), its traced
+/// transmittance, its bin.
 struct Probe {
     p: Vec3,
     rho: f32,
@@ -115,15 +117,7 @@ impl ShadowTable {
         let probes = probes(field, dense, light, extinction, how.occluders);
         let step = field.step().max(1e-6);
         let mut last: Option<(ShadowTable, TableError)> = None;
-        let finest = match light.shape {
-            // A point light's sweep covers its whole box, and its error has a floor of its
-            // own (the stride's interpolations): steam-plain's fill renders the same at
-            // cells of √2 voxels as at 1 (8×8 bins 0.16 % RMS either way), at a third of
-            // the points.
-            crate::light::LightShape::Point { .. } => std::f32::consts::SQRT_2,
-            crate::light::LightShape::Sun { .. } => 0.0,
-        };
-        for c in CANDIDATES.into_iter().filter(|&c| c >= finest) {
+        for c in CANDIDATES {
             let mut table = Self::build_at(field, dense, light, c * step, true, how);
             // Measured as the render looks it up: the cells it does not trust are traced.
             table.trust_for(extinction);
@@ -251,9 +245,15 @@ fn probes_with<F: DensityField, S: Sample>(
                 return None;
             }
             let path = march_optical_path(s, field.occupancy(), &bounds, p, light, step);
+            // A lamp's light falls off as the inverse square of the distance: its probes
+            // weigh as the light they scatter (no nearer than a voxel).
+            let falloff = match light.shape {
+                LightShape::Point { .. } => 1.0 / dist.max(step).powi(2),
+                LightShape::Sun { .. } => 1.0,
+            };
             Some(Probe {
                 p,
-                rho,
+                rho: rho * falloff,
                 ray: (-tau * path).exp(),
                 bin: (p / bin).floor().as_ivec3(),
             })

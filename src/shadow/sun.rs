@@ -6,19 +6,16 @@
 //! at every few planes, and through the convex exponential that blur darkens dense gas).
 //!
 //! The lattice spans the support's box in light space plus one cell; only the blocks
-//! the support reaches are computed and stored ([`super::Layout`]). Along a column the
-//! density is integrated by the midpoint rule at no more than one density step a sample;
-//! between stored blocks of a column the density is 0 (no support is there), so the sum
-//! carries over the gap unchanged.
+//! the support reaches are computed and stored, by the sweep of [`super::sweep`].
 
 use glam::{DMat3, DVec3, UVec3, Vec3};
-use rayon::prelude::*;
 
-use super::{Layout, ShadowTable};
+use super::lattice::{Layout, Projection, ShadowLattice};
+use super::sweep::{self, Column};
 use crate::aabb::Aabb;
 use crate::field::DenseDensity;
 use crate::field::{DensityField, Sample};
-use crate::grid::{LEAF_DIM, LEAF_SIZE, Transform};
+use crate::grid::Transform;
 use crate::light::Light;
 use crate::progress::Progress;
 
@@ -63,10 +60,10 @@ pub(super) fn extent<F: DensityField>(field: &F, w: Vec3) -> Vec3 {
     light_box(field, w).map_or(Vec3::splat(field.step().max(1e-3)), |(lo, hi)| hi - lo)
 }
 
-/// The sun table of `light` (travelling along `w`) over `field` with cubic cells of world
-/// size `cell` over the blocks `coverage` (the dense copy) or the support needs, its
-/// densities from samplers `make` gives (of the dense copy, or of the
-/// field) at steps of at most `step`.
+/// The sun lattice of `light` (travelling along `w`) over `field` with cubic cells of
+/// world size `cell` over the blocks `coverage` (the dense copy) or the support needs, its
+/// densities from samplers `make` gives (of the dense copy, or of the field) at steps of
+/// at most `step`.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn build<F: DensityField, S: Sample>(
     field: &F,
@@ -77,7 +74,7 @@ pub(super) fn build<F: DensityField, S: Sample>(
     w: Vec3,
     cell: f32,
     progress: &dyn Progress,
-) -> ShadowTable {
+) -> ShadowLattice {
     let [e1, e2, w] = frame(w);
     let (lo, hi) = light_box(field, w).unwrap_or((Vec3::ZERO, Vec3::ZERO));
     // One cell of margin on each side; the lattice is at least 2 points per axis.
@@ -91,28 +88,15 @@ pub(super) fn build<F: DensityField, S: Sample>(
     );
     let translation: DVec3 = (e1 * origin_l.x + e2 * origin_l.y + w * origin_l.z).as_dvec3();
     let transform = Transform::affine(linear, translation);
-    let layout = Layout::over(field, coverage, transform, dims);
-    let blocks = layout.stored_blocks();
+    let layout = Layout::over(field, coverage, Projection::Affine, transform, dims);
+    let blocks = layout.stored_blocks().len();
     progress.phase(
         &format!(
             "shadow table {} ({}×{}×{}, {} blocks)",
-            light.name,
-            dims.x,
-            dims.y,
-            dims.z,
-            blocks.len()
+            light.name, dims.x, dims.y, dims.z, blocks
         ),
-        blocks.len() as u64,
+        blocks as u64,
     );
-    // Columns of blocks: runs of `blocks` (x slowest, z fastest) with the same (x, y).
-    let mut columns: Vec<(usize, usize)> = Vec::new();
-    let mut start = 0;
-    for i in 1..=blocks.len() {
-        if i == blocks.len() || blocks[i].truncate() != blocks[start].truncate() {
-            columns.push((start, i));
-            start = i;
-        }
-    }
     // Table index → the sampler's coordinates: one affine map, in f32.
     let (base, to_local) = {
         let s = make();
@@ -123,49 +107,13 @@ pub(super) fn build<F: DensityField, S: Sample>(
             glam::Mat3::from_cols(at(Vec3::X) - base, at(Vec3::Y) - base, at(Vec3::Z) - base),
         )
     };
-    let along = to_local.z_axis;
-    // Samples per cell along the column: at most one density step apart.
-    let samples = (cell / step.max(1e-9)).ceil().clamp(1.0, 64.0) as u32;
-    let dt = cell / samples as f32;
-    let values: Vec<Vec<[f32; LEAF_SIZE]>> = columns
-        .par_iter()
-        .map_init(make, |sampler, &(a, b)| {
-            let mut out = vec![[0.0f32; LEAF_SIZE]; b - a];
-            let origin = blocks[a] * LEAF_DIM as u32;
-            for li in 0..LEAF_DIM as u32 {
-                for lj in 0..LEAF_DIM as u32 {
-                    let (i, j) = (origin.x + li, origin.y + lj);
-                    if i >= dims.x || j >= dims.y {
-                        continue;
-                    }
-                    let column = base + to_local * Vec3::new(i as f32, j as f32, 0.0);
-                    let mut sum = 0.0f32;
-                    for (block, values) in blocks[a..b].iter().zip(out.iter_mut()) {
-                        for lk in 0..LEAF_DIM as u32 {
-                            let k = block.z * LEAF_DIM as u32 + lk;
-                            if k >= dims.z {
-                                break;
-                            }
-                            if k > 0 {
-                                // The segment from point k − 1 to point k.
-                                let first = column + along * ((k - 1) as f32);
-                                let mut seg = 0.0f32;
-                                for m in 0..samples {
-                                    let x = first + along * ((m as f32 + 0.5) / samples as f32);
-                                    seg += sampler.density_local(x);
-                                }
-                                sum += seg * dt;
-                            }
-                            values[((li << 6) | (lj << 3) | lk) as usize] = sum;
-                        }
-                    }
-                }
-            }
-            progress.advance((b - a) as u64);
-            out
-        })
-        .collect();
-    ShadowTable::from_layout(light, layout, values.into_iter().flatten().collect())
+    let column = |i: u32, j: u32| Column {
+        start: base + to_local * Vec3::new(i as f32, j as f32, 0.0),
+        along: to_local.z_axis,
+        length: cell,
+    };
+    let values = sweep::columns(&layout, make, step, &column, progress);
+    layout.into_lattice(true, values)
 }
 
 #[cfg(test)]

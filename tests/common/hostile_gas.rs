@@ -1,8 +1,9 @@
 //! A seeded generator of gases no preset resembles, for the shadow tables' accuracy
 //! (`tests/hostile_gases.rs`; a longer sweep in `benches/hostile_gases.rs`): thin dense
 //! sheets at any orientation, small dense puffs, gases with holes (tori), anisotropic
-//! boxes, and lights that are hard on tables: suns grazing a sheet or from below, lamps
-//! inside the gas, just outside its edge and far away, one to three at a time.
+//! boxes, dense cores in wispy halos, and lights that are hard on tables: suns grazing a
+//! sheet or from below, lamps inside the gas, just outside its edge and far away (for a
+//! core: inside it, beside it in the halo, and far), one to three at a time.
 //!
 //! Each case is a preset's TOML text, rendered by gasvdb as any preset file is.
 
@@ -39,12 +40,12 @@ fn rotated_y(deg: [f32; 3]) -> [f32; 3] {
     [x, y, z]
 }
 
-/// The `n`-th case of seed `seed`: the kind cycles through sheet, puff, holes and slab,
-/// the rest is drawn from drand48 seeded by both.
+/// The `n`-th case of seed `seed`: the kind cycles through sheet, puff, holes, slab and
+/// core, the rest is drawn from drand48 seeded by both.
 pub fn case(seed: u64, n: u32) -> HostileGas {
     let mut r = Drand48::seeded(seed.wrapping_mul(7919).wrapping_add(u64::from(n)) as i64);
     let mut u = |lo: f32, hi: f32| lo + (hi - lo) * r.next_f64() as f32;
-    let kinds = ["sheet", "puff", "holes", "slab"];
+    let kinds = ["sheet", "puff", "holes", "slab", "core"];
     let kind = kinds[n as usize % kinds.len()];
     // An anisotropic box, its longest half extent 1.
     let half = [u(0.35, 1.0), u(0.35, 1.0), u(0.35, 1.0)];
@@ -54,8 +55,10 @@ pub fn case(seed: u64, n: u32) -> HostileGas {
     let voxel = 2.0 / resolution as f32;
     let extinction = match kind {
         "sheet" | "puff" => u(15.0, 40.0),
+        "core" => u(25.0, 60.0),
         _ => u(4.0, 15.0),
     };
+    let mut exponent = 1.0f32;
     let mut shape = String::new();
     let mut sheet_normal = None;
     let mut centre = [0.0f32; 3];
@@ -78,11 +81,7 @@ pub fn case(seed: u64, n: u32) -> HostileGas {
         "puff" => {
             // A small dense ball, 3 to 8 voxels across its radius, off centre.
             let rad = voxel * u(3.0, 8.0);
-            centre = [
-                u(-0.4, 0.4) * half[0],
-                u(-0.4, 0.4) * half[1],
-                u(-0.4, 0.4) * half[2],
-            ];
+            centre = [0, 1, 2].map(|i| u(-0.4, 0.4) * half[i]);
             shape = format!(
                 "[shape]\nkind = \"sphere\"\nradius = {rad:.5}\nposition = {}\nfalloff = {:.5}\n",
                 v3(centre),
@@ -102,6 +101,21 @@ pub fn case(seed: u64, n: u32) -> HostileGas {
                 voxel * u(0.0, 2.0)
             );
             radius = major + minor;
+        }
+        "core" => {
+            // A ball whose density eases in over its whole radius, raised to a power so
+            // that its core is dense and its outer half a wispy halo; the turbulence moves
+            // its edge by up to a third of the radius.
+            let s = half.iter().cloned().fold(f32::INFINITY, f32::min);
+            let rad = s * u(0.55, 0.9);
+            centre = [0, 1, 2].map(|i| u(-0.1, 0.1) * half[i]);
+            shape = format!(
+                "[shape]\nkind = \"sphere\"\nradius = {rad:.5}\nposition = {}\nfalloff = {rad:.5}\nturbulence = {:.5}\n",
+                v3(centre),
+                rad * u(0.1, 0.33)
+            );
+            exponent = u(2.5, 4.0);
+            radius = rad;
         }
         _ => {}
     }
@@ -139,7 +153,16 @@ pub fn case(seed: u64, n: u32) -> HostileGas {
         } else {
             // A lamp: inside, just outside the gas's edge, or far.
             let dir = normalize([u(-1.0, 1.0), u(-1.0, 1.0), u(-1.0, 1.0)]);
-            let (dist, power) = if pick < 0.65 {
+            let (dist, power) = if kind == "core" {
+                // In the core, beside it in the halo, or far.
+                if pick < 0.6 {
+                    (radius * u(0.0, 0.15), 0.4)
+                } else if pick < 0.8 {
+                    (radius * u(0.3, 0.6), 0.5)
+                } else {
+                    (u(2.5, 4.0), 12.0)
+                }
+            } else if pick < 0.65 {
                 (radius * u(0.0, 0.6), 0.4)
             } else if pick < 0.85 {
                 (radius + voxel * u(1.0, 3.0), 0.6)
@@ -160,7 +183,7 @@ pub fn case(seed: u64, n: u32) -> HostileGas {
     let eye = normalize([u(-1.0, 1.0), u(-0.6, 0.8), u(-1.0, 1.0)]);
     let toml = format!(
         "description = \"hostile gas {kind} (seed {seed}, case {n})\"\n\n\
-         [model.basic_gas]\nmax_density = {:.4}\nexponent = 1.0\n\n\
+         [model.basic_gas]\nmax_density = {:.4}\nexponent = {exponent:.3}\n\n\
          {shape}\n\
          [object]\nbounds_min = {}\nbounds_max = {}\nnoise_scale = [1.5, 1.5, 1.5]\nnoise_translation = [{:.3}, {:.3}, {:.3}]\n\n\
          [grid]\nresolution = {resolution}\n\n\

@@ -324,7 +324,8 @@ pub fn baked(preset_name: &str, resolution: u32, storage: Storage) -> VdbGrid {
         .density
 }
 
-/// A real shadow table of `density` for the preset's first light, as a grid.
+/// A real shadow table of `density` for the preset's first light, as a grid (its first
+/// lattice's, for a point light's cube).
 pub fn shadow_of(preset_name: &str, density: &VdbGrid, resolution: u32) -> VdbGrid {
     use gasvdb::GridField;
     use gasvdb::shadow::{ShadowSource, ShadowTable, TableBuild};
@@ -335,7 +336,7 @@ pub fn shadow_of(preset_name: &str, density: &VdbGrid, resolution: u32) -> VdbGr
         &light,
         &TableBuild::fixed(resolution, ShadowSource::Grid),
     );
-    gasvdb::schema::shadow_grid(&table, density.storage, None)
+    gasvdb::schema::shadow_grids(&table, density.storage, None).remove(0)
 }
 
 /// A grid with every structure the format has: leaves at negative coordinates, inactive
