@@ -13,6 +13,10 @@
 //! sun's lattice in light space, cubic cells, point-light sweeps from a dense copy); every
 //! density file kept its digest, which shows the densities did not move.
 //!
+//! Recorded anew for issue 43: every sidecar moved (a point light's table is now lattices
+//! in its perspective, one grid a face, and every shadow grid says its projection); every
+//! density file kept its digest, which shows the densities did not move.
+//!
 //! Recorded anew for issue 34: the sidecars of the presets with surfaces (patchy-fog and
 //! the steam's) moved, because a surface's shadow no longer marks the slots of a block
 //! past the lattice's edge (which the file never stored, so their tables failed their own
@@ -36,26 +40,26 @@ const PRESETS: &[&str] = &[
 
 /// `bake NAME --resolution 40 --shadow-resolution 20`, and two frames of sequences.
 const SMALL: &[(&str, u64)] = &[
-    ("basic-gas-pow1.shadows.vdb", 0xdb6ba4d4c9b7f907),
+    ("basic-gas-pow1.shadows.vdb", 0x034670b45b9dedb8),
     ("basic-gas-pow1.vdb", 0x567dff49d2c05aa5),
-    ("basic-gas-pow2.shadows.vdb", 0xfb47376b450be947),
+    ("basic-gas-pow2.shadows.vdb", 0x55aeb4ac73a7e096),
     ("basic-gas-pow2.vdb", 0xf900e6a56a1a74f6),
-    ("basic-gas-pow3.shadows.vdb", 0xd054609c50f510ed),
+    ("basic-gas-pow3.shadows.vdb", 0xbc7f23f32af006ec),
     ("basic-gas-pow3.vdb", 0x26a1048e7deb1fa8),
-    ("basic-gas-sine.shadows.vdb", 0xa2946a3723f11ea8),
+    ("basic-gas-sine.shadows.vdb", 0x9908d3750c7c4479),
     ("basic-gas-sine.vdb", 0x8b53a1735272ca54),
-    ("patchy-fog.shadows.vdb", 0x3d77f48d86e4fa26),
+    ("patchy-fog.shadows.vdb", 0x3c83016330429ccf),
     ("patchy-fog.vdb", 0xeb1b7de5f84999a4),
     ("smoke-column.0007.vdb", 0x625bdcb18ece6a94),
-    ("smoke-column.shadows.vdb", 0x8f3fa40c5e227226),
+    ("smoke-column.shadows.vdb", 0xee5fa731d00fca5a),
     ("smoke-column.vdb", 0xfb6ef4e5380a5623),
-    ("steam-plain.shadows.vdb", 0xb04caa8cc8052b44),
+    ("steam-plain.shadows.vdb", 0x6bb22650a98fb297),
     ("steam-plain.vdb", 0xd711a555ca666950),
-    ("steam-spherical.shadows.vdb", 0x65b837977937db67),
+    ("steam-spherical.shadows.vdb", 0x28c0d9916244a527),
     ("steam-spherical.vdb", 0xa77ab6506910e41f),
-    ("steam-teacup.0004.shadows.vdb", 0x4b2c2bfccf300954),
+    ("steam-teacup.0004.shadows.vdb", 0xa720ae4479bf7f7a),
     ("steam-teacup.0004.vdb", 0x7623077ed1041d36),
-    ("steam-teacup.shadows.vdb", 0x6088cb96ce0d5dfb),
+    ("steam-teacup.shadows.vdb", 0xfdb4ca15e4117704),
     ("steam-teacup.vdb", 0x822d2da25611ebde),
 ];
 
@@ -176,13 +180,13 @@ fn every_preset_of_before_bakes_byte_for_byte_as_before() {
 /// the soot or their tables) must say why and record them anew.
 const GLOWING: &[(&str, u64)] = &[
     ("candle.0003.vdb", 0x390c7eebf5752c16),
-    ("candle.shadows.vdb", 0x65b936f4bb77832b),
+    ("candle.shadows.vdb", 0xf40be8cdd2a5440e),
     ("candle.vdb", 0x8318ec3f0d538e69),
     ("coloured-fog.0003.vdb", 0x66816565758589e0),
-    ("coloured-fog.shadows.vdb", 0xf6c5d9949a4062c3),
+    ("coloured-fog.shadows.vdb", 0x1779724c821290e5),
     ("coloured-fog.vdb", 0x6ff546ad7bf00267),
     ("fire-column.0003.vdb", 0xf6441f9346b363d1),
-    ("fire-column.shadows.vdb", 0x5bd35fbcf91d2c8d),
+    ("fire-column.shadows.vdb", 0x2eed2355df1b39f0),
     ("fire-column.vdb", 0x2c9c8ed042539308),
 ];
 

@@ -16,7 +16,7 @@
 use glam::{DVec3, IVec3, Mat3, UVec3, Vec3};
 use rayon::prelude::*;
 
-use super::{LAMP_CELLS, OPAQUE_PATH, TRUSTED_ERROR};
+use super::{LAMP_CELLS, LIT, OPAQUE_PATH, TRUSTED_ERROR, TRUSTED_RELATIVE_ERROR};
 use crate::aabb::Aabb;
 use crate::field::DenseDensity;
 use crate::field::DensityField;
@@ -213,10 +213,17 @@ impl Layout {
                 let r =
                     (from_dense.x_axis.abs() + from_dense.y_axis.abs() + from_dense.z_axis.abs())
                         .length();
+                // In pieces of a block's length: a long run's box in a rotated lattice
+                // would hold far more than the run.
                 d.for_each_nonzero_run(|first, last| {
-                    let a = from_dense * (first.as_vec3() - t);
-                    let b = from_dense * (last.as_vec3() - t);
-                    mark_segment(a, b, r);
+                    let mut k = first.z;
+                    while k <= last.z {
+                        let end = (k + LEAF_DIM as u32 - 1).min(last.z);
+                        let a = from_dense * (UVec3::new(first.x, first.y, k).as_vec3() - t);
+                        let b = from_dense * (UVec3::new(first.x, first.y, end).as_vec3() - t);
+                        mark_segment(a, b, r);
+                        k = end + 1;
+                    }
                 });
             }
             None => field.support(&mut |b: Aabb| {
@@ -648,7 +655,14 @@ impl ShadowLattice {
                     for c in 0..8u32 {
                         d = d.max(bend_at(p + UVec3::new(c >> 2, (c >> 1) & 1, c & 1)));
                     }
-                    if tau * (-tau * least).exp() * d * 0.25 > TRUSTED_ERROR {
+                    // The error in transmittance, and relative to the cell's light where
+                    // some of it is left (one-signed errors under the absolute bound add
+                    // up over a thin sheet's shadowed side).
+                    let light = (-tau * least).exp();
+                    let relative = tau * d * 0.25;
+                    if light * relative > TRUSTED_ERROR
+                        || (relative > TRUSTED_RELATIVE_ERROR && light > LIT)
+                    {
                         out[n >> 6] |= 1 << (n & 63);
                     }
                 }

@@ -69,7 +69,15 @@ pub const OPAQUE_PATH: f32 = 1.0e3;
 /// The largest error in transmittance a lookup may make in a cell, as the path's curvature
 /// around the cell bounds it ([`ShadowTable::trust_for`]); in a cell past it the ray is
 /// traced.
-pub const TRUSTED_ERROR: f32 = 0.01;
+pub const TRUSTED_ERROR: f32 = 0.02;
+
+/// The largest error a lookup may make in a cell relative to the cell's light, where at
+/// least [`LIT`] of it reaches the cell ([`ShadowTable::trust_for`]).
+pub const TRUSTED_RELATIVE_ERROR: f32 = 0.1;
+
+/// The least transmittance of a cell whose relative error is bounded
+/// ([`TRUSTED_RELATIVE_ERROR`]); darker cells are held to [`TRUSTED_ERROR`] alone.
+pub const LIT: f32 = 0.01;
 
 /// How to build a table ([`ShadowTable::build`]): its size, where its densities come from,
 /// what surfaces shadow it and who hears of its progress.
