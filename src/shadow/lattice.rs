@@ -563,9 +563,12 @@ impl ShadowLattice {
     /// interpolation is too long and the gas too dark. The bend is measured by the largest
     /// second difference `d` of the path at the cell's corners along the lattice's axes; a
     /// kink inside the cell errs by up to `d/4`, which costs at most
-    /// `τ·e^{−τ·path_min}·d/4` of transmittance. Deep in dense gas, where every corner's
-    /// transmittance is near 0, nothing is traced. In parallel, the same for any number of
-    /// threads.
+    /// `τ·e^{−τ·path_min}·d/4` of transmittance, and `τ·d/4` of the cell's own light: a
+    /// cell is marked where the first passes [`TRUSTED_ERROR`], or the second
+    /// [`super::TRUSTED_RELATIVE_ERROR`] while at least [`super::LIT`] of the light reaches
+    /// it. Deep in dense gas, where every corner's transmittance is near 0, nothing is
+    /// traced. A perspective lattice's first [`LAMP_CELLS`] layers from its lamp are marked
+    /// whatever their bend. In parallel, the same for any number of threads.
     pub fn trust_for(&mut self, tau: f32) {
         let dims = self.dims;
         // Pass 1: per stored point, the largest |second difference| along the three axes

@@ -13,8 +13,9 @@
 //!
 //! A table holds values only where the marcher looks them up: over the gas's support (a
 //! grid's leaves and tiles, each grown by the trilinear filter's reach, [`DensityField::support`])
-//! and the table cells around it, in 8³ blocks of a lattice ([`ShadowLattice`]), the other blocks not stored at all. A
-//! lookup that needs a block not stored (a point outside the gas) is `None`, and the
+//! and the table cells around it, in 8³ blocks of a lattice ([`ShadowLattice`]), the other
+//! blocks not stored at all. A lookup that needs a block not stored (a point outside the
+//! gas) is `None`, and the
 //! renderer traces that shadow ray instead. Its cells are cubes of a size chosen for the
 //! density (the [`sizing`] rule), not a fixed number per axis of the gas's box, so that a
 //! tall thin column gets as many cells along its height as across.
@@ -38,8 +39,8 @@
 //!
 //! Before a render a table marks, for the render's extinction, the cells whose
 //! interpolation it does not trust ([`ShadowTable::trust_for`]): where the path bends
-//! within a cell (the lit skin of dense gas, a thin sheet's shadow edge); lookups there are
-//! traced instead (`None` from [`ShadowTable::transmittance`]).
+//! within a cell (the lit skin of dense gas, a thin sheet's shadow edge) or lies beside a
+//! lamp; lookups there are traced instead (`None` from [`ShadowTable::transmittance`]).
 
 mod lattice;
 mod point;
