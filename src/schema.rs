@@ -23,14 +23,17 @@
 //! | | `gasvdb:blackbody_intensity` | the `[emission]`'s `intensity` (Cycles' Blackbody Intensity) |
 //! | `color` (`[color]`, Vec3s) | `gasvdb:color_meaning` | `scattering colour (albedo multiplier), linear RGB` (Blender's Color Attribute) |
 //! | `flame`, `temperature`, `color` | `gasvdb:up`, `gasvdb:frame`, `gasvdb:time`, `gasvdb:bake_id` | as the density's |
-//! | `shadow.<light>` | `gasvdb:light_type` | `sun` or `point` |
+//! | `shadow.<light>`, a cube face's `shadow.<light>.<face>` | `gasvdb:light_type` | `sun` or `point` |
 //! | | `gasvdb:light_direction` / `gasvdb:light_position` | the sun's direction of travel / the point light's position |
 //! | | `gasvdb:light_intensity` | RGB |
 //! | | `gasvdb:shadow_source` | `grid` or `model` |
 //! | | `gasvdb:shadow_resolution`, `gasvdb:shadow_dims` | points per axis |
 //! | | `gasvdb:value` | what the values mean ([`VALUE_MEANING`]) |
 //! | | `gasvdb:bake_id` | the bake of the density the table was built from |
-//! | | `gasvdb:table_digest` | a digest of the table as stored (light, placement, dims, values), checked on reading |
+//! | | `gasvdb:projection` | `affine` (the transform maps index to world) or `perspective` (index to a point light's face space `(u, v, w)`: world = light + w·(u·axis_u + v·axis_v + axis_w)) |
+//! | | `gasvdb:axis_u`, `gasvdb:axis_v`, `gasvdb:axis_w` | a perspective lattice's axes |
+//! | | `gasvdb:cube_face`, `gasvdb:cube_faces` | a cube face's number (`2·axis + negative`, named `+x` … `-z`) and the faces the gas reaches (bits) |
+//! | | `gasvdb:table_digest` | a digest of the lattice as stored (light, projection, placement, dims, values), checked on reading |
 //! | every grid (density, `vel`, `flame`, `temperature`, `color`) | `gasvdb:digest` | a digest of the grid as stored (values, transform, every other `gasvdb:` key), checked on reading: a mismatch is a warning (a part's: refused by the merge) |
 //! | `density` of a part | `gasvdb:part_digest` | a digest of the part's leaves and tiles, checked by the merge |
 //!
