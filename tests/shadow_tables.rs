@@ -496,3 +496,70 @@ fn a_sidecar_table_is_read_back_for_any_sun_direction() {
     assert!(warnings.trim().is_empty(), "{warnings}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A table for a light with cells of a given world size, and its gas's bounds.
+type MakeTable<'a> = dyn Fn(&Light, f32) -> (ShadowTable, Aabb) + 'a;
+
+/// The sizing judges a lookup's trust on the spot (`judged_transmittance`), a render from
+/// the marks `trust_for` sets: the same answer at every point, for suns and lamps inside,
+/// beside and far from the gas, at several extinctions, on presets and the dense ball.
+#[test]
+fn a_lookup_judged_on_the_spot_is_the_marked_one() {
+    let teacup = common::baked("steam-teacup", 64, Storage::default());
+    let ball_gas = GasObject::new(Box::new(Ball), NoiseSpace::default(), Aabb::EVERYWHERE);
+    let ball = ModelField::new(&ball_gas, 0.02);
+    let fields: [(&str, &MakeTable); 2] = [
+        ("steam-teacup", &|l: &Light, cell: f32| {
+            let f = GridField::new(&teacup.grid);
+            let how = TableBuild {
+                size: gasvdb::shadow::TableSize::Cell(cell),
+                ..TableBuild::fixed(2, ShadowSource::Grid)
+            };
+            (ShadowTable::build(&f, l, &how), f.bounds())
+        }),
+        ("ball", &|l: &Light, cell: f32| {
+            let how = TableBuild {
+                size: gasvdb::shadow::TableSize::Cell(cell),
+                ..TableBuild::fixed(2, ShadowSource::Model)
+            };
+            (ShadowTable::build(&ball, l, &how), ball.bounds())
+        }),
+    ];
+    let mut seed = 11;
+    let (mut marked, mut all) = (0usize, 0usize);
+    for (name, make) in fields {
+        for light in [
+            sun(Vec3::new(0.3, -1.0, 0.2)),
+            sun(Vec3::new(-1.0, -0.05, 0.4)),
+            point(Vec3::ZERO),
+            point(Vec3::new(0.45, 0.1, -0.2)),
+            point(Vec3::new(3.0, 1.0, 2.0)),
+        ] {
+            for cell in [0.7, 2.0, 4.0] {
+                let (mut table, b) = make(&light, cell);
+                let grown = Aabb::centered(b.center(), b.size() * 0.6);
+                for tau in [0.5f32, 8.0, 60.0] {
+                    table.trust_for(tau);
+                    seed += 1;
+                    for p in random_points(seed, 3000, grown) {
+                        let want = table.transmittance(p, tau);
+                        let got = table.judged_transmittance(p, tau);
+                        assert_eq!(
+                            got.map(f32::to_bits),
+                            want.map(f32::to_bits),
+                            "{name} {} cell {cell} τ {tau} at {p}",
+                            light.kind_name()
+                        );
+                        all += 1;
+                        marked += usize::from(want.is_none());
+                    }
+                }
+            }
+        }
+    }
+    // Both answers occur: a test of the marks, not of a table that trusts everything.
+    assert!(
+        marked > all / 50 && marked < all,
+        "{marked} of {all} traced"
+    );
+}

@@ -350,6 +350,9 @@ pub struct BakeSummary {
     /// The first table's cell edge in density voxels (the same for every frame of a
     /// sequence).
     pub shadow_cell_voxels: Option<f32>,
+    /// Each table's cell edge in density voxels, in the lights' order (the sizing may
+    /// give each light its own).
+    pub shadow_cell_voxels_per_light: Vec<f32>,
     /// Points stored by all the tables (their stored blocks').
     pub shadow_points: u64,
     /// Seconds spent on tables.
@@ -609,6 +612,11 @@ impl Baked {
                 .shadows
                 .first()
                 .map(|t| t.cell_size() / self.sampling.voxel_size.max(f32::MIN_POSITIVE)),
+            shadow_cell_voxels_per_light: self
+                .shadows
+                .iter()
+                .map(|t| t.cell_size() / self.sampling.voxel_size.max(f32::MIN_POSITIVE))
+                .collect(),
             shadow_points: self.shadows.iter().map(|t| t.stored_points()).sum(),
             shadow_seconds: self.shadow_seconds,
             file_bytes: written.bytes,

@@ -83,8 +83,9 @@ pub(crate) fn of_bake(loaded: &LoadedPreset, options: &BakeOptions) -> Result<Ta
     }
     // To the nearest candidate, so that the rounding of a cell size read back is no
     // different size.
-    let n = crate::shadow::CANDIDATES
+    let n = crate::shadow::COARSE_CANDIDATES
         .into_iter()
+        .chain(crate::shadow::CANDIDATES)
         .min_by(|a, b| (a - n).abs().total_cmp(&(b - n).abs()))
         .unwrap_or(n);
     if let Ok(mut sizes) = SIZES.lock() {

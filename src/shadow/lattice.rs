@@ -526,18 +526,29 @@ impl ShadowLattice {
         self.corners(i).map(|v| trilinear(&v, t))
     }
 
+    /// The cell holding `p` and `p`'s lattice coordinates, or, on the lattice's last layer
+    /// or outside it, the path there as [`optical_path`](Self::optical_path) gives it.
+    #[inline]
+    fn cell_of(&self, p: Vec3) -> Result<(UVec3, Vec3), Option<f32>> {
+        let x = self.index_of(p);
+        let top = (self.dims - UVec3::ONE).as_vec3();
+        if x.cmpge(Vec3::ZERO).all() && x.cmplt(top).all() {
+            Ok((x.as_uvec3(), x))
+        } else {
+            Err(self.optical_path(p))
+        }
+    }
+
     /// The transmittance from `p` to the light for extinction scale `tau`, `None` where
     /// the table holds no value ([`optical_path`](Self::optical_path)) or, once the table
     /// was checked for this `tau` ([`trust_for`](Self::trust_for)), where its
     /// interpolation is not trusted: the caller traces those rays.
     #[inline]
     pub fn transmittance(&self, p: Vec3, tau: f32) -> Option<f32> {
-        let x = self.index_of(p);
-        let top = (self.dims - UVec3::ONE).as_vec3();
-        if !(x.cmpge(Vec3::ZERO).all() && x.cmplt(top).all()) {
-            return self.optical_path(p).map(|v| (-tau * v).exp());
-        }
-        let i = x.as_uvec3();
+        let (i, x) = match self.cell_of(p) {
+            Ok(cell) => cell,
+            Err(edge) => return edge.map(|v| (-tau * v).exp()),
+        };
         if let Some(u) = &self.untrusted
             && u.tau == tau
         {
@@ -571,8 +582,7 @@ impl ShadowLattice {
     /// whatever their bend. In parallel, the same for any number of threads.
     pub fn trust_for(&mut self, tau: f32) {
         let dims = self.dims;
-        // Pass 1: per stored point, the largest |second difference| along the three axes
-        // (0 where a neighbour is missing or past the lattice).
+        // Pass 1: per stored point, its bend ([`bend`](Self::bend)).
         let origins = self.stored_origins();
         let this = &*self;
         let bend: Vec<[f32; LEAF_SIZE]> = origins
@@ -581,31 +591,9 @@ impl ShadowLattice {
                 let mut out = [0.0f32; LEAF_SIZE];
                 for (n, slot) in out.iter_mut().enumerate() {
                     let p = o + local_coord(n);
-                    if p.cmpge(dims).any() {
-                        continue;
+                    if p.cmplt(dims).all() {
+                        *slot = this.bend(p);
                     }
-                    // A surface's shadow (OPAQUE_PATH) is exact to a cell by design, and
-                    // traced rays would not see the surface: its edge is no bend of the gas.
-                    let Some(v) = this.value(p).filter(|&v| v < OPAQUE_PATH) else {
-                        continue;
-                    };
-                    let mut d = 0.0f32;
-                    for axis in 0..3 {
-                        if p[axis] == 0 {
-                            continue;
-                        }
-                        let mut lo = p;
-                        lo[axis] -= 1;
-                        let mut hi = p;
-                        hi[axis] += 1;
-                        if let (Some(a), Some(b)) = (this.value(lo), this.value(hi))
-                            && a < OPAQUE_PATH
-                            && b < OPAQUE_PATH
-                        {
-                            d = d.max((a - 2.0 * v + b).abs());
-                        }
-                    }
-                    *slot = d;
                 }
                 out
             })
@@ -623,48 +611,15 @@ impl ShadowLattice {
                 bend[slot as usize][local_offset(p)]
             }
         };
-        // A lamp's own neighbourhood: the depths (cell layers from the light) within
-        // LAMP_CELLS of it, traced whatever their bend: its light is brightest there, and a
-        // dense core around it bends the path along every ray at once.
-        let lamp_layers = match this.projection {
-            Projection::Perspective { .. } => {
-                let (w0, dw) = (
-                    this.transform.translation().z,
-                    this.transform.voxel_size().z,
-                );
-                (f64::from(LAMP_CELLS) - w0 / dw).ceil().max(0.0) as u32
-            }
-            Projection::Affine => 0,
-        };
+        let lamp_layers = this.lamp_layers();
         let bits: Vec<[u64; LEAF_SIZE / 64]> = origins
             .par_iter()
             .map(|&o| {
                 let mut out = [0u64; LEAF_SIZE / 64];
                 for n in 0..LEAF_SIZE {
                     let p = o + local_coord(n);
-                    if (p + UVec3::ONE).cmpge(dims).any() {
-                        continue;
-                    }
-                    if p.z < lamp_layers {
-                        out[n >> 6] |= 1 << (n & 63);
-                        continue;
-                    }
-                    let Some(v) = this.corners(p) else { continue };
-                    if v.iter().any(|&x| x >= OPAQUE_PATH) {
-                        continue;
-                    }
-                    let least = v.iter().fold(f32::INFINITY, |a, &b| a.min(b));
-                    let mut d = 0.0f32;
-                    for c in 0..8u32 {
-                        d = d.max(bend_at(p + UVec3::new(c >> 2, (c >> 1) & 1, c & 1)));
-                    }
-                    // The error in transmittance, and relative to the cell's light where
-                    // some of it is left (one-signed errors under the absolute bound add
-                    // up over a thin sheet's shadowed side).
-                    let light = (-tau * least).exp();
-                    let relative = tau * d * 0.25;
-                    if light * relative > TRUSTED_ERROR
-                        || (relative > TRUSTED_RELATIVE_ERROR && light > LIT)
+                    if (p + UVec3::ONE).cmplt(dims).all()
+                        && this.untrusted_cell(p, tau, lamp_layers, &bend_at)
                     {
                         out[n >> 6] |= 1 << (n & 63);
                     }
@@ -673,6 +628,107 @@ impl ShadowLattice {
             })
             .collect();
         self.untrusted = Some(Untrusted { tau, bits });
+    }
+
+    /// The transmittance at `p` for `tau` as a render that ran [`trust_for`](Self::trust_for)
+    /// for `tau` looks it up (`None` where the lookup would be traced), the cell's mark
+    /// judged on the spot: for a few lookups (the sizing's probes) without marking every
+    /// cell.
+    pub fn judged_transmittance(&self, p: Vec3, tau: f32) -> Option<f32> {
+        let (i, x) = match self.cell_of(p) {
+            Ok(cell) => cell,
+            Err(edge) => return edge.map(|v| (-tau * v).exp()),
+        };
+        let bend_at = |q: UVec3| {
+            if q.cmplt(self.dims).all() && self.value(q).is_some() {
+                self.bend(q)
+            } else {
+                0.0
+            }
+        };
+        if self.value(i).is_none() || self.untrusted_cell(i, tau, self.lamp_layers(), &bend_at) {
+            return None;
+        }
+        let t = x - i.as_vec3();
+        self.corners(i).map(|v| (-tau * trilinear(&v, t)).exp())
+    }
+
+    /// The largest |second difference| of the path at stored point `p` along the three
+    /// axes (0 where a neighbour is missing or past the lattice, or `p` is hidden by a
+    /// surface).
+    #[inline]
+    fn bend(&self, p: UVec3) -> f32 {
+        // A surface's shadow (OPAQUE_PATH) is exact to a cell by design, and traced rays
+        // would not see the surface: its edge is no bend of the gas.
+        let Some(v) = self.value(p).filter(|&v| v < OPAQUE_PATH) else {
+            return 0.0;
+        };
+        let mut d = 0.0f32;
+        for axis in 0..3 {
+            if p[axis] == 0 {
+                continue;
+            }
+            let mut lo = p;
+            lo[axis] -= 1;
+            let mut hi = p;
+            hi[axis] += 1;
+            if let (Some(a), Some(b)) = (self.value(lo), self.value(hi))
+                && a < OPAQUE_PATH
+                && b < OPAQUE_PATH
+            {
+                d = d.max((a - 2.0 * v + b).abs());
+            }
+        }
+        d
+    }
+
+    /// A lamp's own neighbourhood: the depths (cell layers from the light) within
+    /// [`LAMP_CELLS`] of it, traced whatever their bend: its light is brightest there, and
+    /// a dense core around it bends the path along every ray at once (0 for a sun).
+    fn lamp_layers(&self) -> u32 {
+        match self.projection {
+            Projection::Perspective { .. } => {
+                let (w0, dw) = (
+                    self.transform.translation().z,
+                    self.transform.voxel_size().z,
+                );
+                (f64::from(LAMP_CELLS) - w0 / dw).ceil().max(0.0) as u32
+            }
+            Projection::Affine => 0,
+        }
+    }
+
+    /// True when the lookups of cell `i` (its far corner inside the lattice) are traced:
+    /// within `lamp_layers` of a lamp, or its corners' largest bend (`bend_at`) against its
+    /// least path passes the bounds of [`trust_for`](Self::trust_for).
+    #[inline]
+    fn untrusted_cell(
+        &self,
+        i: UVec3,
+        tau: f32,
+        lamp_layers: u32,
+        bend_at: &dyn Fn(UVec3) -> f32,
+    ) -> bool {
+        if i.z < lamp_layers {
+            return true;
+        }
+        let Some(v) = self.corners(i) else {
+            return false;
+        };
+        if v.iter().any(|&x| x >= OPAQUE_PATH) {
+            return false;
+        }
+        let least = v.iter().fold(f32::INFINITY, |a, &b| a.min(b));
+        let mut d = 0.0f32;
+        for c in 0..8u32 {
+            d = d.max(bend_at(i + UVec3::new(c >> 2, (c >> 1) & 1, c & 1)));
+        }
+        // The error in transmittance, and relative to the cell's light where some of it is
+        // left (one-signed errors under the absolute bound add up over a thin sheet's
+        // shadowed side).
+        let light = (-tau * least).exp();
+        let relative = tau * d * 0.25;
+        light * relative > TRUSTED_ERROR || (relative > TRUSTED_RELATIVE_ERROR && light > LIT)
     }
 
     /// The marked cells and the stored cells ([`trust_for`](Self::trust_for)).

@@ -50,7 +50,10 @@ mod sweep;
 
 pub use lattice::{Projection, ShadowLattice};
 pub use point::MAX_FRUSTUM_SLOPE;
-pub use sizing::{CANDIDATES, LOCAL_FACTOR, PROBES, STALLED, TableError, TableSize};
+pub use sizing::{
+    CANDIDATES, COARSE_CANDIDATES, HOPELESS, LOCAL_FACTOR, PROBES, STALLED, TRACED_SHARE,
+    TableError, TableSize,
+};
 
 use glam::Vec3;
 
@@ -487,6 +490,17 @@ impl ShadowTable {
     pub fn transmittance(&self, p: Vec3, tau: f32) -> Option<f32> {
         match self.lattice_at(p) {
             Holder::Lattice(l) => l.transmittance(p, tau),
+            Holder::Empty => Some(1.0),
+            Holder::Missing => None,
+        }
+    }
+
+    /// The transmittance at `p` for `tau` as a render that marked the table for `tau`
+    /// ([`trust_for`](Self::trust_for)) looks it up, `None` where that render traces the
+    /// ray, the mark judged for this one cell ([`ShadowLattice::judged_transmittance`]).
+    pub fn judged_transmittance(&self, p: Vec3, tau: f32) -> Option<f32> {
+        match self.lattice_at(p) {
+            Holder::Lattice(l) => l.judged_transmittance(p, tau),
             Holder::Empty => Some(1.0),
             Holder::Missing => None,
         }

@@ -17,8 +17,15 @@
 //! lookup interpolates a hidden table point), are left out: the table's surface shadows
 //! are exact to one cell by design and shadow rays ignore surfaces.
 //!
-//! Cells are cubes of `c` density voxels, `c` from [`CANDIDATES`] (2 down to 1/√2), the
-//! coarsest first. A table is accepted when both
+//! Cells are cubes of `c` density voxels. Where the light's paths are smooth, coarse
+//! cells are first: [`COARSE_CANDIDATES`] (8, 4√2, 4), the coarsest accepted that passes
+//! the rule below with at most [`TRACED_SHARE`] of the probes' lookups left to a shadow
+//! ray by the trust marks, the search ending early where far more are ([`HOPELESS`]).
+//! steam-teacup at 512: 8-voxel cells, 0.3 M points where 2-voxel cells took 9.0 M; its
+//! 320×240 render 0.222 % 8×8 RMS from traced shadows where those gave 0.186 %, and 1.01 s
+//! where they took 1.44 s. If every coarse candidate fails, the fine
+//! search: `c` from [`CANDIDATES`] (2 down to 1/√2), the coarsest first. A table is
+//! accepted when both
 //! - the **mean** error, `|Σ w_i (T_table,i − T_ray,i)| / Σ w_i T_ray,i`, the relative
 //!   error of the light the gas scatters in a single-scattering render seen from
 //!   everywhere at once, is at most the tolerance (`render.shadow_tolerance`, 0.1 % by
@@ -56,6 +63,22 @@ pub const CANDIDATES: [f32; 4] = [
     1.0,
     std::f32::consts::FRAC_1_SQRT_2,
 ];
+
+/// Cell sizes beyond the fine ones, in density voxels, coarsest first: tried before
+/// [`CANDIDATES`], and accepted only where the render would trace at most
+/// [`TRACED_SHARE`] of the probes' lookups.
+pub const COARSE_CANDIDATES: [f32; 3] = [8.0, 4.0 * std::f32::consts::SQRT_2, 4.0];
+
+/// The largest share of the probes' lookups a coarse table may leave untrusted (traced at
+/// render): a traced lookup costs a shadow ray, so coarse cells are a saving only while
+/// the trust marks accept nearly all of them.
+pub const TRACED_SHARE: f32 = 0.02;
+
+/// A coarse candidate leaving more than this many times [`TRACED_SHARE`] of the lookups
+/// traced ends the coarse search: a √2 finer cell cuts the share by 8.6× at best on the
+/// presets (steam-plain at 512: 15 % at 8 voxels, 1.75 % at 4√2, 0.25 % at 4), so the
+/// next coarse one would fail too, and its build is saved.
+pub const HOPELESS: f32 = 8.0;
 
 /// The local (binned) error's bound as a multiple of the mean's: bins of 8³ voxels hold a
 /// few probes each, so their ratio is far noisier than an image's 8×8-pixel bins, each
@@ -102,6 +125,9 @@ pub struct TableError {
     pub mean: f32,
     /// The light-weighted RMS of the same ratio in bins of 8³ density voxels.
     pub local: f32,
+    /// The share of the probes whose lookups a render traces: no value in the table, or a
+    /// cell the trust marks do not trust.
+    pub traced: f32,
 }
 
 impl ShadowTable {
@@ -116,13 +142,25 @@ impl ShadowTable {
     ) -> ShadowTable {
         let probes = probes(field, dense, light, extinction, how.occluders);
         let step = field.step().max(1e-6);
+        let passes = |e: &TableError| e.mean <= tolerance && e.local <= LOCAL_FACTOR * tolerance;
+        // Coarse cells first, the coarsest that passes with few lookups traced; a candidate
+        // that leaves far more traced ends the coarse search (the share falls by an order
+        // of magnitude per step at best), and the fine search follows.
+        for c in COARSE_CANDIDATES {
+            let table = Self::build_at(field, dense, light, c * step, true, how);
+            let e = table.error_at(&probes, extinction, how.occluders);
+            if passes(&e) && e.traced <= TRACED_SHARE {
+                return table;
+            }
+            if e.traced > HOPELESS * TRACED_SHARE {
+                break;
+            }
+        }
         let mut last: Option<(ShadowTable, TableError)> = None;
         for c in CANDIDATES {
-            let mut table = Self::build_at(field, dense, light, c * step, true, how);
-            // Measured as the render looks it up: the cells it does not trust are traced.
-            table.trust_for(extinction);
+            let table = Self::build_at(field, dense, light, c * step, true, how);
             let e = table.error_at(&probes, extinction, how.occluders);
-            if e.mean <= tolerance && e.local <= LOCAL_FACTOR * tolerance {
+            if passes(&e) {
                 return table;
             }
             // Finer cells that gain little (an error floor of the method, not of the
@@ -160,14 +198,19 @@ impl ShadowTable {
 
     fn error_at(&self, probes: &[Probe], tau: f32, occluders: &dyn Occluder) -> TableError {
         // Per probe: (bin, ρ·(T_table − T_ray), ρ·T_ray), in probe order.
+        let traced = std::sync::atomic::AtomicU32::new(0);
         let mut terms: Vec<(IVec3, f64, f64)> = probes
             .par_iter()
             .filter_map(|q| {
                 if !occluders.is_empty() && self.in_surface_shadow(q.p) {
                     return None;
                 }
-                // Where the table has no value the renderer traces the ray: no error.
-                let t = self.transmittance(q.p, tau).unwrap_or(q.ray);
+                // Measured as the render looks it up: where the table has no value, or
+                // does not trust its interpolation, the renderer traces the ray: no error.
+                let t = self.judged_transmittance(q.p, tau).unwrap_or_else(|| {
+                    traced.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    q.ray
+                });
                 let w = f64::from(q.rho);
                 Some((q.bin, w * f64::from(t - q.ray), w * f64::from(q.ray)))
             })
@@ -179,6 +222,7 @@ impl ShadowTable {
             return TableError {
                 mean: 0.0,
                 local: 0.0,
+                traced: 0.0,
             };
         }
         // Bins in a fixed order (stable sort of the probe-ordered terms).
@@ -199,6 +243,7 @@ impl ShadowTable {
         TableError {
             mean: (diff / total).abs() as f32,
             local: (sq / total).sqrt() as f32,
+            traced: traced.into_inner() as f32 / terms.len().max(1) as f32,
         }
     }
 }

@@ -203,3 +203,84 @@ pub fn case(seed: u64, n: u32) -> HostileGas {
         toml,
     }
 }
+
+/// The `n`-th broad gas of seed `seed`, the case for coarse table cells: a soft ball or
+/// box (its density easing in over most of its size, raised to a power up to 3) whose
+/// turbulence stops at a pixel of 0.03 to 0.1 in noise space, baked at 160 to 224 voxels,
+/// so that its paths are smooth at the voxel; lit by one to three of: a sun from anywhere,
+/// a far lamp, a lamp just outside, and a lamp inside (whose 1/r² no coarse cell
+/// follows).
+pub fn broad(seed: u64, n: u32) -> HostileGas {
+    let mut r = Drand48::seeded(seed.wrapping_mul(104_729).wrapping_add(u64::from(n)) as i64);
+    let mut u = |lo: f32, hi: f32| lo + (hi - lo) * r.next_f64() as f32;
+    let kind = ["ball", "box"][n as usize % 2];
+    let half = [u(0.6, 1.0), u(0.6, 1.0), u(0.6, 1.0)];
+    let m = half.iter().cloned().fold(0.0f32, f32::max);
+    let half = half.map(|h| h / m);
+    let s = half.iter().cloned().fold(f32::INFINITY, f32::min);
+    let resolution = 160 + (u(0.0, 1.0) * 65.0) as u32;
+    let size = s * u(0.7, 0.95);
+    let shape = match kind {
+        "ball" => format!(
+            "[shape]\nkind = \"sphere\"\nradius = {size:.5}\nposition = [0.0, 0.0, 0.0]\nfalloff = {:.5}\nturbulence = {:.5}\n",
+            size * u(0.6, 1.0),
+            size * u(0.0, 0.25)
+        ),
+        _ => format!(
+            "[shape]\nkind = \"box\"\nhalf_extents = {}\nrotation_deg = {}\nfalloff = {:.5}\nturbulence = {:.5}\n",
+            v3([size, size * u(0.5, 1.0), size]),
+            v3([u(-40.0, 40.0), u(-90.0, 90.0), 0.0]),
+            size * u(0.4, 0.7),
+            size * u(0.0, 0.2)
+        ),
+    };
+    let mut lights = String::new();
+    let count = 1 + (u(0.0, 1.0) * 3.0) as u32;
+    for l in 0..count {
+        let pick = u(0.0, 1.0);
+        let dir = normalize([u(-1.0, 1.0), u(-1.0, 1.0), u(-1.0, 1.0)]);
+        lights += &if pick < 0.4 {
+            format!(
+                "[[light]]\nname = \"l{l}\"\ntype = \"sun\"\ndirection = {}\nintensity = [3.0, 3.0, 3.0]\n\n",
+                v3(dir)
+            )
+        } else {
+            let (dist, power) = if pick < 0.7 {
+                (u(2.5, 4.0), 12.0)
+            } else if pick < 0.85 {
+                (size * u(1.05, 1.3), 1.0)
+            } else {
+                (size * u(0.0, 0.5), 0.4)
+            };
+            format!(
+                "[[light]]\nname = \"l{l}\"\ntype = \"point\"\nposition = {}\nintensity = [{power}, {power}, {power}]\n\n",
+                v3(dir.map(|d| d * dist))
+            )
+        };
+    }
+    let eye = normalize([u(-1.0, 1.0), u(-0.6, 0.8), u(-1.0, 1.0)]);
+    let toml = format!(
+        "description = \"broad gas {kind} (seed {seed}, case {n})\"\n\n\
+         [model.basic_gas]\nmax_density = {:.4}\nexponent = {:.3}\n\n\
+         {shape}\n\
+         [object]\nbounds_min = {}\nbounds_max = {}\nnoise_scale = [1.5, 1.5, 1.5]\nnoise_translation = [{:.3}, {:.3}, {:.3}]\npixel_size = {:.4}\n\n\
+         [grid]\nresolution = {resolution}\n\n\
+         {lights}\
+         [camera]\nposition = {}\nlook_at = [0.0, 0.0, 0.0]\nfov_deg = 45.0\nwidth = 128\nheight = 96\n\n\
+         [render]\nspp = 4\nextinction = {:.3}\nalbedo = 1.0\nphase = [{{ weight = 0.8, g = 0.4 }}, {{ weight = 0.2, g = -0.3 }}]\nambient = [0.0, 0.0, 0.0]\n",
+        u(0.5, 1.0),
+        u(1.0, 3.0),
+        v3(half.map(|h| -h)),
+        v3(half),
+        u(0.0, 20.0),
+        u(0.0, 20.0),
+        u(0.0, 20.0),
+        u(0.03, 0.1),
+        v3(eye.map(|e| e * 3.2)),
+        u(2.0, 12.0),
+    );
+    HostileGas {
+        name: format!("broad-{kind}-{n}"),
+        toml,
+    }
+}
