@@ -52,6 +52,7 @@ mod drand48;
 mod emission;
 pub mod export;
 mod field;
+mod flow;
 pub mod geometry;
 pub mod grid;
 mod input;
@@ -89,6 +90,7 @@ pub use field::{
     DenseDensity, DenseSampler, DensityField, GridField, MAX_DENSE_CELLS, ModelField, ModelSampler,
     Sample, integrate_segment, ray_box,
 };
+pub use flow::{Flow, FlowError, FlowOctave, Obstacle};
 pub use grid::voxel_center;
 pub use light::{Light, LightShape};
 pub use occupancy::Occupancy;

@@ -167,6 +167,23 @@ impl NoiseLattice {
         p_face2 + t1 * (p_face1 - p_face2)
     }
 
+    /// The lattice interpolated with C² weights (`6t⁵ − 15t⁴ + 10t³`, Perlin's 2002 fade)
+    /// instead of linear ones: the same values at lattice points, between them a field
+    /// whose derivatives are continuous. Departure from the chapter, for what takes
+    /// derivatives of noise (the curl of a flow, `src/flow.rs`): trilinear noise's gradient jumps at
+    /// every lattice face, so a velocity made from it would shear there.
+    pub fn smooth_noise(&self, p: Vec3) -> f32 {
+        let f = p.floor();
+        let (x, y, z) = (f.x as i64, f.y as i64, f.z as i64);
+        let t = p - f;
+        let w = t * t * t * (t * (t * 6.0 - 15.0) + 10.0);
+        let n = |dx: i64, dy: i64, dz: i64| self.value(x + dx, y + dy, z + dz);
+        let lerp = |a: f32, b: f32, t: f32| a + t * (b - a);
+        let edge = |dx: i64, dz: i64| lerp(n(dx, 0, dz), n(dx, 1, dz), w.y);
+        let face = |dz: i64| lerp(edge(0, dz), edge(1, dz), w.x);
+        lerp(face(0), face(1), w.z)
+    }
+
     /// The same value as [`noise`](Self::noise), computed the way the chapter suggests
     /// optimising it: lattice cells found by masking the integer coordinate with
     /// `LATTICE_SIZE - 1` (two's complement makes this a floor-modulo for negatives too) and

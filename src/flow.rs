@@ -1,0 +1,500 @@
+//! Curl-noise flow: a procedural velocity field that is divergence-free and goes around
+//! what is in its way, with no solver (Bridson, Hourihan and Nordenstam, "Curl-noise for
+//! procedural fluid flow", SIGGRAPH 2007). The chapter moves a gas by moving its solid
+//! space at one velocity; a flow gives every point its own.
+//!
+//! The velocity is the curl of a vector potential, `v = ∇ × ψ`, so `∇ · v = 0` whatever `ψ`
+//! is: no gas is made or lost. `ψ` is the sum of
+//! - a **rise** at speed `V` along `up`: `ψ = (V/2) · up × (p − c)`, whose curl is `V · up`
+//!   everywhere; `c`, a point on the rise's axis, fixes the gauge the obstacles see (below),
+//!   so put it under the obstacle the plume should part around;
+//! - **octaves** of curl noise: octave `k` is `strength_k · size_k · N(p / size_k + drift)`,
+//!   three components of Ebert's 64³ drand48 lattice read at offset points, centred and
+//!   scaled to `[−1, 1]`, interpolated with C² weights
+//!   ([`NoiseLattice::smooth_noise`](crate::noise::NoiseLattice::smooth_noise): a curl of
+//!   trilinear noise would shear at every lattice face); its eddies are `size_k` across,
+//!   their speed about `strength_k`, and they change as the lattice point drifts at
+//!   `speed_k` lattice units a second along the octave's own fixed direction.
+//!
+//! Near an **obstacle** (a [`Solid`]) at signed distance `d` with unit normal `n̂` (the
+//! distance's gradient), the potential is blended toward its normal component (the paper's
+//! §2.4): `ψ' = α ψ + (1 − α) n̂ (n̂ · ψ)`, `α = ramp(d / d₀)`,
+//! `ramp(r) = 15/8 r − 10/8 r³ + 3/8 r⁵` for `r` clamped to `[−1, 1]`; `d₀` is the
+//! obstacle's influence distance. At the surface `α = 0`, so `ψ'` is normal there and the
+//! velocity `∇ × ψ'` tangent: the flow slides around the obstacle, and is unchanged past
+//! `d₀`. That holds at the surface alone: the normal component grows as `α`, about
+//! `2d / R` of the speed at distance `d` from a sphere of radius `R` in a rise. So, as
+//! Houdini's Curl Noise node does, an obstacle may have a **surface band** `s` through which
+//! the ramp sees distance 0, easing in over the next `s` (C¹, so the velocity stays
+//! continuous), and inside the solid too: `ψ'` is `n̂ (n̂ · ψ)` throughout the band, whose curl `∇(n̂ · ψ) × n̂` is
+//! tangent (`n̂` is a distance's gradient, so `∇ × n̂ = 0`). Several obstacles are applied in their order, each to the potential the ones
+//! before it left. Inside an obstacle the field is whatever the formula gives; a gas keeps
+//! no density there.
+//!
+//! The curl is taken by central differences of step `h` ([`Flow::step`], a voxel): then the
+//! divergence of the velocity sampled on a lattice of that step, by the same central
+//! differences, vanishes to rounding (the difference operators commute).
+//!
+//! | parameter | meaning | range |
+//! |---|---|---|
+//! | `rise` | `V`, world units per second along `up` | finite |
+//! | `up` | the rise's direction | a nonzero vector |
+//! | `axis` | `c`, a point on the rise's axis | finite |
+//! | octave `size` | world size of its eddies | > 0 |
+//! | octave `strength` | their speed, world units per second | finite |
+//! | octave `speed` | lattice units per second its noise drifts | finite |
+//! | obstacle `influence` | `d₀`, world units | > 0 |
+//! | obstacle `surface` | `s`, the tangent band, world units | ≥ 0 |
+//! | `step` | `h`, world units (a voxel) | > 0 |
+
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use crate::geometry::Solid;
+use crate::noise::NoiseLattice;
+
+/// Offsets into the lattice of a potential's three components (uncorrelated points).
+const COMPONENT_OFFSETS: [Vec3; 3] = [
+    Vec3::new(0.0, 0.0, 0.0),
+    Vec3::new(31.416, 17.729, 5.303),
+    Vec3::new(11.837, 43.112, 27.961),
+];
+
+/// One octave of curl noise.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlowOctave {
+    /// World size of its eddies (the lattice's spacing, in world units).
+    pub size: f32,
+    /// Their speed, world units per second.
+    pub strength: f32,
+    /// Lattice units per second its noise drifts (how fast the eddies change).
+    pub speed: f32,
+}
+
+/// Something the flow goes around.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Obstacle {
+    /// The solid, placed in the world.
+    pub solid: Solid,
+    /// `d₀`: the distance (world units) within which the flow bends around it.
+    pub influence: f32,
+    /// The band (world units) outside the surface where the flow is exactly tangent, as
+    /// Houdini's Curl Noise "surface radius"; 0 is the paper's.
+    pub surface: f32,
+}
+
+/// Why a flow could not be made.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum FlowError {
+    /// A parameter outside its range (see the module's table).
+    #[error("flow `{key}` = {value}: expected {expected}")]
+    OutOfRange {
+        /// The parameter.
+        key: &'static str,
+        /// Its value.
+        value: f32,
+        /// What it must be.
+        expected: &'static str,
+    },
+}
+
+/// A curl-noise flow (the module's construction).
+#[derive(Clone, Debug)]
+pub struct Flow {
+    rise: f32,
+    up: Vec3,
+    axis: Vec3,
+    octaves: Vec<FlowOctave>,
+    obstacles: Vec<Obstacle>,
+    lattice: Arc<NoiseLattice>,
+    step: f32,
+}
+
+impl Flow {
+    /// The flow rising at `rise` along `up` about the axis through `axis`, with curl-noise
+    /// `octaves`, around `obstacles`, its curl taken at step `step`; the noise is Ebert's
+    /// lattice.
+    pub fn new(
+        rise: f32,
+        up: Vec3,
+        axis: Vec3,
+        octaves: Vec<FlowOctave>,
+        obstacles: Vec<Obstacle>,
+        step: f32,
+    ) -> Result<Self, FlowError> {
+        let check = |key, value: f32, ok: bool, expected| {
+            if ok && value.is_finite() {
+                Ok(())
+            } else {
+                Err(FlowError::OutOfRange {
+                    key,
+                    value,
+                    expected,
+                })
+            }
+        };
+        check("rise", rise, true, "a finite speed")?;
+        check("up", up.length(), up.length() > 0.0, "a nonzero vector")?;
+        check("axis", axis.length(), true, "a finite point")?;
+        check("step", step, step > 0.0, "a length > 0")?;
+        for o in &octaves {
+            check("size", o.size, o.size > 0.0, "a length > 0")?;
+            check("strength", o.strength, true, "a finite speed")?;
+            check("speed", o.speed, true, "a finite speed")?;
+        }
+        for o in &obstacles {
+            check("influence", o.influence, o.influence > 0.0, "a length > 0")?;
+            check("surface", o.surface, o.surface >= 0.0, "a length >= 0")?;
+        }
+        Ok(Self {
+            rise,
+            up: up.normalize(),
+            axis,
+            octaves,
+            obstacles,
+            lattice: NoiseLattice::ebert(),
+            step,
+        })
+    }
+
+    /// The curl's finite-difference step, world units.
+    pub fn step(&self) -> f32 {
+        self.step
+    }
+
+    /// The obstacles, in the order they are applied.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// True when `p` is inside an obstacle.
+    pub fn in_obstacle(&self, p: Vec3) -> bool {
+        self.obstacles.iter().any(|o| o.solid.contains(p))
+    }
+
+    /// The potential `ψ'` at world point `p`, time `t` (seconds), obstacles applied.
+    pub fn potential(&self, p: Vec3, t: f32) -> Vec3 {
+        let mut psi = 0.5 * self.rise * self.up.cross(p - self.axis);
+        for (k, o) in self.octaves.iter().enumerate() {
+            let q = p / o.size + drift(k) * (o.speed * t);
+            let n = COMPONENT_OFFSETS.map(|off| 2.0 * self.lattice.smooth_noise(q + off) - 1.0);
+            psi += Vec3::from_array(n) * (o.strength * o.size);
+        }
+        for o in &self.obstacles {
+            let d = o.solid.signed_distance_within(p, o.surface + o.influence);
+            if d >= o.surface + o.influence {
+                continue;
+            }
+            let n = normal(&o.solid, p, o.surface + o.influence);
+            let a = ramp(distance_in_band(d, o.surface) / o.influence);
+            psi = a * psi + (1.0 - a) * n * n.dot(psi);
+        }
+        psi
+    }
+
+    /// The velocity `∇ × ψ'` at `p`, time `t`: world units per second.
+    pub fn velocity(&self, p: Vec3, t: f32) -> Vec3 {
+        let h = self.step;
+        let d = |axis: Vec3| {
+            (self.potential(p + axis * h, t) - self.potential(p - axis * h, t)) / (2.0 * h)
+        };
+        let (dx, dy, dz) = (d(Vec3::X), d(Vec3::Y), d(Vec3::Z));
+        Vec3::new(dy.z - dz.y, dz.x - dx.z, dx.y - dy.x)
+    }
+
+    /// Where a particle at `p` at time `t0` is at time `t1` (earlier or later), carried
+    /// by the flow in `steps` midpoint (RK2) steps.
+    pub fn trace(&self, p: Vec3, t0: f32, t1: f32, steps: u32) -> Vec3 {
+        let steps = steps.max(1);
+        let dt = (t1 - t0) / steps as f32;
+        let mut p = p;
+        for i in 0..steps {
+            let t = t0 + dt * i as f32;
+            let mid = p + 0.5 * dt * self.velocity(p, t);
+            p += dt * self.velocity(mid, t + 0.5 * dt);
+        }
+        p
+    }
+}
+
+/// Octave `k`'s fixed drift direction (spread by the golden angle, as
+/// [`crate::solid_space::Motion::octave_offset`]'s).
+fn drift(k: usize) -> Vec3 {
+    let a = k as f32 * 2.399_963 + 1.1;
+    Vec3::new(a.cos(), 0.5 * (1.3 * a).sin(), a.sin()).normalize()
+}
+
+/// The distance the ramp sees at signed distance `d` with a tangent band of `surface`:
+/// 0 inside the solid and through the band, then easing in (C¹: zero slope at the band's
+/// edge, slope 1 from `2 · surface` on); `d` itself where there is no band.
+fn distance_in_band(d: f32, surface: f32) -> f32 {
+    if surface <= 0.0 {
+        d
+    } else if d <= surface {
+        0.0
+    } else if d <= 2.0 * surface {
+        let u = d - surface;
+        u * u / (2.0 * surface)
+    } else {
+        d - 1.5 * surface
+    }
+}
+
+/// The paper's ramp: `15/8 r − 10/8 r³ + 3/8 r⁵`, `r` clamped to `[−1, 1]`: 0 at 0, ±1 with
+/// zero slope at ±1.
+fn ramp(r: f32) -> f32 {
+    let r = r.clamp(-1.0, 1.0);
+    let r2 = r * r;
+    r * (15.0 / 8.0 - r2 * (10.0 / 8.0 - r2 * (3.0 / 8.0)))
+}
+
+/// The unit normal of `solid` at `p`: its signed distance's gradient by central
+/// differences (any solid, meshes too), or any unit vector where that vanishes.
+fn normal(solid: &Solid, p: Vec3, reach: f32) -> Vec3 {
+    let e = 1e-3 * reach;
+    let d = |axis: Vec3| {
+        solid.signed_distance_within(p + axis * e, 2.0 * reach)
+            - solid.signed_distance_within(p - axis * e, 2.0 * reach)
+    };
+    Vec3::new(d(Vec3::X), d(Vec3::Y), d(Vec3::Z))
+        .try_normalize()
+        .unwrap_or(Vec3::Y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Drand48;
+    use crate::geometry::{Placement, SolidShape};
+
+    fn sphere(center: Vec3, radius: f32) -> Solid {
+        Solid {
+            shape: SolidShape::Sphere { radius },
+            placement: Placement::new(center, Vec3::ZERO, 1.0),
+        }
+    }
+
+    /// A direction from `r`.
+    fn random_direction(r: &mut Drand48) -> Vec3 {
+        let mut u = || r.next_f64() as f32 - 0.5;
+        Vec3::new(u(), u(), u()).normalize_or(Vec3::X)
+    }
+
+    /// A seeded flow: a rise, two or three octaves, a sphere and sometimes a box.
+    fn seeded(seed: i64) -> (Flow, Vec3, f32) {
+        let mut r = Drand48::seeded(seed);
+        let mut u = |lo: f32, hi: f32| lo + (hi - lo) * r.next_f64() as f32;
+        let center = Vec3::new(u(-0.2, 0.2), u(0.3, 0.6), u(-0.2, 0.2));
+        let radius = u(0.15, 0.35);
+        let mut obstacles = vec![Obstacle {
+            solid: sphere(center, radius),
+            influence: u(0.1, 0.3),
+            surface: if seed < 3 { 0.0 } else { 0.02 },
+        }];
+        if seed % 2 == 0 {
+            obstacles.push(Obstacle {
+                solid: Solid {
+                    shape: SolidShape::Box {
+                        half: Vec3::new(u(0.1, 0.3), u(0.05, 0.1), u(0.1, 0.3)),
+                    },
+                    placement: Placement::new(
+                        Vec3::new(u(-0.5, 0.5), u(0.9, 1.2), u(-0.5, 0.5)),
+                        Vec3::new(u(-30.0, 30.0), u(0.0, 90.0), 0.0),
+                        1.0,
+                    ),
+                },
+                influence: u(0.1, 0.2),
+                surface: 0.0,
+            });
+        }
+        let octaves = (0..2 + seed as usize % 2)
+            .map(|k| FlowOctave {
+                size: u(0.2, 0.5) / (1 << k) as f32,
+                strength: u(0.1, 0.5),
+                speed: u(0.0, 0.5),
+            })
+            .collect();
+        let rise = u(0.5, 2.0);
+        let flow = Flow::new(
+            rise,
+            Vec3::Y,
+            Vec3::new(center.x, 0.0, center.z),
+            octaves,
+            obstacles,
+            0.01,
+        )
+        .expect("a valid flow");
+        (flow, center, radius)
+    }
+
+    #[test]
+    fn the_ramp_is_the_papers() {
+        assert_eq!(ramp(0.0), 0.0);
+        assert!((ramp(1.0) - 1.0).abs() < 1e-6 && (ramp(-1.0) + 1.0).abs() < 1e-6);
+        assert_eq!(ramp(3.0), ramp(1.0));
+        // Zero slope at 1, odd.
+        assert!((ramp(0.999) - ramp(1.0)).abs() < 1e-5);
+        assert_eq!(ramp(-0.3), -ramp(0.3));
+    }
+
+    #[test]
+    fn a_rise_alone_is_uniform() {
+        for up in [Vec3::Y, Vec3::new(0.3, 1.0, -0.2)] {
+            let f =
+                Flow::new(1.5, up, Vec3::new(0.3, 0.0, 0.1), vec![], vec![], 0.01).expect("valid");
+            for p in [Vec3::ZERO, Vec3::new(2.0, -1.0, 3.0), Vec3::splat(-4.0)] {
+                let v = f.velocity(p, 0.0);
+                assert!((v - 1.5 * up.normalize()).length() < 1e-3, "{v} at {p}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_flow_is_divergence_free_on_its_lattice() {
+        for seed in 0..6 {
+            let (f, center, radius) = seeded(seed);
+            let h = f.step();
+            let mut r = Drand48::seeded(100 + seed);
+            let (mut div, mut grad) = (0.0f64, 0.0f64);
+            for i in 0..400 {
+                // Half the points near the sphere, where the potential is blended.
+                let dir = random_direction(&mut r);
+                let p = if i % 2 == 0 {
+                    center + dir * radius * (1.0 + 0.5 * r.next_f64() as f32)
+                } else {
+                    dir * 1.5 * r.next_f64() as f32
+                };
+                let v = |q: Vec3| f.velocity(q, 0.7);
+                let dv = |a: Vec3| (v(p + a * h) - v(p - a * h)) / (2.0 * h);
+                let (dx, dy, dz) = (dv(Vec3::X), dv(Vec3::Y), dv(Vec3::Z));
+                div += f64::from((dx.x + dy.y + dz.z).abs());
+                grad += f64::from(dx.length() + dy.length() + dz.length()) / 3.0;
+            }
+            let ratio = div / grad;
+            assert!(ratio < 0.01, "seed {seed}: |div| / |grad| = {ratio}");
+        }
+    }
+
+    /// The RMS of the velocity's normal component over its RMS speed, at points on the
+    /// first obstacle (a sphere) at distances up to `shell` outside it, away from the
+    /// others' influence.
+    fn normal_share(f: &Flow, center: Vec3, radius: f32, shell: f32, seed: i64) -> f64 {
+        let mut r = Drand48::seeded(seed);
+        let (mut normal_sq, mut speed_sq) = (0.0f64, 0.0f64);
+        for _ in 0..500 {
+            let dir = random_direction(&mut r);
+            let p = center + dir * (radius + shell * r.next_f64() as f32);
+            if f.obstacles()[1..]
+                .iter()
+                .any(|o| o.solid.signed_distance(p) < o.influence)
+            {
+                continue;
+            }
+            let v = f.velocity(p, 0.3);
+            normal_sq += f64::from(v.dot(dir).powi(2));
+            speed_sq += f64::from(v.length_squared());
+        }
+        (normal_sq / speed_sq).sqrt()
+    }
+
+    #[test]
+    fn the_flow_is_tangent_at_an_obstacle() {
+        for seed in 0..6 {
+            let (f, center, radius) = seeded(seed);
+            let h = f.step();
+            // On the surface the normal component is the differences' error alone.
+            let on = normal_share(&f, center, radius, 0.05 * h, 200 + seed);
+            assert!(
+                on < 0.01,
+                "seed {seed}: on the surface, normal / speed = {on}"
+            );
+            // Away from it the paper's grows as α; a band of 2 steps keeps it near the
+            // differences' error through the band (whose last step reads the easing-in).
+            let shell = normal_share(&f, center, radius, 2.0 * h, 300 + seed);
+            let band = f.obstacles()[0].surface;
+            println!(
+                "seed {seed}: normal / speed {on:.4} on the surface, {shell:.4} within 2 steps (band {band})"
+            );
+            if band >= 2.0 * h {
+                assert!(
+                    shell < 0.02,
+                    "seed {seed}: in the band, normal / speed = {shell}"
+                );
+            } else {
+                assert!(
+                    shell > on,
+                    "seed {seed}: no band, yet tangent off the surface"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_plume_parts_around_a_sphere_and_rises_past_it() {
+        let ball = sphere(Vec3::new(0.0, 0.5, 0.0), 0.25);
+        let f = Flow::new(
+            1.0,
+            Vec3::Y,
+            Vec3::ZERO,
+            vec![FlowOctave {
+                size: 0.3,
+                strength: 0.15,
+                speed: 0.2,
+            }],
+            vec![Obstacle {
+                solid: ball.clone(),
+                influence: 0.2,
+                surface: 0.01,
+            }],
+            0.005,
+        )
+        .expect("valid");
+        let mut r = Drand48::seeded(7);
+        let (mut left, mut right) = (0, 0);
+        for _ in 0..40 {
+            // Particles starting under the ball, within its shadow.
+            let start = Vec3::new(
+                0.4 * (r.next_f64() as f32 - 0.5),
+                0.0,
+                0.4 * (r.next_f64() as f32 - 0.5),
+            );
+            let mut p = start;
+            let mut closest = f32::INFINITY;
+            for s in 0..60 {
+                p = f.trace(p, s as f32 * 0.025, (s + 1) as f32 * 0.025, 5);
+                closest = closest.min(ball.signed_distance(p));
+            }
+            assert!(closest > -0.01, "from {start}: {closest} inside the ball");
+            if p.y > 0.75 {
+                if p.x < 0.0 { left += 1 } else { right += 1 }
+            }
+        }
+        assert!(
+            left >= 10 && right >= 10,
+            "past the ball: {left} left, {right} right"
+        );
+    }
+
+    #[test]
+    fn out_of_range_parameters_are_named() {
+        let e = Flow::new(1.0, Vec3::ZERO, Vec3::ZERO, vec![], vec![], 0.01).unwrap_err();
+        assert!(e.to_string().contains("`up`"), "{e}");
+        let e = Flow::new(1.0, Vec3::Y, Vec3::ZERO, vec![], vec![], 0.0).unwrap_err();
+        assert!(e.to_string().contains("`step`"), "{e}");
+        let bad = Obstacle {
+            solid: sphere(Vec3::ZERO, 1.0),
+            influence: -1.0,
+            surface: 0.0,
+        };
+        let e = Flow::new(1.0, Vec3::Y, Vec3::ZERO, vec![], vec![bad], 0.01).unwrap_err();
+        assert!(e.to_string().contains("`influence`"), "{e}");
+        let octave = FlowOctave {
+            size: 0.5,
+            strength: f32::NAN,
+            speed: 0.0,
+        };
+        let e = Flow::new(1.0, Vec3::Y, Vec3::ZERO, vec![octave], vec![], 0.01).unwrap_err();
+        assert!(e.to_string().contains("`strength`"), "{e}");
+    }
+}
