@@ -90,7 +90,10 @@ pub use field::{
     DenseDensity, DenseSampler, DensityField, GridField, MAX_DENSE_CELLS, ModelField, ModelSampler,
     Sample, integrate_segment, ray_box,
 };
-pub use flow::{Flow, FlowError, FlowOctave, Obstacle};
+pub use flow::{
+    Advection, Flow, FlowError, FlowOctave, FlowParams, Flowing, LATTICE_VOXELS, MIN_BAND_VOXELS,
+    Obstacle, ObstacleKind, ObstacleSpec, OctaveSpec,
+};
 pub use grid::voxel_center;
 pub use light::{Light, LightShape};
 pub use occupancy::Occupancy;

@@ -167,6 +167,11 @@ pub fn parse_bytes(s: &str) -> Result<u64, String> {
     }
 }
 
+/// Most nodes per axis of the velocity lattice a flowing gas is backtraced through
+/// (`src/flow/flowing.rs`): 128³ nodes, 25 MB a field (velocity, potential and two
+/// phases' maps: about 100 MB at most).
+pub const MAX_FLOW_LATTICE: u32 = 128;
+
 #[cfg(test)]
 mod tests {
     use super::*;

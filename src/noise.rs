@@ -170,10 +170,10 @@ impl NoiseLattice {
     /// The lattice interpolated with C² weights (`6t⁵ − 15t⁴ + 10t³`, Perlin's 2002 fade)
     /// instead of linear ones: the same values at lattice points, between them a field
     /// whose derivatives are continuous. Departure from the chapter, for what takes
-    /// derivatives of noise (the curl of a flow, `src/flow.rs`): trilinear noise's gradient jumps at
-    /// every lattice face, so a velocity made from it would shear there.
+    /// derivatives of noise (the curl of a flow, `src/flow/`): trilinear noise's gradient
+    /// jumps at every lattice face, so a velocity made from it would shear there.
     pub fn smooth_noise(&self, p: Vec3) -> f32 {
-        let f = p.floor();
+        let f = Vec3::new(floor(p.x), floor(p.y), floor(p.z));
         let (x, y, z) = (f.x as i64, f.y as i64, f.z as i64);
         let t = p - f;
         let w = t * t * t * (t * (t * 6.0 - 15.0) + 10.0);

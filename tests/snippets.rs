@@ -106,6 +106,16 @@ const RUNS: &[(&str, &str, Runner)] = &[
         "E = σ",
         Runner::NotACommand("a formula: tests/glow.rs checks the emission against it"),
     ),
+    (
+        "flow.md",
+        "cargo build --release && export PATH",
+        Runner::Here,
+    ),
+    (
+        "flow.md",
+        "[flow]",
+        Runner::Test("tests/snippets.rs", "flow_fragment"),
+    ),
     ("nanovdb.md", "mkdir -p try-nanovdb", Runner::Here),
     (
         "python.md",
@@ -340,6 +350,13 @@ const EMISSION: Expect = Expect {
     says: &["temperature"],
 };
 
+const FLOW: Expect = Expect {
+    page: "flow.md",
+    folder: "try-flow",
+    files: &["smoke.0001.vdb", "smoke.0012.vdb", "smoke.png"],
+    says: &["vel"],
+};
+
 const NANOVDB: Expect = Expect {
     page: "nanovdb.md",
     folder: "try-nanovdb",
@@ -407,6 +424,25 @@ fn emission() {
 
 fn nanovdb() {
     done(check(&NANOVDB).0);
+}
+
+fn flow() {
+    done(check(&FLOW).0);
+}
+
+/// The page's `[flow]` fragment is a valid `[flow]`: every key known, every value in range.
+fn flow_fragment() {
+    let block = blocks()
+        .into_iter()
+        .find(|b| b.page == "flow.md" && b.text.starts_with("[flow]"))
+        .expect("the [flow] fragment");
+    let doc: toml::Value = toml::from_str(&block.text).expect("TOML");
+    let flow: gasvdb::FlowParams = doc["flow"].clone().try_into().expect("a [flow] section");
+    flow.validate().expect("in range");
+    assert!(
+        !flow.octaves.is_empty() && !flow.obstacles.is_empty(),
+        "{flow:?}"
+    );
 }
 
 fn usd() {
@@ -571,6 +607,8 @@ fn main() -> std::process::ExitCode {
         ),
         ("the_command_line_snippets_run_as_typed", &[], command_line),
         ("the_emission_snippets_run_as_typed", &[], emission),
+        ("the_flow_snippets_run_as_typed", &[], flow),
+        ("the_flow_fragment_is_a_valid_flow", &[], flow_fragment),
         ("the_nanovdb_snippets_run_as_typed", &[], nanovdb),
         ("the_usd_snippets_run_as_typed", &[], usd),
         (

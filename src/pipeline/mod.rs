@@ -1041,6 +1041,11 @@ fn finish(
 /// The warning of a `[shape]` whose envelope (with the reach of its edge) reaches past the
 /// object's bounds: the gas is cut there, and the warning says where.
 fn clipped_shape_warning(p: &crate::preset::Preset) -> Option<String> {
+    // A flowing gas's shape is the gas before the flow carries it (`crate::flow::Flowing`):
+    // it reaches upstream, past the bounds, by design.
+    if p.flow.is_some() {
+        return None;
+    }
     let e = crate::scene::build::envelope(p.shape.as_ref()?)?;
     let reach = e.turbulence
         + match e.mode {

@@ -621,6 +621,24 @@ pub fn schema() -> Vec<KeyInfo> {
         crate::color_space::ColorParams::KEYS,
         color.as_ref(),
     ));
+    use crate::flow::{FlowParams, ObstacleSpec, OctaveSpec};
+    let flow = toml::Value::try_from(FlowParams::default()).ok();
+    out.extend(describe("flow", FlowParams::KEYS, flow.as_ref()));
+    let octave = defaults_of::<OctaveSpec>("size = 1.0\nstrength = 1.0", &["size", "strength"]);
+    out.extend(describe(
+        "flow.octave[]",
+        FlowParams::OCTAVE_KEYS,
+        Some(&octave),
+    ));
+    let obstacle = defaults_of::<ObstacleSpec>(
+        "type = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\ninfluence = 1.0",
+        &["type", "center", "radius", "influence"],
+    );
+    out.extend(describe(
+        "flow.obstacle[]",
+        FlowParams::OBSTACLE_KEYS,
+        Some(&obstacle),
+    ));
     out
 }
 
@@ -838,6 +856,36 @@ mod tests {
             "color",
             &crate::color_space::ColorParams::default(),
             crate::color_space::ColorParams::KEYS,
+        );
+        same(
+            "flow",
+            &crate::flow::FlowParams::default(),
+            crate::flow::FlowParams::KEYS,
+        );
+        same(
+            "flow.octave",
+            &crate::flow::OctaveSpec {
+                size: 1.0,
+                strength: 1.0,
+                speed: 0.0,
+            },
+            crate::flow::FlowParams::OCTAVE_KEYS,
+        );
+        same(
+            "flow.obstacle",
+            &crate::flow::ObstacleSpec {
+                kind: crate::flow::ObstacleKind::Torus,
+                center: [0.0; 3],
+                rotation_deg: [0.0; 3],
+                radius: Some(1.0),
+                half_extents: v3,
+                height: Some(1.0),
+                major_radius: Some(1.0),
+                minor_radius: Some(0.5),
+                influence: 1.0,
+                surface: 0.0,
+            },
+            crate::flow::FlowParams::OBSTACLE_KEYS,
         );
         same(
             "smoke_column",

@@ -117,6 +117,10 @@ pub const EMBEDDED: &[(&str, &str)] = &[
         "coloured-fog",
         include_str!("../../presets/coloured-fog.toml"),
     ),
+    (
+        "smoke-around-sphere",
+        include_str!("../../presets/smoke-around-sphere.toml"),
+    ),
 ];
 
 /// The preset that commands use when none is named.
@@ -166,6 +170,10 @@ pub struct Preset {
     /// colour per voxel.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub color: Option<crate::color_space::ColorParams>,
+    /// The flow that carries the gas (`[flow]`, [`crate::flow::FlowParams`]): a rise, curl
+    /// noise and obstacles it goes around.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flow: Option<crate::flow::FlowParams>,
 }
 
 /// Gas in motion (`[animation]`): frame `f` is at time `(f − 1) / fps`, so frame 1 is the
@@ -1163,11 +1171,16 @@ impl Preset {
     }
 
     /// Noise-space units per second the gas's features move: `animation.velocity`, else
-    /// the model's default ([`ModelSpec::default_motion`]).
+    /// the model's default ([`ModelSpec::default_motion`]), or none for a gas a `[flow]`
+    /// carries.
     pub fn velocity(&self) -> Vec3 {
-        self.animation
-            .velocity
-            .map_or(self.model.default_motion().0, Vec3::from)
+        // A flow carries the gas ([`crate::flow::Flowing`]): its solid space does not move
+        // by itself as well, unless `[animation]` says so.
+        let default = match self.flow {
+            Some(_) => Vec3::ZERO,
+            None => self.model.default_motion().0,
+        };
+        self.animation.velocity.map_or(default, Vec3::from)
     }
 
     /// Noise-space units per second of the coarsest octave's drift: `animation.evolution`,

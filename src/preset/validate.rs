@@ -76,8 +76,8 @@ impl Preset {
         }
     }
 
-    /// `[emission]` and `[color]`: each key's range from its table, then what the keys
-    /// imply (a colour ramp's ends differ).
+    /// `[emission]`, `[color]` and `[flow]`: each key's range from its table, then what the
+    /// keys imply (a colour ramp's ends differ, an obstacle has its type's sizes).
     fn validate_glow(&self) -> Result<(), Invalid> {
         if let Some(e) = &self.emission {
             table("emission", e, crate::emission::EmissionParams::KEYS)?;
@@ -88,6 +88,10 @@ impl Preset {
             table("color", c, crate::color_space::ColorParams::KEYS)?;
             c.validate()
                 .map_err(|e| (format!("color.{}", e.key), e.message))?;
+        }
+        if let Some(f) = &self.flow {
+            f.validate()
+                .map_err(|e| (format!("flow.{}", e.key), e.message))?;
         }
         Ok(())
     }

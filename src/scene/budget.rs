@@ -162,6 +162,31 @@ pub fn add_grid(estimate: &mut Estimate, p: &Preset, gas: &GasObject, voxel_size
         ),
     );
     add_meshes(estimate, p);
+    add_flow(estimate, p, voxel_size);
+}
+
+/// Adds a `[flow]`'s lattices ([`crate::flow::Flowing`]): the velocity, the potential it is
+/// the curl of (one more node a side) and each phase's map, one vector a node, over the
+/// preset's box at the lattice's spacing.
+fn add_flow(estimate: &mut Estimate, p: &Preset, voxel_size: f32) {
+    if p.flow.is_none() {
+        return;
+    }
+    let size = p.bounds().size();
+    let cell = (size.max_element() / (crate::limits::MAX_FLOW_LATTICE - 1) as f32)
+        .max(crate::flow::LATTICE_VOXELS * voxel_size);
+    let max = f64::from(crate::limits::MAX_FLOW_LATTICE);
+    let nodes: f64 = (size / cell.max(f32::MIN_POSITIVE))
+        .to_array()
+        .iter()
+        .map(|&n| (f64::from(n).ceil() + 3.0).min(max + 2.0))
+        .product();
+    estimate.add(
+        "flow",
+        "(the lattices)",
+        (4.0 * 12.0 * nodes) as u64,
+        format!("the flow's velocity, potential and two phases' maps over {nodes:.0} nodes"),
+    );
 }
 
 /// The grids a bake writes beside its density, each asked for: the glow grids of a flame

@@ -8,6 +8,7 @@ use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
+use crate::flow::{Advection, Flowing};
 use crate::geometry::{
     Material, Opening, Placement, Shape, Solid, SolidShape, Surface, Surfaces, opening, teacup,
 };
@@ -52,7 +53,7 @@ pub fn motion(p: &Preset) -> Motion {
 /// preset's lattice, the solid space moved and the turbulence evolved to its time by the
 /// motion ([`Motion`]); time 0 is the still, value for value. The steam's centre and radius
 /// come from its `[vessel]`'s opening ([`model`]); the model is wrapped in the `[shape]`'s
-/// envelope ([`envelope`]).
+/// envelope ([`envelope`]), and the whole carried by the `[flow]` ([`Flowing`]).
 pub fn gas_object(p: &Preset, sampling: &Sampling) -> GasObject {
     let (turbulence, space, motion, t) = frame_space(p, sampling);
     let rise = space.world_velocity(motion.velocity).y * t;
@@ -63,7 +64,20 @@ pub fn gas_object(p: &Preset, sampling: &Sampling) -> GasObject {
             None => Box::new(Nothing),
         };
     }
-    GasObject::new(vdf, space.at(motion.velocity, t), p.bounds())
+    let space = space.at(motion.velocity, t);
+    if let Some(f) = &p.flow {
+        // Validated: the flow's parameters are in range and the voxel is positive.
+        if let Ok(flow) = f.build(sampling.voxel_size) {
+            let how = Advection {
+                time: t,
+                period: f.period,
+                steps: f.steps,
+                voxel: sampling.voxel_size,
+            };
+            vdf = Box::new(Flowing::new(vdf, space, flow, &p.bounds(), how));
+        }
+    }
+    GasObject::new(vdf, space, p.bounds())
 }
 
 /// The turbulence of a frame (down to the sampling's pixel size, evolved to its time), the

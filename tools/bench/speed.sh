@@ -11,6 +11,8 @@
 #     smoke-column both ways, and steam-teacup's at 128 and 256 points
 #  5. peak memory of steam-teacup at 768 against its grid's memory
 #  6. evaluated / active voxels for every preset
+#  7. shadow lookups traced instead of read from the tables, every preset
+#  8. a flowing gas (smoke-around-sphere) against the same preset without [flow]
 #
 #   tools/bench/speed.sh [OUT_DIR]   (needs vdb_render, /usr/bin/python3 with pyopenvdb, and
 #                                     PYTHON=the venv's Python with bpy for Blender)
@@ -148,3 +150,17 @@ for p in $("$bin" presets --json | json '" ".join(x["name"] for x in d)'); do
   "$bin" render "$p" $(q "" "--resolution 32") --width "$(q 320 32)" --height "$(q 240 24)" --json -q -o "$out/l.png" \
     | json '"%-16s lookups %10d traced %10d: %5.1f %%" % ("'"$p"'", d["shadow_lookups"], d["shadow_lookups_traced"], 100.0 * d["shadow_lookups_traced"] / max(d["shadow_lookups"], 1))'
 done
+
+echo "== 8. a flowing gas against the same preset without [flow] (smoke-around-sphere, 4 frames at 64)"
+cp presets/smoke-around-sphere.toml "$out/flow.toml"
+python3 - "$out/flow.toml" "$out/still.toml" <<'PY'
+import sys
+s = open(sys.argv[1]).read()
+a, b = s.index("\n[flow]"), s.index("[[surface]]")
+open(sys.argv[2], "w").write(s[:a] + "\n" + s[b:])
+PY
+frames=(--frames "$(q 12-48 2-2)" --frame-step 12 --resolution "$(q 64 24)")
+t_flow=$(for _ in $(q "1 2 3" 1); do secs "$bin" bake "$out/flow.toml" "${frames[@]}" -q -o "$out/f.####.vdb"; done | sort -g | head -1)
+t_still=$(for _ in $(q "1 2 3" 1); do secs "$bin" bake "$out/still.toml" "${frames[@]}" -q -o "$out/s.####.vdb"; done | sort -g | head -1)
+printf 'with [flow] %.3f s, without %.3f s: %s×\n' "$t_flow" "$t_still" "$(ratio "$t_flow" "$t_still")"
+rm -f "$out"/f.* "$out"/s.* "$out"/flow.toml "$out"/still.toml

@@ -50,9 +50,16 @@
 use std::sync::Arc;
 
 use glam::Vec3;
+use serde::{Deserialize, Serialize};
 
-use crate::geometry::Solid;
+use crate::geometry::{Placement, Solid, SolidShape};
 use crate::noise::NoiseLattice;
+use crate::params::{Key, Range, Type, key};
+use crate::vdf::{ParamError, check_keys};
+
+mod flowing;
+
+pub use flowing::{Advection, Flowing, LATTICE_VOXELS};
 
 /// Offsets into the lattice of a potential's three components (uncorrelated points).
 const COMPONENT_OFFSETS: [Vec3; 3] = [
@@ -60,6 +67,401 @@ const COMPONENT_OFFSETS: [Vec3; 3] = [
     Vec3::new(31.416, 17.729, 5.303),
     Vec3::new(11.837, 43.112, 27.961),
 ];
+
+/// The least tangent band of a preset's obstacle, in voxels ([`FlowParams::build`]).
+pub const MIN_BAND_VOXELS: f32 = 3.0;
+
+/// `[flow]`: a preset's flow (the module's construction), its `[[flow.octave]]`s and
+/// `[[flow.obstacle]]`s. The gas is carried by it ([`Flowing`]).
+///
+/// ```toml
+/// [flow]
+/// rise = 0.6                 # world units per second up
+/// axis = [0.0, 0.0, 0.0]     # a point on the rise's axis (put it under the obstacle)
+/// period = 2.0               # seconds of a phase of the advection
+///
+/// [[flow.octave]]
+/// size = 0.4                 # world size of the eddies
+/// strength = 0.15            # their speed, world units per second
+/// speed = 0.3                # how fast they change
+///
+/// [[flow.obstacle]]
+/// type = "sphere"            # or box (half_extents), cylinder (radius, height), torus
+/// center = [0.0, 1.0, 0.0]
+/// radius = 0.3
+/// influence = 0.25           # d₀: how far from it the flow bends
+/// surface = 0.06             # the band where the flow is exactly tangent
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlowParams {
+    /// `V`: world units per second along `up`.
+    #[serde(default = "default_rise")]
+    pub rise: f32,
+    /// The rise's direction.
+    #[serde(default = "default_up")]
+    pub up: [f32; 3],
+    /// A point on the rise's axis.
+    #[serde(default)]
+    pub axis: [f32; 3],
+    /// Seconds of a phase of the advection ([`Flowing`]).
+    #[serde(default = "default_period")]
+    pub period: f32,
+    /// Midpoint steps of a backtrace.
+    #[serde(default = "default_steps")]
+    pub steps: u32,
+    /// The curl-noise octaves.
+    #[serde(default, rename = "octave", skip_serializing_if = "Vec::is_empty")]
+    pub octaves: Vec<OctaveSpec>,
+    /// The obstacles.
+    #[serde(default, rename = "obstacle", skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<ObstacleSpec>,
+}
+
+fn default_rise() -> f32 {
+    0.5
+}
+fn default_up() -> [f32; 3] {
+    [0.0, 1.0, 0.0]
+}
+fn default_period() -> f32 {
+    2.0
+}
+fn default_steps() -> u32 {
+    8
+}
+
+impl Default for FlowParams {
+    fn default() -> Self {
+        Self {
+            rise: default_rise(),
+            up: default_up(),
+            axis: [0.0; 3],
+            period: default_period(),
+            steps: default_steps(),
+            octaves: Vec::new(),
+            obstacles: Vec::new(),
+        }
+    }
+}
+
+/// `[[flow.octave]]`: one octave of curl noise ([`FlowOctave`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OctaveSpec {
+    /// World size of its eddies.
+    pub size: f32,
+    /// Their speed, world units per second.
+    pub strength: f32,
+    /// Lattice units per second its noise drifts.
+    #[serde(default)]
+    pub speed: f32,
+}
+
+/// The kind of an obstacle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObstacleKind {
+    /// A ball of `radius`.
+    Sphere,
+    /// A box of `half_extents`.
+    Box,
+    /// A closed cylinder along its y of `radius` and `height`, from its base.
+    Cylinder,
+    /// A torus ringing its y axis: `major_radius`, `minor_radius`.
+    Torus,
+}
+
+/// `[[flow.obstacle]]`: something the flow goes around ([`Obstacle`]). Keys its type does
+/// not use are errors.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleSpec {
+    /// The kind.
+    #[serde(rename = "type")]
+    pub kind: ObstacleKind,
+    /// World position of its centre (a cylinder's: its base's).
+    pub center: [f32; 3],
+    /// Rotation in degrees about x, then y, then z.
+    #[serde(default)]
+    pub rotation_deg: [f32; 3],
+    /// Sphere, cylinder: radius.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f32>,
+    /// Box: half extents.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub half_extents: Option<[f32; 3]>,
+    /// Cylinder: height.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height: Option<f32>,
+    /// Torus: ring radius.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub major_radius: Option<f32>,
+    /// Torus: tube radius.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub minor_radius: Option<f32>,
+    /// `d₀`: world units within which the flow bends around it.
+    pub influence: f32,
+    /// The band (world units) outside its surface where the flow is exactly tangent.
+    #[serde(default)]
+    pub surface: f32,
+}
+
+impl FlowParams {
+    /// The keys of `[flow]`.
+    pub const KEYS: &'static [Key] = &[
+        key(
+            "rise",
+            Type::Float,
+            Range::Within(1e4),
+            "world units/s",
+            "speed of the rise along `up`",
+        ),
+        key(
+            "up",
+            Type::Vec3,
+            Range::Within(1e4),
+            "",
+            "direction of the rise (not zero)",
+        ),
+        key(
+            "axis",
+            Type::Vec3,
+            Range::Within(crate::limits::MAX_WORLD_COORDINATE as f64),
+            "world units",
+            "a point on the rise's axis: the gauge obstacles see (put it under the one the plume parts around)",
+        ),
+        key(
+            "period",
+            Type::Float,
+            Range::AboveTo(0.0, 1e4),
+            "s",
+            "length of a phase of the advection (two blended, half a period apart)",
+        ),
+        key(
+            "steps",
+            Type::Int,
+            Range::Between(1.0, 64.0),
+            "",
+            "midpoint steps of a backtrace",
+        ),
+    ];
+
+    /// The keys of `[[flow.octave]]`.
+    pub const OCTAVE_KEYS: &'static [Key] = &[
+        key(
+            "size",
+            Type::Float,
+            Range::AboveTo(0.0, 1e4),
+            "world units",
+            "size of the octave's eddies",
+        ),
+        key(
+            "strength",
+            Type::Float,
+            Range::Within(1e4),
+            "world units/s",
+            "speed of its eddies",
+        ),
+        key(
+            "speed",
+            Type::Float,
+            Range::Within(1e4),
+            "lattice units/s",
+            "how fast its noise drifts (the eddies change)",
+        ),
+    ];
+
+    /// The keys of `[[flow.obstacle]]`.
+    pub const OBSTACLE_KEYS: &'static [Key] = &[
+        key(
+            "type",
+            Type::Choice(&["sphere", "box", "cylinder", "torus"]),
+            Range::Finite,
+            "",
+            "the obstacle's shape",
+        ),
+        key(
+            "center",
+            Type::Vec3,
+            Range::Within(crate::limits::MAX_WORLD_COORDINATE as f64),
+            "world units",
+            "its centre (a cylinder's base)",
+        ),
+        key(
+            "rotation_deg",
+            Type::Vec3,
+            Range::Within(3600.0),
+            "degrees",
+            "rotation about x, then y, then z",
+        ),
+        key(
+            "radius",
+            Type::Float,
+            Range::AboveTo(0.0, 1e4),
+            "world units",
+            "sphere, cylinder: radius",
+        ),
+        key(
+            "half_extents",
+            Type::Vec3,
+            Range::AboveTo(0.0, 1e4),
+            "world units",
+            "box: half extents",
+        ),
+        key(
+            "height",
+            Type::Float,
+            Range::AboveTo(0.0, 1e4),
+            "world units",
+            "cylinder: height",
+        ),
+        key(
+            "major_radius",
+            Type::Float,
+            Range::AboveTo(0.0, 1e4),
+            "world units",
+            "torus: ring radius",
+        ),
+        key(
+            "minor_radius",
+            Type::Float,
+            Range::AboveTo(0.0, 1e4),
+            "world units",
+            "torus: tube radius",
+        ),
+        key(
+            "influence",
+            Type::Float,
+            Range::AboveTo(0.0, 1e4),
+            "world units",
+            "d₀: how far from the surface the flow bends",
+        ),
+        key(
+            "surface",
+            Type::Float,
+            Range::Between(0.0, 1e4),
+            "world units",
+            "the band outside the surface where the flow is exactly tangent (at least 3 voxels)",
+        ),
+    ];
+
+    /// Checks every key's range and what the keys imply (an obstacle has its type's sizes
+    /// and no other's; `up` is not zero). Keys are relative to `[flow]`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check_keys(self, Self::KEYS)?;
+        if Vec3::from(self.up).length() == 0.0 {
+            return Err(ParamError::new(
+                "up",
+                "expected a direction, found [0, 0, 0]",
+            ));
+        }
+        for (i, o) in self.octaves.iter().enumerate() {
+            check_keys(o, Self::OCTAVE_KEYS)
+                .map_err(|e| ParamError::new(&format!("octave[{i}].{}", e.key), e.message))?;
+        }
+        for (i, o) in self.obstacles.iter().enumerate() {
+            check_keys(o, Self::OBSTACLE_KEYS)
+                .map_err(|e| ParamError::new(&format!("obstacle[{i}].{}", e.key), e.message))?;
+            o.check_kind_keys()
+                .map_err(|e| ParamError::new(&format!("obstacle[{i}].{}", e.key), e.message))?;
+        }
+        Ok(())
+    }
+
+    /// The flow, its curl taken at step `voxel`, each obstacle's band at least
+    /// [`MIN_BAND_VOXELS`] voxels.
+    pub fn build(&self, voxel: f32) -> Result<Flow, FlowError> {
+        let octaves = self
+            .octaves
+            .iter()
+            .map(|o| FlowOctave {
+                size: o.size,
+                strength: o.strength,
+                speed: o.speed,
+            })
+            .collect();
+        // The curl's differences read a voxel either side: a band of 3 voxels keeps the
+        // flow tangent over the 2 voxels nearest the surface at any resolution.
+        let obstacles = self
+            .obstacles
+            .iter()
+            .map(|o| Obstacle {
+                surface: o.surface.max(MIN_BAND_VOXELS * voxel),
+                ..o.obstacle()
+            })
+            .collect();
+        Flow::new(
+            self.rise,
+            Vec3::from(self.up),
+            Vec3::from(self.axis),
+            octaves,
+            obstacles,
+            voxel,
+        )
+    }
+}
+
+impl ObstacleSpec {
+    /// Each type's sizes, present for it and absent for the others.
+    fn check_kind_keys(&self) -> Result<(), ParamError> {
+        let wants: &[&str] = match self.kind {
+            ObstacleKind::Sphere => &["radius"],
+            ObstacleKind::Box => &["half_extents"],
+            ObstacleKind::Cylinder => &["radius", "height"],
+            ObstacleKind::Torus => &["major_radius", "minor_radius"],
+        };
+        let set = [
+            ("radius", self.radius.is_some()),
+            ("half_extents", self.half_extents.is_some()),
+            ("height", self.height.is_some()),
+            ("major_radius", self.major_radius.is_some()),
+            ("minor_radius", self.minor_radius.is_some()),
+        ];
+        let kind = format!("{:?}", self.kind).to_lowercase();
+        for (k, present) in set {
+            match (wants.contains(&k), present) {
+                (true, false) => return Err(ParamError::new(k, format!("a {kind} needs `{k}`"))),
+                (false, true) => {
+                    return Err(ParamError::new(k, format!("`{k}` is not used by a {kind}")));
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// The placed solid and its influence (a validated spec).
+    fn obstacle(&self) -> Obstacle {
+        let r = self.radius.unwrap_or(1.0);
+        let shape = match self.kind {
+            ObstacleKind::Sphere => SolidShape::Sphere { radius: r },
+            ObstacleKind::Box => SolidShape::Box {
+                half: Vec3::from(self.half_extents.unwrap_or([1.0; 3])),
+            },
+            ObstacleKind::Cylinder => SolidShape::Cylinder {
+                radius: r,
+                height: self.height.unwrap_or(1.0),
+            },
+            ObstacleKind::Torus => SolidShape::Torus {
+                major: self.major_radius.unwrap_or(1.0),
+                minor: self.minor_radius.unwrap_or(0.25),
+            },
+        };
+        Obstacle {
+            solid: Solid {
+                shape,
+                placement: Placement::new(
+                    Vec3::from(self.center),
+                    Vec3::from(self.rotation_deg),
+                    1.0,
+                ),
+            },
+            influence: self.influence,
+            surface: self.surface,
+        }
+    }
+}
 
 /// One octave of curl noise.
 #[derive(Clone, Copy, Debug, PartialEq)]

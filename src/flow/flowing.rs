@@ -1,0 +1,262 @@
+//! A gas carried by a flow ([`Flow`], `[flow]`): its whole solid space — the
+//! noise space and the envelope — is advected, by backtracing each sample point through
+//! the flow and evaluating the still gas where the point came from.
+//!
+//! The chapter moves a solid space at one velocity, forever; a flow's paths bend and
+//! converge, so a space carried along them for ever would stretch without end. As in
+//! Neyret's advected textures ("Advected Textures", SCA 2003) two **phases** are blended:
+//! phase `k` restarts every `period` seconds, half a period apart; a point at time `t` is
+//! backtraced over its phase's age `a_k = (t + k·period/2) mod period` and weighted by the
+//! triangle `w_k = 1 − |2a_k / period − 1|`: 0 when the phase restarts (undeformed) and when
+//! it is oldest (most deformed), 1 half-way; the weights sum to 1 at any time, so frames
+//! change smoothly. The still gas is the model at the frame's time with the turbulence's
+//! evolution, its solid space not otherwise moved (the flow is the motion).
+//!
+//! The backtrace is `steps` midpoint (RK2) steps through the flow's velocity sampled at the
+//! frame's time on a lattice over the gas (at most [`crate::limits::MAX_FLOW_LATTICE`]
+//! nodes an axis, at least [`LATTICE_VOXELS`] voxels apart: the flow is smooth at its
+//! octaves' sizes), interpolated trilinearly; its path is at most the lattice's top speed
+//! times the period. It is taken once per lattice node and phase, and a voxel's point of
+//! origin interpolated from its cell's nodes: the still gas keeps its detail to the voxel,
+//! the deformation is the lattice's. No density lies inside an
+//! obstacle. The velocity a bake writes in `vel` is the flow's own at each voxel
+//! ([`Flow::velocity`]).
+
+use glam::{UVec3, Vec3};
+use rayon::prelude::*;
+
+use super::Flow;
+use crate::aabb::Aabb;
+use crate::limits::MAX_FLOW_LATTICE as MAX_LATTICE;
+use crate::noise_space::NoiseSpace;
+use crate::vdf::{Restriction, Vdf};
+
+/// The flow's velocity at a time, on a regular lattice, looked up trilinearly.
+struct VelocityLattice {
+    origin: Vec3,
+    cell: f32,
+    dims: UVec3,
+    values: Vec<Vec3>,
+}
+
+impl VelocityLattice {
+    /// `flow`'s velocity at time `t` over `region`, nodes at least `min_cell` apart: the
+    /// curl of its potential by central differences over the nodes (one potential a node,
+    /// where the flow's own curl takes six).
+    fn new(flow: &Flow, t: f32, region: &Aabb, min_cell: f32) -> Self {
+        let size = region.size().max(Vec3::splat(min_cell));
+        let cell = (size.max_element() / (MAX_LATTICE - 1) as f32).max(min_cell);
+        let dims = ((size / cell).ceil().as_uvec3() + UVec3::ONE).min(UVec3::splat(MAX_LATTICE));
+        let origin = region.min;
+        // The potential on the nodes and one more layer around them.
+        let pd = dims + UVec3::splat(2);
+        let potential: Vec<Vec3> = (0..(pd.x * pd.y * pd.z) as usize)
+            .into_par_iter()
+            .map(|i| {
+                let i = i as u32;
+                let (x, y, z) = (i / (pd.y * pd.z), (i / pd.z) % pd.y, i % pd.z);
+                let node = UVec3::new(x, y, z).as_vec3() - Vec3::ONE;
+                flow.potential(origin + node * cell, t)
+            })
+            .collect();
+        let psi = |x: u32, y: u32, z: u32| potential[((x * pd.y + y) * pd.z + z) as usize];
+        let values = (0..(dims.x * dims.y * dims.z) as usize)
+            .into_par_iter()
+            .map(|i| {
+                let i = i as u32;
+                let (x, y, z) = (
+                    i / (dims.y * dims.z) + 1,
+                    (i / dims.z) % dims.y + 1,
+                    i % dims.z + 1,
+                );
+                let dx = psi(x + 1, y, z) - psi(x - 1, y, z);
+                let dy = psi(x, y + 1, z) - psi(x, y - 1, z);
+                let dz = psi(x, y, z + 1) - psi(x, y, z - 1);
+                Vec3::new(dy.z - dz.y, dz.x - dx.z, dx.y - dy.x) / (2.0 * cell)
+            })
+            .collect();
+        Self {
+            origin,
+            cell,
+            dims,
+            values,
+        }
+    }
+
+    /// The largest speed on the lattice.
+    fn top_speed(&self) -> f32 {
+        self.values.iter().map(|v| v.length()).fold(0.0, f32::max)
+    }
+
+    /// The velocity at `p`, trilinear, clamped to the lattice.
+    #[inline]
+    fn at(&self, p: Vec3) -> Vec3 {
+        self.lerp(&self.values, p)
+    }
+
+    /// The node `i`'s world point.
+    fn node(&self, i: usize) -> Vec3 {
+        let (d, i) = (self.dims, i as u32);
+        let ijk = UVec3::new(i / (d.y * d.z), (i / d.z) % d.y, i % d.z);
+        self.origin + ijk.as_vec3() * self.cell
+    }
+
+    /// `values` (one a node) at `p`, trilinear, clamped to the lattice.
+    #[inline]
+    fn lerp(&self, values: &[Vec3], p: Vec3) -> Vec3 {
+        let top = (self.dims - UVec3::ONE).as_vec3();
+        let x = ((p - self.origin) / self.cell).clamp(Vec3::ZERO, top);
+        // x ≥ 0: truncation is the floor (and no call to floorf).
+        let i = x.as_uvec3().min(self.dims.saturating_sub(UVec3::splat(2)));
+        let t = x - i.as_vec3();
+        let v = |dx: u32, dy: u32, dz: u32| {
+            let (a, b, c) = (
+                (i.x + dx).min(self.dims.x - 1),
+                (i.y + dy).min(self.dims.y - 1),
+                (i.z + dz).min(self.dims.z - 1),
+            );
+            values[((a * self.dims.y + b) * self.dims.z + c) as usize]
+        };
+        let lerp = |a: Vec3, b: Vec3, t: f32| a + (b - a) * t;
+        let edge = |dx, dz| lerp(v(dx, 0, dz), v(dx, 1, dz), t.y);
+        let face = |dz| lerp(edge(0, dz), edge(1, dz), t.x);
+        lerp(face(0), face(1), t.z)
+    }
+}
+
+/// The velocity lattice's least spacing, in density voxels: the flow is smooth at its
+/// octaves' sizes, and the backtrace maps are interpolated between its nodes.
+pub const LATTICE_VOXELS: f32 = 2.0;
+
+/// How a gas is carried: at which time, in phases of how long, backtraced in how many
+/// steps, over a velocity lattice at least how fine.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Advection {
+    /// The frame's time, seconds.
+    pub time: f32,
+    /// A phase's length, seconds.
+    pub period: f32,
+    /// Midpoint steps of a backtrace.
+    pub steps: u32,
+    /// The density's voxel: the lattice's nodes are at least this far apart.
+    pub voxel: f32,
+}
+
+/// A model carried by a flow (the module's construction).
+pub struct Flowing {
+    still: Box<dyn Vdf>,
+    space: NoiseSpace,
+    flow: Flow,
+    lattice: VelocityLattice,
+    time: f32,
+    /// Per phase: its weight and where each lattice node's point came from (empty when
+    /// the weight is 0).
+    phases: [(f32, Vec<Vec3>); 2],
+    reach: f32,
+}
+
+impl Flowing {
+    /// `still` (evaluated through `space`) carried by `flow` over `region` (the gas's world
+    /// box) as `how` says.
+    pub fn new(
+        still: Box<dyn Vdf>,
+        space: NoiseSpace,
+        flow: Flow,
+        region: &Aabb,
+        how: Advection,
+    ) -> Self {
+        let lattice = VelocityLattice::new(&flow, how.time, region, LATTICE_VOXELS * how.voxel);
+        let reach = lattice.top_speed() * how.period;
+        let steps = how.steps.max(1);
+        let phases = [0.0, 0.5].map(|k| {
+            let age = (how.time + k * how.period).rem_euclid(how.period);
+            let w = 1.0 - (2.0 * age / how.period - 1.0).abs();
+            let n = lattice.values.len();
+            let map = if w > 0.0 {
+                (0..n)
+                    .into_par_iter()
+                    .map(|i| backtrace(&lattice, lattice.node(i), age, steps))
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            (w, map)
+        });
+        Self {
+            still,
+            space,
+            flow,
+            lattice,
+            time: how.time,
+            phases,
+            reach,
+        }
+    }
+
+    /// The longest path a backtrace can take (world units).
+    pub fn reach(&self) -> f32 {
+        self.reach
+    }
+}
+
+/// Where the point at `p` was `age` seconds ago, in `steps` midpoint steps through
+/// `lattice`.
+fn backtrace(lattice: &VelocityLattice, p: Vec3, age: f32, steps: u32) -> Vec3 {
+    let dt = -age / steps as f32;
+    let mut x = p;
+    for _ in 0..steps {
+        let mid = x + 0.5 * dt * lattice.at(x);
+        x += dt * lattice.at(mid);
+    }
+    x
+}
+
+impl Vdf for Flowing {
+    fn density(&self, _pnt: Vec3, world: Vec3) -> f32 {
+        if self.flow.in_obstacle(world) {
+            return 0.0;
+        }
+        let mut d = 0.0;
+        for (w, map) in &self.phases {
+            if *w > 0.0 {
+                let x = self.lattice.lerp(map, world);
+                d += w * self.still.density(self.space.to_noise(x), x);
+            }
+        }
+        d
+    }
+
+    fn support(&self) -> Aabb {
+        let s = self.still.support();
+        if s == Aabb::EVERYWHERE || s.is_empty() {
+            return s;
+        }
+        Aabb::new(
+            s.min - Vec3::splat(self.reach),
+            s.max + Vec3::splat(self.reach),
+        )
+    }
+
+    fn may_be_nonzero(&self, _noise_region: &Aabb, world_region: &Aabb) -> bool {
+        let r = Vec3::splat(self.reach);
+        let grown = Aabb::new(world_region.min - r, world_region.max + r);
+        let (a, b) = (
+            self.space.to_noise(grown.min),
+            self.space.to_noise(grown.max),
+        );
+        self.still
+            .may_be_nonzero(&Aabb::new(a.min(b), a.max(b)), &grown)
+    }
+
+    fn velocity(&self, world: Vec3, _flow: Vec3) -> Vec3 {
+        self.flow.velocity(world, self.time)
+    }
+
+    fn restrict(&self, noise_region: &Aabb, world_region: &Aabb) -> Restriction<'_> {
+        if self.may_be_nonzero(noise_region, world_region) {
+            Restriction::Whole
+        } else {
+            Restriction::Empty
+        }
+    }
+}

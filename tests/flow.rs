@@ -1,0 +1,390 @@
+//! Gas that flows around what is in its way (`[flow]`, `src/flow/`): the files a user bakes
+//! hold no gas inside an obstacle, a `vel` grid that is the flow (tangent at the obstacle,
+//! divergence-free), gas past the obstacle on both sides, and frames that change smoothly;
+//! on the preset and on seeded flows around spheres, boxes, cylinders and tori.
+
+mod common;
+
+use common::{gasvdb_in, ok, temp_dir};
+use gasvdb::Drand48;
+use gasvdb::vdb::{VdbFile, read_file};
+use glam::{IVec3, Vec3};
+
+/// A density voxel's world centre and value, and the grid's voxel size.
+fn voxels(f: &VdbFile) -> (Vec<(IVec3, f32)>, f32) {
+    let g = f.grid("density").expect("a density grid");
+    let mut out = Vec::new();
+    g.grid
+        .tree
+        .visit_leaves(&mut |l| l.for_each_active(|ijk, v| out.push((ijk, v))));
+    (out, g.grid.transform.voxel_size().x as f32)
+}
+
+/// The `vel` grid's value at every active voxel.
+fn velocities(f: &VdbFile) -> std::collections::HashMap<IVec3, Vec3> {
+    let g = f
+        .grids
+        .iter()
+        .find_map(|g| g.vector.as_ref())
+        .expect("a vel grid");
+    let mut out = std::collections::HashMap::new();
+    g.grid.tree.visit_leaves(&mut |l| {
+        l.for_each_active(|ijk, v| {
+            out.insert(ijk, v);
+        })
+    });
+    out
+}
+
+/// A voxel's centre (cell-centred index space at the origin, as gasvdb writes).
+fn center(ijk: IVec3, vs: f32) -> Vec3 {
+    ijk.as_vec3() * vs
+}
+
+/// The RMS of the velocity's normal component over its RMS speed in the shell of 2
+/// voxels outside the surface given by `distance` (signed, with its gradient).
+fn normal_share(
+    vel: &std::collections::HashMap<IVec3, Vec3>,
+    vs: f32,
+    distance: &dyn Fn(Vec3) -> (f32, Vec3),
+) -> (f64, usize) {
+    let (mut n2, mut s2, mut count) = (0.0f64, 0.0f64, 0);
+    for (ijk, v) in vel {
+        let (d, n) = distance(center(*ijk, vs));
+        if (0.0..=2.0 * vs).contains(&d) {
+            n2 += f64::from(v.dot(n).powi(2));
+            s2 += f64::from(v.length_squared());
+            count += 1;
+        }
+    }
+    ((n2 / s2.max(1e-30)).sqrt(), count)
+}
+
+/// The mean |divergence| of `vel` over interior voxels (all six neighbours active), by
+/// central differences, over the mean magnitude of its gradient there.
+fn divergence_share(vel: &std::collections::HashMap<IVec3, Vec3>, vs: f32) -> (f64, usize) {
+    let (mut div, mut grad, mut count) = (0.0f64, 0.0f64, 0);
+    for ijk in vel.keys() {
+        let at = |d: IVec3| vel.get(&(*ijk + d)).copied();
+        let axes = [IVec3::X, IVec3::Y, IVec3::Z];
+        let diffs: Option<Vec<Vec3>> = axes
+            .iter()
+            .map(|&a| Some((at(a)? - at(-a)?) / (2.0 * vs)))
+            .collect();
+        let Some(d) = diffs else { continue };
+        div += f64::from((d[0].x + d[1].y + d[2].z).abs());
+        grad += f64::from(d[0].length() + d[1].length() + d[2].length()) / 3.0;
+        count += 1;
+    }
+    (div / grad.max(1e-30), count)
+}
+
+fn bake(dir: &std::path::Path, args: &[&str]) {
+    ok(&gasvdb_in(dir, args));
+}
+
+#[test]
+fn smoke_parts_around_the_sphere_and_its_vel_is_the_flow() {
+    let dir = temp_dir("flow-preset");
+    bake(
+        &dir,
+        &[
+            "bake",
+            "smoke-around-sphere",
+            "--frames",
+            "12-48",
+            "--frame-step",
+            "12",
+            "--resolution",
+            "64",
+            "--no-shadows",
+            "-q",
+            "-o",
+            "s.####.vdb",
+        ],
+    );
+    let (c, r) = (Vec3::new(0.0, 1.0, 0.0), 0.3f32);
+    let sphere = |p: Vec3| ((p - c).length() - r, (p - c).normalize_or(Vec3::Y));
+    let mut masses = Vec::new();
+    for frame in [12, 24, 36, 48] {
+        let f = read_file(&dir.join(format!("s.{frame:04}.vdb"))).expect("read");
+        let (vox, vs) = voxels(&f);
+        // No gas inside the ball.
+        let inside = vox
+            .iter()
+            .filter(|(ijk, _)| sphere(center(*ijk, vs)).0 < 0.0)
+            .count();
+        assert_eq!(
+            inside, 0,
+            "frame {frame}: {inside} active voxels inside the sphere"
+        );
+        // Gas beside the ball on both sides at its height, and above it.
+        let beside = |side: f32| {
+            vox.iter()
+                .filter(|(ijk, v)| {
+                    let p = center(*ijk, vs);
+                    *v > 0.05 && (p.y - c.y).abs() < 0.5 * r && p.x * side > r
+                })
+                .count()
+        };
+        let above = vox
+            .iter()
+            .filter(|(ijk, v)| *v > 0.05 && center(*ijk, vs).y > c.y + 1.5 * r)
+            .count();
+        assert!(
+            beside(-1.0) > 50 && beside(1.0) > 50 && above > 50,
+            "frame {frame}: {} left, {} right, {above} above",
+            beside(-1.0),
+            beside(1.0)
+        );
+        masses.push(vox.iter().map(|(_, v)| f64::from(*v)).sum::<f64>());
+        // The vel grid is the flow: tangent at the ball, divergence-free.
+        let vel = velocities(&f);
+        let (normal, shell) = normal_share(&vel, vs, &sphere);
+        let (div, interior) = divergence_share(&vel, vs);
+        println!(
+            "frame {frame}: normal / speed {:.2} % over {shell} shell voxels, |div| / |grad| {:.3} % over {interior}",
+            normal * 100.0,
+            div * 100.0
+        );
+        assert!(
+            shell > 100 && normal <= 0.05,
+            "frame {frame}: normal / speed {normal}"
+        );
+        assert!(
+            interior > 1000 && div <= 0.05,
+            "frame {frame}: |div| / |grad| {div}"
+        );
+    }
+    // Frames change smoothly: no frame's mass jumps from the last one's by more than 15 %.
+    for w in masses.windows(2) {
+        assert!(
+            (w[1] / w[0] - 1.0).abs() < 0.15,
+            "mass {} then {}: {masses:?}",
+            w[0],
+            w[1]
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn without_the_obstacle_the_gas_fills_the_sphere() {
+    // The test above fails if the obstacle is ignored: here it is removed, and the same
+    // bake has gas where the ball was.
+    let dir = temp_dir("flow-no-obstacle");
+    let preset = gasvdb::preset::embedded("smoke-around-sphere").expect("the preset");
+    let cut = preset
+        .split("[[flow.obstacle]]")
+        .next()
+        .expect("a text before the obstacle")
+        .to_string()
+        + &preset[preset.find("[[surface]]").expect("a surface")..];
+    std::fs::write(dir.join("p.toml"), cut).expect("write");
+    bake(
+        &dir,
+        &[
+            "bake",
+            "p.toml",
+            "--resolution",
+            "64",
+            "--no-shadows",
+            "-q",
+            "-o",
+            "p.vdb",
+        ],
+    );
+    let f = read_file(&dir.join("p.vdb")).expect("read");
+    let (vox, vs) = voxels(&f);
+    let inside = vox
+        .iter()
+        .filter(|(ijk, _)| (center(*ijk, vs) - Vec3::new(0.0, 1.0, 0.0)).length() < 0.3)
+        .count();
+    assert!(
+        inside > 1000,
+        "only {inside} voxels inside the sphere without it"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A seeded obstacle's preset table and its signed distance with gradient (for the shapes
+/// whose distance the test can write: spheres and boxes, axis-aligned; cylinders and tori
+/// are checked for emptiness through `inside`).
+struct Case {
+    toml: String,
+    inside: Box<dyn Fn(Vec3) -> bool>,
+    sphere: Option<(Vec3, f32)>,
+}
+
+fn case(seed: i64) -> Case {
+    let mut r = Drand48::seeded(seed);
+    // Each value as the TOML holds it (4 decimals), so that the test's solid is the bake's.
+    let mut u = |lo: f32, hi: f32| {
+        let x = lo + (hi - lo) * r.next_f64() as f32;
+        (x * 1e4).round() / 1e4
+    };
+    let c = Vec3::new(u(-0.2, 0.2), u(0.8, 1.3), u(-0.2, 0.2));
+    let kind = ["sphere", "box", "cylinder", "torus"][seed as usize % 4];
+    let (size, inside, sphere): (String, Box<dyn Fn(Vec3) -> bool>, _) = match kind {
+        "sphere" => {
+            let rad = u(0.2, 0.4);
+            (
+                format!("radius = {rad:.4}"),
+                Box::new(move |p: Vec3| (p - c).length() < rad),
+                Some((c, rad)),
+            )
+        }
+        "box" => {
+            let h = Vec3::new(u(0.15, 0.4), u(0.08, 0.25), u(0.15, 0.4));
+            (
+                format!("half_extents = [{:.4}, {:.4}, {:.4}]", h.x, h.y, h.z),
+                Box::new(move |p: Vec3| ((p - c).abs() - h).max_element() < 0.0),
+                None,
+            )
+        }
+        "cylinder" => {
+            let (rad, hgt) = (u(0.15, 0.3), u(0.2, 0.5));
+            (
+                format!("radius = {rad:.4}\nheight = {hgt:.4}"),
+                Box::new(move |p: Vec3| {
+                    let q = p - c;
+                    q.y > 0.0 && q.y < hgt && (q.x * q.x + q.z * q.z).sqrt() < rad
+                }),
+                None,
+            )
+        }
+        _ => {
+            let (maj, min) = (u(0.25, 0.4), u(0.07, 0.14));
+            (
+                format!("major_radius = {maj:.4}\nminor_radius = {min:.4}"),
+                Box::new(move |p: Vec3| {
+                    let q = p - c;
+                    let ring = (q.x * q.x + q.z * q.z).sqrt() - maj;
+                    (ring * ring + q.y * q.y).sqrt() < min
+                }),
+                None,
+            )
+        }
+    };
+    let toml = format!(
+        "[model.basic_gas]\nmax_density = 0.8\nexponent = 1.0\n\n\
+         [shape]\nkind = \"cylinder\"\nposition = [0.0, -1.5, 0.0]\nradius = {:.3}\nheight = 4.0\nfalloff = 0.1\n\n\
+         [object]\nbounds_min = [-1.0, 0.0, -1.0]\nbounds_max = [1.0, 2.4, 1.0]\nnoise_scale = [3.0, 3.0, 3.0]\n\n\
+         [grid]\nresolution = 64\n\n\
+         [flow]\nrise = {:.3}\naxis = [{:.3}, 0.0, {:.3}]\nperiod = {:.3}\n\n\
+         [[flow.octave]]\nsize = {:.3}\nstrength = {:.3}\nspeed = 0.4\n\n\
+         [[flow.obstacle]]\ntype = \"{kind}\"\ncenter = [{:.4}, {:.4}, {:.4}]\n{size}\ninfluence = {:.3}\nsurface = 0.08\n\n\
+         [[light]]\nname = \"key\"\ntype = \"sun\"\ndirection = [0.3, -1.0, 0.2]\nintensity = [3.0, 3.0, 3.0]\n",
+        u(0.35, 0.6),
+        u(0.3, 1.0),
+        c.x + u(-0.1, 0.1),
+        c.z + u(-0.1, 0.1),
+        u(1.0, 3.0),
+        u(0.2, 0.6),
+        u(0.05, 0.3),
+        c.x,
+        c.y,
+        c.z,
+        u(0.15, 0.4),
+    );
+    Case {
+        toml,
+        inside,
+        sphere,
+    }
+}
+
+#[test]
+fn seeded_flows_keep_gas_out_of_every_obstacle_and_stay_divergence_free() {
+    let dir = temp_dir("flow-seeded");
+    for seed in 0..8 {
+        let case = case(seed);
+        let name = format!("c{seed}.toml");
+        std::fs::write(dir.join(&name), &case.toml).expect("write");
+        bake(
+            &dir,
+            &[
+                "bake",
+                &name,
+                "--frames",
+                "20-20",
+                "--no-shadows",
+                "-q",
+                "-o",
+                "c.####.vdb",
+            ],
+        );
+        let f = read_file(&dir.join("c.0020.vdb")).expect("read");
+        let (vox, vs) = voxels(&f);
+        assert!(
+            vox.len() > 1000,
+            "seed {seed}: {} voxels\n{}",
+            vox.len(),
+            case.toml
+        );
+        let inside = vox
+            .iter()
+            .filter(|(ijk, _)| (case.inside)(center(*ijk, vs)))
+            .count();
+        assert_eq!(
+            inside, 0,
+            "seed {seed}: gas inside the obstacle\n{}",
+            case.toml
+        );
+        let vel = velocities(&f);
+        let (div, interior) = divergence_share(&vel, vs);
+        assert!(
+            interior > 500 && div <= 0.05,
+            "seed {seed}: |div| / |grad| {div} over {interior}\n{}",
+            case.toml
+        );
+        if let Some((c, r)) = case.sphere {
+            let sphere = |p: Vec3| ((p - c).length() - r, (p - c).normalize_or(Vec3::Y));
+            let (normal, shell) = normal_share(&vel, vs, &sphere);
+            println!(
+                "seed {seed}: normal / speed {:.2} % over {shell}",
+                normal * 100.0
+            );
+            assert!(
+                shell < 50 || normal <= 0.05,
+                "seed {seed}: normal / speed {normal}\n{}",
+                case.toml
+            );
+        }
+        println!(
+            "seed {seed}: {} voxels, |div| / |grad| {:.4} %",
+            vox.len(),
+            div * 100.0
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_flow_names_what_is_wrong() {
+    let dir = temp_dir("flow-errors");
+    let base = gasvdb::preset::embedded("smoke-around-sphere").expect("the preset");
+    for (from, to, word) in [
+        (
+            "radius = 0.3\ninfluence",
+            "half_extents = [0.3, 0.3, 0.3]\ninfluence",
+            "flow.obstacle[0].radius",
+        ),
+        (
+            "influence = 0.3",
+            "influence = -1.0",
+            "flow.obstacle[0].influence",
+        ),
+        ("size = 0.5", "size = 0.0", "flow.octave[0].size"),
+        ("period = 2.0", "period = 0.0", "flow.period"),
+        ("type = \"sphere\"", "type = \"cone\"", "cone"),
+    ] {
+        assert!(base.contains(from), "{from}");
+        std::fs::write(dir.join("bad.toml"), base.replacen(from, to, 1)).expect("write");
+        let o = gasvdb_in(&dir, &["bake", "bad.toml", "-q", "-o", "bad.vdb"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{to}: {err}");
+        assert!(err.contains(word), "{to}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
