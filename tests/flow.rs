@@ -388,3 +388,49 @@ fn a_flow_names_what_is_wrong() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn steam_spreads_under_the_shelf() {
+    // Steam rising from the cup (radius 0.6) meets a shelf at y 0.76–0.84 that spans
+    // |x| ≤ 0.9: none inside it, and under it the steam has spread past the cup's rim.
+    let dir = temp_dir("flow-shelf");
+    bake(
+        &dir,
+        &[
+            "bake",
+            "steam-under-shelf",
+            "--frames",
+            "24-24",
+            "--resolution",
+            "96",
+            "--no-shadows",
+            "-q",
+            "-o",
+            "s.####.vdb",
+        ],
+    );
+    let f = read_file(&dir.join("s.0024.vdb")).expect("read");
+    let (vox, vs) = voxels(&f);
+    let shelf = |p: Vec3| p.x.abs() < 0.9 && p.z.abs() < 0.9 && (p.y - 0.8).abs() < 0.04;
+    let inside = vox
+        .iter()
+        .filter(|(ijk, _)| shelf(center(*ijk, vs)))
+        .count();
+    assert_eq!(inside, 0, "{inside} voxels of steam inside the shelf");
+    // Under the shelf (a 0.15 layer), the light beyond the rim against that within it.
+    let (mut out, mut within) = (0.0f64, 0.0f64);
+    for (ijk, v) in &vox {
+        let p = center(*ijk, vs);
+        if (0.6..0.76).contains(&p.y) {
+            if p.x.hypot(p.z) > 0.6 {
+                out += f64::from(*v);
+            } else {
+                within += f64::from(*v);
+            }
+        }
+    }
+    println!("under the shelf: {out:.1} beyond the rim, {within:.1} within");
+    // Measured: 0.58 with the shelf, 0.24 with the flow and no shelf, 0.001 with neither.
+    assert!(out > 0.4 * within, "beyond the rim {out}, within {within}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

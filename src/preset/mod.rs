@@ -121,6 +121,10 @@ pub const EMBEDDED: &[(&str, &str)] = &[
         "smoke-around-sphere",
         include_str!("../../presets/smoke-around-sphere.toml"),
     ),
+    (
+        "steam-under-shelf",
+        include_str!("../../presets/steam-under-shelf.toml"),
+    ),
 ];
 
 /// The preset that commands use when none is named.
