@@ -29,7 +29,7 @@ use super::Flow;
 use crate::aabb::Aabb;
 use crate::limits::MAX_FLOW_LATTICE as MAX_LATTICE;
 use crate::noise_space::NoiseSpace;
-use crate::vdf::{Restriction, Vdf};
+use crate::vdf::Vdf;
 
 /// The flow's velocity at a time, on a regular lattice, looked up trilinearly.
 struct VelocityLattice {
@@ -193,6 +193,12 @@ impl Flowing {
         }
     }
 
+    /// `b` grown by the longest backtrace: where the gas at `b` may have come from.
+    fn upstream(&self, b: &Aabb) -> Aabb {
+        let r = Vec3::splat(self.reach);
+        Aabb::new(b.min - r, b.max + r)
+    }
+
     /// The longest path a backtrace can take (world units).
     pub fn reach(&self) -> f32 {
         self.reach
@@ -231,15 +237,11 @@ impl Vdf for Flowing {
         if s == Aabb::EVERYWHERE || s.is_empty() {
             return s;
         }
-        Aabb::new(
-            s.min - Vec3::splat(self.reach),
-            s.max + Vec3::splat(self.reach),
-        )
+        self.upstream(&s)
     }
 
     fn may_be_nonzero(&self, _noise_region: &Aabb, world_region: &Aabb) -> bool {
-        let r = Vec3::splat(self.reach);
-        let grown = Aabb::new(world_region.min - r, world_region.max + r);
+        let grown = self.upstream(world_region);
         let (a, b) = (
             self.space.to_noise(grown.min),
             self.space.to_noise(grown.max),
@@ -250,13 +252,5 @@ impl Vdf for Flowing {
 
     fn velocity(&self, world: Vec3, _flow: Vec3) -> Vec3 {
         self.flow.velocity(world, self.time)
-    }
-
-    fn restrict(&self, noise_region: &Aabb, world_region: &Aabb) -> Restriction<'_> {
-        if self.may_be_nonzero(noise_region, world_region) {
-            Restriction::Whole
-        } else {
-            Restriction::Empty
-        }
     }
 }

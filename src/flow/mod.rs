@@ -346,8 +346,9 @@ impl FlowParams {
         ),
     ];
 
-    /// Checks every key's range and what the keys imply (an obstacle has its type's sizes
-    /// and no other's; `up` is not zero). Keys are relative to `[flow]`.
+    /// Checks every key's range and that `up` is not zero; keys are relative to `[flow]`.
+    /// That an obstacle has its type's sizes and no other's is the preset's rule of a
+    /// kind's keys ([`ObstacleSpec::kind_keys`]).
     pub fn validate(&self) -> Result<(), ParamError> {
         check_keys(self, Self::KEYS)?;
         if Vec3::from(self.up).length() == 0.0 {
@@ -362,8 +363,6 @@ impl FlowParams {
         }
         for (i, o) in self.obstacles.iter().enumerate() {
             check_keys(o, Self::OBSTACLE_KEYS)
-                .map_err(|e| ParamError::new(&format!("obstacle[{i}].{}", e.key), e.message))?;
-            o.check_kind_keys()
                 .map_err(|e| ParamError::new(&format!("obstacle[{i}].{}", e.key), e.message))?;
         }
         Ok(())
@@ -403,32 +402,26 @@ impl FlowParams {
 }
 
 impl ObstacleSpec {
-    /// Each type's sizes, present for it and absent for the others.
-    fn check_kind_keys(&self) -> Result<(), ParamError> {
-        let wants: &[&str] = match self.kind {
+    /// The sizes its type needs, and those it has (as [`crate::preset::ShapeSpec`]'s, for
+    /// the preset's one rule of a kind's keys).
+    pub fn kind_keys(&self) -> (&'static [&'static str], Vec<&'static str>) {
+        let required: &'static [&'static str] = match self.kind {
             ObstacleKind::Sphere => &["radius"],
             ObstacleKind::Box => &["half_extents"],
             ObstacleKind::Cylinder => &["radius", "height"],
             ObstacleKind::Torus => &["major_radius", "minor_radius"],
         };
         let set = [
-            ("radius", self.radius.is_some()),
-            ("half_extents", self.half_extents.is_some()),
-            ("height", self.height.is_some()),
-            ("major_radius", self.major_radius.is_some()),
-            ("minor_radius", self.minor_radius.is_some()),
-        ];
-        let kind = format!("{:?}", self.kind).to_lowercase();
-        for (k, present) in set {
-            match (wants.contains(&k), present) {
-                (true, false) => return Err(ParamError::new(k, format!("a {kind} needs `{k}`"))),
-                (false, true) => {
-                    return Err(ParamError::new(k, format!("`{k}` is not used by a {kind}")));
-                }
-                _ => {}
-            }
-        }
-        Ok(())
+            (self.radius.is_some(), "radius"),
+            (self.half_extents.is_some(), "half_extents"),
+            (self.height.is_some(), "height"),
+            (self.major_radius.is_some(), "major_radius"),
+            (self.minor_radius.is_some(), "minor_radius"),
+        ]
+        .into_iter()
+        .filter_map(|(s, n)| s.then_some(n))
+        .collect();
+        (required, set)
     }
 
     /// The placed solid and its influence (a validated spec).
@@ -667,7 +660,7 @@ fn normal(solid: &Solid, p: Vec3, reach: f32) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Drand48;
+    use crate::drand48::Drand48;
     use crate::geometry::{Placement, SolidShape};
 
     fn sphere(center: Vec3, radius: f32) -> Solid {

@@ -92,6 +92,12 @@ impl Preset {
         if let Some(f) = &self.flow {
             f.validate()
                 .map_err(|e| (format!("flow.{}", e.key), e.message))?;
+            for (i, o) in f.obstacles.iter().enumerate() {
+                let key = |k: &str| format!("flow.obstacle[{i}].{k}");
+                let kind = format!("{:?}", o.kind).to_lowercase();
+                let (required, set) = o.kind_keys();
+                kind_keys(&format!("a {kind} obstacle"), required, &[], &set, &key)?;
+            }
         }
         Ok(())
     }
