@@ -605,21 +605,40 @@ pub fn add_frame_metadata(m: &mut Metadata, frame: u32, time: f32, fps: f32) {
     m.insert(META_FPS, MetaValue::Float(fps));
 }
 
+/// The velocities of a leaf's voxels: `(origin, axes, wanted, out)` fills `out[n]` for
+/// each `wanted(n)` with the velocity, in file units per second, at the stored grid's point
+/// `origin + i·axes[0] + j·axes[1] + k·axes[2]` (`n = 64i + 8j + k`).
+pub type VelocityBlock<'a> =
+    dyn Fn(glam::Vec3, [glam::Vec3; 3], &dyn Fn(usize) -> bool, &mut [glam::Vec3]) + Sync + 'a;
+
 /// The `vel` grid of a frame: on the density's active voxels and tiles (same transform),
-/// `velocity(point)`, the velocity in file units per second at which the gas's features
-/// move at that point of the stored grid's frame (`up` is recorded: a Z-up grid's frame has
-/// (x, −z, y) for the scene's (x, y, z)), sealed with its digest as every grid gasvdb writes.
+/// the velocity in file units per second at which the gas's features move at each point of
+/// the stored grid's frame (`up` is recorded: a Z-up grid's frame has (x, −z, y) for the
+/// scene's (x, y, z)), computed a leaf at a time by `velocity` in parallel; sealed with its
+/// digest as every grid gasvdb writes.
 pub fn velocity_grid(
     density: &VdbGrid,
-    velocity: &dyn Fn(glam::Vec3) -> glam::Vec3,
+    velocity: &VelocityBlock<'_>,
     up: UpAxis,
     frame: u32,
     time: f32,
 ) -> VdbGrid<glam::Vec3> {
     let transform = density.grid.transform;
-    let tree = density.grid.tree.map_active_at(glam::Vec3::ZERO, |ijk, _| {
-        velocity(transform.index_to_world(ijk).as_vec3())
-    });
+    let at = |ijk: glam::DVec3| transform.index_to_world(ijk).as_vec3();
+    let tree = density.grid.tree.map_active_blocks(
+        glam::Vec3::ZERO,
+        |leaf, out| {
+            let o = leaf.origin().as_dvec3();
+            let p = at(o);
+            let axes = [glam::DVec3::X, glam::DVec3::Y, glam::DVec3::Z].map(|e| at(o + e) - p);
+            velocity(p, axes, &|n| leaf.mask.get(n), out);
+        },
+        |centre, _| {
+            let mut v = [glam::Vec3::ZERO];
+            velocity(at(centre), [glam::Vec3::ZERO; 3], &|n| n == 0, &mut v);
+            v[0]
+        },
+    );
     let mut m = Metadata::new();
     m.insert(META_CLASS, MetaValue::String(CLASS_UNKNOWN.into()));
     m.insert(

@@ -9,7 +9,7 @@
 use glam::{IVec3, Vec3};
 
 use crate::aabb::Aabb;
-use crate::vdf::{Restriction, Vdf, VoxelBlock};
+use crate::vdf::{PointBlock, Restriction, Vdf, VoxelBlock};
 
 pub use crate::noise_space::NoiseSpace;
 
@@ -121,6 +121,11 @@ impl GasObject {
     /// solid space flows at `flow` world units per second ([`Vdf::velocity`]).
     pub fn velocity(&self, world: Vec3, flow: Vec3) -> Vec3 {
         self.vdf.velocity(world, flow)
+    }
+
+    /// The velocities of a block of points ([`Vdf::velocity_block`]).
+    pub fn velocity_block(&self, block: &PointBlock<'_>, flow: Vec3, out: &mut [Vec3]) {
+        self.vdf.velocity_block(block, flow, out)
     }
 
     /// A conservative world box outside which the density is exactly 0 (may be empty).

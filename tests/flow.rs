@@ -434,3 +434,31 @@ fn steam_spreads_under_the_shelf() {
     assert!(out > 0.4 * within, "beyond the rim {out}, within {within}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_flowing_frame_is_the_same_file_for_one_and_two_threads() {
+    let dir = temp_dir("flow-threads");
+    for threads in ["1", "2"] {
+        let out = format!("t{threads}.####.vdb");
+        bake(
+            &dir,
+            &[
+                "bake",
+                "smoke-around-sphere",
+                "--frames",
+                "30",
+                "--resolution",
+                "48",
+                "--threads",
+                threads,
+                "-q",
+                "-o",
+                &out,
+            ],
+        );
+    }
+    for name in ["t{}.0030.vdb", "t{}.0030.shadows.vdb"] {
+        let read = |t: &str| std::fs::read(dir.join(name.replace("{}", t))).expect("baked");
+        assert!(read("1") == read("2"), "{name}: 1 and 2 threads differ");
+    }
+}

@@ -12,12 +12,13 @@
 //! change smoothly. The still gas is the model at the frame's time with the turbulence's
 //! evolution, its solid space not otherwise moved (the flow is the motion).
 //!
-//! The backtrace is `steps` midpoint (RK2) steps through the flow's velocity sampled at the
-//! frame's time on a lattice over the gas (at most [`crate::limits::MAX_FLOW_LATTICE`]
+//! The backtrace is `steps` (rounded up to a power of two) midpoint (RK2) steps through the
+//! flow's velocity sampled at the frame's time on a lattice over the gas (at most [`crate::limits::MAX_FLOW_LATTICE`]
 //! nodes an axis, at least [`LATTICE_VOXELS`] voxels apart: the flow is smooth at its
 //! octaves' sizes), interpolated trilinearly; its path is at most the lattice's top speed
-//! times the period. It is taken once per lattice node and phase, and a voxel's point of
-//! origin interpolated from its cell's nodes: the still gas keeps its detail to the voxel,
+//! times the period. It is taken once per lattice node and phase — one step, then the map
+//! composed with itself (a steady flow's map over `2s` is its map over `s` twice) — and a
+//! voxel's point of origin interpolated from its cell's nodes: the still gas keeps its detail to the voxel,
 //! the deformation is the lattice's. No density lies inside an
 //! obstacle. The velocity a bake writes in `vel` is the flow's own at each voxel
 //! ([`Flow::velocity`]).
@@ -29,7 +30,7 @@ use super::Flow;
 use crate::aabb::Aabb;
 use crate::limits::MAX_FLOW_LATTICE as MAX_LATTICE;
 use crate::noise_space::NoiseSpace;
-use crate::vdf::Vdf;
+use crate::vdf::{PointBlock, Vdf};
 
 /// The flow's velocity at a time, on a regular lattice, looked up trilinearly.
 struct VelocityLattice {
@@ -104,29 +105,34 @@ impl VelocityLattice {
     /// `values` (one a node) at `p`, trilinear, clamped to the lattice.
     #[inline]
     fn lerp(&self, values: &[Vec3], p: Vec3) -> Vec3 {
-        let top = (self.dims - UVec3::ONE).as_vec3();
+        let d = self.dims;
+        let top = (d - UVec3::ONE).as_vec3();
         let x = ((p - self.origin) / self.cell).clamp(Vec3::ZERO, top);
         // x ≥ 0: truncation is the floor (and no call to floorf).
-        let i = x.as_uvec3().min(self.dims.saturating_sub(UVec3::splat(2)));
+        let i = x.as_uvec3().min(d.saturating_sub(UVec3::splat(2)));
         let t = x - i.as_vec3();
-        let v = |dx: u32, dy: u32, dz: u32| {
-            let (a, b, c) = (
-                (i.x + dx).min(self.dims.x - 1),
-                (i.y + dy).min(self.dims.y - 1),
-                (i.z + dz).min(self.dims.z - 1),
-            );
-            values[((a * self.dims.y + b) * self.dims.z + c) as usize]
-        };
+        // The cell's corners by strides (none along an axis one node long).
+        let (sx, sy) = ((d.y * d.z) as usize, d.z as usize);
+        let base = i.x as usize * sx + i.y as usize * sy + i.z as usize;
+        let (ox, oy, oz) = (
+            if d.x > 1 { sx } else { 0 },
+            if d.y > 1 { sy } else { 0 },
+            usize::from(d.z > 1),
+        );
         let lerp = |a: Vec3, b: Vec3, t: f32| a + (b - a) * t;
-        let edge = |dx, dz| lerp(v(dx, 0, dz), v(dx, 1, dz), t.y);
-        let face = |dz| lerp(edge(0, dz), edge(1, dz), t.x);
-        lerp(face(0), face(1), t.z)
+        let edge = |o: usize| lerp(values[o], values[o + oy], t.y);
+        let face = |o: usize| lerp(edge(o), edge(o + ox), t.x);
+        lerp(face(base), face(base + oz), t.z)
     }
 }
 
 /// The velocity lattice's least spacing, in density voxels: the flow is smooth at its
 /// octaves' sizes, and the backtrace maps are interpolated between its nodes.
 pub const LATTICE_VOXELS: f32 = 2.0;
+
+/// The most lattice nodes whose origins bound a region's sources ([`Flowing`]'s
+/// `may_be_nonzero`); a larger region is bounded by the longest backtrace.
+const SCANNED_NODES: usize = 4096;
 
 /// How a gas is carried: at which time, in phases of how long, backtraced in how many
 /// steps, over a velocity lattice at least how fine.
@@ -136,7 +142,7 @@ pub struct Advection {
     pub time: f32,
     /// A phase's length, seconds.
     pub period: f32,
-    /// Midpoint steps of a backtrace.
+    /// Midpoint steps of a backtrace (rounded up to a power of two).
     pub steps: u32,
     /// The density's voxel: the lattice's nodes are at least this far apart.
     pub voxel: f32,
@@ -171,12 +177,8 @@ impl Flowing {
         let phases = [0.0, 0.5].map(|k| {
             let age = (how.time + k * how.period).rem_euclid(how.period);
             let w = 1.0 - (2.0 * age / how.period - 1.0).abs();
-            let n = lattice.values.len();
             let map = if w > 0.0 {
-                (0..n)
-                    .into_par_iter()
-                    .map(|i| backtrace(&lattice, lattice.node(i), age, steps))
-                    .collect()
+                backtrace_map(&lattice, age, steps)
             } else {
                 Vec::new()
             };
@@ -199,22 +201,81 @@ impl Flowing {
         Aabb::new(b.min - r, b.max + r)
     }
 
+    /// Where the gas in `region` comes from: a point's origin is its cell's nodes' origins
+    /// blended with weights in [0, 1], so it lies in the box of the origins of the nodes of
+    /// the cells `region` touches (over the phases that count). A region over more than
+    /// [`SCANNED_NODES`] nodes is grown by the longest backtrace instead ([`Self::upstream`]).
+    fn sources(&self, region: &Aabb) -> Aabb {
+        let l = &self.lattice;
+        let top = (l.dims - UVec3::ONE).as_vec3();
+        let lo = ((region.min - l.origin) / l.cell)
+            .floor()
+            .clamp(Vec3::ZERO, top);
+        let hi = ((region.max - l.origin) / l.cell)
+            .ceil()
+            .clamp(Vec3::ZERO, top);
+        if !(lo.cmple(hi).all()) {
+            return self.upstream(region);
+        }
+        let (lo, hi) = (lo.as_uvec3(), hi.as_uvec3());
+        let n = hi - lo + UVec3::ONE;
+        if (n.x as usize) * (n.y as usize) * (n.z as usize) > SCANNED_NODES {
+            return self.upstream(region);
+        }
+        let mut b = Aabb::new(Vec3::INFINITY, Vec3::NEG_INFINITY);
+        for (w, map) in &self.phases {
+            if *w <= 0.0 {
+                continue;
+            }
+            for x in lo.x..=hi.x {
+                for y in lo.y..=hi.y {
+                    let row = ((x * l.dims.y + y) * l.dims.z) as usize;
+                    for p in &map[row + lo.z as usize..=row + hi.z as usize] {
+                        b = Aabb::new(b.min.min(*p), b.max.max(*p));
+                    }
+                }
+            }
+        }
+        // The blend's rounding: a hair more than the nodes' box.
+        let pad = Vec3::splat(1e-4 * l.cell);
+        Aabb::new(b.min - pad, b.max + pad)
+    }
+
     /// The longest path a backtrace can take (world units).
     pub fn reach(&self) -> f32 {
         self.reach
     }
 }
 
-/// Where the point at `p` was `age` seconds ago, in `steps` midpoint steps through
-/// `lattice`.
-fn backtrace(lattice: &VelocityLattice, p: Vec3, age: f32, steps: u32) -> Vec3 {
+/// Where each node of `lattice` was `age` seconds ago: `steps` (rounded up to a power of
+/// two, `2^k`) midpoint steps through the lattice's steady velocity, taken as one step of
+/// `age / 2^k` from every node, then `k` doublings: a steady flow's map over `2s` is its
+/// map over `s` twice, `Φ₂ₛ(x) = Φₛ(x) + Dₛ(Φₛ(x))`, the displacement `Dₛ = Φₛ − id`
+/// interpolated between the nodes (and held at the lattice's edge, as the velocity is).
+/// Two lookups and `k` lookups a node, where stepping each path takes `2 · 2^k`.
+fn backtrace_map(lattice: &VelocityLattice, age: f32, steps: u32) -> Vec<Vec3> {
+    let steps = steps.max(1).next_power_of_two();
     let dt = -age / steps as f32;
-    let mut x = p;
-    for _ in 0..steps {
-        let mid = x + 0.5 * dt * lattice.at(x);
-        x += dt * lattice.at(mid);
+    let n = lattice.values.len();
+    let mut map: Vec<Vec3> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let x = lattice.node(i);
+            let mid = x + 0.5 * dt * lattice.at(x);
+            x + dt * lattice.at(mid)
+        })
+        .collect();
+    let mut displacement = vec![Vec3::ZERO; n];
+    for _ in 0..steps.trailing_zeros() {
+        displacement
+            .par_iter_mut()
+            .zip(map.par_iter())
+            .enumerate()
+            .for_each(|(i, (d, m))| *d = *m - lattice.node(i));
+        map.par_iter_mut()
+            .for_each(|m| *m += lattice.lerp(&displacement, *m));
     }
-    x
+    map
 }
 
 impl Vdf for Flowing {
@@ -241,7 +302,10 @@ impl Vdf for Flowing {
     }
 
     fn may_be_nonzero(&self, _noise_region: &Aabb, world_region: &Aabb) -> bool {
-        let grown = self.upstream(world_region);
+        let grown = self.sources(world_region);
+        if grown.is_empty() {
+            return false;
+        }
         let (a, b) = (
             self.space.to_noise(grown.min),
             self.space.to_noise(grown.max),
@@ -252,5 +316,9 @@ impl Vdf for Flowing {
 
     fn velocity(&self, world: Vec3, _flow: Vec3) -> Vec3 {
         self.flow.velocity(world, self.time)
+    }
+
+    fn velocity_block(&self, block: &PointBlock<'_>, _flow: Vec3, out: &mut [Vec3]) {
+        self.flow.velocity_block(block, self.time, out)
     }
 }

@@ -55,7 +55,7 @@ use serde::{Deserialize, Serialize};
 use crate::geometry::{Placement, Solid, SolidShape};
 use crate::noise::NoiseLattice;
 use crate::params::{Key, Range, Type, key};
-use crate::vdf::{ParamError, check_keys};
+use crate::vdf::{ParamError, PointBlock, check_keys};
 
 mod flowing;
 
@@ -67,6 +67,9 @@ const COMPONENT_OFFSETS: [Vec3; 3] = [
     Vec3::new(31.416, 17.729, 5.303),
     Vec3::new(11.837, 43.112, 27.961),
 ];
+
+/// Potentials a block's shared curl takes: its 8³ points and one layer about them.
+const SHARED_POTENTIALS: usize = 1000;
 
 /// The least tangent band of a preset's obstacle, in voxels ([`FlowParams::build`]).
 pub const MIN_BAND_VOXELS: f32 = 3.0;
@@ -107,7 +110,8 @@ pub struct FlowParams {
     /// Seconds of a phase of the advection ([`Flowing`]).
     #[serde(default = "default_period")]
     pub period: f32,
-    /// Midpoint steps of a backtrace.
+    /// Midpoint steps of a backtrace (rounded up to a power of two: the map of one step
+    /// composed with itself).
     #[serde(default = "default_steps")]
     pub steps: u32,
     /// The curl-noise octaves.
@@ -243,7 +247,7 @@ impl FlowParams {
             Type::Int,
             Range::Between(1.0, 64.0),
             "",
-            "midpoint steps of a backtrace",
+            "midpoint steps of a backtrace (rounded up to a power of two)",
         ),
     ];
 
@@ -598,6 +602,56 @@ impl Flow {
         Vec3::new(dy.z - dz.y, dz.x - dx.z, dx.y - dy.x)
     }
 
+    /// [`velocity`](Self::velocity) at a block's wanted points (`out[n]`,
+    /// [`crate::vdf::Vdf::velocity_block`]): the curl by central differences along the
+    /// block's own axes (orthogonal, of one length `h`: the same differences as the flow's
+    /// own where `h` is its step), over the potential at the 10³ points of the block and
+    /// one layer about it: 1000 potentials where asking each point takes 3072. A sparse
+    /// block asks each point.
+    pub fn velocity_block(&self, block: &PointBlock<'_>, t: f32, out: &mut [Vec3]) {
+        let points = out.len().min(crate::vdf::BLOCK_POINTS);
+        let wanted = block.wanted;
+        let count = (0..points).filter(|&n| wanted(n)).count();
+        if count * 6 < SHARED_POTENTIALS {
+            for (n, v) in out.iter_mut().enumerate().take(points) {
+                if wanted(n) {
+                    *v = self.velocity(block.point(n), t);
+                }
+            }
+            return;
+        }
+        // ψ at (i, j, k) in −1..=8, stored at ((i+1)·10 + j+1)·10 + k+1.
+        let axes = block.axes;
+        let mut psi = [Vec3::ZERO; SHARED_POTENTIALS];
+        for (m, v) in psi.iter_mut().enumerate() {
+            let (i, j, k) = (m / 100, (m / 10) % 10, m % 10);
+            let p = block.origin
+                + axes[0] * (i as f32 - 1.0)
+                + axes[1] * (j as f32 - 1.0)
+                + axes[2] * (k as f32 - 1.0);
+            *v = self.potential(p, t);
+        }
+        let h2 = 2.0 * axes[0].length_squared();
+        for (n, v) in out.iter_mut().enumerate().take(points) {
+            if !wanted(n) {
+                continue;
+            }
+            let m = ((n >> 6) + 1) * 100 + (((n >> 3) & 7) + 1) * 10 + (n & 7) + 1;
+            // Differences along the block's axes, then the world gradient of each component:
+            // ∇ψ_c = Σ_k a_k (ψ_c(+a_k) − ψ_c(−a_k)) / (2h²).
+            let diff = [
+                psi[m + 100] - psi[m - 100],
+                psi[m + 10] - psi[m - 10],
+                psi[m + 1] - psi[m - 1],
+            ];
+            let grad = |c: usize| {
+                (axes[0] * diff[0][c] + axes[1] * diff[1][c] + axes[2] * diff[2][c]) / h2
+            };
+            let (gx, gy, gz) = (grad(0), grad(1), grad(2));
+            *v = Vec3::new(gz.y - gy.z, gx.z - gz.x, gy.x - gx.y);
+        }
+    }
+
     /// Where a particle at `p` at time `t0` is at time `t1` (earlier or later), carried
     /// by the flow in `steps` midpoint (RK2) steps.
     pub fn trace(&self, p: Vec3, t0: f32, t1: f32, steps: u32) -> Vec3 {
@@ -741,6 +795,43 @@ mod tests {
             for p in [Vec3::ZERO, Vec3::new(2.0, -1.0, 3.0), Vec3::splat(-4.0)] {
                 let v = f.velocity(p, 0.0);
                 assert!((v - 1.5 * up.normalize()).length() < 1e-3, "{v} at {p}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_blocks_shared_curl_is_each_points_own() {
+        // Dense and sparse blocks, about the sphere, along the world's axes and along the
+        // turned axes of a Z-up file (x, −z, y).
+        let turned = [Vec3::X, Vec3::NEG_Z, Vec3::Y];
+        for seed in 0..6 {
+            let (f, center, radius) = seeded(seed);
+            let h = f.step();
+            let mut r = Drand48::seeded(300 + seed);
+            for (b, axes) in [[Vec3::X, Vec3::Y, Vec3::Z], turned].iter().enumerate() {
+                let axes = axes.map(|a| a * h);
+                let origin = center + random_direction(&mut r) * radius - Vec3::splat(4.0 * h);
+                let every = seed % 2 == 0;
+                let wanted = |n: usize| every || (n + b) % 7 == 0;
+                let block = PointBlock {
+                    origin,
+                    axes,
+                    wanted: &wanted,
+                };
+                let mut out = [Vec3::splat(f32::NAN); crate::vdf::BLOCK_POINTS];
+                f.velocity_block(&block, 0.4, &mut out);
+                for (n, v) in out.iter().enumerate() {
+                    if !wanted(n) {
+                        assert!(v.is_nan(), "point {n} was not asked for");
+                        continue;
+                    }
+                    let own = f.velocity(block.point(n), 0.4);
+                    // The same differences of potentials at points that differ by rounding
+                    // alone; near an obstacle the normal's own differences (at a thousandth
+                    // of its reach) turn that rounding into about 1e-3 of the speed.
+                    let err = (*v - own).length() / own.length().max(1e-3);
+                    assert!(err < 1e-2, "seed {seed} block {b} point {n}: {v} vs {own}");
+                }
             }
         }
     }

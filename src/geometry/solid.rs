@@ -108,6 +108,10 @@ impl Solid {
     /// within `reach` only, which is cheaper far from the surface.
     #[inline]
     pub fn signed_distance_within(&self, p: Vec3, reach: f32) -> f32 {
+        if !self.is_mesh() {
+            // A closed form: the distance itself, at the cost of one.
+            return self.signed_distance(p);
+        }
         let d = self.distance_within(p, reach);
         if self.contains(p) { -d } else { d }
     }

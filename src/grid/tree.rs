@@ -394,10 +394,43 @@ impl<V: Value> Tree<V> {
             out.insert_leaf(l);
         });
         self.visit_active_tiles(&mut |origin, log2, v| {
-            // A tile is one value: the one at its centre.
-            let centre =
-                origin.as_dvec3() + glam::DVec3::splat(((1i64 << log2) as f64 - 1.0) / 2.0);
-            out.set_tile(origin, log2, f(centre, v), true)
+            out.set_tile(origin, log2, f(tile_centre(origin, log2), v), true)
+        });
+        out
+    }
+
+    /// A tree of the same active voxels and tiles whose values are `block`'s and `tile`'s:
+    /// `block(leaf, values)` fills the values of a leaf's voxels (offset order; only those
+    /// its mask holds are kept), in parallel over the leaves; a tile is one value, `tile`'s at
+    /// its centre. For values whose stencils overlap between neighbouring voxels (a curl),
+    /// computed a leaf at a time.
+    pub fn map_active_blocks<U: Value>(
+        &self,
+        background: U,
+        block: impl Fn(&Leaf<V>, &mut [U]) + Sync,
+        tile: impl Fn(glam::DVec3, V) -> U,
+    ) -> Tree<U> {
+        let leaves: Vec<Box<Leaf<U>>> = self
+            .leaves()
+            .par_iter()
+            .map(|leaf| {
+                let mut l = Box::new(Leaf::new(leaf.origin(), background));
+                l.mask = leaf.mask.clone();
+                block(leaf, &mut l.values[..]);
+                for i in 0..l.values.len() {
+                    if !l.mask.get(i) {
+                        l.values[i] = background;
+                    }
+                }
+                l
+            })
+            .collect();
+        let mut out = Tree::new(background);
+        for l in leaves {
+            out.insert_leaf(l);
+        }
+        self.visit_active_tiles(&mut |origin, log2, v| {
+            out.set_tile(origin, log2, tile(tile_centre(origin, log2), v), true)
         });
         out
     }
@@ -406,6 +439,12 @@ impl<V: Value> Tree<V> {
     pub fn accessor(&self) -> Accessor<'_, V> {
         Accessor::new(self)
     }
+}
+
+/// The index point at the centre of the tile at `origin` of `2^log2` voxels a side: a tile
+/// is one value, the one at its centre.
+fn tile_centre(origin: IVec3, log2: u32) -> glam::DVec3 {
+    origin.as_dvec3() + glam::DVec3::splat(((1i64 << log2) as f64 - 1.0) / 2.0)
 }
 
 /// Reads voxels, caching the 8³ blocks found, for coherent access patterns.

@@ -1004,16 +1004,31 @@ fn finish(
         // file point, and the file's velocity of the scene's.
         let flow = p.world_velocity();
         let up = options.up;
-        let field = |q: glam::Vec3| {
+        let to_scene = |q: glam::Vec3| {
             let q = q / scale;
-            let world = match up {
+            match up {
                 UpAxis::Y => q,
                 UpAxis::Z => glam::Vec3::new(q.x, q.z, -q.y),
+            }
+        };
+        let field = |origin: glam::Vec3,
+                     axes: [glam::Vec3; 3],
+                     wanted: &dyn Fn(usize) -> bool,
+                     out: &mut [glam::Vec3]| {
+            let block = crate::vdf::PointBlock {
+                origin: to_scene(origin),
+                axes: axes.map(to_scene),
+                wanted,
             };
-            let v = gas.velocity(world, flow) * scale;
-            match up {
-                UpAxis::Y => v,
-                UpAxis::Z => glam::Vec3::new(v.x, -v.z, v.y),
+            gas.velocity_block(&block, flow, out);
+            for (n, v) in out.iter_mut().enumerate() {
+                if wanted(n) {
+                    let s = *v * scale;
+                    *v = match up {
+                        UpAxis::Y => s,
+                        UpAxis::Z => glam::Vec3::new(s.x, -s.z, s.y),
+                    };
+                }
             }
         };
         schema::velocity_grid(&density, &field, options.up, f, sampling.time)

@@ -28,7 +28,7 @@
 
 use glam::{IVec3, Vec3};
 
-use super::{Restriction, Vdf, VoxelBlock};
+use super::{PointBlock, Restriction, Vdf, VoxelBlock};
 use crate::aabb::Aabb;
 use crate::geometry::Solid;
 use crate::noise::Turbulence;
@@ -368,6 +368,10 @@ impl Vdf for Enveloped {
 
     fn velocity(&self, pnt_world: Vec3, flow: Vec3) -> Vec3 {
         self.model.velocity(pnt_world, flow)
+    }
+
+    fn velocity_block(&self, block: &PointBlock<'_>, flow: Vec3, out: &mut [Vec3]) {
+        self.model.velocity_block(block, flow, out)
     }
 
     fn may_be_nonzero(&self, noise_region: &Aabb, world_region: &Aabb) -> bool {

@@ -179,6 +179,30 @@ impl VoxelBlock<'_> {
 /// Turbulence (a sum of octaves of noise in [0, 1) weighted 1, ½, ¼, …) stays below this.
 pub const TURBULENCE_BOUND: f64 = 2.0;
 
+/// Points of a [`PointBlock`]: 8³, a leaf's.
+pub const BLOCK_POINTS: usize = 512;
+
+/// The points a [`Vdf::velocity_block`] is asked at: `origin + i·axes[0] + j·axes[1] +
+/// k·axes[2]` for `i, j, k` in `0..8` (a leaf's voxels; point `n = 64i + 8j + k`), the axes
+/// orthogonal and of one length, those `wanted(n)`.
+pub struct PointBlock<'a> {
+    /// Point 0.
+    pub origin: Vec3,
+    /// The steps from a point to the next along i, j and k.
+    pub axes: [Vec3; 3],
+    /// Which points are asked for.
+    pub wanted: &'a dyn Fn(usize) -> bool,
+}
+
+impl PointBlock<'_> {
+    /// Point `n` (`64i + 8j + k`).
+    #[inline]
+    pub fn point(&self, n: usize) -> Vec3 {
+        let (i, j, k) = ((n >> 6) as f32, ((n >> 3) & 7) as f32, (n & 7) as f32);
+        self.origin + self.axes[0] * i + self.axes[1] * j + self.axes[2] * k
+    }
+}
+
 /// A volume density function in solid space.
 pub trait Vdf: Send + Sync {
     /// The density at `pnt` (noise space), which is `pnt_world` (world space) mapped through
@@ -205,6 +229,17 @@ pub trait Vdf: Send + Sync {
     fn velocity(&self, pnt_world: Vec3, flow: Vec3) -> Vec3 {
         let _ = pnt_world;
         flow
+    }
+
+    /// [`velocity`](Self::velocity) at a block's wanted points, into `out[n]` (the others
+    /// are left as they are). The default asks each point; a model whose velocity is a
+    /// stencil (a flow's curl) shares it between neighbours.
+    fn velocity_block(&self, block: &PointBlock<'_>, flow: Vec3, out: &mut [Vec3]) {
+        for (n, v) in out.iter_mut().enumerate().take(BLOCK_POINTS) {
+            if (block.wanted)(n) {
+                *v = self.velocity(block.point(n), flow);
+            }
+        }
     }
 
     /// How to evaluate the model over the world box `world_region` (noise box
