@@ -213,8 +213,15 @@ fn without_the_obstacle_the_gas_fills_the_sphere() {
 struct Case {
     toml: String,
     inside: Box<dyn Fn(Vec3) -> bool>,
-    sphere: Option<(Vec3, f32)>,
+    /// The distance to the obstacle's surface and its normal, where the test knows them
+    /// (the sphere's; the octahedron's faces').
+    surface: Surface,
+    /// A mesh obstacle's OBJ file, written beside the preset.
+    obj: Option<(String, String)>,
 }
+
+/// A surface's distance and normal at a point, where the test knows them.
+type Surface = Option<Box<dyn Fn(Vec3) -> (f32, Vec3)>>;
 
 fn case(seed: i64) -> Case {
     let mut r = Drand48::seeded(seed);
@@ -224,14 +231,17 @@ fn case(seed: i64) -> Case {
         (x * 1e4).round() / 1e4
     };
     let c = Vec3::new(u(-0.2, 0.2), u(0.8, 1.3), u(-0.2, 0.2));
-    let kind = ["sphere", "box", "cylinder", "torus"][seed as usize % 4];
-    let (size, inside, sphere): (String, Box<dyn Fn(Vec3) -> bool>, _) = match kind {
+    let kind = ["sphere", "box", "cylinder", "torus", "mesh"][seed as usize % 5];
+    let mut obj = None;
+    let (size, inside, surface): (String, Box<dyn Fn(Vec3) -> bool>, Surface) = match kind {
         "sphere" => {
             let rad = u(0.2, 0.4);
             (
                 format!("radius = {rad:.4}"),
                 Box::new(move |p: Vec3| (p - c).length() < rad),
-                Some((c, rad)),
+                Some(Box::new(move |p: Vec3| {
+                    ((p - c).length() - rad, (p - c).normalize_or(Vec3::Y))
+                })),
             )
         }
         "box" => {
@@ -251,6 +261,37 @@ fn case(seed: i64) -> Case {
                     q.y > 0.0 && q.y < hgt && (q.x * q.x + q.z * q.z).sqrt() < rad
                 }),
                 None,
+            )
+        }
+        "mesh" => {
+            // An octahedron of half-diagonals a, b, c in an OBJ file, placed by `center`
+            // and `scale`: inside where |x|/a + |y|/b + |z|/c < 1 in its frame.
+            let (a, b, cc, scale) = (u(0.5, 1.0), u(0.4, 0.8), u(0.5, 1.0), u(0.3, 0.45));
+            let name = format!("m{seed}.obj");
+            let text = format!(
+                "v {a} 0 0\nv -{a} 0 0\nv 0 {b} 0\nv 0 -{b} 0\nv 0 0 {cc}\nv 0 0 -{cc}\n\
+                 f 1 3 5\nf 3 2 5\nf 2 4 5\nf 4 1 5\nf 3 1 6\nf 2 3 6\nf 4 2 6\nf 1 4 6\n"
+            );
+            // The mesh's own distance and its gradient (central differences).
+            let mesh = gasvdb::geometry::parse_obj(text.as_bytes()).expect("the octahedron");
+            obj = Some((name.clone(), text));
+            (
+                format!("mesh = \"{name}\"\nscale = {scale:.4}"),
+                Box::new(move |p: Vec3| {
+                    let q = (p - c) / scale;
+                    q.x.abs() / a + q.y.abs() / b + q.z.abs() / cc < 1.0
+                }),
+                Some(Box::new(move |p: Vec3| {
+                    let q = (p - c) / scale;
+                    let d = |e: Vec3| mesh.signed_distance(q + e);
+                    let e = 1e-3;
+                    let g = Vec3::new(
+                        d(Vec3::X * e) - d(-Vec3::X * e),
+                        d(Vec3::Y * e) - d(-Vec3::Y * e),
+                        d(Vec3::Z * e) - d(-Vec3::Z * e),
+                    );
+                    (d(Vec3::ZERO) * scale, g.normalize_or(Vec3::Y))
+                })),
             )
         }
         _ => {
@@ -290,17 +331,21 @@ fn case(seed: i64) -> Case {
     Case {
         toml,
         inside,
-        sphere,
+        surface,
+        obj,
     }
 }
 
 #[test]
 fn seeded_flows_keep_gas_out_of_every_obstacle_and_stay_divergence_free() {
     let dir = temp_dir("flow-seeded");
-    for seed in 0..8 {
+    for seed in 0..10 {
         let case = case(seed);
         let name = format!("c{seed}.toml");
         std::fs::write(dir.join(&name), &case.toml).expect("write");
+        if let Some((obj, text)) = &case.obj {
+            std::fs::write(dir.join(obj), text).expect("write");
+        }
         bake(
             &dir,
             &[
@@ -338,15 +383,19 @@ fn seeded_flows_keep_gas_out_of_every_obstacle_and_stay_divergence_free() {
             "seed {seed}: |div| / |grad| {div} over {interior}\n{}",
             case.toml
         );
-        if let Some((c, r)) = case.sphere {
-            let sphere = |p: Vec3| ((p - c).length() - r, (p - c).normalize_or(Vec3::Y));
-            let (normal, shell) = normal_share(&vel, vs, &sphere);
+        if let Some(surface) = &case.surface {
+            let (normal, shell) = normal_share(&vel, vs, surface.as_ref());
             println!(
                 "seed {seed}: normal / speed {:.2} % over {shell}",
                 normal * 100.0
             );
+            // A sphere's level sets curve at its radius (8 voxels and more); an
+            // octahedron's round its edges and corners at the distance itself, one or two
+            // voxels in the shell, where the curl's differences (a voxel either side) see
+            // the normal turn: 5 % there is the differences', not the construction's.
+            let bound = if case.obj.is_some() { 0.08 } else { 0.05 };
             assert!(
-                shell < 50 || normal <= 0.05,
+                shell < 50 || normal <= bound,
                 "seed {seed}: normal / speed {normal}\n{}",
                 case.toml
             );

@@ -276,7 +276,7 @@ fn an_open_mesh_shape_bakes_exactly_its_densities() {
     std::fs::write(&file, text).unwrap();
     let inline = InlineMeshes {
         shape: Some(open.clone()),
-        vessel: None,
+        ..InlineMeshes::default()
     };
     let loaded = gasvdb::preset::load_with_meshes(file.to_str().unwrap(), &[], &inline).unwrap();
     let p = &loaded.preset;

@@ -116,6 +116,11 @@ const RUNS: &[(&str, &str, Runner)] = &[
         "[flow]",
         Runner::Test("tests/snippets.rs", "flow_fragment"),
     ),
+    (
+        "flow.md",
+        "gasvdb.bake(\"smoke-around-sphere\"",
+        Runner::Test("tests/python.rs", "the_python_package_passes_its_tests"),
+    ),
     ("nanovdb.md", "mkdir -p try-nanovdb", Runner::Here),
     (
         "python.md",
@@ -443,6 +448,15 @@ fn flow_fragment() {
         !flow.octaves.is_empty() && !flow.obstacles.is_empty(),
         "{flow:?}"
     );
+    // Its mesh obstacle names a mesh every preset finds.
+    for o in &flow.obstacles {
+        if let Some(m) = &o.mesh {
+            assert!(
+                gasvdb::preset::EMBEDDED_MESHES.iter().any(|(n, _)| n == m),
+                "{m} is not an embedded mesh"
+            );
+        }
+    }
 }
 
 fn usd() {

@@ -6,8 +6,8 @@
 //! |---|---|
 //! | `presets()` | `preset::EMBEDDED`, each loaded |
 //! | `schema()` | `preset::schema()`: every key's type, default, range, unit and doc |
-//! | `preset(name, set=…, shape_mesh=…, vessel_mesh=…, path=…)` | `preset::load_with_meshes`: the resolved preset as a dict |
-//! | `bake(preset, output, …, shape_mesh=…, vessel_mesh=…, path=…)` | `pipeline::bake_file` / `pipeline::bake_sequence` → the summary `bake --json` prints |
+//! | `preset(name, set=…, shape_mesh=…, vessel_mesh=…, path=…, obstacles=…)` | `preset::load_with_meshes`: the resolved preset as a dict |
+//! | `bake(preset, output, …, shape_mesh=…, vessel_mesh=…, path=…, obstacles=…)` | `pipeline::bake_file` / `pipeline::bake_sequence` → the summary `bake --json` prints |
 //! | `info(path)` | `pipeline::file_info`: what `info --json` prints |
 //! | `export_obj(input, output, …)` | `pipeline::export_obj`: the surfaces as OBJ and MTL |
 //! | `frame_path(pattern, frame)` | `pipeline::FramePattern` |
@@ -156,17 +156,83 @@ fn mesh_of(
     .map_err(|e| error(format!("{what}: {e}")))
 }
 
+/// The geometry a caller gives as arrays beside a preset's keys.
+struct Arrays<'a, 'py> {
+    shape_mesh: Option<&'a Bound<'py, PyAny>>,
+    vessel_mesh: Option<&'a Bound<'py, PyAny>>,
+    path: Option<&'a Bound<'py, PyAny>>,
+    obstacles: Option<&'a Bound<'py, PyAny>>,
+}
+
+/// `obstacles=[{"mesh": (vertices, triangles), "influence": d0, "surface": s}, …]`: each
+/// with an `influence` is an obstacle added to the `[flow]`; one without takes the place
+/// of the preset's next `type = "mesh"` obstacle's file.
+fn obstacles_of(list: &Bound<'_, PyAny>) -> PyResult<Vec<preset::InlineObstacle>> {
+    let items: Vec<Bound<'_, PyDict>> = list.extract().map_err(|_| {
+        PyTypeError::new_err(
+            "obstacles is a list of {\"mesh\": (vertices, triangles), \"influence\": d0, \"surface\": s}",
+        )
+    })?;
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            let what = format!("obstacles[{i}]");
+            for k in d.keys() {
+                let k: String = k.extract()?;
+                if !["mesh", "influence", "surface"].contains(&k.as_str()) {
+                    return Err(error(format!(
+                        "{what}: unknown key `{k}` (its keys: mesh, influence, surface)"
+                    )));
+                }
+            }
+            let mesh = d
+                .get_item("mesh")?
+                .ok_or_else(|| error(format!("{what} needs \"mesh\": (vertices, triangles)")))?;
+            let number = |k: &str| -> PyResult<Option<f32>> {
+                match d.get_item(k)? {
+                    None => Ok(None),
+                    Some(v) => v.extract::<f32>().map(Some).map_err(|_| {
+                        PyTypeError::new_err(format!("{what}.{k} is a number (world units)"))
+                    }),
+                }
+            };
+            let reach = match (number("influence")?, number("surface")?) {
+                (Some(d0), s) => Some((d0, s.unwrap_or(0.0))),
+                (None, None) => None,
+                (None, Some(_)) => {
+                    return Err(error(format!(
+                        "{what} has a surface but no influence: an obstacle of its own needs both"
+                    )));
+                }
+            };
+            Ok(preset::InlineObstacle {
+                mesh: mesh_of(&format!("{what}.mesh"), &mesh)?,
+                reach,
+            })
+        })
+        .collect()
+}
+
 /// Loads `preset` with `keys` and the meshes and path given as arrays: `shape_mesh` makes
 /// (or turns) the `[shape]` a mesh, `vessel_mesh` the `[vessel]`, `path` sets the smoke's
-/// `model.smoke_column.path`; the library checks them all as it checks a file's.
+/// `model.smoke_column.path`, `obstacles` the `[flow]`'s mesh obstacles; the library checks
+/// them all as it checks a file's.
 fn load_preset(
     preset: &str,
     mut keys: Vec<Override>,
-    shape_mesh: Option<&Bound<'_, PyAny>>,
-    vessel_mesh: Option<&Bound<'_, PyAny>>,
-    path: Option<&Bound<'_, PyAny>>,
+    arrays: Arrays<'_, '_>,
 ) -> PyResult<preset::LoadedPreset> {
+    let Arrays {
+        shape_mesh,
+        vessel_mesh,
+        path,
+        obstacles,
+    } = arrays;
     let mut inline = preset::InlineMeshes::default();
+    if let Some(o) = obstacles.filter(|o| !o.is_none()) {
+        inline.obstacles = obstacles_of(o)?;
+    }
     if let Some(m) = shape_mesh.filter(|m| !m.is_none()) {
         inline.shape = Some(mesh_of("shape_mesh", m)?);
         keys.push(Override::from_caller(
@@ -381,7 +447,7 @@ fn schema(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
 /// of its TOML; `animation` holds the effective `velocity` and `evolution` (the model's
 /// when the preset sets none), and `sampling` the voxel size and pixel size of its grid.
 #[pyfunction]
-#[pyo3(signature = (preset, *, set=None, shape_mesh=None, vessel_mesh=None, path=None))]
+#[pyo3(signature = (preset, *, set=None, shape_mesh=None, vessel_mesh=None, path=None, obstacles=None))]
 fn load<'py>(
     py: Python<'py>,
     preset: &str,
@@ -389,8 +455,15 @@ fn load<'py>(
     shape_mesh: Option<&Bound<'py, PyAny>>,
     vessel_mesh: Option<&Bound<'py, PyAny>>,
     path: Option<&Bound<'py, PyAny>>,
+    obstacles: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let loaded = load_preset(preset, overrides(set)?, shape_mesh, vessel_mesh, path)?;
+    let arrays = Arrays {
+        shape_mesh,
+        vessel_mesh,
+        path,
+        obstacles,
+    };
+    let loaded = load_preset(preset, overrides(set)?, arrays)?;
     let p = &loaded.preset;
     let mut value = toml::Value::try_from(p).map_err(error)?;
     let sampling = p
@@ -465,12 +538,15 @@ fn frames_of(frames: Option<&Bound<'_, PyAny>>) -> PyResult<Option<FrameRange>> 
 /// - `shape_mesh=(vertices, triangles)`: the `[shape]`'s mesh as arrays (the preset's
 ///   `[shape]` becomes a mesh one, its other keys kept); `vessel_mesh` likewise for the
 ///   `[vessel]` (the steam's, the soot's or the flame's); `path=[(x, y, z), …]`: the smoke's `model.smoke_column.path`;
+/// - `obstacles=[{"mesh": (vertices, triangles), "influence": d0, "surface": s}, …]`: mesh
+///   obstacles the `[flow]` carries the gas around (in the preset's frame): each with an
+///   `influence` is added, one without takes the place of the preset's next mesh obstacle;
 /// - `max_memory`: the job's memory limit in bytes (`--max-memory`; default 4 GiB);
 /// - `grids`: the grids to write, `density` among them (`["density", "temperature",
 ///   "flame", "color"]`; `--grids`); default every grid the preset makes.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (preset, output, *, set=None, resolution=None, frames=None, up="y", shadows=true, progress=None, threads=None, shape_mesh=None, vessel_mesh=None, path=None, max_memory=None, grids=None))]
+#[pyo3(signature = (preset, output, *, set=None, resolution=None, frames=None, up="y", shadows=true, progress=None, threads=None, shape_mesh=None, vessel_mesh=None, path=None, max_memory=None, grids=None, obstacles=None))]
 fn bake<'py>(
     py: Python<'py>,
     preset: &str,
@@ -487,6 +563,7 @@ fn bake<'py>(
     path: Option<&Bound<'py, PyAny>>,
     max_memory: Option<&Bound<'py, PyAny>>,
     grids: Option<&Bound<'py, PyAny>>,
+    obstacles: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let threads = threads_arg(threads)?;
     let grids = match grids {
@@ -513,7 +590,13 @@ fn bake<'py>(
         );
     }
     keys.extend(overrides(set)?);
-    let loaded = load_preset(preset, keys, shape_mesh, vessel_mesh, path)?;
+    let arrays = Arrays {
+        shape_mesh,
+        vessel_mesh,
+        path,
+        obstacles,
+    };
+    let loaded = load_preset(preset, keys, arrays)?;
     let up = match up {
         "y" | "Y" => gasvdb::grid::UpAxis::Y,
         "z" | "Z" => gasvdb::grid::UpAxis::Z,

@@ -253,3 +253,67 @@ def test_bad_meshes_are_refused_before_they_are_read():
         gasvdb.load("fog-knot", shape_mesh=([(0, 0, 0)], []))
     with pytest.raises(gasvdb.GasvdbError, match="vertex 1"):
         gasvdb.load("fog-knot", shape_mesh=([(0, 0, 0), (float("nan"), 0, 0), (0, 1, 0)], [(0, 1, 2)]))
+
+
+def box_mesh(center, half):
+    """A closed box as (vertices, triangles), its faces wound outward."""
+    cx, cy, cz = center
+    hx, hy, hz = half
+    v = [(cx + sx * hx, cy + sy * hy, cz + sz * hz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    return v, [t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))]
+
+
+FLOWING = (
+    "[model.basic_gas]\nmax_density = 1.6\n[shape]\nkind = \"cylinder\"\nposition = [0.0, -1.0, 0.0]\n"
+    "radius = 0.4\nheight = 3.0\nfalloff = 0.1\n"
+    "[object]\nbounds_min = [-0.8, 0.0, -0.8]\nbounds_max = [0.8, 1.6, 0.8]\n[grid]\nresolution = 32\n"
+    "[flow]\nrise = 0.6\n[animation]\nframes = [1, 24]\n"
+)
+
+
+def test_obstacle_meshes_given_as_arrays_bake_as_the_file_does(tmp_path):
+    vertices, triangles = box_mesh((0.0, 0.8, 0.0), (0.25, 0.15, 0.25))
+    obj = tmp_path / "box.obj"
+    obj.write_text("".join("v %r %r %r\n" % v for v in vertices) + "".join("f %d %d %d\n" % (a + 1, b + 1, c + 1) for a, b, c in triangles))
+    own = tmp_path / "own.toml"
+    own.write_text(FLOWING + '[[flow.obstacle]]\ntype = "mesh"\nmesh = "%s"\ninfluence = 0.2\n' % obj)
+    bare = tmp_path / "bare.toml"
+    bare.write_text(FLOWING + '[[flow.obstacle]]\ntype = "mesh"\ninfluence = 0.2\n')
+    a = gasvdb.bake(str(own), tmp_path / "a.####.vdb", frames=(12, 12), shadows=False)
+    b = gasvdb.bake(str(bare), tmp_path / "b.####.vdb", frames=(12, 12), shadows=False,
+                    obstacles=[{"mesh": (vertices, triangles)}])
+    def digest(path):
+        # The density's digest covers its metadata (the preset, which names the file or not):
+        # the values are compared by their statistics, and the flow by vel's digest.
+        grids = {g["name"]: g for g in gasvdb.info(str(path))["grids"]}
+        d = grids["density"]
+        return d["active_voxels"], d["min"], d["max"], grids["vel"]["metadata"]["gasvdb:digest"]
+
+    assert digest(tmp_path / "a.0012.vdb") == digest(tmp_path / "b.0012.vdb")
+    # The same box added to a [flow] without obstacles: the same gas as the file's.
+    plain = tmp_path / "plain.toml"
+    plain.write_text(FLOWING)
+    gasvdb.bake(str(plain), tmp_path / "c.####.vdb", frames=(12, 12), shadows=False,
+                obstacles=[{"mesh": (vertices, triangles), "influence": 0.2}])
+    assert digest(tmp_path / "c.0012.vdb") == digest(tmp_path / "a.0012.vdb")
+    # Without it the gas fills the box.
+    gasvdb.bake(str(plain), tmp_path / "d.####.vdb", frames=(12, 12), shadows=False)
+    assert digest(tmp_path / "d.0012.vdb") != digest(tmp_path / "a.0012.vdb")
+    loaded = gasvdb.load(str(plain), obstacles=[{"mesh": (vertices, triangles), "influence": 0.2, "surface": 0.05}])
+    assert [(o["type"], o["influence"], o["surface"]) for o in loaded["flow"]["obstacle"]] == [("mesh", 0.2, 0.05)]
+    assert digest(tmp_path / "a.0012.vdb")[0] > 1000
+
+
+def test_obstacles_are_refused_with_what_is_wrong(tmp_path):
+    box = box_mesh((0.0, 0.8, 0.0), (0.2, 0.2, 0.2))
+    with pytest.raises(gasvdb.GasvdbError, match=r"no \[flow\]"):
+        gasvdb.load("steam-teacup", obstacles=[{"mesh": box, "influence": 0.2}])
+    with pytest.raises(gasvdb.GasvdbError, match="no influence"):
+        gasvdb.load("smoke-around-sphere", obstacles=[{"mesh": box, "surface": 0.1}])
+    with pytest.raises(gasvdb.GasvdbError, match="unknown key `radius`"):
+        gasvdb.load("smoke-around-sphere", obstacles=[{"mesh": box, "radius": 0.1}])
+    with pytest.raises(gasvdb.GasvdbError, match="0 mesh obstacles"):
+        gasvdb.load("smoke-around-sphere", obstacles=[{"mesh": box}])
+    with pytest.raises(gasvdb.GasvdbError, match="influence"):
+        gasvdb.load("smoke-around-sphere", obstacles=[{"mesh": box, "influence": -1.0}])

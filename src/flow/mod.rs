@@ -43,6 +43,7 @@
 //! | octave `size` | world size of its eddies | > 0 |
 //! | octave `strength` | their speed, world units per second | finite |
 //! | octave `speed` | lattice units per second its noise drifts | finite |
+//! | obstacle `type` | sphere, box, cylinder, torus, or a closed `mesh` (its distance sampled, [`SampledDistance`]) | |
 //! | obstacle `influence` | `d₀`, world units | > 0 |
 //! | obstacle `surface` | `s`, the tangent band, world units | ≥ 0 |
 //! | `step` | `h`, world units (a voxel) | > 0 |
@@ -52,7 +53,7 @@ use std::sync::Arc;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::geometry::{Placement, Solid, SolidShape};
+use crate::geometry::{Placement, SampledDistance, Solid, SolidShape, TriangleMesh};
 use crate::noise::NoiseLattice;
 use crate::params::{Key, Range, Type, key};
 use crate::vdf::{ParamError, PointBlock, check_keys};
@@ -89,7 +90,8 @@ pub const MIN_BAND_VOXELS: f32 = 3.0;
 /// speed = 0.3                # how fast they change
 ///
 /// [[flow.obstacle]]
-/// type = "sphere"            # or box (half_extents), cylinder (radius, height), torus
+/// type = "sphere"            # or box (half_extents), cylinder (radius, height), torus,
+///                            # mesh (`mesh`, an OBJ file; `scale`)
 /// center = [0.0, 1.0, 0.0]
 /// radius = 0.3
 /// influence = 0.25           # d₀: how far from it the flow bends
@@ -174,21 +176,31 @@ pub enum ObstacleKind {
     Cylinder,
     /// A torus ringing its y axis: `major_radius`, `minor_radius`.
     Torus,
+    /// A closed triangle mesh (`mesh`, a Wavefront OBJ file, or arrays from the Python
+    /// package and Blender): inside is where its winding number is at least ½.
+    Mesh,
 }
 
 /// `[[flow.obstacle]]`: something the flow goes around ([`Obstacle`]). Keys its type does
 /// not use are errors.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObstacleSpec {
     /// The kind.
     #[serde(rename = "type")]
     pub kind: ObstacleKind,
-    /// World position of its centre (a cylinder's: its base's).
+    /// Mesh: the OBJ file (relative to the preset's file, or an embedded mesh's name).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<String>,
+    /// World position of its centre (a cylinder's: its base's; a mesh's local origin).
+    #[serde(default)]
     pub center: [f32; 3],
     /// Rotation in degrees about x, then y, then z.
     #[serde(default)]
     pub rotation_deg: [f32; 3],
+    /// Uniform scale of its local frame.
+    #[serde(default = "one")]
+    pub scale: f32,
     /// Sphere, cylinder: radius.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius: Option<f32>,
@@ -209,6 +221,13 @@ pub struct ObstacleSpec {
     /// The band (world units) outside its surface where the flow is exactly tangent.
     #[serde(default)]
     pub surface: f32,
+    /// The mesh, once loaded (from `mesh`, or given as arrays).
+    #[serde(skip)]
+    pub loaded: Option<Arc<TriangleMesh>>,
+}
+
+fn one() -> f32 {
+    1.0
 }
 
 impl FlowParams {
@@ -280,17 +299,24 @@ impl FlowParams {
     pub const OBSTACLE_KEYS: &'static [Key] = &[
         key(
             "type",
-            Type::Choice(&["sphere", "box", "cylinder", "torus"]),
+            Type::Choice(&["sphere", "box", "cylinder", "torus", "mesh"]),
             Range::Finite,
             "",
             "the obstacle's shape",
+        ),
+        key(
+            "mesh",
+            Type::Text,
+            Range::Finite,
+            "",
+            "mesh: a Wavefront OBJ file (relative to the preset) or an embedded mesh (meshes/mug.obj)",
         ),
         key(
             "center",
             Type::Vec3,
             Range::Within(crate::limits::MAX_WORLD_COORDINATE as f64),
             "world units",
-            "its centre (a cylinder's base)",
+            "its centre (a cylinder's base, a mesh's origin)",
         ),
         key(
             "rotation_deg",
@@ -298,6 +324,13 @@ impl FlowParams {
             Range::Within(3600.0),
             "degrees",
             "rotation about x, then y, then z",
+        ),
+        key(
+            "scale",
+            Type::Float,
+            Range::AboveTo(0.0, 1e4),
+            "",
+            "uniform scale of its local frame",
         ),
         key(
             "radius",
@@ -389,11 +422,14 @@ impl FlowParams {
         let obstacles = self
             .obstacles
             .iter()
-            .map(|o| Obstacle {
-                surface: o.surface.max(MIN_BAND_VOXELS * voxel),
-                ..o.obstacle()
+            .enumerate()
+            .map(|(i, o)| {
+                o.obstacle(i).map(|ob| Obstacle {
+                    surface: o.surface.max(MIN_BAND_VOXELS * voxel),
+                    ..ob
+                })
             })
-            .collect();
+            .collect::<Result<_, _>>()?;
         Flow::new(
             self.rise,
             Vec3::from(self.up),
@@ -406,6 +442,26 @@ impl FlowParams {
 }
 
 impl ObstacleSpec {
+    /// A mesh obstacle of `mesh` (in the world frame) with influence `influence` and band
+    /// `surface`: what the Python package and Blender add for an object marked as one.
+    pub fn mesh(mesh: Arc<TriangleMesh>, influence: f32, surface: f32) -> Self {
+        Self {
+            kind: ObstacleKind::Mesh,
+            mesh: None,
+            center: [0.0; 3],
+            rotation_deg: [0.0; 3],
+            scale: 1.0,
+            radius: None,
+            half_extents: None,
+            height: None,
+            major_radius: None,
+            minor_radius: None,
+            influence,
+            surface,
+            loaded: Some(mesh),
+        }
+    }
+
     /// The sizes its type needs, and those it has (as [`crate::preset::ShapeSpec`]'s, for
     /// the preset's one rule of a kind's keys).
     pub fn kind_keys(&self) -> (&'static [&'static str], Vec<&'static str>) {
@@ -414,6 +470,8 @@ impl ObstacleSpec {
             ObstacleKind::Box => &["half_extents"],
             ObstacleKind::Cylinder => &["radius", "height"],
             ObstacleKind::Torus => &["major_radius", "minor_radius"],
+            // Its file, or arrays: the loader says which is missing.
+            ObstacleKind::Mesh => &[],
         };
         let set = [
             (self.radius.is_some(), "radius"),
@@ -428,8 +486,8 @@ impl ObstacleSpec {
         (required, set)
     }
 
-    /// The placed solid and its influence (a validated spec).
-    fn obstacle(&self) -> Obstacle {
+    /// The placed solid and its influence (a validated spec; a mesh loaded).
+    fn obstacle(&self, index: usize) -> Result<Obstacle, FlowError> {
         let r = self.radius.unwrap_or(1.0);
         let shape = match self.kind {
             ObstacleKind::Sphere => SolidShape::Sphere { radius: r },
@@ -444,19 +502,24 @@ impl ObstacleSpec {
                 major: self.major_radius.unwrap_or(1.0),
                 minor: self.minor_radius.unwrap_or(0.25),
             },
+            ObstacleKind::Mesh => SolidShape::Mesh(
+                self.loaded
+                    .clone()
+                    .ok_or(FlowError::MeshNotLoaded { index })?,
+            ),
         };
-        Obstacle {
+        Ok(Obstacle {
             solid: Solid {
                 shape,
                 placement: Placement::new(
                     Vec3::from(self.center),
                     Vec3::from(self.rotation_deg),
-                    1.0,
+                    self.scale,
                 ),
             },
             influence: self.influence,
             surface: self.surface,
-        }
+        })
     }
 }
 
@@ -496,6 +559,12 @@ pub enum FlowError {
         /// What it must be.
         expected: &'static str,
     },
+    /// A mesh obstacle whose mesh was not loaded (a spec built by hand, not by a preset).
+    #[error("flow obstacle {index}: its mesh is not loaded")]
+    MeshNotLoaded {
+        /// The obstacle's index.
+        index: usize,
+    },
 }
 
 /// A curl-noise flow (the module's construction).
@@ -506,6 +575,8 @@ pub struct Flow {
     axis: Vec3,
     octaves: Vec<FlowOctave>,
     obstacles: Vec<Obstacle>,
+    /// Per obstacle, a mesh's signed distance on a lattice (a primitive's is its own).
+    sampled: Vec<Option<SampledDistance>>,
     lattice: Arc<NoiseLattice>,
     step: f32,
 }
@@ -546,12 +617,24 @@ impl Flow {
             check("influence", o.influence, o.influence > 0.0, "a length > 0")?;
             check("surface", o.surface, o.surface >= 0.0, "a length >= 0")?;
         }
+        // A mesh's distance is a search of its triangles and its sign a winding number:
+        // sampled once a voxel apart, out to the obstacle's reach; its own through the band,
+        // where the flow is made tangent to it.
+        let sampled = obstacles
+            .iter()
+            .map(|o| {
+                o.solid.is_mesh().then(|| {
+                    SampledDistance::new(o.solid.clone(), o.surface + o.influence, step, o.surface)
+                })
+            })
+            .collect();
         Ok(Self {
             rise,
             up: up.normalize(),
             axis,
             octaves,
             obstacles,
+            sampled,
             lattice: NoiseLattice::ebert(),
             step,
         })
@@ -569,7 +652,13 @@ impl Flow {
 
     /// True when `p` is inside an obstacle.
     pub fn in_obstacle(&self, p: Vec3) -> bool {
-        self.obstacles.iter().any(|o| o.solid.contains(p))
+        self.obstacles
+            .iter()
+            .zip(&self.sampled)
+            .any(|(o, s)| match s {
+                Some(s) => s.contains(p),
+                None => o.solid.contains(p),
+            })
     }
 
     /// The potential `ψ'` at world point `p`, time `t` (seconds), obstacles applied.
@@ -580,12 +669,17 @@ impl Flow {
             let n = COMPONENT_OFFSETS.map(|off| 2.0 * self.lattice.smooth_noise(q + off) - 1.0);
             psi += Vec3::from_array(n) * (o.strength * o.size);
         }
-        for o in &self.obstacles {
-            let d = o.solid.signed_distance_within(p, o.surface + o.influence);
-            if d >= o.surface + o.influence {
+        for (o, sampled) in self.obstacles.iter().zip(&self.sampled) {
+            let reach = o.surface + o.influence;
+            let distance = |q: Vec3| match sampled {
+                Some(s) => s.signed_distance(q),
+                None => o.solid.signed_distance_within(q, 2.0 * reach),
+            };
+            let d = distance(p);
+            if d >= reach {
                 continue;
             }
-            let n = normal(&o.solid, p, o.surface + o.influence);
+            let n = normal(&distance, p, reach);
             let a = ramp(distance_in_band(d, o.surface) / o.influence);
             psi = a * psi + (1.0 - a) * n * n.dot(psi);
         }
@@ -698,14 +792,11 @@ fn ramp(r: f32) -> f32 {
     r * (15.0 / 8.0 - r2 * (10.0 / 8.0 - r2 * (3.0 / 8.0)))
 }
 
-/// The unit normal of `solid` at `p`: its signed distance's gradient by central
-/// differences (any solid, meshes too), or any unit vector where that vanishes.
-fn normal(solid: &Solid, p: Vec3, reach: f32) -> Vec3 {
+/// The unit normal of a solid at `p`: the gradient of its signed distance `distance` by
+/// central differences (any solid, meshes too), or any unit vector where that vanishes.
+fn normal(distance: &dyn Fn(Vec3) -> f32, p: Vec3, reach: f32) -> Vec3 {
     let e = 1e-3 * reach;
-    let d = |axis: Vec3| {
-        solid.signed_distance_within(p + axis * e, 2.0 * reach)
-            - solid.signed_distance_within(p - axis * e, 2.0 * reach)
-    };
+    let d = |axis: Vec3| distance(p + axis * e) - distance(p - axis * e);
     Vec3::new(d(Vec3::X), d(Vec3::Y), d(Vec3::Z))
         .try_normalize()
         .unwrap_or(Vec3::Y)

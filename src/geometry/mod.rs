@@ -14,6 +14,7 @@
 //! | Wavefront OBJ reading | `obj.rs` |
 //! | generalised winding numbers | `winding_number.rs` |
 //! | signed distances of solids | `solid.rs` |
+//! | a solid's signed distance on a lattice | `sampled.rs` |
 //! | a vessel's opening | `opening.rs` |
 //! | a smooth path with frames | `curve.rs` |
 
@@ -23,6 +24,7 @@ mod mesh_cache;
 mod obj;
 mod opening;
 mod placement;
+mod sampled;
 mod solid;
 mod surface;
 pub(crate) mod teacup;
@@ -36,6 +38,7 @@ pub use mesh_cache::{CACHED_TRIANGLES, key_of as mesh_key, shared as shared_mesh
 pub use obj::{parse_obj, read_obj, read_obj_shared};
 pub use opening::{Opening, SLICE_DEPTH, opening};
 pub use placement::{Placement, rotation_from_degrees};
+pub use sampled::{MAX_SAMPLED_NODES, SampledDistance};
 pub use solid::{Solid, SolidShape};
 pub use surface::{
     Hit, Material, NoOccluders, Occluder, SURFACE_EPSILON, Shape, Surface, Surfaces,

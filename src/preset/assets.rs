@@ -1,4 +1,5 @@
-//! The meshes a preset refers to — `[shape]`'s, `[vessel]`'s and mesh surfaces' `mesh` —
+//! The meshes a preset refers to — `[shape]`'s, `[vessel]`'s, mesh obstacles' and mesh
+//! surfaces' `mesh` —
 //! resolved and loaded once, when the preset is.
 //!
 //! A reference is a path: an absolute one as it is; a relative one relative to the folder
@@ -53,6 +54,20 @@ pub struct InlineMeshes {
     pub shape: Option<Arc<TriangleMesh>>,
     /// The `[vessel]`'s mesh.
     pub vessel: Option<Arc<TriangleMesh>>,
+    /// The meshes of the `[flow]`'s mesh obstacles, in their order (the first to the first
+    /// `type = "mesh"` obstacle, …), then any more as obstacles of their own
+    /// ([`InlineObstacle`]).
+    pub obstacles: Vec<InlineObstacle>,
+}
+
+/// A mesh obstacle given as arrays: its mesh (in the preset's world frame), and its
+/// influence and band when it is not one of the preset's own.
+#[derive(Clone, Debug)]
+pub struct InlineObstacle {
+    /// The mesh.
+    pub mesh: Arc<TriangleMesh>,
+    /// `d₀` and the tangent band (world units) of an obstacle the preset does not have.
+    pub reach: Option<(f32, f32)>,
 }
 
 /// A failed load: the dotted key and why.
@@ -188,7 +203,74 @@ impl Preset {
                 }
             }
         }
+        self.load_obstacles(base, model, &inline.obstacles)?;
         load_surfaces(&mut self.surfaces, base)
+    }
+
+    /// Loads the mesh obstacles' meshes: the arrays given take the preset's own mesh
+    /// obstacles' places in order; arrays with a reach of their own are added as obstacles
+    /// (the `[flow]` must be there to carry the gas around them).
+    fn load_obstacles(
+        &mut self,
+        base: &Base,
+        required: bool,
+        inline: &[InlineObstacle],
+    ) -> Result<(), Failure> {
+        let (own, added): (Vec<_>, Vec<_>) = inline.iter().partition(|o| o.reach.is_none());
+        let Some(flow) = &mut self.flow else {
+            return match inline.first() {
+                Some(_) => Err((
+                    "flow".into(),
+                    "obstacles are given but there is no [flow] to carry the gas around them"
+                        .into(),
+                )),
+                None => Ok(()),
+            };
+        };
+        for o in &added {
+            let (influence, surface) = o.reach.unwrap_or_default();
+            flow.obstacles.push(crate::flow::ObstacleSpec::mesh(
+                o.mesh.clone(),
+                influence,
+                surface,
+            ));
+        }
+        if !added.is_empty() {
+            // The preset was checked before these were added: their reach is checked here.
+            flow.validate()
+                .map_err(|e| (format!("flow.{}", e.key), e.message))?;
+        }
+        let mut given = own.iter();
+        let mut meshes = 0;
+        for (i, o) in flow.obstacles.iter_mut().enumerate() {
+            if o.kind != crate::flow::ObstacleKind::Mesh {
+                continue;
+            }
+            meshes += 1;
+            let arrays = if o.loaded.is_none() {
+                given.next().map(|g| &g.mesh)
+            } else {
+                None
+            };
+            load_into(
+                &format!("flow.obstacle[{i}].mesh"),
+                &mut o.mesh,
+                &mut o.loaded,
+                arrays,
+                base,
+                required,
+            )?;
+        }
+        if given.next().is_some() {
+            return Err((
+                "flow.obstacle".into(),
+                format!(
+                    "{} obstacle meshes are given as arrays but the [flow] has {meshes} mesh obstacles to take them",
+                    own.len()
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// What is doubtful about the meshes that shape the gas (`[shape]`'s and `[vessel]`'s,
@@ -198,6 +280,15 @@ impl Preset {
         let mut out = Vec::new();
         if let Some(m) = self.shape.as_ref().and_then(|s| s.loaded.as_ref()) {
             out.extend(m.doubts().into_iter().map(|d| format!("shape.mesh: {d}")));
+        }
+        for (i, o) in self.flow.iter().flat_map(|f| &f.obstacles).enumerate() {
+            if let Some(m) = &o.loaded {
+                out.extend(
+                    m.doubts()
+                        .into_iter()
+                        .map(|d| format!("flow.obstacle[{i}].mesh: {d}")),
+                );
+            }
         }
         if let Some(m) = self.vessel.as_ref().and_then(|v| v.loaded.as_ref())
             && m.was_inside_out()
@@ -223,6 +314,9 @@ impl Preset {
         }
         if let Some(v) = &self.vessel {
             add("vessel", &v.loaded);
+        }
+        for (i, o) in self.flow.iter().flat_map(|f| &f.obstacles).enumerate() {
+            add(&format!("flow.obstacle[{i}]"), &o.loaded);
         }
         for (i, s) in self.surfaces.iter().enumerate() {
             add(&format!("surface[{i}]"), &s.loaded);

@@ -875,8 +875,10 @@ mod tests {
             "flow.obstacle",
             &crate::flow::ObstacleSpec {
                 kind: crate::flow::ObstacleKind::Torus,
+                mesh: Some("a.obj".into()),
                 center: [0.0; 3],
                 rotation_deg: [0.0; 3],
+                scale: 1.0,
                 radius: Some(1.0),
                 half_extents: v3,
                 height: Some(1.0),
@@ -884,6 +886,7 @@ mod tests {
                 minor_radius: Some(0.5),
                 influence: 1.0,
                 surface: 0.0,
+                loaded: None,
             },
             crate::flow::FlowParams::OBSTACLE_KEYS,
         );

@@ -60,7 +60,7 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-pub use assets::{Base, EMBEDDED_MESHES, InlineMeshes, Need};
+pub use assets::{Base, EMBEDDED_MESHES, InlineMeshes, InlineObstacle, Need};
 pub use document::Override;
 pub use keys::schema;
 pub use shape::{DEFAULT_SPREAD, ShapeKind, ShapeMode, ShapeSpec, VesselKind, VesselSpec};

@@ -97,6 +97,12 @@ impl Preset {
                 let kind = format!("{:?}", o.kind).to_lowercase();
                 let (required, set) = o.kind_keys();
                 kind_keys(&format!("a {kind} obstacle"), required, &[], &set, &key)?;
+                if o.mesh.is_some() && o.kind != crate::flow::ObstacleKind::Mesh {
+                    return fail(
+                        key("mesh"),
+                        format!("`mesh` is not used by a {kind} obstacle"),
+                    );
+                }
             }
         }
         Ok(())
