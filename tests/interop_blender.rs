@@ -1079,6 +1079,92 @@ fn glow_in_the_extension_on(py: &std::path::Path, version: &str) {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// The active density voxels of the file `path` whose centres lie inside the box `bx`
+/// (`[[min], [max]]` in the file's world frame) by more than a quarter voxel (a centre on a
+/// face is on the surface, neither in nor out), and all of its active voxels.
+fn voxels_in_box(path: &serde_json::Value, bx: &serde_json::Value) -> (usize, usize) {
+    let path = path.as_str().expect("a file");
+    let file = vdb::read_file(std::path::Path::new(path)).expect("a .vdb file");
+    let g = file.grid("density").expect("a density grid");
+    let corner = |end: usize| DVec3::from_array([0, 1, 2].map(|k| bx[end][k].as_f64().unwrap()));
+    let margin = DVec3::splat(0.25 * g.grid.transform.voxel_size().x);
+    let (lo, hi) = (corner(0) + margin, corner(1) - margin);
+    let (mut inside, mut all) = (0, 0);
+    g.grid.tree.visit_leaves(&mut |l: &Leaf| {
+        l.for_each_active(|ijk, _| {
+            all += 1;
+            let p = g.grid.transform.index_to_world(ijk.as_dvec3());
+            if p.cmpge(lo).all() && p.cmple(hi).all() {
+                inside += 1;
+            }
+        })
+    });
+    (inside, all)
+}
+
+/// Objects marked as obstacles (`tools/blender/try_obstacles.py`, Blender `version`): a
+/// cube in smoke-around-sphere's plume holds gas until it is marked; marked, its box holds
+/// none, in the preview and after it moves (the preview follows it, and the gas comes back
+/// where it was); keyed at two places, each baked frame keeps the gas out of where the
+/// cube was at that frame.
+fn obstacles_on(py: &std::path::Path, version: &str) {
+    let dir = temp_dir(&format!("obstacles-{version}"));
+    let zip = extension_zip(&dir);
+    let work = dir.join("work");
+    let (v, line) = in_fresh_blender(
+        py,
+        &dir,
+        "try_obstacles.py",
+        &[zip.as_os_str(), work.as_os_str()],
+    );
+    assert!(v["flow_on"].as_bool().unwrap(), "{line}");
+    assert!(
+        v["status"].as_str().unwrap().starts_with("preview"),
+        "{line}"
+    );
+    assert_eq!(v["bake_final"][0], "FINISHED", "{line}");
+    let count =
+        |state: &serde_json::Value, bx: &serde_json::Value| voxels_in_box(&state["file"], bx);
+    let (before, _) = count(&v["before"], &v["before"]["box"]);
+    assert!(
+        before > 50,
+        "{version}: the cube held {before} voxels of gas unmarked: {line}"
+    );
+    let (marked, all) = count(&v["marked"], &v["marked"]["box"]);
+    assert!(
+        marked == 0 && all > 1000,
+        "{version}: marked, {marked} of {all} voxels in the cube"
+    );
+    let (moved, _) = count(&v["moved"], &v["moved"]["box"]);
+    let (back, _) = count(&v["moved"], &v["marked"]["box"]);
+    assert!(
+        moved == 0 && back > 50,
+        "{version}: moved, {moved} voxels in the cube and {back} where it was"
+    );
+    let baked = &v["baked"];
+    for f in 0..2 {
+        let (inside, all) = count(&baked[f], &baked[f]["box"]);
+        assert!(
+            inside == 0 && all > 1000,
+            "{version}: baked frame {f}: {inside} of {all} in the cube"
+        );
+    }
+    let (was, _) = count(&baked[1], &baked[0]["box"]);
+    assert!(
+        was > 50,
+        "{version}: frame 13 has {was} voxels where the cube was at frame 12"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+fn the_flow_goes_around_marked_obstacles() {
+    obstacles_on(&bpy(), "5.0");
+}
+
+fn the_flow_goes_around_marked_obstacles_on_4_2() {
+    obstacles_on(&Tool::Bpy42.path(), "4.2");
+}
+
 fn the_extension_glows_and_colours_live() {
     glow_in_the_extension_on(&bpy(), "5.0");
 }
@@ -1660,6 +1746,16 @@ fn main() -> std::process::ExitCode {
             "the_extension_glows_and_colours_live",
             &[Tool::Bpy, Tool::Wheel],
             the_extension_glows_and_colours_live,
+        ),
+        (
+            "the_flow_goes_around_marked_obstacles",
+            &[Tool::Bpy, Tool::Wheel],
+            the_flow_goes_around_marked_obstacles,
+        ),
+        (
+            "the_flow_goes_around_marked_obstacles_on_4_2",
+            &[Tool::Bpy42, Tool::Wheel],
+            the_flow_goes_around_marked_obstacles_on_4_2,
         ),
         (
             "the_extension_glows_and_colours_live_on_4_2",

@@ -631,8 +631,8 @@ pub fn schema() -> Vec<KeyInfo> {
         Some(&octave),
     ));
     let obstacle = defaults_of::<ObstacleSpec>(
-        "type = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\ninfluence = 1.0",
-        &["type", "center", "radius", "influence"],
+        "type = \"sphere\"\nradius = 1.0\ninfluence = 1.0",
+        &["type", "radius", "influence"],
     );
     out.extend(describe(
         "flow.obstacle[]",

@@ -18,6 +18,8 @@ POINTS = {
     "vessel.position",
     "emission.center",
     "model.flame.center",
+    "flow.up",
+    "flow.axis",
 }
 # Keys holding a size (or a scale) per axis.
 SIZES = {"object.noise_scale", "shape.half_extents"}

@@ -660,9 +660,62 @@ class GASVDB_OT_import_bake(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class GASVDB_OT_add_obstacle(bpy.types.Operator):
+    """Mark a mesh object as an obstacle the gas's flow goes around (the selected mesh, if
+    one other than the gas is selected): the flow is switched on"""
+
+    bl_idname = "gasvdb.add_obstacle"
+    bl_label = "Add Obstacle"
+    bl_options = {"REGISTER", "UNDO"}
+
+    object: StringProperty(name="Object", description="The gas object (default: the active one)", default="")
+    obstacle: StringProperty(name="Obstacle", description="The mesh object to mark (default: a selected one)", default="")
+
+    def execute(self, context):
+        obj = target(context, self.object)
+        if obj is None:
+            self.report({"ERROR"}, "gasvdb: no gas object to add an obstacle to")
+            return {"CANCELLED"}
+        g = obj.gasvdb
+        if self.obstacle:
+            pick = bpy.data.objects.get(self.obstacle)
+        else:
+            pick = next((o for o in context.selected_objects if o != obj and o.type == "MESH"), None)
+        if pick is not None and (pick.type != "MESH" or pick == obj):
+            self.report({"ERROR"}, f"gasvdb: {pick.name} is not a mesh object other than the gas")
+            return {"CANCELLED"}
+        if pick is not None and any(o.object == pick for o in g.obstacles):
+            self.report({"WARNING"}, f"gasvdb: {pick.name} is an obstacle already")
+            return {"CANCELLED"}
+        item = g.obstacles.add()
+        item.object = pick
+        g.use_flow = True  # nothing carries the gas around an obstacle without a flow
+        preview.request(obj)
+        return {"FINISHED"}
+
+
+class GASVDB_OT_remove_obstacle(bpy.types.Operator):
+    """Unmark an obstacle: the flow no longer goes around it"""
+
+    bl_idname = "gasvdb.remove_obstacle"
+    bl_label = "Remove Obstacle"
+    bl_options = {"REGISTER", "UNDO"}
+
+    object: StringProperty(name="Object", description="The gas object (default: the active one)", default="")
+    index: IntProperty(name="Index", description="Which obstacle of the gas's list", default=0, min=0)
+
+    def execute(self, context):
+        obj = target(context, self.object)
+        if obj is None or self.index >= len(obj.gasvdb.obstacles):
+            return {"CANCELLED"}
+        obj.gasvdb.obstacles.remove(self.index)
+        preview.request(obj)
+        return {"FINISHED"}
+
+
 CLASSES = (
     GASVDB_OT_add_gas, GASVDB_OT_refresh, GASVDB_OT_bake_final, GASVDB_OT_free_bake, GASVDB_OT_import_stage,
-    GASVDB_OT_bake_import, GASVDB_OT_import_bake,
+    GASVDB_OT_bake_import, GASVDB_OT_import_bake, GASVDB_OT_add_obstacle, GASVDB_OT_remove_obstacle,
 )
 
 

@@ -1,5 +1,6 @@
 """The sidebar's "gasvdb" tab: the active gas object's properties, grouped as its preset is
-(model, object and noise space, animation, envelope, vessel or path, render, grid), its
+(model, object and noise space, animation, envelope, vessel or path, flow and its
+obstacles, render, grid), its
 preview and its final bake;
 and Add › Volume › Procedural Gas."""
 import bpy
@@ -64,6 +65,19 @@ class GASVDB_PT_gas(bpy.types.Panel):
                 draw_section(box, obj, "vessel", "Vessel")
         if g.model == "smoke_column":
             layout.prop(g, "path_object")
+        box = layout.box()
+        box.prop(g, "use_flow")
+        if g.use_flow:
+            draw_section(box, obj, "flow", "Flow (rise and phases)")
+            box.label(text="Obstacles the flow goes around")
+            for i, o in enumerate(g.obstacles):
+                row = box.row(align=True)
+                row.prop(o, "object", text="")
+                row.prop(o, "influence")
+                row.prop(o, "surface")
+                op = row.operator("gasvdb.remove_obstacle", text="", icon="X")
+                op.index = i
+            box.operator("gasvdb.add_obstacle", icon="ADD")
         for section, label in (("emission", "Flame and temperature"), ("color", "Colour solid space")):
             box = layout.box()
             box.prop(g, "use_" + section)

@@ -351,7 +351,7 @@ def _on_depsgraph(scene, depsgraph):
         if g is not None and g.is_gas:
             ensure_own(obj)
             # A linked object deleted: it stops shaping the gas (the preview is baked again).
-            ptrs = (g.shape_object, g.vessel_object, g.path_object)
+            ptrs = (g.shape_object, g.vessel_object, g.path_object) + tuple(o.object for o in g.obstacles)
             gone = ",".join(o.name for o in ptrs if o is not None and not o.users_scene)
             if gone != g.unlinked:
                 g.unlinked = gone

@@ -16,6 +16,11 @@ The envelope (`obj.gasvdb.shape`, on with `use_shape`) and the steam's or flame'
 (`obj.gasvdb.vessel`, `use_vessel`) are sections too; their mesh may be another object
 (`shape_object`, `vessel_object`), and the smoke's path a curve object (`path_object`), whose
 geometry `sources.py` hands to the bake.
+
+The flow (`obj.gasvdb.flow`, on with `use_flow`: `[flow]`'s rise and its phases; the
+preset's own octaves and obstacles are kept) carries the gas around the obstacles marked in
+`obj.gasvdb.obstacles`: mesh objects, each with its influence and tangent band, whose
+evaluated meshes `sources.py` hands to the bake as `[[flow.obstacle]]`s of their own.
 """
 import bpy
 import gasvdb
@@ -33,9 +38,9 @@ from bpy.props import (
 )
 
 # The sections of a preset the gas object holds, beside its model's.
-SECTIONS = ("object", "animation", "grid", "render", "shape", "vessel", "emission", "color")
+SECTIONS = ("object", "animation", "grid", "render", "shape", "vessel", "emission", "color", "flow")
 # Sections a preset may not have: each has a switch `use_<section>` on the gas object.
-OPTIONAL_SECTIONS = ("shape", "vessel", "emission", "color")
+OPTIONAL_SECTIONS = ("shape", "vessel", "emission", "color", "flow")
 # The keys of a section an object's mesh replaces (its placement and sizes are the object's).
 # They are taken out of the preset (`None`): the object's mesh is already in the gas's frame.
 PLACED = {
@@ -173,6 +178,26 @@ def group_attribute(section):
     return section.split(".", 1)[1] if section.startswith("model.") else section
 
 
+class GASVDB_PG_obstacle(bpy.types.PropertyGroup):
+    """An object the gas's flow goes around (`[[flow.obstacle]]`, type mesh)."""
+
+    object: PointerProperty(
+        name="Obstacle",
+        description="A mesh object the flow goes around: its evaluated mesh, as the scene shows it at each frame",
+        type=bpy.types.Object, poll=lambda self, o: o.type == "MESH", update=changed, options=set(),
+    )
+    influence: FloatProperty(
+        name="Influence",
+        description="How far from the obstacle's surface the flow bends around it (d0, in the gas's own units)",
+        default=0.2, min=1e-4, soft_max=2.0, update=changed, options=set(),
+    )
+    surface: FloatProperty(
+        name="Band",
+        description="A band outside the obstacle's surface where the flow is exactly tangent (at least 3 voxels, in the gas's own units)",
+        default=0.05, min=0.0, soft_max=1.0, update=changed, options=set(),
+    )
+
+
 def root_class(children):
     """`obj.gasvdb`: what the gas is and one group per section."""
     annotations = {
@@ -230,6 +255,12 @@ def root_class(children):
             description="The gas glows ([emission]): a flame whose temperature emits as a blackbody (the temperature and flame grids)",
             default=False, update=changed, options=set(),
         ),
+        "use_flow": BoolProperty(
+            name="Flow",
+            description="A curl-noise flow ([flow]) carries the gas: it rises and goes around the obstacles",
+            default=False, update=changed, options=set(),
+        ),
+        "obstacles": bpy.props.CollectionProperty(type=GASVDB_PG_obstacle, options=set()),
         "use_color": BoolProperty(
             name="Colour",
             description="A colour solid space ([color]): the gas's scattering colour per voxel (the color grid)",
@@ -288,6 +319,8 @@ def root_class(children):
 
 
 def register():
+    bpy.utils.register_class(GASVDB_PG_obstacle)
+    _classes.append(GASVDB_PG_obstacle)
     children = {}
     for section in [f"model.{m}" for m in models()] + list(SECTIONS):
         cls = section_class(section)

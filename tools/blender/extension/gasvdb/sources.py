@@ -6,6 +6,8 @@ own frame — Blender's world, then the gas object's local space (its transform 
 sizes the gas), then the preset's Y-up world: (x, y, z) → (x, z, −y), the inverse of the
 Z-up bake's turn — and handed to `gasvdb.bake` as arrays (`shape_mesh`, `vessel_mesh`,
 `path`). A change of any of them (or of the gas object's transform) bakes the preview again.
+The objects marked as obstacles (`obj.gasvdb.obstacles`) are handed over the same way, as
+`obstacles=[{"mesh": …, "influence": …, "surface": …}]`, when the gas flows (`use_flow`).
 """
 import contextlib
 
@@ -114,10 +116,21 @@ def _in_scene(obj):
     return obj
 
 
-def linked(gas):
-    """The objects `gas` takes its shape, vessel and path from (those set and not deleted)."""
+def obstacles(gas):
+    """The obstacle entries of `gas` whose object is set and not deleted (those that count:
+    the gas flows)."""
     g = gas.gasvdb
-    return [o for o in map(_in_scene, (g.shape_object, g.vessel_object, g.path_object)) if o is not None]
+    if not g.use_flow:
+        return []
+    return [o for o in g.obstacles if _in_scene(o.object) is not None]
+
+
+def linked(gas):
+    """The objects `gas` takes its shape, vessel, path and obstacles from (those set and not
+    deleted)."""
+    g = gas.gasvdb
+    own = [o for o in map(_in_scene, (g.shape_object, g.vessel_object, g.path_object)) if o is not None]
+    return own + [o.object for o in obstacles(gas)]
 
 
 def arrays(gas, depsgraph=None):
@@ -133,6 +146,12 @@ def arrays(gas, depsgraph=None):
         out["vessel_mesh"] = mesh_arrays(gas, vessel, depsgraph)
     if g.model == "smoke_column" and path is not None:
         out["path"] = path_points(gas, path, depsgraph)
+    marked = [
+        {"mesh": mesh_arrays(gas, o.object, depsgraph), "influence": o.influence, "surface": o.surface}
+        for o in obstacles(gas)
+    ]
+    if marked:
+        out["obstacles"] = marked
     return out
 
 
