@@ -898,6 +898,27 @@ fn bake_state_on(py: &std::path::Path, version: &str) {
         "{line}"
     );
     let f = |x: &serde_json::Value| x.as_f64().unwrap();
+    // Units: every length a Blender length, every angle a Blender angle in radians whose
+    // preset value is the degrees given back.
+    let units = v["units"].as_object().expect("units");
+    let mut lengths = 0;
+    for (key, u) in units {
+        let expected = match u["schema"].as_str().unwrap() {
+            "world units" => "LENGTH",
+            "world units/s" => "VELOCITY",
+            "degrees" => "ROTATION",
+            _ => continue,
+        };
+        lengths += usize::from(expected == "LENGTH");
+        assert_eq!(u["unit"], expected, "{version}: {key} {u}");
+    }
+    assert!(lengths >= 25, "{version}: {lengths} lengths: {units:?}");
+    let a = &v["angle"];
+    assert!(
+        (f(&a["property"]) - f(&a["preset"]).to_radians()).abs() < 1e-5
+            && (f(&a["back"]) - f(&a["preset"])).abs() < 1e-3,
+        "{version}: {a}"
+    );
     // The one mapping of axes: Blender's (x, −z, y) of the preset's point, the box's height
     // along Z, and the preset's own values handed back to the bake.
     let a = &v["axes"];

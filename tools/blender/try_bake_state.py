@@ -58,6 +58,30 @@ def main(argv):
     tea.gasvdb.steam.center = (0.1, 0.2, 0.3)  # Blender's x, y, z: 0.3 up
     report["axes"]["set_back"] = properties.params(tea)["model.steam.center"]
     bpy.data.objects.remove(tea)
+    # 0b. Units: every property of a schema length is a Blender length, every angle a
+    # Blender angle (radians underneath, the preset's degrees given back).
+    bpy.ops.gasvdb.add_gas(preset="smoke-column")
+    smoke = bpy.context.active_object
+    smoke.gasvdb.live = False
+    units = {}
+    for k in gasvdb.schema():
+        section = k["section"]
+        if not (section.startswith("model.") or section in properties.SECTIONS):
+            continue
+        group = getattr(smoke.gasvdb, properties.group_attribute(section), None)
+        if group is None or k["name"] not in group.bl_rna.properties:
+            continue
+        prop = group.bl_rna.properties[k["name"]]
+        if prop.type == "FLOAT":
+            units[k["key"]] = {"schema": k["unit"], "unit": prop.unit, "subtype": prop.subtype}
+    report["units"] = units
+    swirl = gasvdb.load("smoke-column")["model"]["smoke_column"]["swirl_angle_deg"]
+    report["angle"] = {
+        "preset": swirl,
+        "property": smoke.gasvdb.smoke_column.swirl_angle_deg,
+        "back": properties.params(smoke)["model.smoke_column.swirl_angle_deg"],
+    }
+    bpy.data.objects.remove(smoke)
     # 1. Keyed properties are baked frame by frame.
     bpy.ops.gasvdb.add_gas(preset="smoke-column")
     obj = bpy.context.active_object

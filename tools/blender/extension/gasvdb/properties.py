@@ -8,6 +8,12 @@ ranges, units and docs (the tables gasvdb's own validation checks against):
     obj.gasvdb.render.extinction               render.extinction
     obj.gasvdb.grid.resolution                 grid.resolution (the final bake's)
 
+Lengths (the schema's "world units": the gas's own units, which the object's scale makes
+Blender's — a length of 0.5 on a gas scaled 2 is 1 m in the scene) are `unit='LENGTH'`,
+speeds `unit='VELOCITY'`, and angles (the `_deg` keys) Blender's angles (`subtype='ANGLE'`,
+or `'EULER'` for a rotation), which hold radians as every Blender angle does: the panel shows
+degrees, a script sets radians, and the preset gets degrees back (`to_preset_value`).
+
 A key the preset may leave out (`object.pixel_size`, `animation.velocity` …) has a switch
 `use_<key>` beside it: off, gasvdb derives the value (one voxel, the model's own motion).
 Changing any of them re-bakes the preview (`preview.request`).
@@ -22,6 +28,8 @@ preset's own octaves and obstacles are kept) carries the gas around the obstacle
 `obj.gasvdb.obstacles`: mesh objects, each with its influence and tangent band, whose
 evaluated meshes `sources.py` hands to the bake as `[[flow.obstacle]]`s of their own.
 """
+import math
+
 import bpy
 import gasvdb
 
@@ -117,6 +125,38 @@ def _bounds(k):
     return lo, hi
 
 
+# The schema's units that Blender has units for: (unit, a float's subtype, a vector's).
+UNITS = {
+    "world units": ("LENGTH", "DISTANCE", "XYZ"),
+    "world units/s": ("VELOCITY", "NONE", "XYZ"),
+    "degrees": ("ROTATION", "ANGLE", "EULER"),
+}
+
+
+def is_angle(k):
+    """Whether the key `k` is an angle (held in radians by its Blender property)."""
+    return k["unit"] == "degrees"
+
+
+def to_preset_value(k, v):
+    """The preset's value of key `k` from its property's (`python_value`'s) value: degrees
+    from Blender's radians."""
+    if not is_angle(k):
+        return v
+    if isinstance(v, list):
+        return [math.degrees(x) for x in v]
+    return math.degrees(v)
+
+
+def to_blender_value(k, v):
+    """The property's value of key `k` from the preset's: radians from degrees."""
+    if not is_angle(k):
+        return v
+    if isinstance(v, (list, tuple)):
+        return [math.radians(float(x)) for x in v]
+    return math.radians(float(v))
+
+
 def make_property(k, partner=None):
     """The bpy property of one schema key (`partner`: the other corner of a box), in
     Blender's axes where the key is a point, a size or a box (`axes.py`)."""
@@ -127,6 +167,14 @@ def make_property(k, partner=None):
     if axes.turned(k["key"]) and k["default"] is not None:
         k = dict(k, default=list(axes.to_blender(k["key"], k["default"], partner and partner["default"])))
     common = {"name": label, "description": doc, "update": changed}
+    unit = UNITS.get(k["unit"])
+    if unit is not None and k["type"] in ("float", "vec3", "vec2"):
+        common["unit"] = unit[0]
+    if is_angle(k):
+        # Blender's angles are radians: the default and the bounds too.
+        k = dict(k, default=to_blender_value(k, k["default"]) if k["default"] is not None else None)
+        k["min"] = math.radians(k["min"]) if k["min"] is not None else None
+        k["max"] = math.radians(k["max"]) if k["max"] is not None else None
     lo, hi = _bounds(k)
     limits = {}
     if lo is not None:
@@ -136,6 +184,8 @@ def make_property(k, partner=None):
     default = k["default"]
     t = k["type"]
     if t == "float":
+        if unit is not None:
+            common["subtype"] = unit[1]
         return FloatProperty(default=float(default if default is not None else max(lo or 0.0, 0.0)), precision=4, **limits, **common)
     if t == "int":
         ilimits = {key: int(round(v)) for key, v in limits.items()}
@@ -148,7 +198,7 @@ def make_property(k, partner=None):
     if t in ("vec3", "color", "vec2"):
         size = 2 if t == "vec2" else 3
         value = tuple(float(x) for x in default) if default is not None else (0.0,) * size
-        subtype = "COLOR" if t == "color" else "XYZ"
+        subtype = "COLOR" if t == "color" else (unit[2] if unit is not None else "XYZ")
         return FloatVectorProperty(size=size, default=value, subtype=subtype, **limits, **common)
     if t == "frames":
         value = tuple(int(x) for x in default) if default is not None else (1, 48)
@@ -411,7 +461,7 @@ def params(obj, final=False):
                 continue
             if k["optional"] and not getattr(group, "use_" + k["name"]):
                 continue
-            value = python_value(getattr(group, k["name"]), k["type"])
+            value = to_preset_value(k, python_value(getattr(group, k["name"]), k["type"]))
             if axes.turned(k["key"]):
                 partner = axes.PARTNER.get(k["key"])
                 other = getattr(group, partner.rsplit(".", 1)[1]) if partner else None
@@ -439,6 +489,7 @@ def load_preset(obj, preset):
             if axes.turned(k["key"]):
                 partner = axes.PARTNER.get(k["key"])
                 v = axes.to_blender(k["key"], v, table.get(partner.rsplit(".", 1)[1]) if partner else None)
+            v = to_blender_value(k, v)
             setattr(group, k["name"], tuple(v) if isinstance(v, (list, tuple)) else v)
             if k["optional"]:
                 setattr(group, "use_" + k["name"], True)
