@@ -22,6 +22,9 @@ pub struct Occupancy {
     lo: IVec3,
     dims: UVec3,
     occupied: Vec<bool>,
+    /// Per cell, the largest density a sample in it can read (its own and its neighbours'
+    /// values: the trilinear filter's reach); infinite where it is not known.
+    bound: Vec<f32>,
 }
 
 impl Occupancy {
@@ -32,16 +35,17 @@ impl Occupancy {
             lo: IVec3::ZERO,
             dims: UVec3::ZERO,
             occupied: Vec::new(),
+            bound: Vec::new(),
         }
     }
 
-    /// Cells of `size` voxels covering index boxes `boxes` (inclusive voxel ranges), grown
-    /// by one cell for the trilinear filter's reach.
+    /// Cells of `size` voxels covering index boxes `boxes` (inclusive voxel ranges, each
+    /// with the largest value in it), grown by one cell for the trilinear filter's reach.
     fn from_boxes(
         transform: Transform,
         lo: IVec3,
         hi: IVec3,
-        mut each: impl FnMut(&mut dyn FnMut(IVec3, IVec3)),
+        mut each: impl FnMut(&mut dyn FnMut(IVec3, IVec3, f32)),
     ) -> Self {
         let mut cell = 1i32 << LEAF_LOG2_DIM;
         let cells = |cell: i32| ((hi - lo).as_i64vec3() / cell as i64 + 3).max(glam::I64Vec3::ONE);
@@ -57,19 +61,23 @@ impl Occupancy {
             lo: c_lo,
             dims,
             occupied: vec![false; (dims.x * dims.y * dims.z) as usize],
+            bound: vec![0.0; (dims.x * dims.y * dims.z) as usize],
         };
         let mut marks = Vec::new();
-        each(&mut |a: IVec3, b: IVec3| {
+        each(&mut |a: IVec3, b: IVec3, max: f32| {
             let ca = a.div_euclid(IVec3::splat(cell));
             let cb = b.div_euclid(IVec3::splat(cell));
-            marks.push((ca, cb));
+            marks.push((ca, cb, max));
         });
-        for (ca, cb) in marks {
+        for (ca, cb, max) in marks {
+            // NaN counts as unknown: as large as can be.
+            let max = if max.is_nan() { f32::INFINITY } else { max };
             for x in ca.x - 1..=cb.x + 1 {
                 for y in ca.y - 1..=cb.y + 1 {
                     for z in ca.z - 1..=cb.z + 1 {
                         if let Some(i) = occ.cell_index(IVec3::new(x, y, z)) {
                             occ.occupied[i] = true;
+                            occ.bound[i] = occ.bound[i].max(max);
                         }
                     }
                 }
@@ -78,7 +86,8 @@ impl Occupancy {
         occ
     }
 
-    /// Cells holding the grid's leaves and active tiles.
+    /// Cells holding the grid's leaves and active tiles, each with the largest value a
+    /// sample in it can read ([`Occupancy::bound_at`]).
     pub fn from_grid(grid: &Grid) -> Self {
         let Some((lo, hi)) = grid.tree.active_bbox() else {
             return Self::empty(grid.transform);
@@ -86,10 +95,14 @@ impl Occupancy {
         Self::from_boxes(grid.transform, lo, hi, |mark| {
             grid.tree.visit_leaves(&mut |l| {
                 use crate::grid::Node;
-                mark(l.origin(), l.origin() + IVec3::splat(7));
+                let max = l.values.iter().fold(f32::NEG_INFINITY, |m, &v| {
+                    if v.is_nan() { f32::INFINITY } else { m.max(v) }
+                });
+                mark(l.origin(), l.origin() + IVec3::splat(7), max);
             });
-            grid.tree
-                .visit_active_tiles(&mut |o, log2, _| mark(o, o + IVec3::splat((1 << log2) - 1)));
+            grid.tree.visit_active_tiles(&mut |o, log2, v| {
+                mark(o, o + IVec3::splat((1 << log2) - 1), v)
+            });
         })
     }
 
@@ -131,7 +144,7 @@ impl Occupancy {
         let hi = boxes.iter().map(|b| b.1).fold(lo, IVec3::max);
         Self::from_boxes(base, lo, hi, |mark| {
             for &(a, b) in &boxes {
-                mark(a, b);
+                mark(a, b, f32::INFINITY);
             }
         })
     }
@@ -160,7 +173,7 @@ impl Occupancy {
                             (a + cell).as_vec3() * voxel_size,
                         );
                         if gas.may_be_nonzero(&region) {
-                            mark(a, a + IVec3::splat(cell - 1));
+                            mark(a, a + IVec3::splat(cell - 1), f32::INFINITY);
                         }
                     }
                 }
@@ -251,6 +264,17 @@ impl Occupancy {
         }
     }
 
+    /// The largest density a sample at world point `p` can read (0 outside every occupied
+    /// cell, infinite where not known).
+    pub fn bound_at(&self, p: Vec3) -> f32 {
+        let i = self.transform.world_to_index(p.as_dvec3()) / f64::from(self.cell);
+        if !i.is_finite() || i.abs().max_element() > f64::from(i32::MAX / 2) {
+            return 0.0;
+        }
+        self.cell_index(i.floor().as_ivec3())
+            .map_or(0.0, |c| if self.occupied[c] { self.bound[c] } else { 0.0 })
+    }
+
     /// Fraction of cells occupied (for reports).
     pub fn fill(&self) -> f32 {
         if self.occupied.is_empty() {
@@ -262,6 +286,21 @@ impl Occupancy {
     /// Calls `f(t0, t1)` for each run of occupied cells the ray `o + t·d` (world space,
     /// `0 ≤ t ≤ t_max`) crosses, nearest first; stops when `f` returns false.
     pub fn intervals(&self, o: Vec3, d: Vec3, t_max: f32, mut f: impl FnMut(f32, f32) -> bool) {
+        self.intervals_by(o, d, t_max, |_| 0, |t0, t1, _| f(t0, t1));
+    }
+
+    /// [`intervals`](Self::intervals) split where the class `class(bound)` of the cells'
+    /// density bounds changes: `f(t0, t1, class)` for each run of occupied cells of one
+    /// class (the marcher's step halvings, [`crate::render`]). A class that is the same for
+    /// every cell gives the runs `intervals` gives.
+    pub fn intervals_by(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        t_max: f32,
+        class: impl Fn(f32) -> u32,
+        mut f: impl FnMut(f32, f32, u32) -> bool,
+    ) {
         if self.occupied.is_empty() {
             return;
         }
@@ -319,16 +358,26 @@ impl Occupancy {
                 1.0 / di.z.abs()
             },
         );
-        let mut run_start: Option<f64> = None;
+        let mut run: Option<(f64, u32)> = None;
         while let Some(i) = self.cell_index(c) {
             let axis = t_next.min_position();
             let t_exit = t_next[axis].min(t1);
-            if self.occupied[i] {
-                run_start.get_or_insert(t);
-            } else if let Some(s) = run_start.take()
-                && !f(s as f32, t as f32)
-            {
-                return;
+            let here = self.occupied[i].then(|| class(self.bound[i]));
+            match (run, here) {
+                (Some((s, k)), Some(h)) if h != k => {
+                    if !f(s as f32, t as f32, k) {
+                        return;
+                    }
+                    run = Some((t, h));
+                }
+                (None, Some(h)) => run = Some((t, h)),
+                (Some((s, k)), None) => {
+                    run = None;
+                    if !f(s as f32, t as f32, k) {
+                        return;
+                    }
+                }
+                _ => {}
             }
             t = t_exit;
             if t >= t1 {
@@ -337,8 +386,8 @@ impl Occupancy {
             c[axis] += step[axis];
             t_next[axis] += t_delta[axis];
         }
-        if let Some(s) = run_start {
-            f(s as f32, t.min(t1) as f32);
+        if let Some((s, k)) = run {
+            f(s as f32, t.min(t1) as f32, k);
         }
     }
 }
@@ -406,6 +455,43 @@ mod tests {
                 .points(10, pick)
                 .is_empty()
         );
+    }
+
+    #[test]
+    fn runs_split_where_the_bound_changes_class_and_cover_the_same_cells() {
+        // Two leaves in a row along x, a thin one and a dense one 3 leaves apart.
+        let mut grid = Grid::new(Transform::uniform(1.0));
+        grid.tree.set(IVec3::new(0, 3, 3), 0.5);
+        grid.tree.set(IVec3::new(24, 3, 3), 9.0);
+        let occ = Occupancy::from_grid(&grid);
+        assert_eq!(occ.bound_at(Vec3::new(3.0, 3.0, 3.0)), 0.5);
+        assert_eq!(occ.bound_at(Vec3::new(27.0, 3.0, 3.0)), 9.0);
+        // The dense leaf's reach: the cell before it reads it too.
+        assert_eq!(occ.bound_at(Vec3::new(19.0, 3.0, 3.0)), 9.0);
+        assert_eq!(occ.bound_at(Vec3::new(300.0, 3.0, 3.0)), 0.0);
+        let (o, d) = (Vec3::new(-50.0, 3.5, 3.5), Vec3::X);
+        let mut plain = Vec::new();
+        occ.intervals(o, d, 1000.0, |a, b| {
+            plain.push((a, b));
+            true
+        });
+        let mut classed = Vec::new();
+        occ.intervals_by(
+            o,
+            d,
+            1000.0,
+            |b| u32::from(b > 1.0),
+            |a, b, k| {
+                classed.push((a, b, k));
+                true
+            },
+        );
+        // One run plainly (the cells touch), split in two by class; the same cells.
+        assert_eq!(plain.len(), 1, "{plain:?}");
+        assert_eq!(classed.len(), 2, "{classed:?}");
+        assert_eq!((classed[0].0, classed[1].1), plain[0]);
+        assert_eq!(classed[0].1, classed[1].0);
+        assert_eq!((classed[0].2, classed[1].2), (0, 1));
     }
 
     #[test]

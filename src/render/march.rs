@@ -13,6 +13,27 @@ use crate::light::Light;
 use crate::occupancy::Occupancy;
 use crate::shadow::{ShadowTable, march_optical_path};
 
+/// The optical depth (extinction × density bound × step) above which the view march halves
+/// its step. One density sample a step stands for the step's mean density, and the step's
+/// scattering `1 − e^{−σt Δt}` is concave in it: where the density varies within a deep
+/// step (a thin dense sheet), the mean of the sampled absorptions is below the absorption
+/// of the mean, and the gas renders dark (−1.3 % on a sheet at a one-voxel step). Halving
+/// the step until none is deeper than this (by the density's bound in the cells it
+/// crosses, [`Occupancy::bound_at`]) bounds that error; thinner gas keeps its steps.
+pub const MAX_STEP_DEPTH: f32 = 0.25;
+
+/// Most halvings of the view march's step (a 64th of it).
+pub const MAX_HALVINGS: u32 = 6;
+
+/// The halvings that bring a step of optical depth `depth` to [`MAX_STEP_DEPTH`] or less
+/// (at most [`MAX_HALVINGS`]); none for an unknown (infinite) or a shallow one.
+pub fn halvings(depth: f32) -> u32 {
+    if !depth.is_finite() || depth <= MAX_STEP_DEPTH {
+        return 0;
+    }
+    ((depth / MAX_STEP_DEPTH).log2().ceil() as u32).min(MAX_HALVINGS)
+}
+
 /// What one ray sees: radiance and the transmittance left.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RaySample {
@@ -79,100 +100,87 @@ impl Marcher<'_> {
         // The ray in the sampler's own coordinates too, so that a sample costs no transform.
         let lo = s.local(o);
         let ld = s.local(o + d) - lo;
-        self.occupancy.intervals(o, d, t_max, |t0, t1| {
-            let mut t = t0;
-            while t < t1 {
-                let dt = step.min(t1 - t);
-                let tt = t + rng.next_f32() * dt;
-                t += dt;
-                let rho = s.density_local(lo + ld * tt);
-                let (emitted, color) = match glow {
-                    Some(g) if rho > 0.0 || g.emits() => {
-                        let p = o + d * tt;
-                        let e = g.emission(p);
-                        let c = if rho > 0.0 { g.color(p) } else { Vec3::ONE };
-                        (e, c)
+        // Steps halved where a cell's density bound would make one deeper than
+        // MAX_STEP_DEPTH (a gas no step is that deep in marches as it always did).
+        let class = |bound: f32| halvings(tau * bound * step);
+        self.occupancy
+            .intervals_by(o, d, t_max, class, |t0, t1, k| {
+                let step = step * 0.5f32.powi(k as i32);
+                let mut t = t0;
+                while t < t1 {
+                    let dt = step.min(t1 - t);
+                    let tt = t + rng.next_f32() * dt;
+                    t += dt;
+                    let rho = s.density_local(lo + ld * tt);
+                    let (emitted, color) = match glow {
+                        Some(g) if rho > 0.0 || g.emits() => {
+                            let p = o + d * tt;
+                            let e = g.emission(p);
+                            let c = if rho > 0.0 { g.color(p) } else { Vec3::ONE };
+                            (e, c)
+                        }
+                        _ => (Vec3::ZERO, Vec3::ONE),
+                    };
+                    let sigma_t = tau * rho.max(0.0);
+                    if emitted != Vec3::ZERO {
+                        // ∫₀^Δt e^{−σt s} ds, Δt where σt Δt is too small for the quotient.
+                        let x = sigma_t * dt;
+                        let length = if x > 1e-4 {
+                            (1.0 - (-x).exp()) / sigma_t
+                        } else {
+                            dt * (1.0 - 0.5 * x)
+                        };
+                        radiance += emitted * (transmittance * length);
                     }
-                    _ => (Vec3::ZERO, Vec3::ONE),
-                };
-                let sigma_t = tau * rho.max(0.0);
-                if emitted != Vec3::ZERO {
-                    // ∫₀^Δt e^{−σt s} ds, Δt where σt Δt is too small for the quotient.
-                    let x = sigma_t * dt;
-                    let length = if x > 1e-4 {
-                        (1.0 - (-x).exp()) / sigma_t
-                    } else {
-                        dt * (1.0 - 0.5 * x)
-                    };
-                    radiance += emitted * (transmittance * length);
-                }
-                if rho <= 0.0 {
-                    continue;
-                }
-                let p = o + d * tt;
-                let absorbed = 1.0 - (-sigma_t * dt).exp();
-                let mut inscatter = set.ambient;
-                for (i, light) in self.lights.iter().enumerate() {
-                    let (toward, dist) = light.toward(p);
-                    let attenuation = match set.shadows {
-                        ShadowMode::Off => 1.0,
-                        // Where a table holds no value (outside the gas) the ray is traced.
-                        ShadowMode::Table => match self.tables.get(i) {
-                            Some(table) => {
-                                lookups.asked += 1;
-                                table.transmittance(p, tau).unwrap_or_else(|| {
-                                    lookups.traced += 1;
-                                    (-tau
-                                        * march_optical_path(
-                                            s,
-                                            self.occupancy,
-                                            &self.bounds,
-                                            p,
-                                            light,
-                                            set.shadow_step,
-                                        ))
-                                    .exp()
-                                })
-                            }
-                            None => 1.0,
-                        },
-                        ShadowMode::Traced => (-tau
-                            * march_optical_path(
-                                s,
-                                self.occupancy,
-                                &self.bounds,
-                                p,
-                                light,
-                                set.shadow_step,
-                            ))
-                        .exp(),
-                    };
-                    let falloff = if dist.is_finite() {
-                        1.0 / (dist * dist).max(1e-12)
-                    } else {
-                        1.0
-                    };
-                    // cos θ between the light's travel direction (−toward) and the way to the eye (−d).
-                    let cos_theta = toward.dot(d);
-                    inscatter +=
-                        light.intensity * (falloff * attenuation * self.phase.eval(cos_theta));
-                }
-                radiance += inscatter * color * (transmittance * albedo * absorbed);
-                transmittance *= 1.0 - absorbed;
-                if transmittance < set.min_transmittance {
-                    // Russian roulette: go on with probability T / T_min carrying T_min,
-                    // else stop with nothing left, so that the expected transmittance (and
-                    // the light still to come) is what it was.
-                    let survive = transmittance / set.min_transmittance;
-                    if rng.next_f32() >= survive {
-                        transmittance = 0.0;
-                        return false;
+                    if rho <= 0.0 {
+                        continue;
                     }
-                    transmittance = set.min_transmittance;
+                    let p = o + d * tt;
+                    let absorbed = 1.0 - (-sigma_t * dt).exp();
+                    let mut inscatter = set.ambient;
+                    for (i, light) in self.lights.iter().enumerate() {
+                        let (toward, dist) = light.toward(p);
+                        let attenuation = match set.shadows {
+                            ShadowMode::Off => 1.0,
+                            // Where a table holds no value (outside the gas) the ray is traced.
+                            ShadowMode::Table => match self.tables.get(i) {
+                                Some(table) => {
+                                    lookups.asked += 1;
+                                    table.transmittance(p, tau).unwrap_or_else(|| {
+                                        lookups.traced += 1;
+                                        self.traced(s, p, light)
+                                    })
+                                }
+                                None => 1.0,
+                            },
+                            ShadowMode::Traced => self.traced(s, p, light),
+                        };
+                        let falloff = if dist.is_finite() {
+                            1.0 / (dist * dist).max(1e-12)
+                        } else {
+                            1.0
+                        };
+                        // cos θ between the light's travel direction (−toward) and the way to the eye (−d).
+                        let cos_theta = toward.dot(d);
+                        inscatter +=
+                            light.intensity * (falloff * attenuation * self.phase.eval(cos_theta));
+                    }
+                    radiance += inscatter * color * (transmittance * albedo * absorbed);
+                    transmittance *= 1.0 - absorbed;
+                    if transmittance < set.min_transmittance {
+                        // Russian roulette: go on with probability T / T_min carrying T_min,
+                        // else stop with nothing left, so that the expected transmittance (and
+                        // the light still to come) is what it was.
+                        let survive = transmittance / set.min_transmittance;
+                        if rng.next_f32() >= survive {
+                            transmittance = 0.0;
+                            return false;
+                        }
+                        transmittance = set.min_transmittance;
+                    }
                 }
-            }
-            true
-        });
+                true
+            });
         RaySample {
             radiance,
             transmittance,
@@ -196,16 +204,7 @@ impl Marcher<'_> {
             }
             let gas = match set.shadows {
                 ShadowMode::Off => 1.0,
-                _ => (-set.extinction
-                    * march_optical_path(
-                        s,
-                        self.occupancy,
-                        &self.bounds,
-                        origin,
-                        light,
-                        set.shadow_step,
-                    ))
-                .exp(),
+                _ => self.traced(s, origin, light),
             };
             let falloff = if dist.is_finite() {
                 1.0 / (dist * dist).max(1e-12)
@@ -220,6 +219,13 @@ impl Marcher<'_> {
             }
         }
         out
+    }
+
+    /// The transmittance from `p` to `light` through the gas, by a traced shadow ray.
+    fn traced(&self, s: &mut impl Sample, p: Vec3, light: &Light) -> f32 {
+        let set = self.settings;
+        let depth = march_optical_path(s, self.occupancy, &self.bounds, p, light, set.shadow_step);
+        (-set.extinction * depth).exp()
     }
 
     /// The distance from `o` along `d` to where the ray leaves the density's box (0 when

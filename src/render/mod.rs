@@ -55,7 +55,7 @@ use crate::geometry::Surfaces;
 pub use camera::Camera;
 pub use glow::{Glow, GlowSampler};
 pub use image::{ApngWriter, Image, ImageError, ShadowLookups, to_apng};
-pub use march::{Marcher, RaySample};
+pub use march::{MAX_HALVINGS, MAX_STEP_DEPTH, Marcher, RaySample, halvings};
 pub use phase::{Lobe, Phase};
 
 use crate::aabb::Aabb;
