@@ -95,10 +95,7 @@ impl Occupancy {
         Self::from_boxes(grid.transform, lo, hi, |mark| {
             grid.tree.visit_leaves(&mut |l| {
                 use crate::grid::Node;
-                let max = l.values.iter().fold(f32::NEG_INFINITY, |m, &v| {
-                    if v.is_nan() { f32::INFINITY } else { m.max(v) }
-                });
-                mark(l.origin(), l.origin() + IVec3::splat(7), max);
+                mark(l.origin(), l.origin() + IVec3::splat(7), leaf_max(l));
             });
             grid.tree.visit_active_tiles(&mut |o, log2, v| {
                 mark(o, o + IVec3::splat((1 << log2) - 1), v)
@@ -108,43 +105,48 @@ impl Occupancy {
 
     /// Cells holding the leaves and active tiles of any of `grids`, in the index space of
     /// the first (a glowing gas's density and temperature: where there is density or
-    /// emission). A grid on another lattice marks the cells its boxes cover.
+    /// emission). A grid on another lattice marks the cells its boxes cover. The first is
+    /// the density: its values bound the cells' ([`Occupancy::bound_at`]); the others add
+    /// cells, not density.
     pub fn from_grids(grids: &[&Grid]) -> Self {
         let Some(first) = grids.first() else {
             return Self::empty(Transform::uniform(1.0));
         };
         let base = first.transform;
         // Each grid's boxes in the first's index space.
-        let mut boxes: Vec<(IVec3, IVec3)> = Vec::new();
-        for g in grids {
+        let mut boxes: Vec<(IVec3, IVec3, f32)> = Vec::new();
+        for (n, g) in grids.iter().enumerate() {
             let same = g.transform == base;
-            let mut push = |a: IVec3, b: IVec3| {
+            let density = n == 0;
+            let mut push = |a: IVec3, b: IVec3, max: f32| {
+                let max = if density { max } else { 0.0 };
                 if same {
-                    boxes.push((a, b));
+                    boxes.push((a, b, max));
                 } else {
                     let (lo, hi) = g.transform.world_bounds(a, b);
                     let (ia, ib) = (base.world_to_index(lo), base.world_to_index(hi));
                     let (l, h) = (ia.min(ib).floor(), ia.max(ib).ceil());
                     let limit = (i32::MAX / 4) as f64;
                     if l.abs().max_element() < limit && h.abs().max_element() < limit {
-                        boxes.push((l.as_ivec3(), h.as_ivec3()));
+                        boxes.push((l.as_ivec3(), h.as_ivec3(), max));
                     }
                 }
             };
             g.tree.visit_leaves(&mut |l| {
                 use crate::grid::Node;
-                push(l.origin(), l.origin() + IVec3::splat(7));
+                push(l.origin(), l.origin() + IVec3::splat(7), leaf_max(l));
             });
-            g.tree
-                .visit_active_tiles(&mut |o, log2, _| push(o, o + IVec3::splat((1 << log2) - 1)));
+            g.tree.visit_active_tiles(&mut |o, log2, v| {
+                push(o, o + IVec3::splat((1 << log2) - 1), v)
+            });
         }
         let Some(lo) = boxes.iter().map(|b| b.0).reduce(IVec3::min) else {
             return Self::empty(base);
         };
         let hi = boxes.iter().map(|b| b.1).fold(lo, IVec3::max);
         Self::from_boxes(base, lo, hi, |mark| {
-            for &(a, b) in &boxes {
-                mark(a, b, f32::INFINITY);
+            for &(a, b, max) in &boxes {
+                mark(a, b, max);
             }
         })
     }
@@ -392,6 +394,14 @@ impl Occupancy {
     }
 }
 
+/// The largest value of a leaf (its inactive voxels too: the filter reads them), infinite
+/// when one is NaN.
+fn leaf_max(l: &crate::grid::Leaf) -> f32 {
+    l.values.iter().fold(f32::NEG_INFINITY, |m, &v| {
+        if v.is_nan() { f32::INFINITY } else { m.max(v) }
+    })
+}
+
 fn sign(v: f64) -> i32 {
     if v > 0.0 {
         1
@@ -492,6 +502,19 @@ mod tests {
         assert_eq!((classed[0].0, classed[1].1), plain[0]);
         assert_eq!(classed[0].1, classed[1].0);
         assert_eq!((classed[0].2, classed[1].2), (0, 1));
+    }
+
+    #[test]
+    fn a_glows_cells_are_bounded_by_the_density_alone() {
+        let mut density = Grid::new(Transform::uniform(1.0));
+        density.tree.set(IVec3::new(0, 3, 3), 4.0);
+        let mut temperature = Grid::new(Transform::uniform(1.0));
+        temperature.tree.set(IVec3::new(60, 3, 3), 1500.0);
+        let occ = Occupancy::from_grids(&[&density, &temperature]);
+        assert_eq!(occ.bound_at(Vec3::new(3.0, 3.0, 3.0)), 4.0);
+        // Emission without density: a cell to march, no density to halve the step for.
+        assert!(occ.segment_may_hold(Vec3::new(61.0, 3.0, 3.0), Vec3::new(62.0, 3.0, 3.0)));
+        assert_eq!(occ.bound_at(Vec3::new(63.0, 3.0, 3.0)), 0.0);
     }
 
     #[test]
