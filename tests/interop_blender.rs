@@ -913,6 +913,35 @@ fn bake_state_on(py: &std::path::Path, version: &str) {
         assert_eq!(u["unit"], expected, "{version}: {key} {u}");
     }
     assert!(lengths >= 25, "{version}: {lengths} lengths: {units:?}");
+    // The panel, every section on, for every preset: no field twice, every switch named.
+    let panel = v["panel"].as_object().expect("the panel");
+    assert!(
+        panel.len() >= 17,
+        "{version}: {} presets drawn",
+        panel.len()
+    );
+    for (preset, fields) in panel {
+        let fields = fields.as_array().unwrap();
+        assert!(
+            fields.len() > 20,
+            "{version} {preset}: {} fields",
+            fields.len()
+        );
+        let mut seen = std::collections::HashSet::new();
+        for f in fields {
+            let key = (
+                f["owner"].as_u64().unwrap(),
+                f["name"].as_str().unwrap().to_string(),
+            );
+            assert!(seen.insert(key), "{version} {preset}: {f} drawn twice");
+            if f["type"] == "BOOLEAN" {
+                assert!(
+                    !f["label"].as_str().unwrap().trim().is_empty(),
+                    "{version} {preset}: a switch without a label: {f}"
+                );
+            }
+        }
+    }
     let a = &v["angle"];
     assert!(
         (f(&a["property"]) - f(&a["preset"]).to_radians()).abs() < 1e-5

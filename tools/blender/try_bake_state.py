@@ -82,6 +82,38 @@ def main(argv):
         "back": properties.params(smoke)["model.smoke_column.swirl_angle_deg"],
     }
     bpy.data.objects.remove(smoke)
+    # 0c. The panel as drawn for every preset with every section and switch on: which
+    # fields it shows (a recording layout stands for the sidebar's).
+    from bl_ext.user_default.gasvdb import panel
+
+    class Layout:
+        def __init__(self, log):
+            self.log = log
+
+        def prop(self, data, name, text=None, **kw):
+            rna = data.bl_rna.properties[name]
+            self.log.append({"owner": data.as_pointer(), "name": name, "type": rna.type,
+                             "label": rna.name if text is None else text})
+
+        def operator(self, *a, **kw):
+            return type("Op", (), {})()
+
+        def __getattr__(self, _name):
+            return lambda *a, **kw: Layout(self.log)
+
+    drawn = {}
+    for p in gasvdb.presets():
+        bpy.ops.gasvdb.add_gas(preset=p["name"])
+        gas = bpy.context.active_object
+        g = gas.gasvdb
+        g.live = False
+        for section in properties.OPTIONAL_SECTIONS:
+            setattr(g, "use_" + section, True)
+        log = []
+        panel.GASVDB_PT_gas.draw(type("Panel", (), {"layout": Layout(log)})(), bpy.context)
+        drawn[p["name"]] = log
+        bpy.data.objects.remove(gas)
+    report["panel"] = drawn
     # 1. Keyed properties are baked frame by frame.
     bpy.ops.gasvdb.add_gas(preset="smoke-column")
     obj = bpy.context.active_object

@@ -17,11 +17,12 @@ def draw_section(layout, obj, section, title):
         if k["name"] in placed:
             continue
         if k["optional"]:
+            # The switch says what it sets; the value beside it needs no label of its own.
             row = box.row(align=True)
-            row.prop(group, "use_" + k["name"], text="")
+            row.prop(group, "use_" + k["name"], text=group.bl_rna.properties[k["name"]].name)
             sub = row.row()
             sub.enabled = getattr(group, "use_" + k["name"])
-            sub.prop(group, k["name"])
+            sub.prop(group, k["name"], text="")
         else:
             box.prop(group, k["name"])
 
