@@ -903,6 +903,15 @@ fn bake_state_on(py: &std::path::Path, version: &str) {
     let units = v["units"].as_object().expect("units");
     let mut lengths = 0;
     for (key, u) in units {
+        // Tooltips in words: the chapter's parms[n], where cited, last.
+        let tip = u["tooltip"].as_str().unwrap();
+        if let Some(at) = tip.find("parms[") {
+            let tail = &tip[at..];
+            assert!(
+                at > 10 && tail.find(']').is_some_and(|e| e + 1 == tail.len()),
+                "{version}: {key}: {tip}"
+            );
+        }
         let expected = match u["schema"].as_str().unwrap() {
             "world units" => "LENGTH",
             "world units/s" => "VELOCITY",

@@ -73,7 +73,8 @@ def main(argv):
             continue
         prop = group.bl_rna.properties[k["name"]]
         if prop.type == "FLOAT":
-            units[k["key"]] = {"schema": k["unit"], "unit": prop.unit, "subtype": prop.subtype}
+            units[k["key"]] = {"schema": k["unit"], "unit": prop.unit, "subtype": prop.subtype,
+                               "tooltip": prop.description}
     report["units"] = units
     swirl = gasvdb.load("smoke-column")["model"]["smoke_column"]["swirl_angle_deg"]
     report["angle"] = {

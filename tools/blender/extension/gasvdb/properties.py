@@ -29,6 +29,7 @@ preset's own octaves and obstacles are kept) carries the gas around the obstacle
 evaluated meshes `sources.py` hands to the bake as `[[flow.obstacle]]`s of their own.
 """
 import math
+import re
 
 import bpy
 import gasvdb
@@ -157,10 +158,24 @@ def to_blender_value(k, v):
     return math.radians(float(v))
 
 
+def tooltip(k):
+    """A key's tooltip: its words, its unit and range, then the chapter's `parms[n]` last
+    ("maximum density of the gas (parms[1]; Figure 7.1 uses 0.57)" → "maximum density of
+    the gas; Figure 7.1 uses 0.57; ≥ 0 — the chapter's parms[1]")."""
+    doc, ref = k["doc"], ""
+    m = re.search(r" \((parms\[\d+\])(?:; ([^)]*))?\)", doc)
+    if m:
+        rest = f"; {m.group(2)}" if m.group(2) else ""
+        doc, ref = doc[: m.start()] + rest + doc[m.end():], f" — the chapter's {m.group(1)}"
+    unit = f" ({k['unit']})" if k["unit"] else ""
+    limits = f"; {k['range']}" if k["range"] else ""
+    return doc + unit + limits + ref
+
+
 def make_property(k, partner=None):
     """The bpy property of one schema key (`partner`: the other corner of a box), in
     Blender's axes where the key is a point, a size or a box (`axes.py`)."""
-    doc = k["doc"] + (f" ({k['unit']})" if k["unit"] else "") + (f"; {k['range']}" if k["range"] else "")
+    doc = tooltip(k)
     label = axes.LABELS.get(k["name"], k["name"].replace("_", " ").capitalize())
     if axes.turned(k["key"]):
         doc += " — in Blender's axes, Z up (the preset's own are Y up)"
