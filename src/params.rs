@@ -211,10 +211,12 @@ pub(crate) fn check(
 
 /// Checks one value of `k` at `path`.
 fn check_value(path: &str, k: &Key, v: &toml::Value) -> Result<(), (String, String)> {
+    // The unit in brackets after the range: "a non-zero number (noise units per world
+    // unit)", not "a non-zero number noise units per world unit".
     let unit = if k.unit.is_empty() {
         String::new()
     } else {
-        format!(" {}", k.unit)
+        format!(" ({})", k.unit)
     };
     let number = |path: &str, x: f64| -> Result<(), (String, String)> {
         if k.range.holds(x) {

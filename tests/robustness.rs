@@ -341,6 +341,21 @@ fn messages_name_keys_and_allowed_values_not_rust_types() {
             "expected a number, found a table",
         ],
     );
+    // A value out of range is said in words, its unit in brackets after them.
+    let o = run_in(
+        &d,
+        &[
+            "bake",
+            "patchy-fog",
+            "-q",
+            "--set",
+            "object.noise_scale=[0.0, 1.0, 1.0]",
+        ],
+    );
+    refused(
+        &o,
+        &["expected a non-zero number (noise units per world unit), found 0"],
+    );
     assert!(!stderr(&o).contains("f32"), "{}", stderr(&o));
     let f = write(&d, "obj.toml", "[model.basic_gas]\nobject = 3\n");
     let o = run_in(&d, &["bake", &f, "-q"]);
