@@ -951,6 +951,21 @@ fn bake_state_on(py: &std::path::Path, version: &str) {
             }
         }
     }
+    // The panel's words in its messages.
+    let words = &v["words"];
+    assert!(
+        words["envelope"]
+            .as_str()
+            .unwrap()
+            .contains("Envelope › Shape object"),
+        "{version}: {words}"
+    );
+    let scale = words["noise_scale"].as_str().unwrap();
+    assert!(
+        scale.contains("Object and noise space › Noise scale")
+            && scale.contains("a non-zero number (noise units per world unit)"),
+        "{version}: {words}"
+    );
     let a = &v["angle"];
     assert!(
         (f(&a["property"]) - f(&a["preset"]).to_radians()).abs() < 1e-5

@@ -115,6 +115,20 @@ def main(argv):
         drawn[p["name"]] = log
         bpy.data.objects.remove(gas)
     report["panel"] = drawn
+    # 0d. Messages in the panel's words: an envelope ticked without its object, a noise
+    # scale of 0.
+    bpy.ops.gasvdb.add_gas(preset="patchy-fog")
+    fog = bpy.context.active_object
+    fog.gasvdb.use_shape = True
+    fog.gasvdb.shape.kind = "mesh"
+    bpy.ops.gasvdb.refresh(wait=True)
+    words = {"envelope": fog.gasvdb.status}
+    fog.gasvdb.use_shape = False
+    fog.gasvdb.object.noise_scale = (0.0, 1.0, 1.0)
+    bpy.ops.gasvdb.refresh(wait=True)
+    words["noise_scale"] = fog.gasvdb.status
+    report["words"] = words
+    bpy.data.objects.remove(fog)
     # 1. Keyed properties are baked frame by frame.
     bpy.ops.gasvdb.add_gas(preset="smoke-column")
     obj = bpy.context.active_object

@@ -204,7 +204,8 @@ def apply():
             continue
         g = obj.gasvdb
         if job["error"]:
-            g.status = job["error"] if "cancelled" not in job["error"] else g.status
+            if "cancelled" not in job["error"]:
+                g.status = properties.panel_words(obj, job["error"])
             continue
         if is_baked(obj) and not g.show_preview:
             # Baked while this preview was on its way: the bake is what is shown.

@@ -405,6 +405,58 @@ def unregister():
     _classes.clear()
 
 
+# The panel's words for gasvdb's messages.
+
+# The title of each section's box in the panel (`panel.py`).
+TITLES = {
+    "model": "Model", "object": "Object and noise space", "animation": "Animation",
+    "shape": "Envelope", "vessel": "Vessel", "emission": "Flame and temperature",
+    "color": "Colour solid space", "render": "Render", "flow": "Flow", "grid": "Final bake",
+}
+# Keys an object stands for in the panel, and what to do about them.
+LINKED = {
+    "shape.mesh": "Envelope › Shape object (choose a mesh object, or a kind other than mesh)",
+    "vessel.mesh": "Vessel › Vessel object (choose a mesh object, or a disk vessel)",
+    "grid.resolution": "Final bake › Final resolution (or Preview resolution)",
+    "grid.voxel_size": "Final bake › Final resolution",
+}
+
+
+def field_name(obj, key):
+    """The panel's name of the preset key `key` (`shape.falloff` → "Envelope › Falloff"), or
+    None when the panel has no field for it."""
+    if key in LINKED:
+        return LINKED[key]
+    section, _, name = key.rpartition(".")
+    name = name.split("[", 1)[0]
+    if not section:
+        return None
+    group = getattr(obj.gasvdb, group_attribute(section), None) if obj is not None else None
+    if group is None or name not in group.bl_rna.properties:
+        return None
+    title = TITLES.get(section.split(".", 1)[0], section)
+    return f"{title} › {group.bl_rna.properties[name].name}"
+
+
+def panel_words(obj, message):
+    """gasvdb's message in the panel's words: each key it names (`` key `shape.mesh` ``,
+    `shape.falloff:`) given the field's name beside it, and the command line's memory
+    option given the panel's *Memory limit*."""
+    def named(m):
+        key = m.group(2)
+        field = field_name(obj, key)
+        if field is None:
+            return m.group(0)
+        lead = "" if m.group(1) == "key " else m.group(1)
+        return f"{lead}{field} (`{key}`)"
+
+    out = re.sub(r"(key |^|: )`?([a-z_]+(?:\.[a-z_]+)+(?:\[\d+\])?)`?(?=[:,;) ]|$)", named, message)
+    return out.replace(
+        "(the `max_memory` option, `--max-memory` on the command line)",
+        "(Final bake › Memory limit)",
+    )
+
+
 # Reading and writing the values.
 
 def python_value(v, t):
