@@ -966,6 +966,11 @@ fn bake_state_on(py: &std::path::Path, version: &str) {
             && scale.contains("a non-zero number (noise units per world unit)"),
         "{version}: {words}"
     );
+    let flame = words["flame"].as_str().unwrap();
+    assert!(
+        flame.contains("Flame and temperature › Tip temperature") && flame.contains("no hotter"),
+        "{version}: {words}"
+    );
     let a = &v["angle"];
     assert!(
         (f(&a["property"]) - f(&a["preset"]).to_radians()).abs() < 1e-5

@@ -127,8 +127,15 @@ def main(argv):
     fog.gasvdb.object.noise_scale = (0.0, 1.0, 1.0)
     bpy.ops.gasvdb.refresh(wait=True)
     words["noise_scale"] = fog.gasvdb.status
-    report["words"] = words
     bpy.data.objects.remove(fog)
+    # An impossible flame: tips hotter than its core.
+    bpy.ops.gasvdb.add_gas(preset="fire-column")
+    fire = bpy.context.active_object
+    fire.gasvdb.emission.tip_temperature = fire.gasvdb.emission.core_temperature + 500.0
+    bpy.ops.gasvdb.refresh(wait=True)
+    words["flame"] = fire.gasvdb.status
+    report["words"] = words
+    bpy.data.objects.remove(fire)
     # 1. Keyed properties are baked frame by frame.
     bpy.ops.gasvdb.add_gas(preset="smoke-column")
     obj = bpy.context.active_object
