@@ -10,7 +10,7 @@ mod common;
 #[path = "common/hostile_gas.rs"]
 mod hostile_gas;
 
-use common::{gasvdb_in, ok, temp_dir};
+use common::{gasvdb_in, image_mean as mean, ok, temp_dir};
 use gasvdb::prelude::*;
 
 /// How many cases `.ci/run` checks (`cargo bench --bench hostile_gases` sweeps more seeds).
@@ -34,11 +34,6 @@ fn render(path: &std::path::Path, shadows: ShadowMode, seed: u64) -> Image {
         }
         Err(e) => panic!("{}: {e}", path.display()),
     }
-}
-
-fn mean(i: &Image) -> f64 {
-    let s: f64 = i.rgba.iter().map(|p| f64::from(p[0] + p[1] + p[2])).sum();
-    s / (3 * i.rgba.len()) as f64
 }
 
 #[test]

@@ -9,17 +9,11 @@ mod common;
 #[path = "common/hostile_gas.rs"]
 mod hostile_gas;
 
-use common::temp_dir;
+use common::{image_mean as mean, temp_dir};
 use gasvdb::prelude::*;
 
 /// How many seeded gases are checked.
 const CASES: u32 = 20;
-
-/// The mean of an image's channels.
-fn mean(i: &Image) -> f64 {
-    let s: f64 = i.rgba.iter().map(|p| f64::from(p[0] + p[1] + p[2])).sum();
-    s / (3 * i.rgba.len()) as f64
-}
 
 /// The render of the preset `path` at `fraction` of its default step (shadows as at the
 /// default), with jitter seed `seed`.

@@ -679,7 +679,7 @@ impl Flow {
             if d >= reach {
                 continue;
             }
-            let n = normal(&distance, p, reach);
+            let n = normal(distance, p, reach);
             let a = ramp(distance_in_band(d, o.surface) / o.influence);
             psi = a * psi + (1.0 - a) * n * n.dot(psi);
         }
@@ -794,7 +794,7 @@ fn ramp(r: f32) -> f32 {
 
 /// The unit normal of a solid at `p`: the gradient of its signed distance `distance` by
 /// central differences (any solid, meshes too), or any unit vector where that vanishes.
-fn normal(distance: &dyn Fn(Vec3) -> f32, p: Vec3, reach: f32) -> Vec3 {
+fn normal(distance: impl Fn(Vec3) -> f32, p: Vec3, reach: f32) -> Vec3 {
     let e = 1e-3 * reach;
     let d = |axis: Vec3| distance(p + axis * e) - distance(p - axis * e);
     Vec3::new(d(Vec3::X), d(Vec3::Y), d(Vec3::Z))

@@ -399,6 +399,12 @@ impl gasvdb::vdf::Vdf for UnitBox {
     }
 }
 
+/// The mean of an image's colour channels.
+pub fn image_mean(i: &gasvdb::render::Image) -> f64 {
+    let s: f64 = i.rgba.iter().map(|p| f64::from(p[0] + p[1] + p[2])).sum();
+    s / (3 * i.rgba.len()) as f64
+}
+
 /// Silhouettes of two renders (alpha > 0.5): pixels `a` covers, pixels where they differ,
 /// and differing pixels farther than one pixel from an edge of `a`'s mask.
 pub fn silhouettes(a: &gasvdb::render::Image, b: &gasvdb::render::Image) -> (usize, usize, usize) {

@@ -8,10 +8,11 @@ import bpy
 from . import cache, properties
 
 
-def draw_section(layout, obj, section, title):
+def draw_section(layout, obj, section):
+    """The box of `section`'s fields, titled as the messages name it (`properties.TITLES`)."""
     group = getattr(obj.gasvdb, properties.group_attribute(section))
     box = layout.box()
-    box.label(text=title)
+    box.label(text=properties.TITLES[section.split(".", 1)[0]])
     placed = properties.placed_keys(obj, section)
     for k in properties.keys_of(section):
         if k["name"] in placed:
@@ -50,26 +51,26 @@ class GASVDB_PT_gas(bpy.types.Panel):
         layout.operator("gasvdb.refresh", text="Refresh Preview", icon="FILE_REFRESH")
         if g.status:
             layout.label(text=g.status)
-        draw_section(layout, obj, f"model.{g.model}", "Model")
-        draw_section(layout, obj, "object", "Object and noise space")
-        draw_section(layout, obj, "animation", "Animation")
+        draw_section(layout, obj, f"model.{g.model}")
+        draw_section(layout, obj, "object")
+        draw_section(layout, obj, "animation")
         box = layout.box()
         box.prop(g, "use_shape")
         if g.use_shape:
             box.prop(g, "shape_object")
-            draw_section(box, obj, "shape", "Envelope")
+            draw_section(box, obj, "shape")
         if properties.rises_from_vessel(g):
             box = layout.box()
             box.prop(g, "use_vessel")
             if g.use_vessel:
                 box.prop(g, "vessel_object")
-                draw_section(box, obj, "vessel", "Vessel")
+                draw_section(box, obj, "vessel")
         if g.model == "smoke_column":
             layout.prop(g, "path_object")
         box = layout.box()
         box.prop(g, "use_flow")
         if g.use_flow:
-            draw_section(box, obj, "flow", "Flow (rise and phases)")
+            draw_section(box, obj, "flow")
             box.label(text="Obstacles the flow goes around")
             for i, o in enumerate(g.obstacles):
                 row = box.row(align=True)
@@ -79,12 +80,12 @@ class GASVDB_PT_gas(bpy.types.Panel):
                 op = row.operator("gasvdb.remove_obstacle", text="", icon="X")
                 op.index = i
             box.operator("gasvdb.add_obstacle", icon="ADD")
-        for section, label in (("emission", "Flame and temperature"), ("color", "Colour solid space")):
+        for section in ("emission", "color"):
             box = layout.box()
             box.prop(g, "use_" + section)
             if getattr(g, "use_" + section):
-                draw_section(box, obj, section, label)
-        draw_section(layout, obj, "render", "Render")
+                draw_section(box, obj, section)
+        draw_section(layout, obj, "render")
         # The grid's resolution is the final bake's (one control: the preview has its own).
         box = layout.box()
         box.label(text="Final bake")

@@ -407,7 +407,7 @@ def unregister():
 
 # The panel's words for gasvdb's messages.
 
-# The title of each section's box in the panel (`panel.py`).
+# The title of each section's box in the panel (`panel.py` draws them; messages name them).
 TITLES = {
     "model": "Model", "object": "Object and noise space", "animation": "Animation",
     "shape": "Envelope", "vessel": "Vessel", "emission": "Flame and temperature",
