@@ -81,7 +81,9 @@ fn model_benches(c: &mut Criterion) {
             pixel_size: 0.01,
             ..sampling
         };
-        let gas = gasvdb::scene::gas_object(p, &sampling);
+        let Ok(gas) = gasvdb::scene::gas_object(p, &sampling) else {
+            continue;
+        };
         let b = gas.bounds();
         let pts = points(b.min, b.max);
         g.bench_function(name, |bench| {

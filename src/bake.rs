@@ -380,7 +380,7 @@ mod tests {
             p.grid.resolution = Some(res);
             let sampling = p.sampling(frame).unwrap();
             let vs = sampling.voxel_size;
-            let gas = crate::scene::build::gas_object(&p, &sampling);
+            let gas = crate::scene::build::gas_object(&p, &sampling).unwrap();
             let settings = BakeSettings {
                 voxel_size: vs,
                 cutoff: 0.0,

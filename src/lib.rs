@@ -91,8 +91,8 @@ pub use field::{
     Sample, integrate_segment, ray_box,
 };
 pub use flow::{
-    Advection, Flow, FlowError, FlowOctave, FlowParams, Flowing, LATTICE_VOXELS, MIN_BAND_VOXELS,
-    Obstacle, ObstacleKind, ObstacleSpec, OctaveSpec,
+    Advection, Flow, FlowError, FlowOctave, FlowParams, Flowing, KindKeys, LATTICE_VOXELS,
+    MIN_BAND_VOXELS, Obstacle, ObstacleKind, ObstacleSpec, OctaveSpec,
 };
 pub use grid::voxel_center;
 pub use light::{Light, LightShape};

@@ -173,14 +173,37 @@ impl NoiseLattice {
     /// derivatives of noise (the curl of a flow, `src/flow/`): trilinear noise's gradient
     /// jumps at every lattice face, so a velocity made from it would shear there.
     pub fn smooth_noise(&self, p: Vec3) -> f32 {
-        let f = Vec3::new(floor(p.x), floor(p.y), floor(p.z));
-        let (x, y, z) = (f.x as i64, f.y as i64, f.z as i64);
-        let t = p - f;
-        let w = t * t * t * (t * (t * 6.0 - 15.0) + 10.0);
-        let n = |dx: i64, dy: i64, dz: i64| self.value(x + dx, y + dy, z + dz);
+        let (cell, w) = smooth_cell(p);
+        self.smooth_at(cell, w)
+    }
+
+    /// [`smooth_noise`](Self::smooth_noise) of three lattices at once: component `c` reads
+    /// the lattice shifted by the whole cells `offsets[c]` (values as uncorrelated as the
+    /// lattice's own), all three through `p`'s cell and weights, found once. Component `c`
+    /// is `smooth_noise(p + offsets[c])` but for the rounding of that sum.
+    #[inline]
+    pub fn smooth_noise3(&self, p: Vec3, offsets: [[i32; 3]; 3]) -> Vec3 {
+        let ([x, y, z], w) = smooth_cell(p);
+        let at = |[ox, oy, oz]: [i32; 3]| {
+            let cell = [x.wrapping_add(ox), y.wrapping_add(oy), z.wrapping_add(oz)];
+            self.smooth_at(cell, w)
+        };
+        Vec3::new(at(offsets[0]), at(offsets[1]), at(offsets[2]))
+    }
+
+    /// The lattice about `cell` (wrapped by masks, as [`fast_noise`](Self::fast_noise))
+    /// blended with the C² weights `w`.
+    #[inline]
+    fn smooth_at(&self, [x, y, z]: [i32; 3], w: Vec3) -> f32 {
+        let v = &self.values[..LATTICE_LEN];
+        let xs =
+            [x, x.wrapping_add(1)].map(|x| ((x & LATTICE_MASK) as usize) << (2 * LATTICE_SHIFT));
+        let ys = [y, y.wrapping_add(1)].map(|y| ((y & LATTICE_MASK) as usize) << LATTICE_SHIFT);
+        let zs = [z, z.wrapping_add(1)].map(|z| (z & LATTICE_MASK) as usize);
+        let n = |dx: usize, dy: usize, dz: usize| v[xs[dx] | ys[dy] | zs[dz]];
         let lerp = |a: f32, b: f32, t: f32| a + t * (b - a);
-        let edge = |dx: i64, dz: i64| lerp(n(dx, 0, dz), n(dx, 1, dz), w.y);
-        let face = |dz: i64| lerp(edge(0, dz), edge(1, dz), w.x);
+        let edge = |dx: usize, dz: usize| lerp(n(dx, 0, dz), n(dx, 1, dz), w.y);
+        let face = |dz: usize| lerp(edge(0, dz), edge(1, dz), w.x);
         lerp(face(0), face(1), w.z)
     }
 
@@ -667,6 +690,15 @@ fn octaves_block(
     untranspose_shaped(dims, acc, &mut out[..n]);
 }
 
+/// The lattice cell of `p` and its C² weights (`6t⁵ − 15t⁴ + 10t³` of its fraction).
+#[inline]
+fn smooth_cell(p: Vec3) -> ([i32; 3], Vec3) {
+    let f = Vec3::new(floor(p.x), floor(p.y), floor(p.z));
+    let t = p - f;
+    let w = t * t * t * (t * (t * 6.0 - 15.0) + 10.0);
+    ([f.x as i32, f.y as i32, f.z as i32], w)
+}
+
 /// `x.floor()` without libm's `floorf` (a call, not inlined, without SSE4.1: 8 % of a
 /// bake): truncate and step down where that rounded up. Beyond 2²³ every `f32` is a whole
 /// number already; NaN stays NaN. Equal to `floor` for every input (a −0 becomes +0, which
@@ -751,6 +783,14 @@ impl Turbulence {
             .map(|(k, &(frequency, _))| offset(k, frequency))
             .collect();
         self
+    }
+
+    /// True when `other` gives the same value at every point: the same lattice, octaves
+    /// and offsets.
+    pub fn same_as(&self, other: &Turbulence) -> bool {
+        (Arc::ptr_eq(&self.lattice, &other.lattice) || self.lattice == other.lattice)
+            && self.octaves == other.octaves
+            && self.offsets == other.offsets
     }
 
     /// The book's lattice at `pixel_size`.
@@ -871,6 +911,47 @@ mod tests {
             }
             assert!(b - a <= lattice.max_value() - 0.0 + 2.0 * RANGE_MARGIN);
         }
+    }
+
+    /// Smooth noise is the lattice's values at lattice points, C² weights between them
+    /// (checked against the wrapped `value`, negative coordinates included), and the
+    /// three-lattice form is it at the shifted points.
+    #[test]
+    fn smooth_noise_interpolates_the_lattice() {
+        let lattice = NoiseLattice::ebert();
+        let mut rng = crate::drand48::Drand48::seeded(23);
+        let mut u = move || rng.next_f64() as f32;
+        let fade = |t: f32| t * t * t * (t * (t * 6.0 - 15.0) + 10.0);
+        let offsets = [[0, 0, 0], [31, 17, 5], [11, -43, 27]];
+        for _ in 0..5000 {
+            let p = Vec3::new(u(), u(), u()) * 400.0 - 200.0;
+            let f = p.floor();
+            let (x, y, z) = (f.x as i64, f.y as i64, f.z as i64);
+            let w = (p - f).to_array().map(fade);
+            let mut expected = 0.0;
+            for c in 0..8 {
+                let (dx, dy, dz) = (c >> 2 & 1, c >> 1 & 1, c & 1);
+                let weight = |d: i64, w: f32| if d == 1 { w } else { 1.0 - w };
+                expected += weight(dx, w[0])
+                    * weight(dy, w[1])
+                    * weight(dz, w[2])
+                    * lattice.value(x + dx, y + dy, z + dz);
+            }
+            let v = lattice.smooth_noise(p);
+            assert!((v - expected).abs() < 1e-5, "{v} vs {expected} at {p}");
+            let three = lattice.smooth_noise3(p, offsets);
+            for (c, o) in offsets.iter().enumerate() {
+                let q = p + Vec3::new(o[0] as f32, o[1] as f32, o[2] as f32);
+                let own = lattice.smooth_noise(q);
+                assert!(
+                    (three[c] - own).abs() < 1e-4,
+                    "component {c}: {} vs {own}",
+                    three[c]
+                );
+            }
+        }
+        let corner = Vec3::new(3.0, -7.0, 64.0);
+        assert_eq!(lattice.smooth_noise(corner), lattice.value(3, -7, 64));
     }
 
     #[test]

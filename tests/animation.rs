@@ -63,7 +63,7 @@ fn frame_one_is_the_still_and_later_frames_differ() {
 
 /// The preset's gas `t` seconds after frame 1.
 fn gas_at(p: &gasvdb::preset::Preset, t: f32) -> gasvdb::GasObject {
-    gasvdb::scene::gas_object(p, &p.sampling_at(t).unwrap())
+    gasvdb::scene::gas_object(p, &p.sampling_at(t).unwrap()).expect("the gas")
 }
 
 /// Mean |ρ(x, t + dt) − ρ(x, t)| over `points`.

@@ -42,22 +42,34 @@ fn center(ijk: IVec3, vs: f32) -> Vec3 {
 }
 
 /// The RMS of the velocity's normal component over its RMS speed in the shell of 2
-/// voxels outside the surface given by `distance` (signed, with its gradient).
+/// voxels outside the surface given by `distance` (signed, with its gradient), and the
+/// voxels counted: over the whole shell, and over its voxels on a face (where the normal
+/// turns by less than 10° a voxel either side: off a mesh's edges and corners, where the
+/// curl's differences see the normal turn within their stencil).
 fn normal_share(
     vel: &std::collections::HashMap<IVec3, Vec3>,
     vs: f32,
     distance: &dyn Fn(Vec3) -> (f32, Vec3),
-) -> (f64, usize) {
-    let (mut n2, mut s2, mut count) = (0.0f64, 0.0f64, 0);
+) -> [(f64, usize); 2] {
+    let mut sums = [(0.0f64, 0.0f64, 0usize); 2];
     for (ijk, v) in vel {
-        let (d, n) = distance(center(*ijk, vs));
-        if (0.0..=2.0 * vs).contains(&d) {
-            n2 += f64::from(v.dot(n).powi(2));
-            s2 += f64::from(v.length_squared());
-            count += 1;
+        let p = center(*ijk, vs);
+        let (d, n) = distance(p);
+        if !(0.0..=2.0 * vs).contains(&d) {
+            continue;
+        }
+        let on_face = [Vec3::X, Vec3::Y, Vec3::Z, -Vec3::X, -Vec3::Y, -Vec3::Z]
+            .iter()
+            .all(|&a| distance(p + a * vs).1.dot(n) > 0.985);
+        for (k, s) in sums.iter_mut().enumerate() {
+            if k == 0 || on_face {
+                s.0 += f64::from(v.dot(n).powi(2));
+                s.1 += f64::from(v.length_squared());
+                s.2 += 1;
+            }
         }
     }
-    ((n2 / s2.max(1e-30)).sqrt(), count)
+    sums.map(|(n2, s2, count)| ((n2 / s2.max(1e-30)).sqrt(), count))
 }
 
 /// The mean |divergence| of `vel` over interior voxels (all six neighbours active), by
@@ -140,7 +152,7 @@ fn smoke_parts_around_the_sphere_and_its_vel_is_the_flow() {
         masses.push(vox.iter().map(|(_, v)| f64::from(*v)).sum::<f64>());
         // The vel grid is the flow: tangent at the ball, divergence-free.
         let vel = velocities(&f);
-        let (normal, shell) = normal_share(&vel, vs, &sphere);
+        let [(normal, shell), _] = normal_share(&vel, vs, &sphere);
         let (div, interior) = divergence_share(&vel, vs);
         println!(
             "frame {frame}: normal / speed {:.2} % over {shell} shell voxels, |div| / |grad| {:.3} % over {interior}",
@@ -231,7 +243,7 @@ fn case(seed: i64) -> Case {
         (x * 1e4).round() / 1e4
     };
     let c = Vec3::new(u(-0.2, 0.2), u(0.8, 1.3), u(-0.2, 0.2));
-    let kind = ["sphere", "box", "cylinder", "torus", "mesh"][seed as usize % 5];
+    let kind = ["sphere", "box", "cylinder", "torus", "mesh", "teacup"][seed as usize % 6];
     let mut obj = None;
     let (size, inside, surface): (String, Box<dyn Fn(Vec3) -> bool>, Surface) = match kind {
         "sphere" => {
@@ -294,6 +306,35 @@ fn case(seed: i64) -> Case {
                 })),
             )
         }
+        "teacup" => {
+            // The cup as the teacup's table documents it: walls of `wall` and the tea up to
+            // `tea_level` inside a cylinder of `radius` and `height` from its base, a ring
+            // handle in the xy plane (ring radius 0.28 · height, tube 0.05 · height, centred
+            // 0.55 · height up and its inner edge half the wall into it), and a saucer of
+            // thickness 0.05 · radius under the base.
+            let (rad, hgt) = (u(0.2, 0.35), u(0.25, 0.45));
+            let (wall, tea, saucer) = (u(0.02, 0.05), u(0.5, 0.9) * hgt, u(1.3, 1.9) * rad);
+            let (tea, saucer) = ((tea * 1e4).round() / 1e4, (saucer * 1e4).round() / 1e4);
+            (
+                format!(
+                    "radius = {rad:.4}\nheight = {hgt:.4}\nwall = {wall:.4}\n\
+                     tea_level = {tea:.4}\nsaucer_radius = {saucer:.4}"
+                ),
+                Box::new(move |p: Vec3| {
+                    let q = p - c;
+                    let r = (q.x * q.x + q.z * q.z).sqrt();
+                    let cup = q.y > 0.0 && q.y < hgt && r < rad;
+                    let cavity = q.y > tea && r < rad - wall;
+                    let (maj, min) = (0.28 * hgt, 0.05 * hgt);
+                    let h = q - Vec3::new(rad + maj + min - 0.5 * wall, 0.55 * hgt, 0.0);
+                    let ring = (h.x * h.x + h.y * h.y).sqrt() - maj;
+                    let handle = (ring * ring + h.z * h.z).sqrt() < min;
+                    let plate = q.y < 0.0 && q.y > -0.05 * rad && r < saucer;
+                    (cup && !cavity) || handle || plate
+                }),
+                None,
+            )
+        }
         _ => {
             let (maj, min) = (u(0.25, 0.4), u(0.07, 0.14));
             (
@@ -339,7 +380,7 @@ fn case(seed: i64) -> Case {
 #[test]
 fn seeded_flows_keep_gas_out_of_every_obstacle_and_stay_divergence_free() {
     let dir = temp_dir("flow-seeded");
-    for seed in 0..10 {
+    for seed in 0..12 {
         let case = case(seed);
         let name = format!("c{seed}.toml");
         std::fs::write(dir.join(&name), &case.toml).expect("write");
@@ -384,21 +425,24 @@ fn seeded_flows_keep_gas_out_of_every_obstacle_and_stay_divergence_free() {
             case.toml
         );
         if let Some(surface) = &case.surface {
-            let (normal, shell) = normal_share(&vel, vs, surface.as_ref());
+            let [(normal, shell), (on_faces, faces)] = normal_share(&vel, vs, surface.as_ref());
             println!(
-                "seed {seed}: normal / speed {:.2} % over {shell}",
-                normal * 100.0
+                "seed {seed}: normal / speed {:.2} % over {shell}, {:.2} % over the {faces} on faces",
+                normal * 100.0,
+                on_faces * 100.0
             );
-            // A sphere's level sets curve at its radius (8 voxels and more); an
-            // octahedron's round its edges and corners at the distance itself, one or two
-            // voxels in the shell, where the curl's differences (a voxel either side) see
-            // the normal turn: 5 % there is the differences', not the construction's.
-            let bound = if case.obj.is_some() { 0.08 } else { 0.05 };
+            // A sphere's level sets curve at its radius (8 voxels and more): its whole shell
+            // is face. An octahedron's round its edges and corners at the distance itself,
+            // one or two voxels in the shell, where the curl's differences (a voxel either
+            // side) see the normal turn: the issue's 5 % holds on its faces.
             assert!(
-                shell < 50 || normal <= bound,
-                "seed {seed}: normal / speed {normal}\n{}",
+                faces < 50 || on_faces <= 0.05,
+                "seed {seed}: normal / speed {on_faces} on faces\n{}",
                 case.toml
             );
+            if case.obj.is_none() {
+                assert!(shell == faces, "seed {seed}: a sphere's shell is all face");
+            }
         }
         println!(
             "seed {seed}: {} voxels, |div| / |grad| {:.4} %",
@@ -427,6 +471,17 @@ fn a_flow_names_what_is_wrong() {
         ("size = 0.5", "size = 0.0", "flow.octave[0].size"),
         ("period = 2.0", "period = 0.0", "flow.period"),
         ("type = \"sphere\"", "type = \"cone\"", "cone"),
+        // A teacup needs its height; a sphere has no wall.
+        (
+            "type = \"sphere\"",
+            "type = \"teacup\"",
+            "flow.obstacle[0].height",
+        ),
+        (
+            "radius = 0.3\ninfluence",
+            "radius = 0.3\nwall = 0.02\ninfluence",
+            "flow.obstacle[0].wall",
+        ),
     ] {
         assert!(base.contains(from), "{from}");
         std::fs::write(dir.join("bad.toml"), base.replacen(from, to, 1)).expect("write");
@@ -436,6 +491,27 @@ fn a_flow_names_what_is_wrong() {
         assert!(err.contains(word), "{to}: {err}");
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A library caller's mesh obstacle with no mesh loaded is an error that says so, not a
+/// gas baked without its flow.
+#[test]
+fn a_mesh_obstacle_without_its_mesh_is_refused() {
+    let mut loaded = gasvdb::preset::load("smoke-around-sphere").expect("the preset");
+    let flow = loaded.preset.flow.as_mut().expect("a flow");
+    flow.obstacles[0].kind = gasvdb::ObstacleKind::Mesh;
+    flow.obstacles[0].radius = None;
+    let options = gasvdb::BakeOptions {
+        frame: Some(12),
+        shadows: None,
+        ..Default::default()
+    };
+    let err = match gasvdb::bake_preset(&loaded, &options, &()) {
+        Ok(_) => panic!("baked without the obstacle's mesh"),
+        Err(e) => e,
+    };
+    assert!(err.is_bad_input(), "{err}");
+    assert!(err.to_string().contains("mesh is not loaded"), "{err}");
 }
 
 #[test]

@@ -185,7 +185,7 @@ fn preset_with(
 fn bake_of(loaded: &LoadedPreset) -> (Vec<(Vec3, f32)>, u64, u64) {
     let p = &loaded.preset;
     let sampling = p.sampling(None).unwrap();
-    let gas = gasvdb::scene::gas_object(p, &sampling);
+    let gas = gasvdb::scene::gas_object(p, &sampling).expect("the gas");
     let settings = BakeSettings {
         voxel_size: sampling.voxel_size,
         cutoff: 0.0,
@@ -281,7 +281,7 @@ fn an_open_mesh_shape_bakes_exactly_its_densities() {
     let loaded = gasvdb::preset::load_with_meshes(file.to_str().unwrap(), &[], &inline).unwrap();
     let p = &loaded.preset;
     let sampling = p.sampling(None).unwrap();
-    let gas = gasvdb::scene::gas_object(p, &sampling);
+    let gas = gasvdb::scene::gas_object(p, &sampling).expect("the gas");
     let vs = sampling.voxel_size;
     let (grid, _) = bake(
         &gas,
@@ -321,7 +321,7 @@ fn an_open_mesh_shape_bakes_exactly_its_densities() {
     )
     .unwrap();
     let from_file = gasvdb::load_preset(file.to_str().unwrap()).unwrap();
-    let gas2 = gasvdb::scene::gas_object(&from_file.preset, &sampling);
+    let gas2 = gasvdb::scene::gas_object(&from_file.preset, &sampling).expect("the gas");
     for x in (lo.x..=hi.x).step_by(3) {
         for y in (lo.y..=hi.y).step_by(3) {
             for z in (lo.z..=hi.z).step_by(3) {
@@ -450,8 +450,8 @@ fn a_straight_path_up_y_is_the_chapters_column() {
     );
     let path = gasvdb::preset::parse("upright", "test", &text).unwrap();
     let sampling = column.preset.sampling(None).unwrap();
-    let a = gasvdb::scene::gas_object(&column.preset, &sampling);
-    let b = gasvdb::scene::gas_object(&path.preset, &sampling);
+    let a = gasvdb::scene::gas_object(&column.preset, &sampling).expect("the gas");
+    let b = gasvdb::scene::gas_object(&path.preset, &sampling).expect("the gas");
     let mut rng = Drand48::seeded(5);
     let (mut same, mut smoke, mut worst) = (0, 0, 0.0f32);
     for _ in 0..200_000 {

@@ -132,7 +132,8 @@ pub fn sample(args: &SampleArgs) -> Result<(), CliError> {
     let sampling = p.sampling_at(args.time).map_err(|(key, message)| {
         CliError::bad_input(format!("{}: key `{key}`: {message}", loaded.origin))
     })?;
-    let gas = gasvdb::scene::gas_object(p, &sampling);
+    let gas = gasvdb::scene::gas_object(p, &sampling)
+        .map_err(|e| CliError::bad_input(format!("{}: flow: {e}", loaded.origin)))?;
     let samples: Vec<(Vec3, f32)> = args.at.iter().map(|&q| (q, gas.density(q))).collect();
     if args.json {
         let list: Vec<_> = samples

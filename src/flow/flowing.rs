@@ -29,8 +29,9 @@ use rayon::prelude::*;
 use super::Flow;
 use crate::aabb::Aabb;
 use crate::limits::MAX_FLOW_LATTICE as MAX_LATTICE;
+use crate::noise::BLOCK_MAX;
 use crate::noise_space::NoiseSpace;
-use crate::vdf::{PointBlock, Vdf};
+use crate::vdf::{PointBlock, Vdf, VoxelBlock, densities_by_point};
 
 /// The flow's velocity at a time, on a regular lattice, looked up trilinearly.
 struct VelocityLattice {
@@ -105,20 +106,36 @@ impl VelocityLattice {
     /// `values` (one a node) at `p`, trilinear, clamped to the lattice.
     #[inline]
     fn lerp(&self, values: &[Vec3], p: Vec3) -> Vec3 {
+        let c = [0, 1, 2].map(|a| self.axis_cell(a, p[a]));
+        let base = c[0].0 + c[1].0 + c[2].0;
+        self.blend(values, base, Vec3::new(c[0].1, c[1].1, c[2].1))
+    }
+
+    /// Along axis `a`, the cell of coordinate `x` (clamped to the lattice): its first
+    /// node's offset into `values` (the axis's stride times its index) and the fraction.
+    #[inline]
+    fn axis_cell(&self, a: usize, x: f32) -> (usize, f32) {
+        let n = self.dims[a];
+        let u = ((x - self.origin[a]) / self.cell).clamp(0.0, (n - 1) as f32);
+        // u ≥ 0: truncation is the floor (and no call to floorf).
+        let i = (u as u32).min(n.saturating_sub(2));
+        (i as usize * self.stride(a), u - i as f32)
+    }
+
+    /// Offset into `values` of one step along axis `a`.
+    #[inline]
+    fn stride(&self, a: usize) -> usize {
         let d = self.dims;
-        let top = (d - UVec3::ONE).as_vec3();
-        let x = ((p - self.origin) / self.cell).clamp(Vec3::ZERO, top);
-        // x ≥ 0: truncation is the floor (and no call to floorf).
-        let i = x.as_uvec3().min(d.saturating_sub(UVec3::splat(2)));
-        let t = x - i.as_vec3();
-        // The cell's corners by strides (none along an axis one node long).
-        let (sx, sy) = ((d.y * d.z) as usize, d.z as usize);
-        let base = i.x as usize * sx + i.y as usize * sy + i.z as usize;
-        let (ox, oy, oz) = (
-            if d.x > 1 { sx } else { 0 },
-            if d.y > 1 { sy } else { 0 },
-            usize::from(d.z > 1),
-        );
+        [(d.y * d.z) as usize, d.z as usize, 1][a]
+    }
+
+    /// The trilinear blend of the cell whose first node is `base`, at fractions `t` (no
+    /// step along an axis one node long).
+    #[inline]
+    fn blend(&self, values: &[Vec3], base: usize, t: Vec3) -> Vec3 {
+        let d = self.dims;
+        let step = |a: usize| if d[a] > 1 { self.stride(a) } else { 0 };
+        let (ox, oy, oz) = (step(0), step(1), step(2));
         let lerp = |a: Vec3, b: Vec3, t: f32| a + (b - a) * t;
         let edge = |o: usize| lerp(values[o], values[o + oy], t.y);
         let face = |o: usize| lerp(edge(o), edge(o + ox), t.x);
@@ -293,6 +310,54 @@ impl Vdf for Flowing {
         d
     }
 
+    /// The block's voxels a cell of the lattice at a time: each axis's cells and fractions
+    /// found once (the values are [`density`](Vdf::density)'s, bit for bit); the obstacles
+    /// asked only where the block's box meets one.
+    fn densities(&self, block: &VoxelBlock, out: &mut [f32]) {
+        let Some(axes) = block.axes() else {
+            return densities_by_point(self, block, out);
+        };
+        let l = &self.lattice;
+        let cells: [[(usize, f32); BLOCK_MAX]; 3] = std::array::from_fn(|a| {
+            let mut c = [(0, 0.0); BLOCK_MAX];
+            for (c, &x) in c.iter_mut().zip(axes.world(a)) {
+                *c = l.axis_cell(a, x);
+            }
+            c
+        });
+        let world = |a: usize| axes.world(a);
+        let (lo, hi) = (
+            Vec3::new(world(0)[0], world(1)[0], world(2)[0]),
+            Vec3::new(
+                world(0)[axes.dims[0] - 1],
+                world(1)[axes.dims[1] - 1],
+                world(2)[axes.dims[2] - 1],
+            ),
+        );
+        let obstacles = self.flow.may_meet_obstacle(&Aabb::new(lo, hi));
+        axes.for_each(|i, w, _, inside| {
+            out[i] = if !inside || (obstacles && self.flow.in_obstacle(w)) {
+                0.0
+            } else {
+                let (x, y, z) = (
+                    i / (axes.dims[1] * axes.dims[2]),
+                    (i / axes.dims[2]) % axes.dims[1],
+                    i % axes.dims[2],
+                );
+                let (cx, cy, cz) = (cells[0][x], cells[1][y], cells[2][z]);
+                let (base, t) = (cx.0 + cy.0 + cz.0, Vec3::new(cx.1, cy.1, cz.1));
+                let mut d = 0.0;
+                for (wk, map) in &self.phases {
+                    if *wk > 0.0 {
+                        let x = l.blend(map, base, t);
+                        d += wk * self.still.density(self.space.to_noise(x), x);
+                    }
+                }
+                d
+            };
+        });
+    }
+
     fn support(&self) -> Aabb {
         let s = self.still.support();
         if s == Aabb::EVERYWHERE || s.is_empty() {
@@ -320,5 +385,115 @@ impl Vdf for Flowing {
 
     fn velocity_block(&self, block: &PointBlock<'_>, _flow: Vec3, out: &mut [Vec3]) {
         self.flow.velocity_block(block, self.time, out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::drand48::Drand48;
+    use crate::flow::{FlowOctave, Obstacle};
+    use crate::geometry::{Placement, Solid, SolidShape};
+    use crate::noise::Turbulence;
+    use crate::vdf::{BasicGas, BasicGasParams, Envelope, EnvelopeMode, Enveloped, Shaping};
+    use glam::IVec3;
+
+    /// A seeded flowing gas: basic_gas in a turbulent cylinder, rising about a sphere.
+    fn flowing(seed: i64, voxel: f32) -> Flowing {
+        let mut r = Drand48::seeded(seed);
+        let mut u = |lo: f32, hi: f32| lo + (hi - lo) * r.next_f64() as f32;
+        let turbulence = Turbulence::ebert(voxel * 5.0);
+        let gas = BasicGas::new(
+            &BasicGasParams {
+                max_density: 1.0,
+                exponent: u(1.0, 3.0),
+                shaping: Shaping::Power,
+                ..Default::default()
+            },
+            turbulence.clone(),
+        );
+        let cylinder = Solid {
+            shape: SolidShape::Cylinder {
+                radius: u(0.2, 0.5),
+                height: 3.0,
+            },
+            placement: Placement::new(Vec3::new(0.0, -1.0, 0.0), Vec3::ZERO, 1.0),
+        };
+        let still = Enveloped::new(
+            Box::new(gas),
+            Envelope {
+                solid: cylinder,
+                mode: EnvelopeMode::Inside,
+                falloff: u(0.05, 0.2),
+                turbulence: u(0.0, 0.15),
+            },
+            turbulence,
+        );
+        let ball = Obstacle {
+            solid: Solid {
+                shape: SolidShape::Sphere {
+                    radius: u(0.1, 0.3),
+                },
+                placement: Placement::new(Vec3::new(u(-0.1, 0.1), 0.8, 0.0), Vec3::ZERO, 1.0),
+            },
+            influence: 0.2,
+            surface: 3.0 * voxel,
+        };
+        let octaves = vec![FlowOctave {
+            size: u(0.2, 0.5),
+            strength: u(0.05, 0.2),
+            speed: 0.3,
+        }];
+        let flow = Flow::new(u(0.3, 1.0), Vec3::Y, Vec3::ZERO, octaves, vec![ball], voxel)
+            .expect("a valid flow");
+        let space = NoiseSpace {
+            scale: Vec3::splat(u(2.0, 6.0)),
+            translation: Vec3::new(3.0, 7.0, 5.0),
+        };
+        let region = Aabb::new(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 2.0, 1.0));
+        let how = Advection {
+            time: u(0.0, 3.0),
+            period: 2.0,
+            steps: 8,
+            voxel,
+        };
+        Flowing::new(Box::new(still), space, flow, &region, how)
+    }
+
+    #[test]
+    fn a_blocks_densities_are_each_voxels_own() {
+        let voxel = 0.04f32;
+        let bounds = Aabb::new(Vec3::new(-0.9, 0.05, -0.9), Vec3::new(0.9, 1.9, 0.9));
+        for seed in 0..6 {
+            let f = flowing(seed, voxel);
+            let mut r = Drand48::seeded(500 + seed);
+            let mut nonzero = 0;
+            for b in 0..24 {
+                let mut i = |lo: i32, hi: i32| lo + (r.next_f64() * f64::from(hi - lo)) as i32;
+                // Blocks across the gas, the obstacle and the bounds' edges.
+                let lo = IVec3::new(i(-26, 20), i(-2, 44), i(-26, 20));
+                let size = if b % 3 == 0 {
+                    IVec3::new(1, 7, 3)
+                } else {
+                    IVec3::splat(7)
+                };
+                let block = VoxelBlock {
+                    lo,
+                    hi: lo + size,
+                    voxel_size: f64::from(voxel),
+                    space: &f.space,
+                    bounds: &bounds,
+                };
+                let mut out = vec![f32::NAN; block.len()];
+                f.densities(&block, &mut out);
+                let mut own = vec![f32::NAN; block.len()];
+                densities_by_point(&f, &block, &mut own);
+                for (n, (a, b)) in out.iter().zip(&own).enumerate() {
+                    assert_eq!(a.to_bits(), b.to_bits(), "seed {seed} block {b} voxel {n}");
+                    nonzero += usize::from(*a > 0.0);
+                }
+            }
+            assert!(nonzero > 200, "seed {seed}: only {nonzero} voxels of gas");
+        }
     }
 }

@@ -43,7 +43,7 @@
 //! | octave `size` | world size of its eddies | > 0 |
 //! | octave `strength` | their speed, world units per second | finite |
 //! | octave `speed` | lattice units per second its noise drifts | finite |
-//! | obstacle `type` | sphere, box, cylinder, torus, or a closed `mesh` (its distance sampled, [`SampledDistance`]) | |
+//! | obstacle `type` | sphere, box, cylinder, torus, a `[[surface]]`'s `teacup` (its keys), or a closed `mesh` (its distance sampled, [`SampledDistance`]) | |
 //! | obstacle `influence` | `d₀`, world units | > 0 |
 //! | obstacle `surface` | `s`, the tangent band, world units | ≥ 0 |
 //! | `step` | `h`, world units (a voxel) | > 0 |
@@ -53,7 +53,8 @@ use std::sync::Arc;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::geometry::{Placement, SampledDistance, Solid, SolidShape, TriangleMesh};
+use crate::aabb::Aabb;
+use crate::geometry::{Placement, SampledDistance, Solid, SolidShape, Teacup, TriangleMesh};
 use crate::noise::NoiseLattice;
 use crate::params::{Key, Range, Type, key};
 use crate::vdf::{ParamError, PointBlock, check_keys};
@@ -62,15 +63,17 @@ mod flowing;
 
 pub use flowing::{Advection, Flowing, LATTICE_VOXELS};
 
-/// Offsets into the lattice of a potential's three components (uncorrelated points).
-const COMPONENT_OFFSETS: [Vec3; 3] = [
-    Vec3::new(0.0, 0.0, 0.0),
-    Vec3::new(31.416, 17.729, 5.303),
-    Vec3::new(11.837, 43.112, 27.961),
-];
+/// Offsets into the lattice of a potential's three components, in whole cells: their
+/// values are uncorrelated, and the three share one cell's weights
+/// ([`NoiseLattice::smooth_noise3`]).
+const COMPONENT_OFFSETS: [[i32; 3]; 3] = [[0, 0, 0], [31, 17, 5], [11, 43, 27]];
 
-/// Potentials a block's shared curl takes: its 8³ points and one layer about them.
+/// Potentials a block's shared curl takes: its 8³ points and those beside its faces (held
+/// in a 10³ array).
 const SHARED_POTENTIALS: usize = 1000;
+
+/// Of those, the potentials a block's shared curl computes: 8³ + 6 · 8².
+const SHARED_COST: usize = 896;
 
 /// The least tangent band of a preset's obstacle, in voxels ([`FlowParams::build`]).
 pub const MIN_BAND_VOXELS: f32 = 3.0;
@@ -91,7 +94,8 @@ pub const MIN_BAND_VOXELS: f32 = 3.0;
 ///
 /// [[flow.obstacle]]
 /// type = "sphere"            # or box (half_extents), cylinder (radius, height), torus,
-///                            # mesh (`mesh`, an OBJ file; `scale`)
+///                            # teacup (a [[surface]] teacup's keys), mesh (`mesh`, an
+///                            # OBJ file; `scale`)
 /// center = [0.0, 1.0, 0.0]
 /// radius = 0.3
 /// influence = 0.25           # d₀: how far from it the flow bends
@@ -179,6 +183,10 @@ pub enum ObstacleKind {
     /// A closed triangle mesh (`mesh`, a Wavefront OBJ file, or arrays from the Python
     /// package and Blender): inside is where its winding number is at least ½.
     Mesh,
+    /// The teacup of a `[[surface]]` teacup (`radius`, `height`, `wall`, `tea_level`,
+    /// `saucer_radius`, the same keys and defaults; `center` its base's centre): its walls
+    /// and the tea in them, its handle and saucer ([`Teacup`]).
+    Teacup,
 }
 
 /// `[[flow.obstacle]]`: something the flow goes around ([`Obstacle`]). Keys its type does
@@ -216,6 +224,15 @@ pub struct ObstacleSpec {
     /// Torus: tube radius.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub minor_radius: Option<f32>,
+    /// Teacup: wall thickness.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall: Option<f32>,
+    /// Teacup: height of the tea above the cup's base.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tea_level: Option<f32>,
+    /// Teacup: radius of the saucer.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub saucer_radius: Option<f32>,
     /// `d₀`: world units within which the flow bends around it.
     pub influence: f32,
     /// The band (world units) outside its surface where the flow is exactly tangent.
@@ -229,6 +246,13 @@ pub struct ObstacleSpec {
 fn one() -> f32 {
     1.0
 }
+
+/// A kind's keys: those it needs, those it may have, and those a spec has.
+pub type KindKeys = (
+    &'static [&'static str],
+    &'static [&'static str],
+    Vec<&'static str>,
+);
 
 impl FlowParams {
     /// The keys of `[flow]`.
@@ -299,7 +323,7 @@ impl FlowParams {
     pub const OBSTACLE_KEYS: &'static [Key] = &[
         key(
             "type",
-            Type::Choice(&["sphere", "box", "cylinder", "torus", "mesh"]),
+            Type::Choice(&["sphere", "box", "cylinder", "torus", "mesh", "teacup"]),
             Range::Finite,
             "",
             "the obstacle's shape",
@@ -337,7 +361,7 @@ impl FlowParams {
             Type::Float,
             Range::AboveTo(0.0, 1e4),
             "world units",
-            "sphere, cylinder: radius",
+            "sphere, cylinder, teacup: radius",
         ),
         key(
             "half_extents",
@@ -351,7 +375,7 @@ impl FlowParams {
             Type::Float,
             Range::AboveTo(0.0, 1e4),
             "world units",
-            "cylinder: height",
+            "cylinder, teacup: height",
         ),
         key(
             "major_radius",
@@ -366,6 +390,27 @@ impl FlowParams {
             Range::AboveTo(0.0, 1e4),
             "world units",
             "torus: tube radius",
+        ),
+        key(
+            "wall",
+            Type::Float,
+            Range::AboveTo(0.0, 1e4),
+            "world units",
+            "teacup: wall thickness (below half the radius and the height; 0.06 · radius)",
+        ),
+        key(
+            "tea_level",
+            Type::Float,
+            Range::Between(0.0, 1e4),
+            "world units",
+            "teacup: height of the tea above the cup's base (0.9 · height)",
+        ),
+        key(
+            "saucer_radius",
+            Type::Float,
+            Range::AboveTo(0.0, 1e4),
+            "world units",
+            "teacup: radius of the saucer (1.7 · radius)",
         ),
         key(
             "influence",
@@ -456,34 +501,45 @@ impl ObstacleSpec {
             height: None,
             major_radius: None,
             minor_radius: None,
+            wall: None,
+            tea_level: None,
+            saucer_radius: None,
             influence,
             surface,
             loaded: Some(mesh),
         }
     }
 
-    /// The sizes its type needs, and those it has (as [`crate::preset::ShapeSpec`]'s, for
-    /// the preset's one rule of a kind's keys).
-    pub fn kind_keys(&self) -> (&'static [&'static str], Vec<&'static str>) {
-        let required: &'static [&'static str] = match self.kind {
-            ObstacleKind::Sphere => &["radius"],
-            ObstacleKind::Box => &["half_extents"],
-            ObstacleKind::Cylinder => &["radius", "height"],
-            ObstacleKind::Torus => &["major_radius", "minor_radius"],
-            // Its file, or arrays: the loader says which is missing.
-            ObstacleKind::Mesh => &[],
-        };
+    /// The sizes its type needs, those it may have, and those it has (as
+    /// [`crate::preset::ShapeSpec`]'s, for the preset's one rule of a kind's keys).
+    pub fn kind_keys(&self) -> KindKeys {
+        let (required, optional): (&'static [&'static str], &'static [&'static str]) =
+            match self.kind {
+                ObstacleKind::Sphere => (&["radius"], &[]),
+                ObstacleKind::Box => (&["half_extents"], &[]),
+                ObstacleKind::Cylinder => (&["radius", "height"], &[]),
+                ObstacleKind::Torus => (&["major_radius", "minor_radius"], &[]),
+                // Its file, or arrays: the loader says which is missing.
+                ObstacleKind::Mesh => (&[], &[]),
+                ObstacleKind::Teacup => (
+                    &["radius", "height"],
+                    &["wall", "tea_level", "saucer_radius"],
+                ),
+            };
         let set = [
             (self.radius.is_some(), "radius"),
             (self.half_extents.is_some(), "half_extents"),
             (self.height.is_some(), "height"),
             (self.major_radius.is_some(), "major_radius"),
             (self.minor_radius.is_some(), "minor_radius"),
+            (self.wall.is_some(), "wall"),
+            (self.tea_level.is_some(), "tea_level"),
+            (self.saucer_radius.is_some(), "saucer_radius"),
         ]
         .into_iter()
         .filter_map(|(s, n)| s.then_some(n))
         .collect();
-        (required, set)
+        (required, optional, set)
     }
 
     /// The placed solid and its influence (a validated spec; a mesh loaded).
@@ -502,6 +558,13 @@ impl ObstacleSpec {
                 major: self.major_radius.unwrap_or(1.0),
                 minor: self.minor_radius.unwrap_or(0.25),
             },
+            ObstacleKind::Teacup => SolidShape::Teacup(Teacup::new(
+                r,
+                self.height.unwrap_or(1.0),
+                self.wall,
+                self.tea_level,
+                self.saucer_radius,
+            )),
             ObstacleKind::Mesh => SolidShape::Mesh(
                 self.loaded
                     .clone()
@@ -574,6 +637,8 @@ pub struct Flow {
     up: Vec3,
     axis: Vec3,
     octaves: Vec<FlowOctave>,
+    /// Per octave, its drift direction ([`drift`]).
+    drifts: Vec<Vec3>,
     obstacles: Vec<Obstacle>,
     /// Per obstacle, a mesh's signed distance on a lattice (a primitive's is its own).
     sampled: Vec<Option<SampledDistance>>,
@@ -632,6 +697,7 @@ impl Flow {
             rise,
             up: up.normalize(),
             axis,
+            drifts: (0..octaves.len()).map(drift).collect(),
             octaves,
             obstacles,
             sampled,
@@ -661,25 +727,49 @@ impl Flow {
             })
     }
 
+    /// False when no obstacle reaches into the world box `b` (a box wholly outside every
+    /// obstacle's bounds).
+    pub fn may_meet_obstacle(&self, b: &Aabb) -> bool {
+        self.obstacles
+            .iter()
+            .any(|o| !o.solid.bounds().intersect(b).is_empty())
+    }
+
     /// The potential `ψ'` at world point `p`, time `t` (seconds), obstacles applied.
     pub fn potential(&self, p: Vec3, t: f32) -> Vec3 {
         let mut psi = 0.5 * self.rise * self.up.cross(p - self.axis);
-        for (k, o) in self.octaves.iter().enumerate() {
-            let q = p / o.size + drift(k) * (o.speed * t);
-            let n = COMPONENT_OFFSETS.map(|off| 2.0 * self.lattice.smooth_noise(q + off) - 1.0);
-            psi += Vec3::from_array(n) * (o.strength * o.size);
+        for (o, drift) in self.octaves.iter().zip(&self.drifts) {
+            let q = p / o.size + *drift * (o.speed * t);
+            let n = 2.0 * self.lattice.smooth_noise3(q, COMPONENT_OFFSETS) - Vec3::ONE;
+            psi += n * (o.strength * o.size);
         }
         for (o, sampled) in self.obstacles.iter().zip(&self.sampled) {
             let reach = o.surface + o.influence;
-            let distance = |q: Vec3| match sampled {
-                Some(s) => s.signed_distance(q),
-                None => o.solid.signed_distance_within(q, 2.0 * reach),
+            // A primitive's distance and normal in closed form; a mesh's sampled distance
+            // and its differences.
+            let (d, n) = match sampled {
+                Some(s) => {
+                    let d = s.signed_distance(p);
+                    if d >= reach {
+                        continue;
+                    }
+                    (d, normal(|q| s.signed_distance(q), p, reach))
+                }
+                None => match o.solid.distance_and_normal(p) {
+                    Some(dn) => dn,
+                    None => {
+                        let distance = |q: Vec3| o.solid.signed_distance_within(q, 2.0 * reach);
+                        let d = distance(p);
+                        if d >= reach {
+                            continue;
+                        }
+                        (d, normal(distance, p, reach))
+                    }
+                },
             };
-            let d = distance(p);
             if d >= reach {
                 continue;
             }
-            let n = normal(distance, p, reach);
             let a = ramp(distance_in_band(d, o.surface) / o.influence);
             psi = a * psi + (1.0 - a) * n * n.dot(psi);
         }
@@ -699,14 +789,14 @@ impl Flow {
     /// [`velocity`](Self::velocity) at a block's wanted points (`out[n]`,
     /// [`crate::vdf::Vdf::velocity_block`]): the curl by central differences along the
     /// block's own axes (orthogonal, of one length `h`: the same differences as the flow's
-    /// own where `h` is its step), over the potential at the 10³ points of the block and
-    /// one layer about it: 1000 potentials where asking each point takes 3072. A sparse
-    /// block asks each point.
+    /// own where `h` is its step), over the potential at the block's 8³ points and the 6 · 8²
+    /// beside its faces: 896 potentials where asking each point takes 3072. A sparse block
+    /// asks each point.
     pub fn velocity_block(&self, block: &PointBlock<'_>, t: f32, out: &mut [Vec3]) {
         let points = out.len().min(crate::vdf::BLOCK_POINTS);
         let wanted = block.wanted;
         let count = (0..points).filter(|&n| wanted(n)).count();
-        if count * 6 < SHARED_POTENTIALS {
+        if count * 6 < SHARED_COST {
             for (n, v) in out.iter_mut().enumerate().take(points) {
                 if wanted(n) {
                     *v = self.velocity(block.point(n), t);
@@ -719,6 +809,11 @@ impl Flow {
         let mut psi = [Vec3::ZERO; SHARED_POTENTIALS];
         for (m, v) in psi.iter_mut().enumerate() {
             let (i, j, k) = (m / 100, (m / 10) % 10, m % 10);
+            // The differences read along one axis at a time: no point off two faces.
+            let off = |c: usize| usize::from(c == 0 || c == 9);
+            if off(i) + off(j) + off(k) > 1 {
+                continue;
+            }
             let p = block.origin
                 + axes[0] * (i as f32 - 1.0)
                 + axes[1] * (j as f32 - 1.0)

@@ -8,7 +8,7 @@
 //! |---|---|
 //! | surfaces and their ray intersections | `surface.rs` |
 //! | surfaces as triangle meshes (OBJ export) | `mesh.rs` |
-//! | the teacup group | `teacup.rs` |
+//! | the teacup group, and the cup as a solid | `teacup.rs` |
 //! | placement (translation, Euler rotation, scale) | `placement.rs` |
 //! | triangle meshes and their queries | `triangles.rs` |
 //! | Wavefront OBJ reading | `obj.rs` |
@@ -28,6 +28,7 @@ mod sampled;
 mod solid;
 mod surface;
 pub(crate) mod teacup;
+pub use teacup::Teacup;
 mod triangles;
 mod winding_number;
 

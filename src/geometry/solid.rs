@@ -13,6 +13,7 @@ use std::sync::Arc;
 use glam::{Vec2, Vec3};
 
 use super::placement::Placement;
+use super::teacup::Teacup;
 use super::triangles::TriangleMesh;
 use crate::aabb::Aabb;
 
@@ -45,6 +46,8 @@ pub enum SolidShape {
     },
     /// A triangle mesh: inside is where its winding number is at least ½.
     Mesh(Arc<TriangleMesh>),
+    /// The teacup (its base's centre at the origin): walls, tea, handle and saucer.
+    Teacup(Teacup),
 }
 
 /// A placed solid.
@@ -75,7 +78,74 @@ impl SolidShape {
                 Vec2::new(Vec2::new(p.x, p.z).length() - major, p.y).length() - minor
             }
             SolidShape::Mesh(mesh) => mesh.signed_distance(p),
+            SolidShape::Teacup(cup) => cup.signed_distance(p),
         }
+    }
+
+    /// The signed distance at local point `p` and its gradient (a unit vector where the
+    /// distance is smooth), in closed form; `None` for a mesh. Where the gradient is not
+    /// defined (a sphere's centre, a cylinder's axis) it is one of its one-sided limits.
+    #[inline]
+    fn distance_gradient(&self, p: Vec3) -> Option<(f32, Vec3)> {
+        // The unit vector of `v`, or `fallback` where `v` vanishes.
+        let unit = |v: Vec3, fallback: Vec3| v.try_normalize().unwrap_or(fallback);
+        // The sign of a coordinate, +1 at 0.
+        let sign = |x: f32| if x < 0.0 { -1.0 } else { 1.0 };
+        Some(match self {
+            SolidShape::Sphere { radius } => (p.length() - radius, unit(p, Vec3::Y)),
+            SolidShape::Box { half } => {
+                let s = Vec3::new(sign(p.x), sign(p.y), sign(p.z));
+                let q = p.abs() - *half;
+                let out = q.max(Vec3::ZERO);
+                let m = q.max_element();
+                if m > 0.0 {
+                    (out.length(), unit(out * s, Vec3::Y))
+                } else {
+                    let axis = if q.x >= q.y && q.x >= q.z {
+                        Vec3::X
+                    } else if q.y >= q.z {
+                        Vec3::Y
+                    } else {
+                        Vec3::Z
+                    };
+                    (m, axis * s)
+                }
+            }
+            SolidShape::Cylinder { radius, height } => {
+                let h = 0.5 * height;
+                let r = Vec2::new(p.x, p.z).length();
+                let radial = if r > 0.0 {
+                    Vec3::new(p.x / r, 0.0, p.z / r)
+                } else {
+                    Vec3::X
+                };
+                let along = Vec3::Y * sign(p.y - h);
+                let d = Vec2::new(r - radius, (p.y - h).abs() - h);
+                let out = d.max(Vec2::ZERO);
+                if d.max_element() > 0.0 {
+                    let g = out / out.length();
+                    (out.length(), radial * g.x + along * g.y)
+                } else if d.x >= d.y {
+                    (d.x, radial)
+                } else {
+                    (d.y, along)
+                }
+            }
+            SolidShape::Torus { major, minor } => {
+                let r = Vec2::new(p.x, p.z).length();
+                let radial = if r > 0.0 {
+                    Vec3::new(p.x / r, 0.0, p.z / r)
+                } else {
+                    Vec3::X
+                };
+                let q = Vec2::new(r - major, p.y);
+                let l = q.length();
+                let g = if l > 0.0 { q / l } else { Vec2::Y };
+                (l - minor, radial * g.x + Vec3::Y * g.y)
+            }
+            // A union of parts: its normal by differences.
+            SolidShape::Mesh(_) | SolidShape::Teacup(_) => return None,
+        })
     }
 
     /// The local box of the solid.
@@ -92,6 +162,7 @@ impl SolidShape {
                 centred(Vec3::new(major + minor, *minor, major + minor))
             }
             SolidShape::Mesh(mesh) => mesh.bounds(),
+            SolidShape::Teacup(cup) => cup.bounds(),
         }
     }
 }
@@ -101,6 +172,15 @@ impl Solid {
     #[inline]
     pub fn signed_distance(&self, p: Vec3) -> f32 {
         self.shape.signed_distance(self.placement.to_local(p)) * self.placement.scale()
+    }
+
+    /// The signed distance (world units) at world point `p` and its world gradient (the
+    /// outward unit normal of the nearest surface point), in closed form; `None` for a mesh,
+    /// whose distance is a search, and the teacup, a union of parts.
+    #[inline]
+    pub fn distance_and_normal(&self, p: Vec3) -> Option<(f32, Vec3)> {
+        let (d, g) = self.shape.distance_gradient(self.placement.to_local(p))?;
+        Some((d * self.placement.scale(), self.placement.rotation() * g))
     }
 
     /// The signed distance at `p` when its magnitude is below `reach`; otherwise `±reach`
@@ -222,5 +302,72 @@ mod tests {
         };
         assert!((moved.signed_distance(Vec3::new(8.0, 0.0, 0.0)) - 1.0).abs() < 1e-5);
         assert!(moved.bounds().contains(Vec3::new(6.9, 0.0, 0.0)));
+    }
+
+    #[test]
+    fn closed_form_normals_are_the_distances_gradients() {
+        // Seeded placed primitives and points about them: the distance is the solid's own,
+        // and where the distance is smooth (its central differences at two steps agree) the
+        // normal is their direction.
+        let mut r = crate::drand48::Drand48::seeded(41);
+        let mut u = |lo: f32, hi: f32| lo + (hi - lo) * r.next_f64() as f32;
+        let mut checked = 0;
+        for k in 0..40 {
+            let shape = match k % 4 {
+                0 => SolidShape::Sphere {
+                    radius: u(0.2, 1.0),
+                },
+                1 => SolidShape::Box {
+                    half: Vec3::new(u(0.1, 1.0), u(0.1, 1.0), u(0.1, 1.0)),
+                },
+                2 => SolidShape::Cylinder {
+                    radius: u(0.1, 1.0),
+                    height: u(0.2, 2.0),
+                },
+                _ => SolidShape::Torus {
+                    major: u(0.4, 1.0),
+                    minor: u(0.05, 0.3),
+                },
+            };
+            let solid = Solid {
+                shape,
+                placement: Placement::new(
+                    Vec3::new(u(-1.0, 1.0), u(-1.0, 1.0), u(-1.0, 1.0)),
+                    Vec3::new(u(-90.0, 90.0), u(-90.0, 90.0), u(-90.0, 90.0)),
+                    u(0.5, 2.0),
+                ),
+            };
+            for _ in 0..50 {
+                let p = Vec3::new(u(-3.0, 3.0), u(-3.0, 3.0), u(-3.0, 3.0));
+                let Some((d, n)) = solid.distance_and_normal(p) else {
+                    panic!("a primitive has a closed form");
+                };
+                assert!((d - solid.signed_distance(p)).abs() < 1e-5, "{d} at {p}");
+                assert!(
+                    (n.length() - 1.0).abs() < 1e-4,
+                    "|n| = {} at {p}",
+                    n.length()
+                );
+                let fd = |e: f32| {
+                    let g = |a: Vec3| {
+                        solid.signed_distance(p + a * e) - solid.signed_distance(p - a * e)
+                    };
+                    Vec3::new(g(Vec3::X), g(Vec3::Y), g(Vec3::Z)) / (2.0 * e)
+                };
+                let (a, b) = (fd(1e-3), fd(2e-3));
+                if (a - b).length() < 1e-3 && (a.length() - 1.0).abs() < 1e-2 {
+                    assert!(
+                        (n - a.normalize()).length() < 1e-2,
+                        "{n} vs {a} at {p} ({k})"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 1500, "only {checked} smooth points");
+        let mesh = placed(SolidShape::Mesh(Arc::new(
+            TriangleMesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).expect("a mesh"),
+        )));
+        assert!(mesh.distance_and_normal(Vec3::ONE).is_none());
     }
 }

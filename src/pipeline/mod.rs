@@ -120,6 +120,9 @@ pub enum JobError {
     /// An input or a combination of options that cannot work.
     #[error("{0}")]
     Invalid(String),
+    /// The preset's `[flow]` cannot be made (a mesh obstacle whose mesh was not loaded).
+    #[error("flow: {0}")]
+    Flow(#[from] crate::flow::FlowError),
     /// Writing an output failed.
     #[error("writing {}: {source}", path.display())]
     Write {
@@ -831,7 +834,7 @@ impl Stage {
         let sampling = p
             .sampling(options.frame)
             .map_err(|(key, message)| JobError::Frame { key, message })?;
-        let gas = build::gas_object(p, &sampling);
+        let gas = build::gas_object(p, &sampling)?;
         let mut estimate = Estimate::default();
         budget::add_grid(&mut estimate, p, &gas, sampling.voxel_size);
         let flame = (options.grids.flame || options.grids.temperature)

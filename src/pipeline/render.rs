@@ -221,7 +221,7 @@ impl RenderJob {
             .sampling(options.frame)
             .map_err(|(key, message)| JobError::Frame { key, message })?;
         let want_tables = options.shadows == ShadowMode::Table;
-        let gas = build::gas_object(p, &sampling);
+        let gas = build::gas_object(p, &sampling)?;
         let mut estimate = Estimate::default();
         if !options.direct {
             budget::add_grid(&mut estimate, p, &gas, sampling.voxel_size);

@@ -95,8 +95,14 @@ impl Preset {
             for (i, o) in f.obstacles.iter().enumerate() {
                 let key = |k: &str| format!("flow.obstacle[{i}].{k}");
                 let kind = format!("{:?}", o.kind).to_lowercase();
-                let (required, set) = o.kind_keys();
-                kind_keys(&format!("a {kind} obstacle"), required, &[], &set, &key)?;
+                let (required, optional, set) = o.kind_keys();
+                kind_keys(
+                    &format!("a {kind} obstacle"),
+                    required,
+                    optional,
+                    &set,
+                    &key,
+                )?;
                 if o.mesh.is_some() && o.kind != crate::flow::ObstacleKind::Mesh {
                     return fail(
                         key("mesh"),

@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
-use crate::flow::{Advection, Flowing};
+use crate::flow::{Advection, FlowError, Flowing};
 use crate::geometry::{
     Material, Opening, Placement, Shape, Solid, SolidShape, Surface, Surfaces, opening, teacup,
 };
@@ -53,8 +53,9 @@ pub fn motion(p: &Preset) -> Motion {
 /// preset's lattice, the solid space moved and the turbulence evolved to its time by the
 /// motion ([`Motion`]); time 0 is the still, value for value. The steam's centre and radius
 /// come from its `[vessel]`'s opening ([`model`]); the model is wrapped in the `[shape]`'s
-/// envelope ([`envelope`]), and the whole carried by the `[flow]` ([`Flowing`]).
-pub fn gas_object(p: &Preset, sampling: &Sampling) -> GasObject {
+/// envelope ([`envelope`]), and the whole carried by the `[flow]` ([`Flowing`]): an error
+/// only for a `[flow]` with a mesh obstacle whose mesh was not loaded.
+pub fn gas_object(p: &Preset, sampling: &Sampling) -> Result<GasObject, FlowError> {
     let (turbulence, space, motion, t) = frame_space(p, sampling);
     let rise = space.world_velocity(motion.velocity).y * t;
     let mut vdf = model(p).build_at(turbulence.clone(), space.scale, motion.velocity * t, rise);
@@ -66,18 +67,17 @@ pub fn gas_object(p: &Preset, sampling: &Sampling) -> GasObject {
     }
     let space = space.at(motion.velocity, t);
     if let Some(f) = &p.flow {
-        // Validated: the flow's parameters are in range and the voxel is positive.
-        if let Ok(flow) = f.build(sampling.voxel_size) {
-            let how = Advection {
-                time: t,
-                period: f.period,
-                steps: f.steps,
-                voxel: sampling.voxel_size,
-            };
-            vdf = Box::new(Flowing::new(vdf, space, flow, &p.bounds(), how));
-        }
+        // A validated flow fails only for a mesh obstacle whose mesh was not loaded.
+        let flow = f.build(sampling.voxel_size)?;
+        let how = Advection {
+            time: t,
+            period: f.period,
+            steps: f.steps,
+            voxel: sampling.voxel_size,
+        };
+        vdf = Box::new(Flowing::new(vdf, space, flow, &p.bounds(), how));
     }
-    GasObject::new(vdf, space, p.bounds())
+    Ok(GasObject::new(vdf, space, p.bounds()))
 }
 
 /// The turbulence of a frame (down to the sampling's pixel size, evolved to its time), the

@@ -114,6 +114,14 @@ impl Vdf for BasicGas {
         self.shaped(self.turbulence.fast(pnt))
     }
 
+    fn turbulence(&self) -> Option<&Turbulence> {
+        Some(&self.turbulence)
+    }
+
+    fn density_of_turbulence(&self, t: f32) -> Option<f32> {
+        Some(self.shaped(t))
+    }
+
     /// The block's turbulence as one tensor product ([`Turbulence::fast_block`]), then the
     /// shaping voxel by voxel: the per-point values, bit for bit.
     fn densities(&self, block: &VoxelBlock, out: &mut [f32]) {

@@ -193,6 +193,9 @@ pub struct Enveloped {
     /// `2 / t_max`: the perturbation is `turbulence · (t · this − 1)`.
     perturb_scale: f32,
     support: Aabb,
+    /// The model's density is a function of this same turbulence ([`Vdf::turbulence`]):
+    /// a point in the band takes it once for both.
+    shares_turbulence: bool,
 }
 
 impl Enveloped {
@@ -204,12 +207,14 @@ impl Enveloped {
         let b = envelope.solid.bounds();
         let reach = Aabb::new(b.min - Vec3::splat(grown), b.max + Vec3::splat(grown));
         let support = model.support().intersect(&reach);
+        let shares_turbulence = model.turbulence().is_some_and(|t| t.same_as(&turbulence));
         Self {
             model,
             envelope,
             turbulence,
             perturb_scale,
             support,
+            shares_turbulence,
         }
     }
 
@@ -225,16 +230,27 @@ impl Enveloped {
     /// The envelope's factor at a point (world and noise space).
     #[inline]
     pub fn factor(&self, pnt: Vec3, pnt_world: Vec3) -> f32 {
+        self.factor_and_turbulence(pnt, pnt_world).0
+    }
+
+    /// [`factor`](Self::factor), and the turbulence at `pnt` where it was taken (within the
+    /// perturbation's reach of the surface).
+    #[inline]
+    fn factor_and_turbulence(&self, pnt: Vec3, pnt_world: Vec3) -> (f32, Option<f32>) {
         let e = &self.envelope;
         let reach = beyond(e.reach());
         let d = match e.mode {
             EnvelopeMode::Inside => e.solid.signed_distance_within(pnt_world, reach),
             EnvelopeMode::Shell { .. } => e.solid.distance(pnt_world),
         };
-        if d.abs() >= reach {
-            return e.factor(d, 0.0);
+        if d.abs() >= reach || e.turbulence == 0.0 {
+            return (e.factor(d, 0.0), None);
         }
-        e.factor(d, self.perturbation(pnt))
+        let t = self.turbulence.fast(pnt);
+        (
+            e.factor(d, e.turbulence * (t * self.perturb_scale - 1.0)),
+            Some(t),
+        )
     }
 
     /// The cover of a region (noise and world boxes).
@@ -353,12 +369,17 @@ impl Vdf for Enveloped {
     }
 
     #[inline]
+    /// The envelope first: outside it (beyond the perturbation's reach) a point costs a
+    /// distance and no turbulence. The same value as the model's density times the factor.
     fn density(&self, pnt: Vec3, pnt_world: Vec3) -> f32 {
-        let m = self.model.density(pnt, pnt_world);
-        if m == 0.0 {
+        let (f, t) = self.factor_and_turbulence(pnt, pnt_world);
+        if f == 0.0 {
             return 0.0;
         }
-        let f = self.factor(pnt, pnt_world);
+        let m = t
+            .filter(|_| self.shares_turbulence)
+            .and_then(|t| self.model.density_of_turbulence(t))
+            .unwrap_or_else(|| self.model.density(pnt, pnt_world));
         if f == 1.0 { m } else { m * f }
     }
 

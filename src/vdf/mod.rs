@@ -255,6 +255,21 @@ pub trait Vdf: Send + Sync {
         }
     }
 
+    /// The turbulence this model's density is a function of, point by point, when it is one
+    /// (basic_gas: `density(p) = f(turbulence(p))`, [`density_of_turbulence`](Self::density_of_turbulence)).
+    /// An envelope over the same turbulence then takes it once a point.
+    fn turbulence(&self) -> Option<&Turbulence> {
+        None
+    }
+
+    /// The density at a point whose [`turbulence`](Self::turbulence) is `t` there: exactly
+    /// [`density`](Self::density) at that point. `None` for a model that is not such a
+    /// function.
+    fn density_of_turbulence(&self, t: f32) -> Option<f32> {
+        let _ = t;
+        None
+    }
+
     /// The densities at the voxels of `block` into `out` (`block.len()` values), each
     /// exactly what [`density`](Self::density) gives there (0 outside `block.bounds`): a
     /// model may share work across the block. The default evaluates voxel by voxel.

@@ -151,7 +151,7 @@ for p in $("$bin" presets --json | json '" ".join(x["name"] for x in d)'); do
     | json '"%-16s lookups %10d traced %10d: %5.1f %%" % ("'"$p"'", d["shadow_lookups"], d["shadow_lookups_traced"], 100.0 * d["shadow_lookups_traced"] / max(d["shadow_lookups"], 1))'
 done
 
-echo "== 8. a flowing gas against the same preset without [flow] (smoke-around-sphere, 4 frames at 64)"
+echo "== 8. a flowing gas against the same preset without [flow] (smoke-around-sphere, 4 frames at 64, 96, 128)"
 cp presets/smoke-around-sphere.toml "$out/flow.toml"
 python3 - "$out/flow.toml" "$out/still.toml" <<'PY'
 import sys
@@ -159,8 +159,15 @@ s = open(sys.argv[1]).read()
 a, b = s.index("\n[flow]"), s.index("[[surface]]")
 open(sys.argv[2], "w").write(s[:a] + "\n" + s[b:])
 PY
-frames=(--frames "$(q 12-48 2-2)" --frame-step 12 --resolution "$(q 64 24)")
-t_flow=$(for _ in $(q "1 2 3" 1); do secs "$bin" bake "$out/flow.toml" "${frames[@]}" -q -o "$out/f.####.vdb"; done | sort -g | head -1)
-t_still=$(for _ in $(q "1 2 3" 1); do secs "$bin" bake "$out/still.toml" "${frames[@]}" -q -o "$out/s.####.vdb"; done | sort -g | head -1)
-printf 'with [flow] %.3f s, without %.3f s: %s×\n' "$t_flow" "$t_still" "$(ratio "$t_flow" "$t_still")"
+for res in $(q "64 96 128" 24); do
+  frames=(--frames "$(q 12-48 2-2)" --frame-step 12 --resolution "$res")
+  # Interleaved, best of each: the machine's noise falls on both alike.
+  times=$(for _ in $(q "1 2 3 4 5" 1); do
+    printf 'f %s\n' "$(secs "$bin" bake "$out/flow.toml" "${frames[@]}" -q -o "$out/f.####.vdb")"
+    printf 's %s\n' "$(secs "$bin" bake "$out/still.toml" "${frames[@]}" -q -o "$out/s.####.vdb")"
+  done)
+  t_flow=$(echo "$times" | awk '$1 == "f" {print $2}' | sort -g | head -1)
+  t_still=$(echo "$times" | awk '$1 == "s" {print $2}' | sort -g | head -1)
+  printf 'resolution %4s: with [flow] %.3f s, without %.3f s: %s×\n' "$res" "$t_flow" "$t_still" "$(ratio "$t_flow" "$t_still")"
+done
 rm -f "$out"/f.* "$out"/s.* "$out"/flow.toml "$out"/still.toml
