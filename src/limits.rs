@@ -19,6 +19,7 @@
 //! | [`AUTO_SHADOW_RESOLUTION_MAX`] | 256 | points per axis a table sized by accuracy (`render.shadow_tolerance`, 0 < tolerance < 1) is budgeted at |
 //! | [`MAX_IMAGE_SIDE`], [`MAX_PIXELS`] | 16384, 2²⁶ | image width or height, and pixels |
 //! | [`MAX_SPP`] | 65536 | samples per pixel |
+//! | [`MAX_BOUNCES`] | 1024 | volume bounces of a render (`render.bounces`; Mitsuba's `max_depth` is 2 more) |
 //! | [`MAX_SHARDS`] | 4096 | parts of one frame's sharded bake (`bake --shard K/N`) |
 //! | [`MAX_EXPOSURE_STOPS`] | 64 | PNG exposure either way (`render.exposure`): 2⁶⁴ stays far inside `f32` |
 //! | [`MAX_SAMPLES_PER_RAY`] | 2²⁰ | march steps along the longest ray through the gas (`render.step`, `render.shadow_step`) |
@@ -74,6 +75,8 @@ pub const MAX_IMAGE_SIDE: u32 = 16_384;
 pub const MAX_PIXELS: u64 = 1 << 26;
 /// Most samples per pixel.
 pub const MAX_SPP: u32 = 65_536;
+/// Most volume bounces of a render (a walk's weight is spent long before: albedo ≤ 1).
+pub const MAX_BOUNCES: u32 = 1024;
 /// Most shards a frame's bake may be split into.
 pub const MAX_SHARDS: u32 = 4096;
 /// Largest PNG exposure either way, in stops.

@@ -1,8 +1,11 @@
 //! gasvdb's single-scattering render against Mitsuba 3's volumetric path tracer (max_depth
-//! 2) on the exported scene: binned PSNR ≥ 35 dB and mean ratio within 2 %. A transposed
+//! 2) on the exported scene: binned PSNR ≥ 35 dB and mean ratio within 2 %; its bounces
+//! (`--bounces 4`) against `max_depth` 6 within 2 % too. A transposed
 //! grid must fail the same comparison, which pins the axis order of the export.
 
 mod common;
+#[path = "common/hostile_gas.rs"]
+mod hostile_gas;
 
 use std::path::Path;
 use std::process::Command;
@@ -17,6 +20,16 @@ fn gasvdb() -> Command {
 
 fn exr(path: &Path) -> Image {
     Image::from_exr(&std::fs::read(path).unwrap()).unwrap()
+}
+
+/// Renders `scene_dir`'s scene.xml with Mitsuba at `spp` samples into `out`.
+fn mitsuba(py: &Path, scene_dir: &Path, out: &Path, spp: &str) {
+    run(Command::new(py)
+        .arg(root().join("tools/mitsuba/render.py"))
+        .arg(scene_dir.join("scene.xml"))
+        .arg("-o")
+        .arg(out)
+        .args(["--spp", spp]));
 }
 
 /// Every setting the two renderers must share for single scattering: no ambient term, no
@@ -49,12 +62,7 @@ fn gasvdb_agrees_with_mitsuba_on_smoke_and_steam() {
             ])
             .arg(&scene_dir));
         let theirs = dir.join(format!("{preset}-mitsuba.exr"));
-        run(Command::new(&py)
-            .arg(root().join("tools/mitsuba/render.py"))
-            .arg(scene_dir.join("scene.xml"))
-            .arg("-o")
-            .arg(&theirs)
-            .args(["--spp", spp]));
+        mitsuba(&py, &scene_dir, &theirs, spp);
         let ours = dir.join(format!("{preset}-gasvdb.exr"));
         run(gasvdb()
             .args(["render", preset, "--spp", "16", "-q"])
@@ -100,12 +108,7 @@ fn gasvdb_agrees_with_mitsuba_on_smoke_and_steam() {
             std::fs::write(tdir.join("density.vol"), t).unwrap();
             std::fs::copy(scene_dir.join("scene.xml"), tdir.join("scene.xml")).unwrap();
             let wrong = dir.join("transposed.exr");
-            run(Command::new(&py)
-                .arg(root().join("tools/mitsuba/render.py"))
-                .arg(tdir.join("scene.xml"))
-                .arg("-o")
-                .arg(&wrong)
-                .args(["--spp", "64"]));
+            mitsuba(&py, &tdir, &wrong, "64");
             let d = compare(&binned(&a, 4), &binned(&exr(&wrong), 4)).unwrap();
             eprintln!(
                 "transposed grid: binned PSNR {:.2} dB, mean ratio {:.4}",
@@ -113,6 +116,96 @@ fn gasvdb_agrees_with_mitsuba_on_smoke_and_steam() {
             );
             assert!(d.psnr < 30.0, "a transposed grid passed: {d:?}");
         }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Light that bounces: `gasvdb render --bounces 4` against Mitsuba's `volpath` on the
+/// scene `export mitsuba --bounces 4` writes (`max_depth` 6): mean within 2 % and binned
+/// PSNR ≥ 30 dB on steam, fog and coloured fog (the colour scattered at every bounce),
+/// where single scattering falls short of the same reference by more than 10 %.
+fn gasvdb_bounces_agree_with_mitsuba_volpath() {
+    let py = Tool::Mitsuba.path();
+    let dir = temp_dir("mitsuba-bounces");
+    for preset in ["steam-teacup", "patchy-fog", "coloured-fog"] {
+        let scene_dir = dir.join(preset);
+        run(gasvdb()
+            .args(["export", "mitsuba", preset, "--bounces", "4"])
+            .args(["--width", "160", "--height", "120", "-o"])
+            .arg(&scene_dir));
+        let xml = std::fs::read_to_string(scene_dir.join("scene.xml")).unwrap();
+        assert!(
+            xml.contains("name=\"max_depth\" value=\"6\""),
+            "{preset}: {xml}"
+        );
+        let theirs = dir.join(format!("{preset}-mitsuba.exr"));
+        mitsuba(&py, &scene_dir, &theirs, "256");
+        let mut ours = Vec::new();
+        for bounces in ["4", "0"] {
+            let out = dir.join(format!("{preset}-gasvdb-{bounces}.exr"));
+            run(gasvdb()
+                .args(["render", preset, "--spp", "64", "--bounces", bounces, "-q"])
+                .args(SHARED)
+                .arg("-o")
+                .arg(&out));
+            ours.push(exr(&out));
+        }
+        let reference = binned(&exr(&theirs), 4);
+        let d = compare(&binned(&ours[0], 4), &reference).unwrap();
+        let single = compare(&binned(&ours[1], 4), &reference).unwrap();
+        eprintln!(
+            "{preset}: 4 bounces vs Mitsuba max_depth 6: binned PSNR {:.2} dB, mean ratio {:.4}; single scattering's mean ratio {:.4}",
+            d.psnr, d.mean_ratio, single.mean_ratio
+        );
+        assert!(
+            d.psnr >= 30.0 && (d.mean_ratio - 1.0).abs() <= 0.02,
+            "{preset}: {d:?}"
+        );
+        assert!(
+            single.mean_ratio < 0.9,
+            "{preset}: single scattering {single:?}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The same on seeded gases no preset resembles (thin dense sheets, cores in wispy halos,
+/// lamps inside and beside them: [`hostile_gas`]), at 2 bounces (`max_depth` 4): the mean
+/// within 3 % (a lamp inside dense gas is noisy in both renderers).
+fn gasvdb_bounces_agree_with_mitsuba_on_hostile_gases() {
+    let py = Tool::Mitsuba.path();
+    let dir = temp_dir("mitsuba-bounces-hostile");
+    for n in 0..4 {
+        let case = hostile_gas::case(44, n);
+        let preset = dir.join(format!("{}.toml", case.name));
+        std::fs::write(&preset, &case.toml).unwrap();
+        let scene_dir = dir.join(&case.name);
+        run(gasvdb()
+            .args(["export", "mitsuba"])
+            .arg(&preset)
+            .args(["--bounces", "2", "-o"])
+            .arg(&scene_dir));
+        let theirs = dir.join(format!("{}-mitsuba.exr", case.name));
+        mitsuba(&py, &scene_dir, &theirs, "256");
+        let ours = dir.join(format!("{}-gasvdb.exr", case.name));
+        run(gasvdb()
+            .arg("render")
+            .arg(&preset)
+            .args(["--spp", "128", "--bounces", "2", "-q"])
+            .args(&SHARED[4..])
+            .arg("-o")
+            .arg(&ours));
+        let d = compare(&binned(&exr(&ours), 4), &binned(&exr(&theirs), 4)).unwrap();
+        eprintln!(
+            "{}: 2 bounces vs Mitsuba max_depth 4: binned PSNR {:.2} dB, mean ratio {:.4}",
+            case.name, d.psnr, d.mean_ratio
+        );
+        assert!(
+            (d.mean_ratio - 1.0).abs() <= 0.03,
+            "{}: {d:?}\n{}",
+            case.name,
+            case.toml
+        );
     }
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -195,6 +288,16 @@ fn main() -> std::process::ExitCode {
             "gasvdb_agrees_with_mitsuba_on_smoke_and_steam",
             &[Tool::Mitsuba],
             gasvdb_agrees_with_mitsuba_on_smoke_and_steam,
+        ),
+        (
+            "gasvdb_bounces_agree_with_mitsuba_volpath",
+            &[Tool::Mitsuba],
+            gasvdb_bounces_agree_with_mitsuba_volpath,
+        ),
+        (
+            "gasvdb_bounces_agree_with_mitsuba_on_hostile_gases",
+            &[Tool::Mitsuba],
+            gasvdb_bounces_agree_with_mitsuba_on_hostile_gases,
         ),
         (
             "the_export_of_a_glowing_gas_says_its_emission_is_left_out",

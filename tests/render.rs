@@ -36,6 +36,7 @@ fn settings(shadows: ShadowMode, step: f32, spp: u32) -> RenderSettings {
         min_transmittance: 0.0,
         shadows,
         seed: 1,
+        bounces: 0,
     }
 }
 

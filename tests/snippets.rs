@@ -82,6 +82,11 @@ const RUNS: &[(&str, &str, Runner)] = &[
     ),
     ("command-line.md", "mkdir -p try-cli", Runner::Here),
     (
+        "bounces.md",
+        "cargo build --release && export PATH",
+        Runner::Here,
+    ),
+    (
         "command-line.md",
         "cargo run --release -- render",
         Runner::Here,
@@ -342,6 +347,13 @@ const COMMAND_LINE: Expect = Expect {
     says: &["steam-teacup"],
 };
 
+const BOUNCES: Expect = Expect {
+    page: "bounces.md",
+    folder: "try-bounces",
+    files: &["single.png", "bounced.png", "mitsuba/scene.xml"],
+    says: &[],
+};
+
 const EMISSION: Expect = Expect {
     page: "emission.md",
     folder: "try-fire",
@@ -433,6 +445,13 @@ fn nanovdb() {
 
 fn flow() {
     done(check(&FLOW).0);
+}
+
+fn bounces() {
+    let (dir, folder) = check(&BOUNCES);
+    let xml = std::fs::read_to_string(folder.join("mitsuba/scene.xml")).expect("the scene");
+    assert!(xml.contains("name=\"max_depth\" value=\"6\""), "{xml}");
+    done(dir);
 }
 
 /// The page's `[flow]` fragment is a valid `[flow]`: every key known, every value in range.
@@ -622,6 +641,7 @@ fn main() -> std::process::ExitCode {
         ("the_command_line_snippets_run_as_typed", &[], command_line),
         ("the_emission_snippets_run_as_typed", &[], emission),
         ("the_flow_snippets_run_as_typed", &[], flow),
+        ("the_bounces_snippets_run_as_typed", &[], bounces),
         ("the_flow_fragment_is_a_valid_flow", &[], flow_fragment),
         ("the_nanovdb_snippets_run_as_typed", &[], nanovdb),
         ("the_usd_snippets_run_as_typed", &[], usd),

@@ -47,6 +47,7 @@ fn settings() -> RenderSettings {
         min_transmittance: 0.0,
         shadows: ShadowMode::Table,
         seed: 3,
+        bounces: 0,
     }
 }
 

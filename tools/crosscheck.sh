@@ -3,10 +3,12 @@
 # Cycles on the same camera, lights and medium (single scattering, gas only: no ambient
 # term, no background, no surfaces), optionally with OpenVDB's vdb_render, and prints one
 # table: each renderer's time and threads, and each pair's RMSE, PSNR and mean ratio, plain
-# and 4×4-binned. Images and difference images go into OUT_DIR (default crosscheck/PRESET,
+# and 4×4-binned. --bounces N compares multiple scattering instead: gasvdb's `--bounces N`,
+# Mitsuba's volpath at max_depth N + 2 and Cycles' N volume bounces. Images and difference
+# images go into OUT_DIR (default crosscheck/PRESET,
 # in the folder it is run in); --update-docs also copies the PNGs into docs/images/crosscheck/PRESET.
 #
-#   tools/crosscheck.sh PRESET [--size WxH] [--spp N] [--ref-spp N] [--out DIR] [--vdb-render] [--shadows table|traced] [--surfaces] [--update-docs]
+#   tools/crosscheck.sh PRESET [--size WxH] [--spp N] [--ref-spp N] [--bounces N] [--out DIR] [--vdb-render] [--shadows table|traced] [--surfaces] [--update-docs]
 #
 # gasvdb's shadow tables (the default, the chapter's method) darken dense gas slightly (the
 # optical path is interpolated before the exponential); --shadows traced compares its exact mode.
@@ -19,12 +21,13 @@ caller="$PWD"
 cd "$(dirname "$0")/.."
 preset="${1:?usage: tools/crosscheck.sh PRESET [--size WxH] [--spp N] [--ref-spp N] [--out DIR] [--vdb-render]}"
 shift
-size=320x240; spp=16; ref_spp=256; out=""; with_vdb_render=0; shadows=table; update_docs=0; surfaces=0
+size=320x240; spp=16; ref_spp=256; out=""; with_vdb_render=0; shadows=table; update_docs=0; surfaces=0; bounces=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --size) size=$2; shift 2 ;;
     --spp) spp=$2; shift 2 ;;
     --ref-spp) ref_spp=$2; shift 2 ;;
+    --bounces) bounces=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --vdb-render) with_vdb_render=1; shift ;;
     --shadows) shadows=$2; shift 2 ;;
@@ -54,18 +57,18 @@ elapsed() { echo "$(now) - $1" | bc -l; }
 "$bin" bake "$preset" -q --up z -o "$out/$preset-zup.vdb"
 
 t=$(now)
-"$bin" render "$out/$preset.vdb" -q --width "$w" --height "$h" --spp "$spp" --shadows "$shadows" \
+"$bin" render "$out/$preset.vdb" -q --width "$w" --height "$h" --spp "$spp" --shadows "$shadows" --bounces "$bounces" \
   --ambient 0,0,0 --background 0,0,0 "${ours_surf[@]}" -o "$out/gasvdb.exr" -o "$out/gasvdb.png"
 t_gasvdb=$(elapsed "$t")
 
-"$bin" export mitsuba "$out/$preset.vdb" --width "$w" --height "$h" --spp "$ref_spp" "${mts_surf[@]}" -o "$out/mitsuba" > /dev/null
+"$bin" export mitsuba "$out/$preset.vdb" --width "$w" --height "$h" --spp "$ref_spp" --bounces "$bounces" "${mts_surf[@]}" -o "$out/mitsuba" > /dev/null
 t=$(now)
 "$py" tools/mitsuba/render.py "$out/mitsuba/scene.xml" -o "$out/mitsuba.exr" > /dev/null
 t_mitsuba=$(elapsed "$t")
 
 t=$(now)
 cycles_line=$(GASVDB="$bin" "$py" tools/blender/import_gas.py "$out/$preset-zup.vdb" "${cyc_surf[@]}" --blend "$out/$preset.blend" \
-  --render "$out/cycles.exr" --width "$w" --height "$h" --samples "$ref_spp" 2>/dev/null | grep 'GASVDB cycles' || true)
+  --render "$out/cycles.exr" --width "$w" --height "$h" --samples "$ref_spp" --bounces "$bounces" 2>/dev/null | grep 'GASVDB cycles' || true)
 t_cycles=$(elapsed "$t")
 cycles_threads=$(echo "$cycles_line" | sed -n 's/.* \([0-9]*\) threads.*/\1/p')
 

@@ -15,3 +15,9 @@ for preset in $presets; do
   target/release/gasvdb render "$preset" --spp "$spp" -q -o "docs/images/$preset.png"
   echo "docs/images/$preset.png"
 done
+# docs/bounces.md: single scattering beside 4 bounces, 320×240 at 64 samples.
+for preset in steam-teacup patchy-fog; do
+  target/release/gasvdb render "$preset" --width 320 --height 240 --spp 64 -q -o "docs/images/$preset.single-320.png"
+  target/release/gasvdb render "$preset" --width 320 --height 240 --spp 64 --bounces 4 -q -o "docs/images/$preset.bounces.png"
+  echo "docs/images/$preset.single-320.png docs/images/$preset.bounces.png"
+done

@@ -155,9 +155,14 @@ pub struct MitsubaArgs {
     /// Samples per pixel written into the scene, 1 to 65536.
     #[arg(long, value_name = "N", default_value = "64", value_parser = clap::value_parser!(u32).range(1..=MAX_SPP as i64))]
     pub spp: u32,
-    /// Mitsuba's max_depth: 2 is exactly single scattering, more adds multiple scattering.
-    #[arg(long, value_name = "N", default_value = "2", value_parser = clap::value_parser!(u32).range(1..=1024))]
-    pub max_depth: u32,
+    /// Mitsuba's max_depth: 2 is exactly single scattering, more adds multiple scattering
+    /// [default: the preset's `render.bounces` + 2, gasvdb's own render's depth].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1026), conflicts_with = "bounces")]
+    pub max_depth: Option<u32>,
+    /// Volume bounces after the first scattering, 0 to 1024 (`render.bounces`): the scene's
+    /// max_depth is N + 2, what `gasvdb render --bounces N` renders.
+    #[arg(long, value_name = "N", value_parser = super::parse_bounces, allow_hyphen_values = true)]
+    pub bounces: Option<u32>,
     /// Also export the preset's surfaces (the teacup…) as OBJ meshes with diffuse BSDFs.
     #[arg(long)]
     pub surfaces: bool,
@@ -185,6 +190,13 @@ pub fn run(target: &ExportTarget) -> Result<(), CliError> {
         args.height,
         whole,
     );
+    push(
+        &mut overrides,
+        "render.bounces",
+        "--bounces",
+        args.bounces,
+        whole,
+    );
     overrides.extend(args.scene.set.iter().cloned());
     let options = RenderOptions {
         overrides,
@@ -200,7 +212,8 @@ pub fn run(target: &ExportTarget) -> Result<(), CliError> {
     })??;
     output::warnings(&job.warnings);
     output::warnings(&gasvdb::pipeline::mitsuba_left_out(&job));
-    gasvdb::pipeline::write_mitsuba(&job, &args.output, args.spp, args.max_depth)?;
+    let max_depth = args.max_depth.unwrap_or(job.render.bounces + 2);
+    gasvdb::pipeline::write_mitsuba(&job, &args.output, args.spp, max_depth)?;
     output::line(format!(
         "exported {} to {} and {}",
         job.name,

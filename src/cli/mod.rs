@@ -330,6 +330,11 @@ pub(crate) fn parse_spp(s: &str) -> Result<u32, String> {
     whole_in(s, "render.spp", 1, MAX_SPP)
 }
 
+/// `render.bounces`: 0 to 1024.
+pub(crate) fn parse_bounces(s: &str) -> Result<u32, String> {
+    whole_in(s, "render.bounces", 0, gasvdb::limits::MAX_BOUNCES)
+}
+
 /// Parses a thread count, 1 to [`MAX_THREADS`].
 pub(crate) fn parse_threads(s: &str) -> Result<usize, String> {
     s.trim()

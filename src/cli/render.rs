@@ -9,9 +9,9 @@ use glam::Vec3;
 use super::frames::{FrameArgs, frames_phrase, skipped_phrase};
 use super::progress::Bar;
 use super::{
-    CliError, OutputArgs, SceneArgs, array, float, grid_overrides, output, parse_height,
-    parse_number, parse_point, parse_resolution, parse_shadow_resolution, parse_spp, parse_width,
-    push, whole, with_threads,
+    CliError, OutputArgs, SceneArgs, array, float, grid_overrides, output, parse_bounces,
+    parse_height, parse_number, parse_point, parse_resolution, parse_shadow_resolution, parse_spp,
+    parse_width, push, whole, with_threads,
 };
 use gasvdb::pipeline::{self, FramePattern, RenderJob, RenderOptions};
 use gasvdb::preset::Override;
@@ -55,6 +55,12 @@ pub struct RenderArgs {
     /// Samples per pixel, stratified, 1 to 65536 (`render.spp`).
     #[arg(long, value_name = "N", value_parser = parse_spp, allow_hyphen_values = true)]
     pub spp: Option<u32>,
+    /// Volume bounces after the first scattering, 0 to 1024 (`render.bounces`): light
+    /// that scatters more than once, by random walks (Cycles' volume bounces; Mitsuba's
+    /// max_depth N + 2). 0 is the chapter's single scattering [default: the preset's, 0].
+    /// Needs a grid (not --direct); give it samples (--spp 16 and more) for its noise.
+    #[arg(long, value_name = "N", value_parser = parse_bounces, allow_hyphen_values = true)]
+    pub bounces: Option<u32>,
     /// March step in world units, > 0 (`render.step`) [default: one voxel].
     #[arg(long, value_name = "LENGTH", value_parser = parse_number, allow_hyphen_values = true)]
     pub step: Option<f32>,
@@ -138,6 +144,7 @@ impl RenderArgs {
         push(&mut o, "camera.width", "--width", s.width, whole);
         push(&mut o, "camera.height", "--height", s.height, whole);
         push(&mut o, "render.spp", "--spp", s.spp, whole);
+        push(&mut o, "render.bounces", "--bounces", s.bounces, whole);
         push(&mut o, "render.step", "--step", s.step, float);
         push(
             &mut o,

@@ -267,6 +267,12 @@ impl RenderJob {
         let mut glow = None;
         let mut warnings = Vec::new();
         let (density, tables) = if options.direct {
+            if p.render.bounces > 0 {
+                // A walk's free flights need a bound of the density a cell (the grid's).
+                return Err(JobError::Invalid(
+                    "render.bounces needs a baked grid: a model rendered directly has no density bound for the walks' free flights (render without --direct)".into(),
+                ));
+            }
             if p.emission.is_some() || p.color.is_some() {
                 warnings.push(
                     "direct rendering leaves out the [emission] and [color]: they are rendered from their baked grids (render without --direct)"
@@ -571,6 +577,7 @@ impl RenderJob {
             min_transmittance: r.min_transmittance,
             shadows: self.shadows,
             seed: self.seed,
+            bounces: r.bounces,
         }
     }
 

@@ -317,6 +317,13 @@ pub(super) const RENDER: &[Key] = &[
         "stops",
         "PNG exposure",
     ),
+    key(
+        "bounces",
+        Type::Int,
+        Range::Between(0.0, crate::limits::MAX_BOUNCES as f64),
+        "",
+        "volume bounces after the first scattering (multiple scattering; 0: the chapter's single scattering)",
+    ),
 ];
 
 /// The `[camera]` section.
@@ -828,6 +835,7 @@ mod tests {
                 shadow_resolution: Some(2),
                 shadow_tolerance: 0.1,
                 exposure: 0.0,
+                bounces: 1,
             },
             RENDER,
         );

@@ -511,6 +511,16 @@ pub struct RenderSpec {
     /// Exposure of the PNG in stops (the image's scale by `2^exposure` before the sRGB
     /// encoding; the EXR is written unscaled).
     pub exposure: f32,
+    /// Volume bounces after the first scattering (Cycles' volume bounces; Mitsuba's
+    /// `max_depth` is this + 2): 0, the default, is the chapter's single scattering.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub bounces: u32,
+}
+
+/// True for 0 (a default left out of a written preset, so that presets without it keep
+/// their text).
+fn is_zero(n: &u32) -> bool {
+    *n == 0
 }
 
 impl Default for RenderSpec {
@@ -532,6 +542,7 @@ impl Default for RenderSpec {
             shadow_resolution: None,
             shadow_tolerance: DEFAULT_SHADOW_TOLERANCE,
             exposure: 0.0,
+            bounces: 0,
         }
     }
 }

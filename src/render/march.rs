@@ -34,6 +34,45 @@ pub fn halvings(depth: f32) -> u32 {
     ((depth / MAX_STEP_DEPTH).log2().ceil() as u32).min(MAX_HALVINGS)
 }
 
+/// Where a camera ray's walk of bounces starts ([`super::walk`]): one of the march's
+/// scattering steps, chosen with probability proportional to its weight `T · (1 − e^{−σt Δt})`
+/// (reservoir sampling: one pass, one random number a step from a stream of its own, so
+/// the march's own samples are those of a render without bounces), and the weights' sum.
+pub struct FirstVertex {
+    /// The sum of the weights offered.
+    pub total: f32,
+    /// The chosen step's point, as the ray's parameter.
+    pub t: f32,
+    /// The gas's colour there.
+    pub color: Vec3,
+    rng: Rng,
+}
+
+impl FirstVertex {
+    /// None chosen yet, choosing with `rng`.
+    pub fn new(rng: Rng) -> Self {
+        Self {
+            total: 0.0,
+            t: 0.0,
+            color: Vec3::ONE,
+            rng,
+        }
+    }
+
+    /// Offers the step at `t` of weight `w` and colour `color`.
+    #[inline]
+    fn offer(&mut self, t: f32, w: f32, color: Vec3) {
+        if w.is_nan() || w <= 0.0 {
+            return;
+        }
+        self.total += w;
+        if self.rng.next_f32() * self.total < w {
+            self.t = t;
+            self.color = color;
+        }
+    }
+}
+
 /// What one ray sees: radiance and the transmittance left.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RaySample {
@@ -81,17 +120,20 @@ impl Marcher<'_> {
     /// With a glow ([`super::glow`]), each step also adds the emission `T · E · (1 −
     /// e^{−σt Δt}) / σt` (E the radiance per unit length, also where there is no density),
     /// and the albedo is multiplied by the colour.
-    /// Each table lookup is counted in `lookups`, and each traced instead.
+    /// Each table lookup is counted in `lookups`, and each traced instead. With `first`,
+    /// every step that scatters is offered to it, weighted by the light it scatters
+    /// ([`FirstVertex`]: where a walk of bounces starts).
     #[allow(clippy::too_many_arguments)]
-    pub fn march(
+    pub fn march<S: Sample>(
         &self,
-        s: &mut impl Sample,
+        s: &mut S,
         glow: &mut Option<GlowSampler>,
         o: Vec3,
         d: Vec3,
         t_max: f32,
         rng: &mut Rng,
         lookups: &mut ShadowLookups,
+        mut first: Option<&mut FirstVertex>,
     ) -> RaySample {
         let set = self.settings;
         let (tau, albedo, step) = (set.extinction, set.albedo, set.step);
@@ -137,33 +179,10 @@ impl Marcher<'_> {
                     }
                     let p = o + d * tt;
                     let absorbed = 1.0 - (-sigma_t * dt).exp();
-                    let mut inscatter = set.ambient;
-                    for (i, light) in self.lights.iter().enumerate() {
-                        let (toward, dist) = light.toward(p);
-                        let attenuation = match set.shadows {
-                            ShadowMode::Off => 1.0,
-                            // Where a table holds no value (outside the gas) the ray is traced.
-                            ShadowMode::Table => match self.tables.get(i) {
-                                Some(table) => {
-                                    lookups.asked += 1;
-                                    table.transmittance(p, tau).unwrap_or_else(|| {
-                                        lookups.traced += 1;
-                                        self.traced(s, p, light)
-                                    })
-                                }
-                                None => 1.0,
-                            },
-                            ShadowMode::Traced => self.traced(s, p, light),
-                        };
-                        let falloff = if dist.is_finite() {
-                            1.0 / (dist * dist).max(1e-12)
-                        } else {
-                            1.0
-                        };
-                        // cos θ between the light's travel direction (−toward) and the way to the eye (−d).
-                        let cos_theta = toward.dot(d);
-                        inscatter +=
-                            light.intensity * (falloff * attenuation * self.phase.eval(cos_theta));
+                    let traced = |s: &mut S, p, light: &Light| self.traced(s, p, light);
+                    let inscatter = self.gather_with(s, p, d, set.ambient, lookups, traced);
+                    if let Some(f) = first.as_deref_mut() {
+                        f.offer(tt, transmittance * absorbed, color);
                     }
                     radiance += inscatter * color * (transmittance * albedo * absorbed);
                     transmittance *= 1.0 - absorbed;
@@ -185,6 +204,52 @@ impl Marcher<'_> {
             radiance,
             transmittance,
         }
+    }
+
+    /// `start` plus the light of every light scattered at `p` into the way back along `d`
+    /// (the path reached `p` travelling along `d`): `L_i · falloff · phase(cos θ) · T_i`,
+    /// T_i the transmittance toward the light: its table's, counted in `lookups`, and
+    /// `untrusted(s, p, light)` where the table holds no trusted value (and for traced
+    /// shadows).
+    pub(super) fn gather_with<S: Sample>(
+        &self,
+        s: &mut S,
+        p: Vec3,
+        d: Vec3,
+        start: Vec3,
+        lookups: &mut ShadowLookups,
+        mut untrusted: impl FnMut(&mut S, Vec3, &Light) -> f32,
+    ) -> Vec3 {
+        let set = self.settings;
+        let tau = set.extinction;
+        let mut inscatter = start;
+        for (i, light) in self.lights.iter().enumerate() {
+            let (toward, dist) = light.toward(p);
+            let attenuation = match set.shadows {
+                ShadowMode::Off => 1.0,
+                // Where a table holds no value (outside the gas) the ray is traced.
+                ShadowMode::Table => match self.tables.get(i) {
+                    Some(table) => {
+                        lookups.asked += 1;
+                        table.transmittance(p, tau).unwrap_or_else(|| {
+                            lookups.traced += 1;
+                            untrusted(s, p, light)
+                        })
+                    }
+                    None => 1.0,
+                },
+                ShadowMode::Traced => untrusted(s, p, light),
+            };
+            let falloff = if dist.is_finite() {
+                1.0 / (dist * dist).max(1e-12)
+            } else {
+                1.0
+            };
+            // cos θ between the light's travel direction (−toward) and the way back (−d).
+            let cos_theta = toward.dot(d);
+            inscatter += light.intensity * (falloff * attenuation * self.phase.eval(cos_theta));
+        }
+        inscatter
     }
 
     /// The light a surface hit reflects toward the eye: Lambertian `color/π · E · cos`, a

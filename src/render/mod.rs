@@ -33,6 +33,9 @@
 //!   lit by the same lights, shadowed by other surfaces (a shadow ray) and by the gas (the
 //!   density integrated toward the light). The gas is shadowed by surfaces through its
 //!   shadow tables (a surface on the way to the light makes a table point opaque).
+//! - **Bounces** ([`walk`]): with `bounces` > 0, light scattered more than once is added
+//!   by random walks from each camera sample (delta tracking, next-event estimation
+//!   through the tables, phase sampling, Russian roulette); 0 is the model above alone.
 //! - **Output**: linear RGB (scattered light plus the attenuated surfaces or background),
 //!   alpha = 1 − T (1 where a surface is hit), and, when there are surfaces, a depth: the
 //!   distance to the nearest surface hit among the pixel's samples (∞ where none).
@@ -46,6 +49,7 @@ mod image;
 mod march;
 mod phase;
 mod rng;
+mod walk;
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -55,7 +59,7 @@ use crate::geometry::Surfaces;
 pub use camera::Camera;
 pub use glow::{Glow, GlowSampler};
 pub use image::{ApngWriter, Image, ImageError, ShadowLookups, to_apng};
-pub use march::{MAX_HALVINGS, MAX_STEP_DEPTH, Marcher, RaySample, halvings};
+pub use march::{FirstVertex, MAX_HALVINGS, MAX_STEP_DEPTH, Marcher, RaySample, halvings};
 pub use phase::{Lobe, Phase};
 
 use crate::aabb::Aabb;
@@ -64,6 +68,11 @@ use crate::light::Light;
 use crate::progress::Progress;
 use crate::shadow::ShadowTable;
 use rng::Rng;
+
+/// Seeds (xored into the image's) of a sample's streams for its first vertex and its walk
+/// of bounces, beside the march's.
+const FIRST_SEED: u64 = 0x5EED_F125_7000_0001;
+const WALK_SEED: u64 = 0x5EED_0A1C_0000_0002;
 
 /// How the transmittance toward the lights is found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -102,6 +111,9 @@ pub struct RenderSettings {
     pub shadows: ShadowMode,
     /// Seed of the jitter.
     pub seed: u64,
+    /// Volume bounces after the first scattering ([`walk`]): 0 is the chapter's single
+    /// scattering.
+    pub bounces: u32,
 }
 
 /// What is rendered: a density field, where it may be, lights with their tables, a camera.
@@ -173,7 +185,21 @@ pub fn render<F: DensityField>(
                     let d = cam.ray(px, py);
                     let hit = scene.surfaces.intersect(cam.position, d, f32::INFINITY);
                     let t_max = hit.map_or(f32::INFINITY, |h| h.t);
-                    let r = marcher.march(
+                    // The walk of bounces, from its own stream: the march's samples are
+                    // those of a render without them.
+                    let mut walk = (settings.bounces > 0).then(|| {
+                        let rng = Rng::for_sample(settings.seed ^ WALK_SEED, x as u32, y as u32, s);
+                        (
+                            FirstVertex::new(Rng::for_sample(
+                                settings.seed ^ FIRST_SEED,
+                                x as u32,
+                                y as u32,
+                                s,
+                            )),
+                            rng,
+                        )
+                    });
+                    let mut r = marcher.march(
                         sampler,
                         glow,
                         cam.position,
@@ -181,7 +207,20 @@ pub fn render<F: DensityField>(
                         t_max,
                         &mut rng,
                         &mut lookups,
+                        walk.as_mut().map(|(first, _)| first),
                     );
+                    if let Some((first, walk_rng)) = &mut walk {
+                        r.radiance += marcher.bounced(
+                            sampler,
+                            glow,
+                            cam.position,
+                            d,
+                            first,
+                            settings.bounces,
+                            walk_rng,
+                            &mut lookups,
+                        );
+                    }
                     match hit {
                         Some(h) => {
                             let p = cam.position + d * h.t;

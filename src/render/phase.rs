@@ -3,6 +3,8 @@
 
 use std::f32::consts::PI;
 
+use glam::Vec3;
+
 /// One lobe: `weight · HG(cos θ; g)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lobe {
@@ -61,6 +63,34 @@ impl Phase {
     pub fn total_weight(&self) -> f32 {
         self.lobes.iter().map(|l| l.weight).sum()
     }
+
+    /// A direction after scattering, for light travelling along `w` (unit) before, drawn
+    /// with density [`eval`](Self::eval) of the angle between them (per unit solid angle,
+    /// the weights summing to 1): a lobe chosen by its weight with `u[0]`, its cosine by
+    /// the inverse of its distribution with `u[1]` (pbrt's, in this cosine's sign), the
+    /// azimuth with `u[2]`. The estimator's weight `eval / pdf` is then 1.
+    pub fn sample(&self, w: Vec3, u: [f32; 3]) -> Vec3 {
+        let total = self.total_weight();
+        let mut pick = u[0] * total;
+        let mut g = self.lobes.last().map_or(0.0, |l| l.g);
+        for l in &self.lobes {
+            if pick < l.weight {
+                g = l.g;
+                break;
+            }
+            pick -= l.weight;
+        }
+        let cos = if g.abs() < 1e-3 {
+            1.0 - 2.0 * u[1]
+        } else {
+            let f = (1.0 - g * g) / (1.0 - g + 2.0 * g * u[1]);
+            ((1.0 + g * g - f * f) / (2.0 * g)).clamp(-1.0, 1.0)
+        };
+        let sin = (1.0 - cos * cos).max(0.0).sqrt();
+        let phi = 2.0 * PI * u[2];
+        let (a, b) = w.any_orthonormal_pair();
+        (w * cos + (a * phi.cos() + b * phi.sin()) * sin).normalize_or(w)
+    }
 }
 
 #[cfg(test)]
@@ -107,5 +137,77 @@ mod tests {
         assert!((integral(|mu| p.eval(mu)) - 1.0).abs() < 1e-3);
         // Forward scattering peaks at cos θ = 1.
         assert!(p.eval(1.0) > p.eval(0.0) && p.eval(1.0) > p.eval(-1.0));
+    }
+
+    /// Sampled directions follow the phase function: the histogram of their cosine with
+    /// the incoming direction matches `2π · eval` integrated over each bin, for seeded sums
+    /// of lobes (forward, backward, nearly isotropic) about seeded directions; and they
+    /// are unit vectors.
+    #[test]
+    fn sampled_directions_follow_the_phase() {
+        let mut r = crate::drand48::Drand48::seeded(19);
+        let mut u = || r.next_f64() as f32;
+        for case in 0..6 {
+            let lobes = match case {
+                0 => vec![Lobe {
+                    weight: 1.0,
+                    g: 0.0,
+                }],
+                1 => vec![Lobe {
+                    weight: 1.0,
+                    g: 0.85,
+                }],
+                2 => vec![Lobe {
+                    weight: 1.0,
+                    g: -0.6,
+                }],
+                3 => vec![Lobe {
+                    weight: 1.0,
+                    g: 0.0005,
+                }],
+                _ => {
+                    let w = 0.2 + 0.6 * u();
+                    vec![
+                        Lobe {
+                            weight: w,
+                            g: 0.9 * u(),
+                        },
+                        Lobe {
+                            weight: 1.0 - w,
+                            g: -0.9 * u(),
+                        },
+                    ]
+                }
+            };
+            let p = Phase::new(lobes);
+            let w = Vec3::new(u() - 0.5, u() - 0.5, u() - 0.5).normalize();
+            const BINS: usize = 20;
+            let n = 200_000;
+            let mut hist = [0u32; BINS];
+            for _ in 0..n {
+                let v = p.sample(w, [u(), u(), u()]);
+                assert!((v.length() - 1.0).abs() < 1e-4);
+                let c = v.dot(w).clamp(-1.0, 1.0);
+                hist[(((c + 1.0) * 0.5 * BINS as f32) as usize).min(BINS - 1)] += 1;
+            }
+            for (b, &count) in hist.iter().enumerate() {
+                let (lo, hi) = (
+                    -1.0 + 2.0 * b as f32 / BINS as f32,
+                    -1.0 + 2.0 * (b + 1) as f32 / BINS as f32,
+                );
+                let expected = integral(|mu| {
+                    if (lo..hi).contains(&mu) {
+                        p.eval(mu)
+                    } else {
+                        0.0
+                    }
+                }) * n as f64;
+                let sigma = expected.sqrt().max(1.0);
+                assert!(
+                    (f64::from(count) - expected).abs() < 5.0 * sigma + 0.002 * n as f64,
+                    "case {case} bin {b}: {count} vs {expected:.0}"
+                );
+            }
+        }
     }
 }
