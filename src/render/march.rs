@@ -34,27 +34,31 @@ pub fn halvings(depth: f32) -> u32 {
     ((depth / MAX_STEP_DEPTH).log2().ceil() as u32).min(MAX_HALVINGS)
 }
 
-/// Where a camera ray's walk of bounces starts ([`super::walk`]): one of the march's
-/// scattering steps, chosen with probability proportional to its weight `T · (1 − e^{−σt Δt})`
-/// (reservoir sampling: one pass, one random number a step from a stream of its own, so
-/// the march's own samples are those of a render without bounces), and the weights' sum.
+/// Where a camera ray's walks of bounces start ([`super::walk`]): for each walk, one of
+/// the march's scattering steps, chosen with probability proportional to its weight
+/// `T · (1 − e^{−σt Δt})` (reservoir sampling: one pass, a random number a step and walk
+/// from a stream of its own, so the march's own samples are those of a render without
+/// bounces), and the weights' sum.
 pub struct FirstVertex {
     /// The sum of the weights offered.
     pub total: f32,
-    /// The chosen step's point, as the ray's parameter.
-    pub t: f32,
-    /// The gas's colour there.
-    pub color: Vec3,
+    /// The chosen steps, one per walk ([`WALKS`], each chosen on its own): their points as
+    /// the ray's parameter, and the gas's colour there.
+    pub chosen: [(f32, Vec3); WALKS],
     rng: Rng,
 }
+
+/// Walks a camera sample starts, each from a first vertex chosen on its own: the march is
+/// most of a sample's cost, so its scattering steps start several walks (the bounced
+/// light's noise falls as their number's square root, at a few per cent more time).
+pub const WALKS: usize = 4;
 
 impl FirstVertex {
     /// None chosen yet, choosing with `rng`.
     pub fn new(rng: Rng) -> Self {
         Self {
             total: 0.0,
-            t: 0.0,
-            color: Vec3::ONE,
+            chosen: [(0.0, Vec3::ONE); WALKS],
             rng,
         }
     }
@@ -66,9 +70,10 @@ impl FirstVertex {
             return;
         }
         self.total += w;
-        if self.rng.next_f32() * self.total < w {
-            self.t = t;
-            self.color = color;
+        for c in &mut self.chosen {
+            if self.rng.next_f32() * self.total < w {
+                *c = (t, color);
+            }
         }
     }
 }
@@ -297,5 +302,50 @@ impl Marcher<'_> {
     /// it misses), for the background's atmospheric attenuation.
     pub fn exit_distance(&self, o: Vec3, d: Vec3) -> f32 {
         ray_box(o, d, &self.bounds).map_or(0.0, |(_, t1)| t1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each walk's first vertex is chosen in proportion to the steps' weights, on its own
+    /// (the walks' choices are not one choice repeated), and the weights are summed; steps
+    /// of no weight (or NaN) are never chosen.
+    #[test]
+    fn first_vertices_are_chosen_by_weight_each_on_its_own() {
+        let weights = [0.1f32, 0.0, 0.4, f32::NAN, 0.2, 0.3];
+        let mut counts = [[0u32; 6]; WALKS];
+        let mut same = 0;
+        let trials = 20_000;
+        for n in 0..trials {
+            let mut f = FirstVertex::new(Rng::for_sample(9, n, 0, 0));
+            for (i, &w) in weights.iter().enumerate() {
+                f.offer(i as f32, w, Vec3::splat(i as f32));
+            }
+            assert!((f.total - 1.0).abs() < 1e-6);
+            for (k, &(t, color)) in f.chosen.iter().enumerate() {
+                assert_eq!(color, Vec3::splat(t));
+                counts[k][t as usize] += 1;
+            }
+            same += u32::from(f.chosen.iter().all(|c| c.0 == f.chosen[0].0));
+        }
+        for walk in &counts {
+            for (i, &c) in walk.iter().enumerate() {
+                let p = if weights[i].is_nan() { 0.0 } else { weights[i] };
+                let expected = p * trials as f32;
+                let sigma = (expected.max(1.0)).sqrt();
+                assert!(
+                    (c as f32 - expected).abs() < 5.0 * sigma,
+                    "step {i}: {c} vs {expected}"
+                );
+            }
+        }
+        // Independent choices agree on all four walks with probability Σ p⁴ = 0.0354.
+        let share = same as f32 / trials as f32;
+        assert!(
+            (share - 0.0354).abs() < 0.01,
+            "all walks chose alike {share}"
+        );
     }
 }

@@ -59,7 +59,7 @@ use crate::geometry::Surfaces;
 pub use camera::Camera;
 pub use glow::{Glow, GlowSampler};
 pub use image::{ApngWriter, Image, ImageError, ShadowLookups, to_apng};
-pub use march::{FirstVertex, MAX_HALVINGS, MAX_STEP_DEPTH, Marcher, RaySample, halvings};
+pub use march::{FirstVertex, MAX_HALVINGS, MAX_STEP_DEPTH, Marcher, RaySample, WALKS, halvings};
 pub use phase::{Lobe, Phase};
 
 use crate::aabb::Aabb;

@@ -8,9 +8,11 @@
 //! 1. **The first vertex.** One of the march's scattering steps along the camera ray,
 //!    chosen with probability proportional to the light it scatters, `T · (1 − e^{−σt Δt})`
 //!    ([`FirstVertex`], reservoir sampling in the march's one pass), the walk weighted by
-//!    their sum: every camera sample through gas starts a walk (a free flight from the
+//!    their sum: every camera sample through gas starts walks (a free flight from the
 //!    camera would start one only where it collides, a few samples in thin steam carrying
-//!    all the light: speckle). Its direct light is the march's, so it is not gathered again.
+//!    all the light: speckle). [`WALKS`] walks start from each march, each from its own
+//!    choice and weighted by its share: the march is most of a sample's cost. The first
+//!    vertex's direct light is the march's, so it is not gathered again.
 //! 2. **Each bounce.** A new direction drawn from the phase function (a lobe by its weight,
 //!    then Henyey-Greenstein's inverse, [`super::Phase::sample`]), a free flight by delta
 //!    tracking (Woodcock tracking, as pbrt-v4's grid media: tentative collisions at the rate
@@ -40,7 +42,7 @@ use glam::Vec3;
 
 use super::ShadowLookups;
 use super::glow::GlowSampler;
-use super::march::{FirstVertex, Marcher};
+use super::march::{FirstVertex, Marcher, WALKS};
 use super::rng::Rng;
 use crate::field::Sample;
 use crate::light::Light;
@@ -53,8 +55,8 @@ const ROULETTE_TRANSMITTANCE: f32 = 0.01;
 
 impl Marcher<'_> {
     /// The light reaching the eye along `o + t·d` (unit `d`) after two to `bounces + 1`
-    /// scatterings (the module's walk), from the march's `first` vertex; zero for
-    /// `bounces = 0`. `rng` is the walk's own stream.
+    /// scatterings (the module's walks), from the march's `first` vertices; zero for
+    /// `bounces = 0`. `rng` is the walks' own stream.
     #[allow(clippy::too_many_arguments)]
     pub fn bounced(
         &self,
@@ -72,8 +74,30 @@ impl Marcher<'_> {
             return radiance;
         }
         let albedo = self.settings.albedo;
-        let (mut x, mut w) = (o + d * first.t, d);
-        let mut beta = first.color * (albedo * first.total);
+        let share = first.total / WALKS as f32;
+        for &(t, color) in &first.chosen {
+            let beta = color * (albedo * share);
+            radiance += self.walk(s, glow, o + d * t, d, beta, bounces, rng, lookups);
+        }
+        radiance
+    }
+
+    /// One walk from `x`, reached along `w`, with weight `beta`: up to `bounces` vertices
+    /// past it, each gathering its lights.
+    #[allow(clippy::too_many_arguments)]
+    fn walk(
+        &self,
+        s: &mut impl Sample,
+        glow: &mut Option<GlowSampler>,
+        mut x: Vec3,
+        mut w: Vec3,
+        mut beta: Vec3,
+        bounces: u32,
+        rng: &mut Rng,
+        lookups: &mut ShadowLookups,
+    ) -> Vec3 {
+        let albedo = self.settings.albedo;
+        let mut radiance = Vec3::ZERO;
         for bounce in 0..bounces {
             if beta == Vec3::ZERO {
                 break;
