@@ -28,7 +28,7 @@ use glam::{Quat, Vec2, Vec3};
 use super::surface::{Material, Shape, Surface};
 use crate::aabb::Aabb;
 
-/// The cup's dimensions, the defaults applied: what its surfaces ([`teacup`]) and its solid
+/// The cup's dimensions, the defaults applied: what its surfaces (the teacup group) and its solid
 /// (a flow's obstacle, [`Teacup::signed_distance`]) are both made from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Teacup {

@@ -17,7 +17,7 @@
 //!    then Henyey-Greenstein's inverse, [`super::Phase::sample`]), a free flight by delta
 //!    tracking (Woodcock tracking, as pbrt-v4's grid media: tentative collisions at the rate
 //!    `μ = τ · bound` of the majorant, each accepted with probability `ρ / bound`, over the
-//!    runs of occupied cells of one density bound, [`crate::Occupancy::intervals_by`]: the
+//!    runs of occupied cells of one density bound, [`crate::occupancy::Occupancy::intervals_by`]: the
 //!    leaf's largest voxel and its neighbours', a true bound of the trilinear density;
 //!    empty cells cost nothing), and at the vertex it reaches next-event estimation to every light: its
 //!    light times the phase function times the transmittance toward it, from the light's
@@ -196,7 +196,7 @@ impl Marcher<'_> {
     /// Delta tracking's tentative collisions along `o + t·d` (unit `d`) before `t_max`:
     /// `visit(t, ρ / bound, rng)` at each, nearest first, until it returns false; the
     /// majorant `τ · bound` a run of occupied cells of one density bound
-    /// ([`crate::Occupancy::intervals_by`]). Cells without a finite bound (a model rendered
+    /// ([`crate::occupancy::Occupancy::intervals_by`]). Cells without a finite bound (a model rendered
     /// directly) are passed as empty: a walk needs a baked grid.
     fn tentative_collisions<S: Sample>(
         &self,
