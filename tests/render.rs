@@ -414,3 +414,37 @@ fn the_summary_counts_table_lookups_and_the_traced_ones() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The render reads a dense copy of the grid's voxels where the memory limit leaves room
+/// (`Density::Grid::dense`): the image is the tree's, bit for bit, with traced shadows, with
+/// tables and with bounced light.
+#[test]
+fn the_dense_copy_renders_the_trees_image_bit_for_bit() {
+    use gasvdb::pipeline::Density;
+    let bits = |i: &gasvdb::render::Image| {
+        i.rgba
+            .iter()
+            .flat_map(|p| p.map(f32::to_bits))
+            .collect::<Vec<_>>()
+    };
+    for (preset, shadows, bounces) in [
+        ("steam-teacup", ShadowMode::Traced, 0),
+        ("smoke-column", ShadowMode::Table, 0),
+        ("patchy-fog", ShadowMode::Table, 2),
+    ] {
+        let mut j = job(preset, false, None, shadows);
+        j.render.bounces = bounces;
+        j.render.spp = 2;
+        let with = j.render(&());
+        let Density::Grid { dense, .. } = &mut j.density else {
+            panic!("{preset}: a baked job has a grid");
+        };
+        assert!(dense.is_some(), "{preset}: the render made no dense copy");
+        *dense = None;
+        let without = j.render(&());
+        assert!(
+            bits(&with) == bits(&without),
+            "{preset}: the dense copy changed the image"
+        );
+    }
+}

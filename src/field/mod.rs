@@ -7,7 +7,7 @@ use glam::Vec3;
 use crate::aabb::Aabb;
 use glam::IVec3;
 
-use crate::grid::{BoxSampler, Grid, LEAF_DIM, Node};
+use crate::grid::{BoxSampler, DenseVoxels, Grid, LEAF_DIM, Node};
 mod dense;
 
 use crate::occupancy::Occupancy;
@@ -94,6 +94,8 @@ pub struct GridField<'a> {
     bounds: Aabb,
     step: f32,
     occupancy: std::borrow::Cow<'a, Occupancy>,
+    /// A dense copy of the grid's voxels its samplers read ([`GridField::with_dense`]).
+    dense: Option<&'a DenseVoxels>,
 }
 
 impl<'a> GridField<'a> {
@@ -125,7 +127,15 @@ impl<'a> GridField<'a> {
             bounds,
             step,
             occupancy,
+            dense: None,
         }
+    }
+
+    /// The field sampled through `dense`, a copy of the grid's voxels
+    /// ([`DenseVoxels::of_tree`]): the same densities, bit for bit, at a few array reads a
+    /// sample (a render's traced shadows and view march).
+    pub fn with_dense(self, dense: Option<&'a DenseVoxels>) -> Self {
+        Self { dense, ..self }
     }
 }
 
@@ -153,7 +163,10 @@ impl DensityField for GridField<'_> {
         Self: 'b;
 
     fn sampler(&self) -> BoxSampler<'_> {
-        BoxSampler::new(&self.grid.tree, &self.grid.transform)
+        match self.dense {
+            Some(d) => BoxSampler::with_dense(&self.grid.tree, &self.grid.transform, d),
+            None => BoxSampler::new(&self.grid.tree, &self.grid.transform),
+        }
     }
 
     fn bounds(&self) -> Aabb {
@@ -171,54 +184,14 @@ impl DensityField for GridField<'_> {
     /// The grid's voxels over its active box and one voxel of margin, unless that is more
     /// than [`dense::MAX_CELLS`].
     fn dense_copy(&self) -> Option<DenseDensity> {
-        let (lo, hi) = self.grid.tree.active_bbox()?;
-        let first = lo - IVec3::ONE;
-        let dims = (hi - lo + IVec3::splat(3)).as_uvec3();
-        if dims.as_u64vec3().element_product() > dense::MAX_CELLS {
-            return None;
-        }
+        let voxels = DenseVoxels::of_tree(&self.grid.tree, dense::MAX_CELLS)?;
+        let (first, dims) = (voxels.first(), voxels.dims());
         let t = &self.grid.transform;
         let inverse = t.linear().inverse();
         let linear = inverse.as_mat3();
         let translation = (-(inverse * t.translation()) - first.as_dvec3()).as_vec3();
-        let tree = &self.grid.tree;
-        let (ny, nz) = (dims.y as usize, dims.z as usize);
-        let mut values = vec![tree.background(); dims.x as usize * ny * nz];
-        let inside = |ijk: IVec3| {
-            let r = ijk - first;
-            (r.cmpge(IVec3::ZERO).all() && r.cmplt(dims.as_ivec3()).all())
-                .then(|| (r.x as usize * ny + r.y as usize) * nz + r.z as usize)
-        };
-        tree.visit_active_tiles(&mut |origin, log2, value| {
-            let size = 1i32 << log2;
-            let a = origin.max(first);
-            let b = (origin + IVec3::splat(size - 1)).min(first + dims.as_ivec3() - IVec3::ONE);
-            for x in a.x..=b.x {
-                for y in a.y..=b.y {
-                    if let (Some(i0), Some(i1)) =
-                        (inside(IVec3::new(x, y, a.z)), inside(IVec3::new(x, y, b.z)))
-                    {
-                        values[i0..=i1].fill(value);
-                    }
-                }
-            }
-        });
-        tree.visit_leaves(&mut |leaf| {
-            let o = leaf.origin();
-            for x in 0..LEAF_DIM {
-                for y in 0..LEAF_DIM {
-                    let row = &leaf.values[((x * LEAF_DIM + y) * LEAF_DIM) as usize..]
-                        [..LEAF_DIM as usize];
-                    for (z, v) in row.iter().enumerate() {
-                        if let Some(i) = inside(o + IVec3::new(x, y, z as i32)) {
-                            values[i] = *v;
-                        }
-                    }
-                }
-            }
-        });
         let step = t.voxel_size().min_element() as f32;
-        DenseDensity::from_parts(linear, translation, step, dims, values)
+        DenseDensity::from_parts(linear, translation, step, dims, voxels.into_values())
     }
 
     fn support(&self, f: &mut dyn FnMut(Aabb)) {

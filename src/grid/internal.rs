@@ -183,6 +183,15 @@ impl<C: Node, const W: usize> Node for Internal<C, W> {
         }
     }
 
+    fn visit_tiles(&self, f: &mut dyn FnMut(IVec3, u32, C::Value)) {
+        for (slot, child) in self.children.iter().enumerate() {
+            match child {
+                Some(child) => child.visit_tiles(f),
+                None => f(self.slot_origin(slot), C::LOG2_TOTAL, self.values[slot]),
+            }
+        }
+    }
+
     fn memory_bytes(&self) -> usize {
         std::mem::size_of::<Self>()
             + self.values.len() * std::mem::size_of::<C::Value>()

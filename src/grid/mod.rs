@@ -4,6 +4,7 @@
 //! This module knows nothing of gases or of the file format: it is the in-memory data
 //! structure that baking fills, the VDB writer and reader serialise, and the renderer samples.
 
+mod dense;
 mod internal;
 pub(crate) mod leaf;
 mod mask;
@@ -15,6 +16,7 @@ mod value;
 
 use glam::{DVec3, IVec3};
 
+pub use dense::DenseVoxels;
 pub use internal::{Internal, Node4, Node5};
 pub use leaf::{LEAF_DIM, LEAF_LOG2_DIM, LEAF_SIZE, Leaf, LeafMask};
 pub use mask::BitMask;

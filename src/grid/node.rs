@@ -56,6 +56,9 @@ pub trait Node: Sized {
     /// Calls `f(origin, log2_dim, value)` on every active tile below this node.
     fn visit_active_tiles(&self, f: &mut dyn FnMut(IVec3, u32, Self::Value));
 
+    /// Calls `f(origin, log2_dim, value)` on every tile below this node, active or not.
+    fn visit_tiles(&self, f: &mut dyn FnMut(IVec3, u32, Self::Value));
+
     /// Bytes of memory the node and everything below it use.
     fn memory_bytes(&self) -> usize;
 
@@ -130,6 +133,8 @@ impl<V: Value> Node for Leaf<V> {
     }
 
     fn visit_active_tiles(&self, _f: &mut dyn FnMut(IVec3, u32, V)) {}
+
+    fn visit_tiles(&self, _f: &mut dyn FnMut(IVec3, u32, V)) {}
 
     fn memory_bytes(&self) -> usize {
         std::mem::size_of::<Self>()

@@ -4,14 +4,17 @@
 
 use glam::{IVec3, Vec3};
 
+use super::dense::DenseVoxels;
 use super::leaf::offset;
 use super::transform::Transform;
 use super::tree::{Accessor, Block, Tree};
 
-/// Samples a tree trilinearly, caching the last leaf it touched.
+/// Samples a tree trilinearly, caching the last leaf it touched, or reading a dense copy of
+/// its voxels where it has one.
 pub struct BoxSampler<'a> {
     accessor: Accessor<'a>,
     transform: &'a Transform,
+    dense: Option<&'a DenseVoxels>,
 }
 
 impl<'a> BoxSampler<'a> {
@@ -20,6 +23,19 @@ impl<'a> BoxSampler<'a> {
         Self {
             accessor: tree.accessor(),
             transform,
+            dense: None,
+        }
+    }
+
+    /// A sampler of `tree` that reads the cells lying in `dense` (a copy of `tree`'s
+    /// voxels, [`DenseVoxels::of_tree`]) from it: the same values, bit for bit, with no
+    /// walk of the tree and no leaf boundaries. Cells outside the copy go through the
+    /// tree.
+    pub fn with_dense(tree: &'a Tree, transform: &'a Transform, dense: &'a DenseVoxels) -> Self {
+        Self {
+            accessor: tree.accessor(),
+            transform,
+            dense: Some(dense),
         }
     }
 
@@ -33,6 +49,9 @@ impl<'a> BoxSampler<'a> {
     pub fn sample_index(&mut self, x: Vec3) -> f32 {
         let i = floor(x);
         let t = x - i.as_vec3();
+        if let Some(v) = self.dense.and_then(|d| d.cell(i)) {
+            return trilinear(&v, t);
+        }
         let local = i & 7;
         let v = if local.cmplt(IVec3::splat(7)).all() {
             match self.accessor.block(i & !7) {
@@ -225,6 +244,54 @@ mod tests {
                 tt.y,
             );
             assert_eq!(s.sample_index(x).to_bits(), want.to_bits(), "{x}");
+        }
+    }
+
+    /// A dense copy read through [`BoxSampler::with_dense`] gives the tree's values bit for
+    /// bit: seeded trees of leaves, active and inactive tiles (some of another value than
+    /// the background), at negative and positive coordinates, sampled inside, across and
+    /// outside the copy's box.
+    #[test]
+    fn a_dense_copy_samples_as_the_tree_bit_for_bit() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for case in 0..24 {
+            let mut tree = Tree::new(if case % 5 == 4 { 0.25 } else { 0.0 });
+            let base = IVec3::new(-40, -8, 16) * (case % 3 - 1);
+            for _ in 0..(next() % 400) as usize {
+                let r = next();
+                let ijk =
+                    base + IVec3::new((r % 48) as i32, (r >> 8) as i32 % 40, (r >> 16) as i32 % 56);
+                tree.set(ijk, (r >> 32) as f32 / u32::MAX as f32 * 2.0);
+            }
+            for k in 0..(next() % 3) {
+                let r = next();
+                let origin = (base + IVec3::new((r % 64) as i32, 8, -16)) & !7;
+                tree.set_tile(origin, 3, 0.5 + k as f32, r % 2 == 0);
+            }
+            let t = Transform::uniform(1.0);
+            let Some(dense) = DenseVoxels::of_tree(&tree, 1 << 24) else {
+                continue;
+            };
+            let (lo, dims) = (dense.first().as_vec3(), dense.dims().as_vec3());
+            let mut a = BoxSampler::new(&tree, &t);
+            let mut b = BoxSampler::with_dense(&tree, &t, &dense);
+            for _ in 0..4000 {
+                let r = next();
+                let u = |s: u32| ((r >> s) & 0xffff) as f32 / 65535.0;
+                let x = lo - 3.0 + Vec3::new(u(0), u(16), u(32)) * (dims + 6.0);
+                let (p, q) = (a.sample_index(x), b.sample_index(x));
+                assert_eq!(
+                    p.to_bits(),
+                    q.to_bits(),
+                    "case {case} at {x}: tree {p}, copy {q}"
+                );
+            }
         }
     }
 }

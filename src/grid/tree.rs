@@ -203,6 +203,16 @@ impl<V: Value> Tree<V> {
         }
     }
 
+    /// Calls `f(origin, log2_dim, value)` for every tile at every level, active or not.
+    pub fn visit_tiles(&self, f: &mut dyn FnMut(IVec3, u32, V)) {
+        for (&(x, y, z), entry) in &self.root {
+            match entry {
+                RootEntry::Tile { value, .. } => f(IVec3::new(x, y, z), ROOT_TILE_LOG2_DIM, *value),
+                RootEntry::Child(n5) => n5.visit_tiles(f),
+            }
+        }
+    }
+
     /// Number of stored leaves.
     pub fn leaf_count(&self) -> usize {
         let mut n = 0;

@@ -13,7 +13,7 @@ use crate::aabb::Aabb;
 use crate::atomic_file::{self, WriteOptions};
 use crate::field::{GridField, ModelField};
 use crate::geometry::Surfaces;
-use crate::grid::{Grid, Transform};
+use crate::grid::{DenseVoxels, Grid, Transform};
 use crate::light::{Light, LightShape};
 use crate::limits::{DEFAULT_MAX_MEMORY, MAX_EXTINCTION};
 use crate::occupancy::Occupancy;
@@ -100,6 +100,9 @@ pub enum Density {
         grid: Grid,
         /// Where they may be non-zero.
         occupancy: Occupancy,
+        /// A dense copy of the voxels the render samples (the same values, bit for bit, at
+        /// a few array reads a sample), where the memory limit leaves room for it.
+        dense: Option<Box<DenseVoxels>>,
     },
     /// The procedural model, sampled directly; `voxel_size` sets the default step and the
     /// resolution of its empty-space cells.
@@ -114,9 +117,18 @@ pub enum Density {
 }
 
 impl Density {
-    fn grid(grid: Grid) -> Density {
+    /// The density of `grid`, with a dense copy of its voxels when that takes at most
+    /// `spare` bytes (what the job's memory limit leaves beside its estimate).
+    fn grid(grid: Grid, spare: u64) -> Density {
         let occupancy = Occupancy::from_grid(&grid);
-        Density::Grid { grid, occupancy }
+        let dense = (DenseVoxels::bytes_for(&grid.tree) <= spare)
+            .then(|| DenseVoxels::of_tree(&grid.tree, spare / 4).map(Box::new))
+            .flatten();
+        Density::Grid {
+            grid,
+            occupancy,
+            dense,
+        }
     }
 }
 
@@ -306,9 +318,15 @@ impl RenderJob {
             };
             let baked = bake_preset(loaded, &bake, &())?;
             glow = baked_glow(&baked, p, options.no_emission);
-            let density = Density::grid(baked.density.grid);
+            let spare = options.max_memory.saturating_sub(estimate.total());
+            let density = Density::grid(baked.density.grid, spare);
             let tables = match (&density, want_tables) {
-                (Density::Grid { grid, occupancy }, true) => ShadowTable::build_each(
+                (
+                    Density::Grid {
+                        grid, occupancy, ..
+                    },
+                    true,
+                ) => ShadowTable::build_each(
                     &GridField::with_occupancy(grid, occupancy),
                     &lights,
                     &how,
@@ -494,8 +512,11 @@ impl RenderJob {
         estimate
             .check(options.max_memory)
             .map_err(|e| e.in_origin(&shown))?;
-        let density = Density::grid(grid);
-        let Density::Grid { grid, occupancy } = &density else {
+        let density = Density::grid(grid, options.max_memory.saturating_sub(estimate.total()));
+        let Density::Grid {
+            grid, occupancy, ..
+        } = &density
+        else {
             return Err(JobError::Invalid("a file's density is a grid".into()));
         };
         let field = GridField::with_occupancy(grid, occupancy);
@@ -611,9 +632,14 @@ impl RenderJob {
     /// Renders on the current rayon pool.
     pub fn render(&self, progress: &dyn Progress) -> Image {
         match &self.density {
-            Density::Grid { grid, occupancy } => {
-                self.render_field(&GridField::with_occupancy(grid, occupancy), progress)
-            }
+            Density::Grid {
+                grid,
+                occupancy,
+                dense,
+            } => self.render_field(
+                &GridField::with_occupancy(grid, occupancy).with_dense(dense.as_deref()),
+                progress,
+            ),
             Density::Model {
                 gas,
                 voxel_size,
