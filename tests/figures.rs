@@ -17,6 +17,18 @@ fn render_gas(name: &str, w: u32, h: u32, shadows: ShadowMode) -> Image {
 
 /// [`render_gas`] with the jitter's seed.
 fn render_gas_seeded(name: &str, w: u32, h: u32, shadows: ShadowMode, seed: u64) -> Image {
+    render_gas_job(name, w, h, shadows, seed).0
+}
+
+/// [`render_gas_seeded`], with the sizing's estimate of its tables' error
+/// (`ShadowTable::combined_bias`, `bake --json`'s `shadow_error_estimate`).
+fn render_gas_job(
+    name: &str,
+    w: u32,
+    h: u32,
+    shadows: ShadowMode,
+    seed: u64,
+) -> (Image, Option<f32>) {
     let options = RenderOptions {
         overrides: vec![
             Override::new("camera.width", w.to_string(), "test"),
@@ -32,7 +44,10 @@ fn render_gas_seeded(name: &str, w: u32, h: u32, shadows: ShadowMode, seed: u64)
         ..RenderOptions::default()
     };
     match RenderJob::from_input(name, &options) {
-        Ok(job) => job.render(&()),
+        Ok(job) => (
+            job.render(&()),
+            gasvdb::shadow::ShadowTable::combined_bias(&job.tables),
+        ),
         Err(e) => panic!("{name}: {e}"),
     }
 }
@@ -135,7 +150,10 @@ fn smoke_column_is_seen_and_nowhere_opaque() {
 /// Every preset's default render (shadow tables, sized by accuracy) against its render
 /// with traced shadows, same samples and seed: the mean within 0.25 %, and the relative
 /// difference of 8×8-pixel bins within 0.5 % RMS, or within the traced renders' own floor
-/// (two seeds) where that is higher (issue 28).
+/// (two seeds) where that is higher (issue 28). The sizing's estimate of that error
+/// (`bake --json`'s `shadow_error_estimate`) is held to it: within 2× and of its sign
+/// where the render errs by 0.05 % or more, and under the sizing's tolerance (0.1 %)
+/// where it errs less.
 #[test]
 fn default_shadow_tables_agree_with_traced_shadows() {
     let mean = |i: &Image| {
@@ -144,7 +162,7 @@ fn default_shadow_tables_agree_with_traced_shadows() {
     };
     let mut failures = Vec::new();
     for (name, _) in EMBEDDED {
-        let table_image = render_gas(name, 160, 120, ShadowMode::Table);
+        let (table_image, estimate) = render_gas_job(name, 160, 120, ShadowMode::Table, 0);
         let traced_image = render_gas(name, 160, 120, ShadowMode::Traced);
         let (table, traced) = (mean(&table_image), mean(&traced_image));
         assert!(traced > 0.0, "{name}: black render");
@@ -163,8 +181,15 @@ fn default_shadow_tables_agree_with_traced_shadows() {
             floor = gasvdb::local_difference(&other, &traced_image).unwrap().rms;
             line += &format!(", traced floor {:.3} %", floor * 100.0);
         }
+        let estimate = f64::from(estimate.unwrap_or_else(|| panic!("{name}: no estimate")));
+        line += &format!(", estimated {:+.3} %", estimate * 100.0);
+        let estimated = if off.abs() >= 0.0005 {
+            estimate * off > 0.0 && (0.5..=2.0).contains(&(estimate / off))
+        } else {
+            estimate.abs() <= 0.001
+        };
         println!("{line}");
-        if off.abs() > 0.0025 || local.rms > 0.005_f64.max(floor) {
+        if off.abs() > 0.0025 || local.rms > 0.005_f64.max(floor) || !estimated {
             failures.push(line);
         }
     }

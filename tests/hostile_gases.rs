@@ -4,7 +4,8 @@
 //! 0.5 % RMS, or within the traced renders' own floor (two seeds) where that is higher.
 //! The same on seeded broad gases ([`hostile_gas::broad`]), whose smooth paths earn
 //! coarse cells (`gasvdb::shadow::COARSE_CANDIDATES`): coarse tables, held to the same
-//! bounds.
+//! bounds. In both, the sizing's estimate of the error (`bake --json`'s
+//! `shadow_error_estimate`) is held to the measured one.
 
 mod common;
 #[path = "common/hostile_gas.rs"]
@@ -17,6 +18,12 @@ use gasvdb::prelude::*;
 const CASES: u32 = 40;
 
 fn render(path: &std::path::Path, shadows: ShadowMode, seed: u64) -> Image {
+    render_job(path, shadows, seed).0
+}
+
+/// The render, and the sizing's estimate of its tables' error (`bake --json`'s
+/// `shadow_error_estimate`), printed beside the measured one.
+fn render_job(path: &std::path::Path, shadows: ShadowMode, seed: u64) -> (Image, Option<f32>) {
     let options = RenderOptions {
         shadows,
         seed,
@@ -30,7 +37,8 @@ fn render(path: &std::path::Path, shadows: ShadowMode, seed: u64) -> Image {
                 path.display(),
                 job.warnings
             );
-            job.render(&())
+            let estimate = gasvdb::shadow::ShadowTable::combined_bias(&job.tables);
+            (job.render(&()), estimate)
         }
         Err(e) => panic!("{}: {e}", path.display()),
     }
@@ -44,7 +52,7 @@ fn tables_agree_with_traced_shadows_on_hostile_gases() {
         let case = hostile_gas::case(34, n);
         let path = dir.join(format!("{}.toml", case.name));
         std::fs::write(&path, &case.toml).expect("write");
-        let (line, bad) = judge(&case.name, &path);
+        let (line, bad) = judge(&case.name, &path, None);
         println!("{line}");
         failures.extend(bad.then_some(line));
     }
@@ -62,9 +70,14 @@ fn all_agree(failures: &[String], cases: u32, what: &str) {
     );
 }
 
-/// The agreement of one case's renders, its line, and whether it is outside the bounds.
-fn judge(name: &str, path: &std::path::Path) -> (String, bool) {
-    let table_image = render(path, ShadowMode::Table, 0);
+/// The agreement of one case's renders, its line, and whether it is outside the bounds;
+/// among them the sizing's estimate of the error (the render's own, or `baked`, the bake's
+/// `shadow_error_estimate`, for a file whose tables were read): of the render's sign and
+/// within 2× of it where that is 0.05 % or more, and under the sizing's tolerance (0.1 %)
+/// where it is less.
+fn judge(name: &str, path: &std::path::Path, baked: Option<f64>) -> (String, bool) {
+    let (table_image, estimate) = render_job(path, ShadowMode::Table, 0);
+    let estimate = baked.or(estimate.map(f64::from));
     let traced_image = render(path, ShadowMode::Traced, 0);
     let (table, traced) = (mean(&table_image), mean(&traced_image));
     assert!(traced > 0.0, "{name}: black render");
@@ -75,6 +88,15 @@ fn judge(name: &str, path: &std::path::Path) -> (String, bool) {
         off * 100.0,
         local.rms * 100.0
     );
+    let Some(estimate) = estimate else {
+        panic!("{name}: the sizing gave no estimate");
+    };
+    line += &format!(", estimated {:+.3} %", estimate * 100.0);
+    let estimated = if off.abs() >= 0.0005 {
+        estimate * off > 0.0 && (0.5..=2.0).contains(&(estimate / off))
+    } else {
+        estimate.abs() <= 0.001
+    };
     let mut floor = 0.0;
     if local.rms > 0.005 {
         let other = render(path, ShadowMode::Traced, 1);
@@ -83,7 +105,10 @@ fn judge(name: &str, path: &std::path::Path) -> (String, bool) {
             .rms;
         line += &format!(", traced floor {:.3} %", floor * 100.0);
     }
-    (line, off.abs() > 0.0025 || local.rms > 0.005_f64.max(floor))
+    (
+        line,
+        off.abs() > 0.0025 || local.rms > 0.005_f64.max(floor) || !estimated,
+    )
 }
 
 #[test]
@@ -112,7 +137,8 @@ fn coarse_tables_agree_with_traced_shadows_on_broad_gases() {
         // Coarse: a cell of 4 voxels or more (the fine search's coarsest is 2).
         coarse += cells.iter().filter(|&&c| c > 3.0).count();
         // The render reads the baked file and its sidecar: the tables as sized.
-        let (line, bad) = judge(&case.name, &dir.join(&vdb));
+        let baked = v["shadow_error_estimate"].as_f64();
+        let (line, bad) = judge(&case.name, &dir.join(&vdb), baked);
         let line = format!("{line}, cells {cells:.2?} voxels");
         println!("{line}");
         failures.extend(bad.then_some(line));

@@ -356,6 +356,16 @@ pub struct BakeSummary {
     /// Each table's cell edge in density voxels, in the lights' order (the sizing may
     /// give each light its own).
     pub shadow_cell_voxels_per_light: Vec<f32>,
+    /// Each table's error as its sizing measured it against traced shadow rays, in the
+    /// lights' order (`null` for a table of a fixed size): `mean` and `bias` (signed) the
+    /// relative error of the density-weighted light, `local` its RMS over bins of 8³
+    /// voxels, `traced` the share of lookups a render traces instead. The estimate of a
+    /// render's error with the tables against `--shadows traced` (docs/shadow-tables.md).
+    pub shadow_error_per_light: Vec<Option<crate::shadow::TableError>>,
+    /// The relative error of the render's scattered light with the tables against
+    /// `--shadows traced`, as the sizing estimates it: the lights' signed biases summed by
+    /// their light ([`ShadowTable::combined_bias`]); `null` without sized tables.
+    pub shadow_error_estimate: Option<f32>,
     /// Points stored by all the tables (their stored blocks').
     pub shadow_points: u64,
     /// Seconds spent on tables.
@@ -620,6 +630,8 @@ impl Baked {
                 .iter()
                 .map(|t| t.cell_size() / self.sampling.voxel_size.max(f32::MIN_POSITIVE))
                 .collect(),
+            shadow_error_per_light: self.shadows.iter().map(|t| t.estimate()).collect(),
+            shadow_error_estimate: ShadowTable::combined_bias(&self.shadows),
             shadow_points: self.shadows.iter().map(|t| t.stored_points()).sum(),
             shadow_seconds: self.shadow_seconds,
             file_bytes: written.bytes,
@@ -910,11 +922,17 @@ fn finish(
         None => Vec::new(),
         Some(source) => {
             let surfaces = build::surfaces(&p.surfaces);
+            // The estimate of the tables' error is for the preset's camera.
+            let (eye, weight) = render::view_weight(&p.camera, &p.render);
             let how = TableBuild {
                 size: table_size::of_bake(loaded, options)?,
                 source,
                 occluders: &surfaces,
                 progress,
+                view: Some(crate::shadow::View {
+                    eye,
+                    weight: &weight,
+                }),
             };
             let lights = build::lights(&p.lights);
             match source {

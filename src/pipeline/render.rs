@@ -270,11 +270,16 @@ impl RenderJob {
         } else {
             build::table_size(&p.render)
         };
+        let (eye, weight) = view_weight(&p.camera, &p.render);
         let how = TableBuild {
             size,
             source: ShadowSource::Grid,
             occluders: &surfaces,
             progress: &(),
+            view: Some(crate::shadow::View {
+                eye,
+                weight: &weight,
+            }),
         };
         let mut glow = None;
         let mut warnings = Vec::new();
@@ -527,11 +532,16 @@ impl RenderJob {
             "the voxel size of the file's grid",
             options.shadows == ShadowMode::Traced,
         )?;
+        let (eye, weight) = view_weight(&view.camera, &view.render);
         let how = TableBuild {
             size: build::table_size(&view.render),
             source: ShadowSource::Grid,
             occluders: &surfaces,
             progress: &(),
+            view: Some(crate::shadow::View {
+                eye,
+                weight: &weight,
+            }),
         };
         let (tables, tables_read) = if want_tables {
             let read = lights.iter().filter(|l| reusable(l).is_some()).count();
@@ -604,29 +614,12 @@ impl RenderJob {
 
     /// The camera.
     pub fn camera(&self) -> Camera {
-        let c = &self.camera;
-        Camera::new(
-            Vec3::from(c.position),
-            Vec3::from(c.look_at),
-            Vec3::from(c.up),
-            c.fov_deg,
-            c.width,
-            c.height,
-        )
+        camera_of(&self.camera)
     }
 
     /// The phase function.
     pub fn phase(&self) -> Phase {
-        Phase::new(
-            self.render
-                .phase
-                .iter()
-                .map(|l| Lobe {
-                    weight: l.weight,
-                    g: l.g,
-                })
-                .collect(),
-        )
+        phase_of(&self.render)
     }
 
     /// Renders on the current rayon pool.
@@ -1150,4 +1143,50 @@ pub fn write_images(
         atomic_file::write_atomic_with(out, write, |w| w.write_all(&bytes)).map_err(failed)?;
     }
     Ok(())
+}
+
+/// The camera a preset's `[camera]` describes.
+fn camera_of(c: &CameraSpec) -> Camera {
+    Camera::new(
+        Vec3::from(c.position),
+        Vec3::from(c.look_at),
+        Vec3::from(c.up),
+        c.fov_deg,
+        c.width,
+        c.height,
+    )
+}
+
+/// The phase function of a preset's `[render]`.
+fn phase_of(render: &RenderSpec) -> Phase {
+    Phase::new(
+        render
+            .phase
+            .iter()
+            .map(|l| Lobe {
+                weight: l.weight,
+                g: l.g,
+            })
+            .collect(),
+    )
+}
+
+/// The eye and the image weight of `camera` and `render` for the tables' error estimate
+/// ([`crate::shadow::View`]): the camera's weight of a volume element and the phase function
+/// toward the eye.
+pub(super) fn view_weight(
+    camera: &CameraSpec,
+    render: &RenderSpec,
+) -> (Vec3, impl Fn(Vec3, Vec3) -> f32 + Sync + use<>) {
+    let (camera, phase) = (camera_of(camera), phase_of(render));
+    let weight = move |p: Vec3, toward: Vec3| {
+        let w = camera.image_weight(p);
+        if w > 0.0 {
+            let d = (p - camera.position).normalize_or_zero();
+            w * phase.eval(toward.dot(d))
+        } else {
+            0.0
+        }
+    };
+    (camera.position, weight)
 }

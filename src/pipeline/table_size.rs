@@ -61,6 +61,8 @@ pub(crate) fn of_bake(loaded: &LoadedPreset, options: &BakeOptions) -> Result<Ta
         source: crate::shadow::ShadowSource::Grid,
         occluders: &surfaces,
         progress: &(),
+        // Only the size is kept: its estimate is not reported.
+        view: None,
     };
     // The finest cell any sizing frame needs, in density voxels.
     let mut n = f32::INFINITY;

@@ -57,6 +57,30 @@ impl Camera {
         self.forward
     }
 
+    /// The image's weight of a small volume of gas at `p`, per unit volume, up to a
+    /// constant: 0 outside the view; else `cos³ θ / d²` (θ off the axis, d the distance),
+    /// the pixels a pinhole gives a volume element there (its solid angle over the
+    /// squared distance, pixels per solid angle falling as cos³ θ off the axis).
+    pub fn image_weight(&self, p: Vec3) -> f32 {
+        let v = p - self.position;
+        let d2 = v.length_squared();
+        if d2 <= 0.0 || !d2.is_finite() {
+            return 0.0;
+        }
+        let dir = v / d2.sqrt();
+        let z = dir.dot(self.forward);
+        if z <= 0.0 {
+            return 0.0;
+        }
+        let aspect = self.width as f32 / self.height.max(1) as f32;
+        let sx = dir.dot(self.right) / (z * self.tan_half * aspect);
+        let sy = dir.dot(self.up) / (z * self.tan_half);
+        if sx.abs() > 1.0 || sy.abs() > 1.0 {
+            return 0.0;
+        }
+        z * z * z / d2
+    }
+
     /// The vertical field of view in degrees.
     pub fn fov_deg(&self) -> f32 {
         2.0 * self.tan_half.atan().to_degrees()

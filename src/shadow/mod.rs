@@ -95,6 +95,21 @@ pub struct TableBuild<'a> {
     pub occluders: &'a dyn Occluder,
     /// Progress of the sweeps.
     pub progress: &'a dyn Progress,
+    /// The camera whose render the sizing's estimate of the error is for
+    /// ([`ShadowTable::estimate`]); `None`: the gas seen from everywhere at once.
+    pub view: Option<View<'a>>,
+}
+
+/// A view the tables' error is estimated for: the light a probe of the sizing scatters is
+/// weighed as the camera's image weighs it, so that the estimate is of that render's error.
+#[derive(Clone, Copy)]
+pub struct View<'a> {
+    /// The eye: the probe's light is dimmed by the gas between them (a traced ray).
+    pub eye: Vec3,
+    /// The image's weight of light scattered at `p` from the light toward `toward` (unit):
+    /// 0 outside the view; else the phase function toward the eye times the pinhole's
+    /// weight of a volume element there (cos³ off its axis over the squared distance).
+    pub weight: &'a (dyn Fn(Vec3, Vec3) -> f32 + Sync),
 }
 
 impl TableBuild<'static> {
@@ -105,6 +120,7 @@ impl TableBuild<'static> {
             source,
             occluders: &NoOccluders,
             progress: &(),
+            view: None,
         }
     }
 }
@@ -140,6 +156,9 @@ pub struct ShadowTable {
     /// [`EMPTY_FACE`] where the gas does not reach that face, or [`MISSING_FACE`] where a
     /// face built for the gas was not read back.
     cube: Option<[u8; 6]>,
+    /// The sizing's measure of this table's error ([`sizing`]), when it was sized by
+    /// accuracy: what `bake --json` reports as the render's expected error.
+    estimate: Option<TableError>,
 }
 
 /// Cells of depth from a point light within which its table's lookups are traced
@@ -266,6 +285,7 @@ impl ShadowTable {
             source: how.source,
             lattices: Vec::new(),
             cube: None,
+            estimate: None,
         })
     }
 
@@ -334,12 +354,36 @@ impl ShadowTable {
             source,
             lattices,
             cube,
+            estimate: None,
         })
     }
 
     /// The light.
     pub fn light(&self) -> &Light {
         &self.light
+    }
+
+    /// The sizing's measure of the table's error against traced shadow rays (the mean
+    /// and local errors of the density-weighted light, and the share of lookups traced),
+    /// when the table was sized by accuracy in this process; `None` for a table of a fixed
+    /// size or read from a file.
+    pub fn estimate(&self) -> Option<TableError> {
+        self.estimate
+    }
+
+    /// The relative error of the gas's scattered light that `tables` (one per light) make
+    /// against traced shadow rays, as their sizing estimated it: each table's signed
+    /// [`TableError::bias`] weighed by its probes' light times its light's intensity
+    /// (the mean of its colour). `None` when some table has no estimate, or none has light.
+    pub fn combined_bias(tables: &[ShadowTable]) -> Option<f32> {
+        let (mut diff, mut total) = (0.0f64, 0.0f64);
+        for t in tables {
+            let e = t.estimate?;
+            let w = f64::from(e.light) * f64::from(t.light.intensity.element_sum() / 3.0);
+            diff += w * f64::from(e.bias);
+            total += w;
+        }
+        (total > 0.0).then(|| (diff / total) as f32)
     }
 
     /// Where the densities came from.

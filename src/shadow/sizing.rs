@@ -116,18 +116,29 @@ struct Probe {
     rho: f32,
     ray: f32,
     bin: IVec3,
+    /// The view's weight of the probe's light ([`super::View`]; 1 without a view).
+    seen: f32,
 }
 
 /// A table's error against the probes.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct TableError {
     /// The relative error of the density-weighted transmittance (the rule's mean error).
     pub mean: f32,
+    /// The relative error with its sign (positive where the table lets more light through
+    /// than the traced rays: a render with it is brighter), each probe weighed also as
+    /// the build's [`super::View`] sees it: the estimate of that render's error in the
+    /// mean (the same weights as `mean` without a view).
+    pub bias: f32,
     /// The light-weighted RMS of the same ratio in bins of 8³ density voxels.
     pub local: f32,
     /// The share of the probes whose lookups a render traces: no value in the table, or a
     /// cell the trust marks do not trust.
     pub traced: f32,
+    /// The probes' light as the view sees it, `Σ w_i v_i T_ray,i` (the denominator of
+    /// `bias`): a light's weight when the biases of several are summed
+    /// ([`ShadowTable::combined_bias`]).
+    pub light: f32,
 }
 
 impl ShadowTable {
@@ -140,7 +151,7 @@ impl ShadowTable {
         extinction: f32,
         how: &TableBuild<'_>,
     ) -> ShadowTable {
-        let probes = probes(field, dense, light, extinction, how.occluders);
+        let probes = probes(field, dense, light, extinction, how);
         let step = field.step().max(1e-6);
         let passes = |e: &TableError| e.mean <= tolerance && e.local <= LOCAL_FACTOR * tolerance;
         // Coarse cells first, the coarsest that passes with few lookups traced; a candidate
@@ -150,7 +161,7 @@ impl ShadowTable {
             let table = Self::build_at(field, dense, light, c * step, true, how);
             let e = table.error_at(&probes, extinction, how.occluders);
             if passes(&e) && e.traced <= TRACED_SHARE {
-                return table;
+                return table.with_estimate(e);
             }
             if e.traced > HOPELESS * TRACED_SHARE {
                 break;
@@ -161,20 +172,27 @@ impl ShadowTable {
             let table = Self::build_at(field, dense, light, c * step, true, how);
             let e = table.error_at(&probes, extinction, how.occluders);
             if passes(&e) {
-                return table;
+                return table.with_estimate(e);
             }
             // Finer cells that gain little (an error floor of the method, not of the
             // resolution, as a point light's sweep reaches) are not worth their cost.
             if let Some((previous, p)) = last.take() {
                 if e.mean > STALLED * p.mean && e.local > STALLED * p.local {
-                    return previous;
+                    return previous.with_estimate(p);
                 }
             }
             last = Some((table, e));
         }
         match last {
-            Some((table, _)) => table,
+            Some((table, e)) => table.with_estimate(e),
             None => Self::build_at(field, dense, light, step, true, how),
+        }
+    }
+
+    fn with_estimate(self, estimate: TableError) -> ShadowTable {
+        ShadowTable {
+            estimate: Some(estimate),
+            ..self
         }
     }
 
@@ -186,20 +204,18 @@ impl ShadowTable {
         tau: f32,
         occluders: &dyn Occluder,
     ) -> TableError {
-        let probes = probes(
-            field,
-            field.dense_copy().as_ref(),
-            self.light(),
-            tau,
+        let how = TableBuild {
             occluders,
-        );
+            ..TableBuild::fixed(2, self.source)
+        };
+        let probes = probes(field, field.dense_copy().as_ref(), self.light(), tau, &how);
         self.error_at(&probes, tau, occluders)
     }
 
     fn error_at(&self, probes: &[Probe], tau: f32, occluders: &dyn Occluder) -> TableError {
-        // Per probe: (bin, ρ·(T_table − T_ray), ρ·T_ray), in probe order.
+        // Per probe: (bin, ρ·(T_table − T_ray), ρ·T_ray, its view's weight), in probe order.
         let traced = std::sync::atomic::AtomicU32::new(0);
-        let mut terms: Vec<(IVec3, f64, f64)> = probes
+        let mut terms: Vec<(IVec3, f64, f64, f64)> = probes
             .par_iter()
             .filter_map(|q| {
                 if !occluders.is_empty() && self.in_surface_shadow(q.p) {
@@ -212,21 +228,32 @@ impl ShadowTable {
                     q.ray
                 });
                 let w = f64::from(q.rho);
-                Some((q.bin, w * f64::from(t - q.ray), w * f64::from(q.ray)))
+                Some((
+                    q.bin,
+                    w * f64::from(t - q.ray),
+                    w * f64::from(q.ray),
+                    f64::from(q.seen),
+                ))
             })
             .collect();
         let (diff, total) = terms
             .iter()
-            .fold((0.0f64, 0.0f64), |(d, t), (_, a, b)| (d + a, t + b));
+            .fold((0.0f64, 0.0f64), |(d, t), (_, a, b, _)| (d + a, t + b));
+        let (seen_diff, seen_total) =
+            terms.iter().fold((0.0f64, 0.0f64), |(d, t), (_, a, b, v)| {
+                (d + a * v, t + b * v)
+            });
         if total <= 0.0 {
             return TableError {
                 mean: 0.0,
+                bias: 0.0,
                 local: 0.0,
                 traced: 0.0,
+                light: 0.0,
             };
         }
         // Bins in a fixed order (stable sort of the probe-ordered terms).
-        terms.sort_by_key(|(b, _, _)| (b.x, b.y, b.z));
+        terms.sort_by_key(|(b, _, _, _)| (b.x, b.y, b.z));
         let (mut sq, mut i) = (0.0f64, 0);
         while i < terms.len() {
             let bin = terms[i].0;
@@ -242,8 +269,14 @@ impl ShadowTable {
         }
         TableError {
             mean: (diff / total).abs() as f32,
+            bias: if seen_total > 0.0 {
+                (seen_diff / seen_total) as f32
+            } else {
+                0.0
+            },
             local: (sq / total).sqrt() as f32,
             traced: traced.into_inner() as f32 / terms.len().max(1) as f32,
+            light: seen_total as f32,
         }
     }
 }
@@ -256,11 +289,11 @@ fn probes<F: DensityField>(
     dense: Option<&DenseDensity>,
     light: &Light,
     tau: f32,
-    occluders: &dyn Occluder,
+    how: &TableBuild<'_>,
 ) -> Vec<Probe> {
     match dense {
-        Some(d) => probes_with(field, &|| d.sampler(), light, tau, occluders),
-        None => probes_with(field, &|| field.sampler(), light, tau, occluders),
+        Some(d) => probes_with(field, &|| d.sampler(), light, tau, how),
+        None => probes_with(field, &|| field.sampler(), light, tau, how),
     }
 }
 
@@ -269,8 +302,15 @@ fn probes_with<F: DensityField, S: Sample>(
     make: &(dyn Fn() -> S + Sync),
     light: &Light,
     tau: f32,
-    occluders: &dyn Occluder,
+    how: &TableBuild<'_>,
 ) -> Vec<Probe> {
+    let occluders = how.occluders;
+    // The eye as a point "light": the gas between a probe and it dims what the view sees.
+    let eye = how.view.map(|v| Light {
+        name: String::new(),
+        shape: LightShape::Point { position: v.eye },
+        intensity: Vec3::ONE,
+    });
     let bounds = field.bounds();
     if bounds.is_empty() || !bounds.is_finite() {
         return Vec::new();
@@ -296,11 +336,25 @@ fn probes_with<F: DensityField, S: Sample>(
                 LightShape::Point { .. } => 1.0 / dist.max(step).powi(2),
                 LightShape::Sun { .. } => 1.0,
             };
+            let seen = match (&how.view, &eye) {
+                (Some(v), Some(eye)) => {
+                    let w = (v.weight)(p, dir);
+                    if w > 0.0 {
+                        let to_eye =
+                            march_optical_path(s, field.occupancy(), &bounds, p, eye, step);
+                        w * (-tau * to_eye).exp()
+                    } else {
+                        0.0
+                    }
+                }
+                _ => 1.0,
+            };
             Some(Probe {
                 p,
                 rho: rho * falloff,
                 ray: (-tau * path).exp(),
                 bin: (p / bin).floor().as_ivec3(),
+                seen,
             })
         })
         .collect::<Vec<_>>()
