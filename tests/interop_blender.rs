@@ -971,6 +971,28 @@ fn bake_state_on(py: &std::path::Path, version: &str) {
         flame.contains("Flame and temperature › Tip temperature") && flame.contains("no hotter"),
         "{version}: {words}"
     );
+    // The scene's light: single scattering (the chapter) by default, Cycles' volume
+    // bounces 0; multiple scattering sets them (and the total at least as high).
+    let l = &v["light"];
+    let pair = |k: &str| (l[k][0].as_u64().unwrap(), l[k][1].as_u64().unwrap());
+    assert_eq!(l["default"], "SINGLE", "{version}: {l}");
+    assert_eq!(l["start"], 0, "{version}: {l}");
+    let (vb, total) = pair("multiple");
+    assert!(vb == 64 && total >= 64, "{version}: {l}");
+    let (vb, total) = pair("hundred");
+    assert!(vb == 100 && total >= 100, "{version}: {l}");
+    assert_eq!(pair("single").0, 0, "{version}: {l}");
+    let names: Vec<&str> = l["names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|n| n.as_str())
+        .collect();
+    assert_eq!(
+        names,
+        ["Single scattering (the chapter)", "Multiple scattering"],
+        "{version}"
+    );
     let a = &v["angle"];
     assert!(
         (f(&a["property"]) - f(&a["preset"]).to_radians()).abs() < 1e-5

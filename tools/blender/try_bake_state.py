@@ -136,6 +136,17 @@ def main(argv):
     words["flame"] = fire.gasvdb.status
     report["words"] = words
     bpy.data.objects.remove(fire)
+    # 0e. The scene's light: a named choice that sets Cycles' volume bounces.
+    scene = bpy.context.scene
+    light = {"default": scene.gasvdb.light, "start": scene.cycles.volume_bounces}
+    scene.gasvdb.light = "MULTIPLE"
+    light["multiple"] = [scene.cycles.volume_bounces, scene.cycles.max_bounces]
+    scene.gasvdb.volume_bounces = 100
+    light["hundred"] = [scene.cycles.volume_bounces, scene.cycles.max_bounces]
+    scene.gasvdb.light = "SINGLE"
+    light["single"] = [scene.cycles.volume_bounces, scene.cycles.max_bounces]
+    light["names"] = [i.name for i in scene.gasvdb.bl_rna.properties["light"].enum_items]
+    report["light"] = light
     # 1. Keyed properties are baked frame by frame.
     bpy.ops.gasvdb.add_gas(preset="smoke-column")
     obj = bpy.context.active_object

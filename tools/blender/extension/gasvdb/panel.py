@@ -86,6 +86,7 @@ class GASVDB_PT_gas(bpy.types.Panel):
             if getattr(g, "use_" + section):
                 draw_section(box, obj, section)
         draw_section(layout, obj, "render")
+        draw_light(layout, context.scene)
         # The grid's resolution is the final bake's (one control: the preview has its own).
         box = layout.box()
         box.label(text="Final bake")
@@ -109,6 +110,18 @@ class GASVDB_PT_gas(bpy.types.Panel):
         row.operator("gasvdb.bake_final", text="Bake Frames", icon="RENDER_ANIMATION")
         if baked:
             row.operator("gasvdb.free_bake", text="Free Bake", icon="TRASH")
+
+
+def draw_light(layout, scene):
+    """The scene's light (`properties.apply_light`), and the volume bounces Cycles has."""
+    box = layout.box()
+    box.label(text="Scene light (Cycles)")
+    box.prop(scene.gasvdb, "light")
+    if scene.gasvdb.light == "MULTIPLE":
+        box.prop(scene.gasvdb, "volume_bounces")
+    cycles = getattr(scene, "cycles", None)
+    if cycles is not None:
+        box.label(text=f"Cycles: volume bounces {cycles.volume_bounces}, total {cycles.max_bounces}")
 
 
 def bake_folder(obj):

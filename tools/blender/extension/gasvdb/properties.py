@@ -27,6 +27,12 @@ The flow (`obj.gasvdb.flow`, on with `use_flow`: `[flow]`'s rise and its phases;
 preset's own octaves and obstacles are kept) carries the gas around the obstacles marked in
 `obj.gasvdb.obstacles`: mesh objects, each with its influence and tangent band, whose
 evaluated meshes `sources.py` hands to the bake as `[[flow.obstacle]]`s of their own.
+
+The scene's light, `scene.gasvdb.light`, is a named choice: "Single scattering (the
+chapter)" sets Cycles' volume bounces to 0, "Multiple scattering" to
+`scene.gasvdb.volume_bounces` (64 unless changed; Cycles' total bounces raised to at least
+that), as gasvdb's `render --bounces N` and Mitsuba's `max_depth` N + 2 do
+(docs/bounces.md).
 """
 import math
 import re
@@ -383,7 +389,52 @@ def root_class(children):
     return type("GASVDB_PG_gas", (bpy.types.PropertyGroup,), {"__annotations__": annotations, "__doc__": "gasvdb: a procedural gas"})
 
 
+# The scene's light: what Cycles' volume bounces are set to for each choice.
+LIGHT_CHOICES = (
+    ("SINGLE", "Single scattering (the chapter)",
+     "Light scattered once on its way to the eye, as Ebert's chapter renders it (gasvdb's "
+     "default): Cycles' volume bounces 0"),
+    ("MULTIPLE", "Multiple scattering",
+     "Light that bounces within the gas, as a path tracer follows it: steam and fog are "
+     "brighter and softer. Cycles' volume bounces set to Volume bounces (gasvdb's "
+     "render --bounces, Mitsuba's max_depth 2 more)"),
+)
+
+
+def apply_light(scene):
+    """Sets Cycles' volume bounces (and its total bounces, at least as many) for the scene's
+    choice; a scene without Cycles is left as it is."""
+    cycles = getattr(scene, "cycles", None)
+    if cycles is None:
+        return
+    s = scene.gasvdb
+    if s.light == "SINGLE":
+        cycles.volume_bounces = 0
+    else:
+        cycles.volume_bounces = s.volume_bounces
+        cycles.max_bounces = max(cycles.max_bounces, s.volume_bounces)
+
+
+class GASVDB_PG_scene(bpy.types.PropertyGroup):
+    """The scene's light for the gas: single or multiple scattering (`apply_light`)."""
+
+    light: EnumProperty(
+        name="Light", items=LIGHT_CHOICES, default="SINGLE",
+        description="How light scatters in the gas when Cycles renders the scene",
+        update=lambda self, _context: apply_light(self.id_data),
+    )
+    volume_bounces: IntProperty(
+        name="Volume bounces", default=64, min=1, max=1024, soft_max=128,
+        description="Scatterings a path may make in the gas with multiple scattering "
+        "(Cycles' volume bounces; gasvdb's render --bounces)",
+        update=lambda self, _context: apply_light(self.id_data),
+    )
+
+
 def register():
+    bpy.utils.register_class(GASVDB_PG_scene)
+    _classes.append(GASVDB_PG_scene)
+    bpy.types.Scene.gasvdb = PointerProperty(type=GASVDB_PG_scene)
     bpy.utils.register_class(GASVDB_PG_obstacle)
     _classes.append(GASVDB_PG_obstacle)
     children = {}
@@ -400,6 +451,7 @@ def register():
 
 def unregister():
     del bpy.types.Object.gasvdb
+    del bpy.types.Scene.gasvdb
     for cls in reversed(_classes):
         bpy.utils.unregister_class(cls)
     _classes.clear()
