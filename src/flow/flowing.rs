@@ -106,9 +106,16 @@ impl VelocityLattice {
     /// `values` (one a node) at `p`, trilinear, clamped to the lattice.
     #[inline]
     fn lerp(&self, values: &[Vec3], p: Vec3) -> Vec3 {
+        let (base, t) = self.cell(p);
+        self.blend(values, base, t)
+    }
+
+    /// The cell of `p` (clamped to the lattice): its first node's offset into a node's
+    /// values and the fractions along each axis.
+    #[inline]
+    fn cell(&self, p: Vec3) -> (usize, Vec3) {
         let c = [0, 1, 2].map(|a| self.axis_cell(a, p[a]));
-        let base = c[0].0 + c[1].0 + c[2].0;
-        self.blend(values, base, Vec3::new(c[0].1, c[1].1, c[2].1))
+        (c[0].0 + c[1].0 + c[2].0, Vec3::new(c[0].1, c[1].1, c[2].1))
     }
 
     /// Along axis `a`, the cell of coordinate `x` (clamped to the lattice): its first
@@ -262,6 +269,20 @@ impl Flowing {
     pub fn reach(&self) -> f32 {
         self.reach
     }
+
+    /// The gas at the lattice cell `(base, t)` ([`VelocityLattice::cell`]): each phase's
+    /// backtraced point there, the still gas at it, weighed by the phase.
+    #[inline]
+    fn phases_at(&self, base: usize, t: Vec3) -> f32 {
+        let mut d = 0.0;
+        for (w, map) in &self.phases {
+            if *w > 0.0 {
+                let x = self.lattice.blend(map, base, t);
+                d += w * self.still.density(self.space.to_noise(x), x);
+            }
+        }
+        d
+    }
 }
 
 /// Where each node of `lattice` was `age` seconds ago: `steps` (rounded up to a power of
@@ -300,14 +321,8 @@ impl Vdf for Flowing {
         if self.flow.in_obstacle(world) {
             return 0.0;
         }
-        let mut d = 0.0;
-        for (w, map) in &self.phases {
-            if *w > 0.0 {
-                let x = self.lattice.lerp(map, world);
-                d += w * self.still.density(self.space.to_noise(x), x);
-            }
-        }
-        d
+        let (base, t) = self.lattice.cell(world);
+        self.phases_at(base, t)
     }
 
     /// The block's voxels a cell of the lattice at a time: each axis's cells and fractions
@@ -335,25 +350,12 @@ impl Vdf for Flowing {
             ),
         );
         let obstacles = self.flow.may_meet_obstacle(&Aabb::new(lo, hi));
-        axes.for_each(|i, w, _, inside| {
+        axes.for_each_at(|i, [x, y, z], w, _, inside| {
             out[i] = if !inside || (obstacles && self.flow.in_obstacle(w)) {
                 0.0
             } else {
-                let (x, y, z) = (
-                    i / (axes.dims[1] * axes.dims[2]),
-                    (i / axes.dims[2]) % axes.dims[1],
-                    i % axes.dims[2],
-                );
                 let (cx, cy, cz) = (cells[0][x], cells[1][y], cells[2][z]);
-                let (base, t) = (cx.0 + cy.0 + cz.0, Vec3::new(cx.1, cy.1, cz.1));
-                let mut d = 0.0;
-                for (wk, map) in &self.phases {
-                    if *wk > 0.0 {
-                        let x = l.blend(map, base, t);
-                        d += wk * self.still.density(self.space.to_noise(x), x);
-                    }
-                }
-                d
+                self.phases_at(cx.0 + cy.0 + cz.0, Vec3::new(cx.1, cy.1, cz.1))
             };
         });
     }

@@ -111,6 +111,13 @@ impl BlockAxes {
     /// Calls `f(index, world, noise, inside)` for every voxel, in the block's order.
     #[inline]
     pub fn for_each(&self, mut f: impl FnMut(usize, Vec3, Vec3, bool)) {
+        self.for_each_at(|i, _, w, n, inside| f(i, w, n, inside));
+    }
+
+    /// [`for_each`](Self::for_each) with each voxel's place along the three axes
+    /// (`f(index, [x, y, z], world, noise, inside)`).
+    #[inline]
+    pub fn for_each_at(&self, mut f: impl FnMut(usize, [usize; 3], Vec3, Vec3, bool)) {
         let mut i = 0;
         for x in 0..self.dims[0] {
             for y in 0..self.dims[1] {
@@ -118,7 +125,7 @@ impl BlockAxes {
                     let w = Vec3::new(self.world[0][x], self.world[1][y], self.world[2][z]);
                     let n = Vec3::new(self.noise[0][x], self.noise[1][y], self.noise[2][z]);
                     let inside = self.inside[0][x] && self.inside[1][y] && self.inside[2][z];
-                    f(i, w, n, inside);
+                    f(i, [x, y, z], w, n, inside);
                     i += 1;
                 }
             }
