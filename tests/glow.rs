@@ -352,6 +352,7 @@ fn face_on(rho: f32, kelvin: f32, step: f32) -> Vec3 {
         shadows: ShadowMode::Off,
         seed: 3,
         bounces: 0,
+        equiangular: true,
     };
     let image = render::render(&scene, &settings, &());
     let sum: Vec3 = image.rgba.iter().map(|p| Vec3::new(p[0], p[1], p[2])).sum();

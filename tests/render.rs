@@ -37,6 +37,7 @@ fn settings(shadows: ShadowMode, step: f32, spp: u32) -> RenderSettings {
         shadows,
         seed: 1,
         bounces: 0,
+        equiangular: true,
     }
 }
 

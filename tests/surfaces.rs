@@ -48,6 +48,7 @@ fn settings() -> RenderSettings {
         shadows: ShadowMode::Table,
         seed: 3,
         bounces: 0,
+        equiangular: true,
     }
 }
 

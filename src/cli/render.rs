@@ -111,6 +111,11 @@ pub struct RenderArgs {
     /// Seed of the sample jitter.
     #[arg(long, value_name = "N", default_value = "0")]
     pub seed: u64,
+    /// Sample point lights by the march's steps alone. By default each camera ray also
+    /// takes one equiangular sample of every lamp (Kulla & Fajardo 2012), weighed against
+    /// the steps', so that a lamp inside dense gas converges.
+    #[arg(long)]
+    pub no_equiangular: bool,
     /// Render a file's grid as this class whatever its own: `fog` renders a level set or a
     /// grid with negative values as a fog volume (negative values read as 0), which is
     /// otherwise refused.
@@ -217,6 +222,7 @@ pub fn run(args: &RenderArgs) -> Result<(), CliError> {
         frame: None,
         force_fog: args.grid_class.is_some(),
         no_emission: args.no_emission,
+        no_equiangular: args.no_equiangular,
     };
     if let Some(frames) = args.frames.range()? {
         return run_sequence(args, &options, &frames);

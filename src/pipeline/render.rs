@@ -56,6 +56,9 @@ pub struct RenderOptions {
     /// Leave the emission of a glowing gas (`temperature`, `[emission]`) out: scattering
     /// only. The colour stays.
     pub no_emission: bool,
+    /// Sample point lights by the march alone, not equiangularly too (the renders before
+    /// issue 44's equiangular sampling).
+    pub no_equiangular: bool,
 }
 
 impl Default for RenderOptions {
@@ -71,6 +74,7 @@ impl Default for RenderOptions {
             frame: None,
             force_fog: false,
             no_emission: false,
+            no_equiangular: false,
         }
     }
 }
@@ -152,6 +156,8 @@ pub struct RenderJob {
     pub shadows: ShadowMode,
     /// Seed.
     pub seed: u64,
+    /// Point lights sampled equiangularly too (`RenderSettings::equiangular`).
+    pub equiangular: bool,
     /// The default march step: one voxel.
     pub voxel_size: f32,
     /// What the user should know (tables that could not be read, a grid picked for them).
@@ -355,6 +361,7 @@ impl RenderJob {
             surfaces,
             shadows: options.shadows,
             seed: options.seed,
+            equiangular: !options.no_equiangular,
             voxel_size,
             warnings,
             fps: p.animation.fps(),
@@ -583,6 +590,7 @@ impl RenderJob {
             surfaces,
             shadows: options.shadows,
             seed: options.seed,
+            equiangular: !options.no_equiangular,
             voxel_size,
             warnings,
             fps,
@@ -609,6 +617,7 @@ impl RenderJob {
             shadows: self.shadows,
             seed: self.seed,
             bounces: r.bounces,
+            equiangular: self.equiangular,
         }
     }
 

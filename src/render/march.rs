@@ -2,6 +2,7 @@
 
 use glam::Vec3;
 
+use super::equiangular::{LampSamples, MAX_LAMPS};
 use super::glow::{Glow, GlowSampler};
 use super::phase::Phase;
 use super::rng::Rng;
@@ -21,6 +22,9 @@ use crate::shadow::{ShadowTable, march_optical_path};
 /// the step until none is deeper than this (by the density's bound in the cells it
 /// crosses, [`Occupancy::bound_at`]) bounds that error; thinner gas keeps its steps.
 pub const MAX_STEP_DEPTH: f32 = 0.25;
+
+/// The salt of the equiangular samples' stream ([`super::rng::Rng::split`]).
+const EQUIANGULAR_SALT: u64 = 0x6571_7569_616e_6775;
 
 /// Most halvings of the view march's step (a 64th of it).
 pub const MAX_HALVINGS: u32 = 6;
@@ -150,6 +154,22 @@ impl Marcher<'_> {
         // Steps halved where a cell's density bound would make one deeper than
         // MAX_STEP_DEPTH (a gas no step is that deep in marches as it always did).
         let class = |bound: f32| halvings(tau * bound * step);
+        // Each lamp's equiangular sample over the ray's stretch through the gas's box, from
+        // a stream of its own (a render without lamps draws the march's numbers alone).
+        let lamps = match ray_box(o, d, &self.bounds) {
+            Some((a, b)) if set.equiangular => LampSamples::draw(
+                self.lights,
+                o,
+                d,
+                a,
+                b.min(t_max),
+                step,
+                &mut rng.split(EQUIANGULAR_SALT),
+            ),
+            _ => LampSamples::none(),
+        };
+        let with_lamps = !lamps.is_empty();
+        let use_equi = lamps.any_sampled();
         self.occupancy
             .intervals_by(o, d, t_max, class, |t0, t1, k| {
                 let step = step * 0.5f32.powi(k as i32);
@@ -157,8 +177,34 @@ impl Marcher<'_> {
                 while t < t1 {
                     let dt = step.min(t1 - t);
                     let tt = t + rng.next_f32() * dt;
+                    let t_start = t;
                     t += dt;
                     let rho = s.density_local(lo + ld * tt);
+                    let sigma_t = tau * rho.max(0.0);
+                    if with_lamps && use_equi {
+                        // A lamp's equiangular sample in this step: its density, the
+                        // transmittance to it through the step's density, its weight by the
+                        // balance heuristic against the march's density 1/dt there.
+                        for e in lamps.iter().filter(|e| e.t >= t_start && e.t < t) {
+                            let rho_e = s.density_local(lo + ld * e.t);
+                            if rho_e <= 0.0 || rho_e.is_nan() {
+                                continue;
+                            }
+                            let p = o + d * e.t;
+                            let color = match glow {
+                                Some(g) => g.color(p),
+                                None => Vec3::ONE,
+                            };
+                            let reaching = transmittance * (-sigma_t * (e.t - t_start)).exp();
+                            let light =
+                                self.one_light(s, e.light, p, d, lookups, &mut |s, p, l| {
+                                    self.traced(s, p, l)
+                                });
+                            let (pe, pm) = (e.pdf(e.t), 1.0 / dt);
+                            let w = tau * rho_e * pe / (pe * pe + pm * pm);
+                            radiance += light * color * (reaching * albedo * w);
+                        }
+                    }
                     let (emitted, color) = match glow {
                         Some(g) if rho > 0.0 || g.emits() => {
                             let p = o + d * tt;
@@ -168,7 +214,6 @@ impl Marcher<'_> {
                         }
                         _ => (Vec3::ZERO, Vec3::ONE),
                     };
-                    let sigma_t = tau * rho.max(0.0);
                     if emitted != Vec3::ZERO {
                         // ∫₀^Δt e^{−σt s} ds, Δt where σt Δt is too small for the quotient.
                         let x = sigma_t * dt;
@@ -185,7 +230,9 @@ impl Marcher<'_> {
                     let p = o + d * tt;
                     let absorbed = 1.0 - (-sigma_t * dt).exp();
                     let traced = |s: &mut S, p, light: &Light| self.traced(s, p, light);
-                    let inscatter = self.gather_with(s, p, d, set.ambient, lookups, traced);
+                    let weights = (with_lamps && use_equi).then(|| lamps.march_weights(tt, dt));
+                    let inscatter =
+                        self.gather_with(s, p, d, set.ambient, lookups, traced, weights.as_ref());
                     if let Some(f) = first.as_deref_mut() {
                         f.offer(tt, transmittance * absorbed, color);
                     }
@@ -194,13 +241,22 @@ impl Marcher<'_> {
                     if transmittance < set.min_transmittance {
                         // Russian roulette: go on with probability T / T_min carrying T_min,
                         // else stop with nothing left, so that the expected transmittance (and
-                        // the light still to come) is what it was.
-                        let survive = transmittance / set.min_transmittance;
-                        if rng.next_f32() >= survive {
-                            transmittance = 0.0;
-                            return false;
+                        // the light still to come) is what it was. Ahead of a lamp the light
+                        // still to come may be far brighter than the light so far: the
+                        // threshold is lowered by as much ([`Marcher::lamp_boost`]).
+                        let floor = if with_lamps {
+                            set.min_transmittance / self.lamp_boost(&lamps, t).max(1.0)
+                        } else {
+                            set.min_transmittance
+                        };
+                        if transmittance < floor {
+                            let survive = transmittance / floor;
+                            if rng.next_f32() >= survive {
+                                transmittance = 0.0;
+                                return false;
+                            }
+                            transmittance = floor;
                         }
-                        transmittance = set.min_transmittance;
                     }
                 }
                 true
@@ -211,11 +267,44 @@ impl Marcher<'_> {
         }
     }
 
+    /// How much brighter the lights may be ahead of ray parameter `t` than in the gas at
+    /// large: the lights' intensities, a lamp's over the squared distance to the nearest
+    /// point of the ray still ahead (its equiangular sample knows it), against the same with
+    /// every lamp at half the gas box's diagonal. 1 or less away from every lamp; where a
+    /// ray passes a voxel from a lamp inside dense gas, thousands: the roulette's threshold
+    /// is divided by it, so that such a ray is not stopped before the light it is about to
+    /// meet (the march alone was off by tens of per cent from seed to seed there).
+    fn lamp_boost(&self, lamps: &LampSamples, t: f32) -> f32 {
+        let r2 = (0.25 * self.bounds.size().length_squared()).max(f32::MIN_POSITIVE);
+        let (mut ahead, mut reference) = (0.0f32, 0.0f32);
+        for (i, light) in self.lights.iter().enumerate() {
+            let intensity = light.intensity.max_element().max(0.0);
+            match light.shape {
+                crate::light::LightShape::Sun { .. } => {
+                    ahead += intensity;
+                    reference += intensity;
+                }
+                crate::light::LightShape::Point { .. } => {
+                    let d2 = lamps.get(i).map_or(r2, |e| e.distance2_ahead(t));
+                    ahead += intensity / d2.max(f32::MIN_POSITIVE);
+                    reference += intensity / r2;
+                }
+            }
+        }
+        if reference > 0.0 {
+            ahead / reference
+        } else {
+            1.0
+        }
+    }
+
     /// `start` plus the light of every light scattered at `p` into the way back along `d`
     /// (the path reached `p` travelling along `d`): `L_i · falloff · phase(cos θ) · T_i`,
     /// T_i the transmittance toward the light: its table's, counted in `lookups`, and
     /// `untrusted(s, p, light)` where the table holds no trusted value (and for traced
-    /// shadows).
+    /// shadows); with `weights`, each of the first [`MAX_LAMPS`] lights' light times its
+    /// weight there (the march's share of a lamp sampled equiangularly too).
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn gather_with<S: Sample>(
         &self,
         s: &mut S,
@@ -224,37 +313,56 @@ impl Marcher<'_> {
         start: Vec3,
         lookups: &mut ShadowLookups,
         mut untrusted: impl FnMut(&mut S, Vec3, &Light) -> f32,
+        weights: Option<&[f32; MAX_LAMPS]>,
+    ) -> Vec3 {
+        let mut inscatter = start;
+        for i in 0..self.lights.len() {
+            let w = weights.and_then(|w| w.get(i)).copied().unwrap_or(1.0);
+            if w > 0.0 {
+                inscatter += self.one_light(s, i, p, d, lookups, &mut untrusted) * w;
+            }
+        }
+        inscatter
+    }
+
+    /// Light `i`'s light scattered at `p` into the way back along `d`: `L_i · falloff ·
+    /// phase(cos θ) · T_i` ([`gather_with`](Self::gather_with)).
+    fn one_light<S: Sample>(
+        &self,
+        s: &mut S,
+        i: usize,
+        p: Vec3,
+        d: Vec3,
+        lookups: &mut ShadowLookups,
+        untrusted: &mut impl FnMut(&mut S, Vec3, &Light) -> f32,
     ) -> Vec3 {
         let set = self.settings;
         let tau = set.extinction;
-        let mut inscatter = start;
-        for (i, light) in self.lights.iter().enumerate() {
-            let (toward, dist) = light.toward(p);
-            let attenuation = match set.shadows {
-                ShadowMode::Off => 1.0,
-                // Where a table holds no value (outside the gas) the ray is traced.
-                ShadowMode::Table => match self.tables.get(i) {
-                    Some(table) => {
-                        lookups.asked += 1;
-                        table.transmittance(p, tau).unwrap_or_else(|| {
-                            lookups.traced += 1;
-                            untrusted(s, p, light)
-                        })
-                    }
-                    None => 1.0,
-                },
-                ShadowMode::Traced => untrusted(s, p, light),
-            };
-            let falloff = if dist.is_finite() {
-                1.0 / (dist * dist).max(1e-12)
-            } else {
-                1.0
-            };
-            // cos θ between the light's travel direction (−toward) and the way back (−d).
-            let cos_theta = toward.dot(d);
-            inscatter += light.intensity * (falloff * attenuation * self.phase.eval(cos_theta));
-        }
-        inscatter
+        let light = &self.lights[i];
+        let (toward, dist) = light.toward(p);
+        let attenuation = match set.shadows {
+            ShadowMode::Off => 1.0,
+            // Where a table holds no value (outside the gas) the ray is traced.
+            ShadowMode::Table => match self.tables.get(i) {
+                Some(table) => {
+                    lookups.asked += 1;
+                    table.transmittance(p, tau).unwrap_or_else(|| {
+                        lookups.traced += 1;
+                        untrusted(s, p, light)
+                    })
+                }
+                None => 1.0,
+            },
+            ShadowMode::Traced => untrusted(s, p, light),
+        };
+        let falloff = if dist.is_finite() {
+            1.0 / (dist * dist).max(1e-12)
+        } else {
+            1.0
+        };
+        // cos θ between the light's travel direction (−toward) and the way back (−d).
+        let cos_theta = toward.dot(d);
+        light.intensity * (falloff * attenuation * self.phase.eval(cos_theta))
     }
 
     /// The light a surface hit reflects toward the eye: Lambertian `color/π · E · cos`, a

@@ -44,6 +44,7 @@
 //! index, so an image is the same for any number of threads.
 
 mod camera;
+mod equiangular;
 mod glow;
 mod image;
 mod march;
@@ -114,6 +115,10 @@ pub struct RenderSettings {
     /// Volume bounces after the first scattering ([`walk`]): 0 is the chapter's single
     /// scattering.
     pub bounces: u32,
+    /// Point lights' single scattering also sampled equiangularly along each camera ray,
+    /// combined with the march's samples (`src/render/equiangular.rs`): a lamp inside dense gas
+    /// converges; `false` is the march alone.
+    pub equiangular: bool,
 }
 
 /// What is rendered: a density field, where it may be, lights with their tables, a camera.

@@ -13,6 +13,14 @@ impl Rng {
         r
     }
 
+    /// A stream of its own, from this one's state and `salt`, leaving this one as it is
+    /// (numbers drawn from it do not move this stream's).
+    pub fn split(&self, salt: u64) -> Rng {
+        let mut r = Rng(self.0 ^ salt.wrapping_mul(0xD1B5_4A32_D192_ED03));
+        r.next_u64();
+        r
+    }
+
     /// The next 64 bits.
     #[inline]
     pub fn next_u64(&mut self) -> u64 {

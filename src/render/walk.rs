@@ -128,7 +128,7 @@ impl Marcher<'_> {
                     self.ratio_tracked(s, p, light, rng)
                 }
             };
-            radiance += beta * self.gather_with(s, x, w, Vec3::ZERO, lookups, transmittance);
+            radiance += beta * self.gather_with(s, x, w, Vec3::ZERO, lookups, transmittance, None);
             if bounce + 1 >= ROULETTE_AFTER {
                 let q = beta.max_element().min(0.95);
                 if rng.next_f32() >= q {

@@ -284,3 +284,53 @@ pub fn broad(seed: u64, n: u32) -> HostileGas {
         toml,
     }
 }
+
+/// The `n`-th gas of seed `seed` with a lamp inside dense gas, the case for equiangular
+/// sampling: a dense turbulent ball (6 to 14 voxels across its radius, extinction 15 to
+/// 40) with a lamp within its inner half, and half the time a sun too; seen from anywhere.
+pub fn lamp_in_puff(seed: u64, n: u32) -> HostileGas {
+    let mut r = Drand48::seeded(seed.wrapping_mul(104_729).wrapping_add(u64::from(n)) as i64);
+    let mut u = |lo: f32, hi: f32| lo + (hi - lo) * r.next_f64() as f32;
+    let resolution = 48 + (u(0.0, 1.0) * 17.0) as u32;
+    let voxel = 2.0 / resolution as f32;
+    let rad = voxel * u(6.0, 14.0);
+    let centre = [u(-0.3, 0.3), u(-0.3, 0.3), u(-0.3, 0.3)];
+    let dir = normalize([u(-1.0, 1.0), u(-1.0, 1.0), u(-1.0, 1.0)]);
+    let dist = rad * u(0.0, 0.5);
+    let lamp = [0, 1, 2].map(|i| centre[i] + dir[i] * dist);
+    let mut lights = format!(
+        "[[light]]\nname = \"lamp\"\ntype = \"point\"\nposition = {}\nintensity = [0.3, 0.3, 0.3]\n\n",
+        v3(lamp)
+    );
+    if u(0.0, 1.0) < 0.5 {
+        lights += &format!(
+            "[[light]]\nname = \"sun\"\ntype = \"sun\"\ndirection = {}\nintensity = [2.0, 2.0, 2.0]\n\n",
+            v3(normalize([u(-1.0, 1.0), u(-1.0, 0.3), u(-1.0, 1.0)]))
+        );
+    }
+    let eye = normalize([u(-1.0, 1.0), u(-0.6, 0.8), u(-1.0, 1.0)]);
+    let toml = format!(
+        "description = \"a lamp in a dense puff (seed {seed}, case {n})\"\n\n\
+         [model.basic_gas]\nmax_density = {:.4}\nexponent = 1.0\n\n\
+         [shape]\nkind = \"sphere\"\nradius = {rad:.5}\nposition = {}\nfalloff = {:.5}\nturbulence = {:.5}\n\n\
+         [object]\nbounds_min = [-1.0, -1.0, -1.0]\nbounds_max = [1.0, 1.0, 1.0]\nnoise_scale = [1.5, 1.5, 1.5]\nnoise_translation = [{:.3}, {:.3}, {:.3}]\n\n\
+         [grid]\nresolution = {resolution}\n\n\
+         {lights}\
+         [camera]\nposition = {}\nlook_at = {}\nfov_deg = 40.0\nwidth = 96\nheight = 72\n\n\
+         [render]\nspp = 4\nextinction = {:.3}\nalbedo = 1.0\nphase = [{{ weight = 1.0, g = 0.3 }}]\nambient = [0.0, 0.0, 0.0]\n",
+        u(0.6, 1.0),
+        v3(centre),
+        voxel * 1.5,
+        rad * u(0.0, 0.3),
+        u(0.0, 20.0),
+        u(0.0, 20.0),
+        u(0.0, 20.0),
+        v3([0, 1, 2].map(|i| centre[i] + eye[i] * rad * 5.0)),
+        v3(centre),
+        u(15.0, 40.0),
+    );
+    HostileGas {
+        name: format!("lamp-in-puff-{n}"),
+        toml,
+    }
+}
