@@ -21,3 +21,10 @@ for preset in steam-teacup patchy-fog; do
   target/release/gasvdb render "$preset" --width 320 --height 240 --spp 64 --bounces 4 -q -o "docs/images/$preset.bounces.png"
   echo "docs/images/$preset.single-320.png docs/images/$preset.bounces.png"
 done
+# docs/command-line.md: a lamp inside a dense puff, traced shadows, 320×240 at 4 samples,
+# with the lamps sampled as before (--no-equiangular) and as now.
+for how in march equiangular; do
+  flag=$([ "$how" = march ] && echo --no-equiangular || true)
+  target/release/gasvdb render tools/figures/lamp-in-puff.toml --shadows traced --width 320 --height 240 --exposure 4 $flag -q -o "docs/images/lamp-in-puff.$how.png"
+  echo "docs/images/lamp-in-puff.$how.png"
+done
