@@ -1,6 +1,6 @@
 //! Equiangular sampling of point lights along a camera ray (Kulla & Fajardo 2012,
 //! "Importance Sampling Techniques for Path Tracing in Participating Media"), combined with
-//! the march's own samples by multiple importance sampling (the balance heuristic).
+//! the march's own samples by multiple importance sampling (the power heuristic).
 //!
 //! A lamp's light along a ray falls as `1/(h² + (t − Δ)²)`, `h` the ray's distance from the
 //! lamp and `Δ` the parameter nearest it. The march samples a point jittered in each step,
@@ -8,9 +8,15 @@
 //! one sample hits or misses: the render is noisy and converges slowly with the step. An
 //! equiangular sample is drawn with density `h / ((θ_b − θ_a)(h² + (t − Δ)²))`, uniform in
 //! the angle seen from the lamp, which cancels the spike. Each of the two estimates of a
-//! lamp's single scattering is weighed by its density over their sum (the march's density
-//! at `t` is one over the step holding `t`), so together they are the integral, and each is
-//! used where it is good: equiangular beside the lamp, the march far from it.
+//! lamp's single scattering is weighed by its density squared over the sum of both squared
+//! (Veach's power heuristic; the march's density at `t` is one over the step holding `t`),
+//! so together they are the integral, and each is used where it is good: equiangular
+//! beside the lamp, the march far from it. A lamp is sampled so only on rays that pass it
+//! within a quarter step: farther, the march's one jittered sample a step is stratified
+//! and less noisy than one equiangular sample a ray, and the balance heuristic gave the
+//! equiangular sample too much of the light there (measured on seeded lamps in puffs,
+//! `tests/equiangular.rs`). Most of those renders' noise was the roulette's, which
+//! `Marcher::lamp_boost` mends.
 
 use glam::Vec3;
 
@@ -165,9 +171,9 @@ impl LampSamples {
         self.samples.iter().flatten().filter(|e| e.sampled)
     }
 
-    /// Per light (index < [`MAX_LAMPS`]), the balance heuristic's weight of a march sample
-    /// at `t` in a step of length `dt` (march density `1/dt`): `(1/dt) / (1/dt + p_e(t))`,
-    /// 1 for a light without an equiangular sample.
+    /// Per light (index < [`MAX_LAMPS`]), the power heuristic's weight of a march sample
+    /// at `t` in a step of length `dt` (march density `p_m = 1/dt`): `p_m² / (p_m² +
+    /// p_e(t)²)`, 1 for a light without an equiangular sample used.
     #[inline]
     pub(super) fn march_weights(&self, t: f32, dt: f32) -> [f32; MAX_LAMPS] {
         let pm = 1.0 / dt;

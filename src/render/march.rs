@@ -124,7 +124,10 @@ impl Marcher<'_> {
     /// `T / min_transmittance` and then carries `min_transmittance`, else it stops with
     /// transmittance 0. Stopping outright would drop the last 1 % of the light and darken
     /// what lies behind dense gas; the roulette keeps the estimate unbiased at about the
-    /// same cost.
+    /// same cost. Ahead of a lamp the threshold is lowered by as much as the lamp may be
+    /// brighter there (`lamp_boost`), and a ray passing a lamp within a quarter step also
+    /// takes an equiangular sample of it (`src/render/equiangular.rs`), with
+    /// `settings.equiangular`.
     ///
     /// With a glow ([`super::glow`]), each step also adds the emission `T · E · (1 −
     /// e^{−σt Δt}) / σt` (E the radiance per unit length, also where there is no density),
@@ -184,7 +187,7 @@ impl Marcher<'_> {
                     if with_lamps && use_equi {
                         // A lamp's equiangular sample in this step: its density, the
                         // transmittance to it through the step's density, its weight by the
-                        // balance heuristic against the march's density 1/dt there.
+                        // power heuristic against the march's density 1/dt there.
                         for e in lamps.iter().filter(|e| e.t >= t_start && e.t < t) {
                             let rho_e = s.density_local(lo + ld * e.t);
                             if rho_e <= 0.0 || rho_e.is_nan() {
