@@ -1,6 +1,7 @@
 //! gasvdb's single-scattering render against Mitsuba 3's volumetric path tracer (max_depth
 //! 2) on the exported scene: binned PSNR ≥ 35 dB and mean ratio within 2 %; its bounces
-//! (`--bounces 4`) against `max_depth` 6 within 2 % too. A transposed
+//! (`--bounces 4`) against `max_depth` 6 within 2 % too, and `--bounces 62` against
+//! `max_depth` 64 within 1 % and at Mitsuba's own noise floor. A transposed
 //! grid must fail the same comparison, which pins the axis order of the export.
 
 mod common;
@@ -24,12 +25,17 @@ fn exr(path: &Path) -> Image {
 
 /// Renders `scene_dir`'s scene.xml with Mitsuba at `spp` samples into `out`.
 fn mitsuba(py: &Path, scene_dir: &Path, out: &Path, spp: &str) {
+    mitsuba_seeded(py, scene_dir, out, spp, 0);
+}
+
+/// [`mitsuba`] with the sampler's seed.
+fn mitsuba_seeded(py: &Path, scene_dir: &Path, out: &Path, spp: &str, seed: u32) {
     run(Command::new(py)
         .arg(root().join("tools/mitsuba/render.py"))
         .arg(scene_dir.join("scene.xml"))
         .arg("-o")
         .arg(out)
-        .args(["--spp", spp]));
+        .args(["--spp", spp, "--seed", &seed.to_string()]));
 }
 
 /// Every setting the two renderers must share for single scattering: no ambient term, no
@@ -169,6 +175,83 @@ fn gasvdb_bounces_agree_with_mitsuba_volpath() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Light bounced as often as Cycles' 64 volume bounces: `gasvdb render --bounces 62`
+/// against Mitsuba's `volpath` at `max_depth` 64 (the export's), on steam, fog, smoke and
+/// the fog in a knot (whose single scattering is a third of its light): the mean within 1 %,
+/// and (but on smoke-column, below) the 8×8-bin difference against Mitsuba's two seeds
+/// averaged within 30 % of what the renders' noises alone make it (each measured by two
+/// seeds; Mitsuba at 256 samples, gasvdb at 64): no bias shows above Mitsuba's noise floor.
+fn gasvdb_62_bounces_agree_with_mitsuba_at_its_noise_floor() {
+    let py = Tool::Mitsuba.path();
+    let dir = temp_dir("mitsuba-62-bounces");
+    // smoke-column's thin smoke differs from Mitsuba's in its 8×8 bins beyond the noise at
+    // single scattering too (8.8 % where the noise makes 5.4 %: the export's, not the
+    // bounces'): its mean is held, its bins printed.
+    for (preset, at_floor) in [
+        ("steam-teacup", true),
+        ("patchy-fog", true),
+        ("smoke-column", false),
+        ("fog-knot", true),
+    ] {
+        let scene_dir = dir.join(preset);
+        run(gasvdb()
+            .args(["export", "mitsuba", preset, "--bounces", "62"])
+            .args(["--width", "160", "--height", "120", "-o"])
+            .arg(&scene_dir));
+        let theirs: Vec<Image> = (0..2)
+            .map(|seed| {
+                let out = dir.join(format!("{preset}-mitsuba-{seed}.exr"));
+                mitsuba_seeded(&py, &scene_dir, &out, "256", seed);
+                exr(&out)
+            })
+            .collect();
+        let ours: Vec<Image> = (0..2)
+            .map(|seed| {
+                let out = dir.join(format!("{preset}-gasvdb-{seed}.exr"));
+                run(gasvdb()
+                    .args(["render", preset, "--spp", "64", "--bounces", "62", "-q"])
+                    .args(["--seed", &seed.to_string()])
+                    .args(SHARED)
+                    .arg("-o")
+                    .arg(&out));
+                exr(&out)
+            })
+            .collect();
+        // Mitsuba's two seeds averaged: half its noise.
+        let mut both = theirs[0].clone();
+        for (p, q) in both.rgba.iter_mut().zip(&theirs[1].rgba) {
+            for (a, b) in p.iter_mut().zip(q) {
+                *a = 0.5 * (*a + b);
+            }
+        }
+        let d = compare(&ours[0], &both).unwrap();
+        let rms = |a: &Image, b: &Image| gasvdb::local_difference(a, b).unwrap().rms;
+        let (local, floor, own) = (
+            rms(&ours[0], &both),
+            rms(&theirs[1], &theirs[0]),
+            rms(&ours[1], &ours[0]),
+        );
+        // Unbiased renders differ by the root of their noises' squares: a render's noise is
+        // its seeds' difference over √2, the average's over 2. A bias adds to that; the
+        // margin is the noise of these estimates from some 40 bins.
+        let expected = (floor * floor / 4.0 + own * own / 2.0).sqrt();
+        eprintln!(
+            "{preset}: 62 bounces vs Mitsuba max_depth 64 (two seeds): mean ratio {:.4}, 8×8 bins {:.2} % \
+             (the two noises alone {:.2} %: Mitsuba's seeds differ by {:.2} %, gasvdb's by {:.2} %)",
+            d.mean_ratio,
+            local * 100.0,
+            expected * 100.0,
+            floor * 100.0,
+            own * 100.0
+        );
+        assert!(
+            (d.mean_ratio - 1.0).abs() <= 0.01 && (!at_floor || local <= 1.3 * expected),
+            "{preset}: {d:?}, 8×8 bins {local} against the noises' {expected}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// The same on seeded gases no preset resembles (thin dense sheets, cores in wispy halos,
 /// lamps inside and beside them: [`hostile_gas`]), at 2 bounces (`max_depth` 4): the mean
 /// within 3 % (a lamp inside dense gas is noisy in both renderers).
@@ -293,6 +376,11 @@ fn main() -> std::process::ExitCode {
             "gasvdb_bounces_agree_with_mitsuba_volpath",
             &[Tool::Mitsuba],
             gasvdb_bounces_agree_with_mitsuba_volpath,
+        ),
+        (
+            "gasvdb_62_bounces_agree_with_mitsuba_at_its_noise_floor",
+            &[Tool::Mitsuba],
+            gasvdb_62_bounces_agree_with_mitsuba_at_its_noise_floor,
         ),
         (
             "gasvdb_bounces_agree_with_mitsuba_on_hostile_gases",
