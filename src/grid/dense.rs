@@ -116,11 +116,6 @@ impl DenseVoxels {
         self.values
     }
 
-    /// The bytes the copy of `tree` takes ([`of_tree`](Self::of_tree)).
-    pub fn bytes_for(tree: &Tree) -> u64 {
-        Self::margin_box(tree).map_or(0, |(_, d)| d.as_u64vec3().element_product() * 4)
-    }
-
     /// The eight voxels of the cell whose lowest corner is `i`, in the order of
     /// [`crate::grid::BoxSampler`]'s cells (bits (4, 2, 1) the (x, y, z) step), when the
     /// whole cell lies in the box.

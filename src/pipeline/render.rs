@@ -125,9 +125,8 @@ impl Density {
     /// `spare` bytes (what the job's memory limit leaves beside its estimate).
     fn grid(grid: Grid, spare: u64) -> Density {
         let occupancy = Occupancy::from_grid(&grid);
-        let dense = (DenseVoxels::bytes_for(&grid.tree) <= spare)
-            .then(|| DenseVoxels::of_tree(&grid.tree, spare / 4).map(Box::new))
-            .flatten();
+        // Four bytes a voxel: the copy is refused past the spare bytes.
+        let dense = DenseVoxels::of_tree(&grid.tree, spare / 4).map(Box::new);
         Density::Grid {
             grid,
             occupancy,

@@ -184,7 +184,7 @@ impl Marcher<'_> {
                     t += dt;
                     let rho = s.density_local(lo + ld * tt);
                     let sigma_t = tau * rho.max(0.0);
-                    if with_lamps && use_equi {
+                    if use_equi {
                         // A lamp's equiangular sample in this step: its density, the
                         // transmittance to it through the step's density, its weight by the
                         // power heuristic against the march's density 1/dt there.
@@ -233,7 +233,7 @@ impl Marcher<'_> {
                     let p = o + d * tt;
                     let absorbed = 1.0 - (-sigma_t * dt).exp();
                     let traced = |s: &mut S, p, light: &Light| self.traced(s, p, light);
-                    let weights = (with_lamps && use_equi).then(|| lamps.march_weights(tt, dt));
+                    let weights = use_equi.then(|| lamps.march_weights(tt, dt));
                     let inscatter =
                         self.gather_with(s, p, d, set.ambient, lookups, traced, weights.as_ref());
                     if let Some(f) = first.as_deref_mut() {
