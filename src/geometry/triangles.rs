@@ -166,6 +166,11 @@ impl TriangleMesh {
                 t.swap(1, 2);
             }
         }
+        // The vertices in the order the triangles first use them, unused ones dropped: the
+        // mesh's content, whatever order it came in (a Wavefront OBJ reader renumbers them
+        // so; Blender's arrays keep loose vertices), so that its digest and its file
+        // ([`TriangleMesh::to_obj`]) are the same for the same triangles.
+        let (positions, triangles) = in_first_use_order(positions, triangles);
         let to_parry = |p: &Vec3| parry3d::math::Vector::new(p.x, p.y, p.z);
         let parry = TriMesh::new(positions.iter().map(to_parry).collect(), triangles.clone())
             .map_err(|e| MeshError::Invalid(format!("{e:?}")))?;
@@ -189,6 +194,22 @@ impl TriangleMesh {
             parry,
             winding,
         })
+    }
+
+    /// The mesh as Wavefront OBJ text: its vertices (each coordinate in the fewest digits
+    /// that read back as the same `f32`) and triangles, so that [`super::parse_obj`] of the
+    /// text gives this mesh again, digest and all.
+    pub fn to_obj(&self) -> String {
+        use std::fmt::Write;
+        let mut out = String::with_capacity(32 * (self.positions.len() + self.triangles.len()));
+        let _ = writeln!(out, "# gasvdb mesh {}", self.digest());
+        for p in &self.positions {
+            let _ = writeln!(out, "v {} {} {}", p.x, p.y, p.z);
+        }
+        for t in &self.triangles {
+            let _ = writeln!(out, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1);
+        }
+        out
     }
 
     /// The vertices.
@@ -361,6 +382,40 @@ fn open_edges(triangles: &[[u32; 3]]) -> usize {
 }
 
 /// FNV-1a over the coordinates' and indices' bytes.
+/// `positions` renumbered in the order `triangles` first use them, the unused dropped
+/// (untouched when they are in that order already).
+fn in_first_use_order(
+    positions: Vec<Vec3>,
+    triangles: Vec<[u32; 3]>,
+) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let mut next = 0u32;
+    let ordered = triangles.iter().flatten().all(|&v| {
+        if v == next {
+            next += 1;
+        }
+        v < next
+    });
+    if ordered && next as usize == positions.len() {
+        return (positions, triangles);
+    }
+    let mut new_index = vec![u32::MAX; positions.len()];
+    let mut kept = Vec::with_capacity(positions.len());
+    let triangles = triangles
+        .into_iter()
+        .map(|t| {
+            t.map(|v| {
+                let slot = &mut new_index[v as usize];
+                if *slot == u32::MAX {
+                    *slot = kept.len() as u32;
+                    kept.push(positions[v as usize]);
+                }
+                *slot
+            })
+        })
+        .collect();
+    (kept, triangles)
+}
+
 fn digest(positions: &[Vec3], triangles: &[[u32; 3]]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut eat = |bytes: [u8; 4]| {
@@ -453,5 +508,61 @@ pub(crate) mod tests {
         assert!(inv.contains(Vec3::ZERO) && !inv.contains(Vec3::splat(2.0)));
         assert!((inv.winding_number(Vec3::ZERO) - 1.0).abs() < 1e-4);
         assert!(inv.doubts()[0].contains("inside out"));
+    }
+
+    /// Seeded meshes in any vertex order, with loose vertices and awkward coordinates,
+    /// inside out or not: the OBJ text reads back as the same mesh, digest and all, and
+    /// the same triangles in another vertex order make the same mesh.
+    #[test]
+    fn the_obj_text_reads_back_as_the_same_mesh() {
+        let mut rng = crate::drand48::Drand48::seeded(0x5eed);
+        let base = octahedron();
+        for case in 0..40 {
+            let n = base.positions().len();
+            // A random permutation of the vertices, plus loose ones.
+            let mut order: Vec<usize> = (0..n).collect();
+            for i in (1..n).rev() {
+                order.swap(i, (rng.next_f64() * (i + 1) as f64) as usize % (i + 1));
+            }
+            let scale = (rng.next_f64() * 1e3) as f32 + 1e-3;
+            let mut positions: Vec<Vec3> = order
+                .iter()
+                .map(|&i| base.positions()[i] * scale + Vec3::splat(rng.next_f64() as f32 / 3.0))
+                .collect();
+            let loose = case % 3;
+            for _ in 0..loose {
+                positions.push(Vec3::splat(rng.next_f64() as f32 * 7.1));
+            }
+            let inverse: Vec<u32> = (0..n)
+                .map(|i| order.iter().position(|&o| o == i).unwrap_or(0) as u32)
+                .collect();
+            let mut triangles: Vec<[u32; 3]> = base
+                .triangles()
+                .iter()
+                .map(|t| t.map(|v| inverse[v as usize]))
+                .collect();
+            if case % 2 == 1 {
+                for t in &mut triangles {
+                    t.swap(1, 2);
+                }
+            }
+            let m = TriangleMesh::new(positions.clone(), triangles.clone()).unwrap();
+            assert_eq!(
+                m.positions().len(),
+                n,
+                "case {case}: loose vertices dropped"
+            );
+            let back = crate::geometry::parse_obj(m.to_obj().as_bytes()).unwrap();
+            assert_eq!(back.digest(), m.digest(), "case {case}");
+            assert_eq!(back.positions(), m.positions(), "case {case}");
+            assert_eq!(back.triangles(), m.triangles(), "case {case}");
+            // The same triangles listed from another vertex order: the same mesh.
+            let mut shuffled_positions = positions;
+            shuffled_positions.reverse();
+            let last = shuffled_positions.len() as u32 - 1;
+            let shuffled: Vec<[u32; 3]> = triangles.iter().map(|t| t.map(|v| last - v)).collect();
+            let again = TriangleMesh::new(shuffled_positions, shuffled).unwrap();
+            assert_eq!(again.digest(), m.digest(), "case {case}");
+        }
     }
 }
