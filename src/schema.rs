@@ -271,10 +271,27 @@ fn digest_leaves<V: DigestValue>(d: &mut Digest, g: &Grid<V>, half: bool) {
 /// The digest of a grid as gasvdb writes it ([`META_DIGEST`]) — the density, the glow grids
 /// and the `color` vectors alike: its leaves and active tiles ([`tree_digest`]'s order,
 /// values rounded to half floats when stored so), its transform, and every `gasvdb:`
-/// metadata key and value but the digests themselves, sorted by key. OpenVDB's format has
-/// no checksum: this one makes a flipped bit in the values, the placement or gasvdb's own
-/// keys a warning when the file is read.
+/// metadata key and value but the digests themselves and the preset's name
+/// ([`META_PRESET`]), sorted by key. OpenVDB's format has no checksum: this one makes a
+/// flipped bit in the values, the placement or gasvdb's own keys a warning when the file is
+/// read. The name is a label, not content: a gas saved under a name of its own
+/// ([`crate::pipeline::save_preset`]) bakes the grid of the same digest.
 pub fn grid_digest<V: DigestValue>(grid: &Grid<V>, metadata: &Metadata, half: bool) -> String {
+    digest_of(grid, metadata, half, false)
+}
+
+/// [`grid_digest`] as gasvdb wrote it before names were left out (the name digested too):
+/// a file of then still reads without a warning.
+fn legacy_grid_digest<V: DigestValue>(grid: &Grid<V>, metadata: &Metadata, half: bool) -> String {
+    digest_of(grid, metadata, half, true)
+}
+
+fn digest_of<V: DigestValue>(
+    grid: &Grid<V>,
+    metadata: &Metadata,
+    half: bool,
+    name: bool,
+) -> String {
     let mut d = Digest::new();
     digest_leaves(&mut d, grid, half);
     let mut floats = Vec::new();
@@ -292,7 +309,12 @@ pub fn grid_digest<V: DigestValue>(grid: &Grid<V>, metadata: &Metadata, half: bo
     }
     let mut keys: Vec<(&str, &MetaValue)> = metadata
         .iter()
-        .filter(|(k, _)| k.starts_with("gasvdb:") && *k != META_DIGEST && *k != META_PART_DIGEST)
+        .filter(|(k, _)| {
+            k.starts_with("gasvdb:")
+                && *k != META_DIGEST
+                && *k != META_PART_DIGEST
+                && (name || *k != META_PRESET)
+        })
         .collect();
     keys.sort_by(|a, b| a.0.cmp(b.0));
     for (k, v) in keys {
@@ -313,7 +335,10 @@ pub fn seal<V: DigestValue>(g: &mut VdbGrid<V>) {
 /// none (a file of another tool, or of an older gasvdb), else the warning naming the grid.
 pub fn check_seal<V: DigestValue>(g: &VdbGrid<V>) -> Option<String> {
     let stored = g.metadata.get(META_DIGEST)?.as_str()?;
-    (stored != grid_digest(&g.grid, &g.metadata, g.storage.half)).then(|| {
+    let matches = |digest: fn(&Grid<V>, &Metadata, bool) -> String| {
+        stored == digest(&g.grid, &g.metadata, g.storage.half)
+    };
+    (!matches(grid_digest) && !matches(legacy_grid_digest)).then(|| {
         format!(
             "grid `{}` does not match the digest gasvdb wrote with it (`{META_DIGEST}`): its values, placement or gasvdb metadata were changed or damaged since",
             g.name
@@ -1210,4 +1235,65 @@ pub fn read_gas_file(file: &VdbFile, name: &str, max_points: u64) -> Result<GasF
         table_errors,
         warnings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Transform;
+
+    fn sealed(name: &str) -> VdbGrid {
+        let mut grid = Grid::new(Transform::uniform(0.25));
+        grid.tree.set(glam::IVec3::new(3, -2, 9), 0.5);
+        let mut metadata = Metadata::default();
+        metadata.insert(META_PRESET, MetaValue::String(name.into()));
+        metadata.insert(META_MODEL, MetaValue::String("steam".into()));
+        let mut g = VdbGrid {
+            name: DENSITY_GRID.into(),
+            metadata,
+            grid,
+            storage: Default::default(),
+        };
+        seal(&mut g);
+        g
+    }
+
+    /// The digest leaves the preset's name out: the same gas under two names has one
+    /// digest; any other key or a value changed is still a warning; a grid sealed as
+    /// gasvdb sealed before (the name digested) still reads clean.
+    #[test]
+    fn the_digest_is_of_the_content_not_the_name() {
+        let a = sealed("fog-knot");
+        let b = sealed("my knot");
+        assert_eq!(a.metadata.get(META_DIGEST), b.metadata.get(META_DIGEST));
+        assert_eq!(check_seal(&a), None);
+        let mut renamed = a.clone();
+        renamed
+            .metadata
+            .insert(META_PRESET, MetaValue::String("renamed".into()));
+        assert_eq!(check_seal(&renamed), None);
+        let mut other = a.clone();
+        other
+            .metadata
+            .insert(META_MODEL, MetaValue::String("smoke".into()));
+        assert!(check_seal(&other).is_some());
+        let mut value = a.clone();
+        value.grid.tree.set(glam::IVec3::new(3, -2, 9), 0.25);
+        assert!(check_seal(&value).is_some());
+        let mut legacy = a.clone();
+        let old = legacy_grid_digest(&legacy.grid, &legacy.metadata, false);
+        assert_ne!(
+            Some(&MetaValue::String(old.clone())),
+            a.metadata.get(META_DIGEST)
+        );
+        legacy.metadata.insert(META_DIGEST, MetaValue::String(old));
+        assert_eq!(check_seal(&legacy), None);
+        legacy
+            .metadata
+            .insert(META_PRESET, MetaValue::String("renamed".into()));
+        assert!(
+            check_seal(&legacy).is_some(),
+            "the legacy digest covers the name"
+        );
+    }
 }

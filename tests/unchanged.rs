@@ -17,6 +17,13 @@
 //! in its perspective, one grid a face, and every shadow grid says its projection); every
 //! density file kept its digest, which shows the densities did not move.
 //!
+//! Recorded anew for issue 46: a grid's `gasvdb:digest` leaves the preset's name out (a
+//! gas saved under a name of its own bakes the grid of the same digest), so every density
+//! file moved in its digest and in the file's UUID (a hash of its bytes), and nowhere else: the
+//! files of the commit before (083dc2f) and of this one, with the UUID and the digests
+//! blanked, are byte for byte the same for all 17 presets, stills and a frame each; every
+//! sidecar kept its digest.
+//!
 //! Recorded anew for issue 34: the sidecars of the presets with surfaces (patchy-fog and
 //! the steam's) moved, because a surface's shadow no longer marks the slots of a block
 //! past the lattice's edge (which the file never stored, so their tables failed their own
@@ -41,39 +48,39 @@ const PRESETS: &[&str] = &[
 /// `bake NAME --resolution 40 --shadow-resolution 20`, and two frames of sequences.
 const SMALL: &[(&str, u64)] = &[
     ("basic-gas-pow1.shadows.vdb", 0x034670b45b9dedb8),
-    ("basic-gas-pow1.vdb", 0x567dff49d2c05aa5),
+    ("basic-gas-pow1.vdb", 0xb3cf1d8717d3d1b4),
     ("basic-gas-pow2.shadows.vdb", 0x55aeb4ac73a7e096),
-    ("basic-gas-pow2.vdb", 0xf900e6a56a1a74f6),
+    ("basic-gas-pow2.vdb", 0xc795d9f5ad22dd66),
     ("basic-gas-pow3.shadows.vdb", 0xbc7f23f32af006ec),
-    ("basic-gas-pow3.vdb", 0x26a1048e7deb1fa8),
+    ("basic-gas-pow3.vdb", 0xa2ff5944c461ca60),
     ("basic-gas-sine.shadows.vdb", 0x9908d3750c7c4479),
-    ("basic-gas-sine.vdb", 0x8b53a1735272ca54),
+    ("basic-gas-sine.vdb", 0xad899f8aff9797ec),
     ("patchy-fog.shadows.vdb", 0x3c83016330429ccf),
-    ("patchy-fog.vdb", 0xeb1b7de5f84999a4),
-    ("smoke-column.0007.vdb", 0x625bdcb18ece6a94),
+    ("patchy-fog.vdb", 0x342c7a271a9e41cd),
+    ("smoke-column.0007.vdb", 0x2d48c941b2875f6e),
     ("smoke-column.shadows.vdb", 0xee5fa731d00fca5a),
-    ("smoke-column.vdb", 0xfb6ef4e5380a5623),
+    ("smoke-column.vdb", 0x90ed54630c035e50),
     ("steam-plain.shadows.vdb", 0x6bb22650a98fb297),
-    ("steam-plain.vdb", 0xd711a555ca666950),
+    ("steam-plain.vdb", 0x10e9299c2400c4d0),
     ("steam-spherical.shadows.vdb", 0x28c0d9916244a527),
-    ("steam-spherical.vdb", 0xa77ab6506910e41f),
+    ("steam-spherical.vdb", 0x67f68accf06274e9),
     ("steam-teacup.0004.shadows.vdb", 0xa720ae4479bf7f7a),
-    ("steam-teacup.0004.vdb", 0x7623077ed1041d36),
+    ("steam-teacup.0004.vdb", 0x2f8b95e4a80e2d68),
     ("steam-teacup.shadows.vdb", 0xfdb4ca15e4117704),
-    ("steam-teacup.vdb", 0x822d2da25611ebde),
+    ("steam-teacup.vdb", 0xeaf6af6aedab6b6b),
 ];
 
 /// `bake NAME --no-shadows` at each preset's own resolution.
 const DEFAULT: &[(&str, u64)] = &[
-    ("basic-gas-pow1.vdb", 0xef62d85cd13499f0),
-    ("basic-gas-pow2.vdb", 0x7450263c197c4f0c),
-    ("basic-gas-pow3.vdb", 0x48a959d7fd4ed87e),
-    ("basic-gas-sine.vdb", 0x0a16dcb1c352b1a9),
-    ("patchy-fog.vdb", 0xd1e72d727f4dc31b),
-    ("smoke-column.vdb", 0x5ae54bad03941ba9),
-    ("steam-plain.vdb", 0x61c88f1faf8246a6),
-    ("steam-spherical.vdb", 0x26fd7d5f49522ce0),
-    ("steam-teacup.vdb", 0x9c45730f43707748),
+    ("basic-gas-pow1.vdb", 0x7c0db96ac67d6205),
+    ("basic-gas-pow2.vdb", 0x5c52a85b94a1e2bb),
+    ("basic-gas-pow3.vdb", 0x42c63be62958cf21),
+    ("basic-gas-sine.vdb", 0xd6b9ebfc8c77225b),
+    ("patchy-fog.vdb", 0x47fa26c2796b8873),
+    ("smoke-column.vdb", 0x2ec915e6e72a0f17),
+    ("steam-plain.vdb", 0x8d3a4fbe8a099772),
+    ("steam-spherical.vdb", 0x8d9b5e3837082c5d),
+    ("steam-teacup.vdb", 0x884a79d58bc99720),
 ];
 
 fn fnv(bytes: &[u8]) -> u64 {
@@ -179,15 +186,15 @@ fn every_preset_of_before_bakes_byte_for_byte_as_before() {
 /// (1f96644). A change that moves a byte of these (the flame, its temperature, the colour,
 /// the soot or their tables) must say why and record them anew.
 const GLOWING: &[(&str, u64)] = &[
-    ("candle.0003.vdb", 0x390c7eebf5752c16),
+    ("candle.0003.vdb", 0x54d8e82de96dcb5c),
     ("candle.shadows.vdb", 0xf40be8cdd2a5440e),
-    ("candle.vdb", 0x8318ec3f0d538e69),
-    ("coloured-fog.0003.vdb", 0x66816565758589e0),
+    ("candle.vdb", 0xfe9c3386039d4481),
+    ("coloured-fog.0003.vdb", 0xb14acfea609bd9bd),
     ("coloured-fog.shadows.vdb", 0x1779724c821290e5),
-    ("coloured-fog.vdb", 0x6ff546ad7bf00267),
-    ("fire-column.0003.vdb", 0xf6441f9346b363d1),
+    ("coloured-fog.vdb", 0x62cbc114bbc0847b),
+    ("fire-column.0003.vdb", 0x68edd64c35f17160),
     ("fire-column.shadows.vdb", 0x2eed2355df1b39f0),
-    ("fire-column.vdb", 0x2c9c8ed042539308),
+    ("fire-column.vdb", 0x8d63aef6159c24c1),
 ];
 
 #[test]

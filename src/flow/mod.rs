@@ -200,6 +200,15 @@ pub struct ObstacleSpec {
     /// Mesh: the OBJ file (relative to the preset's file, or an embedded mesh's name).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mesh: Option<String>,
+    /// Mesh: the digest of the mesh ([`crate::geometry::TriangleMesh::digest`]). A preset
+    /// stores it in place of the file's path or the arrays, so that the same triangles make
+    /// the same stored preset (a `.vdb`'s digest) however they were given; given with a
+    /// mesh, the mesh must have it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh_digest: Option<String>,
+    /// Mesh: the file it was read from (not stored: a job's inputs, [`crate::preset::LoadedPreset::input_files`]).
+    #[serde(skip)]
+    pub mesh_file: Option<std::path::PathBuf>,
     /// World position of its centre (a cylinder's: its base's; a mesh's local origin).
     #[serde(default)]
     pub center: [f32; 3],
@@ -335,6 +344,7 @@ impl FlowParams {
             "",
             "mesh: a Wavefront OBJ file (relative to the preset) or an embedded mesh (meshes/mug.obj)",
         ),
+        crate::preset::MESH_DIGEST,
         key(
             "center",
             Type::Vec3,
@@ -493,6 +503,8 @@ impl ObstacleSpec {
         Self {
             kind: ObstacleKind::Mesh,
             mesh: None,
+            mesh_digest: None,
+            mesh_file: None,
             center: [0.0; 3],
             rotation_deg: [0.0; 3],
             scale: 1.0,

@@ -106,35 +106,99 @@ fn load(reference: &str, base: &Base) -> Result<(Arc<TriangleMesh>, String), Str
     }
 }
 
-/// Loads one reference into `slot`, rewriting `reference`.
+/// How a model mesh (the `[shape]`'s, the `[vessel]`'s, a mesh obstacle's) is stored once
+/// loaded: by its digest, the file it was read from kept aside as an input.
+struct ByDigest<'a> {
+    /// The `mesh_digest` key.
+    digest: &'a mut Option<String>,
+    /// The file read.
+    file: &'a mut Option<PathBuf>,
+}
+
+/// Loads one reference into `slot`. A surface's (`by_digest` None) is rewritten as
+/// [`load`] stores it, since a stored preset draws it again. A model mesh's is stored as
+/// its digest ([`ByDigest`]) unless it is an embedded mesh, whose name says what it is:
+/// the same triangles from a file or from arrays then store the same preset, and a stored
+/// preset, read for its view, needs none of them. A `mesh_digest` given with a mesh must
+/// be the mesh's.
 fn load_into(
     key: &str,
     reference: &mut Option<String>,
     slot: &mut Option<Arc<TriangleMesh>>,
     inline: Option<&Arc<TriangleMesh>>,
+    by_digest: Option<ByDigest<'_>>,
     base: &Base,
     required: bool,
 ) -> Result<(), Failure> {
+    // A `mesh_digest` given must be the mesh's.
+    let check = |mesh: &TriangleMesh, pinned: Option<&str>| match pinned {
+        Some(p) if !p.eq_ignore_ascii_case(&mesh.digest()) => Err((
+            key.replace(".mesh", ".mesh_digest"),
+            format!(
+                "the mesh given has the digest {}, not {p}: it changed since the preset was saved (remove `mesh_digest` to take it as it is)",
+                mesh.digest()
+            ),
+        )),
+        _ => Ok(()),
+    };
+    let keep = |mesh: &TriangleMesh, by: ByDigest<'_>, file: Option<PathBuf>| {
+        check(mesh, by.digest.as_deref())?;
+        *by.digest = Some(mesh.digest());
+        *by.file = file;
+        Ok::<(), Failure>(())
+    };
     if let Some(mesh) = inline {
         // The arrays take the place of the file the preset names (fog-knot's knot, the
         // mug): the caller's mesh is the one meant.
         *reference = None;
         *slot = Some(mesh.clone());
+        if let Some(by) = by_digest {
+            keep(mesh, by, None)?;
+        }
         return Ok(());
     }
-    if slot.is_some() {
+    if let Some(mesh) = slot {
+        // Arrays made into an obstacle of their own ([`InlineObstacle::reach`]).
+        if let Some(by) = by_digest
+            && reference.is_none()
+        {
+            keep(mesh, by, None)?;
+        }
         return Ok(());
     }
     let Some(r) = reference.as_deref() else {
-        return Err((
-            key.to_string(),
-            "a mesh needs `mesh`, the path of a Wavefront OBJ file".into(),
-        ));
+        return match by_digest.and_then(|b| b.digest.clone()) {
+            // A stored preset's mesh, read for its view: the density is baked already (an
+            // older file stored arrays as nothing at all).
+            _ if !required => Ok(()),
+            Some(d) => Err((
+                key.to_string(),
+                format!(
+                    "the preset names its mesh by digest only ({d}: it was given as arrays or stored in a .vdb); give the mesh as `mesh`, the path of a Wavefront OBJ file, or as arrays"
+                ),
+            )),
+            None => Err((
+                key.to_string(),
+                "a mesh needs `mesh`, the path of a Wavefront OBJ file".into(),
+            )),
+        };
     };
     match load(r, base) {
         Ok((mesh, stored)) => {
+            let embedded = EMBEDDED_MESHES.iter().any(|(n, _)| *n == stored);
+            match by_digest {
+                Some(by) if !embedded => {
+                    keep(&mesh, by, Some(PathBuf::from(&stored)))?;
+                    *reference = None;
+                }
+                // An embedded mesh keeps its name (and a digest given, checked).
+                Some(by) => {
+                    check(&mesh, by.digest.as_deref())?;
+                    *reference = Some(stored);
+                }
+                None => *reference = Some(stored),
+            }
             *slot = Some(mesh);
-            *reference = Some(stored);
             Ok(())
         }
         Err(message) if required => Err((key.to_string(), message)),
@@ -158,6 +222,10 @@ impl Preset {
                     &mut s.mesh,
                     &mut s.loaded,
                     inline.shape.as_ref(),
+                    Some(ByDigest {
+                        digest: &mut s.mesh_digest,
+                        file: &mut s.mesh_file,
+                    }),
                     base,
                     model,
                 )?;
@@ -180,6 +248,10 @@ impl Preset {
                     &mut v.mesh,
                     &mut v.loaded,
                     inline.vessel.as_ref(),
+                    Some(ByDigest {
+                        digest: &mut v.mesh_digest,
+                        file: &mut v.mesh_file,
+                    }),
                     base,
                     model,
                 )?;
@@ -257,6 +329,10 @@ impl Preset {
                 &mut o.mesh,
                 &mut o.loaded,
                 arrays,
+                Some(ByDigest {
+                    digest: &mut o.mesh_digest,
+                    file: &mut o.mesh_file,
+                }),
                 base,
                 required,
             )?;
@@ -340,6 +416,7 @@ fn load_surfaces(surfaces: &mut [super::SurfaceSpec], base: &Base) -> Result<(),
                 &format!("surface[{i}].mesh"),
                 &mut s.mesh,
                 &mut s.loaded,
+                None,
                 None,
                 base,
                 true,

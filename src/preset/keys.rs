@@ -50,6 +50,14 @@ const fn size(name: &'static str, doc: &'static str) -> Key {
 const fn mesh_key(doc: &'static str) -> Key {
     optional("mesh", Type::Text, Range::Finite, UNIT_NONE, doc)
 }
+/// The `mesh_digest` key: the mesh's digest, stored in place of its file or arrays.
+pub(crate) const MESH_DIGEST: Key = optional(
+    "mesh_digest",
+    Type::Text,
+    Range::Finite,
+    UNIT_NONE,
+    "mesh: the digest of its vertices and triangles (16 hex digits), stored in place of the file or arrays it was given as; given with `mesh`, the file must have it",
+);
 
 /// The `[shape]` section: the envelope of the gas (`crate::vdf::Envelope`).
 pub(super) const SHAPE: &[Key] = &[
@@ -61,6 +69,7 @@ pub(super) const SHAPE: &[Key] = &[
         "the solid the gas fills",
     ),
     mesh_key("mesh: the Wavefront OBJ file, in world units (relative to the preset's file)"),
+    MESH_DIGEST,
     POSITION,
     ROTATION,
     SCALE,
@@ -115,6 +124,7 @@ pub(super) const VESSEL: &[Key] = &[
         "a mesh whose opening is found below its top, or the disk of the opening itself",
     ),
     mesh_key("mesh: the Wavefront OBJ file, Y up (relative to the preset's file)"),
+    MESH_DIGEST,
     POSITION,
     ROTATION,
     SCALE,
@@ -232,7 +242,8 @@ pub(super) const RENDER: &[Key] = &[
         Range::Between(0.0, MAX_EXTINCTION as f64),
         "per world unit",
         "τ: σt = τ·ρ",
-    ),
+    )
+    .soft(0.0, 100.0),
     key(
         "albedo",
         Type::Float,
@@ -274,7 +285,8 @@ pub(super) const RENDER: &[Key] = &[
         Range::Between(1.0, MAX_SPP as f64),
         "samples per pixel",
         "stratified samples per pixel",
-    ),
+    )
+    .soft(1.0, 64.0),
     optional(
         "step",
         Type::Float,
@@ -355,7 +367,8 @@ pub(super) const CAMERA: &[Key] = &[
         Range::Open(0.0, MAX_FOV_DEG as f64),
         "degrees",
         "vertical field of view",
-    ),
+    )
+    .soft(10.0, 120.0),
     key(
         "width",
         Type::Int,
@@ -736,6 +749,8 @@ mod tests {
             &ShapeSpec {
                 kind: ShapeKind::Box,
                 mesh: Some("m.obj".into()),
+                mesh_digest: Some("0123456789abcdef".into()),
+                mesh_file: None,
                 position: [0.0; 3],
                 rotation_deg: [0.0; 3],
                 scale: 1.0,
@@ -757,6 +772,8 @@ mod tests {
             &VesselSpec {
                 kind: VesselKind::Mesh,
                 mesh: Some("m.obj".into()),
+                mesh_digest: Some("0123456789abcdef".into()),
+                mesh_file: None,
                 position: [0.0; 3],
                 rotation_deg: [0.0; 3],
                 scale: 1.0,
@@ -884,6 +901,8 @@ mod tests {
             &crate::flow::ObstacleSpec {
                 kind: crate::flow::ObstacleKind::Torus,
                 mesh: Some("a.obj".into()),
+                mesh_digest: Some("0123456789abcdef".into()),
+                mesh_file: None,
                 center: [0.0; 3],
                 rotation_deg: [0.0; 3],
                 scale: 1.0,

@@ -62,6 +62,7 @@ use serde::{Deserialize, Serialize};
 
 pub use assets::{Base, EMBEDDED_MESHES, InlineMeshes, InlineObstacle, Need};
 pub use document::Override;
+pub(crate) use keys::MESH_DIGEST;
 pub use keys::schema;
 pub use shape::{DEFAULT_SPREAD, ShapeKind, ShapeMode, ShapeSpec, VesselKind, VesselSpec};
 pub use validate::{Invalid, validate_view};
@@ -620,7 +621,8 @@ pub struct LoadedPreset {
 
 impl LoadedPreset {
     /// The files a job of this preset reads, each with what it is: the preset's file and
-    /// the meshes of `[shape]`, `[vessel]` and mesh surfaces (what no output may be).
+    /// the meshes of `[shape]`, `[vessel]`, mesh obstacles and mesh surfaces (what no output
+    /// may be).
     pub fn input_files(&self) -> Vec<(PathBuf, String)> {
         let mut out: Vec<(PathBuf, String)> = self
             .file
@@ -628,18 +630,19 @@ impl LoadedPreset {
             .map(|f| (f.clone(), "the preset".to_string()))
             .collect();
         let p = &self.preset;
-        let mut mesh = |what: String, reference: Option<&String>| {
-            if let Some(r) = reference
-                && Path::new(r).is_absolute()
-            {
-                out.push((PathBuf::from(r), what));
+        let mut mesh = |what: String, file: Option<&PathBuf>| {
+            if let Some(f) = file {
+                out.push((f.clone(), what));
             }
         };
         if let Some(s) = &p.shape {
-            mesh("the [shape] mesh".into(), s.mesh.as_ref());
+            mesh("the [shape] mesh".into(), s.mesh_file.as_ref());
         }
         if let Some(v) = &p.vessel {
-            mesh("the [vessel] mesh".into(), v.mesh.as_ref());
+            mesh("the [vessel] mesh".into(), v.mesh_file.as_ref());
+        }
+        for (i, o) in p.flow.iter().flat_map(|f| &f.obstacles).enumerate() {
+            mesh(format!("flow.obstacle[{i}]'s mesh"), o.mesh_file.as_ref());
         }
         out.extend(surface_mesh_files(&p.surfaces));
         out

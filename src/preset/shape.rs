@@ -61,6 +61,15 @@ pub struct ShapeSpec {
     /// Mesh: the OBJ file (relative to the preset's file).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mesh: Option<String>,
+    /// Mesh: the digest of the mesh ([`crate::geometry::TriangleMesh::digest`]). A preset
+    /// stores it in place of the file's path or the arrays, so that the same triangles make
+    /// the same stored preset (a `.vdb`'s digest) however they were given; given with a
+    /// mesh, the mesh must have it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh_digest: Option<String>,
+    /// Mesh: the file it was read from (not stored: a job's inputs, [`crate::preset::LoadedPreset::input_files`]).
+    #[serde(skip)]
+    pub mesh_file: Option<std::path::PathBuf>,
     /// World position of the local origin.
     #[serde(default)]
     pub position: [f32; 3],
@@ -109,6 +118,8 @@ impl ShapeSpec {
         Self {
             kind: ShapeKind::Mesh,
             mesh: None,
+            mesh_digest: None,
+            mesh_file: None,
             position: [0.0; 3],
             rotation_deg: [0.0; 3],
             scale: 1.0,
@@ -169,6 +180,15 @@ pub struct VesselSpec {
     /// Mesh: the OBJ file (relative to the preset's file).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mesh: Option<String>,
+    /// Mesh: the digest of the mesh ([`crate::geometry::TriangleMesh::digest`]). A preset
+    /// stores it in place of the file's path or the arrays, so that the same triangles make
+    /// the same stored preset (a `.vdb`'s digest) however they were given; given with a
+    /// mesh, the mesh must have it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh_digest: Option<String>,
+    /// Mesh: the file it was read from (not stored: a job's inputs, [`crate::preset::LoadedPreset::input_files`]).
+    #[serde(skip)]
+    pub mesh_file: Option<std::path::PathBuf>,
     /// World position of the local origin (a disk's centre).
     #[serde(default)]
     pub position: [f32; 3],

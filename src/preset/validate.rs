@@ -65,6 +65,13 @@ impl Preset {
         if s.mesh.is_some() && s.kind != ShapeKind::Mesh {
             return fail(key("mesh"), format!("`mesh` is not used by a {kind} shape"));
         }
+        if s.mesh_digest.is_some() && s.kind != ShapeKind::Mesh {
+            return fail(
+                key("mesh_digest"),
+                format!("`mesh_digest` is not used by a {kind} shape"),
+            );
+        }
+        mesh_digest(s.mesh_digest.as_deref(), &key)?;
         table("shape", s, keys::SHAPE)?;
         match (s.mode, s.thickness) {
             (ShapeMode::Shell, None) => fail(key("thickness"), "a shell needs `thickness`"),
@@ -103,12 +110,18 @@ impl Preset {
                     &set,
                     &key,
                 )?;
-                if o.mesh.is_some() && o.kind != crate::flow::ObstacleKind::Mesh {
-                    return fail(
-                        key("mesh"),
-                        format!("`mesh` is not used by a {kind} obstacle"),
-                    );
+                for (given, name) in [
+                    (o.mesh.is_some(), "mesh"),
+                    (o.mesh_digest.is_some(), "mesh_digest"),
+                ] {
+                    if given && o.kind != crate::flow::ObstacleKind::Mesh {
+                        return fail(
+                            key(name),
+                            format!("`{name}` is not used by a {kind} obstacle"),
+                        );
+                    }
                 }
+                mesh_digest(o.mesh_digest.as_deref(), &key)?;
             }
         }
         Ok(())
@@ -132,6 +145,7 @@ impl Preset {
         }
         let set: Vec<&str> = [
             (v.mesh.is_some(), "mesh"),
+            (v.mesh_digest.is_some(), "mesh_digest"),
             (v.radius.is_some(), "radius"),
             (v.rotation_deg != [0.0; 3], "rotation_deg"),
             (v.scale != 1.0, "scale"),
@@ -144,11 +158,12 @@ impl Preset {
             VesselKind::Mesh => kind_keys(
                 "a mesh vessel",
                 &[],
-                &["mesh", "rotation_deg", "scale"],
+                &["mesh", "mesh_digest", "rotation_deg", "scale"],
                 &set,
                 &key,
             )?,
         }
+        mesh_digest(v.mesh_digest.as_deref(), &key)?;
         table("vessel", v, keys::VESSEL)?;
         // What the vessel places: the model's source and the flame's, each left at its
         // default by the preset.
@@ -471,6 +486,17 @@ fn validate_render(r: &RenderSpec) -> Result<(), Invalid> {
 
 /// Checks that the keys `required` of a kind (`what`, e.g. `a disk surface`) are among
 /// those `set`, and that every key set is required or `optional`.
+/// A `mesh_digest`, when given, is a mesh's digest: 16 hex digits.
+fn mesh_digest(digest: Option<&str>, key: &dyn Fn(&str) -> String) -> Result<(), Invalid> {
+    match digest {
+        Some(d) if d.len() != 16 || !d.bytes().all(|b| b.is_ascii_hexdigit()) => fail(
+            key("mesh_digest"),
+            format!("expected a mesh's digest, 16 hex digits, found `{d}`"),
+        ),
+        _ => Ok(()),
+    }
+}
+
 fn kind_keys(
     what: &str,
     required: &[&str],
