@@ -174,21 +174,25 @@ impl EmissionParams {
             Range::AboveTo(0.0, MAX_TEMPERATURE as f64),
             "kelvin",
             "temperature at the flame's core over the source",
-        ),
+        )
+        // From a candle's glowing soot to a gas flame's hottest.
+        .soft(800.0, 3500.0),
         key(
             "tip_temperature",
             Type::Float,
             Range::Between(0.0, MAX_TEMPERATURE as f64),
             "kelvin",
             "temperature where the flame fades at its edges and tips",
-        ),
+        )
+        .soft(500.0, 3000.0),
         key(
             "intensity",
             Type::Float,
             Range::Between(0.0, MAX_INTENSITY as f64),
             "",
             "Cycles' Blackbody Intensity: radiance per unit length is this times σT⁴·1e-6/π",
-        ),
+        )
+        .soft(0.0, 100.0),
     ];
 
     /// Checks every key's range, and that the flame cools from its core to its tips (a tip

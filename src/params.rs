@@ -149,6 +149,61 @@ pub struct Key {
     pub doc: &'static str,
     /// May be absent (it then has no default, or a default derived from other keys).
     pub optional: bool,
+    /// The useful range of each number, `(low, high)`, inside [`Key::range`]: what a
+    /// slider spans (Blender's soft limits); a value beyond it is allowed. `None`: derived
+    /// from the default ([`Key::soft_range`]).
+    pub soft: Option<(f64, f64)>,
+}
+
+impl Key {
+    /// The key with the useful range `low..=high` ([`Key::soft`]).
+    pub(crate) const fn soft(self, low: f64, high: f64) -> Key {
+        Key {
+            soft: Some((low, high)),
+            ..self
+        }
+    }
+
+    /// The useful range of the key's numbers: the one given ([`Key::soft`]), else, for a
+    /// number with a default, from its hard range's low end (or 0) to four times the
+    /// default's size (at least 1), clipped to the hard range; `None` for other keys.
+    pub fn soft_range(&self, default: Option<&toml::Value>) -> Option<(f64, f64)> {
+        if let Some(s) = self.soft {
+            return Some(s);
+        }
+        match self.ty {
+            Type::Float | Type::Int | Type::Vec2 | Type::Vec3 => {}
+            // A colour's useful range is a reflectance's (brighter is allowed).
+            Type::Color => return Some((0.0, 1.0)),
+            _ => return None,
+        }
+        let size = |v: &toml::Value| match v {
+            toml::Value::Float(x) => Some(x.abs()),
+            toml::Value::Integer(i) => Some((*i as f64).abs()),
+            toml::Value::Array(a) => a
+                .iter()
+                .filter_map(|x| x.as_float().or(x.as_integer().map(|i| i as f64)))
+                .map(f64::abs)
+                .reduce(f64::max),
+            _ => None,
+        };
+        let d = default.and_then(size)?;
+        let (min, max, _, _) = self.range.bounds();
+        // An angle's useful range is a half turn either way; another number's four times
+        // its default (at least 1), both ways unless it cannot be negative.
+        let reach = if self.unit == "degrees" {
+            180.0
+        } else {
+            (4.0 * d).max(1.0)
+        };
+        let low = match min {
+            Some(m) if m >= 0.0 => m,
+            Some(m) => m.max(-reach),
+            None => -reach,
+        };
+        let high = max.map_or(reach, |m| m.min(reach));
+        (high > low).then_some((low, high))
+    }
 }
 
 /// A key that must be there or has a default.
@@ -166,6 +221,7 @@ pub(crate) const fn key(
         unit,
         doc,
         optional: false,
+        soft: None,
     }
 }
 
@@ -292,6 +348,10 @@ pub struct KeyInfo {
     pub doc: &'static str,
     /// May be left out.
     pub optional: bool,
+    /// The low end of its useful range (a slider's; [`Key::soft_range`]).
+    pub soft_min: Option<f64>,
+    /// The high end of its useful range.
+    pub soft_max: Option<f64>,
 }
 
 /// `value` with each float that is a 32-bit number written as its shortest decimal (a
@@ -318,6 +378,10 @@ pub(crate) fn describe(
         .map(|k| {
             let (min, max, min_exclusive, max_exclusive) = k.range.bounds();
             let numeric = !matches!(k.ty, Type::Bool | Type::Text | Type::Choice(_));
+            let default = defaults
+                .and_then(|d| d.as_table())
+                .and_then(|t| t.get(k.name));
+            let soft = k.soft_range(default);
             KeyInfo {
                 key: format!("{section}.{}", k.name),
                 section: section.to_string(),
@@ -347,6 +411,8 @@ pub(crate) fn describe(
                 unit: k.unit,
                 doc: k.doc,
                 optional: k.optional,
+                soft_min: soft.map(|s| s.0),
+                soft_max: soft.map(|s| s.1),
             }
         })
         .collect()
@@ -355,6 +421,40 @@ pub(crate) fn describe(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Useful ranges: the one given, else four times the default (at least 1) on each side
+    /// the hard range allows, a half turn for angles, reflectances for colours, none for
+    /// words; inside the hard range always.
+    #[test]
+    fn soft_ranges_are_given_or_derived_inside_the_hard_ones() {
+        let f = |x: f64| toml::Value::Float(x);
+        let k = key("a", Type::Float, Range::AtLeast(0.0), "", "");
+        assert_eq!(k.soft_range(Some(&f(0.5))), Some((0.0, 2.0)));
+        assert_eq!(k.soft_range(Some(&f(0.01))), Some((0.0, 1.0)));
+        assert_eq!(k.soft_range(None), None);
+        assert_eq!(k.soft(0.5, 3.0).soft_range(Some(&f(9.0))), Some((0.5, 3.0)));
+        let signed = key("b", Type::Vec3, Range::Finite, "world units", "");
+        let v = toml::Value::Array(vec![f(0.0), f(-2.0), f(1.0)]);
+        assert_eq!(signed.soft_range(Some(&v)), Some((-8.0, 8.0)));
+        let clipped = key("c", Type::Float, Range::Between(-0.5, 0.45), "", "");
+        assert_eq!(clipped.soft_range(Some(&f(0.4))), Some((-0.5, 0.45)));
+        let angle = key("d", Type::Float, Range::Finite, "degrees", "");
+        assert_eq!(angle.soft_range(Some(&f(45.0))), Some((-180.0, 180.0)));
+        let colour = key("e", Type::Color, Range::Finite, "", "");
+        assert_eq!(colour.soft_range(Some(&v)), Some((0.0, 1.0)));
+        let word = key("f", Type::Text, Range::Finite, "", "");
+        assert_eq!(
+            word.soft_range(Some(&toml::Value::String("x".into()))),
+            None
+        );
+        for info in crate::preset::schema() {
+            if let (Some(lo), Some(hi)) = (info.soft_min, info.soft_max) {
+                assert!(lo < hi, "{}", info.key);
+                assert!(info.min.is_none_or(|m| m <= lo), "{}", info.key);
+                assert!(info.max.is_none_or(|m| hi <= m), "{}", info.key);
+            }
+        }
+    }
 
     #[test]
     fn ranges_hold_and_read() {

@@ -349,6 +349,8 @@ pub(crate) const fn max_density_key(doc: &'static str) -> Key {
         "",
         doc,
     )
+    // The chapter's figures use 0.5 to 0.93; the fire's soot up to 2.
+    .soft(0.0, 2.0)
 }
 
 /// The `exponent` key of the powered models (`parms[2]`), described by `doc`.
@@ -360,6 +362,8 @@ pub(crate) const fn exponent_key(doc: &'static str) -> Key {
         "",
         doc,
     )
+    // The chapter's powers: 1 to 3 for gases and fog, 6 for steam.
+    .soft(0.25, 8.0)
 }
 
 /// Which model, with its parameters: the `[model.NAME]` table of a preset.

@@ -175,7 +175,8 @@ impl SmokeColumnParams {
             Range::AtLeast(0.0),
             "",
             "density scaling factor (parms[1])",
-        ),
+        )
+        .soft(0.0, 2.0),
         key(
             "zero_density_height",
             Type::Float,
