@@ -214,6 +214,25 @@ fn obstacles_of(list: &Bound<'_, PyAny>) -> PyResult<Vec<preset::InlineObstacle>
         .collect()
 }
 
+/// Loads `preset` as `bake` and `save_preset` take it: `resolution` (`grid.resolution`,
+/// in place of any `grid.voxel_size`), then `set`'s keys, then the arrays.
+fn load_with_arguments(
+    preset: &str,
+    resolution: Option<&Bound<'_, PyAny>>,
+    set: Option<&Bound<'_, PyDict>>,
+    arrays: Arrays<'_, '_>,
+) -> PyResult<preset::LoadedPreset> {
+    let mut keys = Vec::new();
+    if let Some(r) = whole_arg("resolution", resolution)? {
+        keys.push(
+            Override::from_caller("grid.resolution", r.to_string(), "resolution")
+                .removing("grid.voxel_size"),
+        );
+    }
+    keys.extend(overrides(set)?);
+    load_preset(preset, keys, arrays)
+}
+
 /// Loads `preset` with `keys` and the meshes and path given as arrays: `shape_mesh` makes
 /// (or turns) the `[shape]` a mesh, `vessel_mesh` the `[vessel]`, `path` sets the smoke's
 /// `model.smoke_column.path`, `obstacles` the `[flow]`'s mesh obstacles; the library checks
@@ -582,21 +601,13 @@ fn bake<'py>(
         }
     };
     let max_memory = whole_arg("max_memory", max_memory)?;
-    let mut keys = Vec::new();
-    if let Some(r) = whole_arg("resolution", resolution)? {
-        keys.push(
-            Override::from_caller("grid.resolution", r.to_string(), "resolution")
-                .removing("grid.voxel_size"),
-        );
-    }
-    keys.extend(overrides(set)?);
     let arrays = Arrays {
         shape_mesh,
         vessel_mesh,
         path,
         obstacles,
     };
-    let loaded = load_preset(preset, keys, arrays)?;
+    let loaded = load_with_arguments(preset, resolution, set, arrays)?;
     let up = match up {
         "y" | "Y" => gasvdb::grid::UpAxis::Y,
         "z" | "Z" => gasvdb::grid::UpAxis::Z,
@@ -680,6 +691,38 @@ fn bake<'py>(
     Ok(pythonize::pythonize(py, &summary)?)
 }
 
+/// Saves `preset` as a preset file at `output`, as loaded with `set`, `resolution` and the
+/// arrays (`shape_mesh`, `vessel_mesh`, `path`, `obstacles`, as `bake` takes them): each
+/// mesh given as arrays is written beside it as `STEM.shape.obj`, `STEM.vessel.obj` or
+/// `STEM.obstacle-K.obj`, named by the file and pinned by its digest. `gasvdb bake` of the
+/// file makes the density `bake` makes of the same arguments, to its `gasvdb:digest`
+/// (with `--up z --no-shadows --frames F` for `up="z", shadows=False, frames=F`).
+/// Returns `{"preset": path, "meshes": [paths]}`.
+#[pyfunction]
+#[pyo3(signature = (preset, output, *, set=None, resolution=None, shape_mesh=None, vessel_mesh=None, path=None, obstacles=None))]
+#[allow(clippy::too_many_arguments)]
+fn save_preset<'py>(
+    py: Python<'py>,
+    preset: &str,
+    output: PathBuf,
+    set: Option<&Bound<'py, PyDict>>,
+    resolution: Option<&Bound<'py, PyAny>>,
+    shape_mesh: Option<&Bound<'py, PyAny>>,
+    vessel_mesh: Option<&Bound<'py, PyAny>>,
+    path: Option<&Bound<'py, PyAny>>,
+    obstacles: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let arrays = Arrays {
+        shape_mesh,
+        vessel_mesh,
+        path,
+        obstacles,
+    };
+    let loaded = load_with_arguments(preset, resolution, set, arrays)?;
+    let saved = pipeline::save_preset(&loaded, &output, &Default::default()).map_err(error)?;
+    Ok(pythonize::pythonize(py, &saved)?)
+}
+
 /// The summaries `bake` returns.
 mod serde_json_free {
     use gasvdb::pipeline::{BakeSummary, SequenceReport};
@@ -728,7 +771,9 @@ fn frame_path(pattern: PathBuf, frame: u32) -> String {
 #[pymodule]
 mod _native {
     #[pymodule_export]
-    use super::{GasvdbError, bake, export_obj, frame_path, info, load, presets, schema};
+    use super::{
+        GasvdbError, bake, export_obj, frame_path, info, load, presets, save_preset, schema,
+    };
 
     #[pymodule_init]
     fn init(m: &pyo3::Bound<'_, pyo3::types::PyModule>) -> pyo3::PyResult<()> {

@@ -220,6 +220,35 @@ def test_a_mesh_given_as_arrays_bakes_as_the_file_does(tmp_path):
     again = gasvdb.bake(str(bare), tmp_path / "flat.vdb", shadows=False, shape_mesh=flat)
     assert again["active_voxels"] == theirs["active_voxels"]
     assert (tmp_path / "flat.vdb").read_bytes() == b.read_bytes()
+    density = lambda f: next(g for g in gasvdb.info(str(f))["grids"] if g["name"] == "density")
+    assert density(a)["metadata"]["gasvdb:digest"] == density(b)["metadata"]["gasvdb:digest"]
+
+
+def test_a_saved_preset_bakes_what_its_arrays_baked(tmp_path):
+    # The mug as Blender may give it: vertices reversed, two loose ones, flat arrays.
+    vertices, triangles = read_obj(MUG)
+    n = len(vertices)
+    vertices = list(reversed(vertices)) + [(5.0, 5.0, 5.0), (-5.0, 0.0, 1.0)]
+    triangles = [tuple(n - 1 - i for i in t) for t in triangles]
+    keys = {"model.steam.max_density": 0.37, "object.noise_scale": [3.0, 2.5, 3.0]}
+    baked = gasvdb.bake("steam-mug", tmp_path / "blender.####.vdb", set=keys, resolution=40, frames=3,
+                        up="z", shadows=False, vessel_mesh=(vertices, triangles))
+    saved = gasvdb.save_preset("steam-mug", tmp_path / "kept" / "my steam.toml", set=keys, resolution=40,
+                               vessel_mesh=(vertices, triangles))
+    assert saved["preset"] == str(tmp_path / "kept" / "my steam.toml")
+    assert saved["meshes"] == [str(tmp_path / "kept" / "my steam.vessel.obj")]
+    text = open(saved["preset"]).read()
+    assert 'mesh = "my steam.vessel.obj"' in text and "mesh_digest" in text and "max_density = 0.37" in text
+    cli("bake", saved["preset"], "--up", "z", "--no-shadows", "--frames", "3", "-q", "-o", str(tmp_path / "kept.####.vdb"))
+    digest = lambda f: next(g for g in gasvdb.info(str(f))["grids"] if g["name"] == "density")["metadata"]["gasvdb:digest"]
+    assert digest(tmp_path / "kept.0003.vdb") == digest(tmp_path / "blender.0003.vdb")
+    assert baked["frames"][0]["active_voxels"] > 100
+    # Its output may not be its input, and a bad key is the command line's message.
+    with pytest.raises(gasvdb.GasvdbError, match="the preset"):
+        gasvdb.save_preset(saved["preset"], saved["preset"])
+    with pytest.raises(gasvdb.GasvdbError, match="max_density"):
+        gasvdb.save_preset("steam-mug", tmp_path / "bad.toml", set={"model.steam.max_density": -1})
+    assert not (tmp_path / "bad.toml").exists()
 
 
 def test_a_path_given_as_points_bends_the_smoke(tmp_path):
@@ -284,11 +313,10 @@ def test_obstacle_meshes_given_as_arrays_bake_as_the_file_does(tmp_path):
     b = gasvdb.bake(str(bare), tmp_path / "b.####.vdb", frames=(12, 12), shadows=False,
                     obstacles=[{"mesh": (vertices, triangles)}])
     def digest(path):
-        # The density's digest covers its metadata (the preset, which names the file or not):
-        # the values are compared by their statistics, and the flow by vel's digest.
+        # A mesh is stored by its digest, however it was given, and the digest leaves the
+        # preset's name out: the file's bake and the arrays' have one density digest.
         grids = {g["name"]: g for g in gasvdb.info(str(path))["grids"]}
-        d = grids["density"]
-        return d["active_voxels"], d["min"], d["max"], grids["vel"]["metadata"]["gasvdb:digest"]
+        return grids["density"]["metadata"]["gasvdb:digest"], grids["vel"]["metadata"]["gasvdb:digest"]
 
     assert digest(tmp_path / "a.0012.vdb") == digest(tmp_path / "b.0012.vdb")
     # The same box added to a [flow] without obstacles: the same gas as the file's.
@@ -302,7 +330,7 @@ def test_obstacle_meshes_given_as_arrays_bake_as_the_file_does(tmp_path):
     assert digest(tmp_path / "d.0012.vdb") != digest(tmp_path / "a.0012.vdb")
     loaded = gasvdb.load(str(plain), obstacles=[{"mesh": (vertices, triangles), "influence": 0.2, "surface": 0.05}])
     assert [(o["type"], o["influence"], o["surface"]) for o in loaded["flow"]["obstacle"]] == [("mesh", 0.2, 0.05)]
-    assert digest(tmp_path / "a.0012.vdb")[0] > 1000
+    assert gasvdb.info(str(tmp_path / "a.0012.vdb"))["grids"][0]["active_voxels"] > 1000
 
 
 def test_obstacles_are_refused_with_what_is_wrong(tmp_path):

@@ -21,6 +21,7 @@ mod info;
 mod nanovdb;
 mod part;
 mod render;
+mod save_preset;
 mod sequence;
 mod table_size;
 mod usd;
@@ -36,6 +37,7 @@ pub use render::{
     Density, RenderJob, RenderOptions, RenderSummary, check_image_output, export_mitsuba,
     export_obj, is_vdb, mitsuba_left_out, read_image, surfaces_of, write_images, write_mitsuba,
 };
+pub use save_preset::{SavedPreset, save_preset};
 pub use sequence::{
     FrameEvent, FramePattern, FrameRange, SequenceOptions, SequenceReport, bake_sequence,
     render_sequence,

@@ -11,11 +11,14 @@ files, the same messages.
     gasvdb.bake("smoke-column", "s/smoke.####.vdb", frames=(1, 48), up="z",
                 progress=lambda f: print(f"{f:.0%}"))
     gasvdb.info("smoke.vdb")                # what `gasvdb info --json` prints
+    gasvdb.save_preset("fog-knot", "knot.toml", set={"object.noise_scale": [2, 2, 2]})   # a preset to keep
     gasvdb.export_obj("steam-teacup", "cup.obj", plane_size=6.0)   # the surfaces as meshes
 
 Errors raise `gasvdb.GasvdbError` with the command line's message. The work runs with the GIL
 released; `progress(fraction)` is called from worker threads, and returning False cancels.
 """
-from gasvdb._native import GasvdbError, __version__, bake, export_obj, frame_path, info, load, presets, schema
+from gasvdb._native import (
+    GasvdbError, __version__, bake, export_obj, frame_path, info, load, presets, save_preset, schema,
+)
 
-__all__ = ["GasvdbError", "__version__", "bake", "export_obj", "frame_path", "info", "load", "presets", "schema"]
+__all__ = ["GasvdbError", "__version__", "bake", "export_obj", "frame_path", "info", "load", "presets", "save_preset", "schema"]
