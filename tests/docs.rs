@@ -220,3 +220,32 @@ fn the_readme_main_job_runs_as_typed() {
         "the user's try/ or steam-teacup.vdb changed"
     );
 }
+
+/// Every embedded preset has its thumbnail in the Blender extension's preset lists
+/// (`tools/blender/render_thumbnails.sh`), a PNG gasvdb rendered, and no thumbnail is of a
+/// preset that is gone.
+#[test]
+fn every_preset_has_its_thumbnail() {
+    let dir =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/blender/extension/gasvdb/thumbnails");
+    let mut have: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    have.sort();
+    let mut want: Vec<String> = gasvdb::preset::EMBEDDED
+        .iter()
+        .map(|(n, _)| format!("{n}.png"))
+        .collect();
+    want.sort();
+    assert_eq!(have, want, "run tools/blender/render_thumbnails.sh");
+    for n in &have {
+        let bytes = std::fs::read(dir.join(n)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{n}");
+        let (w, h) = (
+            u32::from_be_bytes(bytes[16..20].try_into().unwrap()),
+            u32::from_be_bytes(bytes[20..24].try_into().unwrap()),
+        );
+        assert_eq!((w, h), (128, 96), "{n}");
+    }
+}

@@ -902,6 +902,7 @@ fn bake_state_on(py: &std::path::Path, version: &str) {
     // preset value is the degrees given back.
     let units = v["units"].as_object().expect("units");
     let mut lengths = 0;
+    let mut softened = 0;
     for (key, u) in units {
         // Tooltips in words: the chapter's parms[n], where cited, last.
         let tip = u["tooltip"].as_str().unwrap();
@@ -911,6 +912,26 @@ fn bake_state_on(py: &std::path::Path, version: &str) {
                 at > 10 && tail.find(']').is_some_and(|e| e + 1 == tail.len()),
                 "{version}: {key}: {tip}"
             );
+        }
+        // Soft ranges: the schema's useful range is the slider's (an angle's in radians),
+        // inside the hard one.
+        let (soft, hard, want) = (&u["soft"], &u["hard"], &u["schema_soft"]);
+        if let (Some(lo), Some(hi)) = (want[0].as_f64(), want[1].as_f64()) {
+            let k = if u["schema"] == "degrees" {
+                std::f64::consts::PI / 180.0
+            } else {
+                1.0
+            };
+            assert!(
+                f(&soft[0]) <= lo * k + 1e-4 && f(&soft[1]) >= hi * k - 1e-4,
+                "{version}: {key}: soft {soft} for {want}"
+            );
+            assert!(f(&soft[1]) < 1e30, "{version}: {key}: no soft range {soft}");
+            assert!(
+                f(&hard[0]) <= f(&soft[0]) && f(&soft[1]) <= f(&hard[1]),
+                "{version}: {key}"
+            );
+            softened += 1;
         }
         let expected = match u["schema"].as_str().unwrap() {
             "world units" => "LENGTH",
@@ -922,6 +943,10 @@ fn bake_state_on(py: &std::path::Path, version: &str) {
         assert_eq!(u["unit"], expected, "{version}: {key} {u}");
     }
     assert!(lengths >= 25, "{version}: {lengths} lengths: {units:?}");
+    assert!(
+        softened >= 25,
+        "{version}: {softened} soft ranges: {units:?}"
+    );
     // The panel, every section on, for every preset: no field twice, every switch named.
     let panel = v["panel"].as_object().expect("the panel");
     assert!(
@@ -1256,6 +1281,138 @@ fn obstacles_on(py: &std::path::Path, version: &str) {
         "{version}: frame 13 has {was} voxels where the cube was at frame 12"
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Presets an artist keeps (`tools/blender/try_save_preset.py`): four gases shaped by
+/// Blender objects (a torus envelope with a keyed falloff, a curve path, the mug as a
+/// vessel with loose vertices, a marked obstacle), each baked at frame 5 by Bake Frames and
+/// saved there by Save as Preset; `gasvdb bake` of each saved file at that frame
+/// (`--up z --no-shadows --frames 5`, as the saved file's first line says) writes the
+/// density of the same `gasvdb:digest`.
+fn saved_presets_on(py: &std::path::Path, version: &str) {
+    let dir = temp_dir(&format!("saved-presets-{version}"));
+    let zip = extension_zip(&dir);
+    let work = dir.join("work");
+    let mug = root().join("presets/meshes/mug.obj");
+    let (v, line) = in_fresh_blender(
+        py,
+        &dir,
+        "try_save_preset.py",
+        &[zip.as_os_str(), work.as_os_str(), mug.as_os_str()],
+    );
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 4, "{line}");
+    for c in cases {
+        let name = c["name"].as_str().unwrap();
+        assert_eq!(c["bake_final"][0], "FINISHED", "{version} {name}: {line}");
+        assert_eq!(c["save"][0], "FINISHED", "{version} {name}: {line}");
+        let saved = std::path::PathBuf::from(c["saved"].as_str().unwrap());
+        let text = std::fs::read_to_string(&saved).unwrap();
+        assert!(text.contains("--up z --no-shadows"), "{text}");
+        // Each gas here has one mesh given as arrays but the curve's smoke (a path is keys).
+        let meshes = c["meshes"].as_array().unwrap().len();
+        assert_eq!(
+            meshes,
+            usize::from(name != "bent-smoke"),
+            "{version} {name}: {line}"
+        );
+        let out = dir.join(format!("{name}.####.vdb"));
+        let frame = c["frame"].as_u64().unwrap().to_string();
+        run(Command::new(env!("CARGO_BIN_EXE_gasvdb"))
+            .arg("bake")
+            .arg(&saved)
+            .args([
+                "--up",
+                "z",
+                "--no-shadows",
+                "--quiet",
+                "--frames",
+                &frame,
+                "-o",
+            ])
+            .arg(&out));
+        let file = dir.join(format!("{name}.{:04}.vdb", c["frame"].as_u64().unwrap()));
+        let info = run(Command::new(env!("CARGO_BIN_EXE_gasvdb"))
+            .args(["info", "--json"])
+            .arg(&file));
+        let j: serde_json::Value = serde_json::from_str(&info).unwrap();
+        let density = j["grids"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|g| g["name"] == "density")
+            .unwrap();
+        assert_eq!(
+            density["metadata"]["gasvdb:digest"],
+            c["digest"],
+            "{version} {name}: `gasvdb bake {}` differs from Bake Frames' {}",
+            saved.display(),
+            c["file"]
+        );
+        eprintln!(
+            "{version} {name}: Bake Frames and `gasvdb bake` of the saved preset: digest {}",
+            c["digest"]
+        );
+    }
+    // The keyed falloff was saved as it is at frame 5 (between its keys).
+    let f = cases[0]["falloff_now"].as_f64().unwrap();
+    assert!(f > 0.03 && f < 0.11, "{line}");
+    // Switched to its saved file, the fog takes the file's values back; switched to the
+    // teacup's steam, it is steam, without the fog's envelope, and its bake is outdated.
+    assert_eq!(v["switch_file"][0], "FINISHED", "{line}");
+    let back = &v["switched_file"];
+    assert_eq!(back["preset"], cases[0]["saved"], "{line}");
+    assert_eq!(back["model"], "patchy_fog", "{line}");
+    assert!(
+        (back["falloff"].as_f64().unwrap() - f).abs() < 1e-5,
+        "{line}"
+    );
+    assert!(back["use_shape"].as_bool().unwrap(), "{line}");
+    assert_eq!(v["switch_steam"][0], "FINISHED", "{line}");
+    let steam = &v["switched_steam"];
+    assert_eq!(steam["model"], "steam", "{line}");
+    assert!(!steam["use_shape"].as_bool().unwrap(), "{line}");
+    // The fog had a bake: the switch leaves it outdated, and says so.
+    assert!(
+        steam["status"].as_str().unwrap().contains("outdated"),
+        "{line}"
+    );
+    // Every embedded preset's item in the lists carries its thumbnail.
+    let thumbs = v["thumbnails"].as_object().unwrap();
+    assert_eq!(thumbs.len(), gasvdb::preset::EMBEDDED.len(), "{line}");
+    for (name, t) in thumbs {
+        assert!(
+            t["icon"].as_bool().unwrap(),
+            "{version} {name}: no thumbnail: {line}"
+        );
+        assert_eq!(
+            t["size"],
+            serde_json::json!([128, 96]),
+            "{version} {name}: {line}"
+        );
+    }
+    // Peak density = max density^exponent; set, it sets max density to its root.
+    let peak = &v["peak"];
+    let n = |x: &serde_json::Value| x.as_f64().unwrap();
+    let (max, exponent, start) = (
+        n(&peak["start"][0]),
+        n(&peak["start"][1]),
+        n(&peak["start"][2]),
+    );
+    assert!((start - max.powf(exponent)).abs() < 1e-5, "{line}");
+    assert!((n(&peak["set"][0]) - 0.5).abs() < 1e-5, "{line}");
+    assert!((n(&peak["set"][1]) - 0.125).abs() < 1e-5, "{line}");
+    assert!((n(&peak["set"][2]) - 0.5).abs() < 1e-5, "{line}");
+    assert!(peak["flame_has_none"].as_bool().unwrap(), "{line}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+fn saved_presets_bake_what_bake_frames_bakes() {
+    saved_presets_on(&bpy(), "5.0");
+}
+
+fn saved_presets_bake_what_bake_frames_bakes_on_4_2() {
+    saved_presets_on(&Tool::Bpy42.path(), "4.2");
 }
 
 fn the_flow_goes_around_marked_obstacles() {
@@ -1847,6 +2004,16 @@ fn main() -> std::process::ExitCode {
             "the_extension_glows_and_colours_live",
             &[Tool::Bpy, Tool::Wheel],
             the_extension_glows_and_colours_live,
+        ),
+        (
+            "saved_presets_bake_what_bake_frames_bakes",
+            &[Tool::Bpy, Tool::Wheel],
+            saved_presets_bake_what_bake_frames_bakes,
+        ),
+        (
+            "saved_presets_bake_what_bake_frames_bakes_on_4_2",
+            &[Tool::Bpy42, Tool::Wheel],
+            saved_presets_bake_what_bake_frames_bakes_on_4_2,
         ),
         (
             "the_flow_goes_around_marked_obstacles",

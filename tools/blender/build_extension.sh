@@ -31,6 +31,8 @@ stage="$root/target/extension/gasvdb"
 rm -rf "$stage"
 mkdir -p "$stage/wheels"
 cp "$src"/*.py "$stage/"
+# The preset lists' thumbnails (gasvdb's renders, tools/blender/render_thumbnails.sh).
+cp -r "$src/thumbnails" "$stage/"
 cp "${wheels[@]}" "$stage/wheels/"
 python3 - "$src/blender_manifest.toml" "$stage/blender_manifest.toml" "${wheels[@]}" <<'PY'
 import os, re, sys

@@ -74,7 +74,9 @@ def main(argv):
         prop = group.bl_rna.properties[k["name"]]
         if prop.type == "FLOAT":
             units[k["key"]] = {"schema": k["unit"], "unit": prop.unit, "subtype": prop.subtype,
-                               "tooltip": prop.description}
+                               "tooltip": prop.description, "soft": [prop.soft_min, prop.soft_max],
+                               "hard": [prop.hard_min, prop.hard_max],
+                               "schema_soft": [k["soft_min"], k["soft_max"]]}
     report["units"] = units
     swirl = gasvdb.load("smoke-column")["model"]["smoke_column"]["swirl_angle_deg"]
     report["angle"] = {

@@ -18,6 +18,7 @@ import time
 import uuid
 
 import bpy
+import bpy.utils.previews
 import gasvdb
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
@@ -30,18 +31,49 @@ REAL_SCALE = {"steam": 0.08 / 1.2, "smoke_column": 0.5, "basic_gas": 2.0, "patch
 TABLE_SIZE = 6.0
 
 
+def thumbnails():
+    """The presets' thumbnails (gasvdb's own renders, `tools/blender/render_thumbnails.sh`),
+    loaded once into a preview collection: name → preview."""
+    global _THUMBNAILS
+    if _THUMBNAILS is None:
+        _THUMBNAILS = bpy.utils.previews.new()
+        folder = os.path.join(os.path.dirname(__file__), "thumbnails")
+        for f in sorted(os.listdir(folder)) if os.path.isdir(folder) else []:
+            if f.endswith(".png"):
+                _THUMBNAILS.load(f[:-4], os.path.join(folder, f), "IMAGE")
+    return _THUMBNAILS
+
+
 def preset_items(self, context):
-    global _PRESET_ITEMS
-    if not _PRESET_ITEMS:
-        _PRESET_ITEMS = [(p["name"], p["name"], p["description"]) for p in gasvdb.presets()]
+    """The embedded presets for a list, each with its thumbnail."""
+    global _PRESET_ITEMS, _PRESETS
+    if _PRESETS is None:
+        _PRESETS = gasvdb.presets()
+    thumbs = thumbnails()
+    icons = [thumbs[p["name"]].icon_id if p["name"] in thumbs else 0 for p in _PRESETS]
+    # Kept between calls (Blender reads the strings later); made again when an icon's id
+    # is given (a background Blender has none until a window asks).
+    if [item[3] for item in _PRESET_ITEMS] != icons:
+        _PRESET_ITEMS = [(p["name"], p["name"], p["description"], icon, i) for i, (p, icon) in enumerate(zip(_PRESETS, icons))]
     return _PRESET_ITEMS
 
 
 _PRESET_ITEMS = []
+_PRESETS = None
+_THUMBNAILS = None
 
 
 def gas_objects(context):
     return [o for o in context.scene.objects if o.gasvdb.is_gas]
+
+
+def chosen(op, context):
+    """The gas object operator `op` works on (`target` of its `object`), or None with the
+    error reported."""
+    obj = target(context, op.object)
+    if obj is None:
+        op.report({"ERROR"}, "select a procedural gas object")
+    return obj
 
 
 def target(context, name=""):
@@ -397,6 +429,98 @@ class GASVDB_OT_bake_final(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class GASVDB_OT_switch_preset(bpy.types.Operator):
+    """Start the gas again from another preset (an embedded one, or a preset file such as one
+    Save as Preset wrote): its values replace the gas's; the object, its place, its scale and
+    its linked objects stay"""
+
+    bl_idname = "gasvdb.switch_preset"
+    bl_label = "Switch Preset"
+    bl_options = {"REGISTER", "UNDO"}
+
+    preset: EnumProperty(name="Preset", description="The gas to start from again", items=preset_items)
+    filepath: StringProperty(
+        name="File", description="A preset file to start from instead (.toml; empty: the preset above)",
+        subtype="FILE_PATH", default="",
+    )
+    object: StringProperty(name="Object", description="The gas object (default: the active one)", default="")
+
+    def execute(self, context):
+        obj = chosen(self, context)
+        if obj is None:
+            return {"CANCELLED"}
+        preset = bpy.path.abspath(self.filepath) if self.filepath else self.preset
+        try:
+            gasvdb.load(preset)  # refused before anything of the gas changes
+            facts = preset_facts(preset)
+        except gasvdb.GasvdbError as e:
+            self.report({"ERROR"}, f"gasvdb: {e}")
+            return {"CANCELLED"}
+        with preview.held():
+            properties.load_preset(obj, preset)
+            material = gas_material(obj, facts, obj.gasvdb.exact_phase)
+            if obj.data.materials:
+                obj.data.materials[0] = material
+            else:
+                obj.data.materials.append(material)
+        preview.request(obj, force=True)
+        self.report({"INFO"}, f"gasvdb: {obj.name} starts from {preset} now")
+        return {"FINISHED"}
+
+
+class GASVDB_OT_save_preset(bpy.types.Operator):
+    """Save the gas as a preset file to keep: its values at this frame (keyed ones as they are
+    now) and its shape objects' meshes beside it as .obj files; `gasvdb bake` of the file bakes
+    what Bake Frames bakes at this frame"""
+
+    bl_idname = "gasvdb.save_preset"
+    bl_label = "Save as Preset"
+
+    filepath: StringProperty(name="File", description="The preset file to write (.toml)", subtype="FILE_PATH")
+    filter_glob: StringProperty(default="*.toml", options={"HIDDEN"})
+    object: StringProperty(name="Object", description="The gas object (default: the active one)", default="")
+
+    def invoke(self, context, event):
+        obj = chosen(self, context)
+        if obj is None:
+            return {"CANCELLED"}
+        if not self.filepath:
+            folder = os.path.dirname(bpy.data.filepath) if bpy.data.filepath else os.getcwd()
+            self.filepath = os.path.join(folder, f"{bpy.path.clean_name(obj.name)}.toml")
+        context.window_manager.fileselect_add(self)
+        return {"RUNNING_MODAL"}
+
+    def execute(self, context):
+        obj = chosen(self, context)
+        if obj is None:
+            return {"CANCELLED"}
+        if not self.filepath:
+            self.report({"ERROR"}, "gasvdb: choose the preset file to write")
+            return {"CANCELLED"}
+        path = bpy.path.abspath(self.filepath)
+        if not path.lower().endswith(".toml"):
+            path += ".toml"
+        try:
+            job = baking.frame_job(obj, obj.gasvdb.resolution or None, final=True)
+            saved = gasvdb.save_preset(
+                obj.gasvdb.preset, path, set=job["set"], resolution=job["resolution"], **job["arrays"],
+            )
+        except gasvdb.GasvdbError as e:
+            self.report({"ERROR"}, f"gasvdb: {e}")
+            return {"CANCELLED"}
+        except Exception as e:  # a linked object that cannot be evaluated
+            self.report({"ERROR"}, f"gasvdb: cannot read the gas's linked objects: {e}")
+            return {"CANCELLED"}
+        frame = baking.gas_frame(context.scene.frame_current)
+        meshes = ", ".join(os.path.basename(m) for m in saved["meshes"])
+        self.report(
+            {"INFO"},
+            f"gasvdb: saved {obj.name} as {saved['preset']}" + (f" with {meshes}" if meshes else "")
+            + f"; `gasvdb bake {os.path.basename(path)} --up z --no-shadows --frames {frame}` bakes this frame's file",
+        )
+        return {"FINISHED"}
+
+
 class GASVDB_OT_import_stage(bpy.types.Operator):
     """Import a USD stage gasvdb wrote (export usd, bake --usd) and finish what Blender's USD
     importer leaves undone: the volume's material, the lights' radiometric values and the
@@ -480,9 +604,8 @@ class GASVDB_OT_free_bake(bpy.types.Operator):
     object: StringProperty(name="Object", description="The gas object (default: the active one)", default="")
 
     def execute(self, context):
-        obj = target(context, self.object)
+        obj = chosen(self, context)
         if obj is None:
-            self.report({"ERROR"}, "select a procedural gas object")
             return {"CANCELLED"}
         g = obj.gasvdb
         g.baked_frames = (0, 0)
@@ -714,7 +837,8 @@ class GASVDB_OT_remove_obstacle(bpy.types.Operator):
 
 
 CLASSES = (
-    GASVDB_OT_add_gas, GASVDB_OT_refresh, GASVDB_OT_bake_final, GASVDB_OT_free_bake, GASVDB_OT_import_stage,
+    GASVDB_OT_add_gas, GASVDB_OT_refresh, GASVDB_OT_bake_final, GASVDB_OT_free_bake, GASVDB_OT_switch_preset, GASVDB_OT_save_preset,
+    GASVDB_OT_import_stage,
     GASVDB_OT_bake_import, GASVDB_OT_import_bake, GASVDB_OT_add_obstacle, GASVDB_OT_remove_obstacle,
 )
 
@@ -725,5 +849,9 @@ def register():
 
 
 def unregister():
+    global _THUMBNAILS, _PRESET_ITEMS
     for c in reversed(CLASSES):
         bpy.utils.unregister_class(c)
+    if _THUMBNAILS is not None:
+        bpy.utils.previews.remove(_THUMBNAILS)
+        _THUMBNAILS, _PRESET_ITEMS = None, []

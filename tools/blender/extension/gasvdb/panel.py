@@ -17,6 +17,10 @@ def draw_section(layout, obj, section):
     for k in properties.keys_of(section):
         if k["name"] in placed:
             continue
+        if k["name"] == "max_density" and hasattr(group, "peak_density"):
+            # Its root acts unevenly: the panel sets it through the density it gives.
+            box.prop(group, "peak_density")
+            continue
         if k["optional"]:
             # The switch says what it sets; the value beside it needs no label of its own.
             row = box.row(align=True)
@@ -43,7 +47,9 @@ class GASVDB_PT_gas(bpy.types.Panel):
             layout.operator("gasvdb.bake_import", text="Bake and Import a Preset…")
             return
         g = obj.gasvdb
-        layout.label(text=f"{g.preset} ({g.model})", icon="OUTLINER_OB_VOLUME")
+        row = layout.row()
+        row.label(text=f"{g.preset} ({g.model})", icon="OUTLINER_OB_VOLUME")
+        row.operator_menu_enum("gasvdb.switch_preset", "preset", text="Switch")
         row = layout.row()
         row.prop(g, "live")
         row.prop(g, "follow_frame")
@@ -110,6 +116,7 @@ class GASVDB_PT_gas(bpy.types.Panel):
         row.operator("gasvdb.bake_final", text="Bake Frames", icon="RENDER_ANIMATION")
         if baked:
             row.operator("gasvdb.free_bake", text="Free Bake", icon="TRASH")
+        box.operator("gasvdb.save_preset", text="Save as Preset…", icon="FILE_TICK")
 
 
 def draw_light(layout, scene):

@@ -64,6 +64,10 @@ PLACED = {
 }
 # Render keys that change the baked file (the rest are gasvdb's own renderer's settings).
 RENDER_KEYS = ("extinction", "albedo")
+# The models whose density is (turbulence × max density)^exponent (the chapter's
+# basic_gas and the models built on it), whose panel shows Peak density; the flame's soot
+# is max density × turbulence^exponent, linear in it already.
+POWERED = ("model.basic_gas", "model.patchy_fog", "model.steam")
 # Property names Blender keeps for itself.
 RESERVED = {"name", "rna_type", "bl_rna"}
 
@@ -196,12 +200,27 @@ def make_property(k, partner=None):
         k = dict(k, default=to_blender_value(k, k["default"]) if k["default"] is not None else None)
         k["min"] = math.radians(k["min"]) if k["min"] is not None else None
         k["max"] = math.radians(k["max"]) if k["max"] is not None else None
+        for end in ("soft_min", "soft_max"):
+            if k.get(end) is not None:
+                k[end] = math.radians(k[end])
     lo, hi = _bounds(k)
     limits = {}
     if lo is not None:
         limits["min"] = lo
     if hi is not None:
         limits["max"] = hi
+    # The useful range the library gives (the schema's soft_min, soft_max): what a slider
+    # spans; a value typed beyond it is kept.
+    for end in ("soft_min", "soft_max"):
+        if k.get(end) is not None:
+            limits[end] = min(max(k[end], lo if lo is not None else k[end]), hi if hi is not None else k[end])
+    # A default outside the useful range widens it (a preset's own value stays on the slider).
+    values = k["default"] if isinstance(k["default"], (list, tuple)) else [k["default"]]
+    numbers = [float(v) for v in values if isinstance(v, (int, float)) and not isinstance(v, bool)]
+    if numbers and "soft_min" in limits:
+        limits["soft_min"] = min([limits["soft_min"], *numbers])
+    if numbers and "soft_max" in limits:
+        limits["soft_max"] = max([limits["soft_max"], *numbers])
     default = k["default"]
     t = k["type"]
     if t == "float":
@@ -240,8 +259,34 @@ def section_class(section):
                 default=False,
                 update=changed,
             )
+    if section in POWERED:
+        annotations["peak_density"] = peak_density_property()
     name = "GASVDB_PG_" + section.replace(".", "_")
     return type(name, (bpy.types.PropertyGroup,), {"__annotations__": annotations, "__doc__": f"gasvdb: {section}"})
+
+
+def peak_density_property():
+    """The panel's control of a powered model's density (basic gas, patchy fog, steam): the
+    chapter's density is (turbulence × max density)^exponent, so Max density acts as its
+    exponent-th root and a slider of it moves the gas unevenly (a sixth power for steam of
+    exponent 6). *Peak density* is max density^exponent, the density where the turbulence is
+    1: setting it sets Max density to its exponent-th root, so equal steps of the slider are
+    equal steps of density."""
+
+    def get(self):
+        return float(self.max_density) ** float(self.exponent)
+
+    def set_(self, value):
+        self.max_density = max(float(value), 0.0) ** (1.0 / float(self.exponent))
+
+    return FloatProperty(
+        name="Peak density",
+        description=(
+            "The densest the gas gets, where the turbulence is 1: max density^exponent; "
+            "setting it sets Max density (the chapter's parms[1]) to its exponent-th root"
+        ),
+        get=get, set=set_, min=0.0, soft_max=2.0, precision=4, step=1, options=set(),
+    )
 
 
 def group_attribute(section):
@@ -591,7 +636,8 @@ def params(obj, final=False):
 
 def load_preset(obj, preset):
     """Sets the object's properties to `preset`'s values (`gasvdb.load`): every key the preset
-    gives, and the model's own motion for the animation."""
+    gives, and the model's own motion for the animation; an optional key it leaves out is
+    switched off (a gas switched to another preset keeps none of the last one's)."""
     values = gasvdb.load(preset)
     model = next(iter(values["model"]))
     g = obj.gasvdb
@@ -603,6 +649,8 @@ def load_preset(obj, preset):
         group = getattr(g, group_attribute(section))
         for k in keys_of(section):
             if k["name"] not in table:
+                if k["optional"]:
+                    setattr(group, "use_" + k["name"], False)
                 continue
             v = table[k["name"]]
             if axes.turned(k["key"]):
