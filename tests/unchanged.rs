@@ -185,10 +185,15 @@ fn every_preset_of_before_bakes_byte_for_byte_as_before() {
 /// and `bake NAME --resolution 40 --frames 3 --no-shadows`, recorded when they were made
 /// (1f96644). A change that moves a byte of these (the flame, its temperature, the colour,
 /// the soot or their tables) must say why and record them anew.
+///
+/// The candle recorded anew for issue 46: its preset is in metres now (every length a
+/// quarter, the noise scale four times, extinction and blackbody intensity per metre four
+/// times), so its files moved; its render is the same image (`gasvdb compare` of the old
+/// preset's and the new one's: RMS 0.000 % in 8×8 bins).
 const GLOWING: &[(&str, u64)] = &[
-    ("candle.0003.vdb", 0x54d8e82de96dcb5c),
-    ("candle.shadows.vdb", 0xf40be8cdd2a5440e),
-    ("candle.vdb", 0xfe9c3386039d4481),
+    ("candle.0003.vdb", 0x8d4d6e6c4fbd4d69),
+    ("candle.shadows.vdb", 0xf0f5567a8b62bed2),
+    ("candle.vdb", 0x7cb15679afe0ffd5),
     ("coloured-fog.0003.vdb", 0xb14acfea609bd9bd),
     ("coloured-fog.shadows.vdb", 0x1779724c821290e5),
     ("coloured-fog.vdb", 0x62cbc114bbc0847b),
