@@ -239,6 +239,16 @@ pub(crate) const fn optional(
     }
 }
 
+/// The `mesh_digest` key of every section that takes a mesh (`[shape]`, `[vessel]`,
+/// `[[flow.obstacle]]`): the mesh's digest, stored in place of its file or arrays.
+pub(crate) const MESH_DIGEST: Key = optional(
+    "mesh_digest",
+    Type::Text,
+    Range::Finite,
+    "",
+    "mesh: the digest of its vertices and triangles (16 hex digits), stored in place of the file or arrays it was given as; given with `mesh`, the file must have it",
+);
+
 /// Checks the keys of one section's table `value` (a section serialised to TOML) against
 /// `keys`: each number in its range. On failure the dotted key (under `prefix`) and what
 /// was expected. Keys the table lacks are left to serde (missing required ones) or are

@@ -344,7 +344,7 @@ impl FlowParams {
             "",
             "mesh: a Wavefront OBJ file (relative to the preset) or an embedded mesh (meshes/mug.obj)",
         ),
-        crate::preset::MESH_DIGEST,
+        crate::params::MESH_DIGEST,
         key(
             "center",
             Type::Vec3,

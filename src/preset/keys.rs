@@ -8,7 +8,7 @@
 use serde::Serialize;
 
 use crate::limits::*;
-use crate::params::{Key, KeyInfo, Range, Type, describe, key, optional};
+use crate::params::{Key, KeyInfo, MESH_DIGEST, Range, Type, describe, key, optional};
 
 const WORLD: &str = "world units";
 const NOISE: &str = "noise units";
@@ -50,15 +50,6 @@ const fn size(name: &'static str, doc: &'static str) -> Key {
 const fn mesh_key(doc: &'static str) -> Key {
     optional("mesh", Type::Text, Range::Finite, UNIT_NONE, doc)
 }
-/// The `mesh_digest` key: the mesh's digest, stored in place of its file or arrays.
-pub(crate) const MESH_DIGEST: Key = optional(
-    "mesh_digest",
-    Type::Text,
-    Range::Finite,
-    UNIT_NONE,
-    "mesh: the digest of its vertices and triangles (16 hex digits), stored in place of the file or arrays it was given as; given with `mesh`, the file must have it",
-);
-
 /// The `[shape]` section: the envelope of the gas (`crate::vdf::Envelope`).
 pub(super) const SHAPE: &[Key] = &[
     key(

@@ -62,7 +62,6 @@ use serde::{Deserialize, Serialize};
 
 pub use assets::{Base, EMBEDDED_MESHES, InlineMeshes, InlineObstacle, Need};
 pub use document::Override;
-pub(crate) use keys::MESH_DIGEST;
 pub use keys::schema;
 pub use shape::{DEFAULT_SPREAD, ShapeKind, ShapeMode, ShapeSpec, VesselKind, VesselSpec};
 pub use validate::{Invalid, validate_view};
