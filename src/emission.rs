@@ -4,15 +4,21 @@
 //!
 //! | key | default | unit | meaning |
 //! |---|---|---|---|
-//! | `center` | `[0, 0, 0]` | world units | centre of the source disk: the base of the flame |
-//! | `radius` | 0.1 | world units | radius of the source disk |
-//! | `height` | 0.5 | world units | mean height of the flame's tips above the source |
+//! | `center` | the source's | world units | centre of the source disk: the base of the flame |
+//! | `radius` | the source's | world units | radius of the source disk |
+//! | `height` | the soot's | world units | mean height of the flame's tips above the source |
 //! | `wander` | 0.05 | world units | how far the turbulence displaces the flame's axis at its tip |
 //! | `flicker` | 0.4 | – | how far the turbulence moves the tongues' tips, as a share of `height` |
 //! | `sharpness` | 1.5 | – | exponent of the falloff from the axis (higher: a thinner bright core) |
 //! | `core_temperature` | 1900 | kelvin | temperature at the flame's hot core over the source |
 //! | `tip_temperature` | 1100 | kelvin | temperature where the flame fades at its edges and tips |
 //! | `intensity` | 1.0 | – | Cycles' *Blackbody Intensity*: the emitted radiance is this times σT⁴·10⁻⁶/π per unit length |
+//!
+//! `center` and `radius` may be left out: the flame then burns over the gas's one source,
+//! the `[vessel]`'s opening when there is one (which then refuses them), else the flame
+//! model's disk (`[model.flame]`'s `center` and `radius`, the soot's), else the origin and
+//! 0.1. `height` left out is the flame model's `flame_height`, else 0.5. A fire has one
+//! source and one flame height: each is set once.
 //!
 //! ## The flame
 //!
@@ -56,7 +62,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::aabb::Aabb;
 use crate::noise::Turbulence;
-use crate::params::{Key, Range, Type, key};
+use crate::params::{Key, Range, Type, key, optional};
 use crate::shaping::ease;
 use crate::vdf::{ParamError, Vdf, check_keys};
 
@@ -87,12 +93,16 @@ const BASE_FADE: f32 = 0.05;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EmissionParams {
-    /// World centre of the source disk.
-    pub center: [f32; 3],
-    /// World radius of the source disk.
-    pub radius: f32,
-    /// World height of the mean tip above the source.
-    pub height: f32,
+    /// World centre of the source disk; `None`: the gas's source's ([`Self::source`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub center: Option<[f32; 3]>,
+    /// World radius of the source disk; `None`: the gas's source's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f32>,
+    /// World height of the mean tip above the source; `None`: the soot's flame height
+    /// ([`Self::height`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub height: Option<f32>,
     /// World displacement of the axis at the tip.
     pub wander: f32,
     /// Share of the height by which the tongues' tips move.
@@ -110,9 +120,9 @@ pub struct EmissionParams {
 impl Default for EmissionParams {
     fn default() -> Self {
         Self {
-            center: [0.0; 3],
-            radius: 0.1,
-            height: 0.5,
+            center: None,
+            radius: None,
+            height: None,
             wander: 0.05,
             flicker: 0.4,
             sharpness: 1.5,
@@ -123,29 +133,35 @@ impl Default for EmissionParams {
     }
 }
 
+/// The source disk of a flame whose preset gives none and has no other source.
+const DEFAULT_SOURCE: ([f32; 3], f32) = ([0.0; 3], 0.1);
+
+/// The height of a flame whose preset gives none and has no soot.
+const DEFAULT_HEIGHT: f32 = 0.5;
+
 impl EmissionParams {
     /// The parameter table.
     pub const KEYS: &'static [Key] = &[
-        key(
+        optional(
             "center",
             Type::Vec3,
             Range::Within(crate::limits::MAX_WORLD_COORDINATE as f64),
             "world units",
-            "centre of the source disk: the base of the flame",
+            "centre of the source disk, the base of the flame (left out: the vessel's opening or the soot's source, else the origin)",
         ),
-        key(
+        optional(
             "radius",
             Type::Float,
             Range::AboveTo(0.0, crate::limits::MAX_WORLD_COORDINATE as f64),
             "world units",
-            "radius of the source disk",
+            "radius of the source disk (left out: the vessel's or the soot's source's, else 0.1)",
         ),
-        key(
+        optional(
             "height",
             Type::Float,
             Range::AboveTo(0.0, crate::limits::MAX_WORLD_COORDINATE as f64),
             "world units",
-            "mean height of the flame's tips above the source",
+            "mean height of the flame's tips above the source (left out: the soot's flame_height, else 0.5)",
         ),
         key(
             "wander",
@@ -195,6 +211,21 @@ impl EmissionParams {
         .soft(0.0, 100.0),
     ];
 
+    /// The source disk's centre and radius: the ones given, else the origin and 0.1 (the
+    /// scene fills them in from the gas's source first: `scene::emission`).
+    pub fn source(&self) -> (Vec3, f32) {
+        (
+            Vec3::from(self.center.unwrap_or(DEFAULT_SOURCE.0)),
+            self.radius.unwrap_or(DEFAULT_SOURCE.1),
+        )
+    }
+
+    /// The mean height of the tips: the one given, else 0.5 (the scene fills it in from
+    /// the soot's `flame_height` first).
+    pub fn height(&self) -> f32 {
+        self.height.unwrap_or(DEFAULT_HEIGHT)
+    }
+
     /// Checks every key's range, and that the flame cools from its core to its tips (a tip
     /// hotter than the core is no flame: its edges would outshine its heart).
     pub fn validate(&self) -> Result<(), ParamError> {
@@ -219,15 +250,20 @@ pub struct Flame {
     params: EmissionParams,
     turbulence: Turbulence,
     center: Vec3,
+    radius: f32,
+    height: f32,
 }
 
 impl Flame {
     /// The flame of `params` over `turbulence` (the gas's, moved and evolved to the frame).
     pub fn new(params: &EmissionParams, turbulence: Turbulence) -> Self {
+        let (center, radius) = params.source();
         Self {
             params: params.clone(),
             turbulence,
-            center: Vec3::from(params.center),
+            center,
+            radius,
+            height: params.height(),
         }
     }
 
@@ -241,7 +277,7 @@ impl Flame {
 /// The temperature in kelvin at world height `y` of a point where the flame of `params`
 /// is `flame` (see the module's doc).
 pub(crate) fn temperature(params: &EmissionParams, flame: f32, y: f32) -> f32 {
-    let h = ((y - params.center[1]) / params.height).clamp(0.0, 1.0);
+    let h = ((y - params.source().0.y) / params.height()).clamp(0.0, 1.0);
     let (core, tip) = (params.core_temperature, params.tip_temperature);
     tip + (core - tip) * flame.clamp(0.0, 1.0).sqrt() * (1.0 - h).powf(0.35)
 }
@@ -250,7 +286,7 @@ impl Vdf for Flame {
     fn density(&self, pnt: Vec3, w: Vec3) -> f32 {
         let p = &self.params;
         let q = w - self.center;
-        let h = q.y / p.height;
+        let h = q.y / self.height;
         if h <= 0.0 {
             return 0.0;
         }
@@ -272,7 +308,7 @@ impl Vdf for Flame {
         };
         let d = q - axis;
         let r = (d.x * d.x + d.z * d.z).sqrt();
-        let radius = p.radius * (1.0 - hh).powf(0.7) * (1.0 + 1.2 * hh);
+        let radius = self.radius * (1.0 - hh).powf(0.7) * (1.0 + 1.2 * hh);
         let s = 1.0 - r / radius;
         if s <= 0.0 {
             return 0.0;
@@ -291,9 +327,9 @@ impl Vdf for Flame {
     /// turbulence `u₃` is below 1 (turbulence below 2, its mean 1), so `h < 1 + 2·flicker`.
     fn support(&self) -> Aabb {
         let p = &self.params;
-        let top = p.height * (1.0 + 2.0 * p.flicker);
-        let reach_h = (top / p.height).powf(1.5);
-        let side = p.radius * 1.1 + p.wander * reach_h;
+        let top = self.height * (1.0 + 2.0 * p.flicker);
+        let reach_h = (top / self.height).powf(1.5);
+        let side = self.radius * 1.1 + p.wander * reach_h;
         let c = self.center;
         Aabb::new(
             Vec3::new(c.x - side, c.y, c.z - side),

@@ -591,7 +591,7 @@ fn a_flame_burns_over_a_vessels_opening() {
         }
         let loaded = preset::load(dir.join("vessel.toml").to_str().unwrap()).unwrap();
         let e = gasvdb::scene::emission(&loaded.preset).unwrap();
-        assert_eq!((Vec3::from(e.center), e.radius), source, "case {case}");
+        assert_eq!(e.source(), source, "case {case}");
         for g in ["density", "flame", "temperature"] {
             let (a, b) = (
                 common::records(&grid(&dir.join("vessel.vdb"), g)),
@@ -634,6 +634,94 @@ fn a_flame_burns_over_a_vessels_opening() {
     }
 }
 
+/// A fire has one source: under the flame model, an `[emission]` that leaves its `center`,
+/// `radius` or `height` out burns over the soot's disk to its `flame_height`. Seeded disks:
+/// the flame, temperature and density baked with the emission's centre, radius and height
+/// left out are the ones baked with them written out as the soot's; a radius given alone
+/// keeps the soot's centre.
+#[test]
+fn a_flame_without_its_own_disk_burns_over_the_soots() {
+    let mut rng = Drand48::seeded(53);
+    let dir = common::Scratch::new("glow", "one-source");
+    for case in 0..4 {
+        let c = Vec3::new(
+            (rng.next_f64() as f32) * 0.4 - 0.2,
+            (rng.next_f64() as f32) * 0.3,
+            (rng.next_f64() as f32) * 0.4 - 0.2,
+        );
+        let r = 0.05 + (rng.next_f64() as f32) * 0.15;
+        let full = flame_preset(true, "", Some((c, r)));
+        let (model, emission) = full.split_once("[emission]").unwrap();
+        let placed = format!(
+            "center = [{:?}, {:?}, {:?}]\nradius = {r:?}\n",
+            c.x, c.y, c.z
+        );
+        assert!(emission.contains(&placed), "{emission}");
+        let wider = r * 1.3;
+        let own_radius = format!("radius = {wider:?}\n");
+        let files = [
+            ("full", full.clone()),
+            (
+                "left-out",
+                format!(
+                    "{model}[emission]{}",
+                    emission.replace(&placed, "").replace("height = 0.5\n", "")
+                ),
+            ),
+            (
+                "radius-only",
+                format!(
+                    "{model}[emission]{}",
+                    emission.replace(&placed, &own_radius)
+                ),
+            ),
+            (
+                "radius-written",
+                format!(
+                    "{model}[emission]{}",
+                    emission.replace(
+                        &placed,
+                        &format!("center = [{:?}, {:?}, {:?}]\n{own_radius}", c.x, c.y, c.z)
+                    )
+                ),
+            ),
+        ];
+        for (name, text) in &files {
+            std::fs::write(dir.join(format!("{name}.toml")), text).unwrap();
+            ok(&gasvdb(
+                &dir,
+                &[
+                    "bake",
+                    &format!("{name}.toml"),
+                    "--no-shadows",
+                    "-q",
+                    "-o",
+                    &format!("{name}.vdb"),
+                ],
+            ));
+        }
+        for (a, b) in [("full", "left-out"), ("radius-only", "radius-written")] {
+            for g in ["density", "flame", "temperature"] {
+                let (x, y) = (
+                    common::records(&grid(&dir.join(format!("{a}.vdb")), g)),
+                    common::records(&grid(&dir.join(format!("{b}.vdb")), g)),
+                );
+                assert!(!x.is_empty(), "case {case}: no {g} in {a}");
+                assert!(x == y, "case {case}: {a}'s {g} is not {b}'s");
+            }
+        }
+        // A wider disk is a different flame.
+        let (x, y) = (
+            common::records(&grid(&dir.join("full.vdb"), "flame")),
+            common::records(&grid(&dir.join("radius-only.vdb"), "flame")),
+        );
+        assert!(
+            x != y,
+            "case {case}: the radius given alone changed nothing"
+        );
+    }
+}
+
 /// A `[vessel]` places what rises from it, so the preset may not place it too, and only a
 /// gas that rises from a source takes one (exit 2, the key named).
 #[test]
@@ -647,6 +735,11 @@ fn a_vessel_refuses_what_it_would_place() {
         ),
         (
             flame_preset(false, disk, Some((Vec3::ZERO, 0.3))),
+            "emission.center",
+        ),
+        (
+            flame_preset(false, disk, Some((Vec3::ZERO, 0.3)))
+                .replace("center = [0.0, 0.0, 0.0]\n", ""),
             "emission.radius",
         ),
         (

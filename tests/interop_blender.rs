@@ -961,6 +961,21 @@ fn bake_state_on(py: &std::path::Path, version: &str) {
             "{version} {preset}: {} fields",
             fields.len()
         );
+        // A gas's model and its flame (a fire's soot and glow) say whose source, height
+        // and wander each field is: no label twice between them.
+        let mut labels = std::collections::HashSet::new();
+        for f in fields {
+            let group = f["group"].as_str().unwrap();
+            let label = f["label"].as_str().unwrap().trim();
+            if (group.starts_with("GASVDB_PG_model_") || group == "GASVDB_PG_emission")
+                && !label.is_empty()
+            {
+                assert!(
+                    labels.insert(label.to_string()),
+                    "{version} {preset}: two fields of the model and the flame are labelled {label:?}"
+                );
+            }
+        }
         let mut seen = std::collections::HashSet::new();
         for f in fields {
             let key = (

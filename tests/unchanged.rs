@@ -190,16 +190,21 @@ fn every_preset_of_before_bakes_byte_for_byte_as_before() {
 /// quarter, the noise scale four times, extinction and blackbody intensity per metre four
 /// times), so its files moved; its render is the same image (`gasvdb compare` of the old
 /// preset's and the new one's: RMS 0.000 % in 8×8 bins).
+///
+/// The candle and the fire recorded anew for issue 46's one flame source: their
+/// `[emission]` leaves the soot's `center` and `height` (and the fire's `radius`) out, so the preset
+/// stored in each file, its bake id and its digests moved; every grid's values are the
+/// same (read back with pyopenvdb, voxel for voxel, against 4c7bf10's files).
 const GLOWING: &[(&str, u64)] = &[
-    ("candle.0003.vdb", 0x8d4d6e6c4fbd4d69),
-    ("candle.shadows.vdb", 0xf0f5567a8b62bed2),
-    ("candle.vdb", 0x7cb15679afe0ffd5),
+    ("candle.0003.vdb", 0x1a0d06d313260b39),
+    ("candle.shadows.vdb", 0x489ef23add50c2d0),
+    ("candle.vdb", 0xa0d7ea7c94081dcf),
     ("coloured-fog.0003.vdb", 0xb14acfea609bd9bd),
     ("coloured-fog.shadows.vdb", 0x1779724c821290e5),
     ("coloured-fog.vdb", 0x62cbc114bbc0847b),
-    ("fire-column.0003.vdb", 0x68edd64c35f17160),
-    ("fire-column.shadows.vdb", 0x2eed2355df1b39f0),
-    ("fire-column.vdb", 0x8d63aef6159c24c1),
+    ("fire-column.0003.vdb", 0x72bf93dd298cfcf6),
+    ("fire-column.shadows.vdb", 0x56b4b5f5827c9629),
+    ("fire-column.vdb", 0x36da5ac131199186),
 ];
 
 #[test]

@@ -865,7 +865,17 @@ mod tests {
         );
         same(
             "emission",
-            &crate::emission::EmissionParams::default(),
+            &crate::emission::EmissionParams {
+                center: v3,
+                radius: Some(0.1),
+                height: Some(0.5),
+                wander: 0.05,
+                flicker: 0.4,
+                sharpness: 1.5,
+                core_temperature: 1900.0,
+                tip_temperature: 1100.0,
+                intensity: 1.0,
+            },
             crate::emission::EmissionParams::KEYS,
         );
         same(

@@ -177,8 +177,7 @@ impl Preset {
             placed.push(("model.flame", m.center != d.center, m.radius != d.radius));
         }
         if let Some(e) = &self.emission {
-            let d = crate::emission::EmissionParams::default();
-            placed.push(("emission", e.center != d.center, e.radius != d.radius));
+            placed.push(("emission", e.center.is_some(), e.radius.is_some()));
         }
         for (section, center, radius) in placed {
             if center || radius {

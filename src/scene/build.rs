@@ -151,13 +151,20 @@ pub fn model(p: &Preset) -> ModelSpec {
     model
 }
 
-/// The preset's `[emission]` with its source disk's `center` and `radius` taken from its
-/// `[vessel]` as the model's are ([`model`]): the flame burns over the vessel's opening.
-/// None without `[emission]`.
+/// The preset's `[emission]` with its source disk's `center` and `radius` filled in: from
+/// its `[vessel]` as the model's are ([`model`]), so the flame burns over the vessel's
+/// opening; else, each one the preset leaves out, the flame model's (a fire's flame and
+/// soot rise from one disk, set once). A `height` left out is the flame model's
+/// `flame_height`. None without `[emission]`.
 pub fn emission(p: &Preset) -> Option<crate::emission::EmissionParams> {
     let mut e = p.emission.clone()?;
+    if let ModelSpec::Flame(flame) = &p.model {
+        e.center.get_or_insert(flame.center);
+        e.radius.get_or_insert(flame.radius);
+        e.height.get_or_insert(flame.flame_height);
+    }
     if let Some((center, radius)) = vessel_source(p) {
-        (e.center, e.radius) = (center, radius);
+        (e.center, e.radius) = (Some(center), Some(radius));
     }
     Some(e)
 }

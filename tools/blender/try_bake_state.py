@@ -95,7 +95,8 @@ def main(argv):
 
         def prop(self, data, name, text=None, **kw):
             rna = data.bl_rna.properties[name]
-            self.log.append({"owner": data.as_pointer(), "name": name, "type": rna.type,
+            self.log.append({"owner": data.as_pointer(), "group": data.bl_rna.identifier,
+                             "name": name, "type": rna.type,
                              "label": rna.name if text is None else text})
 
         def operator(self, *a, **kw):

@@ -68,6 +68,18 @@ RENDER_KEYS = ("extinction", "albedo")
 # basic_gas and the models built on it), whose panel shows Peak density; the flame's soot
 # is max density × turbulence^exponent, linear in it already.
 POWERED = ("model.basic_gas", "model.patchy_fog", "model.steam")
+# Labels where two sections of one gas share a key's name: a fire's soot and its flame
+# rise from one source disk to one flame height (the flame's own are switches, off: the
+# soot's) and each has a wander, and the panel says whose is whose.
+KEY_LABELS = {
+    "model.flame.center": "Source center",
+    "model.flame.radius": "Source radius",
+    "model.flame.wander": "Soot wander",
+    "emission.center": "Flame's own center",
+    "emission.radius": "Flame's own radius",
+    "emission.height": "Flame's own height",
+    "emission.wander": "Flame wander",
+}
 # Property names Blender keeps for itself.
 RESERVED = {"name", "rna_type", "bl_rna"}
 
@@ -186,7 +198,7 @@ def make_property(k, partner=None):
     """The bpy property of one schema key (`partner`: the other corner of a box), in
     Blender's axes where the key is a point, a size or a box (`axes.py`)."""
     doc = tooltip(k)
-    label = axes.LABELS.get(k["name"], k["name"].replace("_", " ").capitalize())
+    label = KEY_LABELS.get(k["key"]) or axes.LABELS.get(k["name"], k["name"].replace("_", " ").capitalize())
     if axes.turned(k["key"]):
         doc += " — in Blender's axes, Z up (the preset's own are Y up)"
     if axes.turned(k["key"]) and k["default"] is not None:
