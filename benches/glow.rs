@@ -8,21 +8,14 @@
 //! cargo bench --bench glow
 //! ```
 
+mod common;
+
 use std::time::Instant;
 
 use gasvdb::pipeline::{self, BakeOptions, GridSet};
 use gasvdb::{Override, RenderJob, RenderOptions, load_preset_with};
 
-/// `GASVDB_BENCH_QUICK=1`: every step at toy sizes, for the test that runs the benchmarks'
-/// commands as docs/benchmarks.md types them (tests/snippets.rs); the figures then mean nothing.
-fn quick() -> bool {
-    std::env::var("GASVDB_BENCH_QUICK").is_ok_and(|v| v == "1")
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
+use common::{median, quick};
 
 fn main() {
     let rounds = if quick() { 1 } else { 3 };

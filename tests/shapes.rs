@@ -2,6 +2,8 @@
 //! along a path, steam from a vessel's opening — their geometry against closed forms, their
 //! bakes against their definitions, and bad meshes refused before any work.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Arc;
@@ -183,14 +185,8 @@ fn preset_with(
 /// The active voxels of a bake of `loaded`, with their world points, and the bake's
 /// evaluated and active voxel counts.
 fn bake_of(loaded: &LoadedPreset) -> (Vec<(Vec3, f32)>, u64, u64) {
-    let p = &loaded.preset;
-    let sampling = p.sampling(None).unwrap();
-    let gas = gasvdb::scene::gas_object(p, &sampling).expect("the gas");
-    let settings = BakeSettings {
-        voxel_size: sampling.voxel_size,
-        cutoff: 0.0,
-    };
-    let (grid, report) = bake(&gas, &settings, &()).unwrap();
+    let sampling = loaded.preset.sampling(None).unwrap();
+    let (grid, report) = common::bake_in_process(loaded);
     assert_eq!(
         report.tiles, 0,
         "constant leaves would hide voxels from this check"

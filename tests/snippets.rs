@@ -524,6 +524,7 @@ fn the_benchmarks_run_as_typed() {
         "== 6. evaluated / active voxels",
         "== 7. shadow lookups traced instead",
         "fire-column: render with emission",
+        "fog-knot: first preview",
     ] {
         assert!(
             out.contains(line),

@@ -15,6 +15,7 @@
 //! | generalised winding numbers | `winding_number.rs` |
 //! | signed distances of solids | `solid.rs` |
 //! | a solid's signed distance on a lattice | `sampled.rs` |
+//! | a mesh envelope's voxel distances and sides, kept between bakes | `side_memo.rs` |
 //! | a vessel's opening | `opening.rs` |
 //! | a smooth path with frames | `curve.rs` |
 
@@ -25,6 +26,7 @@ mod obj;
 mod opening;
 mod placement;
 mod sampled;
+mod side_memo;
 mod solid;
 mod surface;
 pub(crate) mod teacup;
@@ -40,6 +42,7 @@ pub use obj::{parse_obj, read_obj, read_obj_shared};
 pub use opening::{Opening, SLICE_DEPTH, opening};
 pub use placement::{Placement, rotation_from_degrees};
 pub use sampled::{MAX_SAMPLED_NODES, SampledDistance};
+pub use side_memo::{ENVELOPE_SIDES, MEMO_VOXELS, Side, SideMemo, memo_key};
 pub use solid::{Solid, SolidShape};
 pub use surface::{
     Hit, Material, NoOccluders, Occluder, SURFACE_EPSILON, Shape, Surface, Surfaces,

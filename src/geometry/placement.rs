@@ -53,6 +53,14 @@ impl Placement {
         self.rotation * (p * self.scale) + self.translation
     }
 
+    /// The placement's numbers as bits (rotation, translation, scale): equal words, the
+    /// same placement (a memo's key).
+    pub(crate) fn key_words(&self) -> [u32; 8] {
+        let q = self.rotation.to_array();
+        let t = self.translation.to_array();
+        [q[0], q[1], q[2], q[3], t[0], t[1], t[2], self.scale].map(f32::to_bits)
+    }
+
     /// World units per local unit.
     #[inline]
     pub fn scale(&self) -> f32 {

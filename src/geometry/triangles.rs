@@ -268,6 +268,11 @@ impl TriangleMesh {
         format!("{:016x}", self.digest)
     }
 
+    /// The digest as a number ([`Self::digest`]).
+    pub(crate) fn digest_bits(&self) -> u64 {
+        self.digest
+    }
+
     /// Memory the mesh and its acceleration structures take, in bytes (an estimate for the
     /// job's budget: [`crate::limits::MESH_BYTES_PER_TRIANGLE`] a triangle).
     pub fn memory(&self) -> u64 {

@@ -30,7 +30,7 @@ use glam::{IVec3, Vec3};
 
 use super::{PointBlock, Restriction, Vdf, VoxelBlock};
 use crate::aabb::Aabb;
-use crate::geometry::Solid;
+use crate::geometry::{ENVELOPE_SIDES, Solid, SolidShape, memo_key};
 use crate::noise::Turbulence;
 use crate::shaping::ease;
 
@@ -311,9 +311,24 @@ impl Vdf for Enveloped {
         let shell = matches!(self.envelope.mode, EnvelopeMode::Shell { .. });
         let carry = solid.sign_is_regular();
         let dims = (block.hi - block.lo + IVec3::ONE).max(IVec3::ZERO);
-        // Per voxel of the block: a lower bound of its distance and its side, once known.
+        // Per voxel of the block: a lower bound of its distance and its side, once known:
+        // the ones a bake of the same voxels kept (`ENVELOPE_SIDES`), else found below.
         let mut known = [(f32::NAN, false); MAX_CARRIED];
         let carried = block.len() <= MAX_CARRIED;
+        let memo = match &solid.shape {
+            SolidShape::Mesh(mesh) if carried => Some(memo_key(
+                mesh.digest_bits(),
+                &solid.placement,
+                block.voxel_size,
+                lookahead,
+                !shell,
+            )),
+            _ => None,
+        };
+        let n = block.len();
+        let recalled =
+            memo.is_some_and(|k| ENVELOPE_SIDES.recall(k, block.lo, block.hi, &mut known[..n]));
+        let mut found = false;
         let at = |x: i32, y: i32, z: i32| ((x * dims.y + y) * dims.z + z) as usize;
         // The model over the whole block first (batched where it can be), then the
         // envelope where it left gas.
@@ -326,30 +341,36 @@ impl Vdf for Enveloped {
                 continue;
             }
             let pnt = block.space.to_noise(w);
-            // The face neighbour before this voxel with the largest known distance: the
-            // distance moves by at most a voxel, and a side by none within it.
-            let mut best = (f32::NAN, false);
-            if carried {
-                for (nx, ny, nz) in [(x - 1, y, z), (x, y - 1, z), (x, y, z - 1)] {
-                    if nx >= 0 && ny >= 0 && nz >= 0 {
-                        let k = known[at(nx, ny, nz)];
-                        if !k.0.is_nan() && (best.0.is_nan() || k.0 > best.0) {
-                            best = k;
+            let (u, inside) = if recalled && !known[here].0.is_nan() {
+                known[here]
+            } else {
+                found = true;
+                // The face neighbour before this voxel with the largest known distance: the
+                // distance moves by at most a voxel, and a side by none within it.
+                let mut best = (f32::NAN, false);
+                if carried {
+                    for (nx, ny, nz) in [(x - 1, y, z), (x, y - 1, z), (x, y, z - 1)] {
+                        if nx >= 0 && ny >= 0 && nz >= 0 {
+                            let k = known[at(nx, ny, nz)];
+                            if !k.0.is_nan() && (best.0.is_nan() || k.0 > best.0) {
+                                best = k;
+                            }
                         }
                     }
                 }
-            }
-            let u = if best.0 - vs >= reach {
-                best.0 - vs
-            } else {
-                solid.distance_within(w, lookahead)
-            };
-            let inside = if shell {
-                false
-            } else if carry && best.0 > vs {
-                best.1
-            } else {
-                solid.contains(w)
+                let u = if best.0 - vs >= reach {
+                    best.0 - vs
+                } else {
+                    solid.distance_within(w, lookahead)
+                };
+                let inside = if shell {
+                    false
+                } else if carry && best.0 > vs {
+                    best.1
+                } else {
+                    solid.contains(w)
+                };
+                (u, inside)
             };
             if carried {
                 known[here] = (u, inside);
@@ -365,6 +386,9 @@ impl Vdf for Enveloped {
                 self.factor_of(u, inside, pnt)
             };
             *o = if f == 1.0 { m } else { m * f };
+        }
+        if let Some(k) = memo.filter(|_| found) {
+            ENVELOPE_SIDES.keep(k, block.lo, block.hi, &known[..n]);
         }
     }
 

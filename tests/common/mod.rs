@@ -230,6 +230,19 @@ pub fn ok(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
+/// The gas of `loaded` baked in this process at its own voxel size, every value kept
+/// (cutoff 0), with the bake's report.
+pub fn bake_in_process(loaded: &gasvdb::preset::LoadedPreset) -> (Grid, gasvdb::BakeReport) {
+    let p = &loaded.preset;
+    let sampling = p.sampling(None).unwrap();
+    let gas = gasvdb::scene::gas_object(p, &sampling).expect("the gas");
+    let settings = gasvdb::BakeSettings {
+        voxel_size: sampling.voxel_size,
+        cutoff: 0.0,
+    };
+    gasvdb::bake(&gas, &settings, &()).unwrap()
+}
+
 /// An active value: a voxel (`min == max`) or a tile (inclusive extent).
 pub type Record = (IVec3, IVec3, f32);
 
