@@ -1,7 +1,8 @@
 //! A mesh envelope's distances and sides kept between bakes (`gasvdb::geometry::SideMemo`,
 //! what makes a live preview's edits cheap) change no value: seeded gases in the embedded
 //! meshes (placed, turned, scaled; inside and shell; any falloff and turbulence) bake, after
-//! an edit of their density and noise, the same grid with the memo warm as with it cold,
+//! an edit of their density and noise, or of a narrower edge, the same grid with the memo
+//! warm as with it cold,
 //! and the same as a bake that keeps nothing (larger than the memo). Its own test binary:
 //! no other bake shares the process's memo while it runs.
 
@@ -33,17 +34,18 @@ fn a_warm_memo_bakes_what_a_cold_one_does() {
         } else {
             "mode = \"inside\"\n".to_string()
         };
-        let shape = format!(
-            "[shape]\nkind = \"mesh\"\nmesh = \"{mesh}\"\nposition = [{:?}, {:?}, {:?}]\nrotation_deg = [{:?}, {:?}, 0.0]\nscale = {:?}\n{mode}falloff = {:?}\nturbulence = {:?}\n",
+        let placed = format!(
+            "[shape]\nkind = \"mesh\"\nmesh = \"{mesh}\"\nposition = [{:?}, {:?}, {:?}]\nrotation_deg = [{:?}, {:?}, 0.0]\nscale = {:?}\n{mode}",
             r(-0.2, 0.2),
             r(0.5, 0.9),
             r(-0.2, 0.2),
             r(-40.0, 40.0),
             r(-180.0, 180.0),
             r(0.6, 1.1),
-            r(0.0, 0.08),
-            r(0.0, 0.15),
         );
+        let (falloff, turbulence) = (r(0.0, 0.08), r(0.0, 0.15));
+        let edge = |f: f64, t: f64| format!("{placed}falloff = {f:?}\nturbulence = {t:?}\n");
+        let shape = edge(falloff, turbulence);
         let resolution = 24 + (r(0.0, 40.0) as u32);
         let gas = |density: f64, shift: f64| {
             format!(
@@ -68,6 +70,33 @@ fn a_warm_memo_bakes_what_a_cold_one_does() {
         assert!(
             records(&edited) == cold,
             "case {case}: the second warm bake"
+        );
+        // A narrower envelope (less falloff and turbulence) reads the farther-searched
+        // sides and keeps nothing of its own over them.
+        let narrower =
+            preset(&gas(0.5, 1.0).replace(&shape, &edge(falloff * 0.5, turbulence * 0.3)));
+        ENVELOPE_SIDES.forget();
+        records(&first);
+        let warm = records(&narrower);
+        assert_eq!(
+            ENVELOPE_SIDES.voxels(),
+            kept,
+            "case {case}: the narrower bake kept its own"
+        );
+        ENVELOPE_SIDES.forget();
+        assert!(
+            warm == records(&narrower),
+            "case {case} ({mesh}, {resolution}): the narrower envelope's warm bake differs"
+        );
+        // A wider one searches farther than was kept: it finds its sides afresh.
+        let wider = preset(&gas(0.5, 1.0).replace(&shape, &edge(falloff + 0.2, turbulence + 0.4)));
+        ENVELOPE_SIDES.forget();
+        records(&first);
+        let warm = records(&wider);
+        ENVELOPE_SIDES.forget();
+        assert!(
+            warm == records(&wider),
+            "case {case} ({mesh}, {resolution}): the wider envelope's warm bake differs"
         );
         recalled += kept;
         eprintln!(

@@ -320,14 +320,14 @@ impl Vdf for Enveloped {
                 mesh.digest_bits(),
                 &solid.placement,
                 block.voxel_size,
-                lookahead,
                 !shell,
             )),
             _ => None,
         };
         let n = block.len();
-        let recalled =
-            memo.is_some_and(|k| ENVELOPE_SIDES.recall(k, block.lo, block.hi, &mut known[..n]));
+        let recalled = memo.is_some_and(|k| {
+            ENVELOPE_SIDES.recall(k, lookahead, block.lo, block.hi, &mut known[..n])
+        });
         let mut found = false;
         let at = |x: i32, y: i32, z: i32| ((x * dims.y + y) * dims.z + z) as usize;
         // The model over the whole block first (batched where it can be), then the
@@ -388,7 +388,7 @@ impl Vdf for Enveloped {
             *o = if f == 1.0 { m } else { m * f };
         }
         if let Some(k) = memo.filter(|_| found) {
-            ENVELOPE_SIDES.keep(k, block.lo, block.hi, &known[..n]);
+            ENVELOPE_SIDES.keep(k, lookahead, block.lo, block.hi, &known[..n]);
         }
     }
 
