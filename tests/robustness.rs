@@ -246,6 +246,12 @@ fn nonsense_values_name_their_key() {
             "[model.basic_gas]\nmax_density = 1e30",
             "model.basic_gas.max_density",
         ),
+        // A power that lifts a modest density past the limit names the exponent.
+        (
+            "[model.basic_gas]",
+            "[model.basic_gas]\nmax_density = 0.9\nexponent = 200.0",
+            "model.basic_gas.exponent",
+        ),
         (
             "resolution = 16",
             "resolution = 16\n[render]\nambient = [-0.1, 0.0, 0.0]",

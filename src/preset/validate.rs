@@ -198,10 +198,11 @@ impl Preset {
             .map_err(|e| (format!("{model_key}.{}", e.key), e.message))?;
         let bound = self.model.density_bound();
         if bound.is_nan() || bound > MAX_DENSITY as f64 {
+            let key = self.model.density_bound_key(MAX_DENSITY as f64);
             return fail(
-                format!("{model_key}.{}", self.model.density_key()),
+                format!("{model_key}.{key}"),
                 format!(
-                    "these parameters can give densities up to {bound:e}, beyond the limit of {MAX_DENSITY:e}"
+                    "these parameters can give densities up to {bound:e}, beyond the limit of {MAX_DENSITY:e} (lower `{key}`)"
                 ),
             );
         }

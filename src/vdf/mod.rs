@@ -459,6 +459,23 @@ impl ModelSpec {
         }
     }
 
+    /// The key to name when [`density_bound`](Self::density_bound) passes `limit`: the
+    /// `exponent` when the power is what lifts it past (its bound at exponent 1 is within),
+    /// else the key that scales the density ([`density_key`](Self::density_key)).
+    pub fn density_bound_key(&self, limit: f64) -> &'static str {
+        let linear = match self {
+            ModelSpec::BasicGas(p) => Some(p.max_density),
+            ModelSpec::PatchyFog(p) => Some(p.max_density),
+            ModelSpec::Steam(p) => Some(p.max_density),
+            ModelSpec::Flame(p) => Some(p.max_density),
+            ModelSpec::SmokeColumn(_) => None,
+        };
+        match linear {
+            Some(max) if TURBULENCE_BOUND * (max as f64) <= limit => "exponent",
+            _ => self.density_key(),
+        }
+    }
+
     /// The key of the parameter that scales the density (`max_density` or `density_scale`).
     pub fn density_key(&self) -> &'static str {
         match self {
