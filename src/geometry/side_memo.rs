@@ -50,14 +50,16 @@ pub static ENVELOPE_SIDES: SideMemo = SideMemo::new();
 /// The key of a mesh envelope's voxels: the mesh (its digest), where it is, the lattice's
 /// voxel size and whether sides are asked for (a shell's are not).
 pub fn memo_key(mesh_digest: u64, placement: &Placement, voxel_size: f64, sides: bool) -> u64 {
-    let mut bytes = Vec::with_capacity(128);
-    bytes.extend(mesh_digest.to_le_bytes());
-    bytes.extend(voxel_size.to_bits().to_le_bytes());
-    for w in placement.key_words() {
-        bytes.extend(w.to_le_bytes());
+    let mut words = [0u8; 32];
+    for (chunk, w) in words.chunks_exact_mut(4).zip(placement.key_words()) {
+        chunk.copy_from_slice(&w.to_le_bytes());
     }
-    bytes.push(u8::from(sides));
-    super::mesh_key(&[&bytes])
+    super::mesh_key(&[
+        &mesh_digest.to_le_bytes(),
+        &voxel_size.to_bits().to_le_bytes(),
+        &words,
+        &[u8::from(sides)],
+    ])
 }
 
 impl SideMemo {

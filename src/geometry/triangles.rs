@@ -386,7 +386,6 @@ fn open_edges(triangles: &[[u32; 3]]) -> usize {
         .count()
 }
 
-/// FNV-1a over the coordinates' and indices' bytes.
 /// `positions` renumbered in the order `triangles` first use them, the unused dropped
 /// (untouched when they are in that order already).
 fn in_first_use_order(
@@ -421,6 +420,7 @@ fn in_first_use_order(
     (kept, triangles)
 }
 
+/// FNV-1a over the coordinates' and indices' bytes.
 fn digest(positions: &[Vec3], triangles: &[[u32; 3]]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut eat = |bytes: [u8; 4]| {

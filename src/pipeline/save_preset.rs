@@ -89,16 +89,22 @@ pub fn save_preset(
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default(),
     );
-    let mut outputs: Vec<(PathBuf, String)> = vec![(path.to_path_buf(), "the preset".into())];
-    for (file, _) in &meshes {
-        outputs.push((dir.join(file), format!("the mesh file {file}")));
+    // (target, what it is, its bytes): the preset first, then each mesh.
+    let mut outputs: Vec<(PathBuf, String, Vec<u8>)> =
+        vec![(path.to_path_buf(), "the preset".into(), text.into_bytes())];
+    for (file, mesh) in &meshes {
+        outputs.push((
+            dir.join(file),
+            format!("the mesh file {file}"),
+            mesh.to_obj().into_bytes(),
+        ));
     }
     let named: Vec<(&Path, &str)> = outputs
         .iter()
-        .map(|(p, w)| (p.as_path(), w.as_str()))
+        .map(|(p, w, _)| (p.as_path(), w.as_str()))
         .collect();
     check_outputs(&named, &loaded.input_files())?;
-    for (p, _) in &outputs {
+    for (p, _, _) in &outputs {
         check_output(p, write, false)?;
     }
     let failed = |p: &Path, e: std::io::Error| JobError::Output {
@@ -106,15 +112,9 @@ pub fn save_preset(
         message: e.to_string(),
     };
     let mut staged = Vec::with_capacity(outputs.len());
-    let bytes = |i: usize| -> Vec<u8> {
-        match i {
-            0 => text.clone().into_bytes(),
-            k => meshes[k - 1].1.to_obj().into_bytes(),
-        }
-    };
-    for (i, (p, _)) in outputs.iter().enumerate() {
-        let b = bytes(i);
-        staged.push(atomic_file::stage(p, write, |w| w.write_all(&b)).map_err(|e| failed(p, e))?);
+    for (p, _, bytes) in &outputs {
+        staged
+            .push(atomic_file::stage(p, write, |w| w.write_all(bytes)).map_err(|e| failed(p, e))?);
     }
     for s in staged {
         let target = s.target().to_path_buf();
@@ -122,6 +122,6 @@ pub fn save_preset(
     }
     Ok(SavedPreset {
         preset: path.to_path_buf(),
-        meshes: outputs[1..].iter().map(|(p, _)| p.clone()).collect(),
+        meshes: outputs[1..].iter().map(|(p, _, _)| p.clone()).collect(),
     })
 }
